@@ -1,0 +1,1 @@
+"""sigcomp: test signals (OATSP, log sweep) and Aoshima's signal-compression method."""

@@ -1,0 +1,26 @@
+"""The error hierarchy shared by every smcid package.
+
+Every error a user can provoke with bad data or bad options derives from
+:class:`SmcidError`; the CLI turns it into one line on stderr and exit code 1.
+Messages name the parameter, column or row and echo the offending value.
+"""
+
+
+class SmcidError(Exception):
+    """Base class of all errors smcid raises on purpose."""
+
+
+class DataError(SmcidError, ValueError):
+    """Bad input data or parameters (a column, a row, a value, a file)."""
+
+
+class InsufficientExcitationError(DataError):
+    """The data do not excite the model enough to identify its parameters."""
+
+
+class DesignInfeasibleError(SmcidError):
+    """A sliding-mode design inequality cannot be satisfied; names the inequality and numbers."""
+
+
+class SimulationError(SmcidError):
+    """A simulation diverged or produced non-finite values; names the time."""

@@ -1,0 +1,1 @@
+"""smc_design: SCARA plant and simulator, existence-condition gain design, controllers, validation."""
