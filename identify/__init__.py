@@ -1,1 +1,1 @@
-"""identify: CSV logs -> per-axis model J q'' + B q' + Fc sign(q') + offset = k u, with error bars."""
+"""identify: CSV logs -> per-axis model J q'' + B q' + Fc sign(q') + offset = k u."""

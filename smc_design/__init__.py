@@ -1,1 +1,1 @@
-"""smc_design: SCARA plant and simulator, existence-condition gain design, controllers, validation."""
+"""smc_design: SCARA plant, simulator, existence-condition gains, controllers, validation."""
