@@ -1,0 +1,120 @@
+"""model.json round trip and validation (identify.model)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from identify.model import (
+    AXIS_KEYS,
+    SCHEMA,
+    AxisModel,
+    IdentifiedModel,
+    load_model,
+    model_from_dict,
+    parameter_units,
+)
+from sigcomp.errors import DataError
+
+
+def _axis(name="axis1", **overrides):
+    values = dict(
+        name=name,
+        method="idim",
+        k=2.0,
+        J=0.05,
+        J_stderr=1e-4,
+        B=0.4,
+        B_stderr=2e-3,
+        Fc=0.3,
+        Fc_stderr=0.01,
+        offset=-0.05,
+        offset_stderr=0.005,
+        delay_s=0.0,
+        fit_percent=97.5,
+        fs_hz=1000.0,
+        n_samples=4000,
+        units=parameter_units(linear=False, input_unit="V", physical=True),
+        warnings=("closed loop",),
+        method_reason="no excitation given",
+        diagnostics={"condition_number": 12.5, "edges": np.int64(3)},
+    )
+    values.update(overrides)
+    return AxisModel(**values)
+
+
+def test_to_dict_has_the_contract_keys_in_order():
+    d = IdentifiedModel(axes=(_axis(),)).to_dict()
+    assert d["schema"] == SCHEMA
+    assert list(d["axes"][0])[: len(AXIS_KEYS)] == list(AXIS_KEYS)
+    assert set(d["axes"][0]) - set(AXIS_KEYS) == {"method_reason", "diagnostics"}
+    assert d["axes"][0]["units"] == {"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"}
+    json.dumps(d, allow_nan=False)
+
+
+def test_round_trip_through_file(tmp_path):
+    model = IdentifiedModel(axes=(_axis(), _axis("axis3", J_stderr=None)))
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(model.to_dict()))
+    loaded = load_model(path)
+    assert loaded.to_dict() == model.to_dict()
+    assert loaded.axis("axis3").J_stderr is None
+
+
+def test_transfer_function_is_velocity_response():
+    ax = _axis()
+    tf = ax.transfer_function()
+    assert np.isclose(complex(tf(0)).real, ax.k / ax.B)
+    w = 2 * np.pi * 3.0
+    assert np.isclose(complex(tf(1j * w)), ax.frequency_response(3.0))
+    assert np.isclose(ax.tau_s, ax.J / ax.B)
+
+
+def test_unknown_axis_lists_known_names():
+    with pytest.raises(DataError, match="known axes: axis1"):
+        IdentifiedModel(axes=(_axis(),)).axis("axis9")
+
+
+def test_per_unit_input_units():
+    units = parameter_units(linear=True, input_unit="V", physical=False)
+    assert units == {"J": "V*s^2/m", "B": "V*s/m", "Fc": "V", "offset": "V"}
+
+
+def _good_dict():
+    return IdentifiedModel(axes=(_axis(),)).to_dict()
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda d: d.update(schema="smcid.model/0"), "schema='smcid.model/0'"),
+        (lambda d: d.update(axes=[]), "non-empty list"),
+        (lambda d: d["axes"][0].pop("B_stderr"), "missing key.*B_stderr"),
+        (lambda d: d["axes"][0].update(J=-1.0), "J=-1.0 must be > 0"),
+        (lambda d: d["axes"][0].update(B=0), "B=0 must be > 0"),
+        (lambda d: d["axes"][0].update(J="big"), "J='big' must be a finite number"),
+        (lambda d: d["axes"][0].update(k=0.0), "k=0.0 must be nonzero"),
+        (lambda d: d["axes"][0].update(method="magic"), "method='magic' must be one of"),
+        (lambda d: d["axes"][0].update(B_stderr=-1.0), "B_stderr=-1.0 must be >= 0"),
+        (lambda d: d["axes"].append(dict(d["axes"][0])), "duplicate axis name"),
+    ],
+)
+def test_invalid_model_dict_names_the_key(mutate, message):
+    d = _good_dict()
+    mutate(d)
+    with pytest.raises(DataError, match=message):
+        model_from_dict(d, source="m.json")
+
+
+def test_non_finite_number_in_file_is_rejected(tmp_path):
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(_good_dict()).replace('"J": 0.05', '"J": NaN'))
+    with pytest.raises(DataError, match=r"axis 'axis1': J=nan must be a finite number"):
+        load_model(path)
+
+
+def test_broken_json_names_the_file(tmp_path):
+    path = tmp_path / "model.json"
+    path.write_text("{not json")
+    with pytest.raises(DataError, match=r"model\.json: not valid JSON"):
+        load_model(path)
