@@ -1,0 +1,845 @@
+"""Switching gains from the existence condition (Eq. 15) and their file format, gains.json.
+
+Sign convention
+---------------
+Everything here uses ``e = q - q_d`` and ``s = c*e + de/dt`` with the axis model of Eq. 6,
+``J q'' + B q' + F = k u``, and the control law of Eq. 13,
+``u = phi_alpha*e + phi_f + phi_beta*dq_d + phi_gamma*ddq_d``. Substituting gives Eq. 15::
+
+    s*ds/dt = s²(c - B/J) + s·e·(B·c/J - c² + k·phi_alpha/J) + s·(k·phi_f - F)/J
+              + s·dq_d·(k·phi_beta - B)/J + s·ddq_d·(k·phi_gamma/J - 1)
+
+and each term is made negative on its own, for every (J, B) in the ±3σ box of the identified
+values and every F in the disturbance envelope [F_min, F_max]:
+
+* ``c < B/J``;
+* ``phi_alpha < c(J·c - B)/k`` when ``s·e > 0``, ``> c(J·c - B)/k`` when ``s·e < 0``;
+* ``phi_beta < B/k`` when ``s·dq_d > 0``, ``> B/k`` when ``s·dq_d < 0``;
+* ``phi_gamma < J/k`` when ``s·ddq_d > 0``, ``> J/k`` when ``s·ddq_d < 0``;
+* ``phi_f < F_min/k`` when ``s > 0``, ``> F_max/k`` when ``s < 0``.
+
+Under this convention a positive ``s`` needs a *negative-going* input, so the switching values
+for ``s > 0`` are the smaller (usually negative) ones; the paper's Tables 2, 4–7 mix the opposite
+convention (``e = q_d - q``) with this one, so their signs are not comparable, only the pattern
+of magnitudes (``|M1L| > |M1S|``, asymmetric ``s > 0`` / ``s < 0`` values when the disturbance
+bound is asymmetric, e.g. gravity on axis 3).
+
+``phi_f = M1 + M2·|e|`` per branch of ``s``. Eq. 14 picks M1 by the sign of ``s·e``: with
+``s·e > 0`` the switching input also drives ``e`` towards zero (the state is on the same side
+of the switching line as of the trajectory), the "convergence direction", so the larger
+``M1L`` is used there; with ``s·e < 0`` the error is already shrinking faster than the line
+asks and the smaller ``M1S`` is used. Both satisfy the ``phi_f`` inequality with at least the
+design margin. ``M2`` (sign opposite to ``s``) covers the growth of F with the position error.
+
+A margin is the slack of an inequality relative to the magnitude of its bound,
+``(bound - value)/|bound|`` for "<" and ``(value - bound)/|bound|`` for ">".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from identify.model import IdentifiedModel
+from sigcomp.errors import DataError, DesignInfeasibleError
+
+SCHEMA = "smcid.gains/1"
+CONVENTION = "e = q - q_d, s = c*e + de/dt"
+#: The paper's Table 2 switching-line slopes (1/s), axes 1-4.
+PAPER_SLOPES = (15.0, 15.0, 12.0, 20.0)
+
+_PAIR_KEYS = {
+    "alpha": ("se_pos", "se_neg"),
+    "beta": ("s_dqd_pos", "s_dqd_neg"),
+    "gamma": ("s_ddqd_pos", "s_ddqd_neg"),
+    "M1L": ("s_pos", "s_neg"),
+    "M1S": ("s_pos", "s_neg"),
+    "M2": ("s_pos", "s_neg"),
+    "M1d": ("s_pos", "s_neg"),
+}
+
+
+@dataclass(frozen=True)
+class Branches:
+    """A gain with one signed value per branch of its switching function.
+
+    ``pos`` is used when the switching product (``s·e``, ``s·dq_d``, ``s·ddq_d`` or ``s``) is
+    positive, ``neg`` when it is negative. Units are those of the gain (V per unit of the
+    signal it multiplies).
+    """
+
+    pos: float
+    neg: float
+
+    def to_dict(self, keys: tuple[str, str]) -> dict[str, float]:
+        return {keys[0]: float(self.pos), keys[1]: float(self.neg)}
+
+
+@dataclass(frozen=True)
+class ContinuousDeadZone:
+    """Fig. 18 / Table 7: the switching magnitude grows from ML to MH as D goes from DL to DH.
+
+    ``phi_f = center - sign(s)·M(D) + M2·|e|`` with ``M(D) = ML`` for ``D <= DL``, ``MH`` for
+    ``D >= DH`` and linear in between (continuous, monotone). ``center`` (V) is the middle of the
+    disturbance envelope divided by k; MH, ML in V; DH, DL in the units of Eq. 16's D.
+    """
+
+    MH: float
+    ML: float
+    DH: float
+    DL: float
+    center: float
+
+    def magnitude(self, distance: np.ndarray) -> np.ndarray:
+        """M(D) for an array of distances D (Eq. 16 units)."""
+        weight = np.clip((np.asarray(distance) - self.DL) / (self.DH - self.DL), 0.0, 1.0)
+        return self.ML + (self.MH - self.ML) * weight
+
+
+@dataclass(frozen=True)
+class InequalityRow:
+    """One sufficient inequality of Eq. 15, its worst-case bound, the chosen value and margin."""
+
+    axis: str
+    term: str
+    branch: str
+    inequality: str
+    bound: float
+    value: float
+    margin: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "axis": self.axis,
+            "term": self.term,
+            "branch": self.branch,
+            "inequality": self.inequality,
+            "bound": float(self.bound),
+            "value": float(self.value),
+            "margin": None if self.margin is None else float(self.margin),
+        }
+
+
+@dataclass(frozen=True)
+class AxisGains:
+    """Designed switching gains of one axis (Eq. 13, 14, 16, Fig. 18), convention ``e = q - q_d``.
+
+    Attributes
+    ----------
+    name : str
+        Axis name.
+    c : float
+        Switching-line slope, 1/s.
+    k : float
+        Identified input gain (force per V, or 1 for per-unit parameters).
+    alpha, beta, gamma : Branches
+        Signed gains of e (V/rad), dq_d (V·s/rad) and ddq_d (V·s²/rad); m instead of rad on
+        a linear axis.
+    M1L, M1S, M2, M1d : Branches
+        Disturbance-input constants (V) by the sign of s; M2 in V/rad (V/m).
+    dead_zone_D : float
+        Dead-zone width in Eq. 16's distance D (same units as s/sqrt(c²+1)).
+    continuous_dead_zone : ContinuousDeadZone
+        MH, ML (V), DH, DL and the envelope centre.
+    eps : float
+        Hierarchy threshold on |s| (rad/s or m/s).
+    kp_before_sliding : float
+        Proportional gain used before the axis enters sliding mode, V/rad (V/m).
+    F_min, F_max : float
+        The disturbance envelope used (units of k·u).
+    J_range, B_range : tuple of float
+        The (min, max) box of J and B the inequalities hold over.
+    sampled_band : float
+        Estimated sampled-data band of |s|, ``k·Δu·Ts/J_min`` (rad/s or m/s).
+    ts_s : float
+        Controller sampling period assumed, s.
+    margins : dict
+        Achieved margin of every inequality (``"<term>_<branch>"``) and the required one.
+    """
+
+    name: str
+    c: float
+    k: float
+    alpha: Branches
+    beta: Branches
+    gamma: Branches
+    M1L: Branches
+    M1S: Branches
+    M2: Branches
+    M1d: Branches
+    dead_zone_D: float
+    continuous_dead_zone: ContinuousDeadZone
+    eps: float
+    kp_before_sliding: float
+    F_min: float
+    F_max: float
+    J_range: tuple[float, float]
+    B_range: tuple[float, float]
+    sampled_band: float
+    ts_s: float
+    margins: dict[str, float | None] = field(default_factory=dict, hash=False, compare=False)
+
+    def inequalities(self) -> tuple[InequalityRow, ...]:
+        """Every sufficient inequality of Eq. 15 with its worst-case bound over the (J, B) box."""
+        (j_min, j_max), (b_min, b_max) = self.J_range, self.B_range
+        c, k = self.c, self.k
+        alpha_lo = c * (j_min * c - b_max) / k
+        alpha_hi = c * (j_max * c - b_min) / k
+        rows = [
+            _row(self.name, "c", "all", "c < B/J", b_min / j_max, c, "<"),
+            _row(
+                self.name,
+                "alpha",
+                "se_pos",
+                "phi_alpha < c(J c - B)/k",
+                alpha_lo,
+                self.alpha.pos,
+                "<",
+            ),
+            _row(
+                self.name,
+                "alpha",
+                "se_neg",
+                "phi_alpha > c(J c - B)/k",
+                alpha_hi,
+                self.alpha.neg,
+                ">",
+            ),
+            _row(self.name, "beta", "s_dqd_pos", "phi_beta < B/k", b_min / k, self.beta.pos, "<"),
+            _row(self.name, "beta", "s_dqd_neg", "phi_beta > B/k", b_max / k, self.beta.neg, ">"),
+            _row(
+                self.name, "gamma", "s_ddqd_pos", "phi_gamma < J/k", j_min / k, self.gamma.pos, "<"
+            ),
+            _row(
+                self.name, "gamma", "s_ddqd_neg", "phi_gamma > J/k", j_max / k, self.gamma.neg, ">"
+            ),
+        ]
+        for label, gain in (("M1L", self.M1L), ("M1S", self.M1S)):
+            rows.append(
+                _row(self.name, label, "s_pos", "phi_f < F_min/k", self.F_min / k, gain.pos, "<")
+            )
+            rows.append(
+                _row(self.name, label, "s_neg", "phi_f > F_max/k", self.F_max / k, gain.neg, ">")
+            )
+        cdz = self.continuous_dead_zone
+        rows.append(
+            _row(
+                self.name,
+                "MH",
+                "s_pos",
+                "center - MH < F_min/k",
+                self.F_min / k,
+                cdz.center - cdz.MH,
+                "<",
+            )
+        )
+        rows.append(
+            _row(
+                self.name,
+                "MH",
+                "s_neg",
+                "center + MH > F_max/k",
+                self.F_max / k,
+                cdz.center + cdz.MH,
+                ">",
+            )
+        )
+        return tuple(rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The gains.json axis entry (DESIGN §3 keys, then the design box and band)."""
+        out: dict[str, Any] = {"name": self.name, "c": float(self.c), "k": float(self.k)}
+        for key, keys in _PAIR_KEYS.items():
+            out[key] = getattr(self, key).to_dict(keys)
+        cdz = self.continuous_dead_zone
+        out["dead_zone_D"] = float(self.dead_zone_D)
+        out["continuous_dead_zone"] = {
+            "MH": float(cdz.MH),
+            "ML": float(cdz.ML),
+            "DH": float(cdz.DH),
+            "DL": float(cdz.DL),
+            "center": float(cdz.center),
+        }
+        out["eps"] = float(self.eps)
+        out["kp_before_sliding"] = float(self.kp_before_sliding)
+        out["disturbance_bound"] = {"F_min": float(self.F_min), "F_max": float(self.F_max)}
+        out["margins"] = {key: _float_or_none(v) for key, v in self.margins.items()}
+        out["uncertainty_box"] = {
+            "J_min": float(self.J_range[0]),
+            "J_max": float(self.J_range[1]),
+            "B_min": float(self.B_range[0]),
+            "B_max": float(self.B_range[1]),
+        }
+        out["sampled_band"] = float(self.sampled_band)
+        out["ts_s"] = float(self.ts_s)
+        return out
+
+
+@dataclass(frozen=True)
+class GainDesign:
+    """The switching gains of every axis, in hierarchy order (first axis highest).
+
+    ``to_dict()`` is gains.json (schema ``smcid.gains/1``).
+    """
+
+    axes: tuple[AxisGains, ...]
+    margin: float
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Axis names in hierarchy order."""
+        return tuple(a.name for a in self.axes)
+
+    def axis(self, name: str) -> AxisGains:
+        """The gains of axis ``name``; DataError listing the known names otherwise."""
+        for ax in self.axes:
+            if ax.name == name:
+                return ax
+        raise DataError(f"axis={name!r} not in the design; known axes: {', '.join(self.names)}")
+
+    def inequalities(self) -> tuple[InequalityRow, ...]:
+        """Rows (axis, term, branch, inequality, bound, value, margin) of every axis."""
+        return tuple(row for ax in self.axes for row in ax.inequalities())
+
+    def to_dict(self) -> dict[str, Any]:
+        """gains.json: ``{"schema", "convention", "margin", "axes": [...], "warnings"}``."""
+        return {
+            "schema": SCHEMA,
+            "convention": CONVENTION,
+            "margin": float(self.margin),
+            "axes": [a.to_dict() for a in self.axes],
+            "warnings": list(self.warnings),
+        }
+
+
+def design_axis_gains(
+    name: str,
+    *,
+    J: float,
+    B: float,
+    k: float,
+    c: float,
+    F_min: float,
+    F_max: float,
+    dqd: np.ndarray,
+    ddqd: np.ndarray,
+    J_stderr: float | None = None,
+    B_stderr: float | None = None,
+    dF_de_max: float = 0.0,
+    margin: float = 0.1,
+    convergence_margin: float | None = None,
+    sigma: float = 3.0,
+    ts_s: float = 1e-3,
+    dead_zone_ratio: float = 0.25,
+    dead_zone_bands: float = 2.0,
+    allowable_error: float | None = None,
+    u_limit_v: float | None = None,
+) -> tuple[AxisGains, tuple[str, ...]]:
+    """Design the gains of one axis from Eq. 15 (see the module docstring for the inequalities).
+
+    Parameters
+    ----------
+    name : str
+        Axis name (used in messages).
+    J, B, k : float
+        Identified inertia (kg·m² or kg, per unit input when k = 1), damping (N·m·s/rad or
+        N·s/m) and input gain (force units per V).
+    c : float
+        Switching-line slope, 1/s; must satisfy ``c < B/J`` over the uncertainty box.
+    F_min, F_max : float
+        Disturbance envelope of Eq. 6 (units of k·u).
+    dqd, ddqd : array
+        The desired velocity (rad/s or m/s) and acceleration (rad/s² or m/s²) along the
+        trajectory, used for the actuator check and the sampled-data band.
+    J_stderr, B_stderr : float or None
+        One-sigma standard errors of J and B; None counts as 0.
+    dF_de_max : float
+        Largest |dF/de| of the disturbance with the axis' own position error (units of k·u per
+        rad or m); sets M2.
+    margin : float
+        Required relative margin of every inequality (≥ 0.1 is the project's rule).
+    convergence_margin : float or None
+        Margin of M1L (the convergence-direction constant); default ``3 * margin``.
+    sigma : float
+        Half-width of the uncertainty box in standard errors.
+    ts_s : float
+        Controller sampling period, s.
+    dead_zone_ratio : float
+        M1d's distance from the envelope centre as a fraction of M1S's (0 < ratio < 1).
+    dead_zone_bands : float
+        Dead-zone width D in sampled-data bands (D = bands · band/sqrt(c²+1)).
+    allowable_error : float or None
+        Largest acceptable steady error inside the dead zone (rad or m); caps D at
+        ``allowable_error·c/sqrt(c²+1)``.
+    u_limit_v : float or None
+        Actuator limit, V; the input needed along the trajectory must stay below it.
+
+    Returns
+    -------
+    AxisGains, tuple of str
+        The gains and any design warnings.
+
+    Raises
+    ------
+    DesignInfeasibleError
+        ``c >= B/J`` somewhere in the box, or the input needed exceeds ``u_limit_v``.
+    DataError
+        Non-physical inputs (k <= 0, a box reaching J <= 0 or B <= 0, bad options).
+    """
+    _check_inputs(
+        name,
+        J=J,
+        B=B,
+        k=k,
+        c=c,
+        F_min=F_min,
+        F_max=F_max,
+        margin=margin,
+        dead_zone_ratio=dead_zone_ratio,
+        dead_zone_bands=dead_zone_bands,
+        ts_s=ts_s,
+    )
+    conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
+    if conv_margin < margin:
+        raise DataError(f"convergence_margin={conv_margin} must be >= margin={margin}")
+    j_min, j_max = _box(name, "J", J, J_stderr, sigma)
+    b_min, b_max = _box(name, "B", B, B_stderr, sigma)
+    if c >= b_min / j_max:
+        raise DesignInfeasibleError(
+            f"{name}: c < B/J fails: c={c:g} >= B/J={b_min / j_max:.6g} "
+            f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{sigma:g}σ box)"
+        )
+    warnings: list[str] = []
+    if c > (1.0 - margin) * b_min / j_max:
+        warnings.append(f"{name}: c={c:g} is within {margin:.0%} of B/J={b_min / j_max:.6g}")
+
+    alpha_lo = c * (j_min * c - b_max) / k
+    alpha_hi = c * (j_max * c - b_min) / k
+    alpha = Branches(pos=_below(alpha_lo, margin), neg=_above(alpha_hi, margin))
+    beta = Branches(pos=_below(b_min / k, margin), neg=_above(b_max / k, margin))
+    gamma = Branches(pos=_below(j_min / k, margin), neg=_above(j_max / k, margin))
+
+    # The slack of phi_f is measured against the larger envelope end so that an end close to
+    # zero (a bound of ~0) still gets a real safety distance.
+    f_ref = max(abs(F_min), abs(F_max)) / k
+    center = 0.5 * (F_min + F_max) / k
+    m1s = Branches(pos=F_min / k - margin * f_ref, neg=F_max / k + margin * f_ref)
+    m1l = Branches(pos=F_min / k - conv_margin * f_ref, neg=F_max / k + conv_margin * f_ref)
+    m2_mag = (1.0 + margin) * abs(dF_de_max) / k
+    m2 = Branches(pos=0.0 - m2_mag, neg=m2_mag)
+    m1d = Branches(
+        pos=center + dead_zone_ratio * (m1s.pos - center),
+        neg=center + dead_zone_ratio * (m1s.neg - center),
+    )
+
+    dqd = np.asarray(dqd, dtype=float)
+    ddqd = np.asarray(ddqd, dtype=float)
+    jump = max(abs(m1l.pos - m1s.neg), abs(m1s.pos - m1l.neg))
+    jump += abs(beta.pos - beta.neg) * _abs_max(dqd) + abs(gamma.pos - gamma.neg) * _abs_max(ddqd)
+    band = k * jump * ts_s / j_min
+    norm = math.sqrt(c * c + 1.0)
+    dead_zone = dead_zone_bands * band / norm
+    if allowable_error is not None:
+        cap = allowable_error * c / norm
+        if cap < band / norm:
+            warnings.append(
+                f"{name}: sampled-data band |s|={band:.4g} exceeds the allowable error "
+                f"{allowable_error:g} (needs |s| <= {allowable_error * c:.4g})"
+            )
+        dead_zone = min(dead_zone, cap)
+    cdz = ContinuousDeadZone(
+        MH=abs(m1l.pos - center),
+        ML=abs(m1d.pos - center),
+        DH=dead_zone,
+        DL=dead_zone / dead_zone_bands,
+        center=center,
+    )
+    # Eps sits above the dead zone so an axis wandering inside it still counts as sliding.
+    eps = 1.5 * dead_zone * norm
+
+    if u_limit_v is not None:
+        needed = _input_needed(alpha, beta, gamma, m1l, dqd, ddqd)
+        if needed > u_limit_v:
+            raise DesignInfeasibleError(
+                f"{name}: the switching input needs |u|={needed:.4g} V along the trajectory "
+                f"> u_limit={u_limit_v:g} V (phi_f < F_min/k={F_min / k:.4g}, "
+                f"phi_f > F_max/k={F_max / k:.4g})"
+            )
+
+    gains = AxisGains(
+        name=name,
+        c=float(c),
+        k=float(k),
+        alpha=alpha,
+        beta=beta,
+        gamma=gamma,
+        M1L=m1l,
+        M1S=m1s,
+        M2=m2,
+        M1d=m1d,
+        dead_zone_D=float(dead_zone),
+        continuous_dead_zone=cdz,
+        eps=float(eps),
+        kp_before_sliding=float(abs(alpha.pos)),
+        F_min=float(F_min),
+        F_max=float(F_max),
+        J_range=(j_min, j_max),
+        B_range=(b_min, b_max),
+        sampled_band=float(band),
+        ts_s=float(ts_s),
+    )
+    margins: dict[str, float | None] = {"required": float(margin)}
+    for row in gains.inequalities():
+        margins[f"{row.term}_{row.branch}"] = row.margin
+    return replace(gains, margins=margins), tuple(warnings)
+
+
+def design_gains(
+    model: IdentifiedModel,
+    envelope: Any,
+    *,
+    slopes: float | Sequence[float] = PAPER_SLOPES,
+    margin: float = 0.1,
+    u_limit_v: float | Sequence[float] | None = None,
+    sigma: float = 3.0,
+    ts_s: float = 1e-3,
+    dead_zone_ratio: float = 0.25,
+    allowable_error: float | Sequence[float] | None = None,
+) -> GainDesign:
+    """Design the switching gains of every axis of ``model`` over a disturbance envelope.
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        Identified J, B, k (and standard errors) per axis.
+    envelope : DisturbanceEnvelope
+        From :func:`smc_design.envelope.disturbance_envelope`; must hold every model axis.
+    slopes : float or sequence of float
+        Switching-line slope c per axis (1/s), or one value for all.
+    margin : float
+        Required relative margin of every inequality.
+    u_limit_v : float, sequence of float or None
+        Actuator limit per axis (V), or one value for all.
+    sigma : float
+        Half-width of the J/B uncertainty box in standard errors.
+    ts_s : float
+        Controller sampling period, s.
+    dead_zone_ratio : float
+        M1d's distance from the envelope centre as a fraction of M1S's.
+    allowable_error : float, sequence of float or None
+        Allowed steady error inside the dead zone per axis (rad or m).
+
+    Raises
+    ------
+    DesignInfeasibleError
+        An inequality cannot hold on some axis (the message names it and the numbers).
+    DataError
+        Wrong number of slopes, an axis missing from the envelope, bad options.
+    """
+    n = len(model.axes)
+    c_values = _per_axis("slopes", slopes, n)
+    limits = _per_axis("u_limit_v", u_limit_v, n)
+    allowed = _per_axis("allowable_error", allowable_error, n)
+    axes: list[AxisGains] = []
+    warnings: list[str] = []
+    for i, ax in enumerate(model.axes):
+        env = envelope.axis(ax.name)
+        gains, notes = design_axis_gains(
+            ax.name,
+            J=ax.J,
+            B=ax.B,
+            k=ax.k,
+            c=c_values[i],
+            F_min=env.F_min,
+            F_max=env.F_max,
+            dqd=env.dqd,
+            ddqd=env.ddqd,
+            J_stderr=ax.J_stderr,
+            B_stderr=ax.B_stderr,
+            dF_de_max=env.dF_de_max,
+            margin=margin,
+            sigma=sigma,
+            ts_s=ts_s,
+            dead_zone_ratio=dead_zone_ratio,
+            allowable_error=allowed[i],
+            u_limit_v=limits[i],
+        )
+        axes.append(gains)
+        warnings.extend(notes)
+    return GainDesign(axes=tuple(axes), margin=float(margin), warnings=tuple(warnings))
+
+
+def existence_terms(
+    gains: AxisGains,
+    *,
+    J: Any,
+    B: Any,
+    e: Any,
+    de: Any,
+    dqd: Any,
+    ddqd: Any,
+    F: Any,
+    M1: Any = None,
+) -> dict[str, np.ndarray]:
+    """The five terms of Eq. 15 (each times J, so units of k·u·s-units) under the designed law.
+
+    All arguments broadcast together. ``M1`` overrides the Eq. 14 constant (e.g. to test M1d);
+    by default it is M1L when s·e > 0 and M1S otherwise.
+
+    Returns
+    -------
+    dict
+        ``"c"``, ``"alpha"``, ``"f"``, ``"beta"``, ``"gamma"``: ``J·s·ṡ`` split by term.
+    """
+    J, B = np.asarray(J, dtype=float), np.asarray(B, dtype=float)
+    e, de = np.asarray(e, dtype=float), np.asarray(de, dtype=float)
+    dqd, ddqd, F = (np.asarray(x, dtype=float) for x in (dqd, ddqd, F))
+    c, k = gains.c, gains.k
+    s = c * e + de
+    pos = s > 0
+    phi_alpha = np.where(s * e > 0, gains.alpha.pos, gains.alpha.neg)
+    phi_beta = np.where(s * dqd > 0, gains.beta.pos, gains.beta.neg)
+    phi_gamma = np.where(s * ddqd > 0, gains.gamma.pos, gains.gamma.neg)
+    if M1 is None:
+        large = np.where(pos, gains.M1L.pos, gains.M1L.neg)
+        small = np.where(pos, gains.M1S.pos, gains.M1S.neg)
+        M1 = np.where(s * e > 0, large, small)
+    phi_f = M1 + np.where(pos, gains.M2.pos, gains.M2.neg) * np.abs(e)
+    return {
+        "c": s * s * (c * J - B),
+        "alpha": s * e * (B * c - c * c * J + k * phi_alpha),
+        "f": s * (k * phi_f - F),
+        "beta": s * dqd * (k * phi_beta - B),
+        "gamma": s * ddqd * (k * phi_gamma - J),
+    }
+
+
+def gains_from_dict(data: Any, *, source: str = "gains") -> GainDesign:
+    """Build a :class:`GainDesign` from a parsed gains.json, validating schema and keys.
+
+    Raises
+    ------
+    DataError
+        Wrong schema or convention, a missing key or a non-finite number (names file, axis, key).
+    """
+    if not isinstance(data, dict):
+        raise DataError(f"{source}: top level must be an object, got {type(data).__name__}")
+    if data.get("schema") != SCHEMA:
+        raise DataError(f"{source}: schema={data.get('schema')!r} must be {SCHEMA!r}")
+    if data.get("convention") != CONVENTION:
+        raise DataError(f"{source}: convention={data.get('convention')!r} must be {CONVENTION!r}")
+    axes = data.get("axes")
+    if not isinstance(axes, list) or not axes:
+        raise DataError(f"{source}: 'axes' must be a non-empty list, got {axes!r:.60}")
+    parsed = tuple(_axis_from_dict(a, source=source, index=i) for i, a in enumerate(axes))
+    warnings = data.get("warnings", [])
+    if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
+        raise DataError(f"{source}: warnings={warnings!r:.60} must be a list of strings")
+    margin = _number(data, "margin", f"{source}") if "margin" in data else 0.1
+    return GainDesign(axes=parsed, margin=margin, warnings=tuple(warnings))
+
+
+def load_gains(path: str | Path) -> GainDesign:
+    """Read and validate a gains.json file.
+
+    Raises
+    ------
+    DataError
+        Invalid JSON or content (see :func:`gains_from_dict`).
+    OSError
+        The file cannot be opened.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DataError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    return gains_from_dict(data, source=str(path))
+
+
+def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
+    where = f"{source}: axes[{index}]"
+    if not isinstance(entry, dict):
+        raise DataError(f"{where} must be an object, got {type(entry).__name__}")
+    name = entry.get("name")
+    if not isinstance(name, str) or not name:
+        raise DataError(f"{where}: name={name!r} must be a non-empty string")
+    where = f"{source}: axis {name!r}"
+    pairs = {}
+    for key, (pos_key, neg_key) in _PAIR_KEYS.items():
+        sub = _object(entry, key, where)
+        pairs[key] = Branches(
+            pos=_number(sub, pos_key, f"{where}: {key}"),
+            neg=_number(sub, neg_key, f"{where}: {key}"),
+        )
+    cdz_d = _object(entry, "continuous_dead_zone", where)
+    cdz_where = f"{where}: continuous_dead_zone"
+    bound = _object(entry, "disturbance_bound", where)
+    f_min = _number(bound, "F_min", f"{where}: disturbance_bound")
+    f_max = _number(bound, "F_max", f"{where}: disturbance_bound")
+    k = _number(entry, "k", where)
+    cdz = ContinuousDeadZone(
+        MH=_number(cdz_d, "MH", cdz_where),
+        ML=_number(cdz_d, "ML", cdz_where),
+        DH=_number(cdz_d, "DH", cdz_where),
+        DL=_number(cdz_d, "DL", cdz_where),
+        center=_number(cdz_d, "center", cdz_where)
+        if "center" in cdz_d
+        else 0.5 * (f_min + f_max) / k,
+    )
+    if not cdz.DH > cdz.DL:
+        raise DataError(f"{cdz_where}: DH={cdz.DH} must be > DL={cdz.DL}")
+    box = entry.get("uncertainty_box")
+    if isinstance(box, dict):
+        box_where = f"{where}: uncertainty_box"
+        j_range = (_number(box, "J_min", box_where), _number(box, "J_max", box_where))
+        b_range = (_number(box, "B_min", box_where), _number(box, "B_max", box_where))
+    else:
+        j_range = b_range = (math.nan, math.nan)
+    margins = entry.get("margins", {})
+    if not isinstance(margins, dict):
+        raise DataError(f"{where}: margins={margins!r:.60} must be an object")
+    return AxisGains(
+        name=name,
+        c=_number(entry, "c", where),
+        k=k,
+        dead_zone_D=_number(entry, "dead_zone_D", where),
+        continuous_dead_zone=cdz,
+        eps=_number(entry, "eps", where),
+        kp_before_sliding=_number(entry, "kp_before_sliding", where),
+        F_min=f_min,
+        F_max=f_max,
+        J_range=j_range,
+        B_range=b_range,
+        sampled_band=_number(entry, "sampled_band", where) if "sampled_band" in entry else 0.0,
+        ts_s=_number(entry, "ts_s", where) if "ts_s" in entry else 1e-3,
+        margins={str(key): _float_or_none(v) for key, v in margins.items()},
+        **pairs,
+    )
+
+
+def _object(parent: dict, key: str, where: str) -> dict:
+    if key not in parent:
+        raise DataError(f"{where} is missing key {key}")
+    value = parent[key]
+    if not isinstance(value, dict):
+        raise DataError(f"{where}: {key}={value!r:.60} must be an object")
+    return value
+
+
+def _number(parent: dict, key: str, where: str) -> float:
+    if key not in parent:
+        raise DataError(f"{where} is missing key {key}")
+    value = parent[key]
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    if not numeric or not math.isfinite(value):
+        raise DataError(f"{where}: {key}={value!r} must be a finite number")
+    return float(value)
+
+
+def _check_inputs(name: str, **values: float) -> None:
+    for key, value in values.items():
+        if not math.isfinite(value):
+            raise DataError(f"{name}: {key}={value} must be finite")
+    checks = (
+        ("J", values["J"] > 0, "> 0"),
+        ("B", values["B"] > 0, "> 0"),
+        ("k", values["k"] > 0, "> 0"),
+        ("c", values["c"] > 0, "> 0"),
+        ("F_max", values["F_max"] >= values["F_min"], f">= F_min={values['F_min']}"),
+        ("margin", values["margin"] > 0, "> 0"),
+        ("dead_zone_ratio", 0 < values["dead_zone_ratio"] < 1, "in (0, 1)"),
+        ("dead_zone_bands", values["dead_zone_bands"] > 1, "> 1"),
+        ("ts_s", values["ts_s"] > 0, "> 0"),
+    )
+    for key, ok, rule in checks:
+        if not ok:
+            raise DataError(f"{name}: {key}={values[key]} must be {rule}")
+
+
+def _box(
+    name: str, key: str, value: float, stderr: float | None, sigma: float
+) -> tuple[float, float]:
+    half = sigma * (0.0 if stderr is None else float(stderr))
+    low, high = value - half, value + half
+    if low <= 0:
+        raise DataError(
+            f"{name}: {key}={value:.6g} ± {sigma:g}·{key}_stderr={stderr} reaches {key} <= 0; "
+            "the identification is too uncertain to design on"
+        )
+    return float(low), float(high)
+
+
+def _below(bound: float, margin: float) -> float:
+    return bound - margin * abs(bound)
+
+
+def _above(bound: float, margin: float) -> float:
+    return bound + margin * abs(bound)
+
+
+def _row(
+    axis: str, term: str, branch: str, text: str, bound: float, value: float, direction: str
+) -> InequalityRow:
+    slack = bound - value if direction == "<" else value - bound
+    margin = None if bound == 0 else slack / abs(bound)
+    return InequalityRow(
+        axis=axis,
+        term=term,
+        branch=branch,
+        inequality=text,
+        bound=float(bound),
+        value=float(value),
+        margin=margin,
+    )
+
+
+def _abs_max(x: np.ndarray) -> float:
+    return float(np.max(np.abs(x))) if x.size else 0.0
+
+
+def _input_needed(
+    alpha: Branches,
+    beta: Branches,
+    gamma: Branches,
+    m1: Branches,
+    dqd: np.ndarray,
+    ddqd: np.ndarray,
+) -> float:
+    """Largest |u| of Eq. 13 on the trajectory (e = 0) over every branch combination."""
+    if dqd.size == 0:
+        return max(abs(m1.pos), abs(m1.neg))
+    worst = 0.0
+    for f in (m1.pos, m1.neg):
+        for b in (beta.pos, beta.neg):
+            for g in (gamma.pos, gamma.neg):
+                worst = max(worst, float(np.max(np.abs(f + b * dqd + g * ddqd))))
+    return worst
+
+
+def _per_axis(key: str, value: Any, n: int) -> list[Any]:
+    if value is None:
+        return [None] * n
+    if np.isscalar(value):
+        return [float(value)] * n
+    values = [None if v is None else float(v) for v in value]
+    if len(values) == 1:
+        return values * n
+    if len(values) != n:
+        raise DataError(f"{key} has {len(values)} values; give 1 or one per axis ({n})")
+    return values
+
+
+def _float_or_none(value: Any) -> float | None:
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
