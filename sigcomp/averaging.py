@@ -1,0 +1,193 @@
+"""Synchronous (period) averaging of a response to a periodic excitation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sigcomp.errors import DataError
+
+UNDEFINED_SCATTER = "periods=1: the period-to-period scatter needs at least 2 measured periods"
+
+
+def first_nonfinite_index(x: np.ndarray) -> int | None:
+    """Index of the first NaN or infinite sample of a 1-D array, or None if all are finite."""
+    bad = np.flatnonzero(~np.isfinite(x))
+    return int(bad[0]) if bad.size else None
+
+
+def raise_if_nonfinite(name: str, x: np.ndarray, offset: int = 0) -> None:
+    """Raise DataError naming the first NaN/inf sample of ``x`` (index counted from ``offset``)."""
+    index = first_nonfinite_index(x)
+    if index is not None:
+        raise DataError(f"{name}[{index + offset}]={x[index]!r} is not finite")
+
+
+@dataclass(frozen=True)
+class PeriodAverage:
+    """The mean period of a periodic response and its period-to-period scatter.
+
+    Attributes
+    ----------
+    mean : numpy.ndarray
+        Mean over the measured periods, shape (N,), in the response's units.
+    std_of_mean : numpy.ndarray or None
+        Per-sample standard deviation of ``mean`` estimated from the scatter between periods
+        (sample std over periods divided by sqrt(P)), shape (N,). None when ``periods == 1``
+        (see ``scatter_note``).
+    periods : int
+        Number of periods averaged, P.
+    warmup : int
+        Number of leading periods discarded.
+    period_rms_deviation : numpy.ndarray
+        Shape (P,): RMS deviation of each period from ``mean``; a trend (e.g. the first much larger)
+        reveals an unfinished transient or drift. Zero when ``periods == 1``.
+    scatter_note : str or None
+        Why the scatter is undefined, or None when it is defined.
+    """
+
+    mean: np.ndarray
+    std_of_mean: np.ndarray | None
+    periods: int
+    warmup: int
+    period_rms_deviation: np.ndarray
+    scatter_note: str | None = None
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per period N."""
+        return int(self.mean.shape[-1])
+
+    @property
+    def noise_std(self) -> float | None:
+        """RMS over the period of ``std_of_mean`` (one number for the noise of the mean)."""
+        if self.std_of_mean is None:
+            return None
+        return float(np.sqrt(np.mean(self.std_of_mean**2)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe summary (the mean itself is left out; it is an array of N samples)."""
+        return {
+            "n_samples": self.n_samples,
+            "periods": self.periods,
+            "warmup": self.warmup,
+            "noise_std": self.noise_std,
+            "period_rms_deviation": [float(v) for v in self.period_rms_deviation],
+            "scatter_note": self.scatter_note,
+        }
+
+
+def period_matrix(
+    x: Any, n_samples: int, *, periods: int, warmup: int, name: str = "response"
+) -> np.ndarray:
+    """The measured periods of ``x`` as a read-only (P, N) view, after validating lengths.
+
+    Samples beyond ``(warmup + periods) * n_samples`` are ignored. The warm-up samples are
+    checked for NaN/inf here; the measured ones are checked by whoever reduces them (a NaN
+    anywhere makes a sum non-finite, so no extra pass over the data is needed).
+
+    Raises
+    ------
+    DataError
+        ``x`` not 1-D, too short (names both lengths), or NaN/inf in the warm-up (names the index).
+    """
+    if n_samples < 1 or periods < 1 or warmup < 0:
+        raise DataError(
+            f"n_samples={n_samples}, periods={periods}, warmup={warmup}: need n_samples >= 1, "
+            "periods >= 1, warmup >= 0"
+        )
+    array = np.asarray(x, dtype=float)
+    if array.ndim != 1:
+        raise DataError(f"{name} must be 1-D (time on the only axis), got shape {array.shape}")
+    needed = (warmup + periods) * n_samples
+    if array.shape[0] < needed:
+        raise DataError(
+            f"{name} has {array.shape[0]} samples but (warmup + periods) * n_samples = "
+            f"({warmup} + {periods}) * {n_samples} = {needed} are needed"
+        )
+    raise_if_nonfinite(name, array[: warmup * n_samples])
+    view = array[warmup * n_samples : needed].reshape(periods, n_samples).view()
+    view.flags.writeable = False
+    return view
+
+
+def check_reduced_finite(name: str, reduced: np.ndarray, matrix: np.ndarray, offset: int) -> None:
+    """After a reduction over ``matrix`` came out non-finite, name the offending sample."""
+    if np.all(np.isfinite(reduced)):
+        return
+    raise_if_nonfinite(name, matrix.reshape(-1), offset)
+    raise DataError(f"{name}: values too large to average (overflow to inf)")
+
+
+# The one-pass variance (sum of squares minus P * mean^2) loses digits when the scatter is
+# tiny next to the signal; below this ratio the exact two-pass formula is used instead.
+_ONE_PASS_MIN_RATIO = 1e-8
+
+
+def average_periods(matrix: np.ndarray, *, warmup: int, name: str = "response") -> PeriodAverage:
+    """Average a (P, N) matrix of periods (see :func:`synchronous_average`)."""
+    periods, n_samples = matrix.shape
+    mean = np.full(periods, 1.0 / periods) @ matrix
+    check_reduced_finite(name, mean, matrix, warmup * n_samples)
+    if periods == 1:
+        return PeriodAverage(
+            mean=mean,
+            std_of_mean=None,
+            periods=1,
+            warmup=warmup,
+            period_rms_deviation=np.zeros(1),
+            scatter_note=UNDEFINED_SCATTER,
+        )
+    sample_ss = np.einsum("ij,ij->j", matrix, matrix)
+    period_ss = np.einsum("ij,ij->i", matrix, matrix)
+    sample_dev = sample_ss - periods * mean * mean
+    period_dev = period_ss - 2.0 * (matrix @ mean) + np.dot(mean, mean)
+    precise = np.all(sample_dev >= _ONE_PASS_MIN_RATIO * sample_ss) and np.all(
+        period_dev >= _ONE_PASS_MIN_RATIO * period_ss
+    )
+    if not precise:
+        deviation = matrix - mean
+        sample_dev = np.einsum("ij,ij->j", deviation, deviation)
+        period_dev = np.einsum("ij,ij->i", deviation, deviation)
+    variance = sample_dev / (periods - 1)
+    return PeriodAverage(
+        mean=mean,
+        std_of_mean=np.sqrt(variance / periods),
+        periods=periods,
+        warmup=warmup,
+        period_rms_deviation=np.sqrt(period_dev / n_samples),
+    )
+
+
+def synchronous_average(x: Any, n_samples: int, *, periods: int, warmup: int) -> PeriodAverage:
+    """Average the steady periods of a response to a periodic excitation.
+
+    Parameters
+    ----------
+    x : array_like
+        Response, shape (n,), any unit; sample n taken at ``t = n / fs``. Samples past
+        ``(warmup + periods) * n_samples`` are ignored. Not modified.
+    n_samples : int
+        Samples per period N.
+    periods : int
+        Number of periods to average, P >= 1.
+    warmup : int
+        Number of leading periods to discard, >= 0.
+
+    Returns
+    -------
+    PeriodAverage
+
+    Raises
+    ------
+    DataError
+        ``x`` too short (names both lengths), not 1-D, or with NaN/inf (names the first index).
+
+    Notes
+    -----
+    With P = 1 there is no scatter: ``std_of_mean`` is None and ``scatter_note`` says why.
+    """
+    matrix = period_matrix(x, n_samples, periods=periods, warmup=warmup)
+    return average_periods(matrix, warmup=warmup)

@@ -1,0 +1,317 @@
+"""Aoshima's signal-compression method: periodic response -> circular impulse response.
+
+Sample-alignment convention (the whole of smcid uses it): the input ``u[n]`` is held constant over
+``[n/fs, (n+1)/fs)`` (zero-order hold) and the response ``y[n]`` is sampled at ``t = n/fs``.
+Sample n of the impulse response is the response at lag n:
+``y[n] = sum_l h[l] u[n - l]`` (indices mod N in steady state). A strictly proper plant therefore
+has ``h[0]`` equal only to its circular alias; e.g. the velocity of ``k/(J s + B)`` gives
+``h[n] = (k/B)(1 - a) a^(n-1) / (1 - a^N)`` for 1 <= n < N and ``h[0] = (k/B)(1 - a) a^(N-1) /
+(1 - a^N)``, with ``a = exp(-B/(J fs))``.
+
+FFTs are unnormalized forward, ``1/N`` inverse (numpy's default); only bins 0..N/2 are kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+
+from sigcomp.averaging import (
+    UNDEFINED_SCATTER,
+    average_periods,
+    check_reduced_finite,
+    period_matrix,
+)
+from sigcomp.errors import DataError
+from sigcomp.signals import ExcitationSignal
+
+MODES = ("ideal", "measured-input")
+NOISE_MODELS = ("white", "per-bin")
+
+
+def _floats(values: np.ndarray | None) -> list[float] | None:
+    return None if values is None else [float(v) for v in values]
+
+
+@dataclass(frozen=True)
+class CompressionResult:
+    """Circular impulse response and frequency response recovered by signal compression.
+
+    Attributes
+    ----------
+    impulse_response : numpy.ndarray
+        Circular IR, shape (N,); sample n is the response at lag n (see the module notes), in
+        response units per input unit per sample. It sums ``h[n + pN]`` over p (periodic
+        measurement aliases the tail); without a bias and with no measured DC input the DC bin
+        is unknown, so the IR is then the one with zero mean.
+    impulse_response_std : numpy.ndarray or None
+        Standard deviation of each IR sample from the period-to-period scatter, shape (N,);
+        None with a single period.
+    frequency_hz : numpy.ndarray
+        Bin frequencies ``k fs / N`` in Hz for k = 0..N/2.
+    frequency_response : numpy.ndarray
+        Complex response ``G[k]`` per bin (the DFT of ``impulse_response``); at bins with no input
+        energy it is the regularized value (0 where the input has none at all).
+    frequency_response_std : numpy.ndarray or None
+        ``sqrt(E|G_hat - G|^2)`` per bin from the scatter; None with a single period.
+    coherence : numpy.ndarray or None
+        Ordinary coherence per bin (0..1) from the per-period spectra; None with a single period.
+    mask : numpy.ndarray
+        True where the bin is usable: enough input energy and coherence >= the threshold.
+    noise_std : float or None
+        RMS standard deviation of the IR samples (the honest noise level); None with one period.
+    periods : int
+        Number of averaged periods.
+    fs_hz : float
+        Sample rate in Hz.
+    mode : str
+        ``"ideal"`` (inverse filter of the known signal) or ``"measured-input"``.
+    noise_model : str
+        ``"white"`` (noise variance from the time-domain scatter, assumed white) or ``"per-bin"``.
+    notes : tuple of str
+        Caveats worth showing a user (unknown DC bin, undefined scatter, masked bins).
+    """
+
+    impulse_response: np.ndarray
+    impulse_response_std: np.ndarray | None
+    frequency_hz: np.ndarray
+    frequency_response: np.ndarray
+    frequency_response_std: np.ndarray | None
+    coherence: np.ndarray | None
+    mask: np.ndarray
+    noise_std: float | None
+    periods: int
+    fs_hz: float
+    mode: str
+    noise_model: str
+    notes: tuple[str, ...] = ()
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per period N."""
+        return int(self.impulse_response.shape[-1])
+
+    @property
+    def masked_frequencies_hz(self) -> np.ndarray:
+        """Frequencies in Hz of the bins flagged unusable."""
+        return self.frequency_hz[~self.mask]
+
+    def frd(self, masked: bool = False) -> control.FrequencyResponseData:
+        """The frequency response as a python-control FRD object (omega in rad/s).
+
+        Parameters
+        ----------
+        masked : bool
+            False (default): only usable bins, and never the 0 Hz bin; True: every bin but 0 Hz.
+        """
+        keep = np.ones_like(self.mask) if masked else self.mask.copy()
+        keep[0] = False
+        omega = 2.0 * np.pi * self.frequency_hz[keep]
+        return control.FrequencyResponseData(self.frequency_response[keep], omega)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict: scalars, per-bin lists (real and imaginary parts apart) and the IR."""
+        return {
+            "mode": self.mode,
+            "noise_model": self.noise_model,
+            "n_samples": self.n_samples,
+            "fs_hz": self.fs_hz,
+            "periods": self.periods,
+            "noise_std": self.noise_std,
+            "n_masked_bins": int(np.count_nonzero(~self.mask)),
+            "notes": list(self.notes),
+            "frequency_hz": _floats(self.frequency_hz),
+            "frequency_response_re": _floats(self.frequency_response.real),
+            "frequency_response_im": _floats(self.frequency_response.imag),
+            "frequency_response_std": _floats(self.frequency_response_std),
+            "coherence": _floats(self.coherence),
+            "mask": [bool(v) for v in self.mask],
+            "impulse_response": _floats(self.impulse_response),
+            "impulse_response_std": _floats(self.impulse_response_std),
+        }
+
+
+def _check_options(regularization: float, coherence_min: float, energy_floor_db: float) -> None:
+    if not np.isfinite(regularization) or regularization < 0:
+        raise DataError(f"regularization={regularization!r} must be finite and >= 0")
+    if not 0.0 <= coherence_min <= 1.0:
+        raise DataError(f"coherence_min={coherence_min!r} must be in [0, 1]")
+    if not np.isfinite(energy_floor_db) or energy_floor_db > 0:
+        raise DataError(f"energy_floor_db={energy_floor_db!r} must be finite and <= 0 dB")
+
+
+def _coherence(mean_power: np.ndarray, var_of_mean: np.ndarray, periods: int) -> np.ndarray:
+    """Ordinary coherence ``|mean Y|^2 / mean |Y_p|^2`` written with the variance of the mean."""
+    total = mean_power + (periods - 1) * var_of_mean
+    out = np.zeros_like(total)
+    np.divide(mean_power, total, out=out, where=total > 0)
+    return out
+
+
+def _ir_std(var_g: np.ndarray, n: int) -> float:
+    """RMS std of the IR from per-bin variances of G over bins 0..N/2 (bins independent)."""
+    full_sum = var_g[0] + var_g[-1] + 2.0 * np.sum(var_g[1:-1])
+    return float(np.sqrt(full_sum) / n)
+
+
+def compress(
+    response: Any,
+    signal: ExcitationSignal,
+    *,
+    measured_input: Any = None,
+    regularization: float = 1e-6,
+    coherence_min: float = 0.9,
+    energy_floor_db: float = -40.0,
+    noise_model: str | None = None,
+) -> CompressionResult:
+    """Compress a periodic response into the circular impulse and frequency response.
+
+    Parameters
+    ----------
+    response : array_like
+        Measured output, shape (n,) with ``n >= (warmup + periods) * n_samples`` of ``signal``
+        (extra trailing samples are ignored), in any unit; sampled at ``t = m / fs``.
+    signal : ExcitationSignal
+        The excitation that was played (warm-up periods first).
+    measured_input : array_like, optional
+        The input actually applied, same length as ``response``, in input units. Given, the
+        response is deconvolved by its measured spectrum (measured-input mode); otherwise by the
+        ideal inverse filter of ``signal`` (ideal mode).
+    regularization : float
+        Relative regularization ε: bins are divided by ``max(|U|^2, ε max|U|^2)`` in ideal mode
+        (so the inverse is exact wherever the signal has energy) and by ``|U|^2 + ε max|U|^2`` in
+        measured-input mode.
+    coherence_min : float
+        Bins with coherence below this are masked (only when there are >= 2 periods).
+    energy_floor_db : float
+        Bins whose input power is more than this many dB below the strongest bin are masked.
+    noise_model : {"white", "per-bin"}, optional
+        How to estimate the noise. ``"white"`` (ideal-mode default) takes the per-sample scatter
+        between periods and assumes it is white and stationary: cheap (no FFT per period).
+        ``"per-bin"`` (the only choice in measured-input mode) uses the spectrum of every period.
+
+    Returns
+    -------
+    CompressionResult
+
+    Raises
+    ------
+    DataError
+        Response or input too short, lengths differing, NaN/inf in either (names the index), or
+        an option out of range.
+
+    Notes
+    -----
+    Ideal mode: ``G = FFT(mean period) / H`` with H the DFT of one played period (for an OATSP
+    ``1/H = conj(H)/c^2``, the centring shift included). The DC bin of H is ``N * bias``, so a
+    biased signal identifies G(0) as well; a zero-mean one cannot, and G(0) is then 0 and masked.
+    Measured-input mode: ``G = mean(Y) conj(mean(U)) / (|mean(U)|^2 + ε)``; its variance comes
+    from the per-period residuals ``Y_p - G U_p`` to first order.
+    """
+    if not isinstance(signal, ExcitationSignal):
+        raise DataError(f"signal must be an ExcitationSignal, got {type(signal).__name__}")
+    _check_options(regularization, coherence_min, energy_floor_db)
+    mode = "ideal" if measured_input is None else "measured-input"
+    if noise_model is None:
+        noise_model = "white" if mode == "ideal" else "per-bin"
+    if noise_model not in NOISE_MODELS:
+        raise DataError(f"noise_model={noise_model!r} must be one of {', '.join(NOISE_MODELS)}")
+    if mode == "measured-input" and noise_model != "per-bin":
+        raise DataError(f"noise_model={noise_model!r}: measured-input mode supports only 'per-bin'")
+
+    n, periods, warmup = signal.n_samples, signal.periods, signal.warmup
+    offset = warmup * n
+    y_matrix = period_matrix(response, n, periods=periods, warmup=warmup, name="response")
+    notes: list[str] = []
+    if periods == 1:
+        notes.append(UNDEFINED_SCATTER)
+    floor = 10.0 ** (energy_floor_db / 10.0)
+
+    if mode == "ideal":
+        u_half = signal.half_spectrum
+        power = (u_half * u_half.conj()).real
+        peak = power.max()
+        inverse = np.zeros_like(u_half)
+        has_energy = power > 0
+        inverse[has_energy] = u_half[has_energy].conj() / np.maximum(
+            power[has_energy], regularization * peak
+        )
+        if noise_model == "white":
+            average = average_periods(y_matrix, warmup=warmup, name="response")
+            y_mean = np.fft.rfft(average.mean)
+            var_y = None if periods == 1 else n * average.noise_std**2 * np.ones_like(power)
+        else:
+            y_spectra = np.fft.rfft(y_matrix, axis=-1)
+            y_mean = y_spectra.mean(axis=0)
+            check_reduced_finite("response", y_mean, y_matrix, offset)
+            var_y = None
+            if periods > 1:
+                resid = y_spectra - y_mean
+                var_y = (resid * resid.conj()).real.sum(axis=0) / (periods * (periods - 1))
+        g = y_mean * inverse
+        var_g = None if var_y is None else var_y * (inverse * inverse.conj()).real
+        coherence = None
+        if var_y is not None:
+            coherence = _coherence((y_mean * y_mean.conj()).real, var_y, periods)
+        if signal.bias == 0.0 and power[0] == 0.0:
+            notes.append("DC bin unknown: the signal is zero-mean (add a bias to identify G(0))")
+    else:
+        u_array = np.asarray(measured_input, dtype=float)
+        y_array = np.asarray(response, dtype=float)
+        if u_array.shape != y_array.shape:
+            raise DataError(
+                f"measured_input has shape {u_array.shape} but response has shape "
+                f"{y_array.shape}; they must match"
+            )
+        u_matrix = period_matrix(u_array, n, periods=periods, warmup=warmup, name="measured_input")
+        u_spectra = np.fft.rfft(u_matrix, axis=-1)
+        y_spectra = np.fft.rfft(y_matrix, axis=-1)
+        u_mean = u_spectra.mean(axis=0)
+        y_mean = y_spectra.mean(axis=0)
+        check_reduced_finite("measured_input", u_mean, u_matrix, offset)
+        check_reduced_finite("response", y_mean, y_matrix, offset)
+        power = (u_mean * u_mean.conj()).real
+        peak = power.max()
+        if peak == 0.0:
+            raise DataError("measured_input is constant zero over the measured periods")
+        denominator = power + regularization * peak
+        g = y_mean * u_mean.conj() / denominator
+        var_g = None
+        coherence = None
+        if periods > 1:
+            resid = y_spectra - g * u_spectra
+            var_e = (resid * resid.conj()).real.sum(axis=0) / (periods * (periods - 1))
+            var_g = var_e * power / denominator**2
+            cross = (y_spectra * u_spectra.conj()).sum(axis=0)
+            u_power = (u_spectra * u_spectra.conj()).real.sum(axis=0)
+            y_power = (y_spectra * y_spectra.conj()).real.sum(axis=0)
+            product = u_power * y_power
+            coherence = np.zeros_like(product)
+            np.divide((cross * cross.conj()).real, product, out=coherence, where=product > 0)
+
+    mask = power > floor * peak
+    if coherence is not None:
+        mask &= coherence >= coherence_min
+    n_masked = int(np.count_nonzero(~mask))
+    if n_masked:
+        notes.append(f"{n_masked} of {mask.size} bins masked (input energy or coherence too low)")
+    impulse = np.fft.irfft(g, n=n)
+    noise_std = None if var_g is None else _ir_std(var_g, n)
+    return CompressionResult(
+        impulse_response=impulse,
+        impulse_response_std=None if noise_std is None else np.full(n, noise_std),
+        frequency_hz=np.arange(n // 2 + 1) * (signal.fs_hz / n),
+        frequency_response=g,
+        frequency_response_std=None if var_g is None else np.sqrt(var_g),
+        coherence=coherence,
+        mask=mask,
+        noise_std=noise_std,
+        periods=periods,
+        fs_hz=signal.fs_hz,
+        mode=mode,
+        noise_model=noise_model,
+        notes=tuple(notes),
+    )
