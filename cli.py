@@ -88,5 +88,137 @@ def main() -> None:
     """smcid: identify robot axes and design sliding-mode switching gains."""
 
 
+# --- identify and bode (owner: helper C) --------------------------------------------------------
+
+
+def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The CSV column and unit options shared by ``identify`` and ``bode``."""
+    options = [
+        click.option("--time-col", default="time_s", show_default=True, help="Time column."),
+        click.option(
+            "--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True
+        ),
+        click.option(
+            "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
+        ),
+        click.option(
+            "--output-col", "output_cols", multiple=True, help="Output column; repeat per axis."
+        ),
+        click.option(
+            "--axis",
+            "axis_names",
+            multiple=True,
+            help="Axis name, paired with the column pairs by order; alone, selects NAME_u/NAME_y.",
+        ),
+        click.option("--output-kind", type=click.Choice(["position", "velocity"]), default=None),
+        click.option(
+            "--input-unit",
+            type=click.Choice(["V", "A", "N*m", "N"]),
+            default="V",
+            show_default=True,
+        ),
+        click.option(
+            "--output-unit",
+            type=click.Choice(["rad", "deg", "m", "mm", "rad/s", "rpm", "m/s", "counts"]),
+            default=None,
+            help="Default rad, or rad/s with --output-kind velocity.",
+        ),
+        click.option(
+            "--counts-per-unit", type=float, default=None, help="Encoder counts per unit."
+        ),
+        click.option(
+            "--counts-unit",
+            type=click.Choice(["rad", "deg", "m", "mm"]),
+            default="rad",
+            show_default=True,
+            help="The unit --counts-per-unit refers to.",
+        ),
+        click.option(
+            "--jitter-tol",
+            type=float,
+            default=0.05,
+            show_default=True,
+            help="Largest accepted time-step deviation, as a fraction of the step.",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
+    from identify.logs import OutputScale, axis_columns, read_log
+    from sigcomp.errors import DataError
+
+    try:
+        specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
+    except DataError as exc:
+        raise click.UsageError(str(exc)) from None
+    unit = columns["output_unit"]
+    if unit is None:
+        unit = "rad/s" if columns["output_kind"] == "velocity" else "rad"
+    return read_log(
+        log_path,
+        specs,
+        time_col=columns["time_col"],
+        time_unit=columns["time_unit"],
+        output=OutputScale(unit, columns["counts_per_unit"], columns["counts_unit"]),
+        output_kind=columns["output_kind"],
+        input_unit=columns["input_unit"],
+        jitter_tol=columns["jitter_tol"],
+    )
+
+
+@main.command()
+@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@_log_column_options
+@click.option("--gain", type=float, default=None, help="Drive gain k (force per input unit).")
+@click.option(
+    "--method", type=click.Choice(["auto", "sigcomp", "idim"]), default="auto", show_default=True
+)
+@click.option("--excitation", type=click.Path(exists=True, dir_okay=False), help="signal.json")
+@click.option("--friction/--no-friction", default=True, show_default=True)
+@click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
+@click.option("--zero-velocity", type=float, default=None, help="IDIM sign(q') exclusion, rad/s.")
+@click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
+@click.option("--min-fit", type=float, default=50.0, show_default=True, help="Quality check, %.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
+@handle_errors
+def identify(log_path: str, **opts: Any) -> None:
+    """Identify J, B, Fc and offset of each axis of LOG.csv; model.json on stdout (and -o)."""
+    from identify.estimate import identify_logs
+    from identify.quality import quality_failures
+    from sigcomp.signals import load_signal
+
+    logs = _read_axis_logs(log_path, opts)
+    excitation = load_signal(opts["excitation"]) if opts["excitation"] else None
+    model = identify_logs(
+        logs,
+        method=opts["method"],
+        gain=opts["gain"],
+        friction=opts["friction"],
+        excitation=excitation,
+        cutoff_hz=opts["cutoff_hz"],
+        zero_velocity=opts["zero_velocity"],
+        asymmetric=opts["asymmetric_friction"],
+    )
+    result = model.to_dict()
+    if opts["output"] is not None:
+        emit_json(result, opts["output"])
+    emit_json(result, None)
+    failures = []
+    for axis in result["axes"]:
+        for warning in axis["warnings"]:
+            click.echo(f"Warning: {axis['name']}: {warning}", err=True)
+        click.echo(f"{axis['name']}: method {axis['method']} ({axis['method_reason']})", err=True)
+        failures += quality_failures(axis, min_fit_percent=opts["min_fit"])
+    if failures:
+        click.echo(f"Quality check failed: {'; '.join(failures)}", err=True)
+        sys.exit(EXIT_QUALITY)
+
+
+# --- end identify and bode ----------------------------------------------------------------------
+
+
 if __name__ == "__main__":
     main()

@@ -1,0 +1,339 @@
+"""Inverse-model least squares (Gautier's IDIM-LS) for arbitrary and closed-loop logs.
+
+Model: ``J q'' + B q' + Fc sign(q') + offset = k u``. Steps (DESIGN §5):
+
+1. zero-phase Butterworth low-pass of the position (or velocity) at ``cutoff_hz``, which must be at
+   least 5x the closed-loop bandwidth so the filter does not distort the motion;
+2. central differences for q' and q'';
+3. the regressor columns and the force k·u are low-passed by the *same* zero-phase filter at
+   ``cutoff_hz / 2`` and decimated together ("parallel filtering"), which keeps the linear model
+   exact while discarding the band where differentiated noise dominates;
+4. rows at the filter edges are dropped, and rows whose filter support contains a near-zero
+   velocity are dropped too when friction is fitted: there the sign of q' is uncertain and a
+   sticking axis does not obey ``Fc sign(q')`` at all;
+5. ordinary least squares on column-scaled regressors; standard errors from the residual variance.
+
+The residual is not white after filtering, and in closed loop the measurement noise feeds back
+into u, so the least squares is biased by the loop: both are reported as warnings.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import signal
+
+from sigcomp.errors import DataError, InsufficientExcitationError
+
+from .logs import AxisLog
+
+BUTTER_ORDER = 4
+DECIMATION_ORDER = 8
+#: Default zero-velocity threshold as a share of the RMS velocity.
+ZERO_VELOCITY_SHARE = 0.05
+MIN_ROWS_PER_PARAMETER = 10
+
+
+@dataclass(frozen=True)
+class IdimResult:
+    """IDIM-LS estimates of one axis (parameters in the units of k·u).
+
+    Attributes
+    ----------
+    J, B, Fc, offset : float
+        Inertia, viscous damping, Coulomb level and constant offset (Fc = offset = 0 without
+        friction).
+    J_stderr, B_stderr, Fc_stderr, offset_stderr : float or None
+        One-sigma standard errors from the residual variance (None when not fitted).
+    cutoff_hz : float
+        Butterworth cut-off used on the position, Hz.
+    decimation : int
+        Decimation factor of the parallel filter.
+    zero_velocity : float
+        Velocity threshold below which rows were excluded (rad/s or m/s; 0 without friction).
+    n_rows : int
+        Rows used in the least squares.
+    excluded_rows : int
+        Rows dropped for near-zero velocity.
+    condition_number : float
+        Condition number of the column-normalised regressor.
+    relative_error_norm : float
+        ``|k u - X theta| / |k u|`` over the rows used.
+    fit_percent : float
+        Force-prediction NRMSE fit, %: ``100 (1 - |f - f̂| / |f - mean(f)|)`` with f = k u.
+    asymmetric : dict or None
+        Asymmetric model fit (``Fv_pos``, ``Fv_neg``, ``C_pos``, ``C_neg`` and stderrs), where
+        ``C_pos = Fc+ + offset`` and ``C_neg = offset - Fc-`` (offset and asymmetry are not
+        separable).
+    warnings : tuple of str
+    """
+
+    J: float
+    B: float
+    Fc: float
+    offset: float
+    J_stderr: float | None
+    B_stderr: float | None
+    Fc_stderr: float | None
+    offset_stderr: float | None
+    cutoff_hz: float
+    decimation: int
+    zero_velocity: float
+    n_rows: int
+    excluded_rows: int
+    condition_number: float
+    relative_error_norm: float
+    fit_percent: float
+    asymmetric: dict[str, float] | None
+    warnings: tuple[str, ...]
+
+    def diagnostics(self) -> dict[str, Any]:
+        """JSON-safe figures for model.json ``diagnostics``."""
+        out: dict[str, Any] = {
+            "fit_kind": "force_prediction",
+            "cutoff_hz": self.cutoff_hz,
+            "decimation": self.decimation,
+            "zero_velocity": self.zero_velocity,
+            "n_rows": self.n_rows,
+            "excluded_rows": self.excluded_rows,
+            "condition_number": self.condition_number,
+            "relative_error_norm": self.relative_error_norm,
+        }
+        if self.asymmetric is not None:
+            out["asymmetric_friction"] = dict(self.asymmetric)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """All estimates and diagnostics, JSON-safe."""
+        out = {
+            "J": self.J,
+            "B": self.B,
+            "Fc": self.Fc,
+            "offset": self.offset,
+            "J_stderr": self.J_stderr,
+            "B_stderr": self.B_stderr,
+            "Fc_stderr": self.Fc_stderr,
+            "offset_stderr": self.offset_stderr,
+            "fit_percent": self.fit_percent,
+            "warnings": list(self.warnings),
+        }
+        out.update(self.diagnostics())
+        return out
+
+
+def identify_idim(
+    log: AxisLog,
+    *,
+    k: float = 1.0,
+    friction: bool = True,
+    cutoff_hz: float | None = None,
+    decimation: int | None = None,
+    zero_velocity: float | None = None,
+    asymmetric: bool = False,
+) -> IdimResult:
+    """Estimate J, B, Fc and offset from any log by inverse-model least squares.
+
+    Parameters
+    ----------
+    log : AxisLog
+        Validated log; position (rad or m) or velocity (rad/s or m/s) output.
+    k : float
+        Drive gain from u to force (N·m/V, ...); 1 for parameters per unit input.
+    friction : bool
+        Fit Fc and offset (else both are 0).
+    cutoff_hz : float, optional
+        Butterworth cut-off on the output, Hz; at least 5x the closed-loop bandwidth.
+        Default fs/10.
+    decimation : int, optional
+        Decimation factor; default ``floor(0.8 fs / cutoff_hz)`` so that the parallel filter
+        (at 0.4 fs / decimation) sits at about half the cut-off.
+    zero_velocity : float, optional
+        Rows with |q'| below this (rad/s or m/s) within the filter support are excluded when
+        friction is fitted. Default 5 % of the RMS velocity.
+    asymmetric : bool
+        Also fit the asymmetric model ``Fv± q' + C±`` per velocity sign (reported in
+        ``asymmetric``).
+
+    Raises
+    ------
+    DataError
+        Invalid options.
+    InsufficientExcitationError
+        Too few usable rows or a rank-deficient regressor.
+    """
+    fs = log.fs_hz
+    cutoff = fs / 10.0 if cutoff_hz is None else float(cutoff_hz)
+    if not 0 < cutoff < 0.5 * fs:
+        raise DataError(f"cutoff_hz={cutoff} must be in (0, fs/2 = {0.5 * fs:g}) Hz")
+    nd = max(1, math.floor(0.8 * fs / cutoff)) if decimation is None else int(decimation)
+    if nd < 1:
+        raise DataError(f"decimation={decimation} must be >= 1")
+    if not math.isfinite(k) or k == 0:
+        raise DataError(f"gain k={k} must be finite and nonzero")
+    ts = 1.0 / fs
+    velocity, acceleration = _derivatives(log, cutoff, ts)
+    parallel_hz = min(0.4 * fs / nd, 0.5 * cutoff)
+    sos = signal.butter(DECIMATION_ORDER, parallel_hz, fs=fs, output="sos")
+    # Filter transients: a few time constants of both filters at each end.
+    edge = math.ceil(4.0 * fs / parallel_hz) + math.ceil(4.0 * fs / cutoff)
+    keep = np.zeros(log.n_samples, dtype=bool)
+    keep[edge : log.n_samples - edge] = True
+
+    force = k * _centred_input(log.u)
+    columns = [acceleration, velocity]
+    names = ["J", "B"]
+    threshold = 0.0
+    excluded = 0
+    if friction:
+        rms = float(np.sqrt(np.mean(velocity[keep] ** 2))) if keep.any() else 0.0
+        threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
+        if threshold < 0 or not math.isfinite(threshold):
+            raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+        slow = _dilate(np.abs(velocity) <= threshold, math.ceil(2.0 * fs / parallel_hz))
+        excluded_full = keep & slow
+        keep &= ~slow
+        excluded = int(np.count_nonzero(excluded_full[::nd]))
+        columns += [np.sign(velocity), np.ones_like(velocity)]
+        names += ["Fc", "offset"]
+
+    rows = np.flatnonzero(keep[::nd]) * nd
+    n_par = len(columns)
+    if rows.size < MIN_ROWS_PER_PARAMETER * n_par:
+        raise InsufficientExcitationError(
+            f"axis {log.name!r}: only {rows.size} usable rows after filtering, edges and "
+            f"zero-velocity exclusion (need {MIN_ROWS_PER_PARAMETER * n_par}); use a longer log "
+            f"or a lower zero_velocity"
+        )
+    # One column at a time keeps the peak memory near one extra copy of the log.
+    filtered = np.vstack([signal.sosfiltfilt(sos, c)[rows] for c in (*columns, force)])
+    regressor, target = filtered[:-1].T, filtered[-1]
+    fit = _least_squares(regressor, target, names, log.name)
+
+    warnings = [
+        "IDIM assumes the output noise is uncorrelated with u; in a closed-loop log it is not, "
+        "so the estimates carry a loop-dependent bias (small when the noise is small)"
+    ]
+    if fit["condition_number"] > 1e4:
+        warnings.append(
+            f"regressor condition number {fit['condition_number']:.3g} > 1e4: "
+            f"the log excites the parameters poorly"
+        )
+    theta, stderr = fit["theta"], fit["stderr"]
+    asym = None
+    if asymmetric and friction:
+        asym = _asymmetric_fit(filtered, rows, velocity, sos, log.name)
+    return IdimResult(
+        J=float(theta[0]),
+        B=float(theta[1]),
+        Fc=float(theta[2]) if friction else 0.0,
+        offset=float(theta[3]) if friction else 0.0,
+        J_stderr=float(stderr[0]),
+        B_stderr=float(stderr[1]),
+        Fc_stderr=float(stderr[2]) if friction else None,
+        offset_stderr=float(stderr[3]) if friction else None,
+        cutoff_hz=cutoff,
+        decimation=nd,
+        zero_velocity=threshold,
+        n_rows=int(rows.size),
+        excluded_rows=excluded,
+        condition_number=fit["condition_number"],
+        relative_error_norm=fit["relative_error_norm"],
+        fit_percent=fit["fit_percent"],
+        asymmetric=asym,
+        warnings=tuple(warnings),
+    )
+
+
+def _derivatives(log: AxisLog, cutoff_hz: float, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-phase low-pass, then central differences: (velocity, acceleration)."""
+    sos = signal.butter(BUTTER_ORDER, cutoff_hz, fs=1.0 / ts, output="sos")
+    smooth = signal.sosfiltfilt(sos, log.y)
+    if log.output_kind == "position":
+        velocity = np.gradient(smooth, ts)
+        acceleration = np.empty_like(smooth)
+        acceleration[1:-1] = (smooth[2:] - 2.0 * smooth[1:-1] + smooth[:-2]) / ts**2
+        acceleration[0], acceleration[-1] = acceleration[1], acceleration[-2]
+        return velocity, acceleration
+    return smooth, np.gradient(smooth, ts)
+
+
+def _centred_input(u: np.ndarray) -> np.ndarray:
+    """The held input averaged over [n - 1/2, n + 1/2) sample periods.
+
+    u[n] is held over [n Ts, (n+1) Ts), so at the sample instant t = n Ts, where the central
+    differences are centred, the input is best represented by the mean of u[n-1] and u[n].
+    Regressing on u[n] itself would act as a half-sample delay and bias J by +B Ts/2 and B by
+    about -J Ts/2 times the mean squared angular frequency of the motion.
+    """
+    centred = np.empty_like(u, dtype=float)
+    centred[1:] = 0.5 * (u[1:] + u[:-1])
+    centred[0] = u[0]
+    return centred
+
+
+def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
+    """True wherever a True of ``mask`` lies within ``half_width`` samples."""
+    if half_width <= 0 or not mask.any():
+        return mask
+    counts = np.concatenate([[0], np.cumsum(mask, dtype=np.int64)])
+    n = mask.size
+    idx = np.arange(n)
+    lo = np.clip(idx - half_width, 0, n)
+    hi = np.clip(idx + half_width + 1, 0, n)
+    return (counts[hi] - counts[lo]) > 0
+
+
+def _least_squares(
+    regressor: np.ndarray, target: np.ndarray, names: list[str], axis: str
+) -> dict[str, Any]:
+    scale = np.sqrt(np.sum(regressor**2, axis=0))
+    if np.any(scale == 0):
+        dead = [n for n, s in zip(names, scale, strict=True) if s == 0]
+        raise InsufficientExcitationError(f"axis {axis!r}: regressor column(s) {dead} are zero")
+    normalised = regressor / scale
+    u_svd, sv, vt = np.linalg.svd(normalised, full_matrices=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    if not math.isfinite(cond) or cond > 1e10:
+        raise InsufficientExcitationError(
+            f"axis {axis!r}: regressor is rank deficient (condition number {cond:.3g}); "
+            f"the log does not excite {', '.join(names)} independently"
+        )
+    theta_n = vt.T @ ((u_svd.T @ target) / sv)
+    residual = target - normalised @ theta_n
+    dof = max(target.size - len(names), 1)
+    sigma2 = float(residual @ residual) / dof
+    cov_n = (vt.T / sv**2) @ vt * sigma2
+    theta = theta_n / scale
+    stderr = np.sqrt(np.diag(cov_n)) / scale
+    centred = target - target.mean()
+    return {
+        "theta": theta,
+        "stderr": stderr,
+        "condition_number": cond,
+        "relative_error_norm": float(np.linalg.norm(residual) / np.linalg.norm(target)),
+        "fit_percent": float(100.0 * (1.0 - np.linalg.norm(residual) / np.linalg.norm(centred))),
+    }
+
+
+def _asymmetric_fit(
+    filtered: np.ndarray, rows: np.ndarray, velocity: np.ndarray, sos: np.ndarray, axis: str
+) -> dict[str, float]:
+    """Refit with separate viscous and Coulomb terms per velocity sign."""
+    positive = (velocity > 0).astype(float)
+    negative = 1.0 - positive
+    extra = [
+        signal.sosfiltfilt(sos, c)[rows]
+        for c in (velocity * positive, velocity * negative, positive, negative)
+    ]
+    regressor = np.vstack([filtered[0], extra]).T
+    names = ["J", "Fv_pos", "Fv_neg", "C_pos", "C_neg"]
+    fit = _least_squares(regressor, filtered[-1], names, axis)
+    out = {}
+    for i, name in enumerate(names[1:], start=1):
+        out[name] = float(fit["theta"][i])
+        out[f"{name}_stderr"] = float(fit["stderr"][i])
+    out["J"] = float(fit["theta"][0])
+    return out

@@ -1,0 +1,423 @@
+"""Reading and validating CSV logs of robot axes (one file, one or more axes).
+
+The file is read once with pandas' C parser, only the needed columns (``usecols``), as float64.
+Outputs are converted to SI at this edge: positions to rad or m, velocities to rad/s or m/s.
+Inputs keep their unit (V, A, N·m or N): it is only a label for the parameters' units.
+
+Every problem found is raised as a one-line :class:`~sigcomp.errors.DataError` naming the file,
+column and file line (the header is line 1), and echoing the offending value.
+
+Clipped input (a drive at its limit) is a *warning*, not an error: the recorded input is still
+what the drive was asked for, the model is wrong only while clipped, and closed-loop logs often
+touch the limit briefly. The warning says how much of the log sits at the limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from sigcomp.errors import DataError, InsufficientExcitationError
+
+#: Output units: factor to SI, kind, and whether the axis is linear (m) rather than rotary (rad).
+OUTPUT_UNITS: dict[str, tuple[float, str, bool]] = {
+    "rad": (1.0, "position", False),
+    "deg": (math.pi / 180.0, "position", False),
+    "m": (1.0, "position", True),
+    "mm": (1e-3, "position", True),
+    "rad/s": (1.0, "velocity", False),
+    "rpm": (2.0 * math.pi / 60.0, "velocity", False),
+    "m/s": (1.0, "velocity", True),
+    "counts": (1.0, "position", False),
+}
+#: Units that ``counts`` can be scaled to with ``counts_per_unit``.
+COUNTS_UNITS = ("rad", "deg", "m", "mm")
+INPUT_UNITS = ("V", "A", "N*m", "N")
+TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+OUTPUT_KINDS = ("position", "velocity")
+#: Share of samples at the input's extreme value (in runs) above which the input counts as clipped.
+CLIP_FRACTION = 0.01
+CLIP_RUN = 3
+
+
+@dataclass(frozen=True)
+class AxisColumns:
+    """Which CSV columns hold one axis' input and output.
+
+    Attributes
+    ----------
+    name : str
+        Axis name used in the model (e.g. ``"axis1"``).
+    input_col, output_col : str
+        Column names of the input u and the measured output y.
+    """
+
+    name: str
+    input_col: str
+    output_col: str
+
+
+@dataclass(frozen=True)
+class AxisLog:
+    """One axis of a validated log, in SI units, uniformly sampled.
+
+    Attributes
+    ----------
+    name : str
+        Axis name.
+    u : numpy.ndarray
+        Input, shape (n,), in ``input_unit`` (V, A, N·m or N).
+    y : numpy.ndarray
+        Output, shape (n,): position (rad or m) or velocity (rad/s or m/s), per ``output_kind``.
+    output_kind : str
+        ``"position"`` or ``"velocity"``.
+    linear : bool
+        True for a prismatic axis (m), False for a rotary one (rad).
+    input_unit : str
+        Unit label of u.
+    fs_hz : float
+        Sampling rate, Hz (from the mean time step).
+    t0_s : float
+        Time of the first sample, s.
+    warnings : tuple of str
+        Data-quality warnings (clipped input, jitter within tolerance, ...).
+    jitter : float
+        Largest deviation of a time step from the mean step, as a fraction of that step.
+    """
+
+    name: str
+    u: np.ndarray
+    y: np.ndarray
+    output_kind: str
+    linear: bool
+    input_unit: str
+    fs_hz: float
+    t0_s: float
+    warnings: tuple[str, ...]
+    jitter: float
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.u.shape[-1])
+
+    @property
+    def ts_s(self) -> float:
+        """Sampling period, s."""
+        return 1.0 / self.fs_hz
+
+
+@dataclass(frozen=True)
+class OutputScale:
+    """How the recorded output converts to SI.
+
+    Attributes
+    ----------
+    unit : str
+        One of :data:`OUTPUT_UNITS`.
+    counts_per_unit : float or None
+        Encoder counts per ``counts_unit`` (only for ``unit="counts"``).
+    counts_unit : str
+        Unit the counts scale to: rad, deg, m or mm.
+    """
+
+    unit: str = "rad"
+    counts_per_unit: float | None = None
+    counts_unit: str = "rad"
+
+    def factor_kind_linear(self) -> tuple[float, str, bool]:
+        """Factor to SI, output kind and linearity; DataError for an invalid combination."""
+        if self.unit not in OUTPUT_UNITS:
+            valid = ", ".join(OUTPUT_UNITS)
+            raise DataError(f"output_unit={self.unit!r} must be one of {valid}")
+        factor, kind, linear = OUTPUT_UNITS[self.unit]
+        if self.unit != "counts":
+            if self.counts_per_unit is not None:
+                raise DataError(
+                    f"counts_per_unit={self.counts_per_unit} needs output_unit='counts', "
+                    f"got {self.unit!r}"
+                )
+            return factor, kind, linear
+        if self.counts_per_unit is None:
+            raise DataError(
+                "output_unit='counts' needs counts_per_unit (counts per rad, deg, m or mm)"
+            )
+        cpu = self.counts_per_unit
+        if not math.isfinite(cpu) or cpu <= 0:
+            raise DataError(f"counts_per_unit={cpu} must be a finite number > 0")
+        if self.counts_unit not in COUNTS_UNITS:
+            valid = ", ".join(COUNTS_UNITS)
+            raise DataError(f"counts_unit={self.counts_unit!r} must be one of {valid}")
+        unit_factor, _, linear = OUTPUT_UNITS[self.counts_unit]
+        return unit_factor / cpu, "position", linear
+
+
+def read_log(
+    path: str | Path,
+    axes: Sequence[AxisColumns],
+    *,
+    time_col: str = "time_s",
+    time_unit: str = "s",
+    output: OutputScale | None = None,
+    output_kind: str | None = None,
+    input_unit: str = "V",
+    min_samples: int = 16,
+    jitter_tol: float = 0.05,
+) -> tuple[AxisLog, ...]:
+    """Read a CSV log once and return each requested axis, validated and in SI units.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV file with a header line.
+    axes : sequence of AxisColumns
+        Axes to extract (names must be unique).
+    time_col : str
+        Column with the sample time, in ``time_unit``.
+    time_unit : str
+        ``"s"``, ``"ms"`` or ``"us"``.
+    output : OutputScale, optional
+        Unit of the output columns (default rad).
+    output_kind : str, optional
+        ``"position"`` or ``"velocity"``; must agree with the unit when given.
+    input_unit : str
+        Unit label of the inputs: V, A, N*m or N.
+    min_samples : int
+        Fewest samples accepted (the estimator sets it).
+    jitter_tol : float
+        Largest accepted deviation of a time step from the mean step, as a fraction of it.
+
+    Returns
+    -------
+    tuple of AxisLog
+
+    Raises
+    ------
+    DataError
+        Any problem with the file or options, in one line naming column, line and value.
+    InsufficientExcitationError
+        A constant input or output.
+    """
+    path = Path(path)
+    output = output or OutputScale()
+    factor, kind, linear = output.factor_kind_linear()
+    _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
+    columns = _columns_needed(time_col, axes)
+    frame = _read_frame(path, columns)
+    data = {name: frame[name].to_numpy() for name in columns}
+    time_s = data[time_col] * TIME_UNITS[time_unit]
+    fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
+    if time_s.shape[0] < min_samples:
+        raise InsufficientExcitationError(
+            f"{path}: {time_s.shape[0]} data rows, at least {min_samples} needed for this method"
+        )
+    logs = []
+    for spec in axes:
+        u = data[spec.input_col]
+        y = data[spec.output_col] * factor
+        _check_varies(path, spec.input_col, u, "input")
+        _check_varies(path, spec.output_col, y, "output")
+        warnings = [*time_warnings, *_clip_warnings(spec.input_col, u)]
+        logs.append(
+            AxisLog(
+                name=spec.name,
+                u=u,
+                y=y,
+                output_kind=kind,
+                linear=linear,
+                input_unit=input_unit,
+                fs_hz=fs_hz,
+                t0_s=float(time_s[0]),
+                warnings=tuple(warnings),
+                jitter=jitter,
+            )
+        )
+    return tuple(logs)
+
+
+def _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, unit) -> None:
+    if not axes:
+        raise DataError("no axis given: need at least one input/output column pair")
+    names = [a.name for a in axes]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise DataError(f"axis name(s) {', '.join(duplicates)} given more than once")
+    if output_kind is not None and output_kind not in OUTPUT_KINDS:
+        raise DataError(f"output_kind={output_kind!r} must be one of {', '.join(OUTPUT_KINDS)}")
+    if output_kind is not None and output_kind != kind:
+        raise DataError(f"output_kind={output_kind!r} contradicts output_unit={unit!r} ({kind})")
+    if input_unit not in INPUT_UNITS:
+        raise DataError(f"input_unit={input_unit!r} must be one of {', '.join(INPUT_UNITS)}")
+    if time_unit not in TIME_UNITS:
+        raise DataError(f"time_unit={time_unit!r} must be one of {', '.join(TIME_UNITS)}")
+    if not 0 < jitter_tol < 0.5:
+        raise DataError(f"jitter_tol={jitter_tol} must be in (0, 0.5)")
+
+
+def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
+    columns = [time_col]
+    for spec in axes:
+        for col in (spec.input_col, spec.output_col):
+            if col not in columns:
+                columns.append(col)
+    return columns
+
+
+def _read_frame(path: Path, columns: list[str]) -> pd.DataFrame:
+    """All requested columns as float64; errors name the column and the file line."""
+    try:
+        header = pd.read_csv(path, nrows=0, engine="c")
+    except pd.errors.EmptyDataError:
+        raise DataError(f"{path}: file is empty") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: cannot parse the header: {_one_line(exc)}") from None
+    available = [str(c) for c in header.columns]
+    missing = [c for c in columns if c not in available]
+    if missing:
+        raise DataError(
+            f"{path}: column(s) {', '.join(map(repr, missing))} not found; "
+            f"available: {', '.join(available)}"
+        )
+    try:
+        # Blank lines are kept (as NaN rows) so that row i is always file line i + 2.
+        frame = pd.read_csv(
+            path, usecols=columns, dtype=np.float64, engine="c", skip_blank_lines=False
+        )
+    except ValueError as exc:
+        if isinstance(exc, pd.errors.ParserError):
+            raise DataError(f"{path}: malformed CSV: {_one_line(exc)}") from None
+        _raise_non_numeric(path, columns)
+        raise DataError(f"{path}: cannot read: {_one_line(exc)}") from None
+    frame = _drop_trailing_blank_rows(frame)
+    if frame.shape[0] == 0:
+        raise DataError(f"{path}: header only, no data rows")
+    for col in columns:
+        values = frame[col].to_numpy()
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            row = int(bad[0])
+            raise DataError(
+                f"{path} line {row + 2}, column {col!r}: value {values[row]} is not finite "
+                f"(empty, NaN or inf cell; {bad.size} such row(s))"
+            )
+    return frame
+
+
+def _drop_trailing_blank_rows(frame: pd.DataFrame) -> pd.DataFrame:
+    values = frame.to_numpy()
+    if values.shape[0] == 0 or not np.isnan(values[-1]).all():
+        return frame
+    filled = ~np.isnan(values).all(axis=1)
+    last = np.flatnonzero(filled)
+    return frame.iloc[: (last[-1] + 1 if last.size else 0)]
+
+
+def _raise_non_numeric(path: Path, columns: list[str]) -> None:
+    """Find the first cell that is not a number (slow path, only after a parse failure)."""
+    text = pd.read_csv(path, usecols=columns, dtype=str, engine="c", skip_blank_lines=False)
+    for col in columns:
+        raw = text[col]
+        parsed = pd.to_numeric(raw, errors="coerce")
+        bad = np.flatnonzero(parsed.isna().to_numpy() & raw.notna().to_numpy())
+        if bad.size:
+            row = int(bad[0])
+            raise DataError(
+                f"{path} line {row + 2}, column {col!r}: {raw.iloc[row]!r} is not a number"
+            )
+
+
+def _check_time(
+    path: Path, time_col: str, time_s: np.ndarray, jitter_tol: float
+) -> tuple[float, float, list[str]]:
+    if time_s.shape[0] < 2:
+        raise InsufficientExcitationError(f"{path}: only {time_s.shape[0]} data row(s)")
+    dt = np.diff(time_s)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        row = int(bad[0]) + 1
+        what = "duplicated" if dt[row - 1] == 0 else "decreasing"
+        raise DataError(
+            f"{path} line {row + 2}, column {time_col!r}: {what} time {time_s[row]!r} "
+            f"after {time_s[row - 1]!r} (time must increase strictly)"
+        )
+    # The mean step over the whole log is the most accurate rate; 12 digits drop float dust.
+    step = float(f"{(time_s[-1] - time_s[0]) / (time_s.shape[0] - 1):.12g}")
+    deviation = np.abs(dt - step) / step
+    worst = int(np.argmax(deviation))
+    jitter = float(deviation[worst])
+    if jitter > jitter_tol:
+        raise DataError(
+            f"{path} line {worst + 3}, column {time_col!r}: time step {dt[worst]:.6g} s deviates "
+            f"{100 * jitter:.1f} % from the mean step {step:.6g} s (tolerance "
+            f"{100 * jitter_tol:.1f} %; resample the log or raise the jitter tolerance)"
+        )
+    warnings = []
+    if jitter > 1e-3:
+        warnings.append(f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step")
+    return float(f"{1.0 / step:.12g}"), jitter, warnings
+
+
+def _check_varies(path: Path, col: str, values: np.ndarray, role: str) -> None:
+    if float(np.max(values)) == float(np.min(values)):
+        raise InsufficientExcitationError(
+            f"{path}: {role} column {col!r} is constant ({values[0]!r}): nothing to identify"
+        )
+
+
+def _clip_warnings(col: str, u: np.ndarray) -> list[str]:
+    """Warn when a noticeable share of samples sits at the input's extreme value in runs."""
+    warnings = []
+    for label, extreme in (("maximum", np.max(u)), ("minimum", np.min(u))):
+        at = u == extreme
+        # Count samples that belong to runs of >= CLIP_RUN equal extreme samples.
+        run_start = at[: at.size - CLIP_RUN + 1].copy()
+        for shift in range(1, CLIP_RUN):
+            run_start &= at[shift : at.size - CLIP_RUN + 1 + shift]
+        share = float(np.count_nonzero(run_start)) / u.size
+        if share >= CLIP_FRACTION:
+            warnings.append(
+                f"input column {col!r} looks clipped: {100 * share:.1f} % of samples sit at its "
+                f"{label} {extreme:.6g}; the model is fitted as if the drive followed it"
+            )
+    return warnings
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def axis_columns(
+    input_cols: Sequence[str], output_cols: Sequence[str], names: Sequence[str]
+) -> tuple[AxisColumns, ...]:
+    """Pair input and output columns by order and name them.
+
+    With column pairs given, ``names`` names them in order (default ``axis1``, ``axis2``, ...).
+    With no columns, each name ``NAME`` selects the columns ``NAME_u`` and ``NAME_y``.
+
+    Raises
+    ------
+    DataError
+        Unequal numbers of input columns, output columns and names.
+    """
+    if not input_cols and not output_cols:
+        if not names:
+            raise DataError(
+                "give --input-col/--output-col pairs or --axis NAME (columns NAME_u, NAME_y)"
+            )
+        return tuple(AxisColumns(n, f"{n}_u", f"{n}_y") for n in names)
+    if len(input_cols) != len(output_cols):
+        raise DataError(
+            f"{len(input_cols)} input column(s) but {len(output_cols)} output column(s); "
+            f"they pair by order"
+        )
+    if names and len(names) != len(input_cols):
+        raise DataError(f"{len(names)} axis name(s) for {len(input_cols)} column pair(s)")
+    names = names or [f"axis{i + 1}" for i in range(len(input_cols))]
+    return tuple(
+        AxisColumns(n, u, y) for n, u, y in zip(names, input_cols, output_cols, strict=True)
+    )

@@ -1,0 +1,100 @@
+"""IDIM-LS on simulated closed-loop and open-loop logs with known truth (identify.idim)."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from identify.idim import identify_idim
+from identify.logs import AxisLog
+from sigcomp.errors import DataError, InsufficientExcitationError
+
+
+def _axis_log(u, y, *, kind="position", fs_hz=1000.0):
+    return AxisLog(
+        name="axis1",
+        u=np.asarray(u, dtype=float),
+        y=np.asarray(y, dtype=float),
+        output_kind=kind,
+        linear=False,
+        input_unit="V",
+        fs_hz=fs_hz,
+        t0_s=0.0,
+        warnings=(),
+        jitter=0.0,
+    )
+
+
+@pytest.fixture(scope="module")
+def closed_loop(sim):
+    return sim.closed_loop_log(seed=3)
+
+
+def test_closed_loop_position_log_recovers_all_parameters(closed_loop):
+    log = closed_loop
+    truth = log.truth
+    result = identify_idim(_axis_log(log.u, log.q))
+    assert result.J == pytest.approx(truth["J"], rel=0.01)
+    assert result.B == pytest.approx(truth["B"], rel=0.02)
+    assert result.Fc == pytest.approx(truth["Fc"], rel=0.03)
+    assert result.offset == pytest.approx(truth["offset"], rel=0.05)
+    assert result.excluded_rows > 0
+    assert result.condition_number < 100
+    assert any("closed-loop" in w for w in result.warnings)
+
+
+def test_standard_errors_are_consistent_with_the_errors(closed_loop):
+    result = identify_idim(_axis_log(closed_loop.u, closed_loop.q))
+    for key in ("J", "B", "Fc"):
+        err = abs(getattr(result, key) - closed_loop.truth[key])
+        # the residual is coloured by the filters, so allow a generous factor on 1 sigma
+        assert err < 10 * getattr(result, f"{key}_stderr")
+
+
+def test_gain_scales_parameters_to_physical_units(closed_loop):
+    per_unit = identify_idim(_axis_log(closed_loop.u, closed_loop.q))
+    physical = identify_idim(_axis_log(closed_loop.u, closed_loop.q), k=2.5)
+    assert physical.J == pytest.approx(2.5 * per_unit.J, rel=1e-12)
+    assert physical.Fc == pytest.approx(2.5 * per_unit.Fc, rel=1e-12)
+
+
+def test_asymmetric_friction_fit_matches_symmetric_truth(closed_loop):
+    result = identify_idim(_axis_log(closed_loop.u, closed_loop.q), asymmetric=True)
+    asym = result.asymmetric
+    truth = closed_loop.truth
+    assert asym["Fv_pos"] == pytest.approx(truth["B"], rel=0.05)
+    assert asym["Fv_neg"] == pytest.approx(truth["B"], rel=0.05)
+    assert asym["C_pos"] == pytest.approx(truth["Fc"] + truth["offset"], rel=0.05)
+    assert asym["C_neg"] == pytest.approx(truth["offset"] - truth["Fc"], rel=0.05)
+
+
+def test_open_loop_velocity_log_without_friction(sim):
+    rng = np.random.default_rng(5)
+    u = signal.sosfiltfilt(
+        signal.butter(4, 30.0, fs=1000.0, output="sos"), rng.standard_normal(8000)
+    )
+    v = sim.zoh_velocity(u, J=0.05, B=0.8)
+    result = identify_idim(_axis_log(u, v, kind="velocity"), friction=False)
+    assert result.J == pytest.approx(0.05, rel=1e-3)
+    assert result.B == pytest.approx(0.8, rel=1e-3)
+    assert result.Fc == 0.0 and result.Fc_stderr is None
+
+
+def test_half_sample_hold_is_accounted_for(sim):
+    """Without the centred input, J would be biased by +B Ts / 2 (here +4 %)."""
+    rng = np.random.default_rng(6)
+    u = signal.sosfiltfilt(
+        signal.butter(4, 20.0, fs=1000.0, output="sos"), rng.standard_normal(8000)
+    )
+    q = sim.zoh_position(u, J=0.01, B=0.8)
+    result = identify_idim(_axis_log(u, q), friction=False)
+    assert result.J == pytest.approx(0.01, rel=2e-3)
+
+
+def test_invalid_cutoff_is_rejected(closed_loop):
+    with pytest.raises(DataError, match=r"cutoff_hz=600.0 must be in \(0, fs/2 = 500\) Hz"):
+        identify_idim(_axis_log(closed_loop.u, closed_loop.q), cutoff_hz=600.0)
+
+
+def test_too_short_log_is_insufficient(closed_loop):
+    with pytest.raises(InsufficientExcitationError, match="usable rows"):
+        identify_idim(_axis_log(closed_loop.u[:300], closed_loop.q[:300]))
