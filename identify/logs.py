@@ -5,7 +5,9 @@ Outputs are converted to SI at this edge: positions to rad or m, velocities to r
 Inputs keep their unit (V, A, N·m or N): it is only a label for the parameters' units.
 
 Every problem found is raised as a one-line :class:`~sigcomp.errors.DataError` naming the file,
-column and file line (the header is line 1), and echoing the offending value.
+column and file line (the header is line 1), and echoing the offending value. A row with fewer
+fields than the header shows up as an empty (non-finite) cell; extra fields beyond the header
+are ignored (pandas ``usecols``).
 
 Clipped input (a drive at its limit) is a *warning*, not an error: the recorded input is still
 what the drive was asked for, the model is wrong only while clipped, and closed-loop logs often
@@ -87,7 +89,7 @@ class AxisLog:
     warnings : tuple of str
         Data-quality warnings (clipped input, jitter within tolerance, ...).
     jitter : float
-        Largest deviation of a time step from the mean step, as a fraction of that step.
+        Largest deviation of a time step from the median step, as a fraction of that step.
     """
 
     name: str
@@ -190,7 +192,7 @@ def read_log(
     min_samples : int
         Fewest samples accepted (the estimator sets it).
     jitter_tol : float
-        Largest accepted deviation of a time step from the mean step, as a fraction of it.
+        Largest accepted deviation of a time step from the median step, as a fraction of it.
 
     Returns
     -------
@@ -345,17 +347,19 @@ def _check_time(
             f"{path} line {row + 2}, column {time_col!r}: {what} time {time_s[row]!r} "
             f"after {time_s[row - 1]!r} (time must increase strictly)"
         )
-    # The mean step over the whole log is the most accurate rate; 12 digits drop float dust.
-    step = float(f"{(time_s[-1] - time_s[0]) / (time_s.shape[0] - 1):.12g}")
-    deviation = np.abs(dt - step) / step
+    median = float(np.median(dt))
+    deviation = np.abs(dt - median) / median
     worst = int(np.argmax(deviation))
     jitter = float(deviation[worst])
     if jitter > jitter_tol:
         raise DataError(
             f"{path} line {worst + 3}, column {time_col!r}: time step {dt[worst]:.6g} s deviates "
-            f"{100 * jitter:.1f} % from the mean step {step:.6g} s (tolerance "
+            f"{100 * jitter:.1f} % from the median step {median:.6g} s (tolerance "
             f"{100 * jitter_tol:.1f} %; resample the log or raise the jitter tolerance)"
         )
+    # Within tolerance, the mean step over the whole log is the most accurate rate;
+    # 12 significant digits drop the float dust of summed time stamps.
+    step = float(f"{(time_s[-1] - time_s[0]) / (time_s.shape[0] - 1):.12g}")
     warnings = []
     if jitter > 1e-3:
         warnings.append(f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step")
@@ -365,7 +369,7 @@ def _check_time(
 def _check_varies(path: Path, col: str, values: np.ndarray, role: str) -> None:
     if float(np.max(values)) == float(np.min(values)):
         raise InsufficientExcitationError(
-            f"{path}: {role} column {col!r} is constant ({values[0]!r}): nothing to identify"
+            f"{path}: {role} column {col!r} is constant ({float(values[0])!r}): nothing to identify"
         )
 
 

@@ -1,0 +1,309 @@
+"""`smcid identify` through click's CliRunner: results, warnings, exit codes and every error."""
+
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy import signal
+
+from cli import main
+
+
+def _good_rows(n=3000, seed=0):
+    """An open-loop position log of J q'' + B q' = u (exact ZOH), as CSV text lines."""
+    rng = np.random.default_rng(seed)
+    fs = 1000.0
+    u = signal.sosfiltfilt(signal.butter(4, 40.0, fs=fs, output="sos"), rng.standard_normal(n))
+    J, B = 0.02, 0.2
+    a = math.exp(-B / (J * fs))
+    v = signal.lfilter([0.0, (1 - a) / B], [1.0, -a], u)
+    vss = u / B
+    dq = vss / fs + (v - vss) * (J / B) * (1 - a)
+    q = np.concatenate([[0.0], np.cumsum(dq[:-1])])
+    t = np.arange(n) / fs
+    return ["time_s,u,q"] + [
+        f"{ti:.6f},{ui:.17g},{qi:.17g}" for ti, ui, qi in zip(t, u, q, strict=True)
+    ]
+
+
+@pytest.fixture(scope="module")
+def good_csv(tmp_path_factory):
+    path = tmp_path_factory.mktemp("logs") / "good.csv"
+    path.write_text("\n".join(_good_rows()) + "\n")
+    return path
+
+
+def _run(args):
+    return CliRunner().invoke(main, args, catch_exceptions=False)
+
+
+def test_identify_writes_model_json_and_stdout(good_csv, tmp_path):
+    out = tmp_path / "model.json"
+    res = _run(
+        [
+            "identify",
+            str(good_csv),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--no-friction",
+            "--method",
+            "idim",
+            "-o",
+            str(out),
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    model = json.loads(out.read_text())
+    assert json.loads(res.stdout) == model
+    axis = model["axes"][0]
+    assert model["schema"] == "smcid.model/1"
+    assert axis["name"] == "axis1" and axis["method"] == "idim"
+    assert axis["J"] == pytest.approx(0.02, rel=1e-2)
+    assert axis["B"] == pytest.approx(0.2, rel=1e-2)
+    assert axis["Fc"] == 0.0 and axis["Fc_stderr"] is None
+    assert axis["fs_hz"] == 1000.0 and axis["n_samples"] == 3000
+    assert "method idim" in res.stderr
+
+
+def test_gain_and_axis_name_and_output_units(good_csv):
+    res = _run(
+        [
+            "identify",
+            str(good_csv),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--axis",
+            "shoulder",
+            "--gain",
+            "2",
+            "--no-friction",
+            "--output-unit",
+            "deg",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    axis = json.loads(res.stdout)["axes"][0]
+    assert axis["name"] == "shoulder" and axis["k"] == 2.0
+    # q recorded in deg is read as rad * pi/180, so J and B (for k = 2) scale by 2 * 180/pi
+    assert axis["J"] == pytest.approx(0.02 * 2 * 180 / math.pi, rel=1e-2)
+    assert axis["units"]["J"] == "kg*m^2"
+
+
+def test_two_axes_from_one_file(tmp_path):
+    rows = _good_rows(n=2000)
+    path = tmp_path / "two.csv"
+    path.write_text(
+        "\n".join(["time_s,u1,q1,u2,q2"] + [f"{r},{r.split(',', 1)[1]}" for r in rows[1:]]) + "\n"
+    )
+    res = _run(
+        [
+            "identify",
+            str(path),
+            "--input-col",
+            "u1",
+            "--output-col",
+            "q1",
+            "--input-col",
+            "u2",
+            "--output-col",
+            "q2",
+            "--axis",
+            "a",
+            "--axis",
+            "b",
+            "--no-friction",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    axes = json.loads(res.stdout)["axes"]
+    assert [a["name"] for a in axes] == ["a", "b"]
+    assert axes[0]["J"] == axes[1]["J"]
+
+
+def test_axis_name_alone_selects_suffixed_columns(tmp_path):
+    rows = _good_rows(n=2000)
+    path = tmp_path / "named.csv"
+    path.write_text("\n".join(["time_s,elbow_u,elbow_y", *rows[1:]]) + "\n")
+    res = _run(["identify", str(path), "--axis", "elbow", "--no-friction"])
+    assert res.exit_code == 0, res.stderr
+    assert json.loads(res.stdout)["axes"][0]["name"] == "elbow"
+
+
+def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
+    out = tmp_path / "model.json"
+    res = _run(
+        [
+            "identify",
+            str(good_csv),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--no-friction",
+            "--min-fit",
+            "100",
+            "-o",
+            str(out),
+        ]
+    )
+    assert res.exit_code == 3
+    assert out.exists()
+    assert "Quality check failed" in res.stderr
+
+
+def _bad_csvs():
+    good = _good_rows(n=400)
+    header, body = good[0], good[1:]
+
+    def with_row(i, row):
+        return [header, *body[:i], row, *body[i + 1 :]]
+
+    t5 = body[5].split(",")[0]
+    return {
+        "empty file": ([], "file is empty"),
+        "header only": ([header], "header only, no data rows"),
+        "missing input column": (
+            ["time_s,v,q", *body],
+            r"column\(s\) 'u' not found; available: time_s, v, q",
+        ),
+        "missing time column": (["t,u,q", *body], r"'time_s' not found"),
+        "text in input": (
+            with_row(7, f"{t5[:-1]}7,abc,0.1"),
+            r"line 9, column 'u': 'abc' is not a number",
+        ),
+        "text in time": (with_row(3, "x,1,2"), r"line 5, column 'time_s': 'x' is not a number"),
+        "nan cell": (
+            with_row(10, "0.010000,nan,0.0"),
+            r"line 12, column 'u': value nan is not finite",
+        ),
+        "inf cell": (
+            with_row(10, "0.010000,1.0,inf"),
+            r"line 12, column 'q': value inf is not finite",
+        ),
+        "empty cell": (with_row(10, "0.010000,,0.0"), r"line 12, column 'u'.*not finite"),
+        "blank line": (with_row(10, ""), r"line 12, column 'time_s'.*not finite"),
+        "duplicated time": (
+            with_row(10, "0.009000,1.0,0.0"),
+            r"line 12, column 'time_s': duplicated time",
+        ),
+        "decreasing time": (
+            with_row(10, "0.002000,1.0,0.0"),
+            r"line 12, column 'time_s': decreasing time",
+        ),
+        "time gap": (
+            [header, *body[:50], *body[51:]],
+            r"line 52, column .time_s.: time step 0.002 s deviates 100.0 % from the median step",
+        ),
+        "constant input": (
+            [header] + [f"{i / 1000:.3f},1.5,{i}" for i in range(400)],
+            r"input column 'u' is constant \(1.5\)",
+        ),
+        "constant output": (
+            [header] + [f"{i / 1000:.3f},{i % 7},0" for i in range(400)],
+            r"output column 'q' is constant",
+        ),
+        "too few rows": (good[:6], r"5 data rows, at least 16 needed"),
+        "missing field": (with_row(20, "0.020000,1.0"), r"line 22, column 'q'.*not finite"),
+        "semicolon separated": (
+            [h.replace(",", ";") for h in good],
+            r"not found; available: time_s;u;q",
+        ),
+        "too short for idim": (good[:100], r"usable rows"),
+    }
+
+
+BAD = _bad_csvs()
+
+
+@pytest.mark.parametrize("kind", sorted(BAD))
+def test_bad_csv_gives_one_line_and_exit_1(kind, tmp_path):
+    lines, message = BAD[kind]
+    path = tmp_path / "bad.csv"
+    path.write_text("\n".join(lines) + ("\n" if lines else ""))
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    out = tmp_path / "model.json"
+    res = _run(["identify", str(path), "--input-col", "u", "--output-col", "q", "-o", str(out)])
+    assert res.exit_code == 1, res.output
+    assert res.stdout == ""
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("Error: ")
+    assert __import__("re").search(message, err), err
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--input-col", "u"], "1 input column(s) but 0 output column(s)"),
+        (["--input-col", "u", "--output-col", "q", "--axis", "a", "--axis", "b"], "2 axis name(s)"),
+        ([], "give --input-col/--output-col pairs or --axis NAME"),
+        (["--input-col", "u", "--output-col", "q", "--method", "magic"], "'magic' is not one of"),
+        (
+            ["--input-col", "u", "--output-col", "q", "--output-unit", "furlong"],
+            "'furlong' is not one of",
+        ),
+    ],
+)
+def test_usage_errors_exit_2(good_csv, args, message):
+    res = _run(["identify", str(good_csv), *args])
+    assert res.exit_code == 2
+    assert message in res.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--output-unit", "counts"], "output_unit='counts' needs counts_per_unit"),
+        (["--output-unit", "counts", "--counts-per-unit", "-3"], "counts_per_unit=-3.0 must be"),
+        (
+            ["--output-kind", "velocity", "--output-unit", "rad"],
+            "output_kind='velocity' contradicts",
+        ),
+        (["--gain", "0"], "gain=0.0 must be a finite nonzero number"),
+        (["--cutoff-hz", "900"], "cutoff_hz=900.0 must be in"),
+        (["--jitter-tol", "2"], "jitter_tol=2.0 must be in (0, 0.5)"),
+    ],
+)
+def test_option_errors_exit_1_with_one_line(good_csv, args, message):
+    res = _run(["identify", str(good_csv), "--input-col", "u", "--output-col", "q", *args])
+    assert res.exit_code == 1
+    assert res.stderr.count("\n") == 1 and message in res.stderr
+
+
+def test_counts_are_scaled_to_radians(tmp_path):
+    rows = _good_rows(n=2000)
+    path = tmp_path / "counts.csv"
+    path.write_text(
+        "\n".join(
+            [rows[0]]
+            + [f"{t},{u},{float(q) * 1000.0!r}" for t, u, q in (r.split(",") for r in rows[1:])]
+        )
+        + "\n"
+    )
+    res = _run(
+        [
+            "identify",
+            str(path),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--no-friction",
+            "--output-unit",
+            "counts",
+            "--counts-per-unit",
+            "1000",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    assert json.loads(res.stdout)["axes"][0]["J"] == pytest.approx(0.02, rel=1e-2)
