@@ -22,7 +22,7 @@ def raise_if_nonfinite(name: str, x: np.ndarray, offset: int = 0) -> None:
     """Raise DataError naming the first NaN/inf sample of ``x`` (index counted from ``offset``)."""
     index = first_nonfinite_index(x)
     if index is not None:
-        raise DataError(f"{name}[{index + offset}]={x[index]!r} is not finite")
+        raise DataError(f"{name}[{index + offset}]={float(x[index])!r} is not finite")
 
 
 @dataclass(frozen=True)

@@ -157,6 +157,89 @@ def _ir_std(var_g: np.ndarray, n: int) -> float:
     return float(np.sqrt(full_sum) / n)
 
 
+def _power(z: np.ndarray) -> np.ndarray:
+    return z.real * z.real + z.imag * z.imag
+
+
+def _scatter_of_mean(spectra: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    """Per-bin variance of the mean of P spectra, from their scatter (P >= 2)."""
+    periods = spectra.shape[0]
+    return _power(spectra - mean).sum(axis=0) / (periods * (periods - 1))
+
+
+@dataclass(frozen=True)
+class _Estimate:
+    """Per-bin estimate before masking: G, its variance, coherence and the input power."""
+
+    g: np.ndarray
+    var_g: np.ndarray | None
+    coherence: np.ndarray | None
+    input_power: np.ndarray
+
+
+def _ideal_estimate(
+    y_matrix: np.ndarray, signal: ExcitationSignal, *, regularization: float, noise_model: str
+) -> _Estimate:
+    """Deconvolve the mean period by the known spectrum of the played period."""
+    n, periods = signal.n_samples, signal.periods
+    u_half = signal.half_spectrum
+    power = _power(u_half)
+    inverse = np.zeros_like(u_half)
+    has_energy = power > 0
+    inverse[has_energy] = u_half[has_energy].conj() / np.maximum(
+        power[has_energy], regularization * power.max()
+    )
+    if noise_model == "white":
+        average = average_periods(y_matrix, warmup=signal.warmup, name="response")
+        y_mean = np.fft.rfft(average.mean)
+        var_y = None if periods == 1 else np.full(power.shape, n * average.noise_std**2)
+    else:
+        y_spectra = np.fft.rfft(y_matrix, axis=-1)
+        y_mean = y_spectra.mean(axis=0)
+        check_reduced_finite("response", y_mean, y_matrix, signal.warmup * n)
+        var_y = None if periods == 1 else _scatter_of_mean(y_spectra, y_mean)
+    if var_y is None:
+        return _Estimate(g=y_mean * inverse, var_g=None, coherence=None, input_power=power)
+    return _Estimate(
+        g=y_mean * inverse,
+        var_g=var_y * _power(inverse),
+        coherence=_coherence(_power(y_mean), var_y, periods),
+        input_power=power,
+    )
+
+
+def _measured_estimate(
+    y_matrix: np.ndarray, u_matrix: np.ndarray, *, regularization: float, offset: int
+) -> _Estimate:
+    """Deconvolve the mean output period by the mean measured input period, regularized."""
+    periods = y_matrix.shape[0]
+    u_spectra = np.fft.rfft(u_matrix, axis=-1)
+    y_spectra = np.fft.rfft(y_matrix, axis=-1)
+    u_mean = u_spectra.mean(axis=0)
+    y_mean = y_spectra.mean(axis=0)
+    check_reduced_finite("measured_input", u_mean, u_matrix, offset)
+    check_reduced_finite("response", y_mean, y_matrix, offset)
+    power = _power(u_mean)
+    if power.max() == 0.0:
+        raise DataError("measured_input is constant zero over the measured periods")
+    denominator = power + regularization * power.max()
+    g = y_mean * u_mean.conj() / denominator
+    if periods == 1:
+        return _Estimate(g=g, var_g=None, coherence=None, input_power=power)
+    # First order in the noise: G_hat - G = (mean(Y) - G mean(U)) / mean(U).
+    var_residual = _scatter_of_mean(y_spectra - g * u_spectra, np.zeros_like(g))
+    cross = (y_spectra * u_spectra.conj()).sum(axis=0)
+    product = _power(u_spectra).sum(axis=0) * _power(y_spectra).sum(axis=0)
+    coherence = np.zeros_like(product)
+    np.divide(_power(cross), product, out=coherence, where=product > 0)
+    return _Estimate(
+        g=g,
+        var_g=var_residual * power / denominator**2,
+        coherence=coherence,
+        input_power=power,
+    )
+
+
 def compress(
     response: Any,
     signal: ExcitationSignal,
@@ -223,90 +306,44 @@ def compress(
         raise DataError(f"noise_model={noise_model!r}: measured-input mode supports only 'per-bin'")
 
     n, periods, warmup = signal.n_samples, signal.periods, signal.warmup
-    offset = warmup * n
     y_matrix = period_matrix(response, n, periods=periods, warmup=warmup, name="response")
     notes: list[str] = []
     if periods == 1:
         notes.append(UNDEFINED_SCATTER)
-    floor = 10.0 ** (energy_floor_db / 10.0)
-
     if mode == "ideal":
-        u_half = signal.half_spectrum
-        power = (u_half * u_half.conj()).real
-        peak = power.max()
-        inverse = np.zeros_like(u_half)
-        has_energy = power > 0
-        inverse[has_energy] = u_half[has_energy].conj() / np.maximum(
-            power[has_energy], regularization * peak
+        est = _ideal_estimate(
+            y_matrix, signal, regularization=regularization, noise_model=noise_model
         )
-        if noise_model == "white":
-            average = average_periods(y_matrix, warmup=warmup, name="response")
-            y_mean = np.fft.rfft(average.mean)
-            var_y = None if periods == 1 else n * average.noise_std**2 * np.ones_like(power)
-        else:
-            y_spectra = np.fft.rfft(y_matrix, axis=-1)
-            y_mean = y_spectra.mean(axis=0)
-            check_reduced_finite("response", y_mean, y_matrix, offset)
-            var_y = None
-            if periods > 1:
-                resid = y_spectra - y_mean
-                var_y = (resid * resid.conj()).real.sum(axis=0) / (periods * (periods - 1))
-        g = y_mean * inverse
-        var_g = None if var_y is None else var_y * (inverse * inverse.conj()).real
-        coherence = None
-        if var_y is not None:
-            coherence = _coherence((y_mean * y_mean.conj()).real, var_y, periods)
-        if signal.bias == 0.0 and power[0] == 0.0:
+        if est.input_power[0] == 0.0:
             notes.append("DC bin unknown: the signal is zero-mean (add a bias to identify G(0))")
     else:
-        u_array = np.asarray(measured_input, dtype=float)
-        y_array = np.asarray(response, dtype=float)
-        if u_array.shape != y_array.shape:
+        u_shape = np.shape(measured_input)
+        if u_shape != np.shape(response):
             raise DataError(
-                f"measured_input has shape {u_array.shape} but response has shape "
-                f"{y_array.shape}; they must match"
+                f"measured_input has shape {u_shape} but response has shape "
+                f"{np.shape(response)}; they must match"
             )
-        u_matrix = period_matrix(u_array, n, periods=periods, warmup=warmup, name="measured_input")
-        u_spectra = np.fft.rfft(u_matrix, axis=-1)
-        y_spectra = np.fft.rfft(y_matrix, axis=-1)
-        u_mean = u_spectra.mean(axis=0)
-        y_mean = y_spectra.mean(axis=0)
-        check_reduced_finite("measured_input", u_mean, u_matrix, offset)
-        check_reduced_finite("response", y_mean, y_matrix, offset)
-        power = (u_mean * u_mean.conj()).real
-        peak = power.max()
-        if peak == 0.0:
-            raise DataError("measured_input is constant zero over the measured periods")
-        denominator = power + regularization * peak
-        g = y_mean * u_mean.conj() / denominator
-        var_g = None
-        coherence = None
-        if periods > 1:
-            resid = y_spectra - g * u_spectra
-            var_e = (resid * resid.conj()).real.sum(axis=0) / (periods * (periods - 1))
-            var_g = var_e * power / denominator**2
-            cross = (y_spectra * u_spectra.conj()).sum(axis=0)
-            u_power = (u_spectra * u_spectra.conj()).real.sum(axis=0)
-            y_power = (y_spectra * y_spectra.conj()).real.sum(axis=0)
-            product = u_power * y_power
-            coherence = np.zeros_like(product)
-            np.divide((cross * cross.conj()).real, product, out=coherence, where=product > 0)
+        u_matrix = period_matrix(
+            measured_input, n, periods=periods, warmup=warmup, name="measured_input"
+        )
+        est = _measured_estimate(
+            y_matrix, u_matrix, regularization=regularization, offset=warmup * n
+        )
 
-    mask = power > floor * peak
-    if coherence is not None:
-        mask &= coherence >= coherence_min
+    mask = est.input_power > 10.0 ** (energy_floor_db / 10.0) * est.input_power.max()
+    if est.coherence is not None:
+        mask &= est.coherence >= coherence_min
     n_masked = int(np.count_nonzero(~mask))
     if n_masked:
         notes.append(f"{n_masked} of {mask.size} bins masked (input energy or coherence too low)")
-    impulse = np.fft.irfft(g, n=n)
-    noise_std = None if var_g is None else _ir_std(var_g, n)
+    noise_std = None if est.var_g is None else _ir_std(est.var_g, n)
     return CompressionResult(
-        impulse_response=impulse,
+        impulse_response=np.fft.irfft(est.g, n=n),
         impulse_response_std=None if noise_std is None else np.full(n, noise_std),
         frequency_hz=np.arange(n // 2 + 1) * (signal.fs_hz / n),
-        frequency_response=g,
-        frequency_response_std=None if var_g is None else np.sqrt(var_g),
-        coherence=coherence,
+        frequency_response=est.g,
+        frequency_response_std=None if est.var_g is None else np.sqrt(est.var_g),
+        coherence=est.coherence,
         mask=mask,
         noise_std=noise_std,
         periods=periods,

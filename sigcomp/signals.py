@@ -49,7 +49,7 @@ def _as_int(name: str, value: Any) -> int:
     if isinstance(value, numbers.Integral):
         return int(value)
     if not math.isfinite(value) or not float(value).is_integer():
-        raise DataError(f"{name}={value!r} must be an integer")
+        raise DataError(f"{name}={float(value)!r} must be an integer")
     return int(value)
 
 
@@ -120,24 +120,24 @@ class ExcitationSignal:
         set_ = object.__setattr__
         n = _as_int("n_samples", self.n_samples)
         if n < 4 or n % 2:
-            raise DataError(f"n_samples={self.n_samples!r} must be an even integer >= 4")
+            raise DataError(f"n_samples={n} must be an even integer >= 4")
         set_(self, "n_samples", n)
         fs = _as_float("fs_hz", self.fs_hz)
         if fs <= 0:
-            raise DataError(f"fs_hz={self.fs_hz!r} must be > 0")
+            raise DataError(f"fs_hz={fs!r} must be > 0")
         set_(self, "fs_hz", fs)
         amplitude = _as_float("amplitude", self.amplitude)
         if amplitude <= 0:
-            raise DataError(f"amplitude={self.amplitude!r} must be > 0")
+            raise DataError(f"amplitude={amplitude!r} must be > 0")
         set_(self, "amplitude", amplitude)
         set_(self, "bias", _as_float("bias", self.bias))
         periods = _as_int("periods", self.periods)
         if periods < 1:
-            raise DataError(f"periods={self.periods!r} must be >= 1")
+            raise DataError(f"periods={periods} must be >= 1")
         set_(self, "periods", periods)
         warmup = _as_int("warmup", self.warmup)
         if warmup < 0:
-            raise DataError(f"warmup={self.warmup!r} must be >= 0")
+            raise DataError(f"warmup={warmup} must be >= 0")
         set_(self, "warmup", warmup)
         if self.seed is not None:
             set_(self, "seed", _as_int("seed", self.seed))
@@ -153,11 +153,9 @@ class ExcitationSignal:
             raise DataError("stretch=None: an OATSP needs an integer stretch")
         m = _as_int("stretch", self.stretch)
         if m < 1:
-            raise DataError(f"stretch={self.stretch!r} must be >= 1")
+            raise DataError(f"stretch={m} must be >= 1")
         if m >= self.n_samples // 2:
-            raise DataError(
-                f"stretch={self.stretch!r} must be < n_samples/2 = {self.n_samples // 2}"
-            )
+            raise DataError(f"stretch={m} must be < n_samples/2 = {self.n_samples // 2}")
         object.__setattr__(self, "stretch", m)
         if self.f_start_hz is not None or self.f_stop_hz is not None:
             raise DataError("f_start_hz/f_stop_hz apply to kind='log' only, not to kind='oatsp'")
