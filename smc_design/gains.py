@@ -53,6 +53,9 @@ SCHEMA = "smcid.gains/1"
 CONVENTION = "e = q - q_d, s = c*e + de/dt"
 #: The paper's Table 2 switching-line slopes (1/s), axes 1-4.
 PAPER_SLOPES = (15.0, 15.0, 12.0, 20.0)
+#: Slack is scaled up by this factor so that float rounding never leaves an achieved margin a
+#: few ulps below the required one.
+_ROUNDING_GUARD = 1.0 + 1e-9
 
 _PAIR_KEYS = {
     "alpha": ("se_pos", "se_neg"),
@@ -333,12 +336,13 @@ def design_axis_gains(
     J_stderr: float | None = None,
     B_stderr: float | None = None,
     dF_de_max: float = 0.0,
+    input_response_max: float | None = None,
     margin: float = 0.1,
     convergence_margin: float | None = None,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    dead_zone_ratio: float = 0.25,
-    dead_zone_bands: float = 2.0,
+    dead_zone_ratio: float = 0.2,
+    layer_gain: float = 0.5,
     allowable_error: float | None = None,
     u_limit_v: float | None = None,
 ) -> tuple[AxisGains, tuple[str, ...]]:
@@ -363,6 +367,9 @@ def design_axis_gains(
     dF_de_max : float
         Largest |dF/de| of the disturbance with the axis' own position error (units of k·u per
         rad or m); sets M2.
+    input_response_max : float or None
+        Largest ``d q''/d u`` of the real (coupled) axis, rad/s² per V (m/s² per V); when it
+        exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
     margin : float
         Required relative margin of every inequality (≥ 0.1 is the project's rule).
     convergence_margin : float or None
@@ -372,12 +379,13 @@ def design_axis_gains(
     ts_s : float
         Controller sampling period, s.
     dead_zone_ratio : float
-        M1d's distance from the envelope centre as a fraction of M1S's (0 < ratio < 1).
-    dead_zone_bands : float
-        Dead-zone width D in sampled-data bands (D = bands · band/sqrt(c²+1)).
+        ML (and M1d's distance from the envelope centre) as a fraction of M1S's (0 < r < 1).
+    layer_gain : float
+        Gain of the continuous dead zone's ramp as a fraction of the largest sampled-data
+        stable gain (0 < g < 1); sets DH - DL.
     allowable_error : float or None
-        Largest acceptable steady error inside the dead zone (rad or m); caps D at
-        ``allowable_error·c/sqrt(c²+1)``.
+        Acceptable steady error (rad or m); a warning is added when the dead zone allows more
+        (``DH·sqrt(c²+1)/c``).
     u_limit_v : float or None
         Actuator limit, V; the input needed along the trajectory must stay below it.
 
@@ -403,7 +411,7 @@ def design_axis_gains(
         F_max=F_max,
         margin=margin,
         dead_zone_ratio=dead_zone_ratio,
-        dead_zone_bands=dead_zone_bands,
+        layer_gain=layer_gain,
         ts_s=ts_s,
     )
     conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
@@ -430,39 +438,42 @@ def design_axis_gains(
     # zero (a bound of ~0) still gets a real safety distance.
     f_ref = max(abs(F_min), abs(F_max)) / k
     center = 0.5 * (F_min + F_max) / k
-    m1s = Branches(pos=F_min / k - margin * f_ref, neg=F_max / k + margin * f_ref)
-    m1l = Branches(pos=F_min / k - conv_margin * f_ref, neg=F_max / k + conv_margin * f_ref)
+    slack_s = margin * _ROUNDING_GUARD * f_ref
+    m1s = Branches(pos=F_min / k - slack_s, neg=F_max / k + slack_s)
+    slack_l = conv_margin * _ROUNDING_GUARD * f_ref
+    m1l = Branches(pos=F_min / k - slack_l, neg=F_max / k + slack_l)
     m2_mag = (1.0 + margin) * abs(dF_de_max) / k
     m2 = Branches(pos=0.0 - m2_mag, neg=m2_mag)
-    m1d = Branches(
-        pos=center + dead_zone_ratio * (m1s.pos - center),
-        neg=center + dead_zone_ratio * (m1s.neg - center),
-    )
-
     dqd = np.asarray(dqd, dtype=float)
     ddqd = np.asarray(ddqd, dtype=float)
     jump = max(abs(m1l.pos - m1s.neg), abs(m1s.pos - m1l.neg))
     jump += abs(beta.pos - beta.neg) * _abs_max(dqd) + abs(gamma.pos - gamma.neg) * _abs_max(ddqd)
-    band = k * jump * ts_s / j_min
+    # Sampled-data estimates use the inertia one sample of switching really moves: coupling
+    # through M(q) makes an axis react faster than its own J suggests.
+    j_eff = j_min if not input_response_max else min(j_min, k / input_response_max)
+    band = k * jump * ts_s / j_eff
     norm = math.sqrt(c * c + 1.0)
-    dead_zone = dead_zone_bands * band / norm
-    if allowable_error is not None:
-        cap = allowable_error * c / norm
-        if cap < band / norm:
-            warnings.append(
-                f"{name}: sampled-data band |s|={band:.4g} exceeds the allowable error "
-                f"{allowable_error:g} (needs |s| <= {allowable_error * c:.4g})"
-            )
-        dead_zone = min(dead_zone, cap)
-    cdz = ContinuousDeadZone(
-        MH=abs(m1l.pos - center),
-        ML=abs(m1d.pos - center),
-        DH=dead_zone,
-        DL=dead_zone / dead_zone_bands,
-        center=center,
-    )
-    # Eps sits above the dead zone so an axis wandering inside it still counts as sliding.
-    eps = 1.5 * dead_zone * norm
+
+    # Dead zone (Fig. 2, 18). Inside DL the input switches about the envelope centre with the
+    # small magnitude ML, so DL holds that relay's own sampled band. Between DL and DH the
+    # magnitude rises linearly to MH, which acts as a proportional gain G on s; DH is set by
+    # keeping that loop stable in sampled data (G = layer_gain · G_max, see _layer_gain_limit).
+    # The discrete dead zone uses the same outer edge and M1d = centre ± ML.
+    mh = abs(m1l.pos - center)
+    ml = dead_zone_ratio * abs(m1s.pos - center)
+    m1d = Branches(pos=center - ml, neg=center + ml)
+    dl = k * 2.0 * ml * ts_s / (j_eff * norm)
+    gain = layer_gain * _layer_gain_limit(k, j_eff, b_min, b_max, ts_s)
+    dh = dl + (mh - ml) / (gain * norm)
+    cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
+    steady_error = dh * norm / c
+    if allowable_error is not None and steady_error > allowable_error:
+        warnings.append(
+            f"{name}: the dead zone allows a steady error up to {steady_error:.3g} "
+            f"> allowable_error={allowable_error:g} (sampled-data limit at ts={ts_s:g} s)"
+        )
+    # Eps sits above the dead zone and the plain band so a sliding axis counts as sliding.
+    eps = 1.5 * max(dh * norm, band)
 
     if u_limit_v is not None:
         needed = _input_needed(alpha, beta, gamma, m1l, dqd, ddqd)
@@ -484,7 +495,7 @@ def design_axis_gains(
         M1S=m1s,
         M2=m2,
         M1d=m1d,
-        dead_zone_D=float(dead_zone),
+        dead_zone_D=float(dh),
         continuous_dead_zone=cdz,
         eps=float(eps),
         kp_before_sliding=float(abs(alpha.pos)),
@@ -510,7 +521,8 @@ def design_gains(
     u_limit_v: float | Sequence[float] | None = None,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    dead_zone_ratio: float = 0.25,
+    dead_zone_ratio: float = 0.2,
+    layer_gain: float = 0.5,
     allowable_error: float | Sequence[float] | None = None,
 ) -> GainDesign:
     """Design the switching gains of every axis of ``model`` over a disturbance envelope.
@@ -532,7 +544,9 @@ def design_gains(
     ts_s : float
         Controller sampling period, s.
     dead_zone_ratio : float
-        M1d's distance from the envelope centre as a fraction of M1S's.
+        ML and M1d's distance from the envelope centre as a fraction of M1S's.
+    layer_gain : float
+        Continuous dead zone ramp gain as a fraction of the sampled-data stability limit.
     allowable_error : float, sequence of float or None
         Allowed steady error inside the dead zone per axis (rad or m).
 
@@ -564,10 +578,12 @@ def design_gains(
             J_stderr=ax.J_stderr,
             B_stderr=ax.B_stderr,
             dF_de_max=env.dF_de_max,
+            input_response_max=env.input_response_max,
             margin=margin,
             sigma=sigma,
             ts_s=ts_s,
             dead_zone_ratio=dead_zone_ratio,
+            layer_gain=layer_gain,
             allowable_error=allowed[i],
             u_limit_v=limits[i],
         )
@@ -757,7 +773,7 @@ def _check_inputs(name: str, **values: float) -> None:
         ("F_max", values["F_max"] >= values["F_min"], f">= F_min={values['F_min']}"),
         ("margin", values["margin"] > 0, "> 0"),
         ("dead_zone_ratio", 0 < values["dead_zone_ratio"] < 1, "in (0, 1)"),
-        ("dead_zone_bands", values["dead_zone_bands"] > 1, "> 1"),
+        ("layer_gain", 0 < values["layer_gain"] < 1, "in (0, 1)"),
         ("ts_s", values["ts_s"] > 0, "> 0"),
     )
     for key, ok, rule in checks:
@@ -778,12 +794,26 @@ def _box(
     return float(low), float(high)
 
 
+def _layer_gain_limit(k: float, j_eff: float, b_min: float, b_max: float, ts_s: float) -> float:
+    """Largest proportional gain on s (V per rad/s) whose sampled loop is stable over the box.
+
+    Over one held sample the axis' velocity (and so s) responds to a step of u by
+    ``(k/B)(1 - a)`` with ``a = exp(-B·Ts/J)``; the loop ``s[n+1] = (a - G·(k/B)(1 - a))·s[n]``
+    is stable for ``G < (1 + a)·B / (k·(1 - a))``.
+    """
+    limits = []
+    for b in (b_min, b_max):
+        a = math.exp(-b * ts_s / j_eff)
+        limits.append((1.0 + a) * b / (k * (1.0 - a)))
+    return min(limits)
+
+
 def _below(bound: float, margin: float) -> float:
-    return bound - margin * abs(bound)
+    return bound - margin * _ROUNDING_GUARD * abs(bound)
 
 
 def _above(bound: float, margin: float) -> float:
-    return bound + margin * abs(bound)
+    return bound + margin * _ROUNDING_GUARD * abs(bound)
 
 
 def _row(
