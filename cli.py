@@ -88,6 +88,73 @@ def main() -> None:
     """smcid: identify robot axes and design sliding-mode switching gains."""
 
 
+# --- excite (owner: helper A) -------------------------------------------------------------------
+
+
+@main.command()
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="signal.csv")
+@click.option("--kind", type=click.Choice(["oatsp", "log"]), default="oatsp", show_default=True)
+@click.option("--n-samples", type=int, default=4096, show_default=True, help="Samples per period.")
+@click.option("--stretch", type=int, default=None, help="OATSP stretch m, samples [n-samples/4].")
+@click.option("--fs", "fs_hz", type=float, default=1000.0, show_default=True, help="Rate, Hz.")
+@click.option("--amplitude", type=float, default=1.0, show_default=True, help="Peak |u - bias|.")
+@click.option("--bias", type=float, default=0.0, show_default=True, help="DC level added to u.")
+@click.option("--periods", type=int, default=4, show_default=True, help="Measured periods.")
+@click.option("--warmup", type=int, default=1, show_default=True, help="Warm-up periods.")
+@click.option("--f-start", "f_start_hz", type=float, default=None, help="Log sweep start, Hz.")
+@click.option("--f-stop", "f_stop_hz", type=float, default=None, help="Log sweep stop, Hz.")
+@click.option("--seed", type=int, default=None, help="Recorded only; signals are deterministic.")
+@handle_errors
+def excite(output: str, kind: str, **params: Any) -> None:
+    """Write a periodic test signal to -o signal.csv (time_s,u) and its signal.json sidecar."""
+    from sigcomp.signals import log_sweep, oatsp, signal_to_csv, signal_to_json
+
+    csv_path = Path(output)
+    json_path = csv_path.with_suffix(".json")
+    if csv_path.suffix.lower() == ".json":
+        raise click.UsageError(f"-o {output}: the sidecar would overwrite it; use a .csv name")
+    common = {k: params[k] for k in ("fs_hz", "amplitude", "bias", "periods", "warmup", "seed")}
+    if kind == "oatsp":
+        for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
+            if params[name] is not None:
+                raise click.UsageError(f"{flag} applies to --kind log only")
+        signal = oatsp(params["n_samples"], params["stretch"], **common)
+    else:
+        if params["stretch"] is not None:
+            raise click.UsageError("--stretch applies to --kind oatsp only")
+        for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
+            if params[name] is None:
+                raise click.UsageError(f"{flag} is required with --kind log")
+        signal = log_sweep(
+            params["n_samples"],
+            f_start_hz=params["f_start_hz"],
+            f_stop_hz=params["f_stop_hz"],
+            **common,
+        )
+    csv_text, json_text = signal_to_csv(signal), signal_to_json(signal)
+    with atomic_path(csv_path) as csv_tmp, atomic_path(json_path) as json_tmp:
+        csv_tmp.write_text(csv_text, encoding="utf-8")
+        json_tmp.write_text(json_text, encoding="utf-8")
+    summary = {
+        "signal_csv": str(csv_path),
+        "signal_json": str(json_path),
+        "kind": signal.kind,
+        "n_samples": signal.n_samples,
+        "stretch": signal.stretch,
+        "periods": signal.periods,
+        "warmup": signal.warmup,
+        "total_samples": signal.total_samples,
+        "duration_s": signal.total_samples / signal.fs_hz,
+        "u_min": float(signal.period.min()),
+        "u_max": float(signal.period.max()),
+        "energy_per_period": signal.energy_per_period,
+    }
+    emit_json(summary, None)
+
+
+# --- end excite ---------------------------------------------------------------------------------
+
+
 # --- identify and bode (owner: helper C) --------------------------------------------------------
 
 

@@ -10,6 +10,7 @@ FFT normalization (used throughout sigcomp): the forward DFT is unnormalized,
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import numbers
@@ -497,3 +498,11 @@ def load_signal(path: str | Path) -> ExcitationSignal:
         raise DataError(f"{path}: {exc}") from None
     except TypeError as exc:
         raise DataError(f"{path}: {exc}") from None
+
+
+def signal_to_csv(sig: ExcitationSignal) -> str:
+    """The text of ``signal.csv``: columns ``time_s,u``, warm-up periods first, full precision."""
+    table = np.column_stack([sig.time_s(), sig.waveform()])
+    buffer = io.StringIO()
+    np.savetxt(buffer, table, fmt="%.17g", delimiter=",", header="time_s,u", comments="")
+    return buffer.getvalue()
