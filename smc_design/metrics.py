@@ -32,6 +32,9 @@ import numpy as np
 from scipy import signal
 
 from sigcomp.errors import DataError
+from smc_design.gains import GainDesign
+from smc_design.kinematics import forward_kinematics
+from smc_design.params import ScaraParams, load_scara_params
 
 STEADY_FRACTION = 0.3
 SIGN_CHANGE_HIGHPASS_HZ = 10.0
@@ -309,6 +312,90 @@ class RunMetrics:
             "existence_violation_fraction": list(self.existence_violation_fraction),
             "reaching_time_s": list(self.reaching_time_s),
         }
+
+
+def end_effector_error_m(params: ScaraParams, q: Any, qd: Any) -> np.ndarray:
+    """Distance between the tool positions of ``q`` and ``q_d`` at every sample.
+
+    Parameters
+    ----------
+    params : ScaraParams
+        Robot parameters for the forward kinematics.
+    q, qd : array_like, shape (4, n_t)
+        Actual and desired joint positions (rad, rad, m, rad).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_t,)
+        Euclidean x–y–z distance in m (the tool angle is not part of it).
+    """
+    actual = forward_kinematics(params, np.asarray(q, dtype=float))
+    desired = forward_kinematics(params, np.asarray(qd, dtype=float))
+    return np.sqrt(
+        (np.asarray(actual.x_m) - desired.x_m) ** 2
+        + (np.asarray(actual.y_m) - desired.y_m) ** 2
+        + (np.asarray(actual.z_m) - desired.z_m) ** 2
+    )
+
+
+def run_metrics(
+    result: Any,
+    *,
+    gains: GainDesign | None = None,
+    params: ScaraParams | None = None,
+    steady_window_s: float | None = None,
+) -> RunMetrics:
+    """Every DESIGN §8 metric of one closed-loop run.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run: ``t_s`` (n,) in s at the controller's samples; ``q``, ``dq``, ``u``, ``qd``,
+        ``dqd`` of shape (4, n) in rad, rad/s (m, m/s on axis 3) and V.
+    gains : GainDesign, optional
+        Supplies c (for s), ε (reaching time) and the sampled-data band (existence check) per
+        axis. Without it those metrics are None.
+    params : ScaraParams, optional
+        Robot geometry for the end-effector error (default: the project's parameter file).
+    steady_window_s : float, optional
+        Length of the chattering window at the end of the run, s (default: last 30 %).
+
+    Returns
+    -------
+    RunMetrics
+    """
+    if params is None:
+        params = load_scara_params()
+    t = np.asarray(result.t_s, dtype=float)
+    q, qd = _rows(result.q, "q"), _rows(result.qd, "qd")
+    e = q - qd
+    ts_s = float(np.median(np.diff(t)))
+    ee = end_effector_error_m(params, q, qd)
+    window = steady_window(t, steady_window_s=steady_window_s)
+    u = _rows(result.u, "u")[:, window]
+    n_axes = q.shape[0]
+    if gains is None:
+        reach: tuple[float | None, ...] = (None,) * n_axes
+        violation: tuple[float | None, ...] = (None,) * n_axes
+    else:
+        if len(gains.axes) != n_axes:
+            raise DataError(f"gains have {len(gains.axes)} axes, the run has {n_axes}")
+        s = sliding_variable(
+            e, _rows(result.dq, "dq") - _rows(result.dqd, "dqd"), [a.c for a in gains.axes]
+        )
+        reach = tuple(reaching_time(s, t, [a.eps for a in gains.axes]))
+        violation = _floats(existence_violation_fraction(s, [a.sampled_band for a in gains.axes]))
+    return RunMetrics(
+        ee_max_error_mm=1e3 * float(np.max(ee)),
+        ee_rms_error_mm=1e3 * float(np.sqrt(np.mean(ee**2))),
+        max_error=_floats(np.max(np.abs(e), axis=-1)),
+        rms_error=_floats(np.sqrt(np.mean(e**2, axis=-1))),
+        tv_rate=_floats(total_variation_rate(u, ts_s)),
+        sign_changes_per_s=_floats(sign_changes_per_s(u, ts_s)),
+        hf_energy_ratio=_floats(hf_energy_ratio(u, 1.0 / ts_s)),
+        existence_violation_fraction=violation,
+        reaching_time_s=reach,
+    )
 
 
 def _floats(values: Sequence[Any]) -> tuple[float, ...]:

@@ -131,3 +131,55 @@ def test_inputs_are_not_modified():
     metrics.sign_changes_per_s(u, TS)
     metrics.hf_energy_ratio(u, 1000.0)
     np.testing.assert_array_equal(u, before)
+
+
+def test_end_effector_error_of_known_joint_offsets():
+    from smc_design.kinematics import forward_kinematics
+    from smc_design.params import load_scara_params
+
+    params = load_scara_params()
+    qd = np.tile(np.array([[0.3], [1.1], [0.1], [0.2]]), (1, 3))
+    q = qd.copy()
+    q[2, 0] += 1e-3  # quill: 1 mm straight down
+    q[0, 1] += 0.01  # shoulder: an arc of radius |p| about the base
+    q[3, 2] += 0.5  # tool rotation: no position change
+    error = metrics.end_effector_error_m(params, q, qd)
+    pose = forward_kinematics(params, qd[:, 0])
+    radius = np.hypot(pose.x_m, pose.y_m)
+    np.testing.assert_allclose(error, [1e-3, 2 * radius * np.sin(0.005), 0.0], atol=1e-15)
+
+
+def test_run_metrics_of_a_synthetic_run():
+    from types import SimpleNamespace
+
+    from smc_design.params import load_scara_params
+
+    n = 2001
+    t = _t(n)
+    qd = np.tile(np.array([[0.3], [1.1], [0.1], [0.2]]), (1, n))
+    q = qd.copy()
+    q[2] += 2e-3  # constant 2 mm quill error
+    u = np.zeros((4, n))
+    u[0] = 0.5 * np.sign(np.sin(2 * np.pi * 100 * (t + TS / 2)))  # 100 Hz square wave
+    run = SimpleNamespace(t_s=t, q=q, dq=np.zeros((4, n)), u=u, qd=qd, dqd=np.zeros((4, n)))
+    got = metrics.run_metrics(run, params=load_scara_params(), steady_window_s=1.0)
+    assert got.ee_max_error_mm == pytest.approx(2.0)
+    assert got.ee_rms_error_mm == pytest.approx(2.0)
+    np.testing.assert_allclose(got.max_error, [0, 0, 2e-3, 0], atol=1e-15)
+    assert got.tv_rate[0] == pytest.approx(4 * 0.5 * 100)
+    assert got.tv_rate[1:] == (0.0, 0.0, 0.0)
+    assert got.hf_energy_ratio[0] > 0.99
+    assert got.reaching_time_s == (None,) * 4  # no gains: no sliding variable
+    d = got.to_dict()
+    assert list(d) == [
+        "ee_max_error_mm",
+        "ee_rms_error_mm",
+        "max_error",
+        "rms_error",
+        "tv_rate",
+        "sign_changes_per_s",
+        "hf_energy_ratio",
+        "existence_violation_fraction",
+        "reaching_time_s",
+    ]
+    assert all(isinstance(v, list) and len(v) == 4 for k, v in d.items() if not k.startswith("ee"))
