@@ -289,7 +289,9 @@ def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         try:
             values = [float(row[c]) for c in cols]
         except (IndexError, ValueError) as exc:
-            raise DataError(f"{path}: row {lineno} {row} is not {len(header)} numbers") from exc
+            raise DataError(
+                f"{path}: row {lineno} {row}: {list(FILE_COLUMNS)} must be numbers"
+            ) from exc
         bad = [FILE_COLUMNS[i] for i, v in enumerate(values) if not np.isfinite(v)]
         if bad:
             raise DataError(f"{path}: row {lineno} column {bad[0]} is not finite: {row}")
