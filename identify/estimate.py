@@ -13,10 +13,19 @@ from collections.abc import Sequence
 from typing import Any
 
 from sigcomp.errors import DataError
+from sigcomp.signals import ExcitationSignal
 
-from .idim import identify_idim
+from .idim import IdimResult, identify_idim
 from .logs import AxisLog
 from .model import AxisModel, IdentifiedModel, parameter_units
+from .tsp import (
+    INPUT_TOLERANCE,
+    MATCH_CORRELATION,
+    SignalMatch,
+    TspResult,
+    identify_tsp,
+    match_signal,
+)
 
 METHODS = ("auto", "sigcomp", "idim")
 
@@ -27,7 +36,7 @@ def identify_axis(
     method: str = "auto",
     gain: float | None = None,
     friction: bool = True,
-    excitation: Any = None,
+    excitation: ExcitationSignal | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
     asymmetric: bool = False,
@@ -64,16 +73,35 @@ def identify_axis(
     if gain is not None and (not math.isfinite(gain) or gain == 0):
         raise DataError(f"gain={gain} must be a finite nonzero number")
     k = 1.0 if gain is None else float(gain)
-    chosen, reason = _choose(method, log, excitation)
+    chosen, reason, match = _choose(method, log, excitation)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
-    result = identify_idim(
-        log,
-        k=k,
-        friction=friction,
-        cutoff_hz=cutoff_hz,
-        zero_velocity=zero_velocity,
-        asymmetric=asymmetric,
-    )
+    if chosen == "sigcomp":
+        result: TspResult | IdimResult = identify_tsp(
+            log,
+            excitation,
+            k=k,
+            friction=friction,
+            match=match,
+            cutoff_hz=cutoff_hz,
+            zero_velocity=zero_velocity,
+        )
+        if result.estimator == "joint_time_domain":
+            chosen = "idim"
+            reason += (
+                "; the velocity reverses and Coulomb friction is significant, so the joint "
+                "time-domain fit (IDIM regression on this log) replaced the compression fit"
+            )
+        delay_s = result.delay_s
+    else:
+        result = identify_idim(
+            log,
+            k=k,
+            friction=friction,
+            cutoff_hz=cutoff_hz,
+            zero_velocity=zero_velocity,
+            asymmetric=asymmetric,
+        )
+        delay_s = 0.0
     return AxisModel(
         name=log.name,
         method=chosen,
@@ -86,7 +114,7 @@ def identify_axis(
         Fc_stderr=result.Fc_stderr,
         offset=result.offset,
         offset_stderr=result.offset_stderr,
-        delay_s=0.0,
+        delay_s=delay_s,
         fit_percent=result.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
@@ -102,9 +130,31 @@ def identify_logs(logs: Sequence[AxisLog], **options: Any) -> IdentifiedModel:
     return IdentifiedModel(axes=tuple(identify_axis(log, **options) for log in logs))
 
 
-def _choose(method: str, log: AxisLog, excitation: Any) -> tuple[str, str]:
+def _choose(
+    method: str, log: AxisLog, excitation: ExcitationSignal | None
+) -> tuple[str, str, SignalMatch | None]:
+    """The estimator to run, why, and where the excitation sits in the log."""
     if method == "idim":
-        return "idim", "requested with method='idim'"
+        return "idim", "requested with method='idim'", None
+    if excitation is None:
+        if method == "sigcomp":
+            raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
+        return "idim", "no excitation signal (signal.json) given: inverse-model least squares", None
+    match = match_signal(log.u, excitation)
+    problem = None
+    if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
+        problem = f"log at {log.fs_hz:g} Hz, excitation at {excitation.fs_hz:g} Hz"
+    elif not match.fits:
+        problem = (
+            f"log holds {log.n_samples - match.start} samples from the signal start, "
+            f"the excitation needs {excitation.total_samples}"
+        )
+    elif match.correlation < MATCH_CORRELATION:
+        problem = f"recorded input correlates {match.correlation:.3f} with the excitation"
+    if problem is None:
+        mode = "ideal inverse filter" if match.input_error <= INPUT_TOLERANCE else "measured input"
+        why = "requested with method='sigcomp'" if method == "sigcomp" else "excitation known"
+        return "sigcomp", f"{why}: {excitation.kind} found at sample {match.start} ({mode})", match
     if method == "sigcomp":
-        raise DataError("method='sigcomp' is not available yet; use method='idim'")
-    return "idim", "no excitation signal given (signal.json): inverse-model least squares"
+        raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
+    return "idim", f"excitation given but unusable ({problem}): inverse-model least squares", None

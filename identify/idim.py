@@ -133,6 +133,7 @@ def identify_idim(
     decimation: int | None = None,
     zero_velocity: float | None = None,
     asymmetric: bool = False,
+    closed_loop_warning: bool = True,
 ) -> IdimResult:
     """Estimate J, B, Fc and offset from any log by inverse-model least squares.
 
@@ -156,6 +157,8 @@ def identify_idim(
     asymmetric : bool
         Also fit the asymmetric model ``Fv± q' + C±`` per velocity sign (reported in
         ``asymmetric``).
+    closed_loop_warning : bool
+        Warn that closed-loop noise feedback biases the estimates (off for known open-loop logs).
 
     Raises
     ------
@@ -212,10 +215,12 @@ def identify_idim(
     regressor, target = filtered[:-1].T, filtered[-1]
     fit = _least_squares(regressor, target, names, log.name)
 
-    warnings = [
-        "IDIM assumes the output noise is uncorrelated with u; in a closed-loop log it is not, "
-        "so the estimates carry a loop-dependent bias (small when the noise is small)"
-    ]
+    warnings = []
+    if closed_loop_warning:
+        warnings.append(
+            "IDIM assumes the output noise is uncorrelated with u; in a closed-loop log it is "
+            "not, so the estimates carry a loop-dependent bias (small when the noise is small)"
+        )
     if fit["condition_number"] > 1e4:
         warnings.append(
             f"regressor condition number {fit['condition_number']:.3g} > 1e4: "

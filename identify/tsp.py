@@ -1,0 +1,428 @@
+"""The signal-compression path: a log of a known periodic test signal -> J, B, delay, friction.
+
+Steps:
+
+1. find where the excitation starts in the log (normalised cross-correlation with one period)
+   and cut ``(warmup + periods) * N`` samples from there;
+2. position logs are differentiated consistently, ``(q[n] - q[n-1]) / Ts``, a linear operation
+   whose exact ZOH response is known (see :mod:`identify.fit`);
+3. compress with the ideal inverse filter when the recorded input reproduces the signal (within
+   ``input_tolerance``), else deconvolve by the measured input (a real drive saturates, a
+   current loop filters);
+4. fit the ZOH-exact first-order response (and a delay) to every bin but DC, weighted by the
+   period-to-period scatter. Coherence masking is *not* applied to the fit: which bins survive
+   it depends on the noise, and that biases J (the mask is kept for plots);
+5. friction: if the velocity keeps one sign (velocity-biased protocol), Coulomb friction and the
+   offset are one constant force ``F0 = k mean(u) - B mean(v)`` (exact for a periodic steady
+   state); it is reported as Fc (offset 0), since the two cannot be separated with one sign.
+   If the velocity reverses, friction acts as extra damping and biases the linear fit: a warning
+   is raised and a joint time-domain fit of J, B, Fc and offset (the IDIM regression on the same
+   log) is run; when its Fc is significant (> 3 sigma and > 1 % of the RMS drive force) it
+   replaces the compression estimates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import signal as sps
+
+from sigcomp.averaging import synchronous_average
+from sigcomp.compress import CompressionResult, compress
+from sigcomp.errors import DataError, InsufficientExcitationError
+from sigcomp.signals import ExcitationSignal
+
+from .fit import FirstOrderFit, fit_first_order
+from .idim import IdimResult, identify_idim
+from .logs import AxisLog
+from .quality import fit_percent
+
+#: Relative RMS difference between recorded and ideal input below which the ideal filter is used.
+INPUT_TOLERANCE = 0.01
+#: Normalised correlation with one period above which the log is taken to contain the signal.
+MATCH_CORRELATION = 0.8
+#: Coulomb friction counts as significant above this many standard errors and above this share
+#: of the RMS drive force (the model error of a noise-free fit is not friction).
+FRICTION_SIGMAS = 3.0
+FRICTION_SHARE = 0.01
+ENERGY_FLOOR_DB = -300.0
+
+
+@dataclass(frozen=True)
+class SignalMatch:
+    """Where and how well an excitation signal appears in a recorded input.
+
+    Attributes
+    ----------
+    start : int
+        Sample index of the first warm-up sample in the log.
+    correlation : float
+        Normalised correlation of the recorded input with one period (1 = identical shape).
+    input_error : float
+        RMS of (recorded - ideal) over RMS of the ideal zero-mean part, over the whole excitation.
+    fits : bool
+        The log holds the whole excitation from ``start``.
+    """
+
+    start: int
+    correlation: float
+    input_error: float
+    fits: bool
+
+
+@dataclass(frozen=True)
+class TspResult:
+    """Estimates of the signal-compression path (parameters in the units of k·u).
+
+    Attributes
+    ----------
+    J, B, Fc, offset : float
+        Final estimates (see the module notes for which estimator produced them).
+    J_stderr, B_stderr, Fc_stderr, offset_stderr : float or None
+        One-sigma standard errors.
+    delay_s : float
+        Fitted delay, s.
+    fit_percent : float
+        NRMSE fit, %; ``fit_kind`` says of what.
+    fit_kind : str
+        ``"simulation"`` (the model simulated on the recorded input, compared with the measured
+        velocity) or ``"force_prediction"`` (joint friction fit).
+    estimator : str
+        ``"compression"`` or ``"joint_time_domain"``.
+    compression : CompressionResult
+        The compressed response (for Bode plots).
+    linear_fit : FirstOrderFit
+        The ZOH fit to the compressed response.
+    friction_fit : IdimResult or None
+        The joint time-domain fit, when the velocity reverses.
+    match : SignalMatch
+        Where the signal was found.
+    response_kind : str
+        ``"velocity"`` or ``"position-difference"``.
+    velocity_reverses : bool
+        The measured velocity changes sign during the measured periods.
+    warnings : tuple of str
+    """
+
+    J: float
+    B: float
+    Fc: float
+    offset: float
+    J_stderr: float | None
+    B_stderr: float | None
+    Fc_stderr: float | None
+    offset_stderr: float | None
+    delay_s: float
+    fit_percent: float
+    fit_kind: str
+    estimator: str
+    compression: CompressionResult
+    linear_fit: FirstOrderFit
+    friction_fit: IdimResult | None
+    match: SignalMatch
+    response_kind: str
+    velocity_reverses: bool
+    warnings: tuple[str, ...]
+
+    def diagnostics(self) -> dict[str, Any]:
+        """JSON-safe figures for model.json ``diagnostics``."""
+        out: dict[str, Any] = {
+            "estimator": self.estimator,
+            "fit_kind": self.fit_kind,
+            "compression_mode": self.compression.mode,
+            "response_kind": self.response_kind,
+            "signal_start_sample": self.match.start,
+            "signal_correlation": self.match.correlation,
+            "input_error": self.match.input_error,
+            "periods": self.compression.periods,
+            "n_samples_per_period": self.compression.n_samples,
+            "ir_noise_std": self.compression.noise_std,
+            "velocity_reverses": self.velocity_reverses,
+            "compression_fit": self.linear_fit.to_dict(),
+            "compression_notes": list(self.compression.notes),
+        }
+        if self.friction_fit is not None:
+            out["joint_fit"] = self.friction_fit.to_dict()
+        return out
+
+
+def match_signal(u: np.ndarray, excitation: ExcitationSignal) -> SignalMatch:
+    """Locate ``excitation`` in the recorded input ``u`` (same unit as the signal).
+
+    The earliest lag whose normalised correlation with one period is within 1 % of the best one
+    is taken, so that the warm-up period (identical to the others) is not skipped.
+    """
+    n = excitation.n_samples
+    total = excitation.total_samples
+    period = excitation.period - excitation.period.mean()
+    if u.size < n:
+        return SignalMatch(start=0, correlation=0.0, input_error=math.inf, fits=False)
+    last = max(u.size - total, 0) if u.size >= total else u.size - n
+    dots = sps.fftconvolve(u[: last + n], period[::-1], mode="valid")
+    csum = np.concatenate([[0.0], np.cumsum(u[: last + n])])
+    csum2 = np.concatenate([[0.0], np.cumsum(u[: last + n] ** 2)])
+    sums = csum[n:] - csum[:-n]
+    energy = np.maximum(csum2[n:] - csum2[:-n] - sums**2 / n, 0.0)
+    norm = np.sqrt(energy) * np.linalg.norm(period)
+    corr = np.divide(dots, norm, out=np.zeros_like(dots), where=norm > 0)
+    best = float(corr.max())
+    start = int(np.flatnonzero(corr >= best - 0.01 * abs(best))[0])
+    fits = start + total <= u.size
+    if not fits:
+        return SignalMatch(start=start, correlation=best, input_error=math.inf, fits=False)
+    wave = excitation.waveform()
+    error = float(
+        np.linalg.norm(u[start : start + total] - wave) / np.linalg.norm(wave - wave.mean())
+    )
+    return SignalMatch(start=start, correlation=best, input_error=error, fits=True)
+
+
+def identify_tsp(
+    log: AxisLog,
+    excitation: ExcitationSignal,
+    *,
+    k: float = 1.0,
+    friction: bool = True,
+    fit_delay: bool = True,
+    input_tolerance: float = INPUT_TOLERANCE,
+    match: SignalMatch | None = None,
+    cutoff_hz: float | None = None,
+    zero_velocity: float | None = None,
+) -> TspResult:
+    """Identify J, B (delay, friction) from a log of a known periodic excitation.
+
+    Parameters
+    ----------
+    log : AxisLog
+        Validated log; velocity (rad/s, m/s) or position (rad, m) output.
+    excitation : ExcitationSignal
+        The signal played (signal.json), in the unit of the recorded input.
+    k : float
+        Drive gain (N·m or N per input unit); 1 for parameters per unit input.
+    friction : bool
+        Estimate Coulomb friction and offset.
+    fit_delay : bool
+        Fit a delay.
+    input_tolerance : float
+        Largest relative RMS difference between recorded and ideal input for ideal-filter mode.
+    match : SignalMatch, optional
+        A precomputed :func:`match_signal` result.
+    cutoff_hz, zero_velocity : float, optional
+        Options of the joint time-domain (IDIM) fit, see :func:`identify.idim.identify_idim`.
+
+    Raises
+    ------
+    DataError
+        Sampling rates differ, or the signal is not found in the log.
+    InsufficientExcitationError
+        The log is shorter than the excitation.
+    """
+    if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
+        raise DataError(
+            f"log sampled at {log.fs_hz:g} Hz but the excitation at fs_hz={excitation.fs_hz:g} Hz"
+        )
+    match = match_signal(log.u, excitation) if match is None else match
+    total, n = excitation.total_samples, excitation.n_samples
+    if not match.fits:
+        raise InsufficientExcitationError(
+            f"axis {log.name!r}: the log has {log.n_samples} samples from the signal start "
+            f"{match.start}, the excitation needs (warmup + periods) * N = {total}"
+        )
+    if match.correlation < MATCH_CORRELATION:
+        raise DataError(
+            f"axis {log.name!r}: recorded input does not contain the excitation "
+            f"(correlation {match.correlation:.3f} < {MATCH_CORRELATION})"
+        )
+    segment = slice(match.start, match.start + total)
+    u = log.u[segment]
+    kind = "velocity" if log.output_kind == "velocity" else "position-difference"
+    if kind == "velocity":
+        response = log.y[segment]
+    elif match.start == 0:
+        q = log.y[:total]
+        response = np.diff(q, prepend=q[0]) * log.fs_hz
+    else:
+        response = np.diff(log.y[match.start - 1 : match.start + total]) * log.fs_hz
+    ideal = match.input_error <= input_tolerance
+    comp = compress(
+        response,
+        excitation,
+        measured_input=None if ideal else u,
+        noise_model="per-bin",
+        coherence_min=0.0,
+        # compress() sets its energy floor against the strongest bin, which is the DC bin of a
+        # biased signal; the variance weights already discount weakly excited bins.
+        energy_floor_db=ENERGY_FLOOR_DB,
+    )
+    variance = None if comp.frequency_response_std is None else comp.frequency_response_std**2
+    lin = fit_first_order(
+        comp.frequency_hz,
+        comp.frequency_response,
+        fs_hz=log.fs_hz,
+        variance=variance,
+        mask=comp.mask,
+        k=k,
+        kind=kind,
+        fit_delay=fit_delay,
+    )
+    warnings = []
+    if not ideal:
+        warnings.append(
+            f"recorded input differs from the ideal signal by {100 * match.input_error:.1f} % "
+            f"RMS: deconvolved by the measured input"
+        )
+    average = synchronous_average(response, n, periods=excitation.periods, warmup=excitation.warmup)
+    reverses = _reverses(average.mean, average.std_of_mean)
+    base = dict(
+        delay_s=lin.delay_s,
+        compression=comp,
+        linear_fit=lin,
+        match=match,
+        response_kind=kind,
+        velocity_reverses=reverses,
+    )
+    if reverses:
+        joint = identify_idim(
+            dataclasses.replace(log, u=u, y=log.y[segment]),
+            k=k,
+            friction=True,
+            cutoff_hz=cutoff_hz,
+            zero_velocity=zero_velocity,
+            closed_loop_warning=False,
+        )
+        rms_force = abs(k) * float(np.std(u))
+        significant = (
+            joint.Fc_stderr is not None
+            and abs(joint.Fc) > FRICTION_SIGMAS * joint.Fc_stderr
+            and abs(joint.Fc) > FRICTION_SHARE * rms_force
+        )
+        if significant and friction:
+            warnings.append(
+                f"velocity reverses during the measured periods and Coulomb friction is "
+                f"significant (Fc = {joint.Fc:.4g} +/- {joint.Fc_stderr:.2g}): the linear "
+                f"compression fit is biased (B = {lin.B:.4g}), the joint time-domain fit is used; "
+                f"a velocity bias avoids this"
+            )
+            return TspResult(
+                J=joint.J,
+                B=joint.B,
+                Fc=joint.Fc,
+                offset=joint.offset,
+                J_stderr=joint.J_stderr,
+                B_stderr=joint.B_stderr,
+                Fc_stderr=joint.Fc_stderr,
+                offset_stderr=joint.offset_stderr,
+                fit_percent=joint.fit_percent,
+                fit_kind="force_prediction",
+                estimator="joint_time_domain",
+                friction_fit=joint,
+                warnings=(*warnings, *joint.warnings),
+                **base,
+            )
+        warnings.append(
+            "velocity reverses during the measured periods; Coulomb friction would bias B "
+            f"(joint fit: Fc = {joint.Fc:.3g} +/- {joint.Fc_stderr:.2g}, not significant)"
+        )
+        fc, fc_err = (joint.Fc, joint.Fc_stderr) if friction else (0.0, None)
+        off, off_err = (joint.offset, joint.offset_stderr) if friction else (0.0, None)
+    else:
+        joint = None
+        force, force_err = _constant_force(u, average, lin, k=k, excitation=excitation)
+        sign = 1.0 if average.mean.mean() > 0 else -1.0
+        if friction:
+            warnings.append(
+                "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
+                "reported as Fc (offset assumed 0)"
+            )
+            fc, fc_err, off, off_err = sign * force, force_err, 0.0, None
+        else:
+            fc, fc_err, off, off_err = 0.0, None, 0.0, None
+    # The constant force the linear model carries, for simulating it on the recorded input.
+    if not friction:
+        constant = 0.0
+    elif joint is None:
+        constant = force
+    else:
+        constant = off
+    fit = _simulation_fit(
+        u,
+        response,
+        lin,
+        k=k,
+        fs_hz=log.fs_hz,
+        constant_force=constant,
+        kind=kind,
+        skip=excitation.warmup * n,
+    )
+    return TspResult(
+        J=lin.J,
+        B=lin.B,
+        Fc=fc,
+        offset=off,
+        J_stderr=lin.J_stderr,
+        B_stderr=lin.B_stderr,
+        Fc_stderr=fc_err,
+        offset_stderr=off_err,
+        fit_percent=fit,
+        fit_kind="simulation",
+        estimator="compression",
+        friction_fit=joint,
+        warnings=tuple(warnings),
+        **base,
+    )
+
+
+def _reverses(mean: np.ndarray, std_of_mean: np.ndarray | None) -> bool:
+    """The averaged velocity is clearly positive somewhere and clearly negative elsewhere."""
+    margin = 0.0 if std_of_mean is None else 3.0 * std_of_mean
+    return bool(np.any(mean > margin) and np.any(mean < -margin))
+
+
+def _constant_force(
+    u: np.ndarray, average: Any, lin: FirstOrderFit, *, k: float, excitation: ExcitationSignal
+) -> tuple[float, float | None]:
+    """``F0 = k mean(u) - B mean(v)`` over the measured periods, with its standard error."""
+    start = excitation.warmup * excitation.n_samples
+    u_mean = float(np.mean(u[start:]))
+    v_mean = float(np.mean(average.mean))
+    force = k * u_mean - lin.B * v_mean
+    if lin.B_stderr is None or average.std_of_mean is None:
+        return force, None
+    # The period mean of the velocity scatters with the RMS of the per-sample scatter / sqrt(N).
+    v_mean_err = float(np.sqrt(np.mean(average.std_of_mean**2) / excitation.n_samples))
+    return force, math.hypot(v_mean * lin.B_stderr, lin.B * v_mean_err)
+
+
+def _simulation_fit(
+    u: np.ndarray,
+    response: np.ndarray,
+    lin: FirstOrderFit,
+    *,
+    k: float,
+    fs_hz: float,
+    constant_force: float,
+    kind: str,
+    skip: int,
+) -> float:
+    """NRMSE fit (%) of the fitted ZOH model simulated from rest on the recorded input.
+
+    The model's delay is applied to the nearest sample; the warm-up (``skip`` samples) absorbs
+    the start-up transient and is not scored.
+    """
+    c = 1.0 / lin.B
+    tau = lin.J / lin.B * fs_hz
+    a = math.exp(-1.0 / tau)
+    if kind == "velocity":
+        b = [0.0, c * (1.0 - a)]
+    else:
+        first = 1.0 - tau * (1.0 - a)
+        b = [0.0, c * first, c * (tau * (1.0 - a) ** 2 - a * first)]
+    simulated = sps.lfilter(b, [1.0, -a], k * u - constant_force)
+    shift = round(lin.delay_s * fs_hz)
+    if shift > 0:
+        simulated = np.concatenate([np.zeros(shift), simulated[:-shift]])
+    return fit_percent(response[skip:], simulated[skip:])
