@@ -342,7 +342,7 @@ def design_axis_gains(
     sigma: float = 3.0,
     ts_s: float = 1e-3,
     dead_zone_ratio: float = 0.2,
-    layer_gain: float = 0.5,
+    layer_gain: float = 0.7,
     allowable_error: float | None = None,
     u_limit_v: float | None = None,
 ) -> tuple[AxisGains, tuple[str, ...]]:
@@ -459,7 +459,7 @@ def design_axis_gains(
     # magnitude rises linearly to MH, which acts as a proportional gain G on s; DH is set by
     # keeping that loop stable in sampled data (G = layer_gain · G_max, see _layer_gain_limit).
     # The discrete dead zone uses the same outer edge and M1d = centre ± ML.
-    mh = abs(m1l.pos - center)
+    mh = abs(m1s.pos - center)
     ml = dead_zone_ratio * abs(m1s.pos - center)
     m1d = Branches(pos=center - ml, neg=center + ml)
     dl = k * 2.0 * ml * ts_s / (j_eff * norm)
@@ -522,7 +522,7 @@ def design_gains(
     sigma: float = 3.0,
     ts_s: float = 1e-3,
     dead_zone_ratio: float = 0.2,
-    layer_gain: float = 0.5,
+    layer_gain: float = 0.7,
     allowable_error: float | Sequence[float] | None = None,
 ) -> GainDesign:
     """Design the switching gains of every axis of ``model`` over a disturbance envelope.
