@@ -44,7 +44,7 @@ from .quality import fit_percent
 #: Relative RMS difference between recorded and ideal input below which the ideal filter is used.
 INPUT_TOLERANCE = 0.01
 #: Normalised correlation with one period above which the log is taken to contain the signal.
-MATCH_CORRELATION = 0.8
+MATCH_CORRELATION = 0.3
 #: Coulomb friction counts as significant above this many standard errors and above this share
 #: of the RMS drive force (the model error of a noise-free fit is not friction).
 FRICTION_SIGMAS = 3.0
