@@ -36,14 +36,18 @@ class PeriodAverage:
     std_of_mean : numpy.ndarray or None
         Per-sample standard deviation of ``mean`` estimated from the scatter between periods
         (sample std over periods divided by sqrt(P)), shape (N,). None when ``periods == 1``
-        (see ``scatter_note``).
+        (see ``scatter_note``) or when only the pooled ``noise_std`` was asked for.
     periods : int
         Number of periods averaged, P.
     warmup : int
         Number of leading periods discarded.
-    period_rms_deviation : numpy.ndarray
+    period_rms_deviation : numpy.ndarray or None
         Shape (P,): RMS deviation of each period from ``mean``; a trend (e.g. the first much larger)
-        reveals an unfinished transient or drift. Zero when ``periods == 1``.
+        reveals an unfinished transient or drift. Zero when ``periods == 1``; None when the caller
+        did not ask for it.
+    noise_std : float or None
+        RMS over the period of the standard deviation of ``mean`` (the pooled noise of the mean);
+        None when ``periods == 1``.
     scatter_note : str or None
         Why the scatter is undefined, or None when it is defined.
     """
@@ -52,20 +56,14 @@ class PeriodAverage:
     std_of_mean: np.ndarray | None
     periods: int
     warmup: int
-    period_rms_deviation: np.ndarray
+    period_rms_deviation: np.ndarray | None
+    noise_std: float | None
     scatter_note: str | None = None
 
     @property
     def n_samples(self) -> int:
         """Samples per period N."""
         return int(self.mean.shape[-1])
-
-    @property
-    def noise_std(self) -> float | None:
-        """RMS over the period of ``std_of_mean`` (one number for the noise of the mean)."""
-        if self.std_of_mean is None:
-            return None
-        return float(np.sqrt(np.mean(self.std_of_mean**2)))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe summary (the mean itself is left out; it is an array of N samples)."""
@@ -74,7 +72,9 @@ class PeriodAverage:
             "periods": self.periods,
             "warmup": self.warmup,
             "noise_std": self.noise_std,
-            "period_rms_deviation": [float(v) for v in self.period_rms_deviation],
+            "period_rms_deviation": None
+            if self.period_rms_deviation is None
+            else [float(v) for v in self.period_rms_deviation],
             "scatter_note": self.scatter_note,
         }
 
@@ -126,10 +126,37 @@ def check_reduced_finite(name: str, reduced: np.ndarray, matrix: np.ndarray, off
 _ONE_PASS_MIN_RATIO = 1e-8
 
 
-def average_periods(matrix: np.ndarray, *, warmup: int, name: str = "response") -> PeriodAverage:
-    """Average a (P, N) matrix of periods (see :func:`synchronous_average`)."""
+def _pooled_noise_std(matrix: np.ndarray) -> tuple[np.ndarray, float]:
+    """Mean of the periods and the pooled std of that mean from one pass over the data.
+
+    The even and the odd periods are summed apart; for a periodic signal their mean difference
+    is pure noise with variance ``sigma^2 (1/P_even + 1/P_odd)``, estimated with N degrees of
+    freedom, and it is formed without the cancellation of a one-pass variance.
+    """
     periods, n_samples = matrix.shape
-    mean = np.full(periods, 1.0 / periods) @ matrix
+    even_sum = matrix[0::2].sum(axis=0)
+    odd_sum = matrix[1::2].sum(axis=0)
+    n_even, n_odd = (periods + 1) // 2, periods // 2
+    difference = even_sum / n_even - odd_sum / n_odd
+    sigma2 = np.sum(difference * difference) / (n_samples * (1.0 / n_even + 1.0 / n_odd))
+    return (even_sum + odd_sum) / periods, float(np.sqrt(sigma2 / periods))
+
+
+def average_periods(
+    matrix: np.ndarray, *, warmup: int, name: str = "response", detail: bool = True
+) -> PeriodAverage:
+    """Average a (P, N) matrix of periods (see :func:`synchronous_average`).
+
+    ``detail=False`` computes only the mean and the pooled ``noise_std`` (``std_of_mean`` and
+    ``period_rms_deviation`` are None) in one pass over the data, for callers that need no
+    more. No BLAS call is used: a multithreaded BLAS on a loaded machine has 50x slower
+    outliers than numpy's own loops.
+    """
+    periods, n_samples = matrix.shape
+    if periods == 1 or detail:
+        mean = matrix.sum(axis=0) / periods
+    else:
+        mean, noise_std = _pooled_noise_std(matrix)
     check_reduced_finite(name, mean, matrix, warmup * n_samples)
     if periods == 1:
         return PeriodAverage(
@@ -137,13 +164,23 @@ def average_periods(matrix: np.ndarray, *, warmup: int, name: str = "response") 
             std_of_mean=None,
             periods=1,
             warmup=warmup,
-            period_rms_deviation=np.zeros(1),
+            period_rms_deviation=np.zeros(1) if detail else None,
+            noise_std=None,
             scatter_note=UNDEFINED_SCATTER,
+        )
+    if not detail:
+        return PeriodAverage(
+            mean=mean,
+            std_of_mean=None,
+            periods=periods,
+            warmup=warmup,
+            period_rms_deviation=None,
+            noise_std=noise_std,
         )
     sample_ss = np.einsum("ij,ij->j", matrix, matrix)
     period_ss = np.einsum("ij,ij->i", matrix, matrix)
     sample_dev = sample_ss - periods * mean * mean
-    period_dev = period_ss - 2.0 * (matrix @ mean) + np.dot(mean, mean)
+    period_dev = period_ss - 2.0 * np.einsum("ij,j->i", matrix, mean) + np.sum(mean * mean)
     precise = np.all(sample_dev >= _ONE_PASS_MIN_RATIO * sample_ss) and np.all(
         period_dev >= _ONE_PASS_MIN_RATIO * period_ss
     )
@@ -151,13 +188,14 @@ def average_periods(matrix: np.ndarray, *, warmup: int, name: str = "response") 
         deviation = matrix - mean
         sample_dev = np.einsum("ij,ij->j", deviation, deviation)
         period_dev = np.einsum("ij,ij->i", deviation, deviation)
-    variance = sample_dev / (periods - 1)
+    variance_of_mean = sample_dev / ((periods - 1) * periods)
     return PeriodAverage(
         mean=mean,
-        std_of_mean=np.sqrt(variance / periods),
+        std_of_mean=np.sqrt(variance_of_mean),
         periods=periods,
         warmup=warmup,
         period_rms_deviation=np.sqrt(period_dev / n_samples),
+        noise_std=float(np.sqrt(np.mean(variance_of_mean))),
     )
 
 

@@ -182,15 +182,10 @@ def _ideal_estimate(
 ) -> _Estimate:
     """Deconvolve the mean period by the known spectrum of the played period."""
     n, periods = signal.n_samples, signal.periods
-    u_half = signal.half_spectrum
-    power = _power(u_half)
-    inverse = np.zeros_like(u_half)
-    has_energy = power > 0
-    inverse[has_energy] = u_half[has_energy].conj() / np.maximum(
-        power[has_energy], regularization * power.max()
-    )
+    power = signal.half_power
+    inverse = signal.inverse_half_spectrum(regularization)
     if noise_model == "white":
-        average = average_periods(y_matrix, warmup=signal.warmup, name="response")
+        average = average_periods(y_matrix, warmup=signal.warmup, name="response", detail=False)
         y_mean = np.fft.rfft(average.mean)
         var_y = None if periods == 1 else np.full(power.shape, n * average.noise_std**2)
     else:

@@ -286,6 +286,33 @@ class ExcitationSignal:
         half[0] += self.n_samples * self.bias
         return _frozen(half)
 
+    @cached_property
+    def half_power(self) -> np.ndarray:
+        """``|half_spectrum|^2``, bins 0..N/2 (read-only)."""
+        half = self.half_spectrum
+        return _frozen(half.real * half.real + half.imag * half.imag)
+
+    @cached_property
+    def _exact_inverse(self) -> np.ndarray:
+        power = self.half_power
+        inverse = np.zeros_like(self.half_spectrum)
+        np.divide(self.half_spectrum.conj(), power, out=inverse, where=power > 0)
+        return _frozen(inverse)
+
+    def inverse_half_spectrum(self, regularization: float = 0.0) -> np.ndarray:
+        """Bins 0..N/2 of the compression filter ``1/H``: ``conj(H) / max(|H|^2, eps max|H|^2)``.
+
+        ``H`` is :attr:`half_spectrum` (bias included); bins where ``H = 0`` get 0. The filter
+        is exact wherever ``|H|^2 >= eps max|H|^2`` (every bin but DC for an OATSP).
+        """
+        power = self.half_power
+        floor = regularization * power.max()
+        if floor <= np.min(power, where=power > 0, initial=np.inf):
+            return self._exact_inverse
+        inverse = np.zeros_like(self.half_spectrum)
+        np.divide(self.half_spectrum.conj(), np.maximum(power, floor), out=inverse, where=power > 0)
+        return _frozen(inverse)
+
     @property
     def energy_per_period(self) -> float:
         """Energy E_x of one zero-mean period, sum of u^2 over the period, in input units^2."""
