@@ -287,5 +287,94 @@ def identify(log_path: str, **opts: Any) -> None:
 # --- end identify and bode ----------------------------------------------------------------------
 
 
+# --- validate (owner: helper D2) ----------------------------------------------------------------
+
+
+def _render_png(figure: Any) -> bytes:
+    """The figure as PNG bytes (Agg, via the figure's own canvas: no pyplot state)."""
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=100)
+    return buffer.getvalue()
+
+
+@main.command()
+@click.argument("gains_path", metavar="GAINS.json", type=click.Path(exists=True, dir_okay=False))
+@click.option("--payload", "payloads", type=float, multiple=True, help="Payload, kg [0 and 8].")
+@click.option(
+    "--controllers",
+    default="smc,smc-deadzone,smc-plain,pd,ct",
+    show_default=True,
+    help="Comma list of smc, smc-deadzone, smc-plain, pd, ct.",
+)
+@click.option(
+    "--trajectory",
+    "trajectories",
+    multiple=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4) [paper-sim].",
+)
+@click.option("--monte-carlo", type=int, default=0, show_default=True, help="Perturbed robots.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Monte Carlo.")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="DIR")
+@handle_errors
+def validate(
+    gains_path: str,
+    payloads: tuple[float, ...],
+    controllers: str,
+    trajectories: tuple[str, ...],
+    monte_carlo: int,
+    seed: int,
+    output: str,
+) -> None:
+    """Simulate SMC vs PD vs computed torque; write DIR/validation.json and plots (PNG)."""
+    from smc_design.gains import load_gains
+    from smc_design.params import load_scara_params
+    from smc_design.plots import validation_figures
+    from smc_design.validation import DEFAULT_PAYLOADS_KG
+    from smc_design.validation import validate as run_validation
+
+    gains = load_gains(gains_path)
+    params = load_scara_params()
+    with contextlib.ExitStack() as stack:
+        bars: list[Any] = []
+
+        def progress(done: int, total: int) -> None:
+            if not bars:
+                bars.append(
+                    stack.enter_context(
+                        click.progressbar(length=total, label="Monte Carlo", file=sys.stderr)
+                    )
+                )
+            bars[0].update(done - bars[0].pos)
+
+        report = run_validation(
+            gains,
+            payloads_kg=payloads or DEFAULT_PAYLOADS_KG,
+            controllers=controllers.split(","),
+            trajectories=trajectories or ("paper-sim",),
+            monte_carlo=monte_carlo,
+            seed=seed,
+            progress=progress,
+            params=params,
+        )
+    images = {
+        f"{stem}.png": _render_png(handle.figure)
+        for stem, handle in validation_figures(report, gains, params).items()
+    }
+    out_dir = Path(output)
+    for name, data in images.items():
+        with atomic_path(out_dir / name) as tmp:
+            tmp.write_bytes(data)
+    emit_json(report.to_dict(), str(out_dir / "validation.json"))
+    summary = report.summary()
+    summary["output_dir"] = str(out_dir)
+    summary["files"] = ["validation.json", *images]
+    emit_json(summary, None)
+
+
+# --- end validate -------------------------------------------------------------------------------
+
+
 if __name__ == "__main__":
     main()
