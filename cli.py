@@ -236,6 +236,31 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
     )
 
 
+def _sidecar_signal(log_path: str) -> Path | None:
+    """``LOG.signal.json`` or ``signal.json`` beside the log, if one exists."""
+    log = Path(log_path)
+    for candidate in (log.with_suffix(".signal.json"), log.with_name("signal.json")):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:
+    """One file per axis: PATH itself for one axis, PATH_stem_NAME.suffix for several."""
+    target = Path(path)
+    if target.suffix.lower() not in (".png", ".svg"):
+        raise click.UsageError(f"bode file {path!r} must end in .png or .svg")
+    if len(names) == 1:
+        return [target]
+    return [target.with_name(f"{target.stem}_{name}{target.suffix}") for name in names]
+
+
+def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
+    for plot, target in zip(plots, targets, strict=True):
+        with atomic_path(target) as tmp:
+            plot.figure.savefig(tmp, format=target.suffix.lower()[1:], dpi=120)
+
+
 @main.command()
 @click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
 @_log_column_options
@@ -243,22 +268,36 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
 @click.option(
     "--method", type=click.Choice(["auto", "sigcomp", "idim"]), default="auto", show_default=True
 )
-@click.option("--excitation", type=click.Path(exists=True, dir_okay=False), help="signal.json")
+@click.option(
+    "--excitation",
+    type=click.Path(exists=True, dir_okay=False),
+    help="signal.json (auto: LOG.signal.json or signal.json beside the log if present).",
+)
 @click.option("--friction/--no-friction", default=True, show_default=True)
 @click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
 @click.option("--zero-velocity", type=float, default=None, help="IDIM sign(q') exclusion, rad/s.")
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option("--min-fit", type=float, default=50.0, show_default=True, help="Quality check, %.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
+@click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
 @handle_errors
 def identify(log_path: str, **opts: Any) -> None:
     """Identify J, B, Fc and offset of each axis of LOG.csv; model.json on stdout (and -o)."""
+    from identify.bode import bode_plots
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
     from sigcomp.signals import load_signal
 
+    excitation_path = opts["excitation"]
+    if excitation_path is None and opts["method"] == "auto":
+        excitation_path = _sidecar_signal(log_path)
+        if excitation_path is not None:
+            click.echo(f"using the excitation sidecar {excitation_path}", err=True)
     logs = _read_axis_logs(log_path, opts)
-    excitation = load_signal(opts["excitation"]) if opts["excitation"] else None
+    targets = (
+        _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
+    )
+    excitation = load_signal(excitation_path) if excitation_path else None
     model = identify_logs(
         logs,
         method=opts["method"],
@@ -269,9 +308,11 @@ def identify(log_path: str, **opts: Any) -> None:
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
     )
+    plots = bode_plots(logs, model, excitation=excitation) if targets else ()
     result = model.to_dict()
     if opts["output"] is not None:
         emit_json(result, opts["output"])
+    _save_figures(plots, targets)
     emit_json(result, None)
     failures = []
     for axis in result["axes"]:
@@ -282,6 +323,33 @@ def identify(log_path: str, **opts: Any) -> None:
     if failures:
         click.echo(f"Quality check failed: {'; '.join(failures)}", err=True)
         sys.exit(EXIT_QUALITY)
+
+
+@main.command()
+@click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@_log_column_options
+@click.option("--excitation", type=click.Path(exists=True, dir_okay=False), help="signal.json")
+@click.option(
+    "--reference", type=click.Path(exists=True, dir_okay=False), help="Reference model.json."
+)
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help=".png/.svg")
+@handle_errors
+def bode(model_path: str, log_path: str, **opts: Any) -> None:
+    """Bode plot of LOG.csv's measured response against MODEL.json (and a reference model)."""
+    from identify.bode import bode_plots
+    from identify.model import load_model
+    from sigcomp.signals import load_signal
+
+    model = load_model(model_path)
+    reference = load_model(opts["reference"]) if opts["reference"] else None
+    logs = _read_axis_logs(log_path, opts)
+    targets = _bode_targets(opts["output"], tuple(a.name for a in logs))
+    excitation = load_signal(opts["excitation"]) if opts["excitation"] else None
+    plots = bode_plots(logs, model, excitation=excitation, reference=reference)
+    _save_figures(plots, targets)
+    for target in targets:
+        click.echo(f"wrote {target}", err=True)
 
 
 # --- end identify and bode ----------------------------------------------------------------------

@@ -1,0 +1,369 @@
+"""Empirical frequency response of a log, and its Bode plot against identified models.
+
+The empirical response is the compressed response for a log of a known periodic excitation, or
+an H1 estimate ``G = P_uy / P_uu`` (Welch averages, ``scipy.signal.csd``/``welch``) with its
+coherence for any other log. The output is the measured velocity, or for position logs the
+first difference ``(q[n] - q[n-1]) / Ts``; models are evaluated with the exact ZOH response of
+the same quantity (:func:`identify.fit.zoh_response`), so the comparison holds up to Nyquist.
+
+Standard deviations: from the period-to-period scatter (compression), or the usual H1 random
+error ``std|G| / |G| = sqrt((1 - γ²) / (2 γ² n_d))`` for ``n_d`` averaged segments.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from scipy import signal as sps
+
+from sigcomp.compress import compress
+from sigcomp.errors import DataError
+from sigcomp.signals import ExcitationSignal
+
+from .fit import zoh_response
+from .logs import AxisLog
+from .model import AxisModel
+from .tsp import ENERGY_FLOOR_DB, INPUT_TOLERANCE, match_signal
+
+#: Bins with a coherence below this are drawn as unreliable.
+COHERENCE_MIN = 0.9
+
+
+@dataclass(frozen=True)
+class EmpiricalResponse:
+    """A measured frequency response with its uncertainty.
+
+    Attributes
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies, Hz (0 Hz excluded).
+    response : numpy.ndarray
+        Complex response, output units (rad/s or m/s) per input unit.
+    std : numpy.ndarray or None
+        ``sqrt(E|G_hat - G|^2)`` per frequency, same unit.
+    coherence : numpy.ndarray or None
+        Ordinary coherence (0..1).
+    mask : numpy.ndarray
+        True where the estimate is reliable (coherence >= the threshold).
+    kind : str
+        ``"velocity"`` or ``"position-difference"`` (what the output is, see the module notes).
+    source : str
+        ``"compression"`` or ``"h1"``.
+    fs_hz : float or None
+        Sampling rate, Hz; None for a response of unknown sampling (models are then evaluated
+        in continuous time).
+    """
+
+    frequency_hz: np.ndarray
+    response: np.ndarray
+    std: np.ndarray | None
+    coherence: np.ndarray | None
+    mask: np.ndarray
+    kind: str
+    source: str
+    fs_hz: float | None
+
+    def frd(self, masked: bool = False) -> control.FrequencyResponseData:
+        """python-control FRD (omega in rad/s); reliable bins only unless ``masked``."""
+        keep = np.ones_like(self.mask) if masked else self.mask
+        return control.FrequencyResponseData(
+            self.response[keep], 2.0 * np.pi * self.frequency_hz[keep]
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict (real and imaginary parts apart)."""
+
+        def floats(x: np.ndarray | None) -> list[float] | None:
+            return None if x is None else [float(v) for v in x]
+
+        return {
+            "source": self.source,
+            "kind": self.kind,
+            "fs_hz": self.fs_hz,
+            "frequency_hz": floats(self.frequency_hz),
+            "response_re": floats(self.response.real),
+            "response_im": floats(self.response.imag),
+            "std": floats(self.std),
+            "coherence": floats(self.coherence),
+            "mask": [bool(m) for m in self.mask],
+        }
+
+
+@dataclass(frozen=True)
+class BodePlot:
+    """Handle of a drawn Bode plot: the figure, the magnitude and phase axes, and the lines."""
+
+    figure: Figure
+    magnitude_axes: Axes
+    phase_axes: Axes
+    lines: dict[str, Any]
+
+
+def empirical_response(
+    log: AxisLog,
+    *,
+    excitation: ExcitationSignal | None = None,
+    coherence_min: float = COHERENCE_MIN,
+    segment_samples: int | None = None,
+) -> EmpiricalResponse:
+    """Measured frequency response of one axis.
+
+    Parameters
+    ----------
+    log : AxisLog
+        Validated log (velocity or position output).
+    excitation : ExcitationSignal, optional
+        The periodic signal played; when the log holds it, the compressed response is used.
+    coherence_min : float
+        Coherence below which a bin is marked unreliable.
+    segment_samples : int, optional
+        Welch segment length for the H1 estimate (default: about 1/8 of the log, a power of 2,
+        at most 8192).
+    """
+    if not 0.0 <= coherence_min <= 1.0:
+        raise DataError(f"coherence_min={coherence_min} must be in [0, 1]")
+    kind = "velocity" if log.output_kind == "velocity" else "position-difference"
+    if excitation is not None and abs(log.fs_hz - excitation.fs_hz) <= 1e-6 * excitation.fs_hz:
+        match = match_signal(log.u, excitation)
+        if match.fits:
+            segment = slice(match.start, match.start + excitation.total_samples)
+            y = _response_signal(log, segment)
+            ideal = match.input_error <= INPUT_TOLERANCE
+            comp = compress(
+                y,
+                excitation,
+                measured_input=None if ideal else log.u[segment],
+                noise_model="per-bin",
+                coherence_min=0.0,
+                energy_floor_db=ENERGY_FLOOR_DB,
+            )
+            keep = comp.frequency_hz > 0
+            coherence = None if comp.coherence is None else comp.coherence[keep]
+            mask = np.ones(np.count_nonzero(keep), dtype=bool)
+            if coherence is not None:
+                mask &= coherence >= coherence_min
+            return EmpiricalResponse(
+                frequency_hz=comp.frequency_hz[keep],
+                response=comp.frequency_response[keep],
+                std=None
+                if comp.frequency_response_std is None
+                else comp.frequency_response_std[keep],
+                coherence=coherence,
+                mask=mask,
+                kind=kind,
+                source="compression",
+                fs_hz=log.fs_hz,
+            )
+    return _h1(log, kind, coherence_min, segment_samples)
+
+
+def _response_signal(log: AxisLog, segment: slice) -> np.ndarray:
+    if log.output_kind == "velocity":
+        return log.y[segment]
+    start = segment.start
+    if start == 0:
+        q = log.y[: segment.stop]
+        return np.diff(q, prepend=q[0]) * log.fs_hz
+    return np.diff(log.y[start - 1 : segment.stop]) * log.fs_hz
+
+
+def _h1(log: AxisLog, kind: str, coherence_min: float, segment_samples: int | None):
+    n = log.n_samples
+    nperseg = segment_samples or min(8192, 2 ** max(int(math.log2(max(n // 8, 16))), 4))
+    if not 16 <= nperseg <= n:
+        raise DataError(f"segment_samples={nperseg} must be in [16, {n}] (the log length)")
+    y = _response_signal(log, slice(0, n))
+    fs = log.fs_hz
+    _, p_uu = sps.welch(log.u, fs=fs, nperseg=nperseg)
+    _, p_yy = sps.welch(y, fs=fs, nperseg=nperseg)
+    f, p_uy = sps.csd(log.u, y, fs=fs, nperseg=nperseg)
+    keep = (f > 0) & (p_uu > 0)
+    g = p_uy[keep] / p_uu[keep]
+    coherence = np.abs(p_uy[keep]) ** 2 / (p_uu[keep] * p_yy[keep])
+    coherence = np.clip(np.nan_to_num(coherence), 0.0, 1.0)
+    segments = max(1, 2 * (n // nperseg) - 1)  # Hann, 50 % overlap
+    rel = np.sqrt((1.0 - coherence) / (2.0 * np.maximum(coherence, 1e-12) * segments))
+    return EmpiricalResponse(
+        frequency_hz=f[keep],
+        response=g,
+        std=np.abs(g) * rel * math.sqrt(2.0),
+        coherence=coherence,
+        mask=coherence >= coherence_min,
+        kind=kind,
+        source="h1",
+        fs_hz=fs,
+    )
+
+
+def model_response(
+    model: AxisModel, frequency_hz: np.ndarray, *, fs_hz: float | None, kind: str = "velocity"
+) -> np.ndarray:
+    """Response of an identified axis (with its delay) at ``frequency_hz`` (Hz).
+
+    ZOH-exact for a sampling rate ``fs_hz`` (Hz) and output ``kind``; continuous-time velocity
+    response when ``fs_hz`` is None.
+    """
+    if fs_hz is None:
+        return model.frequency_response(frequency_hz)
+    return zoh_response(
+        frequency_hz,
+        J=model.J,
+        B=model.B,
+        fs_hz=fs_hz,
+        k=model.k,
+        delay_s=model.delay_s,
+        kind=kind,
+    )
+
+
+def plot_bode(
+    frd: EmpiricalResponse | control.FrequencyResponseData,
+    model: AxisModel | None = None,
+    *,
+    reference: AxisModel | None = None,
+    ax: tuple[Axes, Axes] | None = None,
+    band_sigma: float = 2.0,
+) -> BodePlot:
+    """Draw a measured response against the fitted (and a reference) model.
+
+    Parameters
+    ----------
+    frd : EmpiricalResponse or control.FrequencyResponseData
+        Measured response (an FRD has no uncertainty and counts as velocity output).
+    model, reference : AxisModel, optional
+        Identified and reference axis models, evaluated ZOH-exactly at the measured frequencies.
+    ax : (Axes, Axes), optional
+        Magnitude and phase axes; a new figure with both is made when None.
+    band_sigma : float
+        Width of the uncertainty band in standard deviations.
+
+    Returns
+    -------
+    BodePlot
+    """
+    emp = _as_empirical(frd)
+    if ax is None:
+        figure = Figure(figsize=(7.0, 6.0), layout="constrained")
+        mag_ax, phase_ax = figure.subplots(2, 1, sharex=True)
+    else:
+        mag_ax, phase_ax = ax
+        figure = mag_ax.figure
+    f, g = emp.frequency_hz, emp.response
+    lines: dict[str, Any] = {}
+    good, bad = emp.mask, ~emp.mask
+    curves = {
+        key: model_response(axis_model, f, fs_hz=emp.fs_hz, kind=emp.kind)
+        for key, axis_model in (("model", model), ("reference", reference))
+        if axis_model is not None
+    }
+    mag_db = 20.0 * np.log10(np.maximum(np.abs(g), 1e-300))
+    phase_deg = _measured_phase_deg(g, good, curves.get("model"))
+    label = f"measured ({emp.source})"
+    lines["measured"] = mag_ax.semilogx(f[good], mag_db[good], ".", ms=2, color="C0", label=label)
+    phase_ax.semilogx(f[good], phase_deg[good], ".", ms=2, color="C0")
+    if np.any(bad):
+        lines["masked"] = mag_ax.semilogx(
+            f[bad], mag_db[bad], ".", ms=2, color="0.75", label="low coherence"
+        )
+        phase_ax.semilogx(f[bad], phase_deg[bad], ".", ms=2, color="0.75")
+    if emp.std is not None:
+        mag = np.abs(g)
+        lo = 20.0 * np.log10(np.maximum(mag - band_sigma * emp.std, 1e-3 * mag))
+        hi = 20.0 * np.log10(mag + band_sigma * emp.std)
+        lines["band"] = mag_ax.fill_between(
+            f, lo, hi, where=good, color="C0", alpha=0.25, lw=0, label=f"±{band_sigma:g}σ"
+        )
+        dphi = np.degrees(np.minimum(band_sigma * emp.std / np.maximum(mag, 1e-300), np.pi))
+        phase_ax.fill_between(
+            f, phase_deg - dphi, phase_deg + dphi, where=good, color="C0", alpha=0.25, lw=0
+        )
+    for key, style in (("model", "C3"), ("reference", "k--")):
+        if key not in curves:
+            continue
+        axis_model = model if key == "model" else reference
+        h = curves[key]
+        text = f"{key}: J={axis_model.J:.4g}, B={axis_model.B:.4g}"
+        lines[key] = mag_ax.semilogx(f, 20.0 * np.log10(np.abs(h)), style, lw=1.2, label=text)
+        phase_ax.semilogx(f, np.degrees(np.unwrap(np.angle(h))), style, lw=1.2)
+    if np.any(good):
+        low, high = float(mag_db[good].min()), float(mag_db[good].max())
+        mag_ax.set_ylim(low - 0.2 * (high - low) - 3.0, high + 0.1 * (high - low) + 3.0)
+    mag_ax.set_ylabel("magnitude [dB]")
+    phase_ax.set_ylabel("phase [deg]")
+    phase_ax.set_xlabel("frequency [Hz]")
+    mag_ax.grid(True, which="both", alpha=0.3)
+    phase_ax.grid(True, which="both", alpha=0.3)
+    mag_ax.legend(loc="upper right", fontsize="small")
+    return BodePlot(figure=figure, magnitude_axes=mag_ax, phase_axes=phase_ax, lines=lines)
+
+
+def _measured_phase_deg(g: np.ndarray, good: np.ndarray, model: np.ndarray | None) -> np.ndarray:
+    """Measured phase in degrees, on the model's branch when there is a model.
+
+    Unwrapping through noisy bins produces spurious multiples of 360°, so the measurement is
+    drawn as the model's (smooth, unwrapped) phase plus the wrapped difference to it; without a
+    model only the reliable bins are unwrapped.
+    """
+    if model is not None:
+        return np.degrees(np.unwrap(np.angle(model)) + np.angle(g / model))
+    phase = np.angle(g)
+    if np.any(good):
+        phase[good] = np.unwrap(phase[good])
+    return np.degrees(phase)
+
+
+def _as_empirical(frd: EmpiricalResponse | control.FrequencyResponseData) -> EmpiricalResponse:
+    if isinstance(frd, EmpiricalResponse):
+        return frd
+    if isinstance(frd, control.FrequencyResponseData):
+        omega = np.asarray(frd.omega, dtype=float)
+        response = np.asarray(frd.fresp, dtype=complex).reshape(-1)
+        f = omega / (2.0 * np.pi)
+        return EmpiricalResponse(
+            frequency_hz=f,
+            response=response,
+            std=None,
+            coherence=None,
+            mask=np.ones(f.size, dtype=bool),
+            kind="velocity",
+            source="frd",
+            fs_hz=None,
+        )
+    raise DataError(f"frd must be an EmpiricalResponse or FrequencyResponseData, got {type(frd)}")
+
+
+def bode_plots(
+    logs: tuple[AxisLog, ...],
+    model: Any,
+    *,
+    excitation: ExcitationSignal | None = None,
+    reference: Any = None,
+) -> tuple[BodePlot, ...]:
+    """One Bode plot per logged axis: measured response against ``model`` (and ``reference``).
+
+    Parameters
+    ----------
+    logs : tuple of AxisLog
+        Validated logs; each axis name must be in ``model`` (and in ``reference`` if given).
+    model, reference : IdentifiedModel
+        Identified and reference models (reference optional).
+    excitation : ExcitationSignal, optional
+        The periodic excitation of the logs, if any.
+    """
+    plots = []
+    for log in logs:
+        emp = empirical_response(log, excitation=excitation)
+        plot = plot_bode(
+            emp,
+            model.axis(log.name),
+            reference=None if reference is None else reference.axis(log.name),
+        )
+        plot.magnitude_axes.set_title(f"{log.name}: velocity response ({emp.source})")
+        plots.append(plot)
+    return tuple(plots)
