@@ -1,0 +1,266 @@
+"""Validation on the built-in SCARA with D1's gain design: contract, determinism, figures."""
+
+import json
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from identify.model import AxisModel, IdentifiedModel
+from sigcomp.errors import DataError
+from smc_design.envelope import disturbance_envelope
+from smc_design.gains import design_gains
+from smc_design.params import load_scara_params
+from smc_design.plots import (
+    plot_control_input,
+    plot_envelope_series,
+    plot_phase_plane,
+    plot_tracking_errors,
+    validation_figures,
+)
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+from smc_design.validation import (
+    SCHEMA,
+    draw_robots,
+    perturbed_params,
+    uncertainty_sigmas,
+    validate,
+)
+
+RUN_KEYS = [
+    "controller",
+    "trajectory",
+    "payload_kg",
+    "ee_max_error_mm",
+    "ee_rms_error_mm",
+    "max_error",
+    "rms_error",
+    "tv_rate",
+    "sign_changes_per_s",
+    "hf_energy_ratio",
+    "existence_violation_fraction",
+    "reaching_time_s",
+]
+PER_AXIS = RUN_KEYS[5:]
+
+
+def scara_design(params, *, rel_stderr=0.01):
+    """D1's design on the built-in robot, from its true Eq. 6 values at the start pose."""
+    move = paper_trajectory("paper-sim", params)
+    truth = ScaraModel(params).axis_models(move.start)
+    model = IdentifiedModel(
+        tuple(
+            AxisModel(
+                name=a.name,
+                method="sigcomp",
+                k=a.k,
+                J=a.J,
+                J_stderr=rel_stderr * a.J,
+                B=a.B,
+                B_stderr=rel_stderr * a.B,
+                Fc=a.Fc,
+                Fc_stderr=0.0,
+                offset=0.0,
+                offset_stderr=0.0,
+                delay_s=0.0,
+                fit_percent=99.0,
+                fs_hz=1000.0,
+                n_samples=4096,
+            )
+            for a in truth
+        )
+    )
+    envelope = disturbance_envelope(params, model, move)
+    return model, envelope, design_gains(model, envelope)
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_scara_params()
+
+
+@pytest.fixture(scope="module")
+def gains(params):
+    return scara_design(params)[2]
+
+
+@pytest.fixture(scope="module")
+def report(gains, params):
+    return validate(gains, params=params)
+
+
+def _run(report, controller, payload_kg):
+    matches = [r for r in report.runs if r.controller == controller and r.payload_kg == payload_kg]
+    assert len(matches) == 1
+    return matches[0].metrics
+
+
+def test_runs_follow_the_validation_json_contract(report):
+    out = report.to_dict()
+    assert list(out) == ["schema", "runs"]
+    assert out["schema"] == SCHEMA
+    combos = [(r["controller"], r["payload_kg"]) for r in out["runs"]]
+    assert combos == [
+        (c, p) for p in (0.0, 8.0) for c in ("smc", "smc-deadzone", "smc-plain", "pd", "ct")
+    ]
+    for run in out["runs"]:
+        assert list(run) == RUN_KEYS
+        assert run["trajectory"] == "paper-sim"
+        for key in PER_AXIS:
+            assert len(run[key]) == 4
+    json.dumps(out, allow_nan=False)  # JSON-safe: no NaN, plain types
+
+
+def test_same_inputs_give_byte_identical_json(gains, params, report):
+    again = validate(gains, params=params)
+    assert json.dumps(again.to_dict()) == json.dumps(report.to_dict())
+
+
+# --- the comparison figures of issue 5 (paper §3: 8 kg payload on the simulation move) -------
+
+
+def test_smc_end_effector_error_with_8kg_is_within_1mm_and_robust(report):
+    smc8, smc0 = _run(report, "smc", 8.0), _run(report, "smc", 0.0)
+    assert smc8.ee_max_error_mm <= 1.0
+    assert smc8.ee_max_error_mm <= 1.5 * smc0.ee_max_error_mm
+
+
+def test_nominal_computed_torque_is_at_least_5x_worse_with_8kg(report):
+    assert _run(report, "ct", 8.0).ee_max_error_mm >= 5.0 * _run(report, "smc", 8.0).ee_max_error_mm
+
+
+def _tv_rate(metrics):
+    """TV rate of the input vector u: Σ_k ||u[k+1] - u[k]||_1 / T, the sum over the axes (V/s)."""
+    return float(np.sum(metrics.tv_rate))
+
+
+@pytest.mark.parametrize("payload_kg", [0.0, 8.0])
+def test_dead_zone_cuts_tv_rate_5x_against_plain_switching(report, payload_kg):
+    plain = _run(report, "smc-plain", payload_kg)
+    dead = _run(report, "smc-deadzone", payload_kg)
+    assert 5.0 * _tv_rate(dead) <= _tv_rate(plain), (plain.tv_rate, dead.tv_rate)
+
+
+@pytest.mark.parametrize("payload_kg", [0.0, 8.0])
+def test_continuous_dead_zone_chatters_no_more_and_tracks_within_2x_plain(report, payload_kg):
+    smc = _run(report, "smc", payload_kg)
+    dead = _run(report, "smc-deadzone", payload_kg)
+    plain = _run(report, "smc-plain", payload_kg)
+    assert _tv_rate(smc) <= _tv_rate(dead), (smc.tv_rate, dead.tv_rate)
+    assert smc.ee_max_error_mm <= 2.0 * plain.ee_max_error_mm
+
+
+def test_smc_meets_the_discrete_existence_condition(report):
+    for payload_kg in (0.0, 8.0):
+        assert max(_run(report, "smc-plain", payload_kg).existence_violation_fraction) <= 1e-3
+
+
+# --- Monte Carlo --------------------------------------------------------------------------------
+
+
+def test_monte_carlo_is_seeded_and_summarised(gains, params):
+    first = validate(gains, params=params, controllers=["pd"], payloads_kg=[8.0], monte_carlo=3)
+    again = validate(gains, params=params, controllers=["pd"], payloads_kg=[8.0], monte_carlo=3)
+    other = validate(
+        gains, params=params, controllers=["pd"], payloads_kg=[0.0, 8.0], monte_carlo=3, seed=1
+    )
+    assert json.dumps(first.to_dict()) == json.dumps(again.to_dict())
+    mc = first.to_dict()["monte_carlo"]
+    assert mc["n_draws"] == 3 and mc["payload_range_kg"] == [8.0, 8.0]
+    (summary,) = mc["summaries"]
+    assert summary["controller"] == "pd"
+    stats = summary["ee_max_error_mm"]
+    assert stats["median"] <= stats["p95"] <= stats["max"]
+    assert len(summary["max_error"]["p95"]) == 4
+    assert other.to_dict()["monte_carlo"] != mc
+
+
+def test_monte_carlo_draws_span_the_identified_uncertainty(gains, params):
+    j_sigma, b_sigma = uncertainty_sigmas(gains)
+    np.testing.assert_allclose(j_sigma, 0.01, rtol=1e-9)  # the fixture's 1 % stderr
+    np.testing.assert_allclose(b_sigma, 0.01, rtol=1e-9)
+    robots = draw_robots(params, gains, n_draws=400, payload_range_kg=(0.0, 8.0), seed=3)
+    payloads = np.array([r.payload_kg for r in robots])
+    assert payloads.min() >= 0.0 and payloads.max() <= 8.0 and abs(payloads.mean() - 4.0) < 0.5
+    rotor = np.array([r.params.motor_inertia_kgm2 / params.motor_inertia_kgm2 for r in robots])
+    assert np.all(np.abs(rotor - 1.0) <= 3 * 0.01 + 1e-12)
+    assert 0.007 < rotor.std(axis=0).min() and rotor.std(axis=0).max() < 0.013
+
+
+def test_perturbed_params_scale_each_axis_damping_exactly(params):
+    b_scale = np.array([1.1, 0.9, 1.05, 1.2])
+    nominal = ScaraModel(params)
+    scaled = ScaraModel(perturbed_params(params, np.ones(4), b_scale))
+    q = paper_trajectory("paper-sim", params).start
+    b0 = np.array([a.B for a in nominal.axis_models(q)])
+    b1 = np.array([a.B for a in scaled.axis_models(q)])
+    np.testing.assert_allclose(b1, b0 * b_scale, rtol=1e-12)
+    np.testing.assert_allclose(scaled.input_gain, nominal.input_gain, rtol=1e-15)
+
+
+# --- bad options ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"payloads_kg": [-1.0]}, "payload_kg=-1.0"),
+        ({"payloads_kg": [float("nan")]}, "payload_kg=nan"),
+        ({"payloads_kg": []}, "payloads_kg is empty"),
+        ({"controllers": ["smc", "lqr"]}, "controller='lqr' must be one of smc, smc-deadzone"),
+        ({"controllers": ["pd", "pd"]}, "twice"),
+        ({"monte_carlo": -2}, "monte_carlo=-2"),
+        ({"trajectories": ["nowhere.csv"]}, "nowhere.csv"),
+    ],
+)
+def test_bad_options_raise_data_error(gains, params, options, match):
+    with pytest.raises(DataError, match=match):
+        validate(gains, params=params, **options)
+
+
+# --- plots ----------------------------------------------------------------------------------------
+
+
+def test_validation_figures_cover_every_payload(report, gains, params):
+    figures = validation_figures(report, gains, params)
+    stems = ("tracking_errors", "ee_error", "control_input", "chattering", "phase_plane")
+    assert list(figures) == [f"{s}_paper-sim_{p}kg" for p in (0, 8) for s in stems]
+    for handle in figures.values():
+        assert isinstance(handle.figure, Figure) and handle.lines
+
+
+def test_phase_plane_draws_switching_and_dead_zone_lines(report, gains):
+    sim = report.simulation("smc", 8.0)
+    a = gains.axes[2]
+    handle = plot_phase_plane(sim, c=a.c, axis_index=2, eps=a.eps, dead_zone_d=a.dead_zone_D)
+    labels = [line.get_label() for line in handle.lines]
+    assert labels[:2] == ["state", "s = 0"]
+    switching = handle.lines[1]
+    x, y = switching.get_data()
+    np.testing.assert_allclose(np.asarray(y), -a.c * np.asarray(x))
+    dead = [ln for ln in handle.lines if ln.get_linestyle() == "--"]
+    offsets = sorted(float(ln.get_ydata()[0] + a.c * ln.get_xdata()[0]) for ln in dead)
+    d_offset = a.dead_zone_D * np.hypot(a.c, 1.0)
+    np.testing.assert_allclose(offsets, [-d_offset, d_offset])
+
+
+def test_plot_functions_draw_into_given_axes(report):
+    figure = Figure()
+    axes = figure.subplots(2, 1)
+    sims = {"smc": report.simulation("smc", 0.0), "pd": report.simulation("pd", 0.0)}
+    handle = plot_tracking_errors(sims, axis_indices=(0, 2), ax=axes)
+    assert handle.figure is figure and handle.axes == tuple(axes) and len(handle.lines) == 4
+    zoom = plot_control_input(sims, axis_indices=(1,), window_s=(1.4, 1.5), ax=axes[0])
+    t = zoom.lines[0].get_xdata()
+    assert t.min() >= 1.4 and t.max() <= 1.5
+    with pytest.raises(ValueError, match="one Axes per panel"):
+        plot_tracking_errors(sims, ax=axes)
+
+
+def test_envelope_plot_marks_the_bounds():
+    t = np.linspace(0.0, 1.0, 11)
+    series = {0.0: np.zeros((2, 11)), 8.0: np.ones((2, 11))}
+    handle = plot_envelope_series(t, series, [-1.0, -2.0], [2.0, 3.0], units=("N·m", "N"))
+    bounds = [ln.get_ydata()[0] for ln in handle.lines if ln.get_label() in ("F_min", "F_max")]
+    assert bounds == [-1.0, 2.0, -2.0, 3.0]
