@@ -52,10 +52,11 @@ class AxisEnvelope:
         Tracking-error allowance added on both sides.
     dF_de_max : float
         Largest |dF/dq| of this axis along the trajectory (units of F per rad or m).
-    input_response_max : float
+    input_response_max : float or None
         Largest ``d q''_i / d u_i`` of the true coupled plant along the trajectory, over the
         payloads (rad/s² or m/s² per V): the inertia one sample of switching really moves,
-        smaller than J_i when the other axes are coupled through M(q).
+        smaller than J_i when the other axes are coupled through M(q). None when the plant
+        has no ``forward_dynamics``.
     F_series : ndarray
         F(t) at the identified J, B, shape (n_payloads, n_t), for plots.
     dqd, ddqd : ndarray
@@ -70,7 +71,7 @@ class AxisEnvelope:
     uncertainty_widening: tuple[float, float]
     allowance: float
     dF_de_max: float
-    input_response_max: float
+    input_response_max: float | None
     F_series: np.ndarray = field(repr=False)
     dqd: np.ndarray = field(repr=False)
     ddqd: np.ndarray = field(repr=False)
@@ -86,7 +87,9 @@ class AxisEnvelope:
             "uncertainty_widening": [float(v) for v in self.uncertainty_widening],
             "allowance": float(self.allowance),
             "dF_de_max": float(self.dF_de_max),
-            "input_response_max": float(self.input_response_max),
+            "input_response_max": None
+            if self.input_response_max is None
+            else float(self.input_response_max),
         }
 
 
@@ -142,7 +145,8 @@ def disturbance_envelope(
     ----------
     plant : ScaraParams or callable
         The robot: SCARA parameters (a ``ScaraModel`` is built per payload), or a callable
-        ``payload_kg -> model`` with an ``input_for(q, dq, ddq)`` method returning voltages.
+        ``payload_kg -> model`` with an ``input_for(q, dq, ddq)`` method returning voltages
+        (and optionally ``forward_dynamics(q, dq, u)`` for the coupled input response).
     axis_models : IdentifiedModel or sequence of AxisModel
         Identified J, B, k (and their standard errors), one per plant axis in plant order.
     trajectory : Trajectory
@@ -195,13 +199,16 @@ def disturbance_envelope(
 
     series = []
     slopes = np.zeros(len(axes))
-    response = np.zeros(len(axes))
+    response: np.ndarray | None = np.zeros(len(axes))
     for payload in payloads:
         model = factory(payload)
         u = np.asarray(model.input_for(qd, dqd, ddqd), dtype=float)
         series.append(k * u - J * ddqd - B * dqd)
         slopes = np.maximum(slopes, _own_position_slope(model, qd, dqd, ddqd, k))
-        response = np.maximum(response, _own_input_response(model, qd, dqd, u))
+        if response is not None and hasattr(model, "forward_dynamics"):
+            response = np.maximum(response, _own_input_response(model, qd, dqd, u))
+        else:
+            response = None
     F = np.stack(series, axis=1)  # (n_axes, n_payloads, n_t)
     spread = dJ * np.abs(ddqd) + dB * np.abs(dqd)  # (n_axes, n_t)
     nominal_lo, nominal_hi = F.min(axis=(1, 2)), F.max(axis=(1, 2))
@@ -221,7 +228,7 @@ def disturbance_envelope(
             ),
             allowance=float(allowance[i]),
             dF_de_max=float(slopes[i]),
-            input_response_max=float(response[i]),
+            input_response_max=None if response is None else float(response[i]),
             F_series=_frozen(F[i]),
             dqd=_frozen(dqd[i]),
             ddqd=_frozen(ddqd[i]),

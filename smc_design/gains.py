@@ -498,7 +498,7 @@ def design_axis_gains(
         dead_zone_D=float(dh),
         continuous_dead_zone=cdz,
         eps=float(eps),
-        kp_before_sliding=float(abs(alpha.pos)),
+        kp_before_sliding=float(0.5 * c * b_min / k),
         F_min=float(F_min),
         F_max=float(F_max),
         J_range=(j_min, j_max),

@@ -1,0 +1,271 @@
+"""Gain design from Eq. 15: analytic values, margins on a dense grid, gains.json, infeasibility."""
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from identify.model import AxisModel, IdentifiedModel
+from sigcomp.errors import DataError, DesignInfeasibleError
+from smc_design.envelope import disturbance_envelope
+from smc_design.gains import (
+    CONVENTION,
+    SCHEMA,
+    GainDesign,
+    design_axis_gains,
+    design_gains,
+    existence_terms,
+    gains_from_dict,
+    load_gains,
+)
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+DESIGN_KEYS = {
+    "name", "c", "k", "alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "dead_zone_D",
+    "continuous_dead_zone", "eps", "kp_before_sliding", "disturbance_bound", "margins",
+}  # fmt: skip
+
+
+def _axis(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
+    return AxisModel(
+        name=name, method="sigcomp", k=k, J=J, J_stderr=J_stderr, B=B, B_stderr=B_stderr,
+        Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0, delay_s=0.0, fit_percent=99.0,
+        fs_hz=1000.0, n_samples=4096,
+    )  # fmt: skip
+
+
+def _truth_model(params, q, rel_stderr=0.01):
+    """The plant's true Eq. 6 values at pose q, as if identified with 1 % standard errors."""
+    return IdentifiedModel(
+        axes=tuple(
+            _axis(a.name, a.J, a.B, a.k, rel_stderr * a.J, rel_stderr * a.B)
+            for a in ScaraModel(params).axis_models(q)
+        )
+    )
+
+
+@pytest.fixture(scope="module")
+def scara_design():
+    params = load_scara_params()
+    traj = paper_trajectory("paper-sim", params)
+    model = _truth_model(params, traj.sample(np.array([0.0])).q[:, 0])
+    env = disturbance_envelope(params, model, traj)
+    return model, env, design_gains(model, env, u_limit_v=10.0)
+
+
+def test_single_axis_gains_match_hand_computed_values():
+    t = np.linspace(0.0, 1.0, 11)
+    gains, warnings = design_axis_gains(
+        "x", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=3.0, dqd=t, ddqd=t, margin=0.1
+    )
+    # bounds: alpha c(Jc-B)/k = -12; beta B/k = 10; gamma J/k = 2; phi_f -1 and 3 (ref 3)
+    assert gains.alpha.pos == pytest.approx(-13.2)
+    assert gains.alpha.neg == pytest.approx(-10.8)
+    assert (gains.beta.pos, gains.beta.neg) == pytest.approx((9.0, 11.0))
+    assert (gains.gamma.pos, gains.gamma.neg) == pytest.approx((1.8, 2.2))
+    assert (gains.M1S.pos, gains.M1S.neg) == pytest.approx((-1.3, 3.3))
+    assert (gains.M1L.pos, gains.M1L.neg) == pytest.approx((-1.9, 3.9))
+    assert (gains.M2.pos, gains.M2.neg) == (0.0, 0.0)
+    assert gains.continuous_dead_zone.center == pytest.approx(1.0)
+    assert warnings == ()
+
+
+def test_every_inequality_row_has_the_required_margin(scara_design):
+    _, _, design = scara_design
+    rows = design.inequalities()
+    assert {r.axis for r in rows} == {"axis1", "axis2", "axis3", "axis4"}
+    for row in rows:
+        assert row.margin is not None and row.margin >= design.margin, row
+
+
+def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
+    """Re-evaluate Eq. 15 term by term (written out here, not via the library)."""
+    model, env, design = scara_design
+    m = design.margin
+    for ax, g in zip(model.axes, design.axes, strict=True):
+        envelope = env.axis(ax.name)
+        (j_lo, j_hi), (b_lo, b_hi) = g.J_range, g.B_range
+        assert j_lo == pytest.approx(ax.J - 3 * ax.J_stderr)
+        assert b_hi == pytest.approx(ax.B + 3 * ax.B_stderr)
+        dqd_max = np.max(np.abs(envelope.dqd))
+        ddqd_max = np.max(np.abs(envelope.ddqd))
+        grid = np.meshgrid(
+            np.linspace(j_lo, j_hi, 5),
+            np.linspace(b_lo, b_hi, 5),
+            np.linspace(-1e-2, 1e-2, 7),  # e
+            np.linspace(-0.3, 0.3, 7),  # de
+            np.linspace(-dqd_max, dqd_max, 5),
+            np.linspace(-ddqd_max, ddqd_max, 5),
+            np.linspace(g.F_min, g.F_max, 5),
+            indexing="ij",
+        )
+        J, B, e, de, dqd, ddqd, F = (x.ravel() for x in grid)
+        c, k = g.c, g.k
+        s = c * e + de
+        assert np.all(s * s * (c * J - B) <= -m * s * s * c * J)  # c < B/J with margin
+        phi_a = np.where(s * e > 0, g.alpha.pos, g.alpha.neg)
+        bound_a = c * (J * c - B)
+        assert np.all(s * e * (k * phi_a - bound_a) <= -m * np.abs(s * e * bound_a) + 1e-12)
+        phi_b = np.where(s * dqd > 0, g.beta.pos, g.beta.neg)
+        assert np.all(s * dqd * (k * phi_b - B) <= -m * np.abs(s * dqd) * B + 1e-12)
+        phi_g = np.where(s * ddqd > 0, g.gamma.pos, g.gamma.neg)
+        assert np.all(s * ddqd * (k * phi_g - J) <= -m * np.abs(s * ddqd) * J + 1e-12)
+        for m1 in (g.M1L, g.M1S):
+            phi_f = np.where(s > 0, m1.pos, m1.neg) + np.where(s > 0, g.M2.pos, g.M2.neg) * abs(e)
+            bound_f = np.where(s > 0, g.F_min, g.F_max)
+            assert np.all(s * (k * phi_f - F) <= -m * np.abs(s * bound_f) + 1e-12)
+        terms = existence_terms(g, J=J, B=B, e=e, de=de, dqd=dqd, ddqd=ddqd, F=F)
+        assert all(np.all(v <= 1e-12) for v in terms.values())
+
+
+def test_m2_opposes_s_and_covers_the_position_sensitivity(scara_design):
+    _, env, design = scara_design
+    for g in design.axes:
+        slope = env.axis(g.name).dF_de_max
+        assert g.M2.pos <= 0.0 <= g.M2.neg
+        assert g.M2.neg * g.k >= slope * (1 + design.margin) - 1e-12
+
+
+def test_convergence_direction_gain_is_larger_and_bounds_asymmetric(scara_design):
+    _, _, design = scara_design
+    for g in design.axes:
+        assert g.M1L.pos < g.M1S.pos and g.M1L.neg > g.M1S.neg
+    axis3 = design.axis("axis3")
+    # gravity: both ends of the axis-3 envelope are negative, so both switching values lean down
+    assert axis3.F_max < 0.0
+    assert abs(axis3.M1S.pos) > 3 * abs(axis3.M1S.neg)
+
+
+def test_paper_table3_gives_table4_pattern():
+    """Table 3 (J, B) with c = 4 and a friction+offset disturbance: asymmetric M1 as in Table 4."""
+    table3 = {"axis1": (0.20438, 1.2703), "axis2": (0.06162, 0.7864)}
+    model = IdentifiedModel(axes=tuple(_axis(n, J, B) for n, (J, B) in table3.items()))
+    fc = np.array([[0.05], [0.04]])  # Coulomb level per unit input, V
+    offset = np.array([[-0.02], [0.015]])  # a constant load, V: makes the bound asymmetric
+    jb = np.array([[v[0] for v in table3.values()], [v[1] for v in table3.values()]])
+
+    class FrictionPlant:
+        def input_for(self, q, dq, ddq):
+            return jb[0][:, None] * ddq + jb[1][:, None] * dq + fc * np.tanh(dq / 1e-4) + offset
+
+    def sample(t):
+        w = 2.0 * np.pi * np.asarray(t, dtype=float)
+        d = np.array([[0.3], [-0.2]])
+        return SimpleNamespace(q=d * np.sin(w), dq=d * 2 * np.pi * np.cos(w),
+                               ddq=-d * (2 * np.pi) ** 2 * np.sin(w))  # fmt: skip
+
+    traj = SimpleNamespace(name="sine", duration_s=1.0, sample=sample)
+    env = disturbance_envelope(lambda m: FrictionPlant(), model, traj, error_allowance=0.0)
+    for i, name in enumerate(table3):
+        assert env.axis(name).F_min == pytest.approx(offset[i, 0] - fc[i, 0], rel=1e-6)
+        assert env.axis(name).F_max == pytest.approx(offset[i, 0] + fc[i, 0], rel=1e-6)
+    design = design_gains(model, env, slopes=4.0)
+    for g, off in zip(design.axes, offset[:, 0], strict=True):
+        # Table 4: M1 differs in magnitude between s > 0 and s < 0, the larger on the side
+        # that must push against the constant load.
+        assert g.M1S.pos < 0 < g.M1S.neg
+        big, small = (g.M1S.pos, g.M1S.neg) if off < 0 else (g.M1S.neg, g.M1S.pos)
+        assert abs(big) > 1.5 * abs(small)
+        assert g.alpha.pos < 0 and g.M1L.pos < g.M1S.pos
+
+
+def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers():
+    model = IdentifiedModel(axes=(_axis("axis1", 0.20438, 1.2703, J_stderr=0.001),))
+    env = SimpleNamespace(
+        axis=lambda name: SimpleNamespace(
+            F_min=-0.1, F_max=0.1, dqd=np.zeros(3), ddqd=np.zeros(3), dF_de_max=0.0,
+            input_response_max=None,
+        )
+    )  # fmt: skip
+    with pytest.raises(DesignInfeasibleError) as info:
+        design_gains(model, env, slopes=7.0)
+    message = str(info.value)
+    assert "axis1" in message and "c < B/J" in message and "c=7" in message
+    assert "\n" not in message
+
+
+def test_input_beyond_actuator_limit_is_infeasible():
+    with pytest.raises(DesignInfeasibleError, match=r"u_limit=1 V"):
+        design_axis_gains(
+            "axis3", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-5.0, F_max=0.0,
+            dqd=np.zeros(3), ddqd=np.zeros(3), u_limit_v=1.0,
+        )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("changes", "pattern"),
+    [
+        ({"k": 0.0}, r"k=0.0 must be > 0"),
+        ({"J_stderr": 1.0}, r"J=2 ± 3·J_stderr=1.0 reaches J <= 0"),
+        ({"F_min": 1.0, "F_max": 0.0}, r"F_max=0.0 must be >= F_min=1.0"),
+        ({"margin": 0.0}, r"margin=0.0 must be > 0"),
+        ({"dead_zone_ratio": 1.5}, r"dead_zone_ratio=1.5 must be in \(0, 1\)"),
+    ],
+)
+def test_bad_inputs_raise_data_errors(changes, pattern):
+    kwargs = dict(J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=1.0, dqd=np.zeros(2),
+                  ddqd=np.zeros(2))  # fmt: skip
+    kwargs.update(changes)
+    with pytest.raises(DataError, match=pattern):
+        design_axis_gains("x", **kwargs)
+
+
+def test_slopes_count_must_match_axes(scara_design):
+    model, env, _ = scara_design
+    with pytest.raises(DataError, match=r"slopes has 3 values; give 1 or one per axis \(4\)"):
+        design_gains(model, env, slopes=(1.0, 2.0, 3.0))
+
+
+def test_gains_json_has_the_contract_keys_and_round_trips(scara_design, tmp_path):
+    _, _, design = scara_design
+    data = design.to_dict()
+    assert data["schema"] == SCHEMA and data["convention"] == CONVENTION
+    assert CONVENTION == "e = q - q_d, s = c*e + de/dt"
+    for entry in data["axes"]:
+        assert DESIGN_KEYS <= set(entry)
+        assert set(entry["alpha"]) == {"se_pos", "se_neg"}
+        assert set(entry["beta"]) == {"s_dqd_pos", "s_dqd_neg"}
+        assert set(entry["gamma"]) == {"s_ddqd_pos", "s_ddqd_neg"}
+        for key in ("M1L", "M1S", "M2", "M1d"):
+            assert set(entry[key]) == {"s_pos", "s_neg"}
+        assert {"MH", "ML", "DH", "DL"} <= set(entry["continuous_dead_zone"])
+        assert set(entry["disturbance_bound"]) == {"F_min", "F_max"}
+    text = json.dumps(data, allow_nan=False)
+    path = tmp_path / "gains.json"
+    path.write_text(text)
+    loaded = load_gains(path)
+    assert isinstance(loaded, GainDesign)
+    assert json.dumps(loaded.to_dict(), allow_nan=False) == text
+
+
+def test_design_is_deterministic(scara_design):
+    model, env, design = scara_design
+    again = design_gains(model, env, u_limit_v=10.0)
+    assert json.dumps(again.to_dict()) == json.dumps(design.to_dict())
+
+
+@pytest.mark.parametrize(
+    ("mutate", "pattern"),
+    [
+        (lambda d: d.update(schema="smcid.gains/0"), r"schema='smcid.gains/0' must be"),
+        (lambda d: d.update(convention="e = q_d - q"), r"convention='e = q_d - q' must be"),
+        (lambda d: d["axes"][0].pop("eps"), r"axis 'axis1' is missing key eps"),
+        (lambda d: d["axes"][1]["alpha"].update(se_pos="x"), r"alpha: se_pos='x' must be a fin"),
+        (lambda d: d.update(axes=[]), r"'axes' must be a non-empty list"),
+    ],
+)
+def test_bad_gains_json_raises_data_error(scara_design, mutate, pattern):
+    data = json.loads(json.dumps(scara_design[2].to_dict()))
+    mutate(data)
+    with pytest.raises(DataError, match=pattern):
+        gains_from_dict(data)
+
+
+def test_load_gains_rejects_invalid_json(tmp_path):
+    path = tmp_path / "gains.json"
+    path.write_text("{not json")
+    with pytest.raises(DataError, match=r"gains.json: not valid JSON"):
+        load_gains(path)
