@@ -323,7 +323,7 @@ def _as_empirical(frd: EmpiricalResponse | control.FrequencyResponseData) -> Emp
         return frd
     if isinstance(frd, control.FrequencyResponseData):
         omega = np.asarray(frd.omega, dtype=float)
-        response = np.asarray(frd.fresp, dtype=complex).reshape(-1)
+        response = np.asarray(frd.frdata, dtype=complex).reshape(-1)
         f = omega / (2.0 * np.pi)
         return EmpiricalResponse(
             frequency_hz=f,
