@@ -1,0 +1,156 @@
+"""Disturbance envelope of Eq. 6: analytic plants, the J/B widening, and the SCARA payload range."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from identify.model import AxisModel, IdentifiedModel
+from sigcomp.errors import DataError
+from smc_design.envelope import disturbance_envelope, payload_grid
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+
+def _axis(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
+    return AxisModel(
+        name=name, method="sigcomp", k=k, J=J, J_stderr=J_stderr, B=B, B_stderr=B_stderr,
+        Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0, delay_s=0.0, fit_percent=99.0,
+        fs_hz=1000.0, n_samples=4096,
+    )  # fmt: skip
+
+
+def _sine(amplitude=0.5, duration=1.0):
+    def sample(t):
+        w = 2.0 * np.pi * np.asarray(t, dtype=float) / duration
+        a = 2.0 * np.pi / duration
+        return SimpleNamespace(
+            q=np.array([amplitude * np.sin(w)]),
+            dq=np.array([amplitude * a * np.cos(w)]),
+            ddq=np.array([-amplitude * a**2 * np.sin(w)]),
+        )
+
+    return SimpleNamespace(name="sine", duration_s=duration, sample=sample)
+
+
+class LinearAxis:
+    """One axis J q'' + B q' + G + K q = k u (a load G plus a spring K), optionally with payload."""
+
+    def __init__(self, *, J, B, k, G, K=0.0):
+        self.J, self.B, self.k, self.G, self.K = J, B, k, G, K
+
+    def input_for(self, q, dq, ddq):
+        return (self.J * ddq + self.B * dq + self.G + self.K * q) / self.k
+
+    def forward_dynamics(self, q, dq, u):
+        return (self.k * u - self.B * dq - self.G - self.K * q) / self.J
+
+
+def test_exact_model_gives_the_load_alone():
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, k=4.0),))
+    env = disturbance_envelope(
+        lambda m: LinearAxis(J=2.0, B=5.0, k=4.0, G=-3.0 - m), model, _sine(),
+        payload_range_kg=(0.0, 2.0), n_payloads=3, error_allowance=0.0,
+    )  # fmt: skip
+    axis = env.axis("a")
+    assert axis.F_min == pytest.approx(-5.0, abs=1e-12)
+    assert axis.F_max == pytest.approx(-3.0, abs=1e-12)
+    assert axis.uncertainty_widening == (0.0, 0.0)
+    assert axis.dF_de_max == pytest.approx(0.0, abs=1e-6)
+    assert axis.input_response_max == pytest.approx(4.0 / 2.0)
+    assert env.payloads_kg == (0.0, 1.0, 2.0)
+    assert axis.F_series.shape == (3, env.t_s.size)
+
+
+def test_uncertainty_box_widens_by_sigma_times_motion():
+    sigma_j, sigma_b = 0.01, 0.2
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, J_stderr=sigma_j, B_stderr=sigma_b),))
+    traj = _sine(amplitude=0.5)
+    env = disturbance_envelope(
+        lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, traj, error_allowance=0.0,
+        n_payloads=2,
+    )  # fmt: skip
+    t = env.t_s
+    s = traj.sample(t)
+    spread = 3 * sigma_j * np.abs(s.ddq[0]) + 3 * sigma_b * np.abs(s.dq[0])
+    axis = env.axis("a")
+    assert axis.F_max == pytest.approx(spread.max(), rel=1e-12)
+    assert axis.F_min == pytest.approx(-spread.max(), rel=1e-12)
+    assert axis.uncertainty_widening[0] == pytest.approx(spread.max(), rel=1e-12)
+
+
+def test_allowance_is_a_fraction_of_the_span_and_spring_sets_slope():
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, k=2.0),))
+    env = disturbance_envelope(
+        lambda m: LinearAxis(J=2.0, B=5.0, k=2.0, G=0.0, K=3.0), model, _sine(amplitude=0.5),
+        error_allowance=0.1, n_payloads=2,
+    )  # fmt: skip
+    axis = env.axis("a")
+    # F = K q in [-1.5, 1.5] (span 3), widened by 0.1 * 3 each side; dF/dq = K
+    assert axis.F_min_nominal == pytest.approx(-1.5, rel=1e-9)
+    assert axis.allowance == pytest.approx(0.3, rel=1e-9)
+    assert axis.F_max == pytest.approx(1.8, rel=1e-9)
+    assert axis.dF_de_max == pytest.approx(3.0, rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def scara_envelope():
+    params = load_scara_params()
+    traj = paper_trajectory("paper-sim", params)
+    q0 = traj.sample(np.array([0.0])).q[:, 0]
+    truth = ScaraModel(params).axis_models(q0)
+    model = IdentifiedModel(axes=tuple(_axis(a.name, a.J, a.B, a.k) for a in truth))
+    return params, model, disturbance_envelope(params, model, traj, error_allowance=0.0)
+
+
+def test_scara_axis3_envelope_spans_the_payload_gravity(scara_envelope):
+    params, _, env = scara_envelope
+    g = params.gravity_m_s2
+    m34 = params.link_mass_kg[2] + params.link_mass_kg[3]
+    axis3 = env.axis("axis3")
+    # at rest (both ends of the move) F3 is gravity only: G3 = -g (m3 + m4 + payload)
+    assert axis3.F_max >= -g * m34 - 1e-9
+    assert axis3.F_min <= -g * (m34 + 8.0) + 1e-9
+    assert axis3.F_series[0, 0] == pytest.approx(-g * m34, rel=1e-9)
+    assert axis3.F_series[-1, 0] == pytest.approx(-g * (m34 + 8.0), rel=1e-9)
+
+
+def test_scara_coupling_never_makes_an_axis_react_slower_than_its_own_inertia(scara_envelope):
+    # (M^-1)_ii >= 1/M_ii for a positive definite M: coupling only speeds an axis up
+    _, model, env = scara_envelope
+    for name in ("axis1", "axis2", "axis4"):
+        ax = model.axis(name)
+        assert env.axis(name).input_response_max >= ax.k / ax.J * (1 - 1e-9)
+    axis3 = model.axis("axis3")
+    assert env.axis("axis3").input_response_max == pytest.approx(axis3.k / axis3.J, rel=1e-6)
+
+
+def test_envelope_summary_is_json_safe(scara_envelope):
+    _, _, env = scara_envelope
+    data = env.to_dict()
+    assert data["payloads_kg"] == list(payload_grid((0.0, 8.0), 5))
+    assert [a["name"] for a in data["axes"]] == ["axis1", "axis2", "axis3", "axis4"]
+    assert all(isinstance(v, float) for a in data["axes"] for v in (a["F_min"], a["F_max"]))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"payload_range_kg": (3.0, 1.0)}, r"payload_range_kg=\(3.0, 1.0\) must satisfy"),
+        ({"n_payloads": 1}, r"n_payloads=1 must be >= 2"),
+        ({"ts_s": 0.0}, r"ts_s=0.0 must be > 0"),
+        ({"error_allowance": -0.1}, r"error_allowance=-0.1 must be >= 0"),
+    ],
+)
+def test_bad_options_raise(kwargs, pattern):
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0),))
+    with pytest.raises(DataError, match=pattern):
+        disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, _sine(),
+                             **kwargs)  # fmt: skip
+
+
+def test_axis_count_must_match_the_trajectory():
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0), _axis("b", 1.0, 5.0)))
+    with pytest.raises(DataError, match=r"the model has 2 axes but the trajectory has 1"):
+        disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, _sine())
