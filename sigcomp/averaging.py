@@ -137,9 +137,12 @@ def _pooled_noise_std(matrix: np.ndarray) -> tuple[np.ndarray, float]:
     even_sum = matrix[0::2].sum(axis=0)
     odd_sum = matrix[1::2].sum(axis=0)
     n_even, n_odd = (periods + 1) // 2, periods // 2
-    difference = even_sum / n_even - odd_sum / n_odd
-    sigma2 = np.sum(difference * difference) / (n_samples * (1.0 / n_even + 1.0 / n_odd))
-    return (even_sum + odd_sum) / periods, float(np.sqrt(sigma2 / periods))
+    mean = (even_sum + odd_sum) / periods
+    difference = np.multiply(even_sum, 1.0 / n_even, out=even_sum)
+    difference -= np.multiply(odd_sum, 1.0 / n_odd, out=odd_sum)
+    sum_sq = np.einsum("i,i->", difference, difference)
+    sigma2 = sum_sq / (n_samples * (1.0 / n_even + 1.0 / n_odd))
+    return mean, float(np.sqrt(sigma2 / periods))
 
 
 def average_periods(

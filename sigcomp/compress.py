@@ -143,7 +143,7 @@ def _check_options(regularization: float, coherence_min: float, energy_floor_db:
         raise DataError(f"energy_floor_db={energy_floor_db!r} must be finite and <= 0 dB")
 
 
-def _coherence(mean_power: np.ndarray, var_of_mean: np.ndarray, periods: int) -> np.ndarray:
+def _coherence(mean_power: np.ndarray, var_of_mean: np.ndarray | float, periods: int) -> np.ndarray:
     """Ordinary coherence ``|mean Y|^2 / mean |Y_p|^2`` written with the variance of the mean."""
     total = mean_power + (periods - 1) * var_of_mean
     out = np.zeros_like(total)
@@ -187,7 +187,8 @@ def _ideal_estimate(
     if noise_model == "white":
         average = average_periods(y_matrix, warmup=signal.warmup, name="response", detail=False)
         y_mean = np.fft.rfft(average.mean)
-        var_y = None if periods == 1 else np.full(power.shape, n * average.noise_std**2)
+        # White noise has the same variance n * sigma^2 in every bin: keep it a scalar.
+        var_y = None if periods == 1 else n * average.noise_std**2
     else:
         y_spectra = np.fft.rfft(y_matrix, axis=-1)
         y_mean = y_spectra.mean(axis=0)

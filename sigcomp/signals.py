@@ -523,8 +523,6 @@ def load_signal(path: str | Path) -> ExcitationSignal:
         return ExcitationSignal.from_dict(data)
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None
-    except TypeError as exc:
-        raise DataError(f"{path}: {exc}") from None
 
 
 def signal_to_csv(sig: ExcitationSignal) -> str:

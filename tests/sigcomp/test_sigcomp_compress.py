@@ -4,6 +4,8 @@ measured-input mode under a distorting drive."""
 import control
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.signal import lfilter
 
 from sigcomp.compress import compress
@@ -242,3 +244,34 @@ def test_bad_options_are_named(kwargs, message):
     with pytest.raises(DataError) as info:
         compress(sig.waveform(), sig, **kwargs)
     assert str(info.value).startswith(message)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    log2_n=st.integers(min_value=3, max_value=11),
+    stretch_share=st.floats(min_value=0.0, max_value=1.0),
+    lag_share=st.floats(min_value=0.0, max_value=1.0),
+    bias=st.sampled_from([0.0, -0.4, 1.3]),
+    direction=st.sampled_from(["up", "down"]),
+)
+def test_any_delayed_oatsp_compresses_to_a_shifted_delta(
+    log2_n, stretch_share, lag_share, bias, direction
+):
+    n = 2**log2_n
+    stretch = 1 + int(stretch_share * (n // 2 - 2))
+    lag = int(lag_share * (n - 1))
+    sig = oatsp(n, stretch, bias=bias, direction=direction, periods=2, warmup=1)
+    expected = delta(n, lag) - (1 / n if bias == 0.0 else 0.0)
+    ir = compress(np.roll(sig.waveform(), lag), sig).impulse_response
+    assert np.abs(ir - expected).max() <= 1e-12
+
+
+def test_compress_leaves_the_callers_arrays_alone():
+    sig = oatsp(128, 32, periods=2)
+    y = np.roll(sig.waveform(), 3)
+    u = sig.waveform()
+    y_before, u_before = y.copy(), u.copy()
+    compress(y, sig)
+    compress(y, sig, measured_input=u)
+    assert np.array_equal(y, y_before) and np.array_equal(u, u_before)
+    assert y.flags.writeable and u.flags.writeable
