@@ -158,8 +158,7 @@ def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
     return dd1, dd2, dd3, dd4
 
 
-@numba.njit(cache=True, parallel=True)
-def _advance(x, u, vec, h, nsub):
+def _advance_source(x, u, vec, h, nsub):
     """Integrate every robot's state x (n_batch, 8) in place over nsub RK4 steps of h s."""
     for r in numba.prange(x.shape[0]):
         v = vec[r]
@@ -195,6 +194,13 @@ def _advance(x, u, vec, h, nsub):
             w4 += s6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
         x[r, 0], x[r, 1], x[r, 2], x[r, 3] = p1, p2, p3, p4
         x[r, 4], x[r, 5], x[r, 6], x[r, 7] = w1, w2, w3, w4
+
+
+# Waking worker threads costs more than integrating a few robots (and stalls on a busy machine),
+# so small batches run the same kernel serially; prange is a plain range there.
+_advance_serial = numba.njit(cache=True)(_advance_source)
+_advance_parallel = numba.njit(cache=True, parallel=True)(_advance_source)
+_PARALLEL_MIN_BATCH = 64
 
 
 def encoder_quantization(model: ScaraModel, counts_per_motor_rev: int = 8192) -> np.ndarray:
@@ -315,6 +321,7 @@ def simulate_batch(
     controller.reset(None if _single else nb)
     q_prev_meas = None
     h = ts_s / substeps
+    advance = _advance_parallel if nb >= _PARALLEL_MIN_BATCH else _advance_serial
     for k in range(n):
         q_true = x[:, :4]
         q_log[:, :, k] = q_true
@@ -334,7 +341,7 @@ def simulate_batch(
             raise SimulationError(f"controller returned non-finite voltages at t={t[k]:.4f} s")
         u_log[:, :, k] = u
         if k + 1 < n:
-            _advance(x, u, vec, h, substeps)
+            advance(x, u, vec, h, substeps)
             _check_state(x, t[k + 1])
     return BatchSimulationResult(
         t_s=t,
