@@ -96,7 +96,7 @@ def main() -> None:
 @click.option("--kind", type=click.Choice(["oatsp", "log"]), default="oatsp", show_default=True)
 @click.option("--n-samples", type=int, default=4096, show_default=True, help="Samples per period.")
 @click.option("--stretch", type=int, default=None, help="OATSP stretch m, samples [n-samples/4].")
-@click.option("--fs", "fs_hz", type=float, default=1000.0, show_default=True, help="Rate, Hz.")
+@click.option("--fs", "fs_hz", type=float, default=1000.0, show_default=True, help="Sampling, Hz.")
 @click.option("--amplitude", type=float, default=1.0, show_default=True, help="Peak |u - bias|.")
 @click.option("--bias", type=float, default=0.0, show_default=True, help="DC level added to u.")
 @click.option("--periods", type=int, default=4, show_default=True, help="Measured periods.")
@@ -283,7 +283,6 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 @handle_errors
 def identify(log_path: str, **opts: Any) -> None:
     """Identify J, B, Fc and offset of each axis of LOG.csv; model.json on stdout (and -o)."""
-    from identify.bode import bode_plots
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
     from sigcomp.signals import load_signal
@@ -308,7 +307,11 @@ def identify(log_path: str, **opts: Any) -> None:
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
     )
-    plots = bode_plots(logs, model, excitation=excitation) if targets else ()
+    plots: tuple[Any, ...] = ()
+    if targets:
+        from identify.bode import bode_plots  # matplotlib: imported only when plotting
+
+        plots = bode_plots(logs, model, excitation=excitation)
     result = model.to_dict()
     if opts["output"] is not None:
         emit_json(result, opts["output"])
