@@ -271,8 +271,8 @@ def plot_envelope_series(
     for i, panel in enumerate(axes):
         for payload_kg, f in series.items():
             lines.extend(panel.plot(t_s, np.asarray(f)[i], lw=0.9, label=f"{payload_kg:g} kg"))
-        for bound, name in ((f_min[i], "F_min"), (f_max[i], "F_max")):
-            lines.append(panel.axhline(bound, color="k", ls="--", lw=0.8, label=name))
+        for bound, name, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
+            lines.append(panel.axhline(bound, color="k", ls=style, lw=0.9, label=name))
         panel.set_ylabel(f"F{i + 1} ({units[i]})")
         panel.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small", ncols=4)
