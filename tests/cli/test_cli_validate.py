@@ -1,0 +1,176 @@
+"""``smcid validate`` through click's CliRunner: files, stdout, stderr and exit codes."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from identify.model import AxisModel, IdentifiedModel
+from smc_design.envelope import disturbance_envelope
+from smc_design.gains import design_gains
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+RUN_KEYS = [
+    "controller",
+    "trajectory",
+    "payload_kg",
+    "ee_max_error_mm",
+    "ee_rms_error_mm",
+    "max_error",
+    "rms_error",
+    "tv_rate",
+    "sign_changes_per_s",
+    "hf_energy_ratio",
+    "existence_violation_fraction",
+    "reaching_time_s",
+]
+
+
+@pytest.fixture(scope="module")
+def gains_json(tmp_path_factory):
+    params = load_scara_params()
+    move = paper_trajectory("paper-sim", params)
+    truth = ScaraModel(params).axis_models(move.start)
+    model = IdentifiedModel(
+        tuple(
+            AxisModel(
+                name=a.name,
+                method="sigcomp",
+                k=a.k,
+                J=a.J,
+                J_stderr=0.01 * a.J,
+                B=a.B,
+                B_stderr=0.01 * a.B,
+                Fc=a.Fc,
+                Fc_stderr=0.0,
+                offset=0.0,
+                offset_stderr=0.0,
+                delay_s=0.0,
+                fit_percent=99.0,
+                fs_hz=1000.0,
+                n_samples=4096,
+            )
+            for a in truth
+        )
+    )
+    design = design_gains(model, disturbance_envelope(params, model, move))
+    path = tmp_path_factory.mktemp("gains") / "gains.json"
+    path.write_text(json.dumps(design.to_dict(), indent=2), encoding="utf-8")
+    return path
+
+
+def run(*args):
+    return CliRunner().invoke(main, ["validate", *map(str, args)])
+
+
+def test_validate_writes_json_and_plots(gains_json, tmp_path):
+    out = tmp_path / "val"
+    result = run(gains_json, "--controllers", "smc,ct", "--payload", "8", "-o", out)
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""
+    summary = json.loads(result.stdout)
+    assert [r["controller"] for r in summary["runs"]] == ["smc", "ct"]
+    assert summary["output_dir"] == str(out)
+    data = json.loads((out / "validation.json").read_text())
+    assert list(data) == ["schema", "runs"] and data["schema"] == "smcid.validation/1"
+    assert [list(r) for r in data["runs"]] == [RUN_KEYS, RUN_KEYS]
+    assert {r["payload_kg"] for r in data["runs"]} == {8.0}
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == sorted(summary["files"][1:])
+    assert "phase_plane_paper-sim_8kg.png" in pngs
+    for name in pngs:
+        assert (out / name).read_bytes().startswith(b"\x89PNG")
+
+
+def test_monte_carlo_is_byte_identical_with_the_same_seed(gains_json, tmp_path):
+    texts = []
+    for name in ("a", "b"):
+        result = run(
+            gains_json,
+            "--controllers",
+            "pd",
+            "--payload",
+            "8",
+            "--monte-carlo",
+            "2",
+            "-o",
+            tmp_path / name,
+        )
+        assert result.exit_code == 0, result.output
+        assert "Monte Carlo" in result.stderr  # the progress bar
+        texts.append((tmp_path / name / "validation.json").read_bytes())
+    assert texts[0] == texts[1]
+    data = json.loads(texts[0])
+    assert data["monte_carlo"]["n_draws"] == 2
+    assert json.loads(result.stdout)["monte_carlo"][0]["controller"] == "pd"
+
+
+def _bad_gains(tmp_path, text):
+    path = tmp_path / "gains.json"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--controllers", "smc,lqr"], "controller='lqr' must be one of smc, smc-deadzone,"),
+        (["--controllers", ""], "controller='' must be one of"),
+        (["--payload", "-1"], "payload_kg=-1.0 must be a finite number >= 0"),
+        (["--payload", "nan"], "payload_kg=nan must be a finite number >= 0"),
+        (["--monte-carlo", "-3"], "monte_carlo=-3 must be an integer >= 0"),
+        (["--trajectory", "nowhere.csv"], "trajectory='nowhere.csv' is neither"),
+    ],
+)
+def test_bad_options_fail_with_one_line_and_no_output(gains_json, tmp_path, extra, message):
+    before = gains_json.read_bytes()
+    out = tmp_path / "val"
+    result = run(gains_json, *extra, "-o", out)
+    assert result.exit_code == 1
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: ") and message in lines[0]
+    assert not out.exists()
+    assert gains_json.read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("{not json", "not valid JSON"),
+        ('{"schema": "smcid.model/1", "axes": []}', "schema='smcid.model/1' must be"),
+        (
+            '{"schema": "smcid.gains/1", "convention": "e = q - q_d, s = c*e + de/dt", '
+            '"axes": [{"name": "axis1"}]}',
+            "missing key alpha",
+        ),
+    ],
+)
+def test_malformed_gains_fail_with_one_line_and_no_output(tmp_path, text, message):
+    path = _bad_gains(tmp_path, text)
+    out = tmp_path / "val"
+    result = run(path, "-o", out)
+    assert result.exit_code == 1
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: ") and message in lines[0]
+    assert not out.exists() and result.stdout == ""
+    assert path.read_text(encoding="utf-8") == text
+
+
+def test_gains_with_wrong_axis_count_fail(gains_json, tmp_path):
+    data = json.loads(gains_json.read_text())
+    data["axes"] = data["axes"][:2]
+    path = _bad_gains(tmp_path, json.dumps(data))
+    result = run(path, "-o", tmp_path / "val")
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == ["Error: gains have 2 axes, the robot has 4"]
+
+
+def test_missing_gains_file_is_a_usage_error(tmp_path):
+    result = run(tmp_path / "absent.json", "-o", tmp_path / "val")
+    assert result.exit_code == 2
+    assert "does not exist" in result.stderr
+    assert not (tmp_path / "val").exists()
