@@ -326,7 +326,7 @@ def uncertainty_sigmas(gains: GainDesign) -> tuple[np.ndarray, np.ndarray]:
 
 
 def perturbed_params(params: ScaraParams, j_scale: np.ndarray, b_scale: np.ndarray) -> ScaraParams:
-    """The robot with axis i's inertial parameters times ``j_scale[i]``, damping times ``b_scale[i]``.
+    """The robot with axis i's inertia parameters times ``j_scale[i]``, damping ``b_scale[i]``.
 
     Inertial: link mass, link inertia, rotor inertia. Damping: link viscosity, rotor damping and
     the back-EMF constant (so every term of the axis' total viscous damping scales alike; the
