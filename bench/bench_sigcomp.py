@@ -3,9 +3,10 @@
 A 2^20-sample log: 16 periods of a 2^16-sample OATSP (no warm-up), with white noise. The peer is
 ``rfft`` of the averaged period followed by ``irfft`` (the signal-compression core with nothing
 else: no averaging, no validation, no noise estimate). Both run side by side in one process,
-alternating, and the medians are compared. Prints human-readable lines, then one JSON line.
+call for call alternately, and the medians are compared. Prints human-readable lines, then
+one JSON line.
 
-Run: ``.venv/bin/python bench/bench_sigcomp.py [--repeat 31]``
+Run: ``.venv/bin/python bench/bench_sigcomp.py [--repeat 201]``
 """
 
 from __future__ import annotations
@@ -20,18 +21,20 @@ from sigcomp.compress import compress
 from sigcomp.signals import oatsp
 
 
-def _median_seconds(func, repeat: int) -> float:
-    times = []
+def _alternating_medians(first, second, repeat: int) -> tuple[float, float]:
+    """Median wall time of each function, calling them alternately so load hits both alike."""
+    times: tuple[list[float], list[float]] = ([], [])
     for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+        for func, sink in ((first, times[0]), (second, times[1])):
+            start = time.perf_counter()
+            func()
+            sink.append(time.perf_counter() - start)
+    return float(np.median(times[0])), float(np.median(times[1]))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=31)
+    parser.add_argument("--repeat", type=int, default=201)
     args = parser.parse_args()
 
     n, periods = 2**16, 16
@@ -48,11 +51,7 @@ def main() -> None:
         return compress(y, sig).impulse_response
 
     assert np.allclose(bare(), ours(), atol=1e-9)  # both compute the same IR
-    bare_times, ours_times = [], []
-    for _ in range(3):  # interleave so machine load hits both alike
-        bare_times.append(_median_seconds(bare, args.repeat))
-        ours_times.append(_median_seconds(ours, args.repeat))
-    t_bare, t_ours = float(np.median(bare_times)), float(np.median(ours_times))
+    t_bare, t_ours = _alternating_medians(bare, ours, args.repeat)
     ratio = t_ours / t_bare
     print(f"log: {n * periods} samples = {periods} periods x {n} (OATSP, m = {n // 4})")
     print(f"bare numpy rfft(mean period) + irfft : {t_bare * 1e3:8.3f} ms (median)")

@@ -27,6 +27,16 @@ from sigcomp.averaging import (
 )
 from sigcomp.errors import DataError
 from sigcomp.signals import ExcitationSignal
+from sigcomp.sweep import SweepCompressionResult, compress_sweep
+
+__all__ = [
+    "MODES",
+    "NOISE_MODELS",
+    "CompressionResult",
+    "SweepCompressionResult",
+    "compress",
+    "compress_sweep",
+]
 
 MODES = ("ideal", "measured-input")
 NOISE_MODELS = ("white", "per-bin")

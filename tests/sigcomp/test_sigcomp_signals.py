@@ -164,3 +164,10 @@ def test_load_signal_names_the_file_on_bad_content(tmp_path):
     path.write_text(json.dumps(oatsp(64, 16).to_dict() | {"stretch": 40}))
     with pytest.raises(DataError, match=r"signal.json: stretch=40 must be < n_samples/2 = 32"):
         load_signal(path)
+
+
+@pytest.mark.parametrize("stretch", [64, 256, 1024, 1536])
+def test_oatsp_energy_grows_like_the_stretch_at_fixed_peak(stretch):
+    # A chirp of peak A lasting 2m samples carries about A^2 m: the SNR gain over one impulse.
+    sig = oatsp(4096, stretch, amplitude=3.0)
+    assert 0.9 < sig.energy_per_period / (9.0 * stretch) <= 1.0
