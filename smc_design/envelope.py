@@ -1,10 +1,15 @@
 """The disturbance envelope [F_min, F_max] of Eq. 6 along a trajectory, over a payload range.
 
 Eq. 6 models each axis as ``J q'' + B q' + F = k u``; F is everything it leaves out (coupling,
-Coriolis and centrifugal forces, gravity, friction, payload). Along the desired motion the
-"true" input is ``u_true = ScaraModel(params, payload_kg=m).input_for(q_d, dq_d, ddq_d)``, so::
+Coriolis and centrifugal forces, gravity, friction, the payload's weight). The axis' *own*
+inertia changes with the pose and the payload; that change, ``ΔJ_i(t)`` (from the plant's
+``axis_models`` along the trajectory, relative to the start pose without payload), is kept in J
+(the design widens J's box by it) rather than in F, because in closed loop it multiplies the
+*actual*, switching acceleration, which no envelope along the reference can bound. Along the
+desired motion the "true" input is ``u_true = ScaraModel(params, payload_kg=m).input_for(q_d,
+dq_d, ddq_d)``, so::
 
-    F_i(t) = k_i·u_true,i(t) - J_i·ddq_d,i(t) - B_i·dq_d,i(t)
+    F_i(t) = k_i·u_true,i(t) - (J_i + ΔJ_i(t))·ddq_d,i(t) - B_i·dq_d,i(t)
 
 evaluated with the *identified* J_i, B_i, k_i on a grid of payloads that includes both ends of
 the range. Three widenings follow, each reported separately:
@@ -52,6 +57,10 @@ class AxisEnvelope:
         Tracking-error allowance added on both sides.
     dF_de_max : float
         Largest |dF/dq| of this axis along the trajectory (units of F per rad or m).
+    J_shift : tuple of float
+        Range (min, max) of the change of the axis' own inertia along the trajectory and over
+        the payloads, relative to the start pose without payload (units of J). The design
+        adds it to the identified J's box: Eq. 15 must hold for the inertia the axis really has.
     input_response_max : float or None
         Largest ``d q''_i / d u_i`` of the true coupled plant along the trajectory, over the
         payloads (rad/s² or m/s² per V): the inertia one sample of switching really moves,
@@ -71,6 +80,7 @@ class AxisEnvelope:
     uncertainty_widening: tuple[float, float]
     allowance: float
     dF_de_max: float
+    J_shift: tuple[float, float]
     input_response_max: float | None
     F_series: np.ndarray = field(repr=False)
     dqd: np.ndarray = field(repr=False)
@@ -87,6 +97,7 @@ class AxisEnvelope:
             "uncertainty_widening": [float(v) for v in self.uncertainty_widening],
             "allowance": float(self.allowance),
             "dF_de_max": float(self.dF_de_max),
+            "J_shift": [float(v) for v in self.J_shift],
             "input_response_max": None
             if self.input_response_max is None
             else float(self.input_response_max),
@@ -198,18 +209,23 @@ def disturbance_envelope(
     dB = sigma * np.array([a.B_stderr or 0.0 for a in axes], dtype=float)[:, None]
 
     series = []
+    shifts = []
     slopes = np.zeros(len(axes))
     response: np.ndarray | None = np.zeros(len(axes))
+    reference = _own_inertia(factory(payloads[0]), qd[:, :1], k)
     for payload in payloads:
         model = factory(payload)
         u = np.asarray(model.input_for(qd, dqd, ddqd), dtype=float)
-        series.append(k * u - J * ddqd - B * dqd)
+        shift = _own_inertia(model, qd, k) - reference  # (n_axes, n_t)
+        shifts.append(shift)
+        series.append(k * u - (J + shift) * ddqd - B * dqd)
         slopes = np.maximum(slopes, _own_position_slope(model, qd, dqd, ddqd, k))
         if response is not None and hasattr(model, "forward_dynamics"):
             response = np.maximum(response, _own_input_response(model, qd, dqd, u))
         else:
             response = None
     F = np.stack(series, axis=1)  # (n_axes, n_payloads, n_t)
+    shift_all = np.stack(shifts, axis=1)
     spread = dJ * np.abs(ddqd) + dB * np.abs(dqd)  # (n_axes, n_t)
     nominal_lo, nominal_hi = F.min(axis=(1, 2)), F.max(axis=(1, 2))
     box_lo = (F - spread[:, None, :]).min(axis=(1, 2))
@@ -228,6 +244,7 @@ def disturbance_envelope(
             ),
             allowance=float(allowance[i]),
             dF_de_max=float(slopes[i]),
+            J_shift=(float(shift_all[i].min()), float(shift_all[i].max())),
             input_response_max=None if response is None else float(response[i]),
             F_series=_frozen(F[i]),
             dqd=_frozen(dqd[i]),
@@ -265,6 +282,22 @@ def _own_position_slope(
         down = np.asarray(model.input_for(qd - step, dqd, ddqd), dtype=float)[i]
         out[i] = float(np.max(np.abs(k[i, 0] * (up - down) / (2.0 * _DQ_STEP))))
     return out
+
+
+def _own_inertia(model: Any, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """The plant's own-axis inertia J_i(q) in the identified model's units, shape (n_axes, n_t).
+
+    Uses ``axis_models(q)`` (true per-axis J and k at a pose) and rescales by k_identified /
+    k_true, so per-unit-input models (k = 1) get per-unit inertias. Zeros when the plant has no
+    ``axis_models`` (its inertia is then taken as constant).
+    """
+    if not hasattr(model, "axis_models"):
+        return np.zeros(q.shape)
+    out = np.empty(q.shape)
+    for n in range(q.shape[1]):
+        truth = model.axis_models(q[:, n])
+        out[:, n] = [a.J / a.k for a in truth]
+    return out * k
 
 
 def _own_input_response(model: Any, qd: np.ndarray, dqd: np.ndarray, u: np.ndarray) -> np.ndarray:

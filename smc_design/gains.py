@@ -336,6 +336,7 @@ def design_axis_gains(
     J_stderr: float | None = None,
     B_stderr: float | None = None,
     dF_de_max: float = 0.0,
+    J_shift: tuple[float, float] = (0.0, 0.0),
     input_response_max: float | None = None,
     margin: float = 0.1,
     convergence_margin: float | None = None,
@@ -367,6 +368,9 @@ def design_axis_gains(
     dF_de_max : float
         Largest |dF/de| of the disturbance with the axis' own position error (units of k·u per
         rad or m); sets M2.
+    J_shift : (float, float)
+        Change (min <= 0, max >= 0) of the axis' own inertia with pose and payload, added to
+        the ±sigma box of J (units of J).
     input_response_max : float or None
         Largest ``d q''/d u`` of the real (coupled) axis, rad/s² per V (m/s² per V); when it
         exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
@@ -417,8 +421,8 @@ def design_axis_gains(
     conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
     if conv_margin < margin:
         raise DataError(f"convergence_margin={conv_margin} must be >= margin={margin}")
-    j_min, j_max = _box(name, "J", J, J_stderr, sigma)
-    b_min, b_max = _box(name, "B", B, B_stderr, sigma)
+    j_min, j_max = _box(name, "J", J, J_stderr, sigma, J_shift)
+    b_min, b_max = _box(name, "B", B, B_stderr, sigma, (0.0, 0.0))
     if c >= b_min / j_max:
         raise DesignInfeasibleError(
             f"{name}: c < B/J fails: c={c:g} >= B/J={b_min / j_max:.6g} "
@@ -578,6 +582,7 @@ def design_gains(
             J_stderr=ax.J_stderr,
             B_stderr=ax.B_stderr,
             dF_de_max=env.dF_de_max,
+            J_shift=env.J_shift,
             input_response_max=env.input_response_max,
             margin=margin,
             sigma=sigma,
@@ -782,15 +787,24 @@ def _check_inputs(name: str, **values: float) -> None:
 
 
 def _box(
-    name: str, key: str, value: float, stderr: float | None, sigma: float
+    name: str,
+    key: str,
+    value: float,
+    stderr: float | None,
+    sigma: float,
+    shift: tuple[float, float],
 ) -> tuple[float, float]:
+    """(low, high) of a parameter: ±sigma standard errors, widened by a known variation."""
     half = sigma * (0.0 if stderr is None else float(stderr))
-    low, high = value - half, value + half
-    if low <= 0:
+    low = value - half + min(0.0, float(shift[0]))
+    high = value + half + max(0.0, float(shift[1]))
+    if value - half <= 0:
         raise DataError(
             f"{name}: {key}={value:.6g} ± {sigma:g}·{key}_stderr={stderr} reaches {key} <= 0; "
             "the identification is too uncertain to design on"
         )
+    if low <= 0:
+        raise DataError(f"{name}: {key} shift {shift} takes {key}={value:.6g} to <= 0")
     return float(low), float(high)
 
 

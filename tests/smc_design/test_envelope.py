@@ -116,6 +116,16 @@ def test_scara_axis3_envelope_spans_the_payload_gravity(scara_envelope):
     assert axis3.F_series[-1, 0] == pytest.approx(-g * (m34 + 8.0), rel=1e-9)
 
 
+def test_scara_own_inertia_shift_holds_the_payload(scara_envelope):
+    _, _, env = scara_envelope
+    # H33 = m3 + m4 + payload: the quill's inertia grows by exactly the payload
+    assert env.axis("axis3").J_shift == pytest.approx((0.0, 8.0), abs=1e-9)
+    assert env.axis("axis4").J_shift == pytest.approx((0.0, 0.0), abs=1e-12)
+    low, high = env.axis("axis1").J_shift
+    # at the start (tool at x, y = 250, 100 mm) the payload alone adds m r² to H11
+    assert low <= 0.0 < 8.0 * (0.25**2 + 0.1**2) - 1e-9 <= high
+
+
 def test_scara_coupling_never_makes_an_axis_react_slower_than_its_own_inertia(scara_envelope):
     # (M^-1)_ii >= 1/M_ii for a positive definite M: coupling only speeds an axis up
     _, model, env = scara_envelope

@@ -88,7 +88,8 @@ def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
     for ax, g in zip(model.axes, design.axes, strict=True):
         envelope = env.axis(ax.name)
         (j_lo, j_hi), (b_lo, b_hi) = g.J_range, g.B_range
-        assert j_lo == pytest.approx(ax.J - 3 * ax.J_stderr)
+        assert j_lo == pytest.approx(ax.J - 3 * ax.J_stderr + envelope.J_shift[0])
+        assert j_hi == pytest.approx(ax.J + 3 * ax.J_stderr + envelope.J_shift[1])
         assert b_hi == pytest.approx(ax.B + 3 * ax.B_stderr)
         dqd_max = np.max(np.abs(envelope.dqd))
         ddqd_max = np.max(np.abs(envelope.ddqd))
@@ -177,7 +178,7 @@ def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers():
     env = SimpleNamespace(
         axis=lambda name: SimpleNamespace(
             F_min=-0.1, F_max=0.1, dqd=np.zeros(3), ddqd=np.zeros(3), dF_de_max=0.0,
-            input_response_max=None,
+            J_shift=(0.0, 0.0), input_response_max=None,
         )
     )  # fmt: skip
     with pytest.raises(DesignInfeasibleError) as info:
