@@ -58,7 +58,8 @@ class CompressionResult:
         measurement aliases the tail); without a bias and with no measured DC input the DC bin
         is unknown, so the IR is then the one with zero mean.
     impulse_response_std : numpy.ndarray or None
-        Standard deviation of each IR sample from the period-to-period scatter, shape (N,);
+        Standard deviation of each IR sample from the period-to-period scatter, shape (N,); the
+        circular deconvolution spreads the noise evenly, so every sample has the same value.
         None with a single period.
     frequency_hz : numpy.ndarray
         Bin frequencies ``k fs / N`` in Hz for k = 0..N/2.
@@ -278,9 +279,11 @@ def compress(
     energy_floor_db : float
         Bins whose input power is more than this many dB below the strongest bin are masked.
     noise_model : {"white", "per-bin"}, optional
-        How to estimate the noise. ``"white"`` (ideal-mode default) takes the per-sample scatter
-        between periods and assumes it is white and stationary: cheap (no FFT per period).
-        ``"per-bin"`` (the only choice in measured-input mode) uses the spectrum of every period.
+        How to estimate the noise. ``"white"`` (ideal-mode default) estimates one variance from
+        the difference between the mean of the even and of the odd periods and assumes the noise
+        white and stationary: one pass over the data, no FFT per period. ``"per-bin"`` (the only
+        choice in measured-input mode) uses the spectrum of every period, so coloured noise gets
+        the right per-bin variance.
 
     Returns
     -------

@@ -60,8 +60,9 @@ class SweepCompressionResult:
         Shape (n_harmonics, N/2+1): True where harmonic k is identified: inside the flat part of
         the inverse filter (one octave in from f_start and from f_stop) and above k times its
         lower edge.
-    noise_std : float or None
-        Pooled noise std of the averaged period (response units); None with one period.
+    response_noise_std : float or None
+        Pooled noise std of the averaged response period (response units, not IR units); None
+        with one period.
     periods : int
     fs_hz : float
     """
@@ -73,7 +74,7 @@ class SweepCompressionResult:
     frequency_hz: np.ndarray
     harmonic_frequency_responses: np.ndarray
     harmonic_masks: np.ndarray
-    noise_std: float | None
+    response_noise_std: float | None
     periods: int
     fs_hz: float
 
@@ -106,7 +107,7 @@ class SweepCompressionResult:
             "n_samples": int(self.impulse_response.shape[-1]),
             "fs_hz": self.fs_hz,
             "periods": self.periods,
-            "noise_std": self.noise_std,
+            "response_noise_std": self.response_noise_std,
             "harmonic_delays_s": _floats(self.harmonic_delays_s),
             "windows": [[int(a), int(b)] for a, b in self.windows],
             "frequency_hz": _floats(self.frequency_hz),
@@ -250,7 +251,7 @@ def compress_sweep(
         frequency_hz=frequency_hz,
         harmonic_frequency_responses=responses,
         harmonic_masks=masks,
-        noise_std=average.noise_std,
+        response_noise_std=average.noise_std,
         periods=signal.periods,
         fs_hz=fs,
     )

@@ -76,7 +76,7 @@ def test_a_linear_system_has_no_harmonics():
     mask = result.harmonic_masks[0]
     truth = filter_bins(result.frequency_hz)
     assert np.abs(result.linear_frequency_response[mask] / truth[mask] - 1).max() <= 0.005
-    assert result.noise_std is None
+    assert result.response_noise_std is None
 
 
 def test_frd_and_to_dict(hammerstein):
