@@ -275,3 +275,18 @@ def test_compress_leaves_the_callers_arrays_alone():
     compress(y, sig, measured_input=u)
     assert np.array_equal(y, y_before) and np.array_equal(u, u_before)
     assert y.flags.writeable and u.flags.writeable
+
+
+def test_per_bin_noise_model_tracks_coloured_noise():
+    rng = np.random.default_rng(11)
+    n, periods = 1024, 16
+    sig = oatsp(n, 256, periods=periods, warmup=0, bias=0.2)
+    noise = lfilter([0.1], [1.0, -0.9], rng.normal(0.0, 1.0, sig.total_samples))
+    result = compress(sig.waveform() + noise, sig, noise_model="per-bin")
+    error2 = np.abs(result.frequency_response - 1.0) ** 2
+    var = result.frequency_response_std**2
+    quarter = (n // 2 + 1) // 4
+    for bins in (slice(1, quarter), slice(-quarter, None)):
+        assert np.mean(error2[bins]) / np.mean(var[bins]) == pytest.approx(1.0, abs=0.3)
+    # The low bins are far noisier than the high ones, and the estimate says so.
+    assert np.mean(var[1:quarter]) > 20 * np.mean(var[-quarter:])
