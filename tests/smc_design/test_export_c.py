@@ -335,21 +335,21 @@ def test_closed_loop_metrics_match_python_controller(scara, build, variant, real
     }
     m = {name: run_metrics(run, gains=design, params=params) for name, run in runs.items()}
     assert m["python"].ee_max_error_mm < 5.0, "the reference loop itself must track"
-    for key in ("ee_max_error_mm", "ee_rms_error_mm", "max_error", "rms_error"):
+    # The end-effector figures must hold against the double design whatever the build.
+    for key in ("ee_max_error_mm", "ee_rms_error_mm"):
         assert _close(getattr(m["c"], key), getattr(m["python"], key)), key
-    # Chattering: against the reference on the same (rounded) measurements, because an almost
-    # constant u (axis 3 under the continuous dead zone, TV ~0.02 V/s) moves by float ulps only.
-    # Two ulps of u per sample is the floor a float build cannot resolve below.
+    # Everything against the reference on the same measurements: a float DSP sees positions
+    # rounded to float32, which alone moves a chattering axis' peak error by ~10 %. An almost
+    # constant u (axis 3 under the continuous dead zone) moves by float ulps only, so two ulps
+    # of u per sample is the TV-rate floor a float build cannot resolve below.
     reference = m["python"] if real == "double" else m["python_f32"]
     u_max = np.max(np.abs(runs["python"].u), axis=-1)
-    floor = 0.0 if real == "double" else 2.0 * np.spacing(u_max.astype(np.float32)) / 1e-3
-    for key in ("tv_rate", "sign_changes_per_s"):
+    tv_floor = 0.0 if real == "double" else 2.0 * np.spacing(u_max.astype(np.float32)) / 1e-3
+    keys = ("ee_max_error_mm", "ee_rms_error_mm", "max_error", "rms_error", "tv_rate")
+    for key in (*keys, "sign_changes_per_s"):
         c_value, ref_value = getattr(m["c"], key), getattr(reference, key)
-        assert _close(c_value, ref_value, floor=floor if key == "tv_rate" else 0.0), (
-            key,
-            c_value,
-            ref_value,
-        )
+        floor = tv_floor if key == "tv_rate" else 0.0
+        assert _close(c_value, ref_value, floor=floor), (key, c_value, ref_value)
 
 
 def test_generated_code_is_strict_c99_with_only_math_h(scara, tmp_path):
