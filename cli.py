@@ -447,5 +447,54 @@ def validate(
 # --- end validate -------------------------------------------------------------------------------
 
 
+# --- design -------------------------------------------------------------------------------------
+
+
+@main.command()
+@click.argument("model_path", metavar="model.json", type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "--slope",
+    "slopes",
+    type=float,
+    multiple=True,
+    help="Switching-line slope c, 1/s; once for all axes or once per axis [15,15,12,20].",
+)
+@click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
+@click.option(
+    "--trajectory",
+    default="paper-sim",
+    show_default=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
+)
+@click.option("--margin", type=float, default=0.1, show_default=True, help="Inequality margin.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="gains.json")
+@handle_errors
+def design(
+    model_path: str,
+    slopes: tuple[float, ...],
+    payload_max: float,
+    trajectory: str,
+    margin: float,
+    output: str | None,
+) -> None:
+    """Design sliding-mode switching gains (Eq. 15) for an identified model; write gains.json."""
+    from identify.model import load_model
+    from smc_design.gains import PAPER_SLOPES, design_for_scara
+
+    result = design_for_scara(
+        load_model(model_path),
+        trajectory=trajectory,
+        slopes=slopes or PAPER_SLOPES,
+        payload_max_kg=payload_max,
+        margin=margin,
+    )
+    for warning in result.design.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    emit_json(result.design.to_dict(), output)
+
+
+# --- end design ---------------------------------------------------------------------------------
+
+
 if __name__ == "__main__":
     main()

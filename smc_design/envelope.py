@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from sigcomp.errors import DataError
+from smc_design.scara import ScaraModel
 
 #: Position step for the central difference dF/dq (rad or m): small against the motion,
 #: large against rounding of the inverse dynamics.
@@ -265,8 +266,6 @@ def disturbance_envelope(
 def _model_factory(plant: Any) -> Callable[[float], Any]:
     if callable(plant) and not hasattr(plant, "input_for"):
         return plant
-    from smc_design.scara import ScaraModel
-
     return lambda payload: ScaraModel(plant, payload_kg=payload)
 
 

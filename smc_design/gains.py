@@ -48,6 +48,9 @@ import numpy as np
 
 from identify.model import IdentifiedModel
 from sigcomp.errors import DataError, DesignInfeasibleError
+from smc_design.envelope import DisturbanceEnvelope, disturbance_envelope
+from smc_design.params import ScaraParams, load_scara_params
+from smc_design.trajectory import load_trajectory
 
 SCHEMA = "smcid.gains/1"
 CONVENTION = "e = q - q_d, s = c*e + de/dt"
@@ -426,7 +429,8 @@ def design_axis_gains(
     if c >= b_min / j_max:
         raise DesignInfeasibleError(
             f"{name}: c < B/J fails: c={c:g} >= B/J={b_min / j_max:.6g} "
-            f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{sigma:g}σ box)"
+            f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{sigma:g}σ box "
+            "and the payload range)"
         )
     warnings: list[str] = []
     if c > (1.0 - margin) * b_min / j_max:
@@ -595,6 +599,56 @@ def design_gains(
         axes.append(gains)
         warnings.extend(notes)
     return GainDesign(axes=tuple(axes), margin=float(margin), warnings=tuple(warnings))
+
+
+@dataclass(frozen=True, eq=False)
+class ScaraDesign:
+    """A gain design on the built-in SCARA plant with the envelope it was made from."""
+
+    design: GainDesign
+    envelope: DisturbanceEnvelope
+
+
+def design_for_scara(
+    model: IdentifiedModel,
+    *,
+    trajectory: str = "paper-sim",
+    slopes: float | Sequence[float] = PAPER_SLOPES,
+    payload_max_kg: float = 8.0,
+    margin: float = 0.1,
+    params: ScaraParams | None = None,
+) -> ScaraDesign:
+    """Envelope + gains for the SCARA plant: what ``smcid design`` runs.
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        One identified axis per SCARA axis, in plant order.
+    trajectory : str
+        ``"paper-sim"``, ``"paper-exp"`` or a trajectory CSV path.
+    slopes : float or sequence of float
+        Switching-line slopes, 1/s (default: the paper's Table 2).
+    payload_max_kg : float
+        Payload range is [0, payload_max_kg], kg.
+    margin : float
+        Required relative margin of every inequality.
+    params : ScaraParams, optional
+        Robot parameters (default: the project's parameter file); its voltage limit is the
+        actuator limit of the design.
+    """
+    params = load_scara_params() if params is None else params
+    if not np.isfinite(payload_max_kg) or payload_max_kg < 0:
+        raise DataError(f"payload_max_kg={payload_max_kg} must be a finite number >= 0")
+    traj = load_trajectory(trajectory, params)
+    envelope = disturbance_envelope(params, model, traj, payload_range_kg=(0.0, payload_max_kg))
+    design = design_gains(
+        model,
+        envelope,
+        slopes=slopes,
+        margin=margin,
+        u_limit_v=[float(v) for v in params.voltage_limit_v],
+    )
+    return ScaraDesign(design=design, envelope=envelope)
 
 
 def existence_terms(
