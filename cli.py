@@ -358,6 +358,48 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
 # --- end identify and bode ----------------------------------------------------------------------
 
 
+# --- export-c (owner: helper E) -----------------------------------------------------------------
+
+
+@main.command("export-c")
+@click.argument("gains_path", metavar="gains.json", type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Directory for smcid_controller.h and smcid_controller.c (created if missing).",
+)
+@click.option(
+    "--variant",
+    type=click.Choice(["smc", "smc-deadzone", "smc-plain"]),
+    default="smc",
+    show_default=True,
+)
+@click.option(
+    "--real",
+    type=click.Choice(["double", "float"]),
+    default="double",
+    show_default=True,
+    help="Default SMCID_REAL (a build may override it with -DSMCID_REAL=...).",
+)
+@handle_errors
+def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> None:
+    """Export the sliding-mode controller of gains.json as C99 source for a DSP."""
+    from smc_design.export_c import export_c
+
+    export = export_c(gains_path, variant=variant, real=real)
+    with contextlib.ExitStack() as stack:
+        for name, text in export.files.items():
+            tmp = stack.enter_context(atomic_path(Path(out_dir) / name))
+            tmp.write_text(text, encoding="utf-8", newline="\n")
+    emit_json({"directory": str(out_dir), **export.to_dict()}, None)
+
+
+# --- end export-c -------------------------------------------------------------------------------
+
+
 # --- validate (owner: helper D2) ----------------------------------------------------------------
 
 
