@@ -125,18 +125,28 @@ class BatchSimulationResult:
 
 
 @numba.njit(cache=True, inline="always")
+def _tanh(x):
+    """math.tanh, skipped where it is exactly ±1 in float64 (|x| > 19.1): most of the time."""
+    if x > 20.0:
+        return 1.0
+    if x < -20.0:
+        return -1.0
+    return math.tanh(x)
+
+
+@numba.njit(cache=True, inline="always")
 def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
     """Joint accelerations of the plant (see ScaraModel.forward_dynamics) for one robot."""
     a1, a2, b, i4, m34, g = v[0], v[1], v[2], v[3], v[4], v[5]
     h = b * math.sin(q2)
     c2 = math.cos(q2)
-    f1 = v[VEC_K] * u1 - v[VEC_BV] * d1 - v[VEC_FC] * math.tanh(d1 / v[VEC_VEPS])
+    f1 = v[VEC_K] * u1 - v[VEC_BV] * d1 - v[VEC_FC] * _tanh(d1 / v[VEC_VEPS])
     f1 += h * (2.0 * d1 * d2 + d2 * d2)
-    f2 = v[VEC_K + 1] * u2 - v[VEC_BV + 1] * d2 - v[VEC_FC + 1] * math.tanh(d2 / v[VEC_VEPS + 1])
+    f2 = v[VEC_K + 1] * u2 - v[VEC_BV + 1] * d2 - v[VEC_FC + 1] * _tanh(d2 / v[VEC_VEPS + 1])
     f2 -= h * d1 * d1
-    f3 = v[VEC_K + 2] * u3 - v[VEC_BV + 2] * d3 - v[VEC_FC + 2] * math.tanh(d3 / v[VEC_VEPS + 2])
+    f3 = v[VEC_K + 2] * u3 - v[VEC_BV + 2] * d3 - v[VEC_FC + 2] * _tanh(d3 / v[VEC_VEPS + 2])
     f3 += g * m34
-    f4 = v[VEC_K + 3] * u4 - v[VEC_BV + 3] * d4 - v[VEC_FC + 3] * math.tanh(d4 / v[VEC_VEPS + 3])
+    f4 = v[VEC_K + 3] * u4 - v[VEC_BV + 3] * d4 - v[VEC_FC + 3] * _tanh(d4 / v[VEC_VEPS + 3])
     # symmetric 3x3 block of axes 1, 2, 4 solved by its adjugate; axis 3 is decoupled
     m11 = a1 + 2.0 * b * c2 + v[VEC_JR]
     m12 = a2 + b * c2
@@ -158,8 +168,11 @@ def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
     return dd1, dd2, dd3, dd4
 
 
-def _advance_source(x, u, vec, h, nsub):
-    """Integrate every robot's state x (n_batch, 8) in place over nsub RK4 steps of h s."""
+def _advance_source(x, u, vec, h, nsub, status):
+    """Integrate every robot's state x (n_batch, 8) in place over nsub RK4 steps of h s.
+
+    status[r] is set to 1 where robot r's state became non-finite or diverged.
+    """
     for r in numba.prange(x.shape[0]):
         v = vec[r]
         u1, u2, u3, u4 = u[r, 0], u[r, 1], u[r, 2], u[r, 3]
@@ -194,6 +207,11 @@ def _advance_source(x, u, vec, h, nsub):
             w4 += s6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
         x[r, 0], x[r, 1], x[r, 2], x[r, 3] = p1, p2, p3, p4
         x[r, 4], x[r, 5], x[r, 6], x[r, 7] = w1, w2, w3, w4
+        p_max = max(abs(p1), abs(p2), abs(p3), abs(p4))
+        w_max = max(abs(w1), abs(w2), abs(w3), abs(w4))
+        # written as "not (ok)" so that NaN, which fails every comparison, counts as diverged
+        if not (p_max < _MAX_POSITION and w_max < _MAX_VELOCITY):
+            status[r] = 1
 
 
 # Waking worker threads costs more than integrating a few robots (and stalls on a busy machine),
@@ -314,18 +332,18 @@ def simulate_batch(
     )
     step = None if quantization is None else _vector_option(quantization, "quantization")
 
-    q_log = np.empty((nb, 4, n))
-    dq_log = np.empty((nb, 4, n))
-    u_log = np.empty((nb, 4, n))
+    # logged sample-major (contiguous writes per sample), transposed to time-last once at the end
+    x_log = np.empty((n, nb, 8))
+    u_log = np.empty((n, nb, 4))
     qd_all, dqd_all, ddqd_all = (np.ascontiguousarray(a.T) for a in (ref.q, ref.dq, ref.ddq))
     controller.reset(None if _single else nb)
     q_prev_meas = None
     h = ts_s / substeps
     advance = _advance_parallel if nb >= _PARALLEL_MIN_BATCH else _advance_serial
+    status = np.zeros(nb, dtype=np.uint8)
     for k in range(n):
         q_true = x[:, :4]
-        q_log[:, :, k] = q_true
-        dq_log[:, :, k] = x[:, 4:]
+        x_log[k] = x
         if step is None:
             q_meas, dq_meas = q_true.copy(), x[:, 4:].copy()
         else:
@@ -339,15 +357,16 @@ def simulate_batch(
         u = np.clip(np.asarray(u, dtype=float).reshape(nb, 4), -limit, limit)
         if not np.all(np.isfinite(u)):
             raise SimulationError(f"controller returned non-finite voltages at t={t[k]:.4f} s")
-        u_log[:, :, k] = u
+        u_log[k] = u
         if k + 1 < n:
-            advance(x, u, vec, h, substeps)
-            _check_state(x, t[k + 1])
+            advance(x, u, vec, h, substeps, status)
+            if status.any():
+                _raise_diverged(x, t[k + 1])
     return BatchSimulationResult(
         t_s=t,
-        q=q_log,
-        dq=dq_log,
-        u=u_log,
+        q=_time_last(x_log[:, :, :4]),
+        dq=_time_last(x_log[:, :, 4:]),
+        u=_time_last(u_log),
         qd=ref.q,
         dqd=ref.dq,
         ddqd=ref.ddq,
@@ -357,6 +376,12 @@ def simulate_batch(
         u_limit_v=limit,
         trajectory=trajectory.name,
     )
+
+
+def _time_last(log: np.ndarray) -> np.ndarray:
+    """(n, n_batch, 4) sample-major log -> (n_batch, 4, n) view (a copy would cost more than
+    the whole simulation for large batches)."""
+    return np.transpose(log, (1, 2, 0))
 
 
 def _check_timing(
@@ -388,14 +413,10 @@ def _vector_option(value: float | np.ndarray, name: str) -> np.ndarray:
     return arr
 
 
-def _check_state(x: np.ndarray, t_s: float) -> None:
-    """Raise SimulationError naming the time if any robot's state is non-finite or diverged."""
-    q_max = np.max(np.abs(x[:, :4]))
-    dq_max = np.max(np.abs(x[:, 4:]))
-    if np.isfinite(q_max) and np.isfinite(dq_max) and q_max < _MAX_POSITION:
-        if dq_max < _MAX_VELOCITY:
-            return
-    bad = ~np.isfinite(x) | (np.abs(x) >= np.r_[[_MAX_POSITION] * 4, [_MAX_VELOCITY] * 4])
+def _raise_diverged(x: np.ndarray, t_s: float) -> None:
+    """Raise SimulationError naming the time, the first robot and axis that diverged."""
+    limits = np.r_[[_MAX_POSITION] * 4, [_MAX_VELOCITY] * 4]
+    bad = ~(np.abs(x) < limits)
     robot, idx = np.argwhere(bad)[0]
     kind = "q" if idx < 4 else "dq"
     raise SimulationError(
