@@ -1,0 +1,137 @@
+"""`smcid design` through click's CliRunner: gains.json contract, options, one-line errors."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from identify.model import AxisModel, IdentifiedModel
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+
+@pytest.fixture(scope="module")
+def model_dict():
+    """The built-in SCARA's true axis values at the paper-sim start, as an identified model."""
+    params = load_scara_params()
+    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
+    axes = tuple(
+        AxisModel(
+            name=a.name,
+            method="sigcomp",
+            k=a.k,
+            J=a.J,
+            J_stderr=0.01 * a.J,
+            B=a.B,
+            B_stderr=0.01 * a.B,
+            Fc=a.Fc,
+            Fc_stderr=0.0,
+            offset=0.0,
+            offset_stderr=0.0,
+            delay_s=0.0,
+            fit_percent=99.0,
+            fs_hz=1000.0,
+            n_samples=4096,
+        )
+        for a in ScaraModel(params).axis_models(q0)
+    )
+    return IdentifiedModel(axes=axes).to_dict()
+
+
+@pytest.fixture
+def model_file(tmp_path, model_dict):
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(model_dict))
+    return path
+
+
+def _run(*args):
+    return CliRunner().invoke(main, ["design", *map(str, args)])
+
+
+def test_design_writes_gains_json(model_file, tmp_path):
+    out = tmp_path / "gains.json"
+    result = _run(model_file, "-o", out)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == ""
+    data = json.loads(out.read_text())
+    assert data["schema"] == "smcid.gains/1"
+    assert data["convention"] == "e = q - q_d, s = c*e + de/dt"
+    assert [a["name"] for a in data["axes"]] == ["axis1", "axis2", "axis3", "axis4"]
+    assert [a["c"] for a in data["axes"]] == [15.0, 15.0, 12.0, 20.0]
+    for axis in data["axes"]:
+        assert axis["margins"]["required"] == 0.1
+        assert all(v is None or v >= 0.1 for k, v in axis["margins"].items())
+
+
+def test_design_to_stdout_with_slopes_and_payload(model_file):
+    result = _run(model_file, "--slope", 10, "--payload-max", 2, "--margin", 0.2)
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert [a["c"] for a in data["axes"]] == [10.0] * 4
+    assert data["margin"] == 0.2
+    per_axis = json.loads(
+        _run(model_file, *("--slope", 5, "--slope", 6, "--slope", 7, "--slope", 8)).stdout
+    )
+    assert [a["c"] for a in per_axis["axes"]] == [5.0, 6.0, 7.0, 8.0]
+
+
+def test_design_is_byte_identical_on_rerun(model_file, tmp_path):
+    first, second = tmp_path / "a.json", tmp_path / "b.json"
+    assert _run(model_file, "-o", first).exit_code == 0
+    assert _run(model_file, "-o", second).exit_code == 0
+    assert first.read_bytes() == second.read_bytes()
+
+
+def _assert_one_line_error(result, *fragments):
+    assert result.exit_code == 1, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "fragments"),
+    [
+        (("--slope", 40), ("axis3", "c < B/J", "c=40")),
+        (("--slope", 1, "--slope", 2), ("slopes has 2 values",)),
+        (("--payload-max", -1), ("payload_max_kg=-1.0 must be",)),
+        (("--trajectory", "nowhere"), ("trajectory='nowhere'", "paper-sim")),
+    ],
+)
+def test_design_errors_are_one_line_and_leave_no_file(model_file, tmp_path, args, fragments):
+    out = tmp_path / "gains.json"
+    before = model_file.read_bytes()
+    _assert_one_line_error(_run(model_file, *args, "-o", out), *fragments)
+    assert not out.exists()
+    assert model_file.read_bytes() == before
+
+
+def test_actuator_limit_is_a_design_error(tmp_path, model_dict):
+    weak = json.loads(json.dumps(model_dict))
+    weak["axes"][2]["k"] = 12.0  # a tenth of the real gain: the bound needs more than 10 V
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(weak))
+    out = tmp_path / "gains.json"
+    _assert_one_line_error(_run(path, "-o", out), "axis3", "u_limit=10 V")
+    assert not out.exists()
+
+
+def test_model_with_wrong_axis_count_or_bad_json(tmp_path, model_dict):
+    one = dict(model_dict, axes=model_dict["axes"][:1])
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps(one))
+    _assert_one_line_error(_run(path), "the model has 1 axes but the trajectory has 4")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{")
+    _assert_one_line_error(_run(bad), "not valid JSON")
+
+
+def test_usage_errors_exit_2(model_file, tmp_path):
+    assert _run(model_file, "--payload-max", "heavy").exit_code == 2
+    assert _run(tmp_path / "missing.json").exit_code == 2
