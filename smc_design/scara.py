@@ -218,6 +218,10 @@ class ScaraModel:
 
         J_i = M_ii(q) + n_i² J_mi (the diagonal of the reflected inertia), B_i the total viscous
         damping incl. back-EMF, k_i = n_i K_ti K_ai / R_i. Payload included.
+
+        Everything else (coupling H_ij q_j'', Coriolis, gravity, friction) is Eq. 6's F. An
+        experiment on one axis with the others held by a finite-bandwidth servo sees J_i only
+        where the off-diagonal H_ij vanish; see :func:`smc_design.experiments.default_start_pose`.
         """
         q = np.asarray(q, dtype=float)
         if q.shape != (4,):

@@ -188,10 +188,16 @@ def cartesian_line(
             f"y={b[1] * 1e3:.1f}) mm passes through the arm singularity |sin θ2|={np.min(s2):.2e}"
         )
     l1, l2 = params.link_length_m[:2]
+    q1_start = check[0, 0]
 
     def sampler(t: np.ndarray) -> TrajectorySample:
         s, ds, dds = quintic_profile(t, duration_s)
-        q = inverse_kinematics(params, Pose(*(a[:, None] + delta * s)), elbow=elbow)
+        pose = a[:, None] + delta * s
+        q = inverse_kinematics(params, Pose(*pose), elbow=elbow)
+        # inverse_kinematics wraps θ1 into [-π, π); a line crossing the −x axis must not jump.
+        # Along a straight line θ1 moves by less than π, so unwrapping around the start suffices.
+        q[0] = q1_start + np.mod(q[0] - q1_start + np.pi, 2.0 * np.pi) - np.pi
+        q[3] = q[0] + q[1] - pose[3]
         jac = np.moveaxis(jacobian(params, q), -1, 0)
         dq = np.linalg.solve(jac, (delta * ds).T[..., None])[..., 0].T
         q12, dq12 = q[0] + q[1], dq[0] + dq[1]

@@ -63,6 +63,15 @@ def test_cartesian_line_stays_on_the_line(params):
     _check_derivatives(traj, 1e-5)
 
 
+def test_cartesian_line_across_the_negative_x_axis_is_continuous(params):
+    traj = cartesian_line(params, Pose(-0.3, 0.1, 0.1, 3.0), Pose(-0.3, -0.1, 0.1, 3.3), 1.0)
+    q = traj.sample(np.linspace(0, 1.0, 1001)).q
+    assert np.max(np.abs(np.diff(q, axis=1))) < 0.01
+    pose = forward_kinematics(params, q)
+    np.testing.assert_allclose(pose.y_m[[0, -1]], [0.1, -0.1], atol=1e-12)
+    _check_derivatives(traj, 1e-5)
+
+
 def test_paper_sim_move_joins_the_papers_points(params):
     traj = paper_trajectory("paper-sim", params)
     start = forward_kinematics(params, traj.start)
