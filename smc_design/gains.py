@@ -160,7 +160,10 @@ class AxisGains:
     F_min, F_max : float
         The disturbance envelope used (units of k·u).
     J_range, B_range : tuple of float
-        The (min, max) box of J and B the inequalities hold over.
+        The identification box (min, max) of J and B: identified value ± sigma·stderr.
+    J_design_range : tuple of float
+        The range of J the inequalities hold over: ``J_range`` widened by the change of the
+        axis' own inertia with pose and payload (the envelope's ``J_shift``).
     sampled_band : float
         Estimated sampled-data band of |s|, ``k·Δu·Ts/J_min`` (rad/s or m/s).
     ts_s : float
@@ -187,13 +190,14 @@ class AxisGains:
     F_max: float
     J_range: tuple[float, float]
     B_range: tuple[float, float]
+    J_design_range: tuple[float, float]
     sampled_band: float
     ts_s: float
     margins: dict[str, float | None] = field(default_factory=dict, hash=False, compare=False)
 
     def inequalities(self) -> tuple[InequalityRow, ...]:
-        """Every sufficient inequality of Eq. 15 with its worst-case bound over the (J, B) box."""
-        (j_min, j_max), (b_min, b_max) = self.J_range, self.B_range
+        """Every sufficient inequality of Eq. 15 with its worst-case bound over (J, B)."""
+        (j_min, j_max), (b_min, b_max) = self.J_design_range, self.B_range
         c, k = self.c, self.k
         alpha_lo = c * (j_min * c - b_max) / k
         alpha_hi = c * (j_max * c - b_min) / k
@@ -281,6 +285,10 @@ class AxisGains:
             "J_max": float(self.J_range[1]),
             "B_min": float(self.B_range[0]),
             "B_max": float(self.B_range[1]),
+        }
+        out["design_box"] = {
+            "J_min": float(self.J_design_range[0]),
+            "J_max": float(self.J_design_range[1]),
         }
         out["sampled_band"] = float(self.sampled_band)
         out["ts_s"] = float(self.ts_s)
@@ -424,6 +432,7 @@ def design_axis_gains(
     conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
     if conv_margin < margin:
         raise DataError(f"convergence_margin={conv_margin} must be >= margin={margin}")
+    j_box = _box(name, "J", J, J_stderr, sigma, (0.0, 0.0))
     j_min, j_max = _box(name, "J", J, J_stderr, sigma, J_shift)
     b_min, b_max = _box(name, "B", B, B_stderr, sigma, (0.0, 0.0))
     if c >= b_min / j_max:
@@ -509,8 +518,9 @@ def design_axis_gains(
         kp_before_sliding=float(0.5 * c * b_min / k),
         F_min=float(F_min),
         F_max=float(F_max),
-        J_range=(j_min, j_max),
+        J_range=j_box,
         B_range=(b_min, b_max),
+        J_design_range=(j_min, j_max),
         sampled_band=float(band),
         ts_s=float(ts_s),
     )
@@ -779,6 +789,15 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
         b_range = (_number(box, "B_min", box_where), _number(box, "B_max", box_where))
     else:
         j_range = b_range = (math.nan, math.nan)
+    design_box = entry.get("design_box")
+    if isinstance(design_box, dict):
+        box_where = f"{where}: design_box"
+        j_design = (
+            _number(design_box, "J_min", box_where),
+            _number(design_box, "J_max", box_where),
+        )
+    else:
+        j_design = j_range
     margins = entry.get("margins", {})
     if not isinstance(margins, dict):
         raise DataError(f"{where}: margins={margins!r:.60} must be an object")
@@ -794,6 +813,7 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
         F_max=f_max,
         J_range=j_range,
         B_range=b_range,
+        J_design_range=j_design,
         sampled_band=_number(entry, "sampled_band", where) if "sampled_band" in entry else 0.0,
         ts_s=_number(entry, "ts_s", where) if "ts_s" in entry else 1e-3,
         margins={str(key): _float_or_none(v) for key, v in margins.items()},

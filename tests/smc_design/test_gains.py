@@ -87,7 +87,8 @@ def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
     m = design.margin
     for ax, g in zip(model.axes, design.axes, strict=True):
         envelope = env.axis(ax.name)
-        (j_lo, j_hi), (b_lo, b_hi) = g.J_range, g.B_range
+        (j_lo, j_hi), (b_lo, b_hi) = g.J_design_range, g.B_range
+        assert g.J_range == pytest.approx((ax.J - 3 * ax.J_stderr, ax.J + 3 * ax.J_stderr))
         assert j_lo == pytest.approx(ax.J - 3 * ax.J_stderr + envelope.J_shift[0])
         assert j_hi == pytest.approx(ax.J + 3 * ax.J_stderr + envelope.J_shift[1])
         assert b_hi == pytest.approx(ax.B + 3 * ax.B_stderr)
