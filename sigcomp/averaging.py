@@ -137,9 +137,14 @@ def _pooled_noise_std(matrix: np.ndarray) -> tuple[np.ndarray, float]:
     even_sum = matrix[0::2].sum(axis=0)
     odd_sum = matrix[1::2].sum(axis=0)
     n_even, n_odd = (periods + 1) // 2, periods // 2
-    mean = (even_sum + odd_sum) / periods
-    difference = np.multiply(even_sum, 1.0 / n_even, out=even_sum)
-    difference -= np.multiply(odd_sum, 1.0 / n_odd, out=odd_sum)
+    mean = even_sum + odd_sum
+    if n_even == n_odd:
+        difference = np.subtract(even_sum, odd_sum, out=even_sum)
+        difference *= 1.0 / n_even
+    else:
+        difference = np.multiply(even_sum, 1.0 / n_even, out=even_sum)
+        difference -= np.multiply(odd_sum, 1.0 / n_odd, out=odd_sum)
+    mean *= 1.0 / periods
     sum_sq = np.einsum("i,i->", difference, difference)
     sigma2 = sum_sq / (n_samples * (1.0 / n_even + 1.0 / n_odd))
     return mean, float(np.sqrt(sigma2 / periods))

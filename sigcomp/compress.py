@@ -155,8 +155,13 @@ def _check_options(regularization: float, coherence_min: float, energy_floor_db:
 
 
 def _coherence(mean_power: np.ndarray, var_of_mean: np.ndarray | float, periods: int) -> np.ndarray:
-    """Ordinary coherence ``|mean Y|^2 / mean |Y_p|^2`` written with the variance of the mean."""
+    """Ordinary coherence ``|mean Y|^2 / mean |Y_p|^2`` written with the variance of the mean.
+
+    Bins with neither signal nor noise get 0.
+    """
     total = mean_power + (periods - 1) * var_of_mean
+    if np.ndim(var_of_mean) == 0 and var_of_mean > 0:
+        return np.divide(mean_power, total, out=total)
     out = np.zeros_like(total)
     np.divide(mean_power, total, out=out, where=total > 0)
     return out
@@ -209,7 +214,7 @@ def _ideal_estimate(
         return _Estimate(g=y_mean * inverse, var_g=None, coherence=None, input_power=power)
     return _Estimate(
         g=y_mean * inverse,
-        var_g=var_y * _power(inverse),
+        var_g=var_y * signal.inverse_half_power(regularization),
         coherence=_coherence(_power(y_mean), var_y, periods),
         input_power=power,
     )
@@ -227,9 +232,10 @@ def _measured_estimate(
     check_reduced_finite("measured_input", u_mean, u_matrix, offset)
     check_reduced_finite("response", y_mean, y_matrix, offset)
     power = _power(u_mean)
-    if power.max() == 0.0:
-        raise DataError("measured_input is constant zero over the measured periods")
-    denominator = power + regularization * power.max()
+    reference = power[1:].max()
+    if reference == 0.0:
+        raise DataError("measured_input is constant over the measured periods (no excitation)")
+    denominator = power + regularization * reference
     g = y_mean * u_mean.conj() / denominator
     if periods == 1:
         return _Estimate(g=g, var_g=None, coherence=None, input_power=power)
@@ -273,11 +279,12 @@ def compress(
     regularization : float
         Relative regularization ε: bins are divided by ``max(|U|^2, ε max|U|^2)`` in ideal mode
         (so the inverse is exact wherever the signal has energy) and by ``|U|^2 + ε max|U|^2`` in
-        measured-input mode.
+        measured-input mode; ``max`` is over the bins above 0 Hz (the bias is not excitation).
     coherence_min : float
         Bins with coherence below this are masked (only when there are >= 2 periods).
     energy_floor_db : float
-        Bins whose input power is more than this many dB below the strongest bin are masked.
+        Bins whose input power is more than this many dB below the strongest non-DC bin are
+        masked.
     noise_model : {"white", "per-bin"}, optional
         How to estimate the noise. ``"white"`` (ideal-mode default) estimates one variance from
         the difference between the mean of the even and of the odd periods and assumes the noise
@@ -339,7 +346,9 @@ def compress(
             y_matrix, u_matrix, regularization=regularization, offset=warmup * n
         )
 
-    mask = est.input_power > 10.0 ** (energy_floor_db / 10.0) * est.input_power.max()
+    # Relative to the strongest non-DC bin: a large bias must not push the sweep below the floor.
+    reference = est.input_power[1:].max()
+    mask = est.input_power > 10.0 ** (energy_floor_db / 10.0) * reference
     if est.coherence is not None:
         mask &= est.coherence >= coherence_min
     n_masked = int(np.count_nonzero(~mask))
@@ -349,7 +358,7 @@ def compress(
     return CompressionResult(
         impulse_response=np.fft.irfft(est.g, n=n),
         impulse_response_std=None if noise_std is None else np.full(n, noise_std),
-        frequency_hz=np.arange(n // 2 + 1) * (signal.fs_hz / n),
+        frequency_hz=signal.frequency_hz,
         frequency_response=est.g,
         frequency_response_std=None if est.var_g is None else np.sqrt(est.var_g),
         coherence=est.coherence,

@@ -293,25 +293,44 @@ class ExcitationSignal:
         return _frozen(half.real * half.real + half.imag * half.imag)
 
     @cached_property
-    def _exact_inverse(self) -> np.ndarray:
+    def frequency_hz(self) -> np.ndarray:
+        """Bin frequencies ``k fs / N`` in Hz for k = 0..N/2 (read-only)."""
+        return _frozen(np.arange(self.n_samples // 2 + 1) * (self.fs_hz / self.n_samples))
+
+    @cached_property
+    def _min_positive_power(self) -> float:
+        power = self.half_power
+        return float(np.min(power, where=power > 0, initial=np.inf))
+
+    @cached_property
+    def _exact_inverse(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._floored_inverse(0.0)
+
+    def _floored_inverse(self, floor: float) -> tuple[np.ndarray, np.ndarray]:
         power = self.half_power
         inverse = np.zeros_like(self.half_spectrum)
-        np.divide(self.half_spectrum.conj(), power, out=inverse, where=power > 0)
-        return _frozen(inverse)
+        np.divide(self.half_spectrum.conj(), np.maximum(power, floor), out=inverse, where=power > 0)
+        return _frozen(inverse), _frozen(inverse.real * inverse.real + inverse.imag * inverse.imag)
+
+    def _inverse(self, regularization: float) -> tuple[np.ndarray, np.ndarray]:
+        floor = regularization * self.half_power[1:].max()
+        if floor <= self._min_positive_power:
+            return self._exact_inverse
+        return self._floored_inverse(floor)
 
     def inverse_half_spectrum(self, regularization: float = 0.0) -> np.ndarray:
         """Bins 0..N/2 of the compression filter ``1/H``: ``conj(H) / max(|H|^2, eps max|H|^2)``.
 
-        ``H`` is :attr:`half_spectrum` (bias included); bins where ``H = 0`` get 0. The filter
-        is exact wherever ``|H|^2 >= eps max|H|^2`` (every bin but DC for an OATSP).
+        ``H`` is :attr:`half_spectrum` (bias included), ``eps = regularization`` and the max runs
+        over the bins above 0 Hz (a bias must not floor the sweep); bins where ``H = 0`` get 0.
+        The filter is exact wherever ``|H|^2 >= eps max|H|^2`` (every bin for an OATSP).
+        Read-only.
         """
-        power = self.half_power
-        floor = regularization * power.max()
-        if floor <= np.min(power, where=power > 0, initial=np.inf):
-            return self._exact_inverse
-        inverse = np.zeros_like(self.half_spectrum)
-        np.divide(self.half_spectrum.conj(), np.maximum(power, floor), out=inverse, where=power > 0)
-        return _frozen(inverse)
+        return self._inverse(regularization)[0]
+
+    def inverse_half_power(self, regularization: float = 0.0) -> np.ndarray:
+        """``|inverse_half_spectrum(regularization)|^2`` (read-only)."""
+        return self._inverse(regularization)[1]
 
     @property
     def energy_per_period(self) -> float:

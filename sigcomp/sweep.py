@@ -222,7 +222,7 @@ def compress_sweep(
     matrix = period_matrix(response, n, periods=signal.periods, warmup=signal.warmup)
     average = average_periods(matrix, warmup=signal.warmup, name="response", detail=False)
 
-    frequency_hz = np.arange(n // 2 + 1) * (fs / n)
+    frequency_hz = signal.frequency_hz
     weight = _band_taper(frequency_hz, signal.f_start_hz, signal.f_stop_hz)
     band = weight == 1.0
     sweep_half = signal.half_spectrum

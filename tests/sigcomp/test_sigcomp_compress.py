@@ -290,3 +290,13 @@ def test_per_bin_noise_model_tracks_coloured_noise():
         assert np.mean(error2[bins]) / np.mean(var[bins]) == pytest.approx(1.0, abs=0.3)
     # The low bins are far noisier than the high ones, and the estimate says so.
     assert np.mean(var[1:quarter]) > 20 * np.mean(var[-quarter:])
+
+
+def test_a_bias_far_above_the_sweep_neither_floors_nor_masks_it():
+    # DC power (N * bias)^2 is 10^11 times the sweep's bins here; both must stay exact.
+    sig = oatsp(1024, 4, amplitude=0.1, bias=50.0, periods=2)
+    ideal = compress(sig.waveform(), sig)
+    measured = compress(sig.waveform(), sig, measured_input=sig.waveform(), regularization=0.0)
+    for result in (ideal, measured):
+        assert np.abs(result.impulse_response - delta(1024)).max() <= 1e-12
+        assert result.mask.all()
