@@ -29,7 +29,7 @@ from sigcomp.signals import ExcitationSignal
 from .fit import zoh_response
 from .logs import AxisLog
 from .model import AxisModel
-from .tsp import ENERGY_FLOOR_DB, INPUT_TOLERANCE, match_signal
+from .tsp import ENERGY_FLOOR_DB, INPUT_TOLERANCE, match_signal, response_signal
 
 #: Bins with a coherence below this are drawn as unreliable.
 COHERENCE_MIN = 0.9
@@ -133,7 +133,7 @@ def empirical_response(
         match = match_signal(log.u, excitation)
         if match.fits:
             segment = slice(match.start, match.start + excitation.total_samples)
-            y = _response_signal(log, segment)
+            y = response_signal(log, segment)
             ideal = match.input_error <= INPUT_TOLERANCE
             comp = compress(
                 y,
@@ -163,22 +163,12 @@ def empirical_response(
     return _h1(log, kind, coherence_min, segment_samples)
 
 
-def _response_signal(log: AxisLog, segment: slice) -> np.ndarray:
-    if log.output_kind == "velocity":
-        return log.y[segment]
-    start = segment.start
-    if start == 0:
-        q = log.y[: segment.stop]
-        return np.diff(q, prepend=q[0]) * log.fs_hz
-    return np.diff(log.y[start - 1 : segment.stop]) * log.fs_hz
-
-
 def _h1(log: AxisLog, kind: str, coherence_min: float, segment_samples: int | None):
     n = log.n_samples
     nperseg = segment_samples or min(8192, 2 ** max(int(math.log2(max(n // 8, 16))), 4))
     if not 16 <= nperseg <= n:
         raise DataError(f"segment_samples={nperseg} must be in [16, {n}] (the log length)")
-    y = _response_signal(log, slice(0, n))
+    y = response_signal(log, slice(0, n))
     fs = log.fs_hz
     _, p_uu = sps.welch(log.u, fs=fs, nperseg=nperseg)
     _, p_yy = sps.welch(y, fs=fs, nperseg=nperseg)

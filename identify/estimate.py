@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sigcomp.errors import DataError
 from sigcomp.signals import ExcitationSignal
@@ -18,14 +18,9 @@ from sigcomp.signals import ExcitationSignal
 from .idim import IdimResult, identify_idim
 from .logs import AxisLog
 from .model import AxisModel, IdentifiedModel, parameter_units
-from .tsp import (
-    INPUT_TOLERANCE,
-    MATCH_CORRELATION,
-    SignalMatch,
-    TspResult,
-    identify_tsp,
-    match_signal,
-)
+
+if TYPE_CHECKING:
+    from .tsp import SignalMatch, TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
 
@@ -76,6 +71,8 @@ def identify_axis(
     chosen, reason, match = _choose(method, log, excitation)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if chosen == "sigcomp":
+        from .tsp import identify_tsp
+
         result: TspResult | IdimResult = identify_tsp(
             log,
             excitation,
@@ -140,6 +137,9 @@ def _choose(
         if method == "sigcomp":
             raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
         return "idim", "no excitation signal (signal.json) given: inverse-model least squares", None
+    # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
+    from .tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
+
     match = match_signal(log.u, excitation)
     problem = None
     if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:

@@ -24,14 +24,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
+from scipy import ndimage, signal
 
 from sigcomp.errors import DataError, InsufficientExcitationError
 
 from .logs import AxisLog
 
 BUTTER_ORDER = 4
-DECIMATION_ORDER = 8
+#: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
+FIR_LENGTH_PERIODS = 3.0
 #: Default zero-velocity threshold as a share of the RMS velocity.
 ZERO_VELOCITY_SHARE = 0.05
 MIN_ROWS_PER_PARAMETER = 10
@@ -179,9 +180,12 @@ def identify_idim(
     ts = 1.0 / fs
     velocity, acceleration = _derivatives(log, cutoff, ts)
     parallel_hz = min(0.4 * fs / nd, 0.5 * cutoff)
-    sos = signal.butter(DECIMATION_ORDER, parallel_hz, fs=fs, output="sos")
-    # Filter transients: a few time constants of both filters at each end.
-    edge = math.ceil(4.0 * fs / parallel_hz) + math.ceil(4.0 * fs / cutoff)
+    taps = signal.firwin(
+        2 * math.ceil(FIR_LENGTH_PERIODS * fs / parallel_hz) + 1, parallel_hz, fs=fs
+    )
+    half = (taps.size - 1) // 2
+    # Edges: the Butterworth transient (a few time constants) plus the FIR half-length.
+    edge = half + math.ceil(4.0 * fs / cutoff)
     keep = np.zeros(log.n_samples, dtype=bool)
     keep[edge : log.n_samples - edge] = True
 
@@ -195,24 +199,32 @@ def identify_idim(
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
             raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+        # Widen by the main lobe of the parallel filter (two cut-off periods), not its full
+        # length: its tails carry little weight, and a log with many reversals would lose
+        # nearly every row.
         slow = _dilate(np.abs(velocity) <= threshold, math.ceil(2.0 * fs / parallel_hz))
         excluded_full = keep & slow
         keep &= ~slow
         excluded = int(np.count_nonzero(excluded_full[::nd]))
-        columns += [np.sign(velocity), np.ones_like(velocity)]
+        columns.append(np.sign(velocity))
         names += ["Fc", "offset"]
 
-    rows = np.flatnonzero(keep[::nd]) * nd
-    n_par = len(columns)
+    grid = np.flatnonzero(keep[::nd])
+    rows = grid * nd
+    n_par = len(names)
     if rows.size < MIN_ROWS_PER_PARAMETER * n_par:
         raise InsufficientExcitationError(
             f"axis {log.name!r}: only {rows.size} usable rows after filtering, edges and "
             f"zero-velocity exclusion (need {MIN_ROWS_PER_PARAMETER * n_par}); use a longer log "
             f"or a lower zero_velocity"
         )
-    # One column at a time keeps the peak memory near one extra copy of the log.
-    filtered = np.vstack([signal.sosfiltfilt(sos, c)[rows] for c in (*columns, force)])
-    regressor, target = filtered[:-1].T, filtered[-1]
+    # One column at a time keeps the peak memory near one extra copy of the log. The offset
+    # column is constant: the unit-gain filter leaves it unchanged away from the dropped edges.
+    filtered = [_decimate_zero_phase(c, taps, nd)[grid] for c in columns]
+    if friction:
+        filtered.append(np.ones(rows.size))
+    regressor = np.column_stack(filtered)
+    target = _decimate_zero_phase(force, taps, nd)[grid]
     fit = _least_squares(regressor, target, names, log.name)
 
     warnings = []
@@ -229,7 +241,7 @@ def identify_idim(
     theta, stderr = fit["theta"], fit["stderr"]
     asym = None
     if asymmetric and friction:
-        asym = _asymmetric_fit(filtered, rows, velocity, sos, log.name)
+        asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, taps, nd, log.name)
     return IdimResult(
         J=float(theta[0]),
         B=float(theta[1]),
@@ -279,16 +291,25 @@ def _centred_input(u: np.ndarray) -> np.ndarray:
     return centred
 
 
+def _decimate_zero_phase(x: np.ndarray, taps: np.ndarray, nd: int) -> np.ndarray:
+    """Linear-phase FIR ``taps`` applied centred (zero phase), kept at samples 0, nd, 2 nd, ...
+
+    Polyphase (``upfirdn``): only the kept outputs are computed, so the cost is
+    ``len(x) * len(taps) / nd``. Outputs within half the filter length of the ends are transients.
+    """
+    half = (taps.size - 1) // 2
+    pad = -half % nd  # leading zeros that put the centred outputs on the decimation grid
+    first = (half + pad) // nd
+    out = signal.upfirdn(taps, np.concatenate([np.zeros(pad), x]), up=1, down=nd)
+    return out[first : first + -(-x.size // nd)]
+
+
 def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
     """True wherever a True of ``mask`` lies within ``half_width`` samples."""
     if half_width <= 0 or not mask.any():
         return mask
-    counts = np.concatenate([[0], np.cumsum(mask, dtype=np.int64)])
-    n = mask.size
-    idx = np.arange(n)
-    lo = np.clip(idx - half_width, 0, n)
-    hi = np.clip(idx + half_width + 1, 0, n)
-    return (counts[hi] - counts[lo]) > 0
+    widened = ndimage.maximum_filter1d(mask.view(np.uint8), size=2 * half_width + 1)
+    return widened.astype(bool)
 
 
 def _least_squares(
@@ -324,18 +345,24 @@ def _least_squares(
 
 
 def _asymmetric_fit(
-    filtered: np.ndarray, rows: np.ndarray, velocity: np.ndarray, sos: np.ndarray, axis: str
+    acceleration: np.ndarray,
+    target: np.ndarray,
+    grid: np.ndarray,
+    velocity: np.ndarray,
+    taps: np.ndarray,
+    nd: int,
+    axis: str,
 ) -> dict[str, float]:
     """Refit with separate viscous and Coulomb terms per velocity sign."""
     positive = (velocity > 0).astype(float)
     negative = 1.0 - positive
     extra = [
-        signal.sosfiltfilt(sos, c)[rows]
+        _decimate_zero_phase(c, taps, nd)[grid]
         for c in (velocity * positive, velocity * negative, positive, negative)
     ]
-    regressor = np.vstack([filtered[0], extra]).T
+    regressor = np.column_stack([acceleration, *extra])
     names = ["J", "Fv_pos", "Fv_neg", "C_pos", "C_neg"]
-    fit = _least_squares(regressor, filtered[-1], names, axis)
+    fit = _least_squares(regressor, target, names, axis)
     out = {}
     for i, name in enumerate(names[1:], start=1):
         out[name] = float(fit["theta"][i])

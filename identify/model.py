@@ -11,12 +11,14 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from sigcomp.errors import DataError
+
+if TYPE_CHECKING:
+    import control
 
 SCHEMA = "smcid.model/1"
 
@@ -135,10 +137,14 @@ class AxisModel:
 
     def transfer_function(self) -> control.TransferFunction:
         """Velocity response ``k / (J s + B)`` from u to q' (no delay), s in rad/s."""
+        import control  # about 1 s to import: only when a python-control object is wanted
+
         return control.tf([self.k], [self.J, self.B])
 
     def position_transfer_function(self) -> control.TransferFunction:
         """Position response ``k / (s (J s + B))`` from u to q (no delay)."""
+        import control
+
         return control.tf([self.k], [self.J, self.B, 0.0])
 
     def frequency_response(self, frequency_hz: np.ndarray) -> np.ndarray:

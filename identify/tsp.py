@@ -181,6 +181,21 @@ def match_signal(u: np.ndarray, excitation: ExcitationSignal) -> SignalMatch:
     return SignalMatch(start=start, correlation=best, input_error=error, fits=True)
 
 
+def response_signal(log: AxisLog, segment: slice) -> np.ndarray:
+    """The output over ``segment`` as a velocity: as recorded, or ``(q[n] - q[n-1]) / Ts``.
+
+    The first difference uses the sample before the segment when there is one (the first
+    sample of a log starting the segment is differenced with itself; it lies in the warm-up).
+    """
+    if log.output_kind == "velocity":
+        return log.y[segment]
+    start = segment.start or 0
+    if start == 0:
+        q = log.y[: segment.stop]
+        return np.diff(q, prepend=q[0]) * log.fs_hz
+    return np.diff(log.y[start - 1 : segment.stop]) * log.fs_hz
+
+
 def identify_tsp(
     log: AxisLog,
     excitation: ExcitationSignal,
@@ -240,13 +255,7 @@ def identify_tsp(
     segment = slice(match.start, match.start + total)
     u = log.u[segment]
     kind = "velocity" if log.output_kind == "velocity" else "position-difference"
-    if kind == "velocity":
-        response = log.y[segment]
-    elif match.start == 0:
-        q = log.y[:total]
-        response = np.diff(q, prepend=q[0]) * log.fs_hz
-    else:
-        response = np.diff(log.y[match.start - 1 : match.start + total]) * log.fs_hz
+    response = response_signal(log, segment)
     ideal = match.input_error <= input_tolerance
     comp = compress(
         response,

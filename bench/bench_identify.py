@@ -1,0 +1,117 @@
+"""Benchmark: `smcid identify` on a 3.6 M-row, 4-axis, 1 kHz CSV versus pandas.read_csv of it.
+
+Both run as child processes (interpreter start-up and imports included in both), one after the
+other on the same file in a temporary directory. The log is an open-loop, position-only
+recording of four first-order axes (exact ZOH simulation, encoder quantization) driven by
+band-limited noise. Prints one JSON line last:
+``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}`` (goals <= 1.5 and <= 4).
+
+Usage: ``python bench/bench_identify.py [--rows N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+FS_HZ = 1000.0
+AXES = (  # (J, B): per unit input
+    (0.02, 0.2),
+    (0.01, 0.15),
+    (0.05, 0.4),
+    (0.002, 0.05),
+)
+COUNTS_PER_RAD = 4 * 4096 / (2 * math.pi)
+
+
+def _write_log(path: Path, rows: int, seed: int = 0) -> dict[str, tuple[float, float]]:
+    rng = np.random.default_rng(seed)
+    columns: dict[str, np.ndarray] = {"time_s": np.arange(rows) / FS_HZ}
+    sos = signal.butter(2, 20.0, fs=FS_HZ, output="sos")
+    truth = {}
+    for i, (J, B) in enumerate(AXES, start=1):
+        u = 5.0 * signal.sosfilt(sos, rng.standard_normal(rows))
+        a = math.exp(-B / (J * FS_HZ))
+        v = signal.lfilter([0.0, (1 - a) / B], [1.0, -a], u)
+        vss = u / B
+        dq = vss / FS_HZ + (v - vss) * (J / B) * (1 - a)
+        q = np.concatenate([[0.0], np.cumsum(dq[:-1])])
+        columns[f"u{i}"] = u
+        columns[f"q{i}"] = np.round(q * COUNTS_PER_RAD) / COUNTS_PER_RAD
+        truth[f"axis{i}"] = (J, B)
+    pd.DataFrame(columns).to_csv(path, index=False, float_format="%.9g")
+    return truth
+
+
+def _run_child(args: list[str]) -> tuple[float, int, str]:
+    """Wall time (s), peak RSS (bytes) and stdout of a child process."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _, status, usage = os.wait4(proc.pid, 0)
+    elapsed = time.perf_counter() - start
+    out = proc.stdout.read() if proc.stdout else ""
+    err = proc.stderr.read() if proc.stderr else ""
+    code = os.waitstatus_to_exitcode(status)
+    if code not in (0, 3):
+        raise SystemExit(f"child {args[:3]} failed with exit code {code}: {err.strip()}")
+    return elapsed, usage.ru_maxrss * 1024, out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", type=int, default=3_600_000)
+    args = parser.parse_args()
+    smcid = str(Path(sys.executable).with_name("smcid"))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "log.csv"
+        truth = _write_log(path, args.rows)
+        size = path.stat().st_size
+        read_s, read_rss, _ = _run_child(
+            [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"]
+        )
+        cols = []
+        for i in range(1, len(AXES) + 1):
+            cols += ["--input-col", f"u{i}", "--output-col", f"q{i}"]
+        ident_s, ident_rss, out = _run_child(
+            [smcid, "identify", str(path), *cols, "--no-friction", "--method", "idim"]
+        )
+    model = json.loads(out)
+    errors = {
+        a["name"]: {
+            "J_error_percent": 100 * (a["J"] / truth[a["name"]][0] - 1),
+            "B_error_percent": 100 * (a["B"] / truth[a["name"]][1] - 1),
+        }
+        for a in model["axes"]
+    }
+    print(json.dumps(errors))
+    print(
+        json.dumps(
+            {
+                "identify_vs_read_csv": ident_s / read_s,
+                "peak_rss_over_file_size": ident_rss / size,
+                "identify_s": ident_s,
+                "read_csv_s": read_s,
+                "read_csv_peak_rss_over_file_size": read_rss / size,
+                "file_size_mb": size / 1e6,
+                "rows": args.rows,
+                "axes": len(AXES),
+                "max_rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
