@@ -9,8 +9,8 @@ Everything here uses ``e = q - q_d`` and ``s = c*e + de/dt`` with the axis model
     s*ds/dt = s²(c - B/J) + s·e·(B·c/J - c² + k·phi_alpha/J) + s·(k·phi_f - F)/J
               + s·dq_d·(k·phi_beta - B)/J + s·ddq_d·(k·phi_gamma/J - 1)
 
-and each term is made negative on its own, for every (J, B) in the ±3σ box of the identified
-values and every F in the disturbance envelope [F_min, F_max]:
+and each term is made negative on its own, for every J, B in the design range and every F in
+the disturbance envelope [F_min, F_max]:
 
 * ``c < B/J``;
 * ``phi_alpha < c(J·c - B)/k`` when ``s·e > 0``, ``> c(J·c - B)/k`` when ``s·e < 0``;
@@ -19,20 +19,40 @@ values and every F in the disturbance envelope [F_min, F_max]:
 * ``phi_f < F_min/k`` when ``s > 0``, ``> F_max/k`` when ``s < 0``.
 
 Under this convention a positive ``s`` needs a *negative-going* input, so the switching values
-for ``s > 0`` are the smaller (usually negative) ones; the paper's Tables 2, 4–7 mix the opposite
-convention (``e = q_d - q``) with this one, so their signs are not comparable, only the pattern
-of magnitudes (``|M1L| > |M1S|``, asymmetric ``s > 0`` / ``s < 0`` values when the disturbance
-bound is asymmetric, e.g. gravity on axis 3).
+for ``s > 0`` are the smaller (usually negative) ones. The paper's Tables 2, 4–7 mix this with
+the opposite convention (``e = q_d - q``), so their signs are not comparable; what carries over
+is the pattern of magnitudes: ``|M1L| > |M1S|``, and different ``s > 0`` / ``s < 0`` values when
+the disturbance bound is asymmetric (gravity on axis 3, a constant load, Table 4).
 
-``phi_f = M1 + M2·|e|`` per branch of ``s``. Eq. 14 picks M1 by the sign of ``s·e``: with
-``s·e > 0`` the switching input also drives ``e`` towards zero (the state is on the same side
-of the switching line as of the trajectory), the "convergence direction", so the larger
-``M1L`` is used there; with ``s·e < 0`` the error is already shrinking faster than the line
-asks and the smaller ``M1S`` is used. Both satisfy the ``phi_f`` inequality with at least the
-design margin. ``M2`` (sign opposite to ``s``) covers the growth of F with the position error.
-
-A margin is the slack of an inequality relative to the magnitude of its bound,
-``(bound - value)/|bound|`` for "<" and ``(value - bound)/|bound|`` for ">".
+Design rules
+------------
+* **Range of J, B**: the identified value ± 3 standard errors (``J_range``, ``B_range``); J's
+  range is widened by the change of the axis' own inertia with pose and payload
+  (``J_design_range``; see :mod:`smc_design.envelope`).
+* **Margins**: a margin is the slack of an inequality relative to its bound,
+  ``(bound - value)/|bound|`` for "<" and ``(value - bound)/|bound|`` for ">"; every gain is
+  placed at the required margin (default 10 %) beyond its worst-case bound. phi_f's slack is
+  measured against ``max(|F_min|, |F_max|)/k`` so a bound near zero still gets a real distance.
+* **Eq. 14**: ``phi_f = M1 + M2·|e|`` per sign of s, M1 by the sign of ``s·e``. With
+  ``s·e > 0`` (say e > 0, s > 0) driving s to zero also drives e to zero: that is the
+  "convergence direction" and gets the larger ``M1L`` (3× the margin); with ``s·e < 0`` the
+  error already shrinks faster than the line asks and the smaller ``M1S`` (the margin) is used.
+  ``M2`` (sign opposite to s) is ``(1 + margin)·max|dF/dq|/k``, the growth of F with e.
+* **Sampled-data band**: at Ts one sample of switching moves s by about ``k·Δu·Ts/J_eff``
+  (Δu the jump of u across s = 0 on the trajectory, J_eff the lightest inertia the axis shows,
+  coupling included): ``sampled_band``. The discrete condition ``|s[n+1]| < |s[n]|`` is only
+  asked for outside it.
+* **Dead zones** (Fig. 2, 18): around the envelope centre ``center = (F_min + F_max)/(2k)``,
+  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` holds the sampled band of a
+  relay of magnitude ML; from DL to DH the magnitude rises linearly to MH, which acts as a gain
+  on s, so ``DH - DL`` is set to keep that gain at 70 % of the largest sampled-data-stable one
+  (``(1 + a)·B/(k(1 - a))``, ``a = exp(-B·Ts/J)``). The discrete dead zone uses D = DH and
+  ``M1d = center ∓ ML``. A steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
+* **Hierarchy**: ``eps = 1.5·max(DH·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
+  inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
+  about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
+* **Infeasible** (:class:`DesignInfeasibleError`): ``c >= B/J`` anywhere in the range, or an
+  input along the trajectory (worst branch, e = 0) above the actuator limit.
 """
 
 from __future__ import annotations
