@@ -429,6 +429,13 @@ def _render_png(figure: Any) -> bytes:
 )
 @click.option("--monte-carlo", type=int, default=0, show_default=True, help="Perturbed robots.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Monte Carlo.")
+@click.option(
+    "--model",
+    "model_path",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="model.json: its J/B stderrs set the Monte-Carlo spread [the gains' J/B box].",
+)
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="DIR")
 @handle_errors
 def validate(
@@ -438,9 +445,11 @@ def validate(
     trajectories: tuple[str, ...],
     monte_carlo: int,
     seed: int,
+    model_path: str | None,
     output: str,
 ) -> None:
     """Simulate SMC vs PD vs computed torque; write DIR/validation.json and plots (PNG)."""
+    from identify.model import load_model
     from smc_design.gains import load_gains
     from smc_design.params import load_scara_params
     from smc_design.plots import validation_figures
@@ -448,6 +457,7 @@ def validate(
     from smc_design.validation import validate as run_validation
 
     gains = load_gains(gains_path)
+    model = None if model_path is None else load_model(model_path)
     params = load_scara_params()
     with contextlib.ExitStack() as stack:
         bars: list[Any] = []
@@ -470,6 +480,7 @@ def validate(
             seed=seed,
             progress=progress,
             params=params,
+            model=model,
         )
     images = {
         f"{stem}.png": _render_png(handle.figure)
@@ -510,6 +521,13 @@ def validate(
 )
 @click.option("--margin", type=float, default=0.1, show_default=True, help="Inequality margin.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="gains.json")
+@click.option(
+    "--report",
+    "report_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="report.html (+ report.md and PNGs beside it): model, gains, envelope, validation.",
+)
 @handle_errors
 def design(
     model_path: str,
@@ -518,6 +536,7 @@ def design(
     trajectory: str,
     margin: float,
     output: str | None,
+    report_path: str | None,
 ) -> None:
     """Design sliding-mode switching gains (Eq. 15) for an identified model; write gains.json."""
     from identify.model import load_model
@@ -532,6 +551,18 @@ def design(
     )
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
+    if report_path is not None:
+        from smc_design.report import write_design_report
+
+        files = write_design_report(
+            result.design,
+            result.envelope,
+            report_path,
+            model=load_model(model_path),
+            trajectory=trajectory,
+            payloads_kg=(0.0, payload_max),
+        )
+        click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
     emit_json(result.design.to_dict(), output)
 
 

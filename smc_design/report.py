@@ -28,6 +28,7 @@ import numpy as np
 
 from smc_design import gains as gains_module
 from smc_design.plots import PlotHandle, plot_envelope_series, validation_figures
+from smc_design.validation import comparison_checks, validate
 
 _CSS = (
     "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
@@ -141,6 +142,28 @@ def write_report(
     _write_atomic(markdown_path, markdown_text.encode("utf-8"))
     _write_atomic(html_path, html_text.encode("utf-8"))
     return ReportFiles(html_path, markdown_path, image_paths)
+
+
+def write_design_report(
+    design: Any,
+    envelope: Any,
+    html_path: str | os.PathLike[str],
+    *,
+    model: Any = None,
+    trajectory: str = "paper-sim",
+    payloads_kg: Sequence[float] = (0.0, 8.0),
+    params: Any = None,
+) -> ReportFiles:
+    """Validate a fresh design with every controller, then write its report (``design --report``).
+
+    Runs :func:`smc_design.validation.validate` with the five controllers at ``payloads_kg``
+    (kg) on ``trajectory`` (a built-in name or a trajectory file), without Monte Carlo, and
+    passes everything to :func:`write_report`. Parameters as there.
+    """
+    validation = validate(
+        design, payloads_kg=payloads_kg, trajectories=(trajectory,), params=params, model=model
+    )
+    return write_report(design, envelope, validation, html_path, model=model, params=params)
 
 
 def _blocks(design: Any, envelope: Any, validation: Any, *, model: Any, params: Any) -> list[Any]:
@@ -347,6 +370,25 @@ def _validation_section(validation: Any, design: Any, params: Any) -> list[Any]:
             detail,
         ),
     ]
+    checks = comparison_checks(validation)
+    if checks:
+        blocks += [
+            _Heading("Comparison with the paper's figures", 3),
+            _Table(
+                ("trajectory", "payload kg", "check", "measured", "target", "result"),
+                tuple(
+                    (
+                        c.trajectory,
+                        f"{c.payload_kg:g}",
+                        c.description,
+                        _fmt(c.measured),
+                        _fmt(c.target),
+                        "pass" if c.passed else "FAIL",
+                    )
+                    for c in checks
+                ),
+            ),
+        ]
     if validation.monte_carlo is not None:
         blocks += _monte_carlo_section(validation.monte_carlo)
     captions = {

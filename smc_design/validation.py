@@ -10,10 +10,10 @@ Monte Carlo (``monte_carlo=N``): N virtual robots whose inertial parameters (lin
 link inertia, rotor inertia) of axis i are scaled by ``a_i`` and whose damping parameters
 (link viscosity, rotor damping, back-EMF constant, i.e. every term of B_i) by ``b_i``, with
 ``a_i ~ N(1, σ_J,i/J_i)`` and ``b_i ~ N(1, σ_B,i/B_i)`` truncated to ±3σ: the identified
-uncertainty, read from the design's ±3σ box (``J_range``, ``B_range``; zero spread when the
-gains file has no box). The payload is uniform over [min, max] of ``payloads_kg``. One
-``numpy.random.default_rng(seed)`` draws everything, in a fixed order, so the same inputs and
-seed give the same report.
+uncertainty, from the model's standard errors when the model is given, else read from the
+design's box (``J_range``, ``B_range``) as ±3σ (see :func:`uncertainty_sigmas`). The payload
+is uniform over [min, max] of ``payloads_kg``. One ``numpy.random.default_rng(seed)`` draws
+everything, in a fixed order, so the same inputs and seed give the same report.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from identify.model import IdentifiedModel
 from sigcomp.errors import DataError
 from smc_design.controller_factory import CONTROLLER_NAMES, make_controller
 from smc_design.gains import GainDesign
@@ -85,8 +86,8 @@ class MonteCarloSummary:
         Seed of the draws.
     payload_range_kg : (float, float)
         Payloads are uniform over this range, kg.
-    j_sigma_rel, b_sigma_rel : tuple of float
-        Relative one-sigma spread of each axis' J and B scale factors.
+    uncertainty : Uncertainty
+        Relative one-sigma spread of each axis' J and B scale factors, and its source.
     summaries : tuple of dict
         Per (controller, trajectory): ``{"controller", "trajectory", "n_draws", <metric>:
         {"median", "p95", "max"}}``; per-axis metrics give per-axis lists.
@@ -95,8 +96,7 @@ class MonteCarloSummary:
     n_draws: int
     seed: int
     payload_range_kg: tuple[float, float]
-    j_sigma_rel: tuple[float, ...]
-    b_sigma_rel: tuple[float, ...]
+    uncertainty: Uncertainty
     summaries: tuple[dict[str, Any], ...]
 
     def to_dict(self) -> dict[str, Any]:
@@ -105,8 +105,9 @@ class MonteCarloSummary:
             "n_draws": self.n_draws,
             "seed": self.seed,
             "payload_range_kg": [float(v) for v in self.payload_range_kg],
-            "j_sigma_rel": [float(v) for v in self.j_sigma_rel],
-            "b_sigma_rel": [float(v) for v in self.b_sigma_rel],
+            "j_sigma_rel": [float(v) for v in self.uncertainty.j_sigma_rel],
+            "b_sigma_rel": [float(v) for v in self.uncertainty.b_sigma_rel],
+            "uncertainty_source": self.uncertainty.source,
             "truncation_sigma": BOX_SIGMA,
             "summaries": list(self.summaries),
         }
@@ -132,7 +133,7 @@ class ValidationReport:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """A short digest for stdout: end-effector errors per run and the Monte-Carlo maxima."""
+        """A digest for stdout: errors per run, the comparison checks, the Monte-Carlo maxima."""
         out: dict[str, Any] = {
             "schema": SCHEMA,
             "runs": [
@@ -146,6 +147,7 @@ class ValidationReport:
                 for r in self.runs
             ],
         }
+        out["checks"] = [c.to_dict() for c in comparison_checks(self)]
         if self.monte_carlo is not None:
             out["monte_carlo"] = [
                 {
@@ -175,6 +177,101 @@ class ValidationReport:
                 return sim
         known = ", ".join(f"{r.controller}@{r.payload_kg:g}kg/{r.trajectory}" for r in self.runs)
         raise DataError(f"no run controller={controller!r}, payload_kg={payload_kg}; have {known}")
+
+
+@dataclass(frozen=True)
+class ComparisonCheck:
+    """One of the paper's comparison figures (§3, issue 5), measured against its target.
+
+    ``measured`` and ``target`` are in the unit the description names (mm, or a ratio).
+    """
+
+    trajectory: str
+    payload_kg: float
+    description: str
+    measured: float
+    target: float
+    passed: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict."""
+        return {
+            "trajectory": self.trajectory,
+            "payload_kg": float(self.payload_kg),
+            "check": self.description,
+            "measured": float(self.measured) if math.isfinite(self.measured) else None,
+            "target": float(self.target),
+            "passed": bool(self.passed),
+        }
+
+
+def comparison_checks(report: ValidationReport) -> tuple[ComparisonCheck, ...]:
+    """The paper's comparison figures for every trajectory whose runs allow them.
+
+    With the lightest payload m0 and the heaviest m1 of the report: SMC end-effector max error
+    at m1 ≤ 1 mm and ≤ 1.5 × its error at m0; computed torque at m1 ≥ 5 × worse than SMC; and
+    per payload, the dead zone's input TV rate (summed over axes) ≤ 1/5 of plain switching's,
+    the continuous dead zone's ≤ the dead zone's, with an end-effector error ≤ 2 × plain's.
+    A check whose controllers were not run is left out.
+    """
+    by_key = {(r.trajectory, r.payload_kg, r.controller): r.metrics for r in report.runs}
+    checks: list[ComparisonCheck] = []
+
+    def add(traj: str, payload: float, text: str, measured: float, target: float, ok: bool):
+        checks.append(ComparisonCheck(traj, payload, text, measured, target, ok))
+
+    for traj in dict.fromkeys(r.trajectory for r in report.runs):
+        payloads = sorted({r.payload_kg for r in report.runs if r.trajectory == traj})
+        light, heavy = payloads[0], payloads[-1]
+
+        def get(payload: float, name: str, traj: str = traj) -> RunMetrics | None:
+            return by_key.get((traj, payload, name))
+
+        smc_h, smc_l, ct_h = get(heavy, "smc"), get(light, "smc"), get(heavy, "ct")
+        if smc_h is not None:
+            e = smc_h.ee_max_error_mm
+            add(traj, heavy, "smc end-effector max error (mm) <= 1", e, 1.0, e <= 1.0)
+            if smc_l is not None and heavy != light:
+                ratio = _ratio(e, smc_l.ee_max_error_mm)
+                add(
+                    traj,
+                    heavy,
+                    f"smc error ratio {heavy:g} kg / {light:g} kg <= 1.5",
+                    ratio,
+                    1.5,
+                    ratio <= 1.5,
+                )
+            if ct_h is not None:
+                ratio = _ratio(ct_h.ee_max_error_mm, e)
+                add(traj, heavy, "ct / smc end-effector max error >= 5", ratio, 5.0, ratio >= 5.0)
+        for payload in payloads:
+            plain, dead, smc = (get(payload, n) for n in ("smc-plain", "smc-deadzone", "smc"))
+            if plain is not None and dead is not None:
+                ratio = _ratio(sum(plain.tv_rate), sum(dead.tv_rate))
+                add(
+                    traj, payload, "TV rate smc-plain / smc-deadzone >= 5", ratio, 5.0, ratio >= 5.0
+                )
+            if smc is not None and dead is not None:
+                ratio = _ratio(sum(smc.tv_rate), sum(dead.tv_rate))
+                add(traj, payload, "TV rate smc / smc-deadzone <= 1", ratio, 1.0, ratio <= 1.0)
+            if smc is not None and plain is not None:
+                ratio = _ratio(smc.ee_max_error_mm, plain.ee_max_error_mm)
+                add(
+                    traj,
+                    payload,
+                    "end-effector error smc / smc-plain <= 2",
+                    ratio,
+                    2.0,
+                    ratio <= 2.0,
+                )
+    return tuple(checks)
+
+
+def _ratio(numerator: float, denominator: float) -> float:
+    """numerator / denominator; +inf for x / 0 with x > 0, and 1 for 0 / 0 (equal)."""
+    if denominator > 0.0:
+        return numerator / denominator
+    return math.inf if numerator > 0.0 else 1.0
 
 
 def check_payloads(payloads_kg: Sequence[float]) -> tuple[float, ...]:
@@ -225,6 +322,7 @@ def validate(
     progress: Progress | None = None,
     params: ScaraParams | None = None,
     hold_s: float = DEFAULT_HOLD_S,
+    model: IdentifiedModel | None = None,
 ) -> ValidationReport:
     """Run every controller on every trajectory and payload; optionally a Monte Carlo.
 
@@ -248,6 +346,9 @@ def validate(
         The virtual robot (default: the project's parameter file).
     hold_s : float
         Time at rest after each move, s; the chattering window.
+    model : IdentifiedModel, optional
+        The identified model behind the gains: its J, B standard errors set the Monte-Carlo
+        spread (see :func:`uncertainty_sigmas`; without it the gains' box is used).
 
     Returns
     -------
@@ -300,18 +401,52 @@ def validate(
             seed=int(seed),
             hold_s=hold_s,
             progress=progress,
+            model=model,
         )
     return ValidationReport(tuple(runs), summary, tuple(sims), hold_s=float(hold_s))
 
 
-def uncertainty_sigmas(gains: GainDesign) -> tuple[np.ndarray, np.ndarray]:
-    """Relative one-sigma spreads of J and B per axis from the design's ±3σ box.
+@dataclass(frozen=True)
+class Uncertainty:
+    """Relative one-sigma spread of each axis' J and B for the Monte Carlo, and its source.
+
+    ``source`` is ``"model"`` (identified standard errors) or ``"gains_box"`` (the design's
+    J/B box read as ±3σ; the J box also holds the inertia's change with pose and payload, so
+    it overstates σ_J: a conservative fallback when no model is given).
+    """
+
+    j_sigma_rel: tuple[float, ...]
+    b_sigma_rel: tuple[float, ...]
+    source: str
+
+
+def uncertainty_sigmas(gains: GainDesign, model: IdentifiedModel | None = None) -> Uncertainty:
+    """Relative spreads of J and B per axis, from ``model``'s stderrs or else the gains' box.
+
+    Parameters
+    ----------
+    gains : GainDesign
+        Supplies the J/B box (``J_range``, ``B_range``) when ``model`` is None.
+    model : IdentifiedModel, optional
+        Identified J, B with standard errors, one axis per gains axis (matched by name).
 
     Returns
     -------
-    (numpy.ndarray, numpy.ndarray)
-        ``σ_J/J`` and ``σ_B/B`` per axis; 0 where the gains carry no finite box.
+    Uncertainty
+        0 where a standard error is None or the gains carry no finite box.
+
+    Raises
+    ------
+    DataError
+        ``model`` lacks an axis of the gains.
     """
+    if model is not None:
+        axes = [model.axis(a.name) for a in gains.axes]
+        return Uncertainty(
+            tuple(float(a.J_stderr or 0.0) / a.J for a in axes),
+            tuple(float(a.B_stderr or 0.0) / a.B for a in axes),
+            "model",
+        )
 
     def rel(box: tuple[float, float]) -> float:
         low, high = box
@@ -319,9 +454,10 @@ def uncertainty_sigmas(gains: GainDesign) -> tuple[np.ndarray, np.ndarray]:
             return 0.0
         return (high - low) / (high + low) / BOX_SIGMA
 
-    return (
-        np.array([rel(a.J_range) for a in gains.axes]),
-        np.array([rel(a.B_range) for a in gains.axes]),
+    return Uncertainty(
+        tuple(rel(a.J_range) for a in gains.axes),
+        tuple(rel(a.B_range) for a in gains.axes),
+        "gains_box",
     )
 
 
@@ -344,7 +480,7 @@ def perturbed_params(params: ScaraParams, j_scale: np.ndarray, b_scale: np.ndarr
 
 def draw_robots(
     params: ScaraParams,
-    gains: GainDesign,
+    uncertainty: Uncertainty,
     *,
     n_draws: int,
     payload_range_kg: tuple[float, float],
@@ -352,7 +488,8 @@ def draw_robots(
 ) -> list[ScaraModel]:
     """``n_draws`` perturbed robots with random payloads (see the module docstring)."""
     rng = np.random.default_rng(seed)
-    j_sigma, b_sigma = uncertainty_sigmas(gains)
+    j_sigma = np.array(uncertainty.j_sigma_rel)
+    b_sigma = np.array(uncertainty.b_sigma_rel)
     n_axes = len(j_sigma)
     z = np.clip(rng.standard_normal((n_draws, 2, n_axes)), -BOX_SIGMA, BOX_SIGMA)
     payloads = rng.uniform(payload_range_kg[0], payload_range_kg[1], n_draws)
@@ -376,9 +513,11 @@ def _monte_carlo(
     seed: int,
     hold_s: float,
     progress: Progress | None,
+    model: IdentifiedModel | None,
 ) -> MonteCarloSummary:
+    uncertainty = uncertainty_sigmas(gains, model)
     robots = draw_robots(
-        params, gains, n_draws=n_draws, payload_range_kg=payload_range_kg, seed=seed
+        params, uncertainty, n_draws=n_draws, payload_range_kg=payload_range_kg, seed=seed
     )
     nominal = ScaraModel(params)
     total = n_draws * len(names) * len(moves)
@@ -412,13 +551,11 @@ def _monte_carlo(
                     },
                 }
             )
-    j_sigma, b_sigma = uncertainty_sigmas(gains)
     return MonteCarloSummary(
         n_draws=n_draws,
         seed=seed,
         payload_range_kg=(float(payload_range_kg[0]), float(payload_range_kg[1])),
-        j_sigma_rel=tuple(float(v) for v in j_sigma),
-        b_sigma_rel=tuple(float(v) for v in b_sigma),
+        uncertainty=uncertainty,
         summaries=tuple(summaries),
     )
 

@@ -10,6 +10,7 @@ from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
 from smc_design.envelope import disturbance_envelope
 from smc_design.gains import design_gains
+from smc_design.metrics import RunMetrics
 from smc_design.params import load_scara_params
 from smc_design.plots import (
     plot_control_input,
@@ -22,6 +23,9 @@ from smc_design.scara import ScaraModel
 from smc_design.trajectory import paper_trajectory
 from smc_design.validation import (
     SCHEMA,
+    ValidationReport,
+    ValidationRun,
+    comparison_checks,
     draw_robots,
     perturbed_params,
     uncertainty_sigmas,
@@ -156,18 +160,48 @@ def test_smc_meets_the_discrete_existence_condition(report):
         assert max(_run(report, "smc-plain", payload_kg).existence_violation_fraction) <= 1e-3
 
 
+def _synthetic(controller, payload_kg, ee_mm, tv):
+    metrics = RunMetrics(
+        ee_mm, ee_mm, (0.0,) * 4, (0.0,) * 4, tv, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4
+    )
+    return ValidationRun(controller, "paper-sim", payload_kg, metrics)
+
+
+def test_comparison_checks_measure_the_paper_figures():
+    runs = (
+        _synthetic("smc", 0.0, 0.6, (1.0, 1.0, 0.0, 0.0)),
+        _synthetic("smc-deadzone", 0.0, 0.7, (2.0, 1.0, 0.0, 0.0)),
+        _synthetic("smc-plain", 0.0, 0.5, (10.0, 10.0, 0.0, 0.0)),
+        _synthetic("smc", 8.0, 0.8, (3.0, 0.0, 0.0, 0.0)),
+        _synthetic("smc-deadzone", 8.0, 0.9, (2.0, 0.0, 0.0, 0.0)),
+        _synthetic("smc-plain", 8.0, 0.3, (8.0, 0.0, 0.0, 0.0)),
+        _synthetic("ct", 8.0, 20.0, (0.0,) * 4),
+    )
+    report = ValidationReport(runs, None, (None,) * len(runs))
+    got = {(c.payload_kg, c.description): (c.measured, c.passed) for c in comparison_checks(report)}
+    assert got[(8.0, "smc end-effector max error (mm) <= 1")] == (0.8, True)
+    assert got[(8.0, "smc error ratio 8 kg / 0 kg <= 1.5")] == (pytest.approx(0.8 / 0.6), True)
+    assert got[(8.0, "ct / smc end-effector max error >= 5")] == (25.0, True)
+    assert got[(0.0, "TV rate smc-plain / smc-deadzone >= 5")] == (pytest.approx(20 / 3), True)
+    assert got[(8.0, "TV rate smc-plain / smc-deadzone >= 5")] == (4.0, False)
+    assert got[(8.0, "TV rate smc / smc-deadzone <= 1")] == (1.5, False)
+    assert got[(8.0, "end-effector error smc / smc-plain <= 2")] == (pytest.approx(8 / 3), False)
+    assert len(got) == 9
+
+
 # --- Monte Carlo --------------------------------------------------------------------------------
 
 
 def test_monte_carlo_is_seeded_and_summarised(gains, params):
-    first = validate(gains, params=params, controllers=["pd"], payloads_kg=[8.0], monte_carlo=3)
-    again = validate(gains, params=params, controllers=["pd"], payloads_kg=[8.0], monte_carlo=3)
-    other = validate(
-        gains, params=params, controllers=["pd"], payloads_kg=[0.0, 8.0], monte_carlo=3, seed=1
-    )
+    model = scara_design(params)[0]
+    options = {"params": params, "controllers": ["pd"], "monte_carlo": 3, "model": model}
+    first = validate(gains, payloads_kg=[8.0], **options)
+    again = validate(gains, payloads_kg=[8.0], **options)
+    other = validate(gains, payloads_kg=[0.0, 8.0], seed=1, **options)
     assert json.dumps(first.to_dict()) == json.dumps(again.to_dict())
     mc = first.to_dict()["monte_carlo"]
     assert mc["n_draws"] == 3 and mc["payload_range_kg"] == [8.0, 8.0]
+    assert mc["uncertainty_source"] == "model"
     (summary,) = mc["summaries"]
     assert summary["controller"] == "pd"
     stats = summary["ee_max_error_mm"]
@@ -177,15 +211,28 @@ def test_monte_carlo_is_seeded_and_summarised(gains, params):
 
 
 def test_monte_carlo_draws_span_the_identified_uncertainty(gains, params):
-    j_sigma, b_sigma = uncertainty_sigmas(gains)
-    np.testing.assert_allclose(j_sigma, 0.01, rtol=1e-9)  # the fixture's 1 % stderr
-    np.testing.assert_allclose(b_sigma, 0.01, rtol=1e-9)
-    robots = draw_robots(params, gains, n_draws=400, payload_range_kg=(0.0, 8.0), seed=3)
+    model = scara_design(params)[0]
+    uncertainty = uncertainty_sigmas(gains, model)
+    assert uncertainty.source == "model"
+    np.testing.assert_allclose(uncertainty.j_sigma_rel, 0.01, rtol=1e-9)  # the fixture's 1 %
+    np.testing.assert_allclose(uncertainty.b_sigma_rel, 0.01, rtol=1e-9)
+    robots = draw_robots(params, uncertainty, n_draws=400, payload_range_kg=(0.0, 8.0), seed=3)
     payloads = np.array([r.payload_kg for r in robots])
     assert payloads.min() >= 0.0 and payloads.max() <= 8.0 and abs(payloads.mean() - 4.0) < 0.5
     rotor = np.array([r.params.motor_inertia_kgm2 / params.motor_inertia_kgm2 for r in robots])
     assert np.all(np.abs(rotor - 1.0) <= 3 * 0.01 + 1e-12)
     assert 0.007 < rotor.std(axis=0).min() and rotor.std(axis=0).max() < 0.013
+
+
+def test_without_a_model_the_spread_comes_from_the_gains_box(gains):
+    uncertainty = uncertainty_sigmas(gains)
+    assert uncertainty.source == "gains_box"
+    for a, j_rel, b_rel in zip(
+        gains.axes, uncertainty.j_sigma_rel, uncertainty.b_sigma_rel, strict=True
+    ):
+        j_lo, j_hi = a.J_range
+        assert j_rel == pytest.approx((j_hi - j_lo) / (j_hi + j_lo) / 3)
+        assert b_rel == pytest.approx(0.01, rel=1e-9)  # the B box is the ±3σ box only
 
 
 def test_perturbed_params_scale_each_axis_damping_exactly(params):
