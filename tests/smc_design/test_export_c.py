@@ -25,7 +25,7 @@ from smc_design.gains import Branches, design_gains
 from smc_design.metrics import run_metrics
 from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
-from smc_design.simulate import simulate
+from smc_design.simulate import simulate, simulate_batch
 from smc_design.smc import VARIANTS, SlidingModeController
 from smc_design.trajectory import paper_trajectory
 
@@ -473,3 +473,20 @@ def test_missing_compiler_raises_compile_error(scara, tmp_path):
 def test_compiler_errors_are_reported_in_one_line(scara, tmp_path):
     with pytest.raises(CompileError, match=r"failed \(exit \d+\): .*error"):
         compile_controller(generate_c(scara[2]), tmp_path, extra_sources={"bad.c": "int x = ;\n"})
+
+
+def test_batch_simulation_with_broadcast_reference_matches_python(scara, build):
+    params, traj, design = scara
+    plants = [ScaraModel(params, payload_kg=m) for m in (0.0, 8.0)]
+    runs = {
+        name: simulate_batch(plants, controller, traj)
+        for name, controller in (
+            ("python", SlidingModeController(design, variant="smc")),
+            ("c", build("smc", "double")),
+        )
+    }
+    for i in range(len(plants)):
+        py = run_metrics(runs["python"].run(i), gains=design, params=params)
+        c = run_metrics(runs["c"].run(i), gains=design, params=params)
+        for key in ("ee_max_error_mm", "ee_rms_error_mm", "rms_error", "tv_rate"):
+            assert _close(getattr(c, key), getattr(py, key)), (i, key)
