@@ -24,7 +24,16 @@ import numpy as np
 
 from sigcomp.errors import DataError, SimulationError
 from smc_design.controllers import Controller
-from smc_design.scara import VEC_BV, VEC_FC, VEC_JR, VEC_K, VEC_VEPS, ScaraModel
+from smc_design.scara import (
+    VEC_BV,
+    VEC_FC,
+    VEC_JR,
+    VEC_K,
+    VEC_M34,
+    VEC_SIZE,
+    VEC_VEPS,
+    ScaraModel,
+)
 from smc_design.trajectory import Trajectory
 
 DEFAULT_SUBSTEPS = 4
@@ -124,6 +133,20 @@ class BatchSimulationResult:
         )
 
 
+_VEC_INV_J3 = VEC_SIZE  # extra kernel entry: 1 / (m34 + n3² J_m3)
+
+
+def _kernel_vector(models: Sequence[ScaraModel]) -> np.ndarray:
+    """(n_batch, VEC_SIZE + 1) kernel coefficients: each model's dynamics_vector with the
+    smoothing velocities replaced by their reciprocals, plus 1 / (axis-3 total inertia)."""
+    base = np.stack([m.dynamics_vector() for m in models])
+    vec = np.empty((base.shape[0], VEC_SIZE + 1))
+    vec[:, :VEC_SIZE] = base
+    vec[:, VEC_VEPS : VEC_VEPS + 4] = 1.0 / base[:, VEC_VEPS : VEC_VEPS + 4]
+    vec[:, _VEC_INV_J3] = 1.0 / (base[:, VEC_M34] + base[:, VEC_JR + 2])
+    return vec
+
+
 @numba.njit(cache=True, inline="always")
 def _tanh(x):
     """math.tanh, skipped where it is exactly ±1 in float64 (|x| > 19.1): most of the time."""
@@ -136,17 +159,20 @@ def _tanh(x):
 
 @numba.njit(cache=True, inline="always")
 def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
-    """Joint accelerations of the plant (see ScaraModel.forward_dynamics) for one robot."""
+    """Joint accelerations of the plant (see ScaraModel.forward_dynamics) for one robot.
+
+    ``v`` is the robot's :func:`_kernel_vector` (divisions replaced by stored reciprocals).
+    """
     a1, a2, b, i4, m34, g = v[0], v[1], v[2], v[3], v[4], v[5]
     h = b * math.sin(q2)
     c2 = math.cos(q2)
-    f1 = v[VEC_K] * u1 - v[VEC_BV] * d1 - v[VEC_FC] * _tanh(d1 / v[VEC_VEPS])
+    f1 = v[VEC_K] * u1 - v[VEC_BV] * d1 - v[VEC_FC] * _tanh(d1 * v[VEC_VEPS])
     f1 += h * (2.0 * d1 * d2 + d2 * d2)
-    f2 = v[VEC_K + 1] * u2 - v[VEC_BV + 1] * d2 - v[VEC_FC + 1] * _tanh(d2 / v[VEC_VEPS + 1])
+    f2 = v[VEC_K + 1] * u2 - v[VEC_BV + 1] * d2 - v[VEC_FC + 1] * _tanh(d2 * v[VEC_VEPS + 1])
     f2 -= h * d1 * d1
-    f3 = v[VEC_K + 2] * u3 - v[VEC_BV + 2] * d3 - v[VEC_FC + 2] * _tanh(d3 / v[VEC_VEPS + 2])
+    f3 = v[VEC_K + 2] * u3 - v[VEC_BV + 2] * d3 - v[VEC_FC + 2] * _tanh(d3 * v[VEC_VEPS + 2])
     f3 += g * m34
-    f4 = v[VEC_K + 3] * u4 - v[VEC_BV + 3] * d4 - v[VEC_FC + 3] * _tanh(d4 / v[VEC_VEPS + 3])
+    f4 = v[VEC_K + 3] * u4 - v[VEC_BV + 3] * d4 - v[VEC_FC + 3] * _tanh(d4 * v[VEC_VEPS + 3])
     # symmetric 3x3 block of axes 1, 2, 4 solved by its adjugate; axis 3 is decoupled
     m11 = a1 + 2.0 * b * c2 + v[VEC_JR]
     m12 = a2 + b * c2
@@ -160,11 +186,11 @@ def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
     c22 = m11 * m33 - m13 * m13
     c23 = m12 * m13 - m11 * m23
     c33 = m11 * m22 - m12 * m12
-    det = m11 * c11 + m12 * c12 + m13 * c13
-    dd1 = (c11 * f1 + c12 * f2 + c13 * f4) / det
-    dd2 = (c12 * f1 + c22 * f2 + c23 * f4) / det
-    dd4 = (c13 * f1 + c23 * f2 + c33 * f4) / det
-    dd3 = f3 / (m34 + v[VEC_JR + 2])
+    inv_det = 1.0 / (m11 * c11 + m12 * c12 + m13 * c13)
+    dd1 = (c11 * f1 + c12 * f2 + c13 * f4) * inv_det
+    dd2 = (c12 * f1 + c22 * f2 + c23 * f4) * inv_det
+    dd4 = (c13 * f1 + c23 * f2 + c33 * f4) * inv_det
+    dd3 = f3 * v[_VEC_INV_J3]
     return dd1, dd2, dd3, dd4
 
 
@@ -326,7 +352,7 @@ def simulate_batch(
     x = np.empty((nb, 8))
     x[:, :4] = _initial(q0, ref.q[:, 0], nb, "q0")
     x[:, 4:] = _initial(dq0, ref.dq[:, 0], nb, "dq0")
-    vec = np.stack([m.dynamics_vector() for m in models])
+    vec = _kernel_vector(models)
     limit = _vector_option(
         models[0].params.voltage_limit_v if u_limit_v is None else u_limit_v, "u_limit_v"
     )
