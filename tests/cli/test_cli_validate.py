@@ -29,8 +29,8 @@ RUN_KEYS = [
 ]
 
 
-@pytest.fixture(scope="module")
-def gains_json(tmp_path_factory):
+def scara_model():
+    """The built-in robot's true Eq. 6 values at the start of paper-sim, with 1 % stderrs."""
     params = load_scara_params()
     move = paper_trajectory("paper-sim", params)
     truth = ScaraModel(params).axis_models(move.start)
@@ -56,6 +56,12 @@ def gains_json(tmp_path_factory):
             for a in truth
         )
     )
+    return params, move, model
+
+
+@pytest.fixture(scope="module")
+def gains_json(tmp_path_factory):
+    params, move, model = scara_model()
     design = design_gains(model, disturbance_envelope(params, model, move))
     path = tmp_path_factory.mktemp("gains") / "gains.json"
     path.write_text(json.dumps(design.to_dict(), indent=2), encoding="utf-8")
@@ -174,3 +180,35 @@ def test_missing_gains_file_is_a_usage_error(tmp_path):
     assert result.exit_code == 2
     assert "does not exist" in result.stderr
     assert not (tmp_path / "val").exists()
+
+
+# --- smcid design --report (the option is D2's; the rest of the command is D1's) ---------------
+
+
+def test_design_report_writes_html_markdown_and_gains(tmp_path):
+    model_path = tmp_path / "model.json"
+    model_path.write_text(json.dumps(scara_model()[2].to_dict()), encoding="utf-8")
+    report = tmp_path / "out" / "report.html"
+    gains = tmp_path / "gains.json"
+    result = CliRunner().invoke(
+        main, ["design", str(model_path), "-o", str(gains), "--report", str(report)]
+    )
+    assert result.exit_code == 0, result.output
+    assert f"Report: {report} and report.md" in result.stderr.splitlines()
+    text = report.read_text(encoding="utf-8")
+    assert "<h2>Validation in simulation</h2>" in text and "data:image/png;base64," in text
+    assert (tmp_path / "out" / "report.md").read_text(encoding="utf-8").startswith("# smcid")
+    assert json.loads(gains.read_text())["schema"] == "smcid.gains/1"
+
+
+def test_design_report_is_not_written_when_the_design_fails(tmp_path):
+    model_path = tmp_path / "model.json"
+    model_path.write_text(json.dumps(scara_model()[2].to_dict()), encoding="utf-8")
+    report = tmp_path / "report.html"
+    result = CliRunner().invoke(
+        main,
+        ["design", str(model_path), "--trajectory", "nowhere.csv", "--report", str(report)],
+    )
+    assert result.exit_code == 1
+    assert len(result.stderr.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == [model_path]
