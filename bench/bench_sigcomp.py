@@ -3,7 +3,7 @@
 A 2^20-sample log: 16 periods of a 2^16-sample OATSP (no warm-up), with white noise. The peer is
 ``rfft`` of the averaged period followed by ``irfft`` (the signal-compression core with nothing
 else: no averaging, no validation, no noise estimate). Both run side by side in one process,
-call for call alternately, and the medians are compared. Prints human-readable lines, then
+call for call alternately; the ratio is the median over the pairs. Prints human-readable lines, then
 one JSON line.
 
 Run: ``.venv/bin/python bench/bench_sigcomp.py [--repeat 201]``
@@ -21,15 +21,16 @@ from sigcomp.compress import compress
 from sigcomp.signals import oatsp
 
 
-def _alternating_medians(first, second, repeat: int) -> tuple[float, float]:
-    """Median wall time of each function, calling them alternately so load hits both alike."""
-    times: tuple[list[float], list[float]] = ([], [])
-    for _ in range(repeat):
-        for func, sink in ((first, times[0]), (second, times[1])):
+def _alternating_times(first, second, repeat: int) -> np.ndarray:
+    """Wall times, shape (repeat, 2), calling the two functions alternately so that machine load
+    hits both alike."""
+    times = np.empty((repeat, 2))
+    for row in times:
+        for column, func in enumerate((first, second)):
             start = time.perf_counter()
             func()
-            sink.append(time.perf_counter() - start)
-    return float(np.median(times[0])), float(np.median(times[1]))
+            row[column] = time.perf_counter() - start
+    return times
 
 
 def main() -> None:
@@ -51,12 +52,14 @@ def main() -> None:
         return compress(y, sig).impulse_response
 
     assert np.allclose(bare(), ours(), atol=1e-9)  # both compute the same IR
-    t_bare, t_ours = _alternating_medians(bare, ours, args.repeat)
-    ratio = t_ours / t_bare
+    times = _alternating_times(bare, ours, args.repeat)
+    t_bare, t_ours = np.median(times, axis=0)
+    # The median of per-pair ratios resists load that changes between pairs.
+    ratio = float(np.median(times[:, 1] / times[:, 0]))
     print(f"log: {n * periods} samples = {periods} periods x {n} (OATSP, m = {n // 4})")
     print(f"bare numpy rfft(mean period) + irfft : {t_bare * 1e3:8.3f} ms (median)")
     print(f"sigcomp.compress (ideal, white noise): {t_ours * 1e3:8.3f} ms (median)")
-    print(f"ratio compress / bare FFTs           : {ratio:8.2f}  (goal <= 2)")
+    print(f"ratio compress / bare FFTs           : {ratio:8.2f}  (median of pairs; goal <= 2)")
     print(
         json.dumps(
             {
