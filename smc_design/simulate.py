@@ -301,10 +301,11 @@ def simulate(
     DataError
         Bad options (non-positive ts_s, substeps < 1, wrong shapes).
     """
-    batch = simulate_batch(
+    batch = _run(
         [model],
         controller,
         trajectory,
+        single=True,
         ts_s=ts_s,
         substeps=substeps,
         t_end_s=t_end_s,
@@ -312,7 +313,6 @@ def simulate(
         dq0=dq0,
         quantization=quantization,
         u_limit_v=u_limit_v,
-        _single=True,
     )
     return batch.run(0)
 
@@ -329,7 +329,6 @@ def simulate_batch(
     dq0: np.ndarray | None = None,
     quantization: float | np.ndarray | None = None,
     u_limit_v: float | np.ndarray | None = None,
-    _single: bool = False,
 ) -> BatchSimulationResult:
     """Simulate many robots (e.g. payloads, perturbed parameters) on one reference at once.
 
@@ -342,6 +341,36 @@ def simulate_batch(
     BatchSimulationResult
         Series of shape (n_batch, 4, n).
     """
+    return _run(
+        models,
+        controller,
+        trajectory,
+        single=False,
+        ts_s=ts_s,
+        substeps=substeps,
+        t_end_s=t_end_s,
+        q0=q0,
+        dq0=dq0,
+        quantization=quantization,
+        u_limit_v=u_limit_v,
+    )
+
+
+def _run(
+    models: Sequence[ScaraModel],
+    controller: Controller,
+    trajectory: Trajectory,
+    *,
+    single: bool,
+    ts_s: float,
+    substeps: int,
+    t_end_s: float | None,
+    q0: np.ndarray | None,
+    dq0: np.ndarray | None,
+    quantization: float | np.ndarray | None,
+    u_limit_v: float | np.ndarray | None,
+) -> BatchSimulationResult:
+    """The sampled loop; ``single`` hands the controller (4,) arrays instead of (1, 4)."""
     models = list(models)
     if not models:
         raise DataError("models is empty; give at least one ScaraModel")
@@ -358,11 +387,11 @@ def simulate_batch(
     )
     step = None if quantization is None else _vector_option(quantization, "quantization")
 
-    # logged sample-major (contiguous writes per sample), transposed to time-last once at the end
+    # logged sample-major: contiguous writes per sample (time-last writes thrash the cache)
     x_log = np.empty((n, nb, 8))
     u_log = np.empty((n, nb, 4))
     qd_all, dqd_all, ddqd_all = (np.ascontiguousarray(a.T) for a in (ref.q, ref.dq, ref.ddq))
-    controller.reset(None if _single else nb)
+    controller.reset(None if single else nb)
     q_prev_meas = None
     h = ts_s / substeps
     advance = _advance_parallel if nb >= _PARALLEL_MIN_BATCH else _advance_serial
@@ -376,7 +405,7 @@ def simulate_batch(
             q_meas = np.round(q_true / step) * step
             dq_meas = x[:, 4:].copy() if q_prev_meas is None else (q_meas - q_prev_meas) / ts_s
             q_prev_meas = q_meas
-        if _single:
+        if single:
             u = controller(t[k], q_meas[0], dq_meas[0], qd_all[k], dqd_all[k], ddqd_all[k])
         else:
             u = controller(t[k], q_meas, dq_meas, qd_all[k], dqd_all[k], ddqd_all[k])
