@@ -195,6 +195,7 @@ def generate_c(
         gains_file=gains_file,
         gains_sha256=gains_sha256,
         margin=gains.margin,
+        ts_s=sorted({float(axis.ts_s) for axis in gains.axes}),
     )
     source = _source_text(names, rows, variant=variant)
     return CExport(
@@ -441,8 +442,11 @@ def _literal(value: float) -> str:
 
 
 def _comment_safe(text: str) -> str:
-    """ASCII text that cannot end a C comment."""
-    return text.encode("ascii", "backslashreplace").decode("ascii").replace("*/", "* /")
+    """ASCII text that can neither end a C comment nor open one inside it (-Wcomment)."""
+    safe = text.encode("ascii", "backslashreplace").decode("ascii")
+    while "*/" in safe or "/*" in safe:
+        safe = safe.replace("*/", "* /").replace("/*", "/ *")
+    return safe
 
 
 def _generator() -> str:
@@ -460,7 +464,9 @@ def _header_text(
     gains_file: str | None,
     gains_sha256: str | None,
     margin: float,
+    ts_s: list[float],
 ) -> str:
+    periods = ", ".join(f"{value!r} s" for value in ts_s)
     axes = ", ".join(f"[{i}] {_comment_safe(n)}" for i, n in enumerate(names))
     bits = "\n".join(
         f"#define SMCID_BRANCH_{name.upper()} 0x{bit:02x}u" for name, bit in BRANCH_BITS.items()
@@ -478,9 +484,10 @@ def _header_text(
  * Variant:     {variant}
  * Real type:   {real} by default (-DSMCID_REAL=float or -DSMCID_REAL=double overrides)
  * Hierarchy:   on (axis 0 highest); design margin {margin!r}
+ * Sampling:    designed for a controller period of {periods}
  * Axes:        {axes}
  *
- * Call smcid_init() once, then smcid_step() every controller sample with q in rad (m on a
+ * Call smcid_init() once, then smcid_step() every controller period with q in rad (m on a
  * linear axis), dq in rad/s (m/s), ddq in rad/s^2 (m/s^2); u comes out in V, unsaturated.
  * C99, no dynamic memory, only <math.h>. Regenerate rather than edit.
  */

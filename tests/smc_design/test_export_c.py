@@ -490,3 +490,13 @@ def test_batch_simulation_with_broadcast_reference_matches_python(scara, build):
         c = run_metrics(runs["c"].run(i), gains=design, params=params)
         for key in ("ee_max_error_mm", "ee_rms_error_mm", "rms_error", "tv_rate"):
             assert _close(getattr(c, key), getattr(py, key)), (i, key)
+
+
+def test_names_from_the_gains_file_cannot_break_out_of_comments(scara, tmp_path):
+    design = scara[2]
+    odd = dataclasses.replace(design.axes[0], name="x */ int oops; /* é")
+    export = generate_c(
+        dataclasses.replace(design, axes=(odd, *design.axes[1:])), gains_file="g */.json"
+    )
+    assert "oops" in export.header and "*/ int oops" not in export.header + export.source
+    assert compile_controller(export, tmp_path).n_axes == 4
