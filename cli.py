@@ -277,6 +277,13 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 @click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
 @click.option("--zero-velocity", type=float, default=None, help="IDIM sign(q') exclusion, rad/s.")
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
+@click.option(
+    "--max-delay-samples",
+    type=click.IntRange(0, 100),
+    default=0,
+    show_default=True,
+    help="IDIM: also try input delays up to this many samples (open-loop logs).",
+)
 @click.option("--min-fit", type=float, default=50.0, show_default=True, help="Quality check, %.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
 @click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
@@ -306,6 +313,7 @@ def identify(log_path: str, **opts: Any) -> None:
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
+        max_delay_samples=opts["max_delay_samples"],
     )
     plots: tuple[Any, ...] = ()
     if targets:

@@ -35,6 +35,7 @@ def identify_axis(
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
     asymmetric: bool = False,
+    max_delay_samples: int = 0,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -57,6 +58,9 @@ def identify_axis(
         IDIM zero-velocity exclusion threshold, rad/s or m/s.
     asymmetric : bool
         Also fit the asymmetric friction model (IDIM; reported in diagnostics).
+    max_delay_samples : int
+        IDIM: input delays tried, 0..max_delay_samples samples (see
+        :func:`identify.idim.identify_idim`).
 
     Raises
     ------
@@ -97,8 +101,9 @@ def identify_axis(
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
             asymmetric=asymmetric,
+            max_delay_samples=max_delay_samples,
         )
-        delay_s = 0.0
+        delay_s = result.delay_s
     return AxisModel(
         name=log.name,
         method=chosen,

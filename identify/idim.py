@@ -49,6 +49,8 @@ class IdimResult:
         friction).
     J_stderr, B_stderr, Fc_stderr, offset_stderr : float or None
         One-sigma standard errors from the residual variance (None when not fitted).
+    delay_s : float
+        Input delay that fitted best, s (a whole number of samples).
     cutoff_hz : float
         Butterworth cut-off used on the position, Hz.
     decimation : int
@@ -80,6 +82,7 @@ class IdimResult:
     B_stderr: float | None
     Fc_stderr: float | None
     offset_stderr: float | None
+    delay_s: float
     cutoff_hz: float
     decimation: int
     zero_velocity: float
@@ -112,6 +115,7 @@ class IdimResult:
         out = {
             "J": self.J,
             "B": self.B,
+            "delay_s": self.delay_s,
             "Fc": self.Fc,
             "offset": self.offset,
             "J_stderr": self.J_stderr,
@@ -134,6 +138,7 @@ def identify_idim(
     decimation: int | None = None,
     zero_velocity: float | None = None,
     asymmetric: bool = False,
+    max_delay_samples: int = 0,
     closed_loop_warning: bool = True,
 ) -> IdimResult:
     """Estimate J, B, Fc and offset from any log by inverse-model least squares.
@@ -158,6 +163,11 @@ def identify_idim(
     asymmetric : bool
         Also fit the asymmetric model ``Fv± q' + C±`` per velocity sign (reported in
         ``asymmetric``).
+    max_delay_samples : int
+        Input delays 0..max_delay_samples (samples) are tried; the one with the smallest
+        residual is kept and reported as ``delay_s``. Off (0) by default: in closed loop the
+        noise fed back into u can make a wrong delay fit better (seen: +1 sample, B +5 %), so
+        enable it only for open-loop logs or when the drive delay is known to matter.
     closed_loop_warning : bool
         Warn that closed-loop noise feedback biases the estimates (off for known open-loop logs).
 
@@ -175,6 +185,8 @@ def identify_idim(
     nd = max(1, math.floor(0.8 * fs / cutoff)) if decimation is None else int(decimation)
     if nd < 1:
         raise DataError(f"decimation={decimation} must be >= 1")
+    if not 0 <= max_delay_samples <= 100:
+        raise DataError(f"max_delay_samples={max_delay_samples} must be in [0, 100]")
     if not math.isfinite(k) or k == 0:
         raise DataError(f"gain k={k} must be finite and nonzero")
     ts = 1.0 / fs
@@ -224,8 +236,15 @@ def identify_idim(
     if friction:
         filtered.append(np.ones(rows.size))
     regressor = np.column_stack(filtered)
-    target = _decimate_zero_phase(force, taps, nd)[grid]
-    fit = _least_squares(regressor, target, names, log.name)
+    # Drives may apply u a few samples late; the delay that best explains the force is taken.
+    fits = []
+    for delay in range(max_delay_samples + 1):
+        delayed = (
+            force if delay == 0 else np.concatenate([np.full(delay, force[0]), force[:-delay]])
+        )
+        target = _decimate_zero_phase(delayed, taps, nd)[grid]
+        fits.append((delay, target, _least_squares(regressor, target, names, log.name)))
+    delay, target, fit = min(fits, key=lambda item: item[2]["relative_error_norm"])
 
     warnings = []
     if closed_loop_warning:
@@ -251,6 +270,7 @@ def identify_idim(
         B_stderr=float(stderr[1]),
         Fc_stderr=float(stderr[2]) if friction else None,
         offset_stderr=float(stderr[3]) if friction else None,
+        delay_s=delay / fs,
         cutoff_hz=cutoff,
         decimation=nd,
         zero_velocity=threshold,

@@ -307,3 +307,120 @@ def test_counts_are_scaled_to_radians(tmp_path):
     )
     assert res.exit_code == 0, res.stderr
     assert json.loads(res.stdout)["axes"][0]["J"] == pytest.approx(0.02, rel=1e-2)
+
+
+@pytest.fixture(scope="module")
+def tsp_dir(tmp_path_factory):
+    """`smcid excite` output plus a velocity-biased log of a frictional axis, as an engineer has."""
+    root = tmp_path_factory.mktemp("tsp")
+    res = _run(
+        [
+            "excite",
+            "-o",
+            str(root / "signal.csv"),
+            "--n-samples",
+            "2048",
+            "--stretch",
+            "512",
+            "--bias",
+            "2",
+            "--periods",
+            "3",
+            "--warmup",
+            "1",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    sig = np.loadtxt(root / "signal.csv", delimiter=",", skiprows=1)
+    t, u = sig[:, 0], sig[:, 1]
+    J, B, fc, fs = 0.01, 0.1, 0.2, 1000.0
+    # One-sign velocity: friction is a constant force, so the exact ZOH response of u - fc/1.
+    a = math.exp(-B / (J * fs))
+    v = signal.lfilter([0.0, (1 - a) / B], [1.0, -a], u - fc)
+    (root / "log.csv").write_text(
+        "time_s,u,v\n"
+        + "".join(f"{ti:.6f},{ui:.17g},{vi:.17g}\n" for ti, ui, vi in zip(t, u, v, strict=True))
+    )
+    return root
+
+
+def test_identify_uses_the_excitation_sidecar(tsp_dir):
+    res = _run(
+        [
+            "identify",
+            str(tsp_dir / "log.csv"),
+            "--input-col",
+            "u",
+            "--output-col",
+            "v",
+            "--output-kind",
+            "velocity",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    axis = json.loads(res.stdout)["axes"][0]
+    assert axis["method"] == "sigcomp"
+    assert "sidecar" in res.stderr and "excitation known" in axis["method_reason"]
+    # Fc comes from the DC balance F0 = k mean(u) - B mean(v) with the fitted B
+    assert axis["J"] == pytest.approx(0.01, rel=1e-3)
+    assert axis["B"] == pytest.approx(0.1, rel=1e-3)
+    assert axis["Fc"] == pytest.approx(0.2, rel=1e-2)
+
+
+def test_method_idim_ignores_the_sidecar(tsp_dir):
+    res = _run(
+        [
+            "identify",
+            str(tsp_dir / "log.csv"),
+            "--input-col",
+            "u",
+            "--output-col",
+            "v",
+            "--output-kind",
+            "velocity",
+            "--method",
+            "idim",
+            "--no-friction",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
+
+
+def test_sigcomp_without_excitation_is_an_error(good_csv, tmp_path):
+    res = _run(
+        [
+            "identify",
+            str(good_csv),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--method",
+            "sigcomp",
+            "-o",
+            str(tmp_path / "m.json"),
+        ]
+    )
+    assert res.exit_code == 1
+    assert res.stderr == "Error: method='sigcomp' needs the excitation signal (signal.json)\n"
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_sigcomp_with_a_foreign_log_is_an_error(good_csv, tsp_dir):
+    res = _run(
+        [
+            "identify",
+            str(good_csv),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--method",
+            "sigcomp",
+            "--excitation",
+            str(tsp_dir / "signal.json"),
+        ]
+    )
+    assert res.exit_code == 1
+    assert "method='sigcomp' impossible" in res.stderr and res.stderr.count("\n") == 1

@@ -98,3 +98,16 @@ def test_invalid_cutoff_is_rejected(closed_loop):
 def test_too_short_log_is_insufficient(closed_loop):
     with pytest.raises(InsufficientExcitationError, match="usable rows"):
         identify_idim(_axis_log(closed_loop.u[:300], closed_loop.q[:300]))
+
+
+def test_input_delay_is_found(sim):
+    rng = np.random.default_rng(7)
+    u = signal.sosfiltfilt(
+        signal.butter(4, 20.0, fs=1000.0, output="sos"), rng.standard_normal(8000)
+    )
+    applied = np.concatenate([np.zeros(2), u[:-2]])  # the drive acts two samples late
+    q = sim.zoh_position(applied, J=0.01, B=0.8)
+    result = identify_idim(_axis_log(u, q), friction=False, max_delay_samples=4)
+    assert result.delay_s == pytest.approx(0.002)
+    assert result.J == pytest.approx(0.01, rel=2e-3)
+    assert result.B == pytest.approx(0.8, rel=2e-3)
