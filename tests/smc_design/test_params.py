@@ -136,3 +136,11 @@ def test_missing_block_is_named(tmp_path):
     del doc["assumed"]
     with pytest.raises(DataError, match=r"block 'assumed' is missing"):
         load_scara_params(_write(tmp_path, doc))
+
+
+def test_smoothed_coulomb_friction_is_not_stiff_at_the_default_step(params):
+    # h·Fc/(J·v_eps): the friction's local stiffness times the RK4 step (0.25 ms)
+    axes = ScaraModel(params).axis_models(np.zeros(4))
+    h = 1e-3 / 4
+    for axis, v_eps in zip(axes, params.coulomb_smoothing_velocity, strict=True):
+        assert h * axis.Fc / (axis.J * v_eps) < 0.5, axis

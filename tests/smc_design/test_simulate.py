@@ -156,3 +156,14 @@ def test_bad_options_are_named(params, paper_sim, kwargs, message):
 def test_empty_batch_is_rejected(paper_sim):
     with pytest.raises(DataError, match=r"models is empty"):
         simulate_batch([], Constant(np.zeros(4)), paper_sim)
+
+
+def test_step_halving_through_velocity_reversals_with_coulomb_friction(params, paper_sim):
+    # every axis starts moving the wrong way, so it crosses v = 0 inside the tanh band
+    model = ScaraModel(params, payload_kg=2.0)
+    pd = PDController.from_gains(paper_pd_gains())
+    dq0 = np.array([-0.3, -0.3, -0.05, -2.0])
+    runs = [simulate(model, pd, paper_sim, dq0=dq0, t_end_s=0.5, substeps=s) for s in (4, 8)]
+    crossings = np.sum(np.diff(np.sign(runs[1].dq), axis=1) != 0, axis=1)
+    assert np.all(crossings >= 1)
+    assert np.max(np.abs(runs[0].q[:, -1] - runs[1].q[:, -1])) <= 1e-7
