@@ -7,8 +7,7 @@ from click.testing import CliRunner
 
 from cli import main
 from identify.model import AxisModel, IdentifiedModel
-from smc_design.envelope import disturbance_envelope
-from smc_design.gains import design_gains
+from smc_design.gains import design_for_scara
 from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
 from smc_design.trajectory import paper_trajectory
@@ -61,8 +60,8 @@ def scara_model():
 
 @pytest.fixture(scope="module")
 def gains_json(tmp_path_factory):
-    params, move, model = scara_model()
-    design = design_gains(model, disturbance_envelope(params, model, move))
+    params, _, model = scara_model()
+    design = design_for_scara(model, params=params).design
     path = tmp_path_factory.mktemp("gains") / "gains.json"
     path.write_text(json.dumps(design.to_dict(), indent=2), encoding="utf-8")
     return path

@@ -7,8 +7,7 @@ from html.parser import HTMLParser
 import pytest
 
 from identify.model import AxisModel, IdentifiedModel
-from smc_design.envelope import disturbance_envelope
-from smc_design.gains import design_gains
+from smc_design.gains import design_for_scara
 from smc_design.params import load_scara_params
 from smc_design.report import sign_convention_note, write_report
 from smc_design.scara import ScaraModel
@@ -76,8 +75,8 @@ def written(tmp_path_factory):
             for a in truth
         )
     )
-    envelope = disturbance_envelope(params, model, move)
-    design = design_gains(model, envelope)
+    result = design_for_scara(model, params=params)
+    design, envelope = result.design, result.envelope
     validation = validate(design, params=params, monte_carlo=2)
     out = tmp_path_factory.mktemp("report") / "report.html"
     files = write_report(design, envelope, validation, out, model=model, params=params)
@@ -94,14 +93,15 @@ def test_html_parses_and_has_every_section(written):
         "Switching gains and the existence condition (Eq. 15)",
         "Disturbance envelope",
         "Validation in simulation",
+        "Comparison with the paper's figures",
         "Monte Carlo",
         "Sign convention",
     ):
         assert section in parser.headings
     for name in design.names:
         assert any(h.startswith(f"{name}: c = ") for h in parser.headings)
-    # model, 2 tables per axis, envelope, 2 validation tables, Monte Carlo
-    assert parser.tags.count("table") == 1 + 2 * len(design.axes) + 1 + 2 + 1
+    # model, 2 tables per axis, envelope, 2 validation tables, checks, Monte Carlo
+    assert parser.tags.count("table") == 1 + 2 * len(design.axes) + 1 + 2 + 1 + 1
 
 
 def test_html_tables_hold_the_inequalities_and_intervals(written):

@@ -8,8 +8,7 @@ from matplotlib.figure import Figure
 
 from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
-from smc_design.envelope import disturbance_envelope
-from smc_design.gains import design_gains
+from smc_design.gains import design_for_scara
 from smc_design.metrics import RunMetrics
 from smc_design.params import load_scara_params
 from smc_design.plots import (
@@ -50,7 +49,7 @@ PER_AXIS = RUN_KEYS[5:]
 
 
 def scara_design(params, *, rel_stderr=0.01):
-    """D1's design on the built-in robot, from its true Eq. 6 values at the start pose."""
+    """D1's design on the built-in robot, from its true Eq. 6 values at the start of paper-sim."""
     move = paper_trajectory("paper-sim", params)
     truth = ScaraModel(params).axis_models(move.start)
     model = IdentifiedModel(
@@ -75,8 +74,8 @@ def scara_design(params, *, rel_stderr=0.01):
             for a in truth
         )
     )
-    envelope = disturbance_envelope(params, model, move)
-    return model, envelope, design_gains(model, envelope)
+    result = design_for_scara(model, params=params)  # what `smcid design` runs
+    return model, result.envelope, result.design
 
 
 @pytest.fixture(scope="module")
