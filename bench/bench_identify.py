@@ -6,7 +6,7 @@ recording of four first-order axes (exact ZOH simulation, encoder quantization) 
 band-limited noise. Prints one JSON line last:
 ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}`` (goals <= 1.5 and <= 4).
 
-Usage: ``python bench/bench_identify.py [--rows N]``
+Usage: ``python bench/bench_identify.py [--rows N] [--repeats R]``
 """
 
 from __future__ import annotations
@@ -72,21 +72,25 @@ def _run_child(args: list[str]) -> tuple[float, int, str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_600_000)
+    parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args()
     smcid = str(Path(sys.executable).with_name("smcid"))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "log.csv"
         truth = _write_log(path, args.rows)
         size = path.stat().st_size
-        read_s, read_rss, _ = _run_child(
-            [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"]
-        )
         cols = []
         for i in range(1, len(AXES) + 1):
             cols += ["--input-col", f"u{i}", "--output-col", f"q{i}"]
-        ident_s, ident_rss, out = _run_child(
-            [smcid, "identify", str(path), *cols, "--no-friction", "--method", "idim"]
-        )
+        read_cmd = [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"]
+        ident_cmd = [smcid, "identify", str(path), *cols, "--no-friction", "--method", "idim"]
+        # Alternate the two and keep each one's fastest run: the machine is shared.
+        runs = [(_run_child(read_cmd), _run_child(ident_cmd)) for _ in range(args.repeats)]
+        read_s = min(r[0][0] for r in runs)
+        ident_s = min(r[1][0] for r in runs)
+        read_rss = max(r[0][1] for r in runs)
+        ident_rss = max(r[1][1] for r in runs)
+        out = runs[-1][1][2]
     model = json.loads(out)
     errors = {
         a["name"]: {

@@ -311,12 +311,11 @@ def _read_frame(path: Path, columns: list[str]) -> pd.DataFrame:
 
 
 def _drop_trailing_blank_rows(frame: pd.DataFrame) -> pd.DataFrame:
-    values = frame.to_numpy()
-    if values.shape[0] == 0 or not np.isnan(values[-1]).all():
-        return frame
-    filled = ~np.isnan(values).all(axis=1)
-    last = np.flatnonzero(filled)
-    return frame.iloc[: (last[-1] + 1 if last.size else 0)]
+    """Drop empty lines at the end of the file (kept as all-NaN rows), checking from the end."""
+    end = frame.shape[0]
+    while end > 0 and frame.iloc[end - 1].isna().all():
+        end -= 1
+    return frame if end == frame.shape[0] else frame.iloc[:end]
 
 
 def _raise_non_numeric(path: Path, columns: list[str]) -> None:
