@@ -220,6 +220,11 @@ def test_c_matches_python_on_random_states(scara, build, variant, real):
     assert np.array_equal(state["branch"][kept], bits[kept])
     assert np.array_equal(state["sliding"][kept], python.sliding[kept])
     assert 0.2 < state["sliding"].mean() < 0.95, "both P control and sliding must occur"
+    for name, bit in BRANCH_BITS.items():
+        if name == "dead_zone" and variant == "smc-plain":
+            continue
+        share = np.mean((bits[kept] & bit) != 0)
+        assert 0.01 < share < 0.99, f"branch {name} taken in {share:.3f} of the states only"
     err = _u_error(design, real, u_c, u_py, q - qd, dqd, ddqd)[kept]
     assert err.max() <= U_TOLERANCE[real]
 
