@@ -160,7 +160,9 @@ class ValidationReport:
             ]
         return out
 
-    def simulation(self, controller: str, payload_kg: float, trajectory: str | None = None):
+    def simulation(
+        self, controller: str, payload_kg: float, trajectory: str | None = None
+    ) -> SimulationResult:
         """The simulation of ``controller`` at ``payload_kg`` (first trajectory by default).
 
         Raises
