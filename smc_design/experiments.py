@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from sigcomp.errors import DataError
-from sigcomp.signals import ExcitationSignal, oatsp
+from sigcomp.signals import ExcitationSignal, oatsp, signal_to_json
 from smc_design.controllers import PDController, PDGains, paper_pd_gains
 from smc_design.params import AXIS_NAMES
 from smc_design.scara import AxisTruth, ScaraModel
@@ -353,14 +353,19 @@ def run_axis_experiment(
 
 @dataclass(frozen=True)
 class ExperimentFiles:
-    """Where :func:`write_experiment` put the log and its sidecar."""
+    """Where :func:`write_experiment` put the log, its sidecar and (optionally) signal.json."""
 
     csv_path: Path
     json_path: Path
+    signal_path: Path | None = None
 
 
 def write_experiment(
-    experiment: AxisExperiment, csv_path: str | Path, *, json_path: str | Path | None = None
+    experiment: AxisExperiment,
+    csv_path: str | Path,
+    *,
+    json_path: str | Path | None = None,
+    signal_path: str | Path | None = None,
 ) -> ExperimentFiles:
     """Write the log CSV (:data:`LOG_COLUMNS`) and its sidecar JSON, each atomically.
 
@@ -369,11 +374,17 @@ def write_experiment(
     experiment : AxisExperiment
     csv_path : path
         The log; the sidecar defaults to the same name with suffix ``.json``.
+    json_path : path, optional
+        The sidecar with the truth.
+    signal_path : path, optional
+        Also write the played signal as a ``signal.json`` (what ``smcid identify
+        --excitation`` reads).
     """
     csv_path = Path(csv_path)
     json_path = csv_path.with_suffix(".json") if json_path is None else Path(json_path)
-    if json_path == csv_path:
-        raise DataError(f"json_path={str(json_path)!r} must differ from csv_path")
+    paths = [csv_path, json_path] + ([] if signal_path is None else [Path(signal_path)])
+    if len(set(paths)) != len(paths):
+        raise DataError(f"output paths {[str(p) for p in paths]} must all differ")
     header = ",".join(LOG_COLUMNS)
     with _atomic(csv_path) as tmp:
         np.savetxt(tmp, experiment.log_array(), fmt="%.10g", delimiter=",", header=header,
@@ -381,7 +392,11 @@ def write_experiment(
     text = json.dumps(experiment.to_dict(), indent=2, allow_nan=False) + "\n"
     with _atomic(json_path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-    return ExperimentFiles(csv_path, json_path)
+    if signal_path is None:
+        return ExperimentFiles(csv_path, json_path)
+    with _atomic(Path(signal_path)) as tmp:
+        tmp.write_text(signal_to_json(experiment.signal), encoding="utf-8")
+    return ExperimentFiles(csv_path, json_path, Path(signal_path))
 
 
 @contextlib.contextmanager

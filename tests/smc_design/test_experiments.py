@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sigcomp.errors import DataError
-from sigcomp.signals import oatsp
+from sigcomp.signals import load_signal, oatsp
 from smc_design.experiments import (
     LOG_COLUMNS,
     biased_tsp_for_axis,
@@ -132,3 +132,17 @@ def test_bias_beyond_the_voltage_limit_is_rejected():
 def test_negative_noise_is_echoed(model):
     with pytest.raises(DataError, match=r"velocity_noise=\[-1.0, -1.0, -1.0, -1.0\] must be"):
         run_axis_experiment(model, oatsp(256), "axis1", velocity_noise=-1.0)
+
+
+def test_signal_json_is_written_for_identify(model, tmp_path):
+    sig = biased_tsp_for_axis(model, "axis1", **SMALL)
+    run = run_axis_experiment(model, sig, "axis1")
+    files = write_experiment(run, tmp_path / "log.csv", signal_path=tmp_path / "signal.json")
+    assert load_signal(files.signal_path) == sig
+
+
+def test_colliding_output_paths_are_rejected(model, tmp_path):
+    run = run_axis_experiment(model, oatsp(256, amplitude=0.1), "axis4")
+    with pytest.raises(DataError, match=r"output paths .* must all differ"):
+        write_experiment(run, tmp_path / "a.csv", signal_path=tmp_path / "a.json")
+    assert not (tmp_path / "a.csv").exists()
