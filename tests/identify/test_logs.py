@@ -1,0 +1,113 @@
+"""CSV reading, units and data-quality warnings (identify.logs)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from identify.logs import AxisColumns, OutputScale, axis_columns, read_log
+from identify.quality import fit_percent, quality_failures
+from sigcomp.errors import DataError
+
+AXIS = [AxisColumns("axis1", "u", "y")]
+
+
+def _write(path, t, u, y, header="time_s,u,y", tail=""):
+    rows = "".join(f"{a:.9g},{b:.9g},{c:.9g}\n" for a, b, c in zip(t, u, y, strict=True))
+    path.write_text(f"{header}\n{rows}{tail}")
+    return path
+
+
+@pytest.fixture
+def signals():
+    n = 200
+    t = np.arange(n) / 1000.0
+    return t, np.sin(40 * t), np.cos(30 * t)
+
+
+@pytest.mark.parametrize(
+    ("unit", "factor", "kind", "linear"),
+    [
+        ("deg", math.pi / 180, "position", False),
+        ("mm", 1e-3, "position", True),
+        ("rpm", 2 * math.pi / 60, "velocity", False),
+        ("m/s", 1.0, "velocity", True),
+    ],
+)
+def test_outputs_are_converted_to_si(tmp_path, signals, unit, factor, kind, linear):
+    t, u, y = signals
+    (log,) = read_log(_write(tmp_path / "a.csv", t, u, y), AXIS, output=OutputScale(unit))
+    np.testing.assert_allclose(log.y, y * factor, rtol=1e-8)
+    assert (log.output_kind, log.linear, log.fs_hz) == (kind, linear, 1000.0)
+
+
+def test_counts_and_milliseconds(tmp_path, signals):
+    t, u, y = signals
+    path = _write(tmp_path / "a.csv", t * 1000.0, u, np.round(y * 500))
+    scale = OutputScale("counts", counts_per_unit=500.0, counts_unit="mm")
+    (log,) = read_log(path, AXIS, output=scale, time_unit="ms")
+    np.testing.assert_allclose(log.y, np.round(y * 500) / 500 * 1e-3)
+    assert log.linear and log.fs_hz == 1000.0
+
+
+def test_trailing_blank_lines_are_ignored(tmp_path, signals):
+    t, u, y = signals
+    (log,) = read_log(_write(tmp_path / "a.csv", t, u, y, tail="\n\n"), AXIS)
+    assert log.n_samples == t.size
+
+
+def test_clipped_input_is_a_warning(tmp_path, signals):
+    t, u, y = signals
+    (log,) = read_log(_write(tmp_path / "a.csv", t, np.clip(u, -0.8, 0.8), y), AXIS)
+    assert any("looks clipped" in w and "maximum 0.8" in w for w in log.warnings)
+    (clean,) = read_log(_write(tmp_path / "b.csv", t, u, y), AXIS)
+    assert clean.warnings == ()
+
+
+def test_small_jitter_is_reported_large_jitter_is_an_error(tmp_path, signals):
+    t, u, y = signals
+    jittered = t + 2e-5 * np.random.default_rng(0).uniform(-1, 1, t.size)
+    (log,) = read_log(_write(tmp_path / "a.csv", jittered, u, y), AXIS)
+    assert 0.01 < log.jitter < 0.05
+    assert any("sampling jitter" in w for w in log.warnings)
+    with pytest.raises(DataError, match=r"deviates .*\(tolerance 1\.0 %"):
+        read_log(tmp_path / "a.csv", AXIS, jitter_tol=0.01)
+
+
+def test_one_read_serves_several_axes_sharing_a_column(tmp_path, signals):
+    t, u, y = signals
+    path = _write(tmp_path / "a.csv", t, u, y)
+    logs = read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("b", "u", "y")])
+    assert [log.name for log in logs] == ["a", "b"]
+    with pytest.raises(DataError, match=r"axis name.* a given more than once"):
+        read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("a", "u", "y")])
+
+
+def test_axis_columns_pairs_by_order():
+    specs = axis_columns(["u1", "u2"], ["q1", "q2"], [])
+    assert specs == (AxisColumns("axis1", "u1", "q1"), AxisColumns("axis2", "u2", "q2"))
+    assert axis_columns([], [], ["elbow"]) == (AxisColumns("elbow", "elbow_u", "elbow_y"),)
+
+
+def test_fit_percent_matches_its_definition():
+    y = np.array([1.0, 2.0, 3.0, 4.0])
+    assert fit_percent(y, y) == 100.0
+    assert fit_percent(y, np.full(4, y.mean())) == 0.0
+    y_hat = y + np.array([0.1, -0.1, 0.1, -0.1])
+    expected = 100 * (1 - 0.2 / math.sqrt(5.0))
+    assert fit_percent(y, y_hat) == pytest.approx(expected)
+
+
+def test_quality_failures_name_the_axis_and_value():
+    axis = {
+        "name": "axis2",
+        "fit_percent": 40.0,
+        "J": 1.0,
+        "J_stderr": 0.5,
+        "B": 1.0,
+        "B_stderr": 0.01,
+    }
+    failures = quality_failures(axis)
+    assert failures[0] == "axis 'axis2': fit_percent=40.0 below 50.0 %"
+    assert "J_stderr=0.5 exceeds 20 % of J=1" in failures[1]
+    assert len(failures) == 2
