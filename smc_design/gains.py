@@ -43,11 +43,12 @@ Design rules
   coupling included): ``sampled_band``. The discrete condition ``|s[n+1]| < |s[n]|`` is only
   asked for outside it.
 * **Dead zones** (Fig. 2, 18): around the envelope centre ``center = (F_min + F_max)/(2k)``,
-  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` holds the sampled band of a
-  relay of magnitude ML; from DL to DH the magnitude rises linearly to MH, which acts as a gain
-  on s, so ``DH - DL`` is set to keep that gain at 70 % of the largest sampled-data-stable one
-  (``(1 + a)·B/(k(1 - a))``, ``a = exp(-B·Ts/J)``). The discrete dead zone uses D = DH and
-  ``M1d = center ∓ ML``. A steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
+  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` is the one-sample excursion
+  ``k·ML·Ts/J_eff`` of a relay of magnitude ML (in D units); from DL to DH the magnitude rises
+  linearly to MH, which acts as a gain on s, so ``DH - DL`` is set to keep that gain at 70 % of
+  the largest sampled-data-stable one (``(1 + a)·B/(k(1 - a))``, ``a = exp(-B·Ts/J)``). The
+  discrete dead zone uses D = DH and ``M1d = center ∓ ML``. A steady error up to
+  ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
 * **Hierarchy**: ``eps = 1.5·max(DH·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
   inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
   about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
@@ -417,7 +418,7 @@ def design_axis_gains(
         ML (and M1d's distance from the envelope centre) as a fraction of M1S's (0 < r < 1).
     layer_gain : float
         Gain of the continuous dead zone's ramp as a fraction of the largest sampled-data
-        stable gain (0 < g < 1); sets DH - DL.
+        stable gain (0 < g <= 1); sets DH - DL.
     allowable_error : float or None
         Acceptable steady error (rad or m); a warning is added when the dead zone allows more
         (``DH·sqrt(c²+1)/c``).
@@ -499,7 +500,7 @@ def design_axis_gains(
     mh = abs(m1s.pos - center)
     ml = dead_zone_ratio * abs(m1s.pos - center)
     m1d = Branches(pos=center - ml, neg=center + ml)
-    dl = k * 2.0 * ml * ts_s / (j_eff * norm)
+    dl = k * ml * ts_s / (j_eff * norm)
     gain = layer_gain * _layer_gain_limit(k, j_eff, b_min, b_max, ts_s)
     dh = dl + (mh - ml) / (gain * norm)
     cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
@@ -872,7 +873,7 @@ def _check_inputs(name: str, **values: float) -> None:
         ("F_max", values["F_max"] >= values["F_min"], f">= F_min={values['F_min']}"),
         ("margin", values["margin"] > 0, "> 0"),
         ("dead_zone_ratio", 0 < values["dead_zone_ratio"] < 1, "in (0, 1)"),
-        ("layer_gain", 0 < values["layer_gain"] < 1, "in (0, 1)"),
+        ("layer_gain", 0 < values["layer_gain"] <= 1, "in (0, 1]"),
         ("ts_s", values["ts_s"] > 0, "> 0"),
     )
     for key, ok, rule in checks:

@@ -17,9 +17,8 @@ from smc_design.simulate import simulate, simulate_batch
 from smc_design.smc import SlidingModeController
 from smc_design.trajectory import paper_trajectory
 
-#: Slopes for the closed-loop figures: the paper's Table 2 except axis 3 (12 -> 30 1/s), whose
-#: sampled-data band at c = 12 leaves a 1.3 mm error at 8 kg (reported, not hidden).
-SLOPES = (15.0, 15.0, 30.0, 20.0)
+#: The paper's Table 2 slopes (1/s) for the closed-loop figures.
+SLOPES = (15.0, 15.0, 12.0, 20.0)
 
 
 def _two_axis_design():
