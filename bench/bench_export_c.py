@@ -1,8 +1,10 @@
 """Benchmark: the exported C controller's 4-axis step against the Python reference law.
 
 Gains are designed on the built-in SCARA's true axis values (as in the tests). The C side is a
-loop in C (compiled with the export's -O2 flags) stepping one controller through a table of 1024
-random states, so neither ctypes nor Python is in the timed path; the peer is
+loop in C (compiled with the export's -O2 flags) stepping one controller through a table of
+states, so neither ctypes nor Python is in the timed path: 1024 random states (unpredictable
+branches, the worst case) and the 1501 samples of a closed-loop paper-sim run with 8 kg (what a
+DSP sees). The peer is
 ``SlidingModeController`` called once per step on (4,) arrays as a simulator would, and, for
 reference, its vectorised cost per state on a (n, 4) batch. Runs alternate side by side and the
 medians are compared. Prints human-readable lines, then one JSON line.
@@ -26,11 +28,12 @@ from smc_design.export_c import compile_controller, generate_c
 from smc_design.gains import GainDesign, design_gains
 from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
+from smc_design.simulate import simulate
 from smc_design.smc import VARIANTS, SlidingModeController
 from smc_design.trajectory import paper_trajectory
 
 GOAL_NS = 1000.0
-N_TABLE = 1024
+N_RANDOM = 1024
 
 _LOOP = """\
 #include "smcid_controller.h"
@@ -90,6 +93,15 @@ def random_states(design: GainDesign, n: int, seed: int) -> list[np.ndarray]:
     return [qd + e, dqd + s - c * e, qd, dqd, ddqd]
 
 
+def closed_loop_states(design: GainDesign, variant: str) -> list[np.ndarray]:
+    """q, dq, qd, dqd, ddqd of shape (n, 4) along a Python closed-loop paper-sim run (8 kg)."""
+    params = load_scara_params()
+    traj = paper_trajectory("paper-sim", params)
+    controller = SlidingModeController(design, variant=variant)
+    run = simulate(ScaraModel(params, payload_kg=8.0), controller, traj)
+    return [np.ascontiguousarray(x.T) for x in (run.q, run.dq, run.qd, run.dqd, run.ddqd)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--variant", choices=VARIANTS, default="smc")
@@ -99,7 +111,10 @@ def main() -> None:
     args = parser.parse_args()
 
     design = scara_design()
-    table = random_states(design, N_TABLE, seed=0)
+    tables = {
+        "random": random_states(design, N_RANDOM, seed=0),
+        "closed_loop": closed_loop_states(design, args.variant),
+    }
     batch = random_states(design, 100_000, seed=1)
     python = SlidingModeController(design, variant=args.variant)
     export = generate_c(design, variant=args.variant)
@@ -111,59 +126,72 @@ def main() -> None:
             )
             for real in ("double", "float")
         }
-        tables = {
-            real: [np.ascontiguousarray(x, dtype=b.dtype) for x in table]
-            for real, b in builds.items()
+        c_tables = {
+            (real, kind): [np.ascontiguousarray(x, dtype=build.dtype) for x in states]
+            for real, build in builds.items()
+            for kind, states in tables.items()
         }
-        sinks = {real: np.zeros(4, dtype=b.dtype) for real, b in builds.items()}
+        sinks = {real: np.zeros(4, dtype=build.dtype) for real, build in builds.items()}
 
-        def c_loop(real: str) -> None:
-            lib = builds[real].library
-            pointers = [ctypes.c_void_p(x.ctypes.data) for x in (*tables[real], sinks[real])]
-            lib.smcid_bench_loop(ctypes.c_long(args.c_steps), ctypes.c_long(N_TABLE), *pointers)
+        def c_loop(real: str, kind: str) -> None:
+            states = c_tables[real, kind]
+            pointers = [ctypes.c_void_p(x.ctypes.data) for x in (*states, sinks[real])]
+            builds[real].library.smcid_bench_loop(
+                ctypes.c_long(args.c_steps), ctypes.c_long(states[0].shape[0]), *pointers
+            )
 
         def py_loop() -> None:
             python.reset()
+            table = tables["random"]
             for k in range(args.py_steps):
-                j = k % N_TABLE
+                j = k % N_RANDOM
                 python(0.0, *(x[j] for x in table))
 
         def py_batch() -> None:
             python.reset(batch[0].shape[0])
             python(0.0, *batch)
 
-        times: dict[str, list[float]] = {"double": [], "float": [], "py": [], "batch": []}
+        runs = [
+            ("double", lambda: c_loop("double", "random"), args.c_steps),
+            ("py", py_loop, args.py_steps),
+            ("float", lambda: c_loop("float", "random"), args.c_steps),
+            ("batch", py_batch, batch[0].shape[0]),
+            ("double_cl", lambda: c_loop("double", "closed_loop"), args.c_steps),
+            ("float_cl", lambda: c_loop("float", "closed_loop"), args.c_steps),
+        ]
+        times: dict[str, list[float]] = {key: [] for key, _, _ in runs}
         for _ in range(args.repeat):
-            for key, func, count in (
-                ("double", lambda: c_loop("double"), args.c_steps),
-                ("py", py_loop, args.py_steps),
-                ("float", lambda: c_loop("float"), args.c_steps),
-                ("batch", py_batch, batch[0].shape[0]),
-            ):
+            for key, func, count in runs:
                 start = time.perf_counter()
                 func()
                 times[key].append((time.perf_counter() - start) / count * 1e9)
     ns = {key: float(np.median(v)) for key, v in times.items()}
     ratio = ns["py"] / ns["double"]
-    print(f"variant {args.variant}, {len(design.axes)} axes, {N_TABLE} random states cycled")
+    n_cl = tables["closed_loop"][0].shape[0]
+    print(f"variant {args.variant}, {len(design.axes)} axes, C loops compiled with -O2")
     print(
-        f"C double, loop in C (-O2)          : {ns['double']:10.1f} ns/step (goal <= {GOAL_NS:g})"
+        f"C double, {N_RANDOM} random states       : {ns['double']:9.1f} ns/step (goal {GOAL_NS:g})"
     )
-    print(f"C float,  loop in C (-O2)          : {ns['float']:10.1f} ns/step")
-    print(f"Python SlidingModeController, (4,)  : {ns['py']:10.1f} ns/step")
-    print(f"Python, (100000, 4) batch           : {ns['batch']:10.1f} ns/state")
-    print(f"ratio Python / C double             : {ratio:10.0f}")
+    print(f"C float,  {N_RANDOM} random states       : {ns['float']:9.1f} ns/step")
+    print(f"C double, {n_cl} closed-loop states  : {ns['double_cl']:9.1f} ns/step")
+    print(f"C float,  {n_cl} closed-loop states  : {ns['float_cl']:9.1f} ns/step")
+    print(f"Python SlidingModeController on (4,) : {ns['py']:9.1f} ns/step")
+    print(f"Python on a (100000, 4) batch        : {ns['batch']:9.1f} ns/state")
+    print(f"ratio Python (4,) / C double random  : {ratio:9.0f}")
+    worst = max(ns[k] for k in ("double", "float", "double_cl", "float_cl"))
     print(
         json.dumps(
             {
                 "variant": args.variant,
                 "c_double_ns_per_step": round(ns["double"], 2),
                 "c_float_ns_per_step": round(ns["float"], 2),
+                "c_double_closed_loop_ns_per_step": round(ns["double_cl"], 2),
+                "c_float_closed_loop_ns_per_step": round(ns["float_cl"], 2),
                 "python_ns_per_step": round(ns["py"], 1),
                 "python_batch_ns_per_state": round(ns["batch"], 2),
                 "python_over_c_double": round(ratio, 1),
                 "goal_ns_per_step": GOAL_NS,
-                "meets_goal": ns["double"] <= GOAL_NS and ns["float"] <= GOAL_NS,
+                "meets_goal": worst <= GOAL_NS,
             }
         )
     )
