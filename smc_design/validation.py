@@ -277,7 +277,7 @@ def _ratio(numerator: float, denominator: float) -> float:
 
 
 def check_payloads(payloads_kg: Sequence[float]) -> tuple[float, ...]:
-    """Validate payloads (kg): at least one, each finite and >= 0.
+    """Validate payloads (kg): at least one, each finite and >= 0, no repeats.
 
     Raises
     ------
@@ -290,6 +290,8 @@ def check_payloads(payloads_kg: Sequence[float]) -> tuple[float, ...]:
     for p in values:
         if not math.isfinite(p) or p < 0.0:
             raise DataError(f"payload_kg={p} must be a finite number >= 0")
+    if len(set(values)) != len(values):
+        raise DataError(f"payloads_kg={list(values)} lists a payload twice")
     return values
 
 

@@ -254,6 +254,7 @@ def test_perturbed_params_scale_each_axis_damping_exactly(params):
         ({"payloads_kg": [-1.0]}, "payload_kg=-1.0"),
         ({"payloads_kg": [float("nan")]}, "payload_kg=nan"),
         ({"payloads_kg": []}, "payloads_kg is empty"),
+        ({"payloads_kg": [8, 0, 8.0]}, r"payloads_kg=\[8.0, 0.0, 8.0\] lists a payload twice"),
         ({"controllers": ["smc", "lqr"]}, "controller='lqr' must be one of smc, smc-deadzone"),
         ({"controllers": ["pd", "pd"]}, "twice"),
         ({"monte_carlo": -2}, "monte_carlo=-2"),
