@@ -126,6 +126,7 @@ def _bad_gains(tmp_path, text):
         (["--controllers", ""], "controller='' must be one of"),
         (["--payload", "-1"], "payload_kg=-1.0 must be a finite number >= 0"),
         (["--payload", "nan"], "payload_kg=nan must be a finite number >= 0"),
+        (["--payload", "8", "--payload", "8"], "payloads_kg=[8.0, 8.0] lists a payload twice"),
         (["--monte-carlo", "-3"], "monte_carlo=-3 must be an integer >= 0"),
         (["--trajectory", "nowhere.csv"], "trajectory='nowhere.csv' is neither"),
     ],
