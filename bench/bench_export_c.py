@@ -169,15 +169,17 @@ def main() -> None:
     ratio = ns["py"] / ns["double"]
     n_cl = tables["closed_loop"][0].shape[0]
     print(f"variant {args.variant}, {len(design.axes)} axes, C loops compiled with -O2")
-    print(
-        f"C double, {N_RANDOM} random states       : {ns['double']:9.1f} ns/step (goal {GOAL_NS:g})"
-    )
-    print(f"C float,  {N_RANDOM} random states       : {ns['float']:9.1f} ns/step")
-    print(f"C double, {n_cl} closed-loop states  : {ns['double_cl']:9.1f} ns/step")
-    print(f"C float,  {n_cl} closed-loop states  : {ns['float_cl']:9.1f} ns/step")
-    print(f"Python SlidingModeController on (4,) : {ns['py']:9.1f} ns/step")
-    print(f"Python on a (100000, 4) batch        : {ns['batch']:9.1f} ns/state")
-    print(f"ratio Python (4,) / C double random  : {ratio:9.0f}")
+    rows = [
+        (f"C double, {N_RANDOM} random states", ns["double"], f"ns/step (goal {GOAL_NS:g})"),
+        (f"C float, {N_RANDOM} random states", ns["float"], "ns/step"),
+        (f"C double, {n_cl} closed-loop states", ns["double_cl"], "ns/step"),
+        (f"C float, {n_cl} closed-loop states", ns["float_cl"], "ns/step"),
+        ("Python SlidingModeController on (4,)", ns["py"], "ns/step"),
+        ("Python on a (100000, 4) batch", ns["batch"], "ns/state"),
+        ("ratio Python (4,) / C double random", ratio, ""),
+    ]
+    for label, value, unit in rows:
+        print(f"{label:<38}: {value:9.1f} {unit}")
     worst = max(ns[k] for k in ("double", "float", "double_cl", "float_cl"))
     print(
         json.dumps(
