@@ -235,8 +235,11 @@ def test_on_trajectory_runs_keep_the_discrete_existence_condition(closed_loop):
         assert np.all(violations <= 1e-3), name
 
 
+@pytest.mark.parametrize("variant", ["smc", "smc-plain"])
 @pytest.mark.parametrize("payload", [0.0, 8.0])
-def test_hierarchy_orders_reaching_and_existence_holds_from_20_random_starts(closed_loop, payload):
+def test_hierarchy_orders_reaching_and_existence_holds_from_20_random_starts(
+    closed_loop, payload, variant
+):
     params, traj, design, _ = closed_loop
     c = np.array([a.c for a in design.axes])
     eps = np.array([a.eps for a in design.axes])
@@ -244,7 +247,7 @@ def test_hierarchy_orders_reaching_and_existence_holds_from_20_random_starts(clo
     s0 = rng.choice([-1.0, 1.0], size=(20, 4)) * rng.uniform(5.0, 10.0, size=(20, 4)) * eps
     q0 = traj.sample(np.array([0.0])).q[:, 0] + s0 / c
     models = [ScaraModel(params, payload_kg=payload)] * 20
-    ctrl = SlidingModeController(design, variant="smc")
+    ctrl = SlidingModeController(design, variant=variant)
     batch = simulate_batch(models, ctrl, traj, q0=q0, t_end_s=0.4)
     band = [a.sampled_band for a in design.axes]
     for i in range(20):
