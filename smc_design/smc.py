@@ -10,7 +10,10 @@ M1S otherwise). Variants:
 * ``"smc-plain"``: Eq. 13-14 as designed, no dead zone;
 * ``"smc-deadzone"``: M1 -> M1d while ``D = |s|/sqrt(c²+1) < dead_zone_D`` (Eq. 16, Fig. 2);
 * ``"smc"``: the continuous dead zone of Fig. 18, ``M1 = center - sign(s)*M(D)`` with M(D)
-  rising linearly from ML at DL to MH at DH (the paper's final law).
+  rising linearly from ML at DL to MH at DH (the paper's final law). As in Table 7 one
+  magnitude per axis replaces Eq. 14's M1L/M1S pair here; MH still meets the phi_f inequality.
+
+The M2·|e| term and the alpha, beta, gamma branches are the same in all three variants.
 
 Hierarchy: axis 1 is highest. Axis i uses proportional control ``u = -kp_before_sliding*e``
 until every higher axis j < i is sliding and has ``|s_j| < eps_j``; from then on it stays in
