@@ -206,6 +206,7 @@ def identify_idim(
     names = ["J", "B"]
     threshold = 0.0
     excluded = 0
+    one_sign = False
     if friction:
         rms = float(np.sqrt(np.mean(velocity[keep] ** 2))) if keep.any() else 0.0
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
@@ -218,8 +219,14 @@ def identify_idim(
         excluded_full = keep & slow
         keep &= ~slow
         excluded = int(np.count_nonzero(excluded_full[::nd]))
-        columns.append(np.sign(velocity))
-        names += ["Fc", "offset"]
+        direction = np.sign(velocity[keep])
+        one_sign = direction.size > 0 and bool(np.all(direction == direction[0]))
+        if one_sign:
+            # sign(q') is constant, so Coulomb friction and offset are one constant force.
+            names.append("constant")
+        else:
+            columns.append(np.sign(velocity))
+            names += ["Fc", "offset"]
 
     grid = np.flatnonzero(keep[::nd])
     rows = grid * nd
@@ -257,19 +264,27 @@ def identify_idim(
             f"regressor condition number {fit['condition_number']:.3g} > 1e4: "
             f"the log excites the parameters poorly"
         )
-    theta, stderr = fit["theta"], fit["stderr"]
+    value = dict(zip(names, map(float, fit["theta"]), strict=True))
+    error: dict[str, float | None] = dict(zip(names, map(float, fit["stderr"]), strict=True))
+    if one_sign:
+        warnings.append(
+            "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
+            "reported as Fc (offset assumed 0)"
+        )
+        value["Fc"], error["Fc"] = direction[0] * value["constant"], error["constant"]
+        value["offset"], error["offset"] = 0.0, None
     asym = None
-    if asymmetric and friction:
+    if asymmetric and friction and not one_sign:
         asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, taps, nd, log.name)
     return IdimResult(
-        J=float(theta[0]),
-        B=float(theta[1]),
-        Fc=float(theta[2]) if friction else 0.0,
-        offset=float(theta[3]) if friction else 0.0,
-        J_stderr=float(stderr[0]),
-        B_stderr=float(stderr[1]),
-        Fc_stderr=float(stderr[2]) if friction else None,
-        offset_stderr=float(stderr[3]) if friction else None,
+        J=value["J"],
+        B=value["B"],
+        Fc=value.get("Fc", 0.0),
+        offset=value.get("offset", 0.0),
+        J_stderr=error["J"],
+        B_stderr=error["B"],
+        Fc_stderr=error.get("Fc"),
+        offset_stderr=error.get("offset"),
         delay_s=delay / fs,
         cutoff_hz=cutoff,
         decimation=nd,

@@ -287,8 +287,13 @@ def _read_frame(path: Path, columns: list[str]) -> pd.DataFrame:
         )
     try:
         # Blank lines are kept (as NaN rows) so that row i is always file line i + 2.
+        # usecols is slower than reading every column, so it is used only to skip some.
         frame = pd.read_csv(
-            path, usecols=columns, dtype=np.float64, engine="c", skip_blank_lines=False
+            path,
+            usecols=None if set(columns) == set(available) else columns,
+            dtype=np.float64,
+            engine="c",
+            skip_blank_lines=False,
         )
     except ValueError as exc:
         if isinstance(exc, pd.errors.ParserError):

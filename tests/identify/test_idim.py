@@ -111,3 +111,17 @@ def test_input_delay_is_found(sim):
     assert result.delay_s == pytest.approx(0.002)
     assert result.J == pytest.approx(0.01, rel=2e-3)
     assert result.B == pytest.approx(0.8, rel=2e-3)
+
+
+def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
+    rng = np.random.default_rng(8)
+    drive = 2.0 + signal.sosfiltfilt(
+        signal.butter(4, 10.0, fs=1000.0, output="sos"), rng.standard_normal(10000)
+    )
+    axis = sim.FrictionAxis(J=0.01, B=0.1, Fc=0.3, offset=0.0)
+    q, _ = axis.run(drive)
+    result = identify_idim(_axis_log(drive, q))
+    assert result.Fc == pytest.approx(0.3, rel=0.02)
+    assert result.offset == 0.0 and result.offset_stderr is None
+    assert result.J == pytest.approx(0.01, rel=0.01)
+    assert any("one sign" in w for w in result.warnings)
