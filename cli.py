@@ -267,7 +267,15 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 @click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
 @handle_errors
 def identify(log_path: str, **opts: Any) -> None:
-    """Identify J, B, Fc and offset of each axis of LOG.csv; model.json on stdout (and -o)."""
+    """Identify J, B, Fc and offset of each axis of LOG.csv; model.json on stdout (and -o).
+
+    \b
+    Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
+    or idim (any log, closed loop and position-only included; --cutoff-hz at least 5x the
+    closed-loop bandwidth). auto picks sigcomp when it can and says why in method_reason.
+    Exit 3 after writing the result when a quality check fails (fit below --min-fit, or a
+    J/B standard error above 20 %).
+    """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
     from sigcomp.signals import load_signal
