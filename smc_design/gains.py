@@ -43,12 +43,12 @@ Design rules
   coupling included): ``sampled_band``. The discrete condition ``|s[n+1]| < |s[n]|`` is only
   asked for outside it.
 * **Dead zones** (Fig. 2, 18): around the envelope centre ``center = (F_min + F_max)/(2k)``,
-  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` is the one-sample excursion
-  ``k·ML·Ts/J_eff`` of a relay of magnitude ML (in D units); from DL to DH the magnitude rises
-  linearly to MH, which acts as a gain on s, so ``DH - DL`` is set to keep that gain at 70 % of
-  the largest sampled-data-stable one (``(1 + a)·B/(k(1 - a))``, ``a = exp(-B·Ts/J)``). The
-  discrete dead zone uses D = DH and ``M1d = center ∓ ML``. A steady error up to
-  ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
+  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` is 1.25× the sampled
+  limit-cycle amplitude ``(k/B)(1 - a)/(1 + a)·ML`` of a relay of magnitude ML (in D units);
+  from DL to DH the magnitude rises linearly to MH, which acts as a gain on s, so ``DH - DL``
+  is set to keep that gain at 70 % of the largest sampled-data-stable one,
+  ``(1 + a)·B/(k(1 - a))`` with ``a = exp(-B·Ts/J_eff)``. The discrete dead zone uses D = DH
+  and ``M1d = center ∓ ML``. A steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
 * **Hierarchy**: ``eps = 1.5·max(DH·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
   inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
   about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
@@ -77,6 +77,8 @@ SCHEMA = "smcid.gains/1"
 CONVENTION = "e = q - q_d, s = c*e + de/dt"
 #: The paper's Table 2 switching-line slopes (1/s), axes 1-4.
 PAPER_SLOPES = (15.0, 15.0, 12.0, 20.0)
+#: DL is this many times the inner relay's limit-cycle amplitude, so the cycle stays inside it.
+_RELAY_CONTAINMENT = 1.25
 #: Slack is scaled up by this factor so that float rounding never leaves an achieved margin a
 #: few ulps below the required one.
 _ROUNDING_GUARD = 1.0 + 1e-9
@@ -493,14 +495,14 @@ def design_axis_gains(
     norm = math.sqrt(c * c + 1.0)
 
     # Dead zone (Fig. 2, 18). Inside DL the input switches about the envelope centre with the
-    # small magnitude ML, so DL holds that relay's own sampled band. Between DL and DH the
+    # small magnitude ML, so DL holds that relay's own sampled limit cycle. Between DL and DH the
     # magnitude rises linearly to MH, which acts as a proportional gain G on s; DH is set by
     # keeping that loop stable in sampled data (G = layer_gain · G_max, see _layer_gain_limit).
     # The discrete dead zone uses the same outer edge and M1d = centre ± ML.
     mh = abs(m1s.pos - center)
     ml = dead_zone_ratio * abs(m1s.pos - center)
     m1d = Branches(pos=center - ml, neg=center + ml)
-    dl = k * ml * ts_s / (j_eff * norm)
+    dl = _RELAY_CONTAINMENT * _relay_amplitude(k, j_eff, b_min, b_max, ts_s) * ml / norm
     gain = layer_gain * _layer_gain_limit(k, j_eff, b_min, b_max, ts_s)
     dh = dl + (mh - ml) / (gain * norm)
     cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
@@ -901,6 +903,20 @@ def _box(
     if low <= 0:
         raise DataError(f"{name}: {key} shift {shift} takes {key}={value:.6g} to <= 0")
     return float(low), float(high)
+
+
+def _relay_amplitude(k: float, j_eff: float, b_min: float, b_max: float, ts_s: float) -> float:
+    """Amplitude of |s| per volt of a sampled relay ±M about the load (period-2 limit cycle).
+
+    With a held input the velocity, and so s, obeys ``s[n+1] = a·s[n] - g·M·sign(s[n])`` with
+    ``a = exp(-B·Ts/J)`` and ``g = (k/B)(1 - a)``; the cycle ``±A`` has ``A = g·M/(1 + a)``
+    (about ``k·M·Ts/(2J)``). Worst case over the B range.
+    """
+    amplitudes = []
+    for b in (b_min, b_max):
+        a = math.exp(-b * ts_s / j_eff)
+        amplitudes.append(k * (1.0 - a) / (b * (1.0 + a)))
+    return max(amplitudes)
 
 
 def _layer_gain_limit(k: float, j_eff: float, b_min: float, b_max: float, ts_s: float) -> float:
