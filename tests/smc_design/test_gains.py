@@ -14,6 +14,7 @@ from smc_design.gains import (
     SCHEMA,
     GainDesign,
     design_axis_gains,
+    design_for_scara,
     design_gains,
     existence_terms,
     gains_from_dict,
@@ -271,3 +272,14 @@ def test_load_gains_rejects_invalid_json(tmp_path):
     path.write_text("{not json")
     with pytest.raises(DataError, match=r"gains.json: not valid JSON"):
         load_gains(path)
+
+
+def test_design_for_scara_uses_the_payload_range_and_voltage_limit(scara_design):
+    model, _, design = scara_design
+    result = design_for_scara(model, payload_max_kg=4.0)
+    assert result.envelope.payloads_kg == (0.0, 1.0, 2.0, 3.0, 4.0)
+    assert [a.c for a in result.design.axes] == [15.0, 15.0, 12.0, 20.0]
+    # a lighter payload range narrows axis 3's gravity envelope
+    assert result.design.axis("axis3").F_min > design.axis("axis3").F_min
+    with pytest.raises(DataError, match=r"payload_max_kg=nan must be a finite number >= 0"):
+        design_for_scara(model, payload_max_kg=float("nan"))

@@ -1,5 +1,7 @@
 """Sliding-mode controller: Eq. 13-14 branches, dead zones, hierarchy, closed-loop figures."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,7 @@ from smc_design import metrics
 from smc_design.controller_factory import CONTROLLER_NAMES, make_controller
 from smc_design.controllers import ComputedTorqueController, PDController
 from smc_design.envelope import disturbance_envelope
-from smc_design.gains import GainDesign, design_axis_gains, design_gains
+from smc_design.gains import GainDesign, design_axis_gains, design_gains, gains_from_dict
 from smc_design.kinematics import forward_kinematics
 from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
@@ -262,3 +264,14 @@ def test_hierarchy_orders_reaching_and_existence_holds_from_20_random_starts(
             tail = s[axis : axis + 1, start:]
             fraction = metrics.existence_violation_fraction(tail, band[axis])
             assert fraction[0] <= 1e-3, (i, axis, fraction)
+
+
+def test_gains_json_round_trip_drives_the_same_law(closed_loop):
+    _, _, design, _ = closed_loop
+    reloaded = gains_from_dict(json.loads(json.dumps(design.to_dict())))
+    rng = np.random.default_rng(7)
+    states = [rng.normal(scale=0.01, size=(50, 4)) for _ in range(5)]
+    for variant in ("smc", "smc-deadzone", "smc-plain"):
+        ours = SlidingModeController(design, variant=variant, hierarchy=False)
+        theirs = SlidingModeController(reloaded, variant=variant, hierarchy=False)
+        assert np.array_equal(ours(0.0, *states), theirs(0.0, *states))
