@@ -274,7 +274,7 @@ def test_load_gains_rejects_invalid_json(tmp_path):
         load_gains(path)
 
 
-def test_design_for_scara_uses_the_payload_range_and_voltage_limit(scara_design):
+def test_design_for_scara_uses_the_payload_range(scara_design):
     model, _, design = scara_design
     result = design_for_scara(model, payload_max_kg=4.0)
     assert result.envelope.payloads_kg == (0.0, 1.0, 2.0, 3.0, 4.0)
