@@ -158,14 +158,32 @@ def _tanh(x):
 
 
 @numba.njit(cache=True, inline="always")
-def _accel(v, q2, d1, d2, d3, d4, u1, u2, u3, u4):
+def _sincos_shifted(q, s0, c0, delta):
+    """(sin, cos) of q + delta from s0 = sin q, c0 = cos q.
+
+    RK4's stages shift θ2 by at most h·|θ2'| (~1e-3 rad), so the angle-addition formula with
+    Taylor series of sin δ, cos δ (error < 1e-21 for |δ| < 0.05) replaces six of every eight
+    trigonometric calls; larger shifts (a diverging run) fall back to math.sin/cos.
+    """
+    if abs(delta) >= 0.05:
+        return math.sin(q + delta), math.cos(q + delta)
+    d2 = delta * delta
+    sd = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+    cd = 1.0 - d2 / 2.0 * (
+        1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0)))
+    )
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+
+@numba.njit(cache=True, inline="always")
+def _accel(v, s2, c2, d1, d2, d3, d4, u1, u2, u3, u4):
     """Joint accelerations of the plant (see ScaraModel.forward_dynamics) for one robot.
 
-    ``v`` is the robot's :func:`_kernel_vector` (divisions replaced by stored reciprocals).
+    ``v`` is the robot's :func:`_kernel_vector` (divisions replaced by stored reciprocals);
+    s2, c2 are sin θ2 and cos θ2.
     """
     a1, a2, b, i4, m34, g = v[0], v[1], v[2], v[3], v[4], v[5]
-    h = b * math.sin(q2)
-    c2 = math.cos(q2)
+    h = b * s2
     f1 = v[VEC_K] * u1 - v[VEC_BV] * d1 - v[VEC_FC] * _tanh(d1 * v[VEC_VEPS])
     f1 += h * (2.0 * d1 * d2 + d2 * d2)
     f2 = v[VEC_K + 1] * u2 - v[VEC_BV + 1] * d2 - v[VEC_FC + 1] * _tanh(d2 * v[VEC_VEPS + 1])
@@ -204,21 +222,25 @@ def _advance_source(x, u, vec, h, nsub, status):
         u1, u2, u3, u4 = u[r, 0], u[r, 1], u[r, 2], u[r, 3]
         p1, p2, p3, p4 = x[r, 0], x[r, 1], x[r, 2], x[r, 3]
         w1, w2, w3, w4 = x[r, 4], x[r, 5], x[r, 6], x[r, 7]
+        hh = 0.5 * h
         for _ in range(nsub):
-            a1, a2, a3, a4 = _accel(v, p2, w1, w2, w3, w4, u1, u2, u3, u4)
-            hh = 0.5 * h
+            s0, c0 = math.sin(p2), math.cos(p2)
+            a1, a2, a3, a4 = _accel(v, s0, c0, w1, w2, w3, w4, u1, u2, u3, u4)
+            sb, cb = _sincos_shifted(p2, s0, c0, hh * w2)
             b1, b2, b3, b4 = _accel(
-                v, p2 + hh * w2, w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4,
+                v, sb, cb, w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4,
                 u1, u2, u3, u4,
             )  # fmt: skip
             k2 = (w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4)
+            sc, cc = _sincos_shifted(p2, s0, c0, hh * k2[1])
             c1, c2, c3, c4 = _accel(
-                v, p2 + hh * k2[1], w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4,
+                v, sc, cc, w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4,
                 u1, u2, u3, u4,
             )  # fmt: skip
             k3 = (w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4)
+            sd, cd = _sincos_shifted(p2, s0, c0, h * k3[1])
             d1, d2, d3, d4 = _accel(
-                v, p2 + h * k3[1], w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4,
+                v, sd, cd, w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4,
                 u1, u2, u3, u4,
             )  # fmt: skip
             k4 = (w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4)
