@@ -26,6 +26,9 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
+from identify.estimate import identify_logs
+from identify.logs import AxisColumns, read_log
+
 FS_HZ = 1000.0
 AXES = (  # (J, B): per unit input
     (0.02, 0.2),
@@ -69,6 +72,28 @@ def _run_child(args: list[str]) -> tuple[float, int, str]:
     return elapsed, usage.ru_maxrss * 1024, out
 
 
+def _in_process_ratio(path: Path) -> dict[str, float]:
+    """The same comparison inside this process, after the imports (fastest of two runs)."""
+    specs = [AxisColumns(f"axis{i}", f"u{i}", f"q{i}") for i in range(1, len(AXES) + 1)]
+    read_s, read_log_s, fit_s = [], [], []
+    for _ in range(2):
+        start = time.perf_counter()
+        pd.read_csv(path)
+        read_s.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        logs = read_log(path, specs)
+        read_log_s.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        identify_logs(logs, method="idim", friction=False)
+        fit_s.append(time.perf_counter() - start)
+    return {
+        "in_process_identify_vs_read_csv": (min(read_log_s) + min(fit_s)) / min(read_s),
+        "in_process_read_log_s": min(read_log_s),
+        "in_process_identify_4_axes_s": min(fit_s),
+        "in_process_read_csv_s": min(read_s),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_600_000)
@@ -91,6 +116,7 @@ def main() -> None:
         read_rss = max(r[0][1] for r in runs)
         ident_rss = max(r[1][1] for r in runs)
         out = runs[-1][1][2]
+        in_process = _in_process_ratio(path)
     model = json.loads(out)
     errors = {
         a["name"]: {
@@ -112,6 +138,7 @@ def main() -> None:
                 "rows": args.rows,
                 "axes": len(AXES),
                 "max_rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                **in_process,
             }
         )
     )
