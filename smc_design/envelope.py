@@ -67,6 +67,9 @@ class AxisEnvelope:
         payloads (rad/s² or m/s² per V): the inertia one sample of switching really moves,
         smaller than J_i when the other axes are coupled through M(q). None when the plant
         has no ``forward_dynamics``.
+    input_coupling : tuple of float or None
+        Largest ``|d q''_i / d u_j|`` for every axis j (the row of the coupled input response;
+        entry i is ``input_response_max``), rad/s² (m/s²) per V.
     F_series : ndarray
         F(t) at the identified J, B, shape (n_payloads, n_t), for plots.
     dqd, ddqd : ndarray
@@ -83,6 +86,7 @@ class AxisEnvelope:
     dF_de_max: float
     J_shift: tuple[float, float]
     input_response_max: float | None
+    input_coupling: tuple[float, ...] | None
     F_series: np.ndarray = field(repr=False)
     dqd: np.ndarray = field(repr=False)
     ddqd: np.ndarray = field(repr=False)
@@ -102,6 +106,9 @@ class AxisEnvelope:
             "input_response_max": None
             if self.input_response_max is None
             else float(self.input_response_max),
+            "input_coupling": None
+            if self.input_coupling is None
+            else [float(v) for v in self.input_coupling],
         }
 
 
@@ -212,7 +219,7 @@ def disturbance_envelope(
     series = []
     shifts = []
     slopes = np.zeros(len(axes))
-    response: np.ndarray | None = np.zeros(len(axes))
+    response: np.ndarray | None = np.zeros((len(axes), len(axes)))
     reference = _own_inertia(factory(payloads[0]), qd[:, :1], k)
     for payload in payloads:
         model = factory(payload)
@@ -222,7 +229,7 @@ def disturbance_envelope(
         series.append(k * u - (J + shift) * ddqd - B * dqd)
         slopes = np.maximum(slopes, _own_position_slope(model, qd, dqd, ddqd, k))
         if response is not None and hasattr(model, "forward_dynamics"):
-            response = np.maximum(response, _own_input_response(model, qd, dqd, u))
+            response = np.maximum(response, _input_response(model, qd, dqd, u))
         else:
             response = None
     F = np.stack(series, axis=1)  # (n_axes, n_payloads, n_t)
@@ -246,7 +253,8 @@ def disturbance_envelope(
             allowance=float(allowance[i]),
             dF_de_max=float(slopes[i]),
             J_shift=(float(shift_all[i].min()), float(shift_all[i].max())),
-            input_response_max=None if response is None else float(response[i]),
+            input_response_max=None if response is None else float(response[i, i]),
+            input_coupling=None if response is None else tuple(float(v) for v in response[i]),
             F_series=_frozen(F[i]),
             dqd=_frozen(dqd[i]),
             ddqd=_frozen(ddqd[i]),
@@ -299,15 +307,15 @@ def _own_inertia(model: Any, q: np.ndarray, k: np.ndarray) -> np.ndarray:
     return out * k
 
 
-def _own_input_response(model: Any, qd: np.ndarray, dqd: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """max_t d q''_i / d u_i of the coupled plant (exact: accelerations are linear in u)."""
+def _input_response(model: Any, qd: np.ndarray, dqd: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """max_t |d q''_i / d u_j| of the coupled plant, (n_axes, n_axes); exact (linear in u)."""
     base = np.asarray(model.forward_dynamics(qd, dqd, u), dtype=float)
-    out = np.zeros(qd.shape[0])
-    for i in range(qd.shape[0]):
+    out = np.zeros((qd.shape[0], qd.shape[0]))
+    for j in range(qd.shape[0]):
         kicked = u.copy()
-        kicked[i] += 1.0
+        kicked[j] += 1.0
         ddq = np.asarray(model.forward_dynamics(qd, dqd, kicked), dtype=float)
-        out[i] = float(np.max(np.abs(ddq[i] - base[i])))
+        out[:, j] = np.max(np.abs(ddq - base), axis=-1)
     return out
 
 

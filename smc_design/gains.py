@@ -372,6 +372,7 @@ def design_axis_gains(
     dF_de_max: float = 0.0,
     J_shift: tuple[float, float] = (0.0, 0.0),
     input_response_max: float | None = None,
+    coupled_relay: float = 0.0,
     margin: float = 0.1,
     convergence_margin: float | None = None,
     sigma: float = 3.0,
@@ -408,6 +409,9 @@ def design_axis_gains(
     input_response_max : float or None
         Largest ``d q''/d u`` of the real (coupled) axis, rad/s² per V (m/s² per V); when it
         exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
+    coupled_relay : float
+        Amplitude of s (rad/s or m/s) that the other axes' inner relays (their ML) excite
+        through the coupling; DL holds it in addition to this axis' own relay cycle.
     margin : float
         Required relative margin of every inequality (≥ 0.1 is the project's rule).
     convergence_margin : float or None
@@ -502,7 +506,8 @@ def design_axis_gains(
     mh = abs(m1s.pos - center)
     ml = dead_zone_ratio * abs(m1s.pos - center)
     m1d = Branches(pos=center - ml, neg=center + ml)
-    dl = _RELAY_CONTAINMENT * _relay_amplitude(k, j_eff, b_min, b_max, ts_s) * ml / norm
+    own_relay = _relay_amplitude(k, j_eff, b_min, b_max, ts_s) * ml
+    dl = _RELAY_CONTAINMENT * (own_relay + coupled_relay) / norm
     gain = layer_gain * _layer_gain_limit(k, j_eff, b_min, b_max, ts_s)
     dh = dl + (mh - ml) / (gain * norm)
     cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
@@ -602,11 +607,11 @@ def design_gains(
     c_values = _per_axis("slopes", slopes, n)
     limits = _per_axis("u_limit_v", u_limit_v, n)
     allowed = _per_axis("allowable_error", allowable_error, n)
-    axes: list[AxisGains] = []
-    warnings: list[str] = []
-    for i, ax in enumerate(model.axes):
-        env = envelope.axis(ax.name)
-        gains, notes = design_axis_gains(
+    envelopes = [envelope.axis(ax.name) for ax in model.axes]
+
+    def one_axis(i: int, coupled_relay: float) -> tuple[AxisGains, tuple[str, ...]]:
+        ax, env = model.axes[i], envelopes[i]
+        return design_axis_gains(
             ax.name,
             J=ax.J,
             B=ax.B,
@@ -621,6 +626,7 @@ def design_gains(
             dF_de_max=env.dF_de_max,
             J_shift=env.J_shift,
             input_response_max=env.input_response_max,
+            coupled_relay=coupled_relay,
             margin=margin,
             sigma=sigma,
             ts_s=ts_s,
@@ -629,6 +635,22 @@ def design_gains(
             allowable_error=allowed[i],
             u_limit_v=limits[i],
         )
+
+    # Two passes: the inner relays of the other axes (their ML) shake each axis through the
+    # coupled input response, so every DL holds that too.
+    first = [one_axis(i, 0.0)[0] for i in range(n)]
+    axes: list[AxisGains] = []
+    warnings: list[str] = []
+    for i in range(n):
+        coupling = envelopes[i].input_coupling
+        extra = 0.0
+        if coupling is not None and len(coupling) == n:
+            extra = (
+                0.5
+                * ts_s
+                * sum(coupling[j] * first[j].continuous_dead_zone.ML for j in range(n) if j != i)
+            )
+        gains, notes = one_axis(i, extra)
         axes.append(gains)
         warnings.extend(notes)
     return GainDesign(axes=tuple(axes), margin=float(margin), warnings=tuple(warnings))

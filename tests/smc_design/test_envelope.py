@@ -134,6 +134,11 @@ def test_scara_coupling_never_makes_an_axis_react_slower_than_its_own_inertia(sc
         assert env.axis(name).input_response_max >= ax.k / ax.J * (1 - 1e-9)
     axis3 = model.axis("axis3")
     assert env.axis("axis3").input_response_max == pytest.approx(axis3.k / axis3.J, rel=1e-6)
+    # the quill is decoupled (H3j = 0); the arm joints drive each other
+    row3 = env.axis("axis3").input_coupling
+    assert row3[2] == env.axis("axis3").input_response_max
+    assert row3[0] == row3[1] == row3[3] == 0.0
+    assert env.axis("axis1").input_coupling[1] > 0.0
 
 
 def test_envelope_summary_is_json_safe(scara_envelope):
