@@ -44,11 +44,12 @@ Design rules
   asked for outside it.
 * **Dead zones** (Fig. 2, 18): around the envelope centre ``center = (F_min + F_max)/(2k)``,
   ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` is 1.25× the sampled
-  limit-cycle amplitude ``(k/B)(1 - a)/(1 + a)·ML`` of a relay of magnitude ML (in D units);
-  from DL to DH the magnitude rises linearly to MH, which acts as a gain on s, so ``DH - DL``
-  is set to keep that gain at 70 % of the largest sampled-data-stable one,
-  ``(1 + a)·B/(k(1 - a))`` with ``a = exp(-B·Ts/J_eff)``. The discrete dead zone uses D = DH
-  and ``M1d = center ∓ ML``. A steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
+  limit-cycle amplitude ``(k/B)(1 - a)/(1 + a)·ML`` of a relay of magnitude ML plus the motion
+  ``Ts/2·Σ_j |d q''_i/d u_j|·ML_j`` the other axes' relays excite (in D units). From DL to DH
+  the magnitude rises linearly to MH, which acts as a gain on s, so ``DH - DL`` is set to keep
+  that gain at 70 % of the largest sampled-data-stable one, ``(1 + a)·B/(k(1 - a))`` with
+  ``a = exp(-B·Ts/J_eff)``. The discrete dead zone uses D = DH and ``M1d = center ∓ ML``. A
+  steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
 * **Hierarchy**: ``eps = 1.5·max(DH·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
   inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
   about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
