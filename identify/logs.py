@@ -45,6 +45,7 @@ OUTPUT_KINDS = ("position", "velocity")
 #: Share of samples at the input's extreme value (in runs) above which the input counts as clipped.
 CLIP_FRACTION = 0.01
 CLIP_RUN = 3
+MEDIAN_SAMPLES = 100_000
 
 
 @dataclass(frozen=True)
@@ -212,7 +213,7 @@ def read_log(
     columns = _columns_needed(time_col, axes)
     frame = _read_frame(path, columns)
     data = {name: frame[name].to_numpy() for name in columns}
-    time_s = data[time_col] * TIME_UNITS[time_unit]
+    time_s = _scaled(data[time_col], TIME_UNITS[time_unit])
     fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
     if time_s.shape[0] < min_samples:
         raise InsufficientExcitationError(
@@ -221,7 +222,7 @@ def read_log(
     logs = []
     for spec in axes:
         u = data[spec.input_col]
-        y = data[spec.output_col] * factor
+        y = _scaled(data[spec.output_col], factor)
         _check_varies(path, spec.input_col, u, "input")
         _check_varies(path, spec.output_col, y, "output")
         warnings = [*time_warnings, *_clip_warnings(spec.input_col, u)]
@@ -351,8 +352,11 @@ def _check_time(
             f"{path} line {row + 2}, column {time_col!r}: {what} time {time_s[row]!r} "
             f"after {time_s[row - 1]!r} (time must increase strictly)"
         )
-    median = float(np.median(dt))
-    deviation = np.abs(dt - median) / median
+    # The median of a strided subsample is as robust and much cheaper on long logs.
+    median = float(np.median(dt[:: max(dt.size // MEDIAN_SAMPLES, 1)]))
+    deviation = dt - median
+    np.abs(deviation, out=deviation)
+    deviation /= median
     worst = int(np.argmax(deviation))
     jitter = float(deviation[worst])
     if jitter > jitter_tol:
@@ -368,6 +372,11 @@ def _check_time(
     if jitter > 1e-3:
         warnings.append(f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step")
     return float(f"{1.0 / step:.12g}"), jitter, warnings
+
+
+def _scaled(values: np.ndarray, factor: float) -> np.ndarray:
+    """``values * factor`` without a copy when the factor is 1."""
+    return values if factor == 1.0 else values * factor
 
 
 def _check_varies(path: Path, col: str, values: np.ndarray, role: str) -> None:

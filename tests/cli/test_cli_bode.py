@@ -98,3 +98,32 @@ def test_invalid_model_file_is_an_error(files, tmp_path):
     assert res.exit_code == 1
     assert "is missing key(s) method" in res.stderr and res.stderr.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model.json"]
+
+
+def test_one_file_per_axis_for_several_axes(files, tmp_path):
+    _, log, _ = files
+    res = _run(
+        [
+            "identify",
+            str(log),
+            "--input-col",
+            "u",
+            "--output-col",
+            "v",
+            "--input-col",
+            "u",
+            "--output-col",
+            "v",
+            "--axis",
+            "a",
+            "--axis",
+            "b",
+            "--output-kind",
+            "velocity",
+            "--no-friction",
+            "--bode",
+            str(tmp_path / "bode.svg"),
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bode_a.svg", "bode_b.svg"]
