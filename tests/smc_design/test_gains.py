@@ -283,3 +283,23 @@ def test_design_for_scara_uses_the_payload_range(scara_design):
     assert result.design.axis("axis3").F_min > design.axis("axis3").F_min
     with pytest.raises(DataError, match=r"payload_max_kg=nan must be a finite number >= 0"):
         design_for_scara(model, payload_max_kg=float("nan"))
+
+
+def test_per_unit_model_gives_the_same_volts(scara_design):
+    """k = 1 with J/k, B/k (parameters per volt) must design the same input in V."""
+    model, _, design = scara_design
+    per_unit = IdentifiedModel(
+        axes=tuple(
+            _axis(a.name, a.J / a.k, a.B / a.k, 1.0, a.J_stderr / a.k, a.B_stderr / a.k)
+            for a in model.axes
+        )
+    )
+    params = load_scara_params()
+    env = disturbance_envelope(params, per_unit, paper_trajectory("paper-sim", params))
+    again = design_gains(per_unit, env, u_limit_v=10.0)
+    for ours, theirs in zip(design.axes, again.axes, strict=True):
+        for key in ("alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d"):
+            a, b = getattr(ours, key), getattr(theirs, key)
+            assert (a.pos, a.neg) == pytest.approx((b.pos, b.neg), rel=1e-9, abs=1e-12), key
+        assert ours.dead_zone_D == pytest.approx(theirs.dead_zone_D, rel=1e-9)
+        assert ours.eps == pytest.approx(theirs.eps, rel=1e-9)
