@@ -98,7 +98,8 @@ def closed_loop_log(
     sos = signal.butter(4, reference_hz, fs=fs_hz, output="sos")
     ref = signal.sosfiltfilt(sos, rng.standard_normal(n + 2000))[1000:-1000]
     ref *= reference_rad / np.std(ref)
-    wn = 2 * math.pi * bandwidth_hz / 1.4
+    # zeta = 0.7: the -3 dB bandwidth of kp / (J s^2 + (B + kd) s + kp) is about wn
+    wn = 2 * math.pi * bandwidth_hz
     kp = J * wn**2 / k
     kd = (2 * 0.7 * wn * J - B) / k
     quantum = 1.0 / counts_per_rad
