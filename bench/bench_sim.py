@@ -110,7 +110,7 @@ def main() -> None:
             return simulate_batch(models, controller, traj, t_end_s=BATCH_T_END_S,
                                   substeps=substeps)  # fmt: skip
 
-        t_batch, result = best_of(batch, 2)
+        t_batch, result = best_of(batch, 3)
         assert np.all(np.isfinite(result.q))
         rates[substeps] = BATCH * BATCH_T_END_S / t_batch
         cpu_rates[substeps] = BATCH * BATCH_T_END_S / cpu_time(batch)

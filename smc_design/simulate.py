@@ -212,60 +212,70 @@ def _accel(v, s2, c2, d1, d2, d3, d4, u1, u2, u3, u4):
     return dd1, dd2, dd3, dd4
 
 
-def _advance_source(x, u, vec, h, nsub, status):
-    """Integrate every robot's state x (n_batch, 8) in place over nsub RK4 steps of h s.
-
-    status[r] is set to 1 where robot r's state became non-finite or diverged.
-    """
-    for r in numba.prange(x.shape[0]):
-        v = vec[r]
-        u1, u2, u3, u4 = u[r, 0], u[r, 1], u[r, 2], u[r, 3]
-        p1, p2, p3, p4 = x[r, 0], x[r, 1], x[r, 2], x[r, 3]
-        w1, w2, w3, w4 = x[r, 4], x[r, 5], x[r, 6], x[r, 7]
-        hh = 0.5 * h
-        for _ in range(nsub):
-            s0, c0 = math.sin(p2), math.cos(p2)
-            a1, a2, a3, a4 = _accel(v, s0, c0, w1, w2, w3, w4, u1, u2, u3, u4)
-            sb, cb = _sincos_shifted(p2, s0, c0, hh * w2)
-            b1, b2, b3, b4 = _accel(
-                v, sb, cb, w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4,
-                u1, u2, u3, u4,
-            )  # fmt: skip
-            k2 = (w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4)
-            sc, cc = _sincos_shifted(p2, s0, c0, hh * k2[1])
-            c1, c2, c3, c4 = _accel(
-                v, sc, cc, w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4,
-                u1, u2, u3, u4,
-            )  # fmt: skip
-            k3 = (w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4)
-            sd, cd = _sincos_shifted(p2, s0, c0, h * k3[1])
-            d1, d2, d3, d4 = _accel(
-                v, sd, cd, w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4,
-                u1, u2, u3, u4,
-            )  # fmt: skip
-            k4 = (w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4)
-            s6 = h / 6.0
-            p1 += s6 * (w1 + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            p2 += s6 * (w2 + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            p3 += s6 * (w3 + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-            p4 += s6 * (w4 + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
-            w1 += s6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-            w2 += s6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-            w3 += s6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-            w4 += s6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
-        x[r, 0], x[r, 1], x[r, 2], x[r, 3] = p1, p2, p3, p4
-        x[r, 4], x[r, 5], x[r, 6], x[r, 7] = w1, w2, w3, w4
-        p_max = max(abs(p1), abs(p2), abs(p3), abs(p4))
-        w_max = max(abs(w1), abs(w2), abs(w3), abs(w4))
-        # written as "not (ok)" so that NaN, which fails every comparison, counts as diverged
-        if not (p_max < _MAX_POSITION and w_max < _MAX_VELOCITY):
-            status[r] = 1
+@numba.njit(cache=True, inline="always")
+def _advance_robot(x, u, vec, h, nsub, status, r):
+    """Integrate robot r's state x[r] in place over nsub RK4 steps of h s; flag divergence."""
+    v = vec[r]
+    u1, u2, u3, u4 = u[r, 0], u[r, 1], u[r, 2], u[r, 3]
+    p1, p2, p3, p4 = x[r, 0], x[r, 1], x[r, 2], x[r, 3]
+    w1, w2, w3, w4 = x[r, 4], x[r, 5], x[r, 6], x[r, 7]
+    hh = 0.5 * h
+    for _ in range(nsub):
+        s0, c0 = math.sin(p2), math.cos(p2)
+        a1, a2, a3, a4 = _accel(v, s0, c0, w1, w2, w3, w4, u1, u2, u3, u4)
+        sb, cb = _sincos_shifted(p2, s0, c0, hh * w2)
+        b1, b2, b3, b4 = _accel(
+            v, sb, cb, w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4,
+            u1, u2, u3, u4,
+        )  # fmt: skip
+        k2 = (w1 + hh * a1, w2 + hh * a2, w3 + hh * a3, w4 + hh * a4)
+        sc, cc = _sincos_shifted(p2, s0, c0, hh * k2[1])
+        c1, c2, c3, c4 = _accel(
+            v, sc, cc, w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4,
+            u1, u2, u3, u4,
+        )  # fmt: skip
+        k3 = (w1 + hh * b1, w2 + hh * b2, w3 + hh * b3, w4 + hh * b4)
+        sd, cd = _sincos_shifted(p2, s0, c0, h * k3[1])
+        d1, d2, d3, d4 = _accel(
+            v, sd, cd, w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4,
+            u1, u2, u3, u4,
+        )  # fmt: skip
+        k4 = (w1 + h * c1, w2 + h * c2, w3 + h * c3, w4 + h * c4)
+        s6 = h / 6.0
+        p1 += s6 * (w1 + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        p2 += s6 * (w2 + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        p3 += s6 * (w3 + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+        p4 += s6 * (w4 + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+        w1 += s6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+        w2 += s6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+        w3 += s6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
+        w4 += s6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
+    x[r, 0], x[r, 1], x[r, 2], x[r, 3] = p1, p2, p3, p4
+    x[r, 4], x[r, 5], x[r, 6], x[r, 7] = w1, w2, w3, w4
+    p_max = max(abs(p1), abs(p2), abs(p3), abs(p4))
+    w_max = max(abs(w1), abs(w2), abs(w3), abs(w4))
+    # written as "not (ok)" so that NaN, which fails every comparison, counts as diverged
+    if not (p_max < _MAX_POSITION and w_max < _MAX_VELOCITY):
+        status[r] = 1
 
 
 # Waking worker threads costs more than integrating a few robots (and stalls on a busy machine),
-# so small batches run the same kernel serially; prange is a plain range there.
-_advance_serial = numba.njit(cache=True)(_advance_source)
-_advance_parallel = numba.njit(cache=True, parallel=True)(_advance_source)
+# so small batches run serially. Two functions rather than one jitted twice, so that the serial
+# and the parallel build never share an on-disk cache entry (numba names them by function).
+@numba.njit(cache=True)
+def _advance_serial(x, u, vec, h, nsub, status):
+    """Integrate every robot of x (n_batch, 8) in place; status[r] = 1 where robot r diverged."""
+    for r in range(x.shape[0]):
+        _advance_robot(x, u, vec, h, nsub, status, r)
+
+
+@numba.njit(cache=True, parallel=True)
+def _advance_parallel(x, u, vec, h, nsub, status):
+    """:func:`_advance_serial` with the robots spread over threads."""
+    for r in numba.prange(x.shape[0]):
+        _advance_robot(x, u, vec, h, nsub, status, r)
+
+
 _PARALLEL_MIN_BATCH = 64
 
 
