@@ -167,3 +167,13 @@ def test_step_halving_through_velocity_reversals_with_coulomb_friction(params, p
     crossings = np.sum(np.diff(np.sign(runs[1].dq), axis=1) != 0, axis=1)
     assert np.all(crossings >= 1)
     assert np.max(np.abs(runs[0].q[:, -1] - runs[1].q[:, -1])) <= 1e-7
+
+
+def test_large_batches_take_the_threaded_kernel_with_the_same_results(params, paper_sim):
+    rng = np.random.default_rng(5)
+    models = [ScaraModel(params, payload_kg=m) for m in rng.uniform(0.0, 8.0, 64)]
+    pd = PDController.from_gains(paper_pd_gains())
+    batch = simulate_batch(models, pd, paper_sim, t_end_s=0.05)
+    for i in (0, 37, 63):
+        single = simulate(models[i], pd, paper_sim, t_end_s=0.05)
+        np.testing.assert_allclose(batch.q[i], single.q, rtol=0, atol=1e-13)
