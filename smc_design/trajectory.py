@@ -21,6 +21,7 @@ rows (at least 4). Beyond the last row the final position is held at rest.
 from __future__ import annotations
 
 import csv
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -243,7 +244,7 @@ def paper_trajectory(name: str, params: ScaraParams | None = None) -> Trajectory
             ends.append(Pose(400e-3, y_mm * 1e-3, 0.2, float(q[0] + q[1])))
         traj = cartesian_line(params, ends[0], ends[1], 1.0, name=name)
         description = "paper §4 experiment move (400,150)→(400,-130) mm in the x-y plane, line, 1 s"
-    return Trajectory(traj.name, traj.duration_s, description, traj._sampler)
+    return dataclasses.replace(traj, description=description)
 
 
 def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None) -> Trajectory:
