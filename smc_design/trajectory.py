@@ -16,6 +16,7 @@ Trajectory file (``--trajectory FILE``): CSV with header ``time_s,q1,q2,q3,q4`` 
 extra columns ignored), time in s strictly increasing from any start (shifted to 0), joints in
 rad, rad, m, rad. Velocities and accelerations come from a not-a-knot cubic spline through the
 rows (at least 4). Beyond the last row the final position is held at rest.
+``data/example_trajectory.csv`` is ``paper-exp`` sampled every 10 ms in this format.
 """
 
 from __future__ import annotations

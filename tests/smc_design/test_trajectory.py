@@ -5,7 +5,7 @@ import pytest
 
 from sigcomp.errors import DataError
 from smc_design.kinematics import Pose, forward_kinematics
-from smc_design.params import load_scara_params
+from smc_design.params import DEFAULT_PARAMS_PATH, load_scara_params
 from smc_design.trajectory import (
     cartesian_line,
     load_trajectory,
@@ -171,3 +171,12 @@ def test_bad_trajectory_files_are_named(tmp_path, params, text, message):
 def test_missing_file_or_name_is_reported(params):
     with pytest.raises(DataError, match=r"trajectory='nope.csv' is neither a built-in name"):
         load_trajectory("nope.csv", params)
+
+
+def test_example_trajectory_file_is_the_paper_experiment_move(params):
+    path = DEFAULT_PARAMS_PATH.parent / "example_trajectory.csv"
+    from_file = load_trajectory(path, params)
+    paper = paper_trajectory("paper-exp", params)
+    t = np.linspace(0.05, 0.95, 37)
+    np.testing.assert_allclose(from_file.sample(t).q, paper.sample(t).q, atol=1e-6)
+    np.testing.assert_allclose(from_file.sample(t).dq, paper.sample(t).dq, atol=1e-3)
