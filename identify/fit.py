@@ -18,7 +18,8 @@ force, which only moves the mean. The delay is modelled as a linear phase ``exp(
 Bins are weighted by the inverse of their variance from the period-to-period scatter, smoothed
 over neighbouring bins (the noise spectrum is smooth, a per-bin variance from a few periods is
 not); the covariance of the estimates is the inverse weighted normal matrix, scaled up by the
-reduced chi-square when the model does not explain the data to within the noise.
+reduced chi-square when the model does not explain the data to within the noise (a misfit
+significant at 3 sigma of the chi-square's spread).
 """
 
 from __future__ import annotations
@@ -277,7 +278,11 @@ def _to_fit(sol: Any, *, k: float, fs_hz: float, fit_delay: bool, weighted: bool
             n_bins=n_res // 2,
             correlation_J_B=None,
         )
-    cov = np.linalg.pinv(jac.T @ jac) * max(chi2, 1.0)
+    dof = max(n_res - n_par, 1)
+    # Inflate by the reduced chi-square only when the misfit is significant (3 sigma of its
+    # sampling spread), so that noise alone does not widen the intervals.
+    inflation = chi2 if chi2 > 1.0 + 3.0 * math.sqrt(2.0 / dof) else 1.0
+    cov = np.linalg.pinv(jac.T @ jac) * inflation
     var_ln_b = cov[0, 0]
     var_ln_j = cov[0, 0] + cov[1, 1] - 2.0 * cov[0, 1]
     cov_ln_j_ln_b = cov[0, 0] - cov[0, 1]

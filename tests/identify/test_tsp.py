@@ -8,10 +8,9 @@ import pytest
 from scipy import signal
 
 from identify.estimate import identify_axis
-from identify.fit import fit_first_order, zoh_response
+from identify.fit import zoh_response
 from identify.logs import AxisLog
 from identify.tsp import identify_tsp, match_signal
-from sigcomp.compress import compress
 from sigcomp.errors import DataError, InsufficientExcitationError
 from sigcomp.signals import oatsp
 
@@ -98,30 +97,16 @@ def test_filtered_drive_input_uses_measured_input_mode(sim, tsp):
 
 
 def _noisy_fits(sim, tsp, seeds, snr_db=20.0):
-    """Fit J, B on many seeds of a 20 dB SNR velocity log (simulated in one vectorised call)."""
+    """The whole sigcomp path on many seeds of a 20 dB SNR velocity log (noise drawn at once)."""
     u = tsp.waveform()
     v = sim.zoh_velocity(u, J=J, B=B)
     sigma = np.std(v[tsp.n_samples :]) / 10 ** (snr_db / 20)
     rng = np.random.default_rng(20261214)
     noisy = v + sigma * rng.standard_normal((seeds, v.size))
-    fits = []
-    for y in noisy:
-        comp = compress(y, tsp, noise_model="per-bin", coherence_min=0.0)
-        fits.append(
-            fit_first_order(
-                comp.frequency_hz,
-                comp.frequency_response,
-                fs_hz=FS,
-                variance=comp.frequency_response_std**2,
-                fit_delay=False,
-            )
-        )
-    bound = (
-        2
-        * math.sqrt((1 / FS) / (J / B))
-        * (sigma / math.sqrt(tsp.energy_per_period * 4))
-        / ((1 / FS) / J)
-    )
+    fits = [identify_tsp(_log(u, y), tsp, friction=False) for y in noisy]
+    # DESIGN §4: std(J)/J ~ std(B)/B ~ 2 sqrt(Ts/tau) sigma_h / h1, sigma_h = sigma/sqrt(E_x P)
+    sigma_h = sigma / math.sqrt(tsp.energy_per_period * tsp.periods)
+    bound = 2 * math.sqrt((1 / FS) / (J / B)) * sigma_h / ((1 / FS) / J)
     return fits, bound
 
 
