@@ -194,6 +194,8 @@ class AxisGains:
         Controller sampling period assumed, s.
     margins : dict
         Achieved margin of every inequality (``"<term>_<branch>"``) and the required one.
+    warnings : tuple of str
+        Design warnings of this axis (also collected in ``GainDesign.warnings``).
     """
 
     name: str
@@ -218,6 +220,7 @@ class AxisGains:
     sampled_band: float
     ts_s: float
     margins: dict[str, float | None] = field(default_factory=dict, hash=False, compare=False)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def inequalities(self) -> tuple[InequalityRow, ...]:
         """Every sufficient inequality of Eq. 15 with its worst-case bound over (J, B)."""
@@ -382,7 +385,7 @@ def design_axis_gains(
     layer_gain: float = 0.7,
     allowable_error: float | None = None,
     u_limit_v: float | None = None,
-) -> tuple[AxisGains, tuple[str, ...]]:
+) -> AxisGains:
     """Design the gains of one axis from Eq. 15 (see the module docstring for the inequalities).
 
     Parameters
@@ -434,8 +437,8 @@ def design_axis_gains(
 
     Returns
     -------
-    AxisGains, tuple of str
-        The gains and any design warnings.
+    AxisGains
+        The gains, with any design warnings in ``warnings``.
 
     Raises
     ------
@@ -556,7 +559,7 @@ def design_axis_gains(
     margins: dict[str, float | None] = {"required": float(margin)}
     for row in gains.inequalities():
         margins[f"{row.term}_{row.branch}"] = row.margin
-    return replace(gains, margins=margins), tuple(warnings)
+    return replace(gains, margins=margins, warnings=tuple(warnings))
 
 
 def design_gains(
@@ -610,7 +613,7 @@ def design_gains(
     allowed = _per_axis("allowable_error", allowable_error, n)
     envelopes = [envelope.axis(ax.name) for ax in model.axes]
 
-    def one_axis(i: int, coupled_relay: float) -> tuple[AxisGains, tuple[str, ...]]:
+    def one_axis(i: int, coupled_relay: float) -> AxisGains:
         ax, env = model.axes[i], envelopes[i]
         return design_axis_gains(
             ax.name,
@@ -639,9 +642,8 @@ def design_gains(
 
     # Two passes: the inner relays of the other axes (their ML) shake each axis through the
     # coupled input response, so every DL holds that too.
-    first = [one_axis(i, 0.0)[0] for i in range(n)]
+    first = [one_axis(i, 0.0) for i in range(n)]
     axes: list[AxisGains] = []
-    warnings: list[str] = []
     for i in range(n):
         coupling = envelopes[i].input_coupling
         extra = 0.0
@@ -651,9 +653,8 @@ def design_gains(
                 * ts_s
                 * sum(coupling[j] * first[j].continuous_dead_zone.ML for j in range(n) if j != i)
             )
-        gains, notes = one_axis(i, extra)
-        axes.append(gains)
-        warnings.extend(notes)
+        axes.append(one_axis(i, extra))
+    warnings = [w for ax in axes for w in ax.warnings]
     return GainDesign(axes=tuple(axes), margin=float(margin), warnings=tuple(warnings))
 
 

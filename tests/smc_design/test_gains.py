@@ -59,7 +59,7 @@ def scara_design():
 
 def test_single_axis_gains_match_hand_computed_values():
     t = np.linspace(0.0, 1.0, 11)
-    gains, warnings = design_axis_gains(
+    gains = design_axis_gains(
         "x", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=3.0, dqd=t, ddqd=t, margin=0.1
     )
     # bounds: alpha c(Jc-B)/k = -12; beta B/k = 10; gamma J/k = 2; phi_f -1 and 3 (ref 3)
@@ -71,7 +71,7 @@ def test_single_axis_gains_match_hand_computed_values():
     assert (gains.M1L.pos, gains.M1L.neg) == pytest.approx((-1.9, 3.9))
     assert (gains.M2.pos, gains.M2.neg) == (0.0, 0.0)
     assert gains.continuous_dead_zone.center == pytest.approx(1.0)
-    assert warnings == ()
+    assert gains.warnings == ()
 
 
 def test_every_inequality_row_has_the_required_margin(scara_design):
@@ -303,3 +303,13 @@ def test_per_unit_model_gives_the_same_volts(scara_design):
             assert (a.pos, a.neg) == pytest.approx((b.pos, b.neg), rel=1e-9, abs=1e-12), key
         assert ours.dead_zone_D == pytest.approx(theirs.dead_zone_D, rel=1e-9)
         assert ours.eps == pytest.approx(theirs.eps, rel=1e-9)
+
+
+def test_design_warnings_name_the_axis_and_numbers():
+    kwargs = dict(J=2.0, B=10.0, k=1.0, F_min=-1.0, F_max=1.0, dqd=np.zeros(2), ddqd=np.zeros(2))
+    near = design_axis_gains("ax", c=4.8, **kwargs)  # B/J = 5
+    assert near.warnings == ("ax: c=4.8 is within 10% of B/J=5",)
+    tight = design_axis_gains("ax", c=2.0, allowable_error=1e-9, **kwargs)
+    assert len(tight.warnings) == 1 and "allowable_error=1e-09" in tight.warnings[0]
+    design = GainDesign(axes=(near,), margin=0.1, warnings=near.warnings)
+    assert gains_from_dict(json.loads(json.dumps(design.to_dict()))).warnings == near.warnings

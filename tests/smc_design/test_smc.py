@@ -27,7 +27,7 @@ def _two_axis_design():
     t = np.linspace(0.0, 1.0, 11)
     axes = []
     for name, J, F in (("a1", 2.0, (-1.0, 3.0)), ("a2", 1.0, (-2.0, 1.0))):
-        gains, _ = design_axis_gains(
+        gains = design_axis_gains(
             name, J=J, B=10.0, k=1.0, c=2.0, F_min=F[0], F_max=F[1], dqd=t, ddqd=t,
             dF_de_max=0.5,
         )  # fmt: skip
