@@ -249,7 +249,7 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 @click.option(
     "--excitation",
     type=click.Path(exists=True, dir_okay=False),
-    help="signal.json (auto: LOG.signal.json or signal.json beside the log if present).",
+    help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
 @click.option("--friction/--no-friction", default=True, show_default=True)
 @click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
@@ -278,18 +278,22 @@ def identify(log_path: str, **opts: Any) -> None:
     """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
+    from sigcomp.errors import DataError
     from sigcomp.signals import load_signal
 
-    excitation_path = opts["excitation"]
-    if excitation_path is None and opts["method"] == "auto":
-        excitation_path = _sidecar_signal(log_path)
-        if excitation_path is not None:
-            click.echo(f"using the excitation sidecar {excitation_path}", err=True)
     logs = _read_axis_logs(log_path, opts)
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
-    excitation = load_signal(excitation_path) if excitation_path else None
+    excitation = load_signal(opts["excitation"]) if opts["excitation"] else None
+    sidecar = _sidecar_signal(log_path) if excitation is None and opts["method"] != "idim" else None
+    if sidecar is not None:
+        # A sidecar found by name is a guess: an unreadable one must not stop the run.
+        try:
+            excitation = load_signal(sidecar)
+            click.echo(f"using the excitation sidecar {sidecar}", err=True)
+        except DataError as exc:
+            click.echo(f"Warning: ignoring the sidecar {sidecar}: {exc}", err=True)
     model = identify_logs(
         logs,
         method=opts["method"],

@@ -244,8 +244,9 @@ def identify_tsp(
     total, n = excitation.total_samples, excitation.n_samples
     if not match.fits:
         raise InsufficientExcitationError(
-            f"axis {log.name!r}: the log has {log.n_samples} samples from the signal start "
-            f"{match.start}, the excitation needs (warmup + periods) * N = {total}"
+            f"axis {log.name!r}: the log has {log.n_samples - match.start} samples from the "
+            f"signal start (sample {match.start}), the excitation needs (warmup + periods) * N "
+            f"= {total}"
         )
     if match.correlation < MATCH_CORRELATION:
         raise DataError(

@@ -424,3 +424,23 @@ def test_sigcomp_with_a_foreign_log_is_an_error(good_csv, tsp_dir):
     )
     assert res.exit_code == 1
     assert "method='sigcomp' impossible" in res.stderr and res.stderr.count("\n") == 1
+
+
+def test_broken_sidecar_is_ignored_with_a_warning(tmp_path):
+    rows = _good_rows(n=2000)
+    (tmp_path / "log.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "signal.json").write_text("{broken")
+    res = _run(
+        [
+            "identify",
+            str(tmp_path / "log.csv"),
+            "--input-col",
+            "u",
+            "--output-col",
+            "q",
+            "--no-friction",
+        ]
+    )
+    assert res.exit_code == 0, res.stderr
+    assert "Warning: ignoring the sidecar" in res.stderr
+    assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
