@@ -6,8 +6,8 @@
     wall times is printed.
 (b) A batch of 1000 robots (random payloads 0–8 kg) × 2 s: robot-seconds simulated per wall
     second, with the default 4 RK4 steps per sample and with 2 (which still passes the
-    step-halving check to ~3e-8), and per CPU-second of this process. The 1-minute load average
-    is printed: other jobs on the machine slow (b) directly.
+    step-halving check to ~3e-8). The 1-minute load average is printed: other jobs on the
+    machine slow (b) directly (its threaded kernel waits for its slowest thread every sample).
 
 The last line of output is one JSON object:
 ``{"speedup_vs_solve_ivp": x, "batch_robot_s_per_s": y, ...}``.
@@ -70,13 +70,6 @@ def best_of(fn, repeats):
     return min(times), out
 
 
-def cpu_time(fn):
-    """CPU time of this process (all threads) for one call, s."""
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
-
-
 def main() -> None:
     params = load_scara_params()
     model = ScaraModel(params, payload_kg=4.0)
@@ -103,7 +96,7 @@ def main() -> None:
     controller = PDController.from_gains(gains)
 
     simulate_batch(models[:64], controller, traj, t_end_s=0.01)  # compile the parallel kernel
-    rates, cpu_rates = {}, {}
+    rates = {}
     for substeps in (DEFAULT_SUBSTEPS, 2):
 
         def batch(substeps=substeps):
@@ -113,17 +106,14 @@ def main() -> None:
         t_batch, result = best_of(batch, 3)
         assert np.all(np.isfinite(result.q))
         rates[substeps] = BATCH * BATCH_T_END_S / t_batch
-        cpu_rates[substeps] = BATCH * BATCH_T_END_S / cpu_time(batch)
         print(f"(b) batch {BATCH} robots x {BATCH_T_END_S} s, {substeps} RK4 steps per sample: "
-              f"{t_batch:.2f} s wall, {rates[substeps]:.0f} robot-s per s "
-              f"({cpu_rates[substeps]:.0f} per CPU-s)")  # fmt: skip
+              f"{t_batch:.2f} s wall, {rates[substeps]:.0f} robot-s per s")  # fmt: skip
 
     summary = {
         "speedup_vs_solve_ivp": round(t_peer / t_ours, 1),
         "batch_robot_s_per_s": round(rates[DEFAULT_SUBSTEPS], 0),
         "batch_substeps": DEFAULT_SUBSTEPS,
         "batch_robot_s_per_s_substeps_2": round(rates[2], 0),
-        "batch_robot_s_per_cpu_s": round(cpu_rates[DEFAULT_SUBSTEPS], 0),
         "max_abs_diff_vs_solve_ivp": max_diff,
         "agree_to_1e-6": max_diff <= 1e-6,
         "ours_single_run_s": round(t_ours, 4),
