@@ -129,18 +129,17 @@ def test_95_percent_intervals_cover_the_truth(sim, tsp):
 
 @pytest.fixture(scope="module")
 def friction_logs(sim, tsp, biased_tsp):
-    fc = 0.15 * tsp.amplitude  # 15 % of the peak drive
     out = {}
     for name, sig in (("biased", biased_tsp), ("zero_mean", tsp)):
+        fc = 0.15 * float(np.max(np.abs(sig.period)))  # 15 % of the peak drive
         axis = sim.FrictionAxis(J=J, B=B, Fc=fc, offset=0.0)
         q, v = axis.run(sig.waveform())
-        out[name] = (sig, q, v)
-    return fc, out
+        out[name] = (sig, q, v, fc)
+    return out
 
 
 def test_velocity_bias_makes_coulomb_friction_harmless(friction_logs):
-    fc, logs = friction_logs
-    sig, _, v = logs["biased"]
+    sig, _, v, fc = friction_logs["biased"]
     model = identify_axis(_log(sig.waveform(), v), excitation=sig)
     assert model.method == "sigcomp"
     assert model.J == pytest.approx(J, rel=0.01)
@@ -151,8 +150,7 @@ def test_velocity_bias_makes_coulomb_friction_harmless(friction_logs):
 
 @pytest.mark.parametrize("kind", ["velocity", "position"])
 def test_zero_mean_excitation_warns_and_joint_fit_recovers(friction_logs, kind):
-    fc, logs = friction_logs
-    sig, q, v = logs["zero_mean"]
+    sig, q, v, fc = friction_logs["zero_mean"]
     model = identify_axis(
         _log(sig.waveform(), v if kind == "velocity" else q, kind), excitation=sig
     )
