@@ -2,17 +2,18 @@
 
 Eq. 6 models each axis as ``J q'' + B q' + F = k u``; F is everything it leaves out (coupling,
 Coriolis and centrifugal forces, gravity, friction, the payload's weight). The axis' *own*
-inertia changes with the pose and the payload; that change, ``ΔJ_i(t)`` (from the plant's
-``axis_models`` along the trajectory, relative to the start pose without payload), is kept in J
-(the design widens J's box by it) rather than in F, because in closed loop it multiplies the
-*actual*, switching acceleration, which no envelope along the reference can bound. Along the
-desired motion the "true" input is ``u_true = ScaraModel(params, payload_kg=m).input_for(q_d,
-dq_d, ddq_d)``, so::
+inertia changes with the pose and the payload; the plant model's value along the trajectory,
+``J_i(t, m)`` (from ``axis_models``, in the identified model's units), is kept in J (the design
+takes the hull of it and the identified J's box) rather than in F, because in closed loop it
+multiplies the *actual*, switching acceleration, which no envelope along the reference can
+bound. Along the desired motion the "true" input is
+``u_true = ScaraModel(params, payload_kg=m).input_for(q_d, dq_d, ddq_d)``, so::
 
-    F_i(t) = k_i·u_true,i(t) - (J_i + ΔJ_i(t))·ddq_d,i(t) - B_i·dq_d,i(t)
+    F_i(t) = k_i·u_true,i(t) - J_i(t, m)·ddq_d,i(t) - B_i·dq_d,i(t)
 
-evaluated with the *identified* J_i, B_i, k_i on a grid of payloads that includes both ends of
-the range. Three widenings follow, each reported separately:
+with the identified B_i, k_i, on a grid of payloads m that includes both ends of the range
+(a plant without ``axis_models`` uses the identified J_i throughout). Three widenings follow,
+each reported separately:
 
 1. **J/B uncertainty**: F is linear in (J, B), so its worst case over the ±σ box is
    ``F - σ_J·|ddq_d| - σ_B·|dq_d|`` (low end) and ``F + ...`` (high end), taken per sample.
@@ -58,10 +59,10 @@ class AxisEnvelope:
         Tracking-error allowance added on both sides.
     dF_de_max : float
         Largest |dF/dq| of this axis along the trajectory (units of F per rad or m).
-    J_shift : tuple of float
-        Range (min, max) of the change of the axis' own inertia along the trajectory and over
-        the payloads, relative to the start pose without payload (units of J). The design
-        adds it to the identified J's box: Eq. 15 must hold for the inertia the axis really has.
+    J_true_range : tuple of float
+        Range (min, max) of the plant's own-axis inertia along the trajectory and over the
+        payloads (units of the identified J). The design covers it together with the
+        identified J's box: Eq. 15 must hold for the inertia the axis really has.
     input_response_max : float or None
         Largest ``d q''_i / d u_i`` of the true coupled plant along the trajectory, over the
         payloads (rad/s² or m/s² per V): the inertia one sample of switching really moves,
@@ -84,7 +85,7 @@ class AxisEnvelope:
     uncertainty_widening: tuple[float, float]
     allowance: float
     dF_de_max: float
-    J_shift: tuple[float, float]
+    J_true_range: tuple[float, float]
     input_response_max: float | None
     input_coupling: tuple[float, ...] | None
     F_series: np.ndarray = field(repr=False)
@@ -102,7 +103,7 @@ class AxisEnvelope:
             "uncertainty_widening": [float(v) for v in self.uncertainty_widening],
             "allowance": float(self.allowance),
             "dF_de_max": float(self.dF_de_max),
-            "J_shift": [float(v) for v in self.J_shift],
+            "J_true_range": [float(v) for v in self.J_true_range],
             "input_response_max": None
             if self.input_response_max is None
             else float(self.input_response_max),
@@ -217,23 +218,22 @@ def disturbance_envelope(
     dB = sigma * np.array([a.B_stderr or 0.0 for a in axes], dtype=float)[:, None]
 
     series = []
-    shifts = []
+    inertias = []
     slopes = np.zeros(len(axes))
     response: np.ndarray | None = np.zeros((len(axes), len(axes)))
-    reference = _own_inertia(factory(payloads[0]), qd[:, :1], k)
     for payload in payloads:
         model = factory(payload)
         u = np.asarray(model.input_for(qd, dqd, ddqd), dtype=float)
-        shift = _own_inertia(model, qd, k) - reference  # (n_axes, n_t)
-        shifts.append(shift)
-        series.append(k * u - (J + shift) * ddqd - B * dqd)
+        inertia = _own_inertia(model, qd, k, J)  # (n_axes, n_t)
+        inertias.append(inertia)
+        series.append(k * u - inertia * ddqd - B * dqd)
         slopes = np.maximum(slopes, _own_position_slope(model, qd, dqd, ddqd, k))
         if response is not None and hasattr(model, "forward_dynamics"):
             response = np.maximum(response, _input_response(model, qd, dqd, u))
         else:
             response = None
     F = np.stack(series, axis=1)  # (n_axes, n_payloads, n_t)
-    shift_all = np.stack(shifts, axis=1)
+    inertia_all = np.stack(inertias, axis=1)
     spread = dJ * np.abs(ddqd) + dB * np.abs(dqd)  # (n_axes, n_t)
     nominal_lo, nominal_hi = F.min(axis=(1, 2)), F.max(axis=(1, 2))
     box_lo = (F - spread[:, None, :]).min(axis=(1, 2))
@@ -252,7 +252,7 @@ def disturbance_envelope(
             ),
             allowance=float(allowance[i]),
             dF_de_max=float(slopes[i]),
-            J_shift=(float(shift_all[i].min()), float(shift_all[i].max())),
+            J_true_range=(float(inertia_all[i].min()), float(inertia_all[i].max())),
             input_response_max=None if response is None else float(response[i, i]),
             input_coupling=None if response is None else tuple(float(v) for v in response[i]),
             F_series=_frozen(F[i]),
@@ -291,15 +291,15 @@ def _own_position_slope(
     return out
 
 
-def _own_inertia(model: Any, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+def _own_inertia(model: Any, q: np.ndarray, k: np.ndarray, identified: np.ndarray) -> np.ndarray:
     """The plant's own-axis inertia J_i(q) in the identified model's units, shape (n_axes, n_t).
 
     Uses ``axis_models(q)`` (true per-axis J and k at a pose) and rescales by k_identified /
-    k_true, so per-unit-input models (k = 1) get per-unit inertias. Zeros when the plant has no
-    ``axis_models`` (its inertia is then taken as constant).
+    k_true, so per-unit-input models (k = 1) get per-unit inertias. The identified J (shape
+    (n_axes, 1)) throughout when the plant has no ``axis_models``.
     """
     if not hasattr(model, "axis_models"):
-        return np.zeros(q.shape)
+        return np.broadcast_to(identified, q.shape).copy()
     out = np.empty(q.shape)
     for n in range(q.shape[1]):
         truth = model.axis_models(q[:, n])

@@ -26,9 +26,9 @@ the disturbance bound is asymmetric (gravity on axis 3, a constant load, Table 4
 
 Design rules
 ------------
-* **Range of J, B**: the identified value ± 3 standard errors (``J_range``, ``B_range``); J's
-  range is widened by the change of the axis' own inertia with pose and payload
-  (``J_design_range``; see :mod:`smc_design.envelope`).
+* **Range of J, B**: the identified value ± 3 standard errors (``J_range``, ``B_range``); the
+  inequalities hold over ``J_design_range``, the hull of that box and the plant's own-axis
+  inertia along the trajectory over the payloads (± 3σ; see :mod:`smc_design.envelope`).
 * **Margins**: a margin is the slack of an inequality relative to its bound,
   ``(bound - value)/|bound|`` for "<" and ``(value - bound)/|bound|`` for ">"; every gain is
   placed at the required margin (default 10 %) beyond its worst-case bound. phi_f's slack is
@@ -186,8 +186,8 @@ class AxisGains:
     J_range, B_range : tuple of float
         The identification box (min, max) of J and B: identified value ± sigma·stderr.
     J_design_range : tuple of float
-        The range of J the inequalities hold over: ``J_range`` widened by the change of the
-        axis' own inertia with pose and payload (the envelope's ``J_shift``).
+        The range of J the inequalities hold over: the hull of ``J_range`` and the plant's
+        inertia along the trajectory over the payloads (the envelope's ``J_true_range``), ±σ.
     sampled_band : float
         Estimated sampled-data band of |s|, ``k·Δu·Ts/J_min`` (rad/s or m/s).
     ts_s : float
@@ -374,7 +374,7 @@ def design_axis_gains(
     J_stderr: float | None = None,
     B_stderr: float | None = None,
     dF_de_max: float = 0.0,
-    J_shift: tuple[float, float] = (0.0, 0.0),
+    J_true_range: tuple[float, float] | None = None,
     input_response_max: float | None = None,
     coupled_relay: float = 0.0,
     margin: float = 0.1,
@@ -407,9 +407,9 @@ def design_axis_gains(
     dF_de_max : float
         Largest |dF/de| of the disturbance with the axis' own position error (units of k·u per
         rad or m); sets M2.
-    J_shift : (float, float)
-        Change (min <= 0, max >= 0) of the axis' own inertia with pose and payload, added to
-        the ±sigma box of J (units of J).
+    J_true_range : (float, float) or None
+        The plant's own inertia (min, max) along the trajectory and over the payloads (units
+        of J); the inequalities hold over the hull of it and the identified box, each ±sigma.
     input_response_max : float or None
         Largest ``d q''/d u`` of the real (coupled) axis, rad/s² per V (m/s² per V); when it
         exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
@@ -463,9 +463,9 @@ def design_axis_gains(
     conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
     if conv_margin < margin:
         raise DataError(f"convergence_margin={conv_margin} must be >= margin={margin}")
-    j_box = _box(name, "J", J, J_stderr, sigma, (0.0, 0.0))
-    j_min, j_max = _box(name, "J", J, J_stderr, sigma, J_shift)
-    b_min, b_max = _box(name, "B", B, B_stderr, sigma, (0.0, 0.0))
+    j_box = _box(name, "J", J, J_stderr, sigma)
+    j_min, j_max = _box(name, "J", J, J_stderr, sigma, J_true_range)
+    b_min, b_max = _box(name, "B", B, B_stderr, sigma)
     if c >= b_min / j_max:
         raise DesignInfeasibleError(
             f"{name}: c < B/J fails: c={c:g} >= B/J={b_min / j_max:.6g} "
@@ -628,7 +628,7 @@ def design_gains(
             J_stderr=ax.J_stderr,
             B_stderr=ax.B_stderr,
             dF_de_max=env.dF_de_max,
-            J_shift=env.J_shift,
+            J_true_range=env.J_true_range,
             input_response_max=env.input_response_max,
             coupled_relay=coupled_relay,
             margin=margin,
@@ -913,20 +913,21 @@ def _box(
     value: float,
     stderr: float | None,
     sigma: float,
-    shift: tuple[float, float],
+    known: tuple[float, float] | None = None,
 ) -> tuple[float, float]:
-    """(low, high) of a parameter: ±sigma standard errors, widened by a known variation."""
+    """(low, high) of a parameter: ±sigma standard errors about the value and the known range."""
     half = sigma * (0.0 if stderr is None else float(stderr))
-    low = value - half + min(0.0, float(shift[0]))
-    high = value + half + max(0.0, float(shift[1]))
     if value - half <= 0:
         raise DataError(
             f"{name}: {key}={value:.6g} ± {sigma:g}·{key}_stderr={stderr} reaches {key} <= 0; "
             "the identification is too uncertain to design on"
         )
-    if low <= 0:
-        raise DataError(f"{name}: {key} shift {shift} takes {key}={value:.6g} to <= 0")
-    return float(low), float(high)
+    low, high = value, value
+    if known is not None:
+        low, high = min(low, float(known[0])), max(high, float(known[1]))
+    if low - half <= 0:
+        raise DataError(f"{name}: {key} range {known} ± {sigma:g}σ reaches {key} <= 0")
+    return float(low - half), float(high + half)
 
 
 def _relay_amplitude(k: float, j_eff: float, b_min: float, b_max: float, ts_s: float) -> float:

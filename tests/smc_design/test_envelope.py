@@ -116,14 +116,28 @@ def test_scara_axis3_envelope_spans_the_payload_gravity(scara_envelope):
     assert axis3.F_series[-1, 0] == pytest.approx(-g * (m34 + 8.0), rel=1e-9)
 
 
-def test_scara_own_inertia_shift_holds_the_payload(scara_envelope):
-    _, _, env = scara_envelope
+def test_scara_own_inertia_range_holds_the_payload(scara_envelope):
+    _, model, env = scara_envelope
     # H33 = m3 + m4 + payload: the quill's inertia grows by exactly the payload
-    assert env.axis("axis3").J_shift == pytest.approx((0.0, 8.0), abs=1e-9)
-    assert env.axis("axis4").J_shift == pytest.approx((0.0, 0.0), abs=1e-12)
-    low, high = env.axis("axis1").J_shift
+    j3 = model.axis("axis3").J
+    assert env.axis("axis3").J_true_range == pytest.approx((j3, j3 + 8.0), rel=1e-12)
+    j4 = model.axis("axis4").J
+    assert env.axis("axis4").J_true_range == pytest.approx((j4, j4), rel=1e-12)
+    low, high = env.axis("axis1").J_true_range
     # at the start (tool at x, y = 250, 100 mm) the payload alone adds m r² to H11
-    assert low <= 0.0 < 8.0 * (0.25**2 + 0.1**2) - 1e-9 <= high
+    j1 = model.axis("axis1").J
+    assert low <= j1 < j1 + 8.0 * (0.25**2 + 0.1**2) - 1e-9 <= high
+
+
+def test_per_unit_model_scales_the_inertia_range(scara_envelope):
+    params, model, env = scara_envelope
+    per_volt = IdentifiedModel(axes=tuple(_axis(a.name, a.J / a.k, a.B / a.k) for a in model.axes))
+    again = disturbance_envelope(params, per_volt, paper_trajectory("paper-sim", params),
+                                 error_allowance=0.0, n_payloads=2)  # fmt: skip
+    for ax in model.axes:
+        expected = tuple(v / ax.k for v in env.axis(ax.name).J_true_range)
+        assert again.axis(ax.name).J_true_range == pytest.approx(expected, rel=1e-12)
+        assert again.axis(ax.name).F_min == pytest.approx(env.axis(ax.name).F_min / ax.k)
 
 
 def test_scara_coupling_never_makes_an_axis_react_slower_than_its_own_inertia(scara_envelope):

@@ -90,8 +90,9 @@ def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
         envelope = env.axis(ax.name)
         (j_lo, j_hi), (b_lo, b_hi) = g.J_design_range, g.B_range
         assert g.J_range == pytest.approx((ax.J - 3 * ax.J_stderr, ax.J + 3 * ax.J_stderr))
-        assert j_lo == pytest.approx(ax.J - 3 * ax.J_stderr + envelope.J_shift[0])
-        assert j_hi == pytest.approx(ax.J + 3 * ax.J_stderr + envelope.J_shift[1])
+        true_lo, true_hi = envelope.J_true_range
+        assert j_lo == pytest.approx(min(ax.J, true_lo) - 3 * ax.J_stderr)
+        assert j_hi == pytest.approx(max(ax.J, true_hi) + 3 * ax.J_stderr)
         assert b_hi == pytest.approx(ax.B + 3 * ax.B_stderr)
         dqd_max = np.max(np.abs(envelope.dqd))
         ddqd_max = np.max(np.abs(envelope.ddqd))
@@ -180,7 +181,7 @@ def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers():
     env = SimpleNamespace(
         axis=lambda name: SimpleNamespace(
             F_min=-0.1, F_max=0.1, dqd=np.zeros(3), ddqd=np.zeros(3), dF_de_max=0.0,
-            J_shift=(0.0, 0.0), input_response_max=None,
+            J_true_range=None, input_response_max=None,
         )
     )  # fmt: skip
     with pytest.raises(DesignInfeasibleError) as info:
