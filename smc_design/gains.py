@@ -108,6 +108,7 @@ class Branches:
     neg: float
 
     def to_dict(self, keys: tuple[str, str]) -> dict[str, float]:
+        """``{keys[0]: pos, keys[1]: neg}`` with the branch names of gains.json."""
         return {keys[0]: float(self.pos), keys[1]: float(self.neg)}
 
 
@@ -145,6 +146,7 @@ class InequalityRow:
     margin: float | None
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-safe row (keys as the attributes)."""
         return {
             "axis": self.axis,
             "term": self.term,
