@@ -5,9 +5,10 @@ Model: ``J q'' + B q' + Fc sign(q') + offset = k u``. Steps (DESIGN §5):
 1. zero-phase Butterworth low-pass of the position (or velocity) at ``cutoff_hz``, which must be at
    least 5x the closed-loop bandwidth so the filter does not distort the motion;
 2. central differences for q' and q'';
-3. the regressor columns and the force k·u are low-passed by the *same* zero-phase filter at
-   ``cutoff_hz / 2`` and decimated together ("parallel filtering"), which keeps the linear model
-   exact while discarding the band where differentiated noise dominates;
+3. the regressor columns and the force k·u are low-passed by the *same* zero-phase (linear-phase
+   FIR, centred) filter at ``cutoff_hz / 2`` and decimated together ("parallel filtering"),
+   which keeps the linear model exact while discarding the band where differentiated noise
+   dominates; steps 2 and 3 run as one polyphase FIR per column on the decimation grid;
 4. rows at the filter edges are dropped, and rows whose filter support contains a near-zero
    velocity are dropped too when friction is fitted: there the sign of q' is uncertain and a
    sticking axis does not obey ``Fc sign(q')`` at all;
@@ -190,24 +191,34 @@ def identify_idim(
     if not math.isfinite(k) or k == 0:
         raise DataError(f"gain k={k} must be finite and nonzero")
     ts = 1.0 / fs
-    velocity, acceleration = _derivatives(log, cutoff, ts)
+    smooth = signal.sosfiltfilt(signal.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos"), log.y)
     parallel_hz = min(0.4 * fs / nd, 0.5 * cutoff)
     taps = signal.firwin(
         2 * math.ceil(FIR_LENGTH_PERIODS * fs / parallel_hz) + 1, parallel_hz, fs=fs
     )
-    half = (taps.size - 1) // 2
+    # Central differences followed by the parallel filter are one FIR each (linear operations
+    # commute), evaluated only on the decimation grid: the full-rate derivatives are never built.
+    first = np.array([1.0, 0.0, -1.0]) / (2.0 * ts)
+    second = np.array([1.0, -2.0, 1.0]) / ts**2
+    if log.output_kind == "position":
+        derivative_taps = (np.convolve(taps, second), np.convolve(taps, first))
+    else:
+        derivative_taps = (np.convolve(taps, first), taps)
+    half = (taps.size - 1) // 2 + 1
     # Edges: the Butterworth transient (a few time constants) plus the FIR half-length.
     edge = half + math.ceil(4.0 * fs / cutoff)
     keep = np.zeros(log.n_samples, dtype=bool)
     keep[edge : log.n_samples - edge] = True
 
     force = k * _centred_input(log.u)
-    columns = [acceleration, velocity]
+    sign_column = None
     names = ["J", "B"]
     threshold = 0.0
     excluded = 0
     one_sign = False
+    velocity = None
     if friction:
+        velocity = np.gradient(smooth, ts) if log.output_kind == "position" else smooth
         rms = float(np.sqrt(np.mean(velocity[keep] ** 2))) if keep.any() else 0.0
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
@@ -225,7 +236,7 @@ def identify_idim(
             # sign(q') is constant, so Coulomb friction and offset are one constant force.
             names.append("constant")
         else:
-            columns.append(np.sign(velocity))
+            sign_column = np.sign(velocity)
             names += ["Fc", "offset"]
 
     grid = np.flatnonzero(keep[::nd])
@@ -239,7 +250,9 @@ def identify_idim(
         )
     # One column at a time keeps the peak memory near one extra copy of the log. The offset
     # column is constant: the unit-gain filter leaves it unchanged away from the dropped edges.
-    filtered = [_decimate_zero_phase(c, taps, nd)[grid] for c in columns]
+    filtered = [_decimate_zero_phase(smooth, d_taps, nd)[grid] for d_taps in derivative_taps]
+    if sign_column is not None:
+        filtered.append(_decimate_zero_phase(sign_column, taps, nd)[grid])
     if friction:
         filtered.append(np.ones(rows.size))
     regressor = np.column_stack(filtered)
@@ -274,7 +287,7 @@ def identify_idim(
         value["Fc"], error["Fc"] = direction[0] * value["constant"], error["constant"]
         value["offset"], error["offset"] = 0.0, None
     asym = None
-    if asymmetric and friction and not one_sign:
+    if asymmetric and velocity is not None and not one_sign:
         asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, taps, nd, log.name)
     return IdimResult(
         J=value["J"],
@@ -297,19 +310,6 @@ def identify_idim(
         asymmetric=asym,
         warnings=tuple(warnings),
     )
-
-
-def _derivatives(log: AxisLog, cutoff_hz: float, ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-phase low-pass, then central differences: (velocity, acceleration)."""
-    sos = signal.butter(BUTTER_ORDER, cutoff_hz, fs=1.0 / ts, output="sos")
-    smooth = signal.sosfiltfilt(sos, log.y)
-    if log.output_kind == "position":
-        velocity = np.gradient(smooth, ts)
-        acceleration = np.empty_like(smooth)
-        acceleration[1:-1] = (smooth[2:] - 2.0 * smooth[1:-1] + smooth[:-2]) / ts**2
-        acceleration[0], acceleration[-1] = acceleration[1], acceleration[-2]
-        return velocity, acceleration
-    return smooth, np.gradient(smooth, ts)
 
 
 def _centred_input(u: np.ndarray) -> np.ndarray:
