@@ -227,14 +227,14 @@ def test_dead_zones_cut_chattering(closed_loop):
         assert tv["smc-deadzone"].sum() < tv["smc-plain"].sum() / 2.0
 
 
-def test_on_trajectory_runs_keep_the_discrete_existence_condition(closed_loop):
+def test_on_trajectory_runs_never_leave_the_sampled_band(closed_loop):
+    """Started on the reference, every variant keeps |s| inside the band (quasi-sliding mode)."""
     _, _, design, runs = closed_loop
-    band = [a.sampled_band for a in design.axes]
-    for (name, _), run in runs.items():
+    band = np.array([a.sampled_band for a in design.axes])[:, None]
+    for (name, payload), run in runs.items():
         if name == "ct":
             continue
-        violations = metrics.existence_violation_fraction(_s(design, run), band)
-        assert np.all(violations <= 1e-3), name
+        assert np.all(np.abs(_s(design, run)) <= band), (name, payload)
 
 
 @pytest.mark.parametrize("variant", ["smc", "smc-plain"])
