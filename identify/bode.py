@@ -8,6 +8,10 @@ the same quantity (:func:`identify.fit.zoh_response`), so the comparison holds u
 
 Standard deviations: from the period-to-period scatter (compression), or the usual H1 random
 error ``std|G| / |G| = sqrt((1 - γ²) / (2 γ² n_d))`` for ``n_d`` averaged segments.
+
+In a closed-loop log H1 is biased wherever output noise, not the reference, drives the input:
+there it approaches minus the inverse of the controller, with high coherence. The plot title says
+so; the identified model (IDIM) does not depend on H1.
 """
 
 from __future__ import annotations
@@ -354,6 +358,11 @@ def bode_plots(
             model.axis(log.name),
             reference=None if reference is None else reference.axis(log.name),
         )
-        plot.magnitude_axes.set_title(f"{log.name}: velocity response ({emp.source})")
+        title = f"{log.name}: velocity response ({emp.source})"
+        if emp.source == "h1":
+            # Coherence cannot reveal it: in closed loop, where output noise rather than the
+            # reference drives u, H1 tends to -1/controller instead of the plant.
+            title += "; closed loop: valid only where the reference dominates"
+        plot.magnitude_axes.set_title(title, fontsize="medium")
         plots.append(plot)
     return tuple(plots)
