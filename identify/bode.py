@@ -46,7 +46,7 @@ class EmpiricalResponse:
     Attributes
     ----------
     frequency_hz : numpy.ndarray
-        Frequencies, Hz (0 Hz excluded).
+        Frequencies, Hz (0 Hz and fs/2 excluded).
     response : numpy.ndarray
         Complex response, output units (rad/s or m/s) per input unit.
     std : numpy.ndarray or None
@@ -147,7 +147,7 @@ def empirical_response(
                 coherence_min=0.0,
                 energy_floor_db=ENERGY_FLOOR_DB,
             )
-            keep = comp.frequency_hz > 0
+            keep = (comp.frequency_hz > 0) & (comp.frequency_hz < 0.5 * log.fs_hz)
             coherence = None if comp.coherence is None else comp.coherence[keep]
             mask = np.ones(np.count_nonzero(keep), dtype=bool)
             if coherence is not None:
@@ -177,7 +177,7 @@ def _h1(log: AxisLog, kind: str, coherence_min: float, segment_samples: int | No
     _, p_uu = sps.welch(log.u, fs=fs, nperseg=nperseg)
     _, p_yy = sps.welch(y, fs=fs, nperseg=nperseg)
     f, p_uy = sps.csd(log.u, y, fs=fs, nperseg=nperseg)
-    keep = (f > 0) & (p_uu > 0)
+    keep = (f > 0) & (f < 0.5 * fs) & (p_uu > 0)
     g = p_uy[keep] / p_uu[keep]
     coherence = np.abs(p_uy[keep]) ** 2 / (p_uu[keep] * p_yy[keep])
     coherence = np.clip(np.nan_to_num(coherence), 0.0, 1.0)
