@@ -92,7 +92,6 @@ def identify_axis(
                 "; the velocity reverses and Coulomb friction is significant, so the joint "
                 "time-domain fit (IDIM regression on this log) replaced the compression fit"
             )
-        delay_s = result.delay_s
     else:
         result = identify_idim(
             log,
@@ -103,7 +102,6 @@ def identify_axis(
             asymmetric=asymmetric,
             max_delay_samples=max_delay_samples,
         )
-        delay_s = result.delay_s
     return AxisModel(
         name=log.name,
         method=chosen,
@@ -116,7 +114,7 @@ def identify_axis(
         Fc_stderr=result.Fc_stderr,
         offset=result.offset,
         offset_stderr=result.offset_stderr,
-        delay_s=delay_s,
+        delay_s=result.delay_s,
         fit_percent=result.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
