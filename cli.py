@@ -401,15 +401,6 @@ def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> 
 # --- validate (owner: helper D2) ----------------------------------------------------------------
 
 
-def _render_png(figure: Any) -> bytes:
-    """The figure as PNG bytes (Agg, via the figure's own canvas: no pyplot state)."""
-    import io
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=100)
-    return buffer.getvalue()
-
-
 @main.command()
 @click.argument("gains_path", metavar="GAINS.json", type=click.Path(exists=True, dir_okay=False))
 @click.option("--payload", "payloads", type=float, multiple=True, help="Payload, kg [0 and 8].")
@@ -449,8 +440,8 @@ def validate(
     """Simulate SMC vs PD vs computed torque; write DIR/validation.json and plots (PNG)."""
     from identify.model import load_model
     from smc_design.gains import load_gains
+    from smc_design.outputs import write_validation_dir
     from smc_design.params import load_scara_params
-    from smc_design.plots import validation_figures
     from smc_design.validation import DEFAULT_PAYLOADS_KG
     from smc_design.validation import validate as run_validation
 
@@ -480,18 +471,10 @@ def validate(
             params=params,
             model=model,
         )
-    images = {
-        f"{stem}.png": _render_png(handle.figure)
-        for stem, handle in validation_figures(report, gains, params).items()
-    }
-    out_dir = Path(output)
-    for name, data in images.items():
-        with atomic_path(out_dir / name) as tmp:
-            tmp.write_bytes(data)
-    emit_json(report.to_dict(), str(out_dir / "validation.json"))
+    files = write_validation_dir(report, gains, params, output)
     summary = report.summary()
-    summary["output_dir"] = str(out_dir)
-    summary["files"] = ["validation.json", *images]
+    summary["output_dir"] = str(output)
+    summary["files"] = files
     emit_json(summary, None)
 
 
