@@ -216,12 +216,35 @@ def load_model(path: str | Path) -> IdentifiedModel:
         The file cannot be opened.
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    return model_from_dict(read_json(path), source=str(path))
+
+
+def read_json(path: str | Path) -> Any:
+    """Parse a JSON file, turning every way its content can be unreadable into a DataError.
+
+    Raises
+    ------
+    DataError
+        Bytes that are not UTF-8, invalid JSON, an integer too long to parse, or nesting
+        too deep for the parser; the message names the file.
+    OSError
+        The file cannot be opened.
+    """
+    path = Path(path)
+    raw = path.read_bytes()
     try:
-        data = json.loads(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise DataError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return model_from_dict(data, source=str(path))
+    except RecursionError:
+        raise DataError(f"{path}: not valid JSON (nested too deeply)") from None
+    except ValueError as exc:
+        # e.g. an integer literal longer than Python's int-conversion limit
+        raise DataError(f"{path}: not valid JSON ({' '.join(str(exc).split())})") from None
 
 
 def model_from_dict(data: Any, *, source: str = "model") -> IdentifiedModel:
@@ -266,15 +289,14 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisModel:
         raise DataError(f"{where}: method={method!r} must be one of {', '.join(METHODS)}")
 
     def number(key: str, *, positive: bool = False, nonzero: bool = False) -> float:
-        value = entry[key]
-        numeric = isinstance(value, int | float) and not isinstance(value, bool)
-        if not numeric or not math.isfinite(value):
-            raise DataError(f"{where}: {key}={value!r} must be a finite number")
+        value = finite_float(entry[key])
+        if value is None:
+            raise DataError(f"{where}: {key}={_short(entry[key])} must be a finite number")
         if positive and value <= 0:
-            raise DataError(f"{where}: {key}={value!r} must be > 0")
+            raise DataError(f"{where}: {key}={entry[key]!r} must be > 0")
         if nonzero and value == 0:
-            raise DataError(f"{where}: {key}={value!r} must be nonzero")
-        return float(value)
+            raise DataError(f"{where}: {key}={entry[key]!r} must be nonzero")
+        return value
 
     def stderr(key: str) -> float | None:
         value = entry[key]
@@ -288,7 +310,7 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisModel:
     fit = entry["fit_percent"]
     n_samples = entry["n_samples"]
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 0:
-        raise DataError(f"{where}: n_samples={n_samples!r} must be a non-negative integer")
+        raise DataError(f"{where}: n_samples={_short(n_samples)} must be a non-negative integer")
     units = entry["units"]
     if not isinstance(units, dict) or not all(isinstance(v, str) for v in units.values()):
         raise DataError(f"{where}: units={units!r:.80} must be an object of strings")
@@ -322,6 +344,26 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisModel:
         method_reason=reason,
         diagnostics=diagnostics,
     )
+
+
+def finite_float(value: Any) -> float | None:
+    """``value`` as a float if it is a JSON number (not a bool) with a finite value, else None.
+
+    Integers too large for a float (``1e400`` written out in digits) count as not finite.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        out = float(value)
+    except OverflowError:
+        return None
+    return out if math.isfinite(out) else None
+
+
+def _short(value: Any) -> str:
+    """repr of a value for an error message, cut to 40 characters (huge integers, long strings)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:37]}..."
 
 
 def _float_or_none(value: float | None) -> float | None:
