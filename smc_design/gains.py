@@ -59,7 +59,6 @@ Design rules
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -68,7 +67,7 @@ from typing import Any
 
 import numpy as np
 
-from identify.model import IdentifiedModel
+from identify.model import IdentifiedModel, finite_float, read_json
 from sigcomp.errors import DataError, DesignInfeasibleError
 from smc_design.envelope import DisturbanceEnvelope, disturbance_envelope
 from smc_design.params import ScaraParams, load_scara_params
@@ -773,6 +772,10 @@ def gains_from_dict(data: Any, *, source: str = "gains") -> GainDesign:
     if not isinstance(axes, list) or not axes:
         raise DataError(f"{source}: 'axes' must be a non-empty list, got {axes!r:.60}")
     parsed = tuple(_axis_from_dict(a, source=source, index=i) for i, a in enumerate(axes))
+    names = [a.name for a in parsed]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise DataError(f"{source}: duplicate axis name(s) {', '.join(duplicates)}")
     warnings = data.get("warnings", [])
     if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
         raise DataError(f"{source}: warnings={warnings!r:.60} must be a list of strings")
@@ -791,12 +794,7 @@ def load_gains(path: str | Path) -> GainDesign:
         The file cannot be opened.
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return gains_from_dict(data, source=str(path))
+    return gains_from_dict(read_json(path), source=str(path))
 
 
 def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
@@ -831,40 +829,57 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
     )
     if not cdz.DH > cdz.DL:
         raise DataError(f"{cdz_where}: DH={cdz.DH} must be > DL={cdz.DL}")
+    # The law divides by k, c and Ts and switches on eps, D and M: a sign error there is
+    # a tampered or hand-edited file, not a design, and would run as nonsense.
+    _require(k > 0, where, "k", k, "> 0")
+    _require(f_max >= f_min, f"{where}: disturbance_bound", "F_max", f_max, f">= F_min={f_min}")
+    _require(cdz.DL >= 0, cdz_where, "DL", cdz.DL, ">= 0")
+    _require(cdz.ML >= 0, cdz_where, "ML", cdz.ML, ">= 0")
+    _require(cdz.MH >= cdz.ML, cdz_where, "MH", cdz.MH, f">= ML={cdz.ML}")
     box = entry.get("uncertainty_box")
     if isinstance(box, dict):
         box_where = f"{where}: uncertainty_box"
-        j_range = (_number(box, "J_min", box_where), _number(box, "J_max", box_where))
-        b_range = (_number(box, "B_min", box_where), _number(box, "B_max", box_where))
+        j_range = _range(box, "J", box_where)
+        b_range = _range(box, "B", box_where)
     else:
         j_range = b_range = (math.nan, math.nan)
     design_box = entry.get("design_box")
     if isinstance(design_box, dict):
         box_where = f"{where}: design_box"
-        j_design = (
-            _number(design_box, "J_min", box_where),
-            _number(design_box, "J_max", box_where),
-        )
+        j_design = _range(design_box, "J", box_where)
     else:
         j_design = j_range
     margins = entry.get("margins", {})
     if not isinstance(margins, dict):
         raise DataError(f"{where}: margins={margins!r:.60} must be an object")
+    for key, value in margins.items():
+        if value is not None and finite_float(value) is None:
+            raise DataError(f"{where}: margins: {key}={value!r:.40} must be a number or null")
+    c = _number(entry, "c", where)
+    _require(c > 0, where, "c", c, "> 0")
+    dead_zone_d = _number(entry, "dead_zone_D", where)
+    _require(dead_zone_d >= 0, where, "dead_zone_D", dead_zone_d, ">= 0")
+    eps = _number(entry, "eps", where)
+    _require(eps > 0, where, "eps", eps, "> 0")
+    kp = _number(entry, "kp_before_sliding", where)
+    _require(kp >= 0, where, "kp_before_sliding", kp, ">= 0")
+    ts_s = _number(entry, "ts_s", where) if "ts_s" in entry else 1e-3
+    _require(ts_s > 0, where, "ts_s", ts_s, "> 0")
     return AxisGains(
         name=name,
-        c=_number(entry, "c", where),
+        c=c,
         k=k,
-        dead_zone_D=_number(entry, "dead_zone_D", where),
+        dead_zone_D=dead_zone_d,
         continuous_dead_zone=cdz,
-        eps=_number(entry, "eps", where),
-        kp_before_sliding=_number(entry, "kp_before_sliding", where),
+        eps=eps,
+        kp_before_sliding=kp,
         F_min=f_min,
         F_max=f_max,
         J_range=j_range,
         B_range=b_range,
         J_design_range=j_design,
         sampled_band=_number(entry, "sampled_band", where) if "sampled_band" in entry else 0.0,
-        ts_s=_number(entry, "ts_s", where) if "ts_s" in entry else 1e-3,
+        ts_s=ts_s,
         margins={str(key): _float_or_none(v) for key, v in margins.items()},
         **pairs,
     )
@@ -882,11 +897,23 @@ def _object(parent: dict, key: str, where: str) -> dict:
 def _number(parent: dict, key: str, where: str) -> float:
     if key not in parent:
         raise DataError(f"{where} is missing key {key}")
-    value = parent[key]
-    numeric = isinstance(value, int | float) and not isinstance(value, bool)
-    if not numeric or not math.isfinite(value):
-        raise DataError(f"{where}: {key}={value!r} must be a finite number")
-    return float(value)
+    value = finite_float(parent[key])
+    if value is None:
+        raise DataError(f"{where}: {key}={parent[key]!r:.40} must be a finite number")
+    return value
+
+
+def _require(ok: bool, where: str, key: str, value: float, rule: str) -> None:
+    if not ok:
+        raise DataError(f"{where}: {key}={value!r} must be {rule}")
+
+
+def _range(box: dict, key: str, where: str) -> tuple[float, float]:
+    """(min, max) of ``key`` from ``box``'s ``<key>_min`` / ``<key>_max``: 0 < min <= max."""
+    low, high = _number(box, f"{key}_min", where), _number(box, f"{key}_max", where)
+    _require(low > 0, where, f"{key}_min", low, "> 0")
+    _require(high >= low, where, f"{key}_max", high, f">= {key}_min={low}")
+    return low, high
 
 
 def _check_inputs(name: str, **values: float) -> None:
