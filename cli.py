@@ -550,5 +550,35 @@ def design(
 # --- end design ---------------------------------------------------------------------------------
 
 
+# --- demo ---------------------------------------------------------------------------------------
+
+
+@main.command()
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    default="demo_out",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Folder for the logs, model, Bode plots, gains, validation and report.",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@handle_errors
+def demo(out_dir: str, seed: int) -> None:
+    """The whole chain on the built-in SCARA: experiment, identify, Bode, design, validate, report.
+
+    A summary table goes to stdout (summary.json holds the same figures), progress to stderr.
+    Re-running into the same folder replaces its files.
+    """
+    from smc_design.demo import run_demo
+
+    result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
+    click.echo(result.table())
+
+
+# --- end demo -----------------------------------------------------------------------------------
+
+
 if __name__ == "__main__":
     main()

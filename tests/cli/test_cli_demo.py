@@ -1,0 +1,82 @@
+"""`smcid demo`: the whole chain on the built-in SCARA, scored against the virtual robot's truth."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+
+STABLE_FILES = ("model.json", "gains.json", "validation/validation.json", "summary.json")
+
+
+@pytest.fixture(scope="module")
+def demo_runs(tmp_path_factory):
+    """The demo run twice into the same folder; the bytes of its JSON files after each run."""
+    out = tmp_path_factory.mktemp("demo")
+    runner = CliRunner()
+    runs = []
+    for _ in range(2):
+        result = runner.invoke(main, ["demo", "-o", str(out)])
+        snapshot = {name: (out / name).read_bytes() for name in STABLE_FILES}
+        runs.append((result, snapshot))
+    return out, runs
+
+
+def test_demo_succeeds_with_table_on_stdout_and_progress_on_stderr(demo_runs):
+    _, runs = demo_runs
+    result, _ = runs[0]
+    assert result.exit_code == 0, result.stderr
+    assert "Identification" in result.stdout and "Validation" in result.stdout
+    for axis in ("axis1", "axis2", "axis3", "axis4"):
+        assert axis in result.stdout
+        assert axis in result.stderr
+    assert "Report" in result.stderr
+
+
+def test_demo_identifies_the_virtual_robot(demo_runs):
+    out, _ = demo_runs
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["schema"] == "smcid.demo/1"
+    for score in summary["identification"]:
+        assert score["method"] == "sigcomp"
+        assert abs(score["J_error_percent"]) < 2.0, score
+        assert abs(score["B_error_percent"]) < 1.0, score
+        assert score["F0"] == pytest.approx(score["F0_true"], rel=0.05, abs=1e-3), score
+
+
+def test_demo_gains_beat_computed_torque_with_payload(demo_runs):
+    out, _ = demo_runs
+    errors = json.loads((out / "summary.json").read_text())["validation"]["ee_max_error_mm"]
+    smc_0kg, smc_8kg = errors["smc"]
+    assert smc_8kg <= 1.0
+    assert smc_8kg <= 1.5 * smc_0kg
+    assert errors["ct"][1] >= 5.0 * smc_8kg
+    assert errors["pd"][1] > smc_8kg
+
+
+def test_demo_writes_every_listed_file_and_no_temporaries(demo_runs):
+    out, _ = demo_runs
+    listed = json.loads((out / "summary.json").read_text())["files"]
+    for name in listed:
+        assert (out / name).is_file(), name
+    assert not [p for p in out.rglob(".*") if p.is_file()]
+    html = (out / "report.html").read_text()
+    assert "<img" in html and "data:image/png;base64," in html
+
+
+def test_demo_rerun_into_same_folder_is_safe_and_byte_identical(demo_runs):
+    _, runs = demo_runs
+    (first, before), (second, after) = runs
+    assert second.exit_code == 0, second.stderr
+    assert second.stdout == first.stdout
+    assert before == after
+
+
+def test_demo_into_a_file_is_a_usage_error(tmp_path):
+    target = tmp_path / "not_a_dir"
+    target.write_text("keep me")
+    result = CliRunner().invoke(main, ["demo", "-o", str(target)])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    assert target.read_text() == "keep me"
