@@ -1,0 +1,432 @@
+"""Hostile JSON through every command that reads one: model.json, gains.json, signal.json.
+
+Every case must fail the same clean way: exit 1 (data) or 2 (click usage), exactly one
+``Error: ...`` line on stderr naming the problem, nothing on stdout, no output written and the
+input file byte-for-byte unchanged (hashed before and after). ``CliRunner`` turns an escaped
+exception into ``result.exception``; anything but ``SystemExit`` there is a traceback.
+"""
+
+import copy
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from identify.model import AxisModel, IdentifiedModel
+from sigcomp.signals import oatsp
+from smc_design.gains import design_for_scara
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+#: Raw file contents no loader may choke on, each with a fragment the message must contain.
+GARBAGE = {
+    "malformed": (b"{not json", "not valid JSON"),
+    "empty": (b"", "not valid JSON"),
+    "list": (b"[1, 2]", "got list"),
+    "number": (b"3.5", "got float"),
+    "null": (b"null", "got NoneType"),
+    "not-utf8": (b"\xff\xfe\x00{}", "not UTF-8"),
+    "utf8-bom": (b'\xef\xbb\xbf{"schema": 1}', "BOM"),
+    "too-deep": (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+    "overlong-int": (b'{"a": 1' + b"0" * 5000 + b"}", "not valid JSON"),
+}
+
+
+def _scara_model_dict():
+    """The built-in SCARA's true per-axis values at the paper-sim start, 1 % stderrs."""
+    params = load_scara_params()
+    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
+    axes = tuple(
+        AxisModel(
+            name=a.name,
+            method="sigcomp",
+            k=a.k,
+            J=a.J,
+            J_stderr=0.01 * a.J,
+            B=a.B,
+            B_stderr=0.01 * a.B,
+            Fc=a.Fc,
+            Fc_stderr=0.0,
+            offset=0.0,
+            offset_stderr=0.0,
+            delay_s=0.0,
+            fit_percent=99.0,
+            fs_hz=1000.0,
+            n_samples=4096,
+            units={"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"},
+        )
+        for a in ScaraModel(params).axis_models(q0)
+    )
+    return IdentifiedModel(axes=axes).to_dict()
+
+
+@pytest.fixture(scope="module")
+def model_dict():
+    return _scara_model_dict()
+
+
+@pytest.fixture(scope="module")
+def gains_dict(model_dict):
+    from identify.model import model_from_dict
+
+    return design_for_scara(model_from_dict(model_dict)).design.to_dict()
+
+
+@pytest.fixture(scope="module")
+def signal_dict():
+    return oatsp(256, 64, periods=2, warmup=1).to_dict()
+
+
+@pytest.fixture(scope="module")
+def log_csv(tmp_path_factory):
+    """A short open-loop position log (time_s,u,q) that every column option can read."""
+    rng = np.random.default_rng(0)
+    n, fs = 768, 1000.0
+    u = rng.standard_normal(n)
+    q = np.cumsum(np.cumsum(u)) / fs**2
+    path = tmp_path_factory.mktemp("log") / "log.csv"
+    rows = [
+        f"{i / fs:.6f},{ui:.17g},{qi:.17g}" for i, (ui, qi) in enumerate(zip(u, q, strict=True))
+    ]
+    path.write_text("time_s,u,q\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def _sha(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def assert_clean_failure(result, fragment, *, code=1):
+    """Exit ``code``, no traceback, no stdout, exactly one ``Error:`` line containing fragment."""
+    assert isinstance(result.exception, SystemExit), repr(result.exception)
+    assert result.exit_code == code, result.stderr
+    assert result.stdout == ""
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error")]
+    assert len(errors) == 1, result.stderr
+    if code == 1:  # our own errors: the whole of stderr is that one line
+        assert result.stderr.splitlines() == errors
+    assert fragment in errors[0], errors[0]
+
+
+def _edit(base, edit):
+    data = copy.deepcopy(base)
+    edit(data)
+    return json.dumps(data).encode()
+
+
+def _axis(index, key, value, sub=None):
+    def edit(data):
+        target = data["axes"][index] if sub is None else data["axes"][index][sub]
+        target[key] = value
+
+    return edit
+
+
+def _drop(index, key, sub=None):
+    def edit(data):
+        target = data["axes"][index] if sub is None else data["axes"][index][sub]
+        del target[key]
+
+    return edit
+
+
+def _top(key, value):
+    return lambda data: data.update({key: value})
+
+
+def _dup_first(data):
+    data["axes"][1] = copy.deepcopy(data["axes"][0])
+
+
+def _huge_int(key):
+    """Replace the first ``"key": <number>`` with a 400-digit integer (too big for a float)."""
+
+    def to_text(base):
+        text = json.dumps(base)
+        head, _, tail = text.partition(f'"{key}": ')
+        number_end = min(i for i in (tail.find(","), tail.find("}")) if i >= 0)
+        return (head + f'"{key}": 1' + "0" * 400 + tail[number_end:]).encode()
+
+    return to_text
+
+
+# --- model.json: smcid design and smcid bode ----------------------------------------------------
+
+MODEL_CASES = {
+    "schema-2": (_top("schema", "smcid.model/2"), "schema='smcid.model/2' must be 'smcid.model/1'"),
+    "no-schema": (lambda d: d.pop("schema"), "schema=None must be"),
+    "missing-J": (_drop(1, "J"), "axes[1] is missing key(s) J"),
+    "missing-B_stderr": (_drop(2, "B_stderr"), "axes[2] is missing key(s) B_stderr"),
+    "J-negative": (_axis(0, "J", -1.0), "axis 'axis1': J=-1.0 must be > 0"),
+    "J-zero": (_axis(0, "J", 0), "axis 'axis1': J=0 must be > 0"),
+    "J-nan": (_axis(1, "J", math.nan), "axis 'axis2': J=nan must be a finite number"),
+    "J-inf": (_axis(0, "J", math.inf), "J=inf must be a finite number"),
+    "J-minus-inf": (_axis(0, "J", -math.inf), "J=-inf must be a finite number"),
+    "B-nan": (_axis(3, "B", math.nan), "axis 'axis4': B=nan must be a finite number"),
+    "B-zero": (_axis(0, "B", 0.0), "B=0.0 must be > 0"),
+    "J-string": (_axis(0, "J", "2.0"), "J='2.0' must be a finite number"),
+    "J-bool": (_axis(0, "J", True), "J=True must be a finite number"),
+    "J-null": (_axis(0, "J", None), "J=None must be a finite number"),
+    "J-list": (_axis(0, "J", [1.0]), "J=[1.0] must be a finite number"),
+    "k-zero": (_axis(0, "k", 0.0), "k=0.0 must be nonzero"),
+    "fs-zero": (_axis(0, "fs_hz", 0.0), "fs_hz=0.0 must be > 0"),
+    "J_stderr-negative": (_axis(0, "J_stderr", -0.1), "J_stderr=-0.1 must be >= 0 or null"),
+    "J_stderr-string": (_axis(0, "J_stderr", "small"), "J_stderr='small' must be a finite"),
+    "fit-nan": (_axis(0, "fit_percent", math.nan), "fit_percent=nan must be a finite number"),
+    "n_samples-float": (_axis(0, "n_samples", 4096.5), "n_samples=4096.5 must be a non-negative"),
+    "method-unknown": (_axis(0, "method", "magic"), "method='magic' must be one of sigcomp, idim"),
+    "name-number": (_axis(0, "name", 7), "axes[0]: name=7 must be a non-empty string"),
+    "units-list": (_axis(0, "units", ["kg"]), "units=['kg'] must be an object of strings"),
+    "warnings-string": (_axis(0, "warnings", "oops"), "warnings='oops' must be a list"),
+    "axis-not-object": (lambda d: d["axes"].insert(0, 3), "axes[0] must be an object, got int"),
+    "no-axes": (_top("axes", []), "'axes' must be a non-empty list, got []"),
+    "axes-missing": (lambda d: d.pop("axes"), "'axes' must be a non-empty list, got None"),
+    "axes-object": (_top("axes", {"axis1": {}}), "'axes' must be a non-empty list"),
+    "duplicate-axis": (_dup_first, "duplicate axis name(s) axis1"),
+}
+MODEL_TEXT_CASES = {
+    "J-400-digits": (_huge_int("J"), "J=1000000000000000000000000000000000000..."),
+    "J-1e999": (
+        lambda base: json.dumps(base).replace('"J": ', '"J": 1e999, "x": ', 1).encode(),
+        "J=inf must be a finite number",
+    ),
+    "J-NaN-literal": (
+        lambda base: json.dumps(base).replace('"J": ', '"J": NaN, "x": ', 1).encode(),
+        "J=nan must be a finite number",
+    ),
+}
+
+
+def _model_bytes(model_dict, case):
+    if case in GARBAGE:
+        return GARBAGE[case]
+    if case in MODEL_TEXT_CASES:
+        to_text, fragment = MODEL_TEXT_CASES[case]
+        return to_text(model_dict), fragment
+    edit, fragment = MODEL_CASES[case]
+    return _edit(model_dict, edit), fragment
+
+
+MODEL_CASE_NAMES = [*GARBAGE, *MODEL_CASES, *MODEL_TEXT_CASES]
+
+
+@pytest.mark.parametrize("case", MODEL_CASE_NAMES)
+def test_design_rejects_hostile_model_json(tmp_path, model_dict, case):
+    data, fragment = _model_bytes(model_dict, case)
+    src = tmp_path / "model.json"
+    src.write_bytes(data)
+    before = _sha(src)
+    out, report = tmp_path / "gains.json", tmp_path / "report.html"
+    result = CliRunner().invoke(main, ["design", str(src), "-o", str(out), "--report", str(report)])
+    assert_clean_failure(result, fragment)
+    assert _sha(src) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.json"]
+
+
+@pytest.mark.parametrize("case", MODEL_CASE_NAMES)
+def test_bode_rejects_hostile_model_json(tmp_path, model_dict, log_csv, case):
+    data, fragment = _model_bytes(model_dict, case)
+    src = tmp_path / "model.json"
+    src.write_bytes(data)
+    before, log_before = _sha(src), _sha(log_csv)
+    args = ["bode", str(src), str(log_csv), "--input-col", "u", "--output-col", "q"]
+    result = CliRunner().invoke(main, [*args, "-o", str(tmp_path / "bode.png")])
+    assert_clean_failure(result, fragment)
+    assert _sha(src) == before and _sha(log_csv) == log_before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.json"]
+
+
+def test_null_stderr_is_allowed_but_null_value_is_not(tmp_path, model_dict):
+    """stderr fields may be null (undefined); the parameter itself may not."""
+    src = tmp_path / "model.json"
+    src.write_bytes(_edit(model_dict, _axis(0, "Fc_stderr", None)))
+    out = tmp_path / "gains.json"
+    result = CliRunner().invoke(main, ["design", str(src), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(out.read_text())["schema"] == "smcid.gains/1"
+    src.write_bytes(_edit(model_dict, _axis(0, "Fc", None)))
+    out.unlink()
+    result = CliRunner().invoke(main, ["design", str(src), "-o", str(out)])
+    assert_clean_failure(result, "Fc=None must be a finite number")
+    assert not out.exists()
+
+
+def test_huge_but_finite_J_is_a_design_error_not_a_crash(tmp_path, model_dict):
+    src = tmp_path / "model.json"
+    src.write_bytes(_edit(model_dict, _axis(0, "J", 1e308)))
+    result = CliRunner().invoke(main, ["design", str(src), "-o", str(tmp_path / "g.json")])
+    assert_clean_failure(result, "c < B/J")
+    assert not (tmp_path / "g.json").exists()
+
+
+@pytest.mark.parametrize("command", ["design", "validate", "export-c", "bode", "identify"])
+def test_a_directory_or_missing_file_is_a_usage_error(tmp_path, log_csv, command):
+    for target, fragment in (
+        (tmp_path, "is a directory"),
+        (tmp_path / "absent.json", "does not exist"),
+    ):
+        if command == "identify":
+            args = [
+                str(log_csv),
+                "--input-col",
+                "u",
+                "--output-col",
+                "q",
+                "--excitation",
+                str(target),
+            ]
+        elif command == "bode":
+            args = [str(target), str(log_csv), "--input-col", "u", "--output-col", "q"]
+        else:
+            args = [str(target)]
+        out = tmp_path / "out"
+        result = CliRunner().invoke(main, [command, *args, "-o", str(out)])
+        assert_clean_failure(result, fragment, code=2)
+        assert not out.exists()
+
+
+# --- gains.json: smcid validate and smcid export-c ----------------------------------------------
+
+GAINS_CASES = {
+    "schema-2": (_top("schema", "smcid.gains/2"), "schema='smcid.gains/2' must be 'smcid.gains/1'"),
+    "a-model-file": (_top("schema", "smcid.model/1"), "schema='smcid.model/1' must be"),
+    "no-convention": (lambda d: d.pop("convention"), "convention=None must be"),
+    "other-convention": (_top("convention", "e = q_d - q"), "convention='e = q_d - q' must be"),
+    "no-axes": (_top("axes", []), "'axes' must be a non-empty list, got []"),
+    "missing-c": (_drop(2, "c"), "axis 'axis3' is missing key c"),
+    "missing-branch": (_drop(1, "se_pos", "alpha"), "axis 'axis2': alpha is missing key se_pos"),
+    "branch-null": (_axis(0, "s_neg", None, "M1L"), "M1L: s_neg=None must be a finite number"),
+    "branch-string": (_axis(0, "s_pos", "-1", "M1S"), "M1S: s_pos='-1' must be a finite number"),
+    "branch-list": (_axis(0, "alpha", [1.0, 2.0]), "alpha=[1.0, 2.0] must be an object"),
+    "c-nan": (_axis(0, "c", math.nan), "axis 'axis1': c=nan must be a finite number"),
+    "c-negative": (_axis(0, "c", -15.0), "axis 'axis1': c=-15.0 must be > 0"),
+    "c-zero": (_axis(3, "c", 0.0), "axis 'axis4': c=0.0 must be > 0"),
+    "k-zero": (_axis(0, "k", 0.0), "k=0.0 must be > 0"),
+    "k-inf": (_axis(0, "k", math.inf), "k=inf must be a finite number"),
+    "eps-zero": (_axis(0, "eps", 0.0), "eps=0.0 must be > 0"),
+    "dead-zone-negative": (_axis(0, "dead_zone_D", -1.0), "dead_zone_D=-1.0 must be >= 0"),
+    "kp-negative": (_axis(0, "kp_before_sliding", -2.0), "kp_before_sliding=-2.0 must be >= 0"),
+    "ts-zero": (_axis(0, "ts_s", 0.0), "ts_s=0.0 must be > 0"),
+    "F-inverted": (
+        lambda d: d["axes"][0]["disturbance_bound"].update(F_min=1.0, F_max=-1.0),
+        "F_max=-1.0 must be >= F_min=1.0",
+    ),
+    "DH-not-above-DL": (
+        lambda d: d["axes"][0]["continuous_dead_zone"].update(DH=0.1, DL=0.1),
+        "DH=0.1 must be > DL=0.1",
+    ),
+    "DL-negative": (_axis(0, "DL", -0.5, "continuous_dead_zone"), "DL=-0.5 must be >= 0"),
+    "MH-below-ML": (
+        lambda d: d["axes"][0]["continuous_dead_zone"].update(MH=0.1, ML=0.2),
+        "MH=0.1 must be >= ML=0.2",
+    ),
+    "box-inverted": (
+        lambda d: d["axes"][0]["uncertainty_box"].update(J_min=2.0, J_max=1.0),
+        "J_max=1.0 must be >= J_min=2.0",
+    ),
+    "box-negative": (_axis(0, "B_min", -1.0, "uncertainty_box"), "B_min=-1.0 must be > 0"),
+    "margins-list": (_axis(0, "margins", [0.1]), "margins=[0.1] must be an object"),
+    "margin-string": (
+        lambda d: d["axes"][0]["margins"].update(alpha_se_pos="big"),
+        "margins: alpha_se_pos='big' must be a number or null",
+    ),
+    "duplicate-axis": (_dup_first, "duplicate axis name(s) axis1"),
+    "warnings-not-list": (_top("warnings", "none"), "warnings='none' must be a list of strings"),
+}
+GAINS_TEXT_CASES = {"c-400-digits": (_huge_int("c"), "c=1000000000000000000000000000000000000000")}
+GAINS_CASE_NAMES = [*GARBAGE, *GAINS_CASES, *GAINS_TEXT_CASES]
+
+
+def _gains_bytes(gains_dict, case):
+    if case in GARBAGE:
+        return GARBAGE[case]
+    if case in GAINS_TEXT_CASES:
+        to_text, fragment = GAINS_TEXT_CASES[case]
+        return to_text(gains_dict), fragment
+    edit, fragment = GAINS_CASES[case]
+    return _edit(gains_dict, edit), fragment
+
+
+@pytest.mark.parametrize("command", ["validate", "export-c"])
+@pytest.mark.parametrize("case", GAINS_CASE_NAMES)
+def test_gains_readers_reject_hostile_gains_json(tmp_path, gains_dict, command, case):
+    data, fragment = _gains_bytes(gains_dict, case)
+    src = tmp_path / "gains.json"
+    src.write_bytes(data)
+    before = _sha(src)
+    result = CliRunner().invoke(main, [command, str(src), "-o", str(tmp_path / "out")])
+    assert_clean_failure(result, fragment)
+    assert _sha(src) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gains.json"]
+
+
+def test_untampered_gains_still_load(tmp_path, gains_dict):
+    """The checks above must not reject what ``design`` itself writes."""
+    src = tmp_path / "gains.json"
+    src.write_text(json.dumps(gains_dict), encoding="utf-8")
+    result = CliRunner().invoke(main, ["export-c", str(src), "-o", str(tmp_path / "c")])
+    assert result.exit_code == 0, result.stderr
+    assert (tmp_path / "c" / "smcid_controller.c").is_file()
+
+
+# --- signal.json: smcid identify --excitation ---------------------------------------------------
+
+SIGNAL_CASES = {
+    "schema-2": (_top("schema", "smcid.signal/2"), "schema='smcid.signal/2' must be"),
+    "no-kind": (lambda d: d.pop("kind"), "lacks key(s) kind"),
+    "kind-unknown": (_top("kind", "chirp"), "kind='chirp' must be one of"),
+    "n-string": (_top("n_samples", "256"), "n_samples"),
+    "n-odd": (_top("n_samples", 255), "n_samples=255 must be an even integer >= 4"),
+    "n-3": (_top("n_samples", 3), "n_samples=3 must be an even integer >= 4"),
+    "fs-zero": (_top("fs_hz", 0), "fs_hz=0.0 must be > 0"),
+    "fs-nan": (_top("fs_hz", math.nan), "fs_hz=nan must be a finite number"),
+    "amplitude-inf": (_top("amplitude", math.inf), "amplitude=inf must be a finite number"),
+    "periods-zero": (_top("periods", 0), "periods=0 must be >= 1"),
+    "periods-null": (_top("periods", None), "periods"),
+    "warmup-negative": (_top("warmup", -1), "warmup=-1 must be >= 0"),
+    "stretch-too-big": (_top("stretch", 128), "stretch=128 must be < n_samples/2 = 128"),
+    "direction-unknown": (_top("direction", "sideways"), "direction='sideways' must be one of"),
+}
+#: Known gaps in sigcomp.signals.load_signal (owner A), reported, not fixed here.
+SIGNAL_GAPS = {
+    "not-utf8": "load_signal lets UnicodeDecodeError escape (read it via identify.model.read_json)",
+    "too-deep": "load_signal lets RecursionError escape",
+    "overlong-int": "load_signal lets int-conversion ValueError escape",
+    "n-10^12": "ExcitationSignal has no size limit: MemoryError",
+}
+
+
+def _signal_bytes(signal_dict, case):
+    if case in GARBAGE:
+        return GARBAGE[case]
+    if case == "n-10^12":
+        return _edit(signal_dict, _top("n_samples", 10**12)), "n_samples"
+    edit, fragment = SIGNAL_CASES[case]
+    return _edit(signal_dict, edit), fragment
+
+
+SIGNAL_CASE_NAMES = [
+    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=SIGNAL_GAPS[name]))
+    if name in SIGNAL_GAPS
+    else name
+    for name in [*GARBAGE, *SIGNAL_CASES, "n-10^12"]
+]
+
+
+@pytest.mark.parametrize("case", SIGNAL_CASE_NAMES)
+def test_identify_rejects_hostile_signal_json(tmp_path, signal_dict, log_csv, case):
+    data, fragment = _signal_bytes(signal_dict, case)
+    src = tmp_path / "signal.json"
+    src.write_bytes(data)
+    before, log_before = _sha(src), _sha(log_csv)
+    args = ["identify", str(log_csv), "--input-col", "u", "--output-col", "q"]
+    out = tmp_path / "model.json"
+    result = CliRunner().invoke(main, [*args, "--excitation", str(src), "-o", str(out)])
+    assert_clean_failure(result, fragment)
+    assert _sha(src) == before and _sha(log_csv) == log_before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["signal.json"]
