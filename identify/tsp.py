@@ -89,8 +89,10 @@ class TspResult:
     fit_percent : float
         NRMSE fit, %; ``fit_kind`` says of what.
     fit_kind : str
-        ``"simulation"`` (the model simulated on the recorded input, compared with the measured
-        velocity) or ``"force_prediction"`` (joint friction fit).
+        ``"simulation"`` (the model simulated on the recorded input and compared with the log:
+        a velocity log as the synchronous average of its steady periods, a position log as
+        detrended position, so that differentiated encoder noise does not swamp the score of a
+        good model; see :func:`_simulation_fit`) or ``"force_prediction"`` (joint friction fit).
     estimator : str
         ``"compression"`` or ``"joint_time_domain"``.
     compression : CompressionResult
@@ -367,6 +369,8 @@ def identify_tsp(
         constant_force=constant,
         kind=kind,
         skip=excitation.warmup * n,
+        n_samples=n,
+        periods=excitation.periods,
     )
     return TspResult(
         J=lin.J,
@@ -417,11 +421,16 @@ def _simulation_fit(
     constant_force: float,
     kind: str,
     skip: int,
+    n_samples: int,
+    periods: int,
 ) -> float:
     """NRMSE fit (%) of the fitted ZOH model simulated from rest on the recorded input.
 
     The model's delay is applied to the nearest sample; the warm-up (``skip`` samples) absorbs
-    the start-up transient and is not scored.
+    the start-up transient and is not scored. A velocity log is compared as the synchronous
+    average of its ``periods`` steady periods of ``n_samples`` (what the compression works
+    on); a position log as position, each series less its straight-line trend. Either way
+    the score reflects the model, not differentiated encoder noise.
     """
     c = 1.0 / lin.B
     tau = lin.J / lin.B * fs_hz
@@ -435,4 +444,21 @@ def _simulation_fit(
     shift = round(lin.delay_s * fs_hz)
     if shift > 0:
         simulated = np.concatenate([np.zeros(shift), simulated[:-shift]])
-    return fit_percent(response[skip:], simulated[skip:])
+    stop = skip + periods * n_samples
+    if kind == "velocity":
+        measured = response[skip:stop].reshape(periods, n_samples).mean(axis=0)
+        model = simulated[skip:stop].reshape(periods, n_samples).mean(axis=0)
+        return fit_percent(measured, model)
+    # Position log: compare positions (the logged output), integrated from the per-sample
+    # differences; the ramp of the mean velocity and the unknown start position carry no
+    # information on J and B, so each series loses its own straight-line trend.
+    measured = _detrended(np.cumsum(response[skip:stop]) / fs_hz)
+    model = _detrended(np.cumsum(simulated[skip:stop]) / fs_hz)
+    return fit_percent(measured, model)
+
+
+def _detrended(x: np.ndarray) -> np.ndarray:
+    """``x`` less its least-squares straight line over the sample index."""
+    n = np.arange(x.size, dtype=float)
+    slope, intercept = np.polyfit(n, x, 1)
+    return x - (slope * n + intercept)
