@@ -1,0 +1,213 @@
+"""Out-of-range and unknown option values on every command: one clean error naming option and value.
+
+Data-level checks (done by the library) exit 1 with stderr exactly one ``Error: ...`` line; the
+option types click validates itself (choices, ranges, ints) exit 2 with click's usage text and
+one ``Error: ...`` line. Either way: nothing on stdout, no output file, inputs unchanged.
+"""
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from identify.model import AxisModel, IdentifiedModel
+from smc_design.gains import design_for_scara
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """model.json and gains.json of the built-in SCARA, and a short position log."""
+    root = tmp_path_factory.mktemp("inputs")
+    params = load_scara_params()
+    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
+    model = IdentifiedModel(
+        tuple(
+            AxisModel(
+                name=a.name,
+                method="sigcomp",
+                k=a.k,
+                J=a.J,
+                J_stderr=0.01 * a.J,
+                B=a.B,
+                B_stderr=0.01 * a.B,
+                Fc=a.Fc,
+                Fc_stderr=0.0,
+                offset=0.0,
+                offset_stderr=0.0,
+                delay_s=0.0,
+                fit_percent=99.0,
+                fs_hz=1000.0,
+                n_samples=4096,
+            )
+            for a in ScaraModel(params).axis_models(q0)
+        )
+    )
+    (root / "model.json").write_text(json.dumps(model.to_dict()), encoding="utf-8")
+    design = design_for_scara(model, params=params).design
+    (root / "gains.json").write_text(json.dumps(design.to_dict()), encoding="utf-8")
+    rng = np.random.default_rng(1)
+    u = rng.standard_normal(2000)
+    q = np.cumsum(np.cumsum(u)) / 1e6
+    rows = [f"{i / 1000:.6f},{a:.17g},{b:.17g}" for i, (a, b) in enumerate(zip(u, q, strict=True))]
+    (root / "log.csv").write_text("time_s,u,q\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    t = np.arange(300) / 1000.0
+    q = paper_trajectory("paper-sim", params).sample(t).q
+    rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
+    (root / "short.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n")
+    return root
+
+
+COLS = ("--input-col", "u", "--output-col", "q")
+#: One controller, one payload, 0.3 s of paper-sim: enough to reach the Monte Carlo quickly.
+FAST_VALIDATE = ("--controllers", "pd", "--payload", "0", "--trajectory", "{short}")
+
+#: (command and options, exit code, fragment of the error line). ``{model}``, ``{gains}`` and
+#: ``{log}`` are the fixture's inputs; the output option is appended per command.
+CASES = [
+    (["excite", "--n-samples", "3"], 1, "n_samples=3 must be an even integer >= 4"),
+    (["excite", "--n-samples", "255"], 1, "n_samples=255 must be an even integer >= 4"),
+    (["excite", "--n-samples", "-8"], 1, "n_samples=-8 must be an even integer >= 4"),
+    (["excite", "--n-samples", "ten"], 2, "'--n-samples': 'ten' is not a valid integer"),
+    (["excite", "--n-samples", "256", "--stretch", "128"], 1, "stretch=128 must be < n_samples/2"),
+    (["excite", "--n-samples", "256", "--stretch", "500"], 1, "stretch=500 must be < n_samples/2"),
+    (["excite", "--stretch", "0"], 1, "stretch=0 must be >= 1"),
+    (["excite", "--fs", "0"], 1, "fs_hz=0.0 must be > 0"),
+    (["excite", "--fs", "-1000"], 1, "fs_hz=-1000.0 must be > 0"),
+    (["excite", "--fs", "nan"], 1, "fs_hz=nan must be a finite number"),
+    (["excite", "--fs", "inf"], 1, "fs_hz=inf must be a finite number"),
+    (["excite", "--periods", "0"], 1, "periods=0 must be >= 1"),
+    (["excite", "--warmup", "-1"], 1, "warmup=-1 must be >= 0"),
+    (["excite", "--amplitude", "0"], 1, "amplitude=0.0 must be > 0"),
+    (["excite", "--amplitude", "nan"], 1, "amplitude=nan must be a finite number"),
+    (["excite", "--bias", "-inf"], 1, "bias=-inf must be a finite number"),
+    (["excite", "--kind", "foo"], 2, "'--kind': 'foo' is not one of 'oatsp', 'log'"),
+    (["excite", "--kind", "log"], 2, "--f-start is required with --kind log"),
+    (["excite", "--stretch", "8", "--kind", "log"], 2, "--stretch applies to --kind oatsp only"),
+    (["excite", "--f-start", "1"], 2, "--f-start applies to --kind log only"),
+    (
+        ["excite", "--kind", "log", "--f-start", "10", "--f-stop", "600"],
+        1,
+        "f_stop_hz=600.0 must be in (0, fs/2)",
+    ),
+    (
+        ["excite", "--kind", "log", "--f-start", "20", "--f-stop", "10"],
+        1,
+        "f_stop_hz=10.0 must be > f_start_hz=20.0",
+    ),
+    (["design", "{model}", "--slope", "-1"], 1, "c=-1.0 must be > 0"),
+    (["design", "{model}", "--slope", "0"], 1, "c=0.0 must be > 0"),
+    (["design", "{model}", "--slope", "nan"], 1, "c=nan must be finite"),
+    (["design", "{model}", "--slope", "1", "--slope", "2"], 1, "slopes has 2 values; give 1 or"),
+    (["design", "{model}", "--payload-max", "-1"], 1, "payload_max_kg=-1.0 must be a finite"),
+    (["design", "{model}", "--payload-max", "inf"], 1, "payload_max_kg=inf must be a finite"),
+    (["design", "{model}", "--margin", "0"], 1, "margin=0.0 must be > 0"),
+    (["design", "{model}", "--margin", "nan"], 1, "margin=nan must be finite"),
+    (["design", "{model}", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
+    (["validate", "{gains}", "--payload", "nan"], 1, "payload_kg=nan must be a finite number"),
+    (["validate", "{gains}", "--payload", "-1"], 1, "payload_kg=-1.0 must be a finite number"),
+    (["validate", "{gains}", "--payload", "heavy"], 2, "'--payload': 'heavy' is not a valid"),
+    (["validate", "{gains}", "--monte-carlo", "-1"], 1, "monte_carlo=-1 must be an integer >= 0"),
+    (["validate", "{gains}", "--controllers", "lqr"], 1, "controller='lqr' must be one of smc,"),
+    (["validate", "{gains}", "--controllers", "smc,smc"], 1, "lists a controller twice"),
+    (["validate", "{gains}", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
+    (["validate", "{gains}", "--model", "{gains}"], 1, "schema='smcid.gains/1' must be"),
+    (["identify", "{log}", *COLS, "--output-unit", "furlong"], 2, "'--output-unit': 'furlong'"),
+    (["identify", "{log}", *COLS, "--input-unit", "mV"], 2, "'--input-unit': 'mV' is not one of"),
+    (["identify", "{log}", *COLS, "--method", "magic"], 2, "'--method': 'magic' is not one of"),
+    (["identify", "{log}", *COLS, "--time-unit", "h"], 2, "'--time-unit': 'h' is not one of"),
+    (["identify", "{log}", *COLS, "--gain", "0"], 1, "gain=0.0 must be a finite nonzero number"),
+    (["identify", "{log}", *COLS, "--gain", "nan"], 1, "gain=nan must be a finite nonzero"),
+    (["identify", "{log}", *COLS, "--cutoff-hz", "0"], 1, "cutoff_hz=0.0 must be in (0, fs/2"),
+    (["identify", "{log}", *COLS, "--cutoff-hz", "600"], 1, "cutoff_hz=600.0 must be in (0, fs/2"),
+    (["identify", "{log}", *COLS, "--jitter-tol", "-1"], 1, "jitter_tol=-1.0 must be in (0, 0.5)"),
+    (["identify", "{log}", *COLS, "--zero-velocity", "-1"], 1, "zero_velocity=-1.0 must be"),
+    (
+        ["identify", "{log}", *COLS, "--output-unit", "counts", "--counts-per-unit", "0"],
+        1,
+        "counts_per_unit=0.0 must be a finite number > 0",
+    ),
+    (["identify", "{log}", *COLS, "--max-delay-samples", "101"], 2, "101 is not in the range"),
+    (["identify", "{log}", "--input-col", "v", "--output-col", "q"], 1, "column(s) 'v' not found"),
+    (["identify", "{log}", *COLS, "--bode", "b.jpg"], 2, "must end in .png or .svg"),
+    (["bode", "{model}", "{log}", *COLS, "--time-unit", "h"], 2, "'--time-unit': 'h' is not one"),
+    (["export-c", "{gains}", "--variant", "pid"], 2, "'--variant': 'pid' is not one of 'smc',"),
+    (["export-c", "{gains}", "--real", "int"], 2, "'--real': 'int' is not one of 'double',"),
+]
+
+#: Known gaps, reported to their owners: strict xfails that flip to failures once fixed.
+GAPS = [
+    (
+        ["validate", "{gains}", "--seed", "-1", "--monte-carlo", "1", *FAST_VALIDATE],
+        1,
+        "seed=-1",
+        "validation.validate passes a negative seed to numpy: ValueError traceback",
+    ),
+    (
+        ["identify", "{log}", *COLS, "--min-fit", "nan"],
+        1,
+        "min_fit",
+        "identify --min-fit nan is accepted; the quality check then fails every fit (exit 3)",
+    ),
+]
+
+FILES = {"model": "json", "gains": "json", "log": "csv", "short": "csv"}
+OUTPUT = {"excite": "signal.csv", "design": "gains.json", "identify": "model.json"}
+OUTPUT_DIR = {"validate", "export-c"}
+
+
+def _invoke(inputs, tmp_path, args):
+    names = {key: inputs / f"{key}.{ext}" for key, ext in FILES.items()}
+    args = [a.format(**names) for a in args]
+    args = [str(tmp_path / a) if a == "b.jpg" else a for a in args]
+    command = args[0]
+    if command in OUTPUT:
+        args += ["-o", str(tmp_path / OUTPUT[command])]
+    elif command in OUTPUT_DIR:
+        args += ["-o", str(tmp_path / "out")]
+    else:
+        args += ["-o", str(tmp_path / "bode.png")]
+    return CliRunner().invoke(main, args)
+
+
+def _hashes(root):
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in root.iterdir()}
+
+
+def _check(inputs, tmp_path, args, code, fragment):
+    before = _hashes(inputs)
+    result = _invoke(inputs, tmp_path, args)
+    assert isinstance(result.exception, SystemExit), repr(result.exception)
+    assert result.exit_code == code, result.stderr
+    assert result.stdout == ""
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error")]
+    assert len(errors) == 1, result.stderr
+    if code == 1:
+        assert result.stderr.splitlines() == errors
+    assert fragment in errors[0], errors[0]
+    assert list(tmp_path.iterdir()) == []
+    assert _hashes(inputs) == before
+
+
+@pytest.mark.parametrize(("args", "code", "fragment"), CASES)
+def test_bad_option_fails_cleanly(inputs, tmp_path, args, code, fragment):
+    _check(inputs, tmp_path, args, code, fragment)
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "fragment"),
+    [pytest.param(*gap[:3], marks=pytest.mark.xfail(strict=True, reason=gap[3])) for gap in GAPS],
+)
+def test_known_option_gaps(inputs, tmp_path, args, code, fragment):
+    _check(inputs, tmp_path, args, code, fragment)
+
+
+def test_every_command_is_covered():
+    """A new command (or one left out here) shows up as a failure, not as silent coverage loss."""
+    covered = {case[0][0] for case in CASES}
+    assert covered >= set(main.commands) - {"demo"}, sorted(set(main.commands) - covered)
