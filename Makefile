@@ -29,6 +29,7 @@ bench: install
 	$(BIN)/python bench/bench_sigcomp.py
 	$(BIN)/python bench/bench_identify.py
 	$(BIN)/python bench/bench_sim.py
+	$(BIN)/python bench/bench_export_c.py
 
 clean:
 	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache
