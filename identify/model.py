@@ -44,7 +44,9 @@ AXIS_KEYS = (
 )
 #: Optional per-axis keys that this package writes and reads back.
 OPTIONAL_AXIS_KEYS = ("method_reason", "diagnostics")
-METHODS = ("sigcomp", "idim")
+#: How the parameters were obtained; "reference" marks values from elsewhere (a datasheet, a
+#: simulation's truth) given to ``smcid bode --reference``.
+METHODS = ("sigcomp", "idim", "reference")
 UNIT_KEYS = ("J", "B", "Fc", "offset")
 
 
@@ -83,7 +85,7 @@ class AxisModel:
     name : str
         Axis name (e.g. ``"axis1"``).
     method : str
-        ``"sigcomp"`` or ``"idim"``.
+        ``"sigcomp"`` or ``"idim"`` (identified), or ``"reference"`` (known from elsewhere).
     k : float
         Drive gain from u to force (N·m/V, N/V, ...); 1.0 for parameters per unit input.
     J, B : float

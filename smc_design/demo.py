@@ -253,7 +253,7 @@ def _truth_model(truth: AxisTruth, log: Any) -> AxisModel:
     """The virtual robot's own Eq. 6 values as a model (the Bode plots' reference)."""
     return AxisModel(
         name=truth.name,
-        method="truth",
+        method="reference",
         k=truth.k,
         J=truth.J,
         J_stderr=0.0,
