@@ -80,3 +80,26 @@ def test_demo_into_a_file_is_a_usage_error(tmp_path):
     assert result.exit_code == 2
     assert "Traceback" not in result.output
     assert target.read_text() == "keep me"
+
+
+def test_demo_outputs_feed_the_other_commands(demo_runs, tmp_path):
+    out, _ = demo_runs
+    runner = CliRunner()
+    plot = tmp_path / "bode.svg"
+    bode = runner.invoke(
+        main,
+        [
+            "bode",
+            str(out / "model.json"),
+            str(out / "logs/axis3.csv"),
+            "--time-col", "time_s", "--input-col", "u3", "--output-col", "q3",
+            "--axis", "axis3", "--output-kind", "position", "--output-unit", "m",
+            "--reference", str(out / "truth_model.json"),
+            "-o", str(plot),
+        ],
+    )  # fmt: skip
+    assert bode.exit_code == 0, bode.stderr
+    assert plot.read_text().lstrip().startswith("<?xml")
+    exported = runner.invoke(main, ["export-c", str(out / "gains.json"), "-o", str(tmp_path)])
+    assert exported.exit_code == 0, exported.stderr
+    assert (tmp_path / "smcid_controller.c").is_file()
