@@ -17,17 +17,14 @@ noise and quantization, the start pose and the true Eq. 6 values of every axis a
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import tempfile
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sigcomp.atomic import atomic_path
 from sigcomp.errors import DataError
 from sigcomp.signals import ExcitationSignal, oatsp, signal_to_json
 from smc_design.controllers import PDController, PDGains, paper_pd_gains
@@ -386,28 +383,14 @@ def write_experiment(
     if len(set(paths)) != len(paths):
         raise DataError(f"output paths {[str(p) for p in paths]} must all differ")
     header = ",".join(LOG_COLUMNS)
-    with _atomic(csv_path) as tmp:
+    with atomic_path(csv_path) as tmp:
         np.savetxt(tmp, experiment.log_array(), fmt="%.10g", delimiter=",", header=header,
                    comments="")  # fmt: skip
     text = json.dumps(experiment.to_dict(), indent=2, allow_nan=False) + "\n"
-    with _atomic(json_path) as tmp:
+    with atomic_path(json_path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     if signal_path is None:
         return ExperimentFiles(csv_path, json_path)
-    with _atomic(Path(signal_path)) as tmp:
+    with atomic_path(Path(signal_path)) as tmp:
         tmp.write_text(signal_to_json(experiment.signal), encoding="utf-8")
     return ExperimentFiles(csv_path, json_path, Path(signal_path))
-
-
-@contextlib.contextmanager
-def _atomic(target: Path) -> Iterator[Path]:
-    """A temp path beside ``target``, renamed onto it only on success."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        yield tmp_path
-        os.replace(tmp_path, target)
-    finally:
-        tmp_path.unlink(missing_ok=True)

@@ -18,7 +18,6 @@ import base64
 import html
 import io
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from sigcomp.atomic import write_bytes_atomic
 from smc_design import gains as gains_module
 from smc_design.plots import PlotHandle, plot_envelope_series, validation_figures
 from smc_design.validation import comparison_checks, validate
@@ -138,9 +138,9 @@ def write_report(
         blocks, {b.name: p.name for b, p in zip(images, image_paths, strict=True)}
     )
     for image, path in zip(images, image_paths, strict=True):
-        _write_atomic(path, image.png)
-    _write_atomic(markdown_path, markdown_text.encode("utf-8"))
-    _write_atomic(html_path, html_text.encode("utf-8"))
+        write_bytes_atomic(path, image.png)
+    write_bytes_atomic(markdown_path, markdown_text.encode("utf-8"))
+    write_bytes_atomic(html_path, html_text.encode("utf-8"))
     return ReportFiles(html_path, markdown_path, image_paths)
 
 
@@ -524,16 +524,3 @@ def _with_unit(text: str, unit: str | None) -> str:
 def _max_or_none(values: Sequence[Any]) -> float | None:
     finite = [float(v) for v in values if v is not None]
     return max(finite) if finite else None
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file beside it and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a report is meant to be shared
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
