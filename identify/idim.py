@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import ndimage, signal
+from scipy import signal
 
 from sigcomp.errors import DataError, InsufficientExcitationError
 
@@ -205,12 +205,17 @@ def identify_idim(
     else:
         derivative_taps = (np.convolve(taps, first), taps)
     half = (taps.size - 1) // 2 + 1
-    # Edges: the Butterworth transient (a few time constants) plus the FIR half-length.
+    # Edges: the Butterworth transient (a few time constants) plus the FIR half-length; at the
+    # start also the longest input delay tried, so that no delayed force reaches before the log.
     edge = half + math.ceil(4.0 * fs / cutoff)
     keep = np.zeros(log.n_samples, dtype=bool)
-    keep[edge : log.n_samples - edge] = True
+    keep[edge + max_delay_samples : log.n_samples - edge] = True
 
-    force = k * _centred_input(log.u)
+    # u[n] is held over [n Ts, (n+1) Ts): at the sample instant, where the central differences
+    # are centred, the held input is best represented by the mean of u[n-1] and u[n]. Regressing
+    # on u[n] itself would act as a half-sample delay (J biased by +B Ts/2). The mean is folded
+    # into the parallel filter of the force, so no full-length centred copy is made.
+    force_taps = k * np.convolve(taps, [0.5, 0.5])
     sign_column = None
     names = ["J", "B"]
     threshold = 0.0
@@ -259,10 +264,8 @@ def identify_idim(
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
     fits = []
     for delay in range(max_delay_samples + 1):
-        delayed = (
-            force if delay == 0 else np.concatenate([np.full(delay, force[0]), force[:-delay]])
-        )
-        target = _decimate_zero_phase(delayed, taps, nd)[grid]
+        delayed_taps = np.concatenate([np.zeros(delay), force_taps])
+        target = _decimate_zero_phase(log.u, delayed_taps, nd, centre=half - 1)[grid]
         fits.append((delay, target, _least_squares(regressor, target, names, log.name)))
     delay, target, fit = min(fits, key=lambda item: item[2]["relative_error_norm"])
 
@@ -312,30 +315,21 @@ def identify_idim(
     )
 
 
-def _centred_input(u: np.ndarray) -> np.ndarray:
-    """The held input averaged over [n - 1/2, n + 1/2) sample periods.
+def _decimate_zero_phase(
+    x: np.ndarray, taps: np.ndarray, nd: int, *, centre: int | None = None
+) -> np.ndarray:
+    """FIR ``taps`` applied around tap ``centre`` (zero lag), kept at samples 0, nd, 2 nd, ...
 
-    u[n] is held over [n Ts, (n+1) Ts), so at the sample instant t = n Ts, where the central
-    differences are centred, the input is best represented by the mean of u[n-1] and u[n].
-    Regressing on u[n] itself would act as a half-sample delay and bias J by +B Ts/2 and B by
-    about -J Ts/2 times the mean squared angular frequency of the motion.
+    ``out[i] = sum_m taps[m] x[i + centre - m]`` with x zero outside the log; ``centre``
+    defaults to the middle tap (zero phase for linear-phase taps). Polyphase (``upfirdn``):
+    only the kept outputs are computed, so the cost is ``len(x) * len(taps) / nd``. Leading
+    zero taps, not a padded copy of x, put the kept outputs on the decimation grid. Outputs
+    within the filter length of the ends are transients.
     """
-    centred = np.empty_like(u, dtype=float)
-    centred[1:] = 0.5 * (u[1:] + u[:-1])
-    centred[0] = u[0]
-    return centred
-
-
-def _decimate_zero_phase(x: np.ndarray, taps: np.ndarray, nd: int) -> np.ndarray:
-    """Linear-phase FIR ``taps`` applied centred (zero phase), kept at samples 0, nd, 2 nd, ...
-
-    Polyphase (``upfirdn``): only the kept outputs are computed, so the cost is
-    ``len(x) * len(taps) / nd``. Outputs within half the filter length of the ends are transients.
-    """
-    half = (taps.size - 1) // 2
-    pad = -half % nd  # leading zeros that put the centred outputs on the decimation grid
-    first = (half + pad) // nd
-    out = signal.upfirdn(taps, np.concatenate([np.zeros(pad), x]), up=1, down=nd)
+    centre = (taps.size - 1) // 2 if centre is None else centre
+    lead = -centre % nd
+    first = (centre + lead) // nd
+    out = signal.upfirdn(np.concatenate([np.zeros(lead), taps]), x, up=1, down=nd)
     return out[first : first + -(-x.size // nd)]
 
 
@@ -343,8 +337,13 @@ def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
     """True wherever a True of ``mask`` lies within ``half_width`` samples."""
     if half_width <= 0 or not mask.any():
         return mask
-    widened = ndimage.maximum_filter1d(mask.view(np.uint8), size=2 * half_width + 1)
-    return widened.astype(bool)
+    # running[k] = number of Trues in mask[: k - w], clipped to the log; a window
+    # [i - w, i + w] holds running[i + 2w + 1] - running[i] of them.
+    inner = np.cumsum(mask, dtype=np.int64)
+    running = np.concatenate(
+        [np.zeros(half_width + 1, dtype=np.int64), inner, np.full(half_width, inner[-1])]
+    )
+    return running[2 * half_width + 1 :] > running[: mask.size]
 
 
 def _least_squares(
@@ -354,28 +353,33 @@ def _least_squares(
     if np.any(scale == 0):
         dead = [n for n, s in zip(names, scale, strict=True) if s == 0]
         raise InsufficientExcitationError(f"axis {axis!r}: regressor column(s) {dead} are zero")
-    normalised = regressor / scale
-    u_svd, sv, vt = np.linalg.svd(normalised, full_matrices=False)
+    # One Householder QR of [X / scale | f] gives R of the normalised regressor, Q^T f and the
+    # residual norm |f - X theta| (the last diagonal element) without forming Q: a pass over
+    # the rows instead of a thin SVD's several. The small SVD of R has the singular values of X.
+    augmented = np.column_stack([regressor / scale, target])
+    r_aug = np.linalg.qr(augmented, mode="r")
+    n_par = len(names)
+    u_r, sv, vt = np.linalg.svd(r_aug[:n_par, :n_par])
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
     if not math.isfinite(cond) or cond > 1e10:
         raise InsufficientExcitationError(
             f"axis {axis!r}: regressor is rank deficient (condition number {cond:.3g}); "
             f"the log does not excite {', '.join(names)} independently"
         )
-    theta_n = vt.T @ ((u_svd.T @ target) / sv)
-    residual = target - normalised @ theta_n
-    dof = max(target.size - len(names), 1)
-    sigma2 = float(residual @ residual) / dof
+    theta_n = vt.T @ ((u_r.T @ r_aug[:n_par, n_par]) / sv)
+    residual_norm = abs(float(r_aug[n_par, n_par]))
+    dof = max(target.size - n_par, 1)
+    sigma2 = residual_norm**2 / dof
     cov_n = (vt.T / sv**2) @ vt * sigma2
     theta = theta_n / scale
     stderr = np.sqrt(np.diag(cov_n)) / scale
-    centred = target - target.mean()
+    centred_norm = float(np.linalg.norm(target - target.mean()))
     return {
         "theta": theta,
         "stderr": stderr,
         "condition_number": cond,
-        "relative_error_norm": float(np.linalg.norm(residual) / np.linalg.norm(target)),
-        "fit_percent": float(100.0 * (1.0 - np.linalg.norm(residual) / np.linalg.norm(centred))),
+        "relative_error_norm": residual_norm / float(np.linalg.norm(target)),
+        "fit_percent": float(100.0 * (1.0 - residual_norm / centred_norm)),
     }
 
 
