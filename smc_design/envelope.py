@@ -23,6 +23,14 @@ each reported separately:
    both sides for this; the default 10 % is a judgement, not a bound.
 3. The growth of F with the axis' own position error, ``max |dF_i/dq_i|``, is returned as
    ``dF_de_max`` and covered by the gain M2 (``phi_f = M1 + M2·|e|``), not by the envelope.
+
+**At-rest part.** The dead zones act where the axis holds still, so the envelope also reports
+``[F_rest_min, F_rest_max]``: F with ``dq = ddq = 0`` at every pose of the trajectory over the
+payloads, i.e. gravity and the payload's weight (0 on the SCARA's horizontal axes, the whole
+0-8 kg weight range on the vertical axis 3). Neither widening applies there (J and B multiply
+zero). Coulomb friction is left out on purpose: at rest it is a reaction of at most Fc that
+opposes the motion the dead zone's own relay makes, so it dissipates and never pushes the
+state out of the zone; it belongs to the motion part, which the full envelope (and M1) covers.
 """
 
 from __future__ import annotations
@@ -53,6 +61,9 @@ class AxisEnvelope:
         The widened envelope the design uses.
     F_min_nominal, F_max_nominal : float
         Range of F(t) at the identified J, B over all payloads (no widening).
+    F_rest_min, F_rest_max : float
+        The at-rest part: range of F with zero velocity and acceleration at the trajectory's
+        poses over the payloads (gravity and payload weight; no friction, see the module notes).
     uncertainty_widening : tuple of float
         How far the J/B box moved (F_min, F_max) down and up (>= 0 each).
     allowance : float
@@ -82,6 +93,8 @@ class AxisEnvelope:
     F_max: float
     F_min_nominal: float
     F_max_nominal: float
+    F_rest_min: float
+    F_rest_max: float
     uncertainty_widening: tuple[float, float]
     allowance: float
     dF_de_max: float
@@ -100,6 +113,8 @@ class AxisEnvelope:
             "F_max": float(self.F_max),
             "F_min_nominal": float(self.F_min_nominal),
             "F_max_nominal": float(self.F_max_nominal),
+            "F_rest_min": float(self.F_rest_min),
+            "F_rest_max": float(self.F_rest_max),
             "uncertainty_widening": [float(v) for v in self.uncertainty_widening],
             "allowance": float(self.allowance),
             "dF_de_max": float(self.dF_de_max),
@@ -218,7 +233,9 @@ def disturbance_envelope(
     dB = sigma * np.array([a.B_stderr or 0.0 for a in axes], dtype=float)[:, None]
 
     series = []
+    rest = []
     inertias = []
+    at_rest = np.zeros_like(dqd)
     slopes = np.zeros(len(axes))
     response: np.ndarray | None = np.zeros((len(axes), len(axes)))
     for payload in payloads:
@@ -227,6 +244,7 @@ def disturbance_envelope(
         inertia = _own_inertia(model, qd, k, J)  # (n_axes, n_t)
         inertias.append(inertia)
         series.append(k * u - inertia * ddqd - B * dqd)
+        rest.append(k * np.asarray(model.input_for(qd, at_rest, at_rest), dtype=float))
         slopes = np.maximum(slopes, _own_position_slope(model, qd, dqd, ddqd, k))
         if response is not None and hasattr(model, "forward_dynamics"):
             response = np.maximum(response, _input_response(model, qd, dqd, u))
@@ -234,6 +252,7 @@ def disturbance_envelope(
             response = None
     F = np.stack(series, axis=1)  # (n_axes, n_payloads, n_t)
     inertia_all = np.stack(inertias, axis=1)
+    F_rest = np.stack(rest, axis=1)  # (n_axes, n_payloads, n_t)
     spread = dJ * np.abs(ddqd) + dB * np.abs(dqd)  # (n_axes, n_t)
     nominal_lo, nominal_hi = F.min(axis=(1, 2)), F.max(axis=(1, 2))
     box_lo = (F - spread[:, None, :]).min(axis=(1, 2))
@@ -246,6 +265,8 @@ def disturbance_envelope(
             F_max=float(box_hi[i] + allowance[i]),
             F_min_nominal=float(nominal_lo[i]),
             F_max_nominal=float(nominal_hi[i]),
+            F_rest_min=float(F_rest[i].min()),
+            F_rest_max=float(F_rest[i].max()),
             uncertainty_widening=(
                 float(nominal_lo[i] - box_lo[i]),
                 float(box_hi[i] - nominal_hi[i]),

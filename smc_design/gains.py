@@ -42,15 +42,55 @@ Design rules
   (Δu the jump of u across s = 0 on the trajectory, J_eff the lightest inertia the axis shows,
   coupling included): ``sampled_band``. The discrete condition ``|s[n+1]| < |s[n]|`` is only
   asked for outside it.
-* **Dead zones** (Fig. 2, 18): around the envelope centre ``center = (F_min + F_max)/(2k)``,
-  ``ML = 0.2·|M1S - center|`` and ``MH = |M1S - center|``. ``DL`` is 1.25× the sampled
-  limit-cycle amplitude ``(k/B)(1 - a)/(1 + a)·ML`` of a relay of magnitude ML plus the motion
-  ``Ts/2·Σ_j |d q''_i/d u_j|·ML_j`` the other axes' relays excite (in D units). From DL to DH
-  the magnitude rises linearly to MH, which acts as a gain on s, so ``DH - DL`` is set to keep
-  that gain at 70 % of the largest sampled-data-stable one, ``(1 + a)·B/(k(1 - a))`` with
-  ``a = exp(-B·Ts/J_eff)``. The discrete dead zone uses D = DH and ``M1d = center ∓ ML``. A
-  steady error up to ``DH·sqrt(c² + 1)/c`` is allowed in the zone.
-* **Hierarchy**: ``eps = 1.5·max(DH·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
+* **Dead zones** (Fig. 2, 16-18). The envelope is split into its *at-rest part*
+  ``[F_rest_min, F_rest_max]`` (F at zero velocity and acceleration: gravity over the poses
+  and payloads; Coulomb friction is dissipative at rest, see :mod:`smc_design.envelope`) and
+  the motion part, which only the full envelope (M1L, M1S, MH) covers. Both zones are centred
+  on the at-rest range, ``center = (F_rest_min + F_rest_max)/(2k)``, because that is the load
+  the axis holds while it sits in them.
+
+  - *Discrete dead zone* (Eq. 16): inside the zone M1d must hold the at-rest load on its own
+    (beyond D the full M1 returns abruptly), so it meets the existence condition for the
+    at-rest part with the required margin: ``M1d = F_rest_min/k - slack`` (s > 0),
+    ``F_rest_max/k + slack`` (s < 0), ``slack = margin·max|F_rest|/k``. A smaller M1d cannot
+    work with a bounded error: inside the zone s relaxes at ``B/J - c`` towards
+    ``s* = (k·M1d - F)/(B - c·J)``, and on axis 3 of the SCARA an unheld rest load of tens of
+    N puts s* (and ``e = s*/c``, several mm) far outside any zone one would allow, so the
+    state leaves the zone and M1 kicks it back every few samples (edge chattering: this is why
+    the earlier ``center ∓ ML`` choice only cut the TV rate 3× at 0 kg). The width holds the
+    zone relay's own sampled excursion, ``D = 1.25·(k·(M1d_neg - M1d_pos)·Ts/J_eff + coupled)
+    /sqrt(c² + 1)``, and is at least DH (the continuous zone's outer edge). Held this way the
+    relay switches only as often as the load's distance to the nearer M1d branch demands:
+    over a period the two branches must balance, so ``TV ≈ 2·fs·|k·M1d_near - F|/k`` (fs the
+    sampling rate), set by the slack rather than by the jump. A gravity-free axis has
+    ``M1d = 0``: no switching at all in its zone.
+  - *Continuous dead zone* (Fig. 18, the final law): ``ML = (F_rest_max - F_rest_min)/(2k) +
+    inner·max|F_rest|/k`` with ``inner = margin/2``: ML need not hold the rest load with the
+    full margin because beyond DL the magnitude keeps rising to ``MH = max(center - M1S_pos,
+    M1S_neg - center)`` (full margin, an Eq. 15 row), and the smaller slack puts the load
+    nearer ML's branch, so it switches less than the discrete zone. ML is 0 on a gravity-free
+    axis (a purely continuous law there). ``DL`` is 1.25× the sampled limit-cycle amplitude
+    ``(k/B)(1 - a)/(1 + a)·ML`` of a relay of magnitude ML plus the motion
+    ``Ts/2·Σ_j |d q''_i/d u_j|·ML_j`` the other axes' relays excite (in D units). From DL to
+    DH the magnitude rises linearly to MH, which acts as a gain on s, so ``DH - DL`` keeps
+    that gain at 70 % of the largest sampled-data-stable one, ``(1 + a)·B/(k(1 - a))`` with
+    ``a = exp(-B·Ts/J_eff)``.
+  - A steady error up to ``D·sqrt(c² + 1)/c`` is possible in the zone (a warning when it
+    exceeds ``allowable_error``).
+  - Why not a purely continuous law at rest: a gain G on s holds an offset ΔF only with
+    ``s = ΔF/(k·G)``, and G is capped by sampled-data stability at the *lightest* inertia.
+    On axis 3 (ΔF = 39 N, half the 0-8 kg weight range, G ≤ 42 V·s/m, c = 12/s) that is
+    0.6-0.9 mm of error: more than 2× plain switching's 0.34 mm at 8 kg.
+  - Measured on the built-in SCARA (paper-sim, 1 % identification errors, TV over the 0.5 s
+    at rest, summed over the axes): plain / discrete TV 10.0× at 0 kg and 9.4× at 8 kg;
+    continuous / discrete TV 0.23 and 0.35; end-effector error continuous / plain 0.58 and
+    1.19 (0.85 and 0.40 mm). *Limit*: the cut relies on the rest load lying near an end of
+    the designed payload range. At mid-range payloads both zones' relays switch about every
+    sample around a centred load and the cut shrinks to 3.0× (2 kg) and 2.2× (4 kg): holding
+    an unknown load anywhere in a 78 N range by switching, with a small error, needs a
+    switching jump of at least that range (the trade-off between chattering and allowable
+    error the paper reports for Tables 5 and 6).
+* **Hierarchy**: ``eps = 1.5·max(D·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
   inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
   about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
 * **Infeasible** (:class:`DesignInfeasibleError`): ``c >= B/J`` anywhere in the range, or an
@@ -117,7 +157,7 @@ class ContinuousDeadZone:
 
     ``phi_f = center - sign(s)·M(D) + M2·|e|`` with ``M(D) = ML`` for ``D <= DL``, ``MH`` for
     ``D >= DH`` and linear in between (continuous, monotone). ``center`` (V) is the middle of the
-    disturbance envelope divided by k; MH, ML in V; DH, DL in the units of Eq. 16's D.
+    envelope's at-rest part divided by k; MH, ML in V; DH, DL in the units of Eq. 16's D.
     """
 
     MH: float
@@ -158,6 +198,29 @@ class InequalityRow:
 
 
 @dataclass(frozen=True)
+class IdentifiedValues:
+    """The identified J and B of an axis with their one-sigma standard errors (None: unknown).
+
+    Units of the identified model: kg·m² (kg) and N·m·s/rad (N·s/m), or per volt when k = 1.
+    Carried in gains.json so a validation can draw Monte-Carlo spreads without the model.
+    """
+
+    J: float
+    J_stderr: float | None
+    B: float
+    B_stderr: float | None
+
+    def to_dict(self) -> dict[str, float | None]:
+        """``{"J", "J_stderr", "B", "B_stderr"}`` (None for an unknown standard error)."""
+        return {
+            "J": float(self.J),
+            "J_stderr": _float_or_none(self.J_stderr),
+            "B": float(self.B),
+            "B_stderr": _float_or_none(self.B_stderr),
+        }
+
+
+@dataclass(frozen=True)
 class AxisGains:
     """Designed switching gains of one axis (Eq. 13, 14, 16, Fig. 18), convention ``e = q - q_d``.
 
@@ -184,6 +247,8 @@ class AxisGains:
         Proportional gain used before the axis enters sliding mode, V/rad (V/m).
     F_min, F_max : float
         The disturbance envelope used (units of k·u).
+    F_rest_min, F_rest_max : float
+        Its at-rest part (units of k·u), which the dead zones are centred on and M1d holds.
     J_range, B_range : tuple of float
         The identification box (min, max) of J and B: identified value ± sigma·stderr.
     J_design_range : tuple of float
@@ -194,7 +259,11 @@ class AxisGains:
     ts_s : float
         Controller sampling period assumed, s.
     margins : dict
-        Achieved margin of every inequality (``"<term>_<branch>"``) and the required one.
+        Achieved margin of every inequality (``"<term>_<branch>"``) and the required one;
+        ``"M1d_s_pos"``/``"M1d_s_neg"`` are M1d's margins against the at-rest part (None
+        where that bound is 0).
+    identified : IdentifiedValues or None
+        The identified J, B and their standard errors the design started from.
     warnings : tuple of str
         Design warnings of this axis (also collected in ``GainDesign.warnings``).
     """
@@ -215,12 +284,15 @@ class AxisGains:
     kp_before_sliding: float
     F_min: float
     F_max: float
+    F_rest_min: float
+    F_rest_max: float
     J_range: tuple[float, float]
     B_range: tuple[float, float]
     J_design_range: tuple[float, float]
     sampled_band: float
     ts_s: float
     margins: dict[str, float | None] = field(default_factory=dict, hash=False, compare=False)
+    identified: IdentifiedValues | None = None
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def inequalities(self) -> tuple[InequalityRow, ...]:
@@ -307,6 +379,7 @@ class AxisGains:
         out["eps"] = float(self.eps)
         out["kp_before_sliding"] = float(self.kp_before_sliding)
         out["disturbance_bound"] = {"F_min": float(self.F_min), "F_max": float(self.F_max)}
+        out["rest_bound"] = {"F_min": float(self.F_rest_min), "F_max": float(self.F_rest_max)}
         out["margins"] = {key: _float_or_none(v) for key, v in self.margins.items()}
         out["uncertainty_box"] = {
             "J_min": float(self.J_range[0]),
@@ -320,6 +393,8 @@ class AxisGains:
         }
         out["sampled_band"] = float(self.sampled_band)
         out["ts_s"] = float(self.ts_s)
+        if self.identified is not None:
+            out["identified"] = self.identified.to_dict()
         return out
 
 
@@ -378,11 +453,12 @@ def design_axis_gains(
     J_true_range: tuple[float, float] | None = None,
     input_response_max: float | None = None,
     coupled_relay: float = 0.0,
+    F_rest: tuple[float, float] | None = None,
     margin: float = 0.1,
     convergence_margin: float | None = None,
+    inner_margin: float | None = None,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    dead_zone_ratio: float = 0.2,
     layer_gain: float = 0.7,
     allowable_error: float | None = None,
     u_limit_v: float | None = None,
@@ -416,23 +492,28 @@ def design_axis_gains(
         exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
     coupled_relay : float
         Amplitude of s (rad/s or m/s) that the other axes' inner relays (their ML) excite
-        through the coupling; DL holds it in addition to this axis' own relay cycle.
+        through the coupling; DL and D hold it in addition to this axis' own relay cycle.
+    F_rest : (float, float) or None
+        At-rest part of the envelope, (min, max) in units of k·u (gravity at zero velocity,
+        see :mod:`smc_design.envelope`); the dead zones are centred on it and M1d holds it.
+        None: the whole envelope (nothing known about where the axis rests).
     margin : float
         Required relative margin of every inequality (≥ 0.1 is the project's rule).
     convergence_margin : float or None
         Margin of M1L (the convergence-direction constant); default ``3 * margin``.
+    inner_margin : float or None
+        Slack of the continuous dead zone's ML over the at-rest half-range, relative to the
+        largest at-rest |F| (0 <= inner_margin <= margin); default ``margin / 2``.
     sigma : float
         Half-width of the uncertainty box in standard errors.
     ts_s : float
         Controller sampling period, s.
-    dead_zone_ratio : float
-        ML (and M1d's distance from the envelope centre) as a fraction of M1S's (0 < r < 1).
     layer_gain : float
         Gain of the continuous dead zone's ramp as a fraction of the largest sampled-data
         stable gain (0 < g <= 1); sets DH - DL.
     allowable_error : float or None
         Acceptable steady error (rad or m); a warning is added when the dead zone allows more
-        (``DH·sqrt(c²+1)/c``).
+        (``D·sqrt(c²+1)/c``).
     u_limit_v : float or None
         Actuator limit, V; the input needed along the trajectory must stay below it.
 
@@ -457,10 +538,15 @@ def design_axis_gains(
         F_min=F_min,
         F_max=F_max,
         margin=margin,
-        dead_zone_ratio=dead_zone_ratio,
         layer_gain=layer_gain,
         ts_s=ts_s,
     )
+    rest_lo, rest_hi = (F_min, F_max) if F_rest is None else (float(v) for v in F_rest)
+    if not (math.isfinite(rest_lo) and math.isfinite(rest_hi) and rest_lo <= rest_hi):
+        raise DataError(f"{name}: F_rest=({rest_lo}, {rest_hi}) must be finite with min <= max")
+    inner = 0.5 * margin if inner_margin is None else float(inner_margin)
+    if not 0.0 <= inner <= margin:
+        raise DataError(f"{name}: inner_margin={inner} must be in [0, margin={margin}]")
     conv_margin = 3.0 * margin if convergence_margin is None else float(convergence_margin)
     if conv_margin < margin:
         raise DataError(f"convergence_margin={conv_margin} must be >= margin={margin}")
@@ -486,7 +572,6 @@ def design_axis_gains(
     # The slack of phi_f is measured against the larger envelope end so that an end close to
     # zero (a bound of ~0) still gets a real safety distance.
     f_ref = max(abs(F_min), abs(F_max)) / k
-    center = 0.5 * (F_min + F_max) / k
     slack_s = margin * _ROUNDING_GUARD * f_ref
     m1s = Branches(pos=F_min / k - slack_s, neg=F_max / k + slack_s)
     slack_l = conv_margin * _ROUNDING_GUARD * f_ref
@@ -503,27 +588,35 @@ def design_axis_gains(
     band = k * jump * ts_s / j_eff
     norm = math.sqrt(c * c + 1.0)
 
-    # Dead zone (Fig. 2, 18). Inside DL the input switches about the envelope centre with the
-    # small magnitude ML, so DL holds that relay's own sampled limit cycle. Between DL and DH the
-    # magnitude rises linearly to MH, which acts as a proportional gain G on s; DH is set by
-    # keeping that loop stable in sampled data (G = layer_gain · G_max, see _layer_gain_limit).
-    # The discrete dead zone uses the same outer edge and M1d = centre ± ML.
-    mh = abs(m1s.pos - center)
-    ml = dead_zone_ratio * abs(m1s.pos - center)
-    m1d = Branches(pos=center - ml, neg=center + ml)
+    # Dead zones (Fig. 2, 18), centred on the at-rest load, where they act (module notes).
+    # M1d holds the at-rest part on its own with the full margin (the same slack rule as
+    # phi_f's); its zone D holds the relay's own one-sample excursion and is at least DH.
+    # ML holds it with the smaller inner slack: beyond DL the ramp rises to MH, which keeps
+    # the full margin, and a load nearer ML's branch means fewer switches. DL holds ML's own
+    # sampled limit cycle; between DL and DH the magnitude acts as a proportional gain G on s,
+    # kept sampled-data stable (G = layer_gain · G_max, see _layer_gain_limit).
+    center = 0.5 * (rest_lo + rest_hi) / k
+    rest_half = 0.5 * (rest_hi - rest_lo) / k
+    rest_ref = max(abs(rest_lo), abs(rest_hi)) / k
+    rest_slack = margin * _ROUNDING_GUARD * rest_ref
+    m1d = Branches(pos=rest_lo / k - rest_slack, neg=rest_hi / k + rest_slack)
+    ml = rest_half + inner * rest_ref
+    mh = max(center - m1s.pos, m1s.neg - center, ml)
     own_relay = _relay_amplitude(k, j_eff, b_min, b_max, ts_s) * ml
     dl = _RELAY_CONTAINMENT * (own_relay + coupled_relay) / norm
     gain = layer_gain * _layer_gain_limit(k, j_eff, b_min, b_max, ts_s)
     dh = dl + (mh - ml) / (gain * norm)
     cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
-    steady_error = dh * norm / c
+    zone_excursion = k * (m1d.neg - m1d.pos) * ts_s / j_eff
+    dead_zone = max(dh, _RELAY_CONTAINMENT * (zone_excursion + coupled_relay) / norm)
+    steady_error = dead_zone * norm / c
     if allowable_error is not None and steady_error > allowable_error:
         warnings.append(
             f"{name}: the dead zone allows a steady error up to {steady_error:.3g} "
             f"> allowable_error={allowable_error:g} (sampled-data limit at ts={ts_s:g} s)"
         )
     # Eps sits above the dead zone and the plain band so a sliding axis counts as sliding.
-    eps = 1.5 * max(dh * norm, band)
+    eps = 1.5 * max(dead_zone * norm, band)
 
     if u_limit_v is not None:
         needed = _input_needed(alpha, beta, gamma, m1l, dqd, ddqd)
@@ -545,21 +638,34 @@ def design_axis_gains(
         M1S=m1s,
         M2=m2,
         M1d=m1d,
-        dead_zone_D=float(dh),
+        dead_zone_D=float(dead_zone),
         continuous_dead_zone=cdz,
         eps=float(eps),
         kp_before_sliding=float(0.5 * c * b_min / k),
         F_min=float(F_min),
         F_max=float(F_max),
+        F_rest_min=float(rest_lo),
+        F_rest_max=float(rest_hi),
         J_range=j_box,
         B_range=(b_min, b_max),
         J_design_range=(j_min, j_max),
         sampled_band=float(band),
         ts_s=float(ts_s),
+        identified=IdentifiedValues(
+            J=float(J),
+            J_stderr=None if J_stderr is None else float(J_stderr),
+            B=float(B),
+            B_stderr=None if B_stderr is None else float(B_stderr),
+        ),
     )
     margins: dict[str, float | None] = {"required": float(margin)}
     for row in gains.inequalities():
         margins[f"{row.term}_{row.branch}"] = row.margin
+    for branch, bound, value, direction in (
+        ("s_pos", rest_lo / k, m1d.pos, "<"),
+        ("s_neg", rest_hi / k, m1d.neg, ">"),
+    ):
+        margins[f"M1d_{branch}"] = _row(name, "M1d", branch, "", bound, value, direction).margin
     return replace(gains, margins=margins, warnings=tuple(warnings))
 
 
@@ -572,7 +678,7 @@ def design_gains(
     u_limit_v: float | Sequence[float] | None = None,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    dead_zone_ratio: float = 0.2,
+    inner_margin: float | None = None,
     layer_gain: float = 0.7,
     allowable_error: float | Sequence[float] | None = None,
 ) -> GainDesign:
@@ -594,8 +700,9 @@ def design_gains(
         Half-width of the J/B uncertainty box in standard errors.
     ts_s : float
         Controller sampling period, s.
-    dead_zone_ratio : float
-        ML and M1d's distance from the envelope centre as a fraction of M1S's.
+    inner_margin : float or None
+        Slack of the continuous dead zone's ML over the at-rest half-range (default
+        ``margin / 2``; see :func:`design_axis_gains`).
     layer_gain : float
         Continuous dead zone ramp gain as a fraction of the sampled-data stability limit.
     allowable_error : float, sequence of float or None
@@ -632,10 +739,11 @@ def design_gains(
             J_true_range=env.J_true_range,
             input_response_max=env.input_response_max,
             coupled_relay=coupled_relay,
+            F_rest=_rest_part(env),
             margin=margin,
+            inner_margin=inner_margin,
             sigma=sigma,
             ts_s=ts_s,
-            dead_zone_ratio=dead_zone_ratio,
             layer_gain=layer_gain,
             allowable_error=allowed[i],
             u_limit_v=limits[i],
@@ -817,6 +925,15 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
     bound = _object(entry, "disturbance_bound", where)
     f_min = _number(bound, "F_min", f"{where}: disturbance_bound")
     f_max = _number(bound, "F_max", f"{where}: disturbance_bound")
+    if "rest_bound" in entry:
+        rest = _object(entry, "rest_bound", where)
+        rest_min = _number(rest, "F_min", f"{where}: rest_bound")
+        rest_max = _number(rest, "F_max", f"{where}: rest_bound")
+        _require(
+            rest_max >= rest_min, f"{where}: rest_bound", "F_max", rest_max, f">= F_min={rest_min}"
+        )
+    else:
+        rest_min, rest_max = f_min, f_max
     k = _number(entry, "k", where)
     cdz = ContinuousDeadZone(
         MH=_number(cdz_d, "MH", cdz_where),
@@ -824,8 +941,8 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
         DH=_number(cdz_d, "DH", cdz_where),
         DL=_number(cdz_d, "DL", cdz_where),
         center=_number(cdz_d, "center", cdz_where)
-        if "center" in cdz_d
-        else 0.5 * (f_min + f_max) / k,
+        if "center" in cdz_d or not k > 0  # k <= 0 is rejected below
+        else 0.5 * (rest_min + rest_max) / k,
     )
     if not cdz.DH > cdz.DL:
         raise DataError(f"{cdz_where}: DH={cdz.DH} must be > DL={cdz.DL}")
@@ -875,14 +992,36 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
         kp_before_sliding=kp,
         F_min=f_min,
         F_max=f_max,
+        F_rest_min=rest_min,
+        F_rest_max=rest_max,
         J_range=j_range,
         B_range=b_range,
         J_design_range=j_design,
         sampled_band=_number(entry, "sampled_band", where) if "sampled_band" in entry else 0.0,
         ts_s=ts_s,
         margins={str(key): _float_or_none(v) for key, v in margins.items()},
+        identified=_identified_from_dict(entry, where),
         **pairs,
     )
+
+
+def _identified_from_dict(entry: dict, where: str) -> IdentifiedValues | None:
+    """The optional ``"identified"`` object: J, B > 0 and standard errors >= 0 or null."""
+    if "identified" not in entry:
+        return None
+    sub = _object(entry, "identified", where)
+    sub_where = f"{where}: identified"
+    values: dict[str, float | None] = {}
+    for key in ("J", "B"):
+        values[key] = _number(sub, key, sub_where)
+        _require(values[key] > 0, sub_where, key, values[key], "> 0")
+        err_key = f"{key}_stderr"
+        if sub.get(err_key) is None:
+            values[err_key] = None
+            continue
+        values[err_key] = _number(sub, err_key, sub_where)
+        _require(values[err_key] >= 0, sub_where, err_key, values[err_key], ">= 0")
+    return IdentifiedValues(**values)
 
 
 def _object(parent: dict, key: str, where: str) -> dict:
@@ -927,7 +1066,6 @@ def _check_inputs(name: str, **values: float) -> None:
         ("c", values["c"] > 0, "> 0"),
         ("F_max", values["F_max"] >= values["F_min"], f">= F_min={values['F_min']}"),
         ("margin", values["margin"] > 0, "> 0"),
-        ("dead_zone_ratio", 0 < values["dead_zone_ratio"] < 1, "in (0, 1)"),
         ("layer_gain", 0 < values["layer_gain"] <= 1, "in (0, 1]"),
         ("ts_s", values["ts_s"] > 0, "> 0"),
     )
@@ -1032,6 +1170,12 @@ def _input_needed(
             for g in (gamma.pos, gamma.neg):
                 worst = max(worst, float(np.max(np.abs(f + b * dqd + g * ddqd))))
     return worst
+
+
+def _rest_part(env: Any) -> tuple[float, float] | None:
+    """An axis envelope's at-rest part, or None when it has none (nothing known at rest)."""
+    low, high = getattr(env, "F_rest_min", None), getattr(env, "F_rest_max", None)
+    return None if low is None or high is None else (float(low), float(high))
 
 
 def _per_axis(key: str, value: Any, n: int) -> list[Any]:

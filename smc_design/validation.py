@@ -10,7 +10,8 @@ Monte Carlo (``monte_carlo=N``): N virtual robots whose inertial parameters (lin
 link inertia, rotor inertia) of axis i are scaled by ``a_i`` and whose damping parameters
 (link viscosity, rotor damping, back-EMF constant, i.e. every term of B_i) by ``b_i``, with
 ``a_i ~ N(1, σ_J,i/J_i)`` and ``b_i ~ N(1, σ_B,i/B_i)`` truncated to ±3σ: the identified
-uncertainty, from the model's standard errors when the model is given, else read from the
+uncertainty, from the model's standard errors when the model is given, else from the
+identified standard errors the gains carry (gains.json ``"identified"``), else read from the
 design's box (``J_range``, ``B_range``) as ±3σ (see :func:`uncertainty_sigmas`). The payload
 is uniform over [min, max] of ``payloads_kg``. One ``numpy.random.default_rng(seed)`` draws
 everything, in a fixed order, so the same inputs and seed give the same report.
@@ -414,9 +415,10 @@ def validate(
 class Uncertainty:
     """Relative one-sigma spread of each axis' J and B for the Monte Carlo, and its source.
 
-    ``source`` is ``"model"`` (identified standard errors) or ``"gains_box"`` (the design's
-    J/B box read as ±3σ; the J box also holds the inertia's change with pose and payload, so
-    it overstates σ_J: a conservative fallback when no model is given).
+    ``source`` is ``"model"`` (identified standard errors), ``"gains_identified"`` (the same
+    standard errors as carried in gains.json) or ``"gains_box"`` (the design's J/B box read
+    as ±3σ; the J box also holds the inertia's change with pose and payload, so it overstates
+    σ_J: a conservative fallback for gains that carry no standard errors).
     """
 
     j_sigma_rel: tuple[float, ...]
@@ -425,7 +427,7 @@ class Uncertainty:
 
 
 def uncertainty_sigmas(gains: GainDesign, model: IdentifiedModel | None = None) -> Uncertainty:
-    """Relative spreads of J and B per axis, from ``model``'s stderrs or else the gains' box.
+    """Relative spreads of J and B per axis: ``model``'s stderrs, else the gains', else their box.
 
     Parameters
     ----------
@@ -437,7 +439,8 @@ def uncertainty_sigmas(gains: GainDesign, model: IdentifiedModel | None = None) 
     Returns
     -------
     Uncertainty
-        0 where a standard error is None or the gains carry no finite box.
+        0 where a standard error is None or the gains carry no finite box. The gains'
+        identified standard errors are used only when every axis carries them.
 
     Raises
     ------
@@ -450,6 +453,13 @@ def uncertainty_sigmas(gains: GainDesign, model: IdentifiedModel | None = None) 
             tuple(float(a.J_stderr or 0.0) / a.J for a in axes),
             tuple(float(a.B_stderr or 0.0) / a.B for a in axes),
             "model",
+        )
+    identified = [a.identified for a in gains.axes]
+    if all(v is not None for v in identified):
+        return Uncertainty(
+            tuple(float(v.J_stderr or 0.0) / v.J for v in identified),
+            tuple(float(v.B_stderr or 0.0) / v.B for v in identified),
+            "gains_identified",
         )
 
     def rel(box: tuple[float, float]) -> float:

@@ -61,6 +61,7 @@ def test_exact_model_gives_the_load_alone():
     assert axis.input_response_max == pytest.approx(4.0 / 2.0)
     assert env.payloads_kg == (0.0, 1.0, 2.0)
     assert axis.F_series.shape == (3, env.t_s.size)
+    assert (axis.F_rest_min, axis.F_rest_max) == pytest.approx((-5.0, -3.0), abs=1e-12)
 
 
 def test_uncertainty_box_widens_by_sigma_times_motion():
@@ -92,6 +93,20 @@ def test_allowance_is_a_fraction_of_the_span_and_spring_sets_slope():
     assert axis.allowance == pytest.approx(0.3, rel=1e-9)
     assert axis.F_max == pytest.approx(1.8, rel=1e-9)
     assert axis.dF_de_max == pytest.approx(3.0, rel=1e-6)
+    # at rest the spring still acts at every pose of the move, unwidened: [-1.5, 1.5]
+    assert (axis.F_rest_min, axis.F_rest_max) == pytest.approx((-1.5, 1.5), rel=1e-9)
+
+
+def test_rest_part_has_no_motion_terms_and_no_uncertainty_widening():
+    """Damping, inertia and the J/B box multiply zero at rest: only the load G remains."""
+    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, J_stderr=0.1, B_stderr=0.5),))
+    env = disturbance_envelope(
+        lambda m: LinearAxis(J=2.4, B=7.0, k=1.0, G=1.0 + m), model, _sine(),
+        payload_range_kg=(0.0, 3.0), n_payloads=2,
+    )  # fmt: skip
+    axis = env.axis("a")
+    assert (axis.F_rest_min, axis.F_rest_max) == pytest.approx((1.0, 4.0), abs=1e-12)
+    assert axis.F_min < axis.F_rest_min and axis.F_max > axis.F_rest_max
 
 
 @pytest.fixture(scope="module")
@@ -114,6 +129,10 @@ def test_scara_axis3_envelope_spans_the_payload_gravity(scara_envelope):
     assert axis3.F_min <= -g * (m34 + 8.0) + 1e-9
     assert axis3.F_series[0, 0] == pytest.approx(-g * m34, rel=1e-9)
     assert axis3.F_series[-1, 0] == pytest.approx(-g * (m34 + 8.0), rel=1e-9)
+    assert axis3.F_rest_max == pytest.approx(-g * m34, rel=1e-9)
+    assert axis3.F_rest_min == pytest.approx(-g * (m34 + 8.0), rel=1e-9)
+    for name in ("axis1", "axis2", "axis4"):  # horizontal joints carry no weight at rest
+        assert env.axis(name).F_rest_min == env.axis(name).F_rest_max == 0.0
 
 
 def test_scara_own_inertia_range_holds_the_payload(scara_envelope):

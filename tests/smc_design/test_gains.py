@@ -176,6 +176,53 @@ def test_paper_table3_gives_table4_pattern():
         assert g.alpha.pos < 0 and g.M1L.pos < g.M1S.pos
 
 
+def test_dead_zones_are_centred_on_the_at_rest_part_and_m1d_holds_it():
+    """Hand-computed: rest part [-4, -2] inside the envelope [-5, 1], margin 0.1, inner 0.05."""
+    t = np.linspace(0.0, 1.0, 11)
+    g = design_axis_gains(
+        "x", J=2.0, B=10.0, k=2.0, c=2.0, F_min=-5.0, F_max=1.0, dqd=t, ddqd=t,
+        F_rest=(-4.0, -2.0), margin=0.1,
+    )  # fmt: skip
+    cdz = g.continuous_dead_zone
+    assert cdz.center == pytest.approx(-1.5)  # (-4 - 2) / (2 k)
+    # M1d: the rest bounds / k with 10 % of max|F_rest| / k = 0.2 slack
+    assert (g.M1d.pos, g.M1d.neg) == pytest.approx((-2.2, -0.8))
+    assert cdz.ML == pytest.approx(0.5 + 0.05 * 2.0)  # half rest range + inner slack
+    # MH reaches both M1S values (-2.75, 0.75) from the centre
+    assert cdz.MH == pytest.approx(max(-1.5 + 2.75, 0.75 + 1.5))
+    assert cdz.center - cdz.MH <= g.M1S.pos and cdz.center + cdz.MH >= g.M1S.neg
+    assert g.margins["M1d_s_pos"] == pytest.approx(0.1) and g.margins["M1d_s_pos"] >= 0.1
+    assert g.margins["M1d_s_neg"] == pytest.approx(0.2 / 1.0)
+    # D holds one sample of the zone relay (k·ΔM1d·Ts/J) with 25 % room, and is >= DH
+    norm = np.hypot(2.0, 1.0)
+    assert g.dead_zone_D == pytest.approx(max(cdz.DH, 1.25 * 2.0 * 1.4 * 1e-3 / 2.0 / norm))
+    assert g.dead_zone_D >= cdz.DH > cdz.DL > 0
+    assert (g.F_rest_min, g.F_rest_max) == (-4.0, -2.0)
+    # without a rest part the whole envelope is assumed: M1d then holds all of it
+    whole = design_axis_gains(
+        "x", J=2.0, B=10.0, k=2.0, c=2.0, F_min=-5.0, F_max=1.0, dqd=t, ddqd=t
+    )
+    assert (whole.M1d.pos, whole.M1d.neg) == pytest.approx((whole.M1S.pos, whole.M1S.neg))
+
+
+def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara_design):
+    """SCARA: only axis 3 carries weight at rest; its zones hold the 0-8 kg weight range."""
+    _, env, design = scara_design
+    for g in design.axes:
+        rest = env.axis(g.name)
+        assert (g.F_rest_min, g.F_rest_max) == (rest.F_rest_min, rest.F_rest_max)
+        if g.name != "axis3":
+            assert rest.F_rest_min == rest.F_rest_max == 0.0
+            assert (g.M1d.pos, g.M1d.neg) == (0.0, 0.0)
+            assert g.continuous_dead_zone.ML == 0.0 and g.continuous_dead_zone.center == 0.0
+    axis3 = design.axis("axis3")
+    g_n = 9.80665  # the payload's weight range is part of the rest range
+    assert axis3.F_rest_max - axis3.F_rest_min == pytest.approx(8.0 * g_n, rel=1e-3)
+    assert axis3.M1d.pos * axis3.k <= axis3.F_rest_min - 0.1 * abs(axis3.F_rest_min) + 1e-9
+    assert axis3.M1d.neg * axis3.k >= axis3.F_rest_max + 0.1 * abs(axis3.F_rest_min) - 1e-9
+    assert axis3.M1S.pos < axis3.M1d.pos < axis3.M1d.neg < axis3.M1S.neg
+
+
 def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers():
     model = IdentifiedModel(axes=(_axis("axis1", 0.20438, 1.2703, J_stderr=0.001),))
     env = SimpleNamespace(
@@ -206,7 +253,9 @@ def test_input_beyond_actuator_limit_is_infeasible():
         ({"J_stderr": 1.0}, r"J=2 ± 3·J_stderr=1.0 reaches J <= 0"),
         ({"F_min": 1.0, "F_max": 0.0}, r"F_max=0.0 must be >= F_min=1.0"),
         ({"margin": 0.0}, r"margin=0.0 must be > 0"),
-        ({"dead_zone_ratio": 1.5}, r"dead_zone_ratio=1.5 must be in \(0, 1\)"),
+        ({"inner_margin": 0.5}, r"x: inner_margin=0.5 must be in \[0, margin=0.1\]"),
+        ({"F_rest": (0.5, -0.5)}, r"x: F_rest=\(0.5, -0.5\) must be finite with min <= max"),
+        ({"F_rest": (float("nan"), 0.0)}, r"x: F_rest=\(nan, 0.0\)"),
     ],
 )
 def test_bad_inputs_raise_data_errors(changes, pattern):
@@ -237,6 +286,8 @@ def test_gains_json_has_the_contract_keys_and_round_trips(scara_design, tmp_path
             assert set(entry[key]) == {"s_pos", "s_neg"}
         assert {"MH", "ML", "DH", "DL"} <= set(entry["continuous_dead_zone"])
         assert set(entry["disturbance_bound"]) == {"F_min", "F_max"}
+        assert set(entry["rest_bound"]) == {"F_min", "F_max"}
+        assert set(entry["identified"]) == {"J", "J_stderr", "B", "B_stderr"}
     text = json.dumps(data, allow_nan=False)
     path = tmp_path / "gains.json"
     path.write_text(text)
@@ -259,6 +310,19 @@ def test_design_is_deterministic(scara_design):
         (lambda d: d["axes"][0].pop("eps"), r"axis 'axis1' is missing key eps"),
         (lambda d: d["axes"][1]["alpha"].update(se_pos="x"), r"alpha: se_pos='x' must be a fin"),
         (lambda d: d.update(axes=[]), r"'axes' must be a non-empty list"),
+        (
+            lambda d: d["axes"][2]["rest_bound"].update(F_max=-200.0),
+            r"axis 'axis3': rest_bound: F_max=-200.0 must be >= F_min=-102.9",
+        ),
+        (
+            lambda d: d["axes"][0]["identified"].update(J=-1.0),
+            r"axis 'axis1': identified: J=-1.0 must be > 0",
+        ),
+        (
+            lambda d: d["axes"][1]["identified"].update(B_stderr=-0.5),
+            r"axis 'axis2': identified: B_stderr=-0.5 must be >= 0",
+        ),
+        (lambda d: d["axes"][3].update(identified=[]), r"axis 'axis4': identified=\[\] must be"),
     ],
 )
 def test_bad_gains_json_raises_data_error(scara_design, mutate, pattern):

@@ -224,7 +224,7 @@ def test_dead_zones_cut_chattering(closed_loop):
         }
         assert np.all(tv["smc"] <= tv["smc-plain"] / 5.0)
         assert np.all(tv["smc"] <= tv["smc-deadzone"] + 1.0)  # V/s: at or below
-        assert tv["smc-deadzone"].sum() < tv["smc-plain"].sum() / 2.0
+        assert 5.0 * tv["smc-deadzone"].sum() <= tv["smc-plain"].sum(), (payload, tv)
 
 
 def test_on_trajectory_runs_never_leave_the_sampled_band(closed_loop):

@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 
 from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
-from smc_design.gains import design_for_scara
+from smc_design.gains import design_for_scara, gains_from_dict
 from smc_design.metrics import RunMetrics
 from smc_design.params import load_scara_params
 from smc_design.plots import (
@@ -223,11 +223,23 @@ def test_monte_carlo_draws_span_the_identified_uncertainty(gains, params):
     assert 0.007 < rotor.std(axis=0).min() and rotor.std(axis=0).max() < 0.013
 
 
-def test_without_a_model_the_spread_comes_from_the_gains_box(gains):
-    uncertainty = uncertainty_sigmas(gains)
+def test_without_a_model_the_spread_comes_from_the_stderrs_in_gains_json(gains):
+    reloaded = gains_from_dict(json.loads(json.dumps(gains.to_dict())))
+    uncertainty = uncertainty_sigmas(reloaded)
+    assert uncertainty.source == "gains_identified"
+    np.testing.assert_allclose(uncertainty.j_sigma_rel, 0.01, rtol=1e-9)  # the fixture's 1 %
+    np.testing.assert_allclose(uncertainty.b_sigma_rel, 0.01, rtol=1e-9)
+
+
+def test_gains_without_stderrs_fall_back_to_the_gains_box(gains):
+    data = gains.to_dict()
+    for entry in data["axes"]:
+        del entry["identified"]
+    bare = gains_from_dict(data)
+    uncertainty = uncertainty_sigmas(bare)
     assert uncertainty.source == "gains_box"
     for a, j_rel, b_rel in zip(
-        gains.axes, uncertainty.j_sigma_rel, uncertainty.b_sigma_rel, strict=True
+        bare.axes, uncertainty.j_sigma_rel, uncertainty.b_sigma_rel, strict=True
     ):
         j_lo, j_hi = a.J_range
         assert j_rel == pytest.approx((j_hi - j_lo) / (j_hi + j_lo) / 3)
