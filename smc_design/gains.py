@@ -53,7 +53,7 @@ Design rules
     (beyond D the full M1 returns abruptly), so it meets the existence condition for the
     at-rest part with the required margin: ``M1d = F_rest_min/k - slack`` (s > 0),
     ``F_rest_max/k + slack`` (s < 0), ``slack = margin·max|F_rest|/k``. A smaller M1d cannot
-    work with a bounded error: inside the zone s relaxes at ``B/J - c`` towards
+    hold the state with a small error: inside the zone s relaxes at ``B/J - c`` towards
     ``s* = (k·M1d - F)/(B - c·J)``, and on axis 3 of the SCARA an unheld rest load of tens of
     N puts s* (and ``e = s*/c``, several mm) far outside any zone one would allow, so the
     state leaves the zone and M1 kicks it back every few samples (edge chattering: this is why
@@ -84,12 +84,14 @@ Design rules
   - Measured on the built-in SCARA (paper-sim, 1 % identification errors, TV over the 0.5 s
     at rest, summed over the axes): plain / discrete TV 10.0× at 0 kg and 9.4× at 8 kg;
     continuous / discrete TV 0.23 and 0.35; end-effector error continuous / plain 0.58 and
-    1.19 (0.85 and 0.40 mm). *Limit*: the cut relies on the rest load lying near an end of
+    1.20 (0.85 and 0.40 mm). With 0 % or 3 % identification errors instead: TV cut 6.9-15×,
+    error ratio at most 1.6. *Limit*: the cut relies on the rest load lying near an end of
     the designed payload range. At mid-range payloads both zones' relays switch about every
-    sample around a centred load and the cut shrinks to 3.0× (2 kg) and 2.2× (4 kg): holding
-    an unknown load anywhere in a 78 N range by switching, with a small error, needs a
-    switching jump of at least that range (the trade-off between chattering and allowable
-    error the paper reports for Tables 5 and 6).
+    sample around a centred load and the cut shrinks to 3.0× (2 kg) and 2.2× (4 kg; axis 3:
+    plain 1287, discrete 789, continuous 707 V/s): holding an unknown load anywhere in a
+    78 N range by switching, with a small error, needs a switching jump of at least that
+    range (the trade-off between chattering and allowable error the paper reports for
+    Tables 5 and 6).
 * **Hierarchy**: ``eps = 1.5·max(D·sqrt(c² + 1), sampled_band)`` (a sliding axis stays
   inside it); before sliding, ``kp_before_sliding = c·B_min/(2k)`` puts the P loop's pole at
   about ``-c/2``, slower than the sliding line, so an axis does not reach before those above it.
