@@ -60,6 +60,10 @@ def inputs(tmp_path_factory):
     q = paper_trajectory("paper-sim", params).sample(t).q
     rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
     (root / "short.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n")
+    (root / "empty.csv").write_text("")
+    bad_rows = [rows[0], "0.001,nan,0,0,0", *rows[2:]]
+    (root / "nan.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(bad_rows) + "\n")
+    (root / "binary.csv").write_bytes(b"\xff\xfe\x00time_s")
     return root
 
 
@@ -109,6 +113,8 @@ CASES = [
     (["design", "{model}", "--margin", "0"], 1, "margin=0.0 must be > 0"),
     (["design", "{model}", "--margin", "nan"], 1, "margin=nan must be finite"),
     (["design", "{model}", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
+    (["design", "{model}", "--trajectory", "{empty}"], 1, "empty.csv: empty file; expected header"),
+    (["validate", "{gains}", "--trajectory", "{nan}"], 1, "row 3 column q1 is not finite"),
     (["validate", "{gains}", "--payload", "nan"], 1, "payload_kg=nan must be a finite number"),
     (["validate", "{gains}", "--payload", "-1"], 1, "payload_kg=-1.0 must be a finite number"),
     (["validate", "{gains}", "--payload", "heavy"], 2, "'--payload': 'heavy' is not a valid"),
@@ -143,6 +149,12 @@ CASES = [
 #: Known gaps, reported to their owners: strict xfails that flip to failures once fixed.
 GAPS = [
     (
+        ["design", "{model}", "--trajectory", "{binary}"],
+        1,
+        "binary.csv",
+        "smc_design.trajectory reads a non-UTF-8 trajectory file: UnicodeDecodeError traceback",
+    ),
+    (
         ["validate", "{gains}", "--seed", "-1", "--monte-carlo", "1", *FAST_VALIDATE],
         1,
         "seed=-1",
@@ -157,6 +169,7 @@ GAPS = [
 ]
 
 FILES = {"model": "json", "gains": "json", "log": "csv", "short": "csv"}
+FILES.update({"empty": "csv", "nan": "csv", "binary": "csv"})
 OUTPUT = {"excite": "signal.csv", "design": "gains.json", "identify": "model.json"}
 OUTPUT_DIR = {"validate", "export-c"}
 
