@@ -102,6 +102,7 @@ def identify_axis(
             asymmetric=asymmetric,
             max_delay_samples=max_delay_samples,
         )
+    _check_finite(log.name, result)
     return AxisModel(
         name=log.name,
         method=chosen,
@@ -123,6 +124,18 @@ def identify_axis(
         method_reason=reason,
         diagnostics=result.diagnostics(),
     )
+
+
+def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
+    """DataError for a non-finite estimate: model.json holds finite numbers or null only."""
+    for key in ("J", "B", "Fc", "offset", "delay_s", "fit_percent"):
+        value = getattr(result, key)
+        if not math.isfinite(value):
+            raise DataError(f"axis {axis!r}: the estimate {key}={value} is not finite")
+    for key in ("J_stderr", "B_stderr", "Fc_stderr", "offset_stderr"):
+        value = getattr(result, key)
+        if value is not None and not math.isfinite(value):
+            raise DataError(f"axis {axis!r}: the standard error {key}={value} is not finite")
 
 
 def identify_logs(logs: Sequence[AxisLog], **options: Any) -> IdentifiedModel:

@@ -204,6 +204,8 @@ def identify_idim(
         derivative_taps = (np.convolve(taps, second), np.convolve(taps, first))
     else:
         derivative_taps = (np.convolve(taps, first), taps)
+    force_taps = k * np.convolve(taps, [0.5, 0.5])
+    _check_range(log, derivative_taps[0], force_taps)
     half = (taps.size - 1) // 2 + 1
     # Edges: the Butterworth transient (a few time constants) plus the FIR half-length; at the
     # start also the longest input delay tried, so that no delayed force reaches before the log.
@@ -214,8 +216,7 @@ def identify_idim(
     # u[n] is held over [n Ts, (n+1) Ts): at the sample instant, where the central differences
     # are centred, the held input is best represented by the mean of u[n-1] and u[n]. Regressing
     # on u[n] itself would act as a half-sample delay (J biased by +B Ts/2). The mean is folded
-    # into the parallel filter of the force, so no full-length centred copy is made.
-    force_taps = k * np.convolve(taps, [0.5, 0.5])
+    # into the parallel filter of the force (force_taps), so no centred copy is made.
     sign_column = None
     names = ["J", "B"]
     threshold = 0.0
@@ -224,7 +225,7 @@ def identify_idim(
     velocity = None
     if friction:
         velocity = np.gradient(smooth, ts) if log.output_kind == "position" else smooth
-        rms = float(np.sqrt(np.mean(velocity[keep] ** 2))) if keep.any() else 0.0
+        rms = _rms(velocity[keep])
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
             raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
@@ -346,13 +347,49 @@ def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
     return running[2 * half_width + 1 :] > running[: mask.size]
 
 
+def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.ndarray) -> None:
+    """DataError when the filtered columns could leave the float range (they would be inf/NaN).
+
+    Each filtered value is bounded by the peak of its input times the l1 norm of its filter
+    (the zero-phase Butterworth adds at most a factor 2); a margin of 1e-8 below the largest
+    float leaves room for the sums of the least squares.
+    """
+    limit = 1e-8 * np.finfo(float).max
+    for role, values, gain in (
+        ("output", log.y, 2.0 * float(np.sum(np.abs(acceleration_taps)))),
+        ("input", log.u, float(np.sum(np.abs(force_taps)))),
+    ):
+        peak = float(np.max(np.abs(values)))
+        if peak * gain > limit:
+            what = "its derivatives" if role == "output" else "the force k*u"
+            raise DataError(
+                f"axis {log.name!r}: {role} values up to {peak:.3g} make {what} overflow "
+                f"(filter gain {gain:.3g}); rescale the {role} column (its unit)"
+            )
+
+
+def _rms(values: np.ndarray) -> float:
+    """Root mean square, scaled by the peak first so that squares neither overflow nor underflow."""
+    peak = float(np.max(np.abs(values))) if values.size else 0.0
+    if peak == 0.0:
+        return 0.0
+    return peak * float(np.sqrt(np.mean(np.square(values / peak))))
+
+
 def _least_squares(
     regressor: np.ndarray, target: np.ndarray, names: list[str], axis: str
 ) -> dict[str, Any]:
-    scale = np.sqrt(np.sum(regressor**2, axis=0))
-    if np.any(scale == 0):
-        dead = [n for n, s in zip(names, scale, strict=True) if s == 0]
+    # Column and target scales from the peak first: the norms then neither overflow nor
+    # underflow, whatever the unit of the log.
+    peak = np.max(np.abs(regressor), axis=0)
+    if np.any(peak == 0):
+        dead = [n for n, p in zip(names, peak, strict=True) if p == 0]
         raise InsufficientExcitationError(f"axis {axis!r}: regressor column(s) {dead} are zero")
+    scale = peak * np.sqrt(np.sum((regressor / peak) ** 2, axis=0))
+    target_scale = float(np.max(np.abs(target)))
+    if target_scale == 0:
+        raise InsufficientExcitationError(f"axis {axis!r}: the filtered force k*u is zero")
+    target = target / target_scale
     # One Householder QR of [X / scale | f] gives R of the normalised regressor, Q^T f and the
     # residual norm |f - X theta| (the last diagonal element) without forming Q: a pass over
     # the rows instead of a thin SVD's several. The small SVD of R has the singular values of X.
@@ -371,8 +408,13 @@ def _least_squares(
     dof = max(target.size - n_par, 1)
     sigma2 = residual_norm**2 / dof
     cov_n = (vt.T / sv**2) @ vt * sigma2
-    theta = theta_n / scale
-    stderr = np.sqrt(np.diag(cov_n)) / scale
+    theta = theta_n / scale * target_scale
+    stderr = np.sqrt(np.diag(cov_n)) / scale * target_scale
+    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(stderr))):
+        raise DataError(
+            f"axis {axis!r}: estimates {dict(zip(names, theta.tolist(), strict=True))} leave the "
+            f"float range; rescale the input or output column (its unit)"
+        )
     centred_norm = float(np.linalg.norm(target - target.mean()))
     return {
         "theta": theta,

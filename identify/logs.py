@@ -16,7 +16,9 @@ touch the limit briefly. The warning says how much of the log sits at the limit.
 
 from __future__ import annotations
 
+import csv
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -211,8 +213,7 @@ def read_log(
     factor, kind, linear = output.factor_kind_linear()
     _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
     columns = _columns_needed(time_col, axes)
-    frame = _read_frame(path, columns)
-    data = {name: frame[name].to_numpy() for name in columns}
+    data = _read_columns(path, columns)
     time_s = _scaled(data[time_col], TIME_UNITS[time_unit])
     fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
     if time_s.shape[0] < min_samples:
@@ -271,49 +272,138 @@ def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
     return columns
 
 
-def _read_frame(path: Path, columns: list[str]) -> pd.DataFrame:
-    """All requested columns as float64; errors name the column and the file line."""
+def _read_columns(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
+    """The requested columns as finite float64 arrays; errors name the column and file line."""
+    header = _read_header(path)
+    positions = _column_positions(path, header, columns)
+    used = sorted(set(positions.values()))
     try:
-        header = pd.read_csv(path, nrows=0, engine="c")
-    except pd.errors.EmptyDataError:
-        raise DataError(f"{path}: file is empty") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: cannot parse the header: {_one_line(exc)}") from None
-    available = [str(c) for c in header.columns]
-    missing = [c for c in columns if c not in available]
-    if missing:
-        raise DataError(
-            f"{path}: column(s) {', '.join(map(repr, missing))} not found; "
-            f"available: {', '.join(available)}"
-        )
-    try:
-        # Blank lines are kept (as NaN rows) so that row i is always file line i + 2.
-        # usecols is slower than reading every column, so it is used only to skip some.
+        # Blank lines are kept (as NaN rows) so that row i is always file line i + 2. usecols is
+        # slower than reading every column, so it is used only to skip some; reading every
+        # column also makes pandas reject a row with more fields than the header.
         frame = pd.read_csv(
             path,
-            usecols=None if set(columns) == set(available) else columns,
+            sep=header.delimiter,
+            usecols=None if len(used) == len(header.names) else used,
             dtype=np.float64,
             engine="c",
+            index_col=False,
             skip_blank_lines=False,
+            skipinitialspace=True,
+            encoding="utf-8",
+            encoding_errors="replace",
         )
     except ValueError as exc:
         if isinstance(exc, pd.errors.ParserError):
-            raise DataError(f"{path}: malformed CSV: {_one_line(exc)}") from None
-        _raise_non_numeric(path, columns)
+            raise DataError(f"{path}: {_parser_problem(exc, header)}") from None
+        _raise_non_numeric(path, header, positions)
         raise DataError(f"{path}: cannot read: {_one_line(exc)}") from None
     frame = _drop_trailing_blank_rows(frame)
     if frame.shape[0] == 0:
         raise DataError(f"{path}: header only, no data rows")
-    for col in columns:
-        values = frame[col].to_numpy()
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
+    if frame.shape[1] != len(used):
+        raise DataError(
+            f"{path}: read {frame.shape[1]} columns where the header names {len(used)}: "
+            f"malformed header"
+        )
+    data = {}
+    for col, pos in positions.items():
+        # By position, not name: pandas renames duplicated names.
+        values = frame.iloc[:, used.index(pos)].to_numpy()
+        # min and max are finite exactly when every value is (NaN propagates through both).
+        if not (math.isfinite(values.min()) and math.isfinite(values.max())):
+            bad = np.flatnonzero(~np.isfinite(values))
             row = int(bad[0])
             raise DataError(
                 f"{path} line {row + 2}, column {col!r}: value {values[row]} is not finite "
-                f"(empty, NaN or inf cell; {bad.size} such row(s))"
+                f"(empty, NaN or inf cell, or a blank line; {bad.size} such row(s))"
             )
-    return frame
+        data[col] = values
+    return data
+
+
+@dataclass(frozen=True)
+class _Header:
+    """Column names (stripped, BOM removed) and the field delimiter found on line 1."""
+
+    names: tuple[str, ...]
+    delimiter: str
+
+
+#: Delimiters recognised on the header line, in order of preference.
+DELIMITERS = (",", ";", "\t")
+HEADER_BYTES = 1 << 20
+
+
+def _read_header(path: Path) -> _Header:
+    """Line 1 as column names; the delimiter is the first of DELIMITERS that it contains.
+
+    A UTF-8 byte-order mark is dropped. The first data line must not have more fields than
+    the header: a decimal comma in a comma-separated file shows up exactly so.
+    """
+    with path.open("rb") as handle:
+        first = handle.readline(HEADER_BYTES)
+        second = handle.readline(HEADER_BYTES)
+        rest = handle.read(HEADER_BYTES) if not second.strip() else b"x"
+    try:
+        line = first.decode("utf-8-sig")
+        data_line = second.decode("utf-8", errors="replace")
+    except UnicodeDecodeError as exc:
+        raise DataError(
+            f"{path} line 1: the header is not UTF-8 text (byte {exc.object[exc.start]:#04x} "
+            f"at position {exc.start})"
+        ) from None
+    if not line.strip():
+        if not (second.strip() or rest.strip()):
+            raise DataError(f"{path}: file is empty")
+        raise DataError(f"{path} line 1: blank; the header with the column names must be line 1")
+    if not line.endswith(("\n", "\r")) and len(first) == HEADER_BYTES:
+        raise DataError(f"{path} line 1: longer than {HEADER_BYTES} bytes; not a CSV header")
+    delimiter = next((d for d in DELIMITERS if d in line), ",")
+    names = tuple(name.strip() for name in next(csv.reader([line], delimiter=delimiter)))
+    if data_line.strip():
+        fields = next(csv.reader([data_line], delimiter=delimiter))
+        if len(fields) > len(names):
+            raise DataError(
+                f"{path} line 2: {len(fields)} fields but the header has {len(names)} "
+                f"(delimiter {delimiter!r}; a decimal comma? write numbers with '.')"
+            )
+    return _Header(names=names, delimiter=delimiter)
+
+
+def _column_positions(path: Path, header: _Header, columns: list[str]) -> dict[str, int]:
+    """Position of each requested column in the header; missing or duplicated names are errors."""
+    missing = [c for c in columns if c not in header.names]
+    if missing:
+        raise DataError(
+            f"{path}: column(s) {', '.join(map(repr, missing))} not found; "
+            f"available: {', '.join(header.names)} (delimiter {header.delimiter!r})"
+        )
+    positions = {}
+    for col in columns:
+        where = [i for i, name in enumerate(header.names) if name == col]
+        if len(where) > 1:
+            raise DataError(
+                f"{path} line 1: column {col!r} appears {len(where)} times in the header "
+                f"(fields {', '.join(str(i + 1) for i in where)}); names must be unique"
+            )
+        positions[col] = where[0]
+    return positions
+
+
+_FIELDS_PROBLEM = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
+
+
+def _parser_problem(exc: Exception, header: _Header) -> str:
+    """pandas' tokenizer error in this module's words (file line and field counts)."""
+    found = _FIELDS_PROBLEM.search(str(exc))
+    if found is None:
+        return f"malformed CSV: {_one_line(exc)}"
+    expected, line, saw = found.groups()
+    return (
+        f"line {line}: {saw} fields but the header has {expected} "
+        f"(delimiter {header.delimiter!r}; a decimal comma? write numbers with '.')"
+    )
 
 
 def _drop_trailing_blank_rows(frame: pd.DataFrame) -> pd.DataFrame:
@@ -324,17 +414,36 @@ def _drop_trailing_blank_rows(frame: pd.DataFrame) -> pd.DataFrame:
     return frame if end == frame.shape[0] else frame.iloc[:end]
 
 
-def _raise_non_numeric(path: Path, columns: list[str]) -> None:
+_DECIMAL_COMMA = re.compile(r"^[+-]?\d*,\d+(?:[eE][+-]?\d+)?$")
+
+
+def _raise_non_numeric(path: Path, header: _Header, positions: dict[str, int]) -> None:
     """Find the first cell that is not a number (slow path, only after a parse failure)."""
-    text = pd.read_csv(path, usecols=columns, dtype=str, engine="c", skip_blank_lines=False)
-    for col in columns:
-        raw = text[col]
+    used = sorted(set(positions.values()))
+    text = pd.read_csv(
+        path,
+        sep=header.delimiter,
+        usecols=used,
+        dtype=str,
+        engine="c",
+        index_col=False,
+        skip_blank_lines=False,
+        skipinitialspace=True,
+        encoding="utf-8",
+        encoding_errors="replace",
+    )
+    for col, pos in positions.items():
+        raw = text.iloc[:, used.index(pos)]
         parsed = pd.to_numeric(raw, errors="coerce")
         bad = np.flatnonzero(parsed.isna().to_numpy() & raw.notna().to_numpy())
         if bad.size:
             row = int(bad[0])
+            value = raw.iloc[row]
+            hint = (
+                " (a decimal comma? write numbers with '.')" if _DECIMAL_COMMA.match(value) else ""
+            )
             raise DataError(
-                f"{path} line {row + 2}, column {col!r}: {raw.iloc[row]!r} is not a number"
+                f"{path} line {row + 2}, column {col!r}: {value!r} is not a number{hint}"
             )
 
 

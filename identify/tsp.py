@@ -259,6 +259,16 @@ def identify_tsp(
     u = log.u[segment]
     kind = "velocity" if log.output_kind == "velocity" else "position-difference"
     response = response_signal(log, segment)
+    # The spectra and their squares (powers, variances) must stay in the float range.
+    low = 1e8 * math.sqrt(np.finfo(float).tiny)
+    high = 1e-8 * math.sqrt(np.finfo(float).max) / total
+    for role, values in (("output velocity", response), ("input", u)):
+        peak = float(np.max(np.abs(values)))
+        if not low <= peak <= high:
+            raise DataError(
+                f"axis {log.name!r}: {role} peak {peak:.3g} is outside [{low:.3g}, {high:.3g}], "
+                f"where the compressed powers stay in the float range; rescale the column"
+            )
     ideal = match.input_error <= input_tolerance
     comp = compress(
         response,
