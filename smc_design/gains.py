@@ -922,6 +922,13 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
             pos=_number(sub, pos_key, f"{where}: {key}"),
             neg=_number(sub, neg_key, f"{where}: {key}"),
         )
+        # Eq. 15 puts every positive branch below its bound and the negative one above it,
+        # whatever J, B and F are: swapped branches can never satisfy the existence condition.
+        if pairs[key].pos > pairs[key].neg:
+            raise DataError(
+                f"{where}: {key}: {pos_key}={pairs[key].pos!r} must be <= {neg_key}="
+                f"{pairs[key].neg!r} (Eq. 15: the positive branch lies below its bound)"
+            )
     cdz_d = _object(entry, "continuous_dead_zone", where)
     cdz_where = f"{where}: continuous_dead_zone"
     bound = _object(entry, "disturbance_bound", where)

@@ -139,6 +139,17 @@ def _top(key, value):
     return lambda data: data.update({key: value})
 
 
+def _swap(index, key):
+    """Exchange the two branches of a gain: a tampered file that breaks Eq. 15's sign pattern."""
+
+    def edit(data):
+        gain = data["axes"][index][key]
+        first, second = gain
+        gain[first], gain[second] = gain[second], gain[first]
+
+    return edit
+
+
 def _dup_first(data):
     data["axes"][1] = copy.deepcopy(data["axes"][0])
 
@@ -335,6 +346,8 @@ GAINS_CASES = {
         lambda d: d["axes"][0]["margins"].update(alpha_se_pos="big"),
         "margins: alpha_se_pos='big' must be a number or null",
     ),
+    "M1L-swapped": (_swap(0, "M1L"), "M1L: s_pos="),
+    "alpha-swapped": (_swap(2, "alpha"), "axis 'axis3': alpha: se_pos="),
     "duplicate-axis": (_dup_first, "duplicate axis name(s) axis1"),
     "warnings-not-list": (_top("warnings", "none"), "warnings='none' must be a list of strings"),
 }
