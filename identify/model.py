@@ -279,12 +279,14 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisModel:
     where = f"{source}: axes[{index}]"
     if not isinstance(entry, dict):
         raise DataError(f"{where} must be an object, got {type(entry).__name__}")
+    name = entry.get("name")
+    if isinstance(name, str) and name:
+        where = f"{source}: axis {name!r} (axes[{index}])"
     missing = [key for key in AXIS_KEYS if key not in entry]
     if missing:
         raise DataError(f"{where} is missing key(s) {', '.join(missing)}")
-    name = entry["name"]
     if not isinstance(name, str) or not name:
-        raise DataError(f"{where}: name={name!r} must be a non-empty string")
+        raise DataError(f"{where}: name={_short(name)} must be a non-empty string")
     where = f"{source}: axis {name!r}"
     method = entry["method"]
     if method not in METHODS:

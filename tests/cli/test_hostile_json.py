@@ -171,8 +171,9 @@ def _huge_int(key):
 MODEL_CASES = {
     "schema-2": (_top("schema", "smcid.model/2"), "schema='smcid.model/2' must be 'smcid.model/1'"),
     "no-schema": (lambda d: d.pop("schema"), "schema=None must be"),
-    "missing-J": (_drop(1, "J"), "axes[1] is missing key(s) J"),
-    "missing-B_stderr": (_drop(2, "B_stderr"), "axes[2] is missing key(s) B_stderr"),
+    "missing-J": (_drop(1, "J"), "axis 'axis2' (axes[1]) is missing key(s) J"),
+    "missing-B_stderr": (_drop(2, "B_stderr"), "axis 'axis3' (axes[2]) is missing key(s) B_s"),
+    "missing-name": (_drop(0, "name"), "axes[0] is missing key(s) name"),
     "J-negative": (_axis(0, "J", -1.0), "axis 'axis1': J=-1.0 must be > 0"),
     "J-zero": (_axis(0, "J", 0), "axis 'axis1': J=0 must be > 0"),
     "J-nan": (_axis(1, "J", math.nan), "axis 'axis2': J=nan must be a finite number"),
