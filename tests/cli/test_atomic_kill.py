@@ -12,6 +12,9 @@ A SIGKILL cannot run cleanup, so a temporary file may stay behind. What is asser
 its name starts with ``.<target name>.``, so it is hidden and never equals, nor is found as,
 any target (e.g. the ``signal.json`` sidecar that ``identify`` looks for); and a later run in
 the same folder still writes exactly the reference outputs.
+
+Each file is atomic on its own; the ``signal.csv`` + ``signal.json`` pair is not (the last
+test, a strict xfail: a failure between the two renames leaves a mismatched pair).
 """
 
 import json
@@ -196,3 +199,34 @@ def test_kill_during_validate_leaves_no_partial_file(tmp_path, validate_inputs):
     assert gains.read_bytes() == before
     _run(_validate_args(gains, short, out))
     assert _reference(out, reference) == reference
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="excite renames signal.json before signal.csv: a failure between the two renames "
+    "leaves a new sidecar describing an old CSV (cli.py excite / sigcomp.atomic, owner A)",
+)
+def test_a_failed_second_rename_keeps_the_csv_json_pair_consistent(tmp_path, monkeypatch):
+    """Overwriting an older pair: if the second rename fails, the old pair must survive whole."""
+    from click.testing import CliRunner
+
+    import sigcomp.atomic
+    from cli import main
+
+    target = tmp_path / "signal.csv"
+    old = CliRunner().invoke(main, ["excite", "-o", str(target), "--n-samples", 256])
+    assert old.exit_code == 0
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    real_replace = sigcomp.atomic.os.replace
+    calls = []
+
+    def replace_then_fail(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device", str(dst))
+        real_replace(src, dst)
+
+    monkeypatch.setattr(sigcomp.atomic.os, "replace", replace_then_fail)
+    result = CliRunner().invoke(main, ["excite", "-o", str(target), "--n-samples", 512])
+    assert result.exit_code == 1 and len(calls) == 2
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
