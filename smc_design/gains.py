@@ -455,6 +455,7 @@ def design_axis_gains(
     J_true_range: tuple[float, float] | None = None,
     input_response_max: float | None = None,
     coupled_relay: float = 0.0,
+    coupled_zone_relay: float | None = None,
     F_rest: tuple[float, float] | None = None,
     margin: float = 0.1,
     convergence_margin: float | None = None,
@@ -494,7 +495,10 @@ def design_axis_gains(
         exceeds ``k/J_min`` it sets the effective inertia of the sampled-data estimates.
     coupled_relay : float
         Amplitude of s (rad/s or m/s) that the other axes' inner relays (their ML) excite
-        through the coupling; DL and D hold it in addition to this axis' own relay cycle.
+        through the coupling; DL holds it in addition to this axis' own relay cycle.
+    coupled_zone_relay : float or None
+        The same for the other axes' discrete-zone relays (M1d, half their jump); D holds it.
+        Default: ``coupled_relay``.
     F_rest : (float, float) or None
         At-rest part of the envelope, (min, max) in units of k·u (gravity at zero velocity,
         see :mod:`smc_design.envelope`); the dead zones are centred on it and M1d holds it.
@@ -610,7 +614,8 @@ def design_axis_gains(
     dh = dl + (mh - ml) / (gain * norm)
     cdz = ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center)
     zone_excursion = k * (m1d.neg - m1d.pos) * ts_s / j_eff
-    dead_zone = max(dh, _RELAY_CONTAINMENT * (zone_excursion + coupled_relay) / norm)
+    coupled_zone = coupled_relay if coupled_zone_relay is None else float(coupled_zone_relay)
+    dead_zone = max(dh, _RELAY_CONTAINMENT * (zone_excursion + coupled_zone) / norm)
     steady_error = dead_zone * norm / c
     if allowable_error is not None and steady_error > allowable_error:
         warnings.append(
@@ -723,7 +728,7 @@ def design_gains(
     allowed = _per_axis("allowable_error", allowable_error, n)
     envelopes = [envelope.axis(ax.name) for ax in model.axes]
 
-    def one_axis(i: int, coupled_relay: float) -> AxisGains:
+    def one_axis(i: int, coupled_relay: float, coupled_zone_relay: float) -> AxisGains:
         ax, env = model.axes[i], envelopes[i]
         return design_axis_gains(
             ax.name,
@@ -741,6 +746,7 @@ def design_gains(
             J_true_range=env.J_true_range,
             input_response_max=env.input_response_max,
             coupled_relay=coupled_relay,
+            coupled_zone_relay=coupled_zone_relay,
             F_rest=_rest_part(env),
             margin=margin,
             inner_margin=inner_margin,
@@ -751,20 +757,22 @@ def design_gains(
             u_limit_v=limits[i],
         )
 
-    # Two passes: the inner relays of the other axes (their ML) shake each axis through the
-    # coupled input response, so every DL holds that too.
-    first = [one_axis(i, 0.0) for i in range(n)]
+    # Two passes: the inner relays of the other axes (their ML, or half their M1d jump in the
+    # discrete zone) shake each axis through the coupled input response, so every DL (and D)
+    # holds that too.
+    first = [one_axis(i, 0.0, 0.0) for i in range(n)]
+    inner = [a.continuous_dead_zone.ML for a in first]
+    zone = [0.5 * (a.M1d.neg - a.M1d.pos) for a in first]
     axes: list[AxisGains] = []
     for i in range(n):
         coupling = envelopes[i].input_coupling
-        extra = 0.0
+        extra = [0.0, 0.0]
         if coupling is not None and len(coupling) == n:
-            extra = (
-                0.5
-                * ts_s
-                * sum(coupling[j] * first[j].continuous_dead_zone.ML for j in range(n) if j != i)
-            )
-        axes.append(one_axis(i, extra))
+            extra = [
+                0.5 * ts_s * sum(coupling[j] * level[j] for j in range(n) if j != i)
+                for level in (inner, zone)
+            ]
+        axes.append(one_axis(i, *extra))
     warnings = [w for ax in axes for w in ax.warnings]
     return GainDesign(axes=tuple(axes), margin=float(margin), warnings=tuple(warnings))
 

@@ -197,6 +197,13 @@ def test_dead_zones_are_centred_on_the_at_rest_part_and_m1d_holds_it():
     norm = np.hypot(2.0, 1.0)
     assert g.dead_zone_D == pytest.approx(max(cdz.DH, 1.25 * 2.0 * 1.4 * 1e-3 / 2.0 / norm))
     assert g.dead_zone_D >= cdz.DH > cdz.DL > 0
+    # the other axes' zone relays (coupled_zone_relay, in s units) widen D, not DL
+    shaken = design_axis_gains(
+        "x", J=2.0, B=10.0, k=2.0, c=2.0, F_min=-5.0, F_max=1.0, dqd=t, ddqd=t,
+        F_rest=(-4.0, -2.0), margin=0.1, coupled_zone_relay=0.01,
+    )  # fmt: skip
+    assert shaken.dead_zone_D == pytest.approx(1.25 * (2.0 * 1.4e-3 / 2.0 + 0.01) / norm)
+    assert shaken.continuous_dead_zone == cdz
     assert (g.F_rest_min, g.F_rest_max) == (-4.0, -2.0)
     # without a rest part the whole envelope is assumed: M1d then holds all of it
     whole = design_axis_gains(
