@@ -161,6 +161,12 @@ GAPS = [
         "validation.validate passes a negative seed to numpy: ValueError traceback",
     ),
     (
+        ["demo", "--seed", "-1"],
+        1,
+        "seed=-1",
+        "smcid demo passes a negative seed to numpy: ValueError traceback",
+    ),
+    (
         ["identify", "{log}", *COLS, "--min-fit", "nan"],
         1,
         "min_fit",
@@ -171,7 +177,7 @@ GAPS = [
 FILES = {"model": "json", "gains": "json", "log": "csv", "short": "csv"}
 FILES.update({"empty": "csv", "nan": "csv", "binary": "csv"})
 OUTPUT = {"excite": "signal.csv", "design": "gains.json", "identify": "model.json"}
-OUTPUT_DIR = {"validate", "export-c"}
+OUTPUT_DIR = {"validate", "export-c", "demo"}
 
 
 def _invoke(inputs, tmp_path, args):
@@ -222,5 +228,5 @@ def test_known_option_gaps(inputs, tmp_path, args, code, fragment):
 
 def test_every_command_is_covered():
     """A new command (or one left out here) shows up as a failure, not as silent coverage loss."""
-    covered = {case[0][0] for case in CASES}
-    assert covered >= set(main.commands) - {"demo"}, sorted(set(main.commands) - covered)
+    covered = {case[0][0] for case in [*CASES, *GAPS]}
+    assert covered >= set(main.commands), sorted(set(main.commands) - covered)
