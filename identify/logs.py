@@ -1,13 +1,23 @@
 """Reading and validating CSV logs of robot axes (one file, one or more axes).
 
-The file is read once with pandas' C parser, only the needed columns (``usecols``), as float64.
+Line 1 is the header. The module reads it itself: a UTF-8 byte-order mark is dropped, names are
+stripped of blanks, and the delimiter is the first of ``,``, ``;`` and tab that the header
+contains, so a semicolon- or tab-separated file (as spreadsheets in many locales write) is read
+like a comma-separated one. The numbers must use ``.`` as the decimal point: a decimal comma is
+an error that says so (it shows up as a cell that is not a number, or, in a comma-separated
+file, as a row with more fields than the header). A requested column whose name appears twice
+in the header is an error (which one is meant is unknowable).
+
+The data are then read once with pandas' C parser, as float64, all columns when all are needed
+(then any row with more fields than the header is an error) or only the needed ones
+(``usecols``; then extra fields beyond the header are ignored, except on the first data line).
 Outputs are converted to SI at this edge: positions to rad or m, velocities to rad/s or m/s.
 Inputs keep their unit (V, A, N·m or N): it is only a label for the parameters' units.
 
 Every problem found is raised as a one-line :class:`~sigcomp.errors.DataError` naming the file,
 column and file line (the header is line 1), and echoing the offending value. A row with fewer
-fields than the header shows up as an empty (non-finite) cell; extra fields beyond the header
-are ignored (pandas ``usecols``).
+fields than the header, or a blank line, shows up as an empty (non-finite) cell; blank lines at
+the end of the file are ignored.
 
 Clipped input (a drive at its limit) is a *warning*, not an error: the recorded input is still
 what the drive was asked for, the model is wrong only while clipped, and closed-loop logs often
@@ -453,22 +463,21 @@ def _check_time(
     if time_s.shape[0] < 2:
         raise InsufficientExcitationError(f"{path}: only {time_s.shape[0]} data row(s)")
     dt = np.diff(time_s)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        row = int(bad[0]) + 1
+    smallest, largest = float(dt.min()), float(dt.max())
+    if smallest <= 0:
+        row = int(np.flatnonzero(dt <= 0)[0]) + 1
         what = "duplicated" if dt[row - 1] == 0 else "decreasing"
         raise DataError(
-            f"{path} line {row + 2}, column {time_col!r}: {what} time {time_s[row]!r} "
-            f"after {time_s[row - 1]!r} (time must increase strictly)"
+            f"{path} line {row + 2}, column {time_col!r}: {what} time {float(time_s[row])!r} "
+            f"after {float(time_s[row - 1])!r} (time must increase strictly)"
         )
     # The median of a strided subsample is as robust and much cheaper on long logs.
     median = float(np.median(dt[:: max(dt.size // MEDIAN_SAMPLES, 1)]))
-    deviation = dt - median
-    np.abs(deviation, out=deviation)
-    deviation /= median
-    worst = int(np.argmax(deviation))
-    jitter = float(deviation[worst])
+    # The largest deviation from the median is at the smallest or the largest step: two
+    # reductions instead of a full-length deviation array.
+    jitter = max(largest - median, median - smallest) / median
     if jitter > jitter_tol:
+        worst = int(np.argmax(dt) if largest - median >= median - smallest else np.argmin(dt))
         raise DataError(
             f"{path} line {worst + 3}, column {time_col!r}: time step {dt[worst]:.6g} s deviates "
             f"{100 * jitter:.1f} % from the median step {median:.6g} s (tolerance "
@@ -500,6 +509,9 @@ def _clip_warnings(col: str, u: np.ndarray) -> list[str]:
     warnings = []
     for label, extreme in (("maximum", np.max(u)), ("minimum", np.min(u))):
         at = u == extreme
+        # Only samples at the extreme can be in runs: most logs stop at this count.
+        if np.count_nonzero(at) < CLIP_FRACTION * u.size:
+            continue
         # Count samples that belong to runs of >= CLIP_RUN equal extreme samples.
         run_start = at[: at.size - CLIP_RUN + 1].copy()
         for shift in range(1, CLIP_RUN):

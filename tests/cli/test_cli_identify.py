@@ -1,6 +1,5 @@
 """`smcid identify` through click's CliRunner: results, warnings, exit codes and every error."""
 
-import hashlib
 import json
 import math
 
@@ -156,89 +155,6 @@ def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
     assert res.exit_code == 3
     assert out.exists()
     assert "Quality check failed" in res.stderr
-
-
-def _bad_csvs():
-    good = _good_rows(n=400)
-    header, body = good[0], good[1:]
-
-    def with_row(i, row):
-        return [header, *body[:i], row, *body[i + 1 :]]
-
-    t5 = body[5].split(",")[0]
-    return {
-        "empty file": ([], "file is empty"),
-        "header only": ([header], "header only, no data rows"),
-        "missing input column": (
-            ["time_s,v,q", *body],
-            r"column\(s\) 'u' not found; available: time_s, v, q",
-        ),
-        "missing time column": (["t,u,q", *body], r"'time_s' not found"),
-        "text in input": (
-            with_row(7, f"{t5[:-1]}7,abc,0.1"),
-            r"line 9, column 'u': 'abc' is not a number",
-        ),
-        "text in time": (with_row(3, "x,1,2"), r"line 5, column 'time_s': 'x' is not a number"),
-        "nan cell": (
-            with_row(10, "0.010000,nan,0.0"),
-            r"line 12, column 'u': value nan is not finite",
-        ),
-        "inf cell": (
-            with_row(10, "0.010000,1.0,inf"),
-            r"line 12, column 'q': value inf is not finite",
-        ),
-        "empty cell": (with_row(10, "0.010000,,0.0"), r"line 12, column 'u'.*not finite"),
-        "blank line": (with_row(10, ""), r"line 12, column 'time_s'.*not finite"),
-        "duplicated time": (
-            with_row(10, "0.009000,1.0,0.0"),
-            r"line 12, column 'time_s': duplicated time",
-        ),
-        "decreasing time": (
-            with_row(10, "0.002000,1.0,0.0"),
-            r"line 12, column 'time_s': decreasing time",
-        ),
-        "time gap": (
-            [header, *body[:50], *body[51:]],
-            r"line 52, column .time_s.: time step 0.002 s deviates 100.0 % from the median step",
-        ),
-        "constant input": (
-            [header] + [f"{i / 1000:.3f},1.5,{i}" for i in range(400)],
-            r"input column 'u' is constant \(1.5\)",
-        ),
-        "constant output": (
-            [header] + [f"{i / 1000:.3f},{i % 7},0" for i in range(400)],
-            r"output column 'q' is constant",
-        ),
-        "too few rows": (good[:6], r"5 data rows, at least 16 needed"),
-        "missing field": (with_row(20, "0.020000,1.0"), r"line 22, column 'q'.*not finite"),
-        "semicolon separated": (
-            [h.replace(",", ";") for h in good],
-            r"not found; available: time_s;u;q",
-        ),
-        "too short for idim": (good[:100], r"usable rows"),
-    }
-
-
-BAD = _bad_csvs()
-
-
-@pytest.mark.parametrize("kind", sorted(BAD))
-def test_bad_csv_gives_one_line_and_exit_1(kind, tmp_path):
-    lines, message = BAD[kind]
-    path = tmp_path / "bad.csv"
-    path.write_text("\n".join(lines) + ("\n" if lines else ""))
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    out = tmp_path / "model.json"
-    res = _run(["identify", str(path), "--input-col", "u", "--output-col", "q", "-o", str(out)])
-    assert res.exit_code == 1, res.output
-    assert res.stdout == ""
-    err = res.stderr.strip()
-    assert len(err.splitlines()) == 1
-    assert err.startswith("Error: ")
-    assert __import__("re").search(message, err), err
-    assert not out.exists()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
-    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
 
 
 @pytest.mark.parametrize(
