@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
 from smc_design.gains import design_for_scara, gains_from_dict
-from smc_design.metrics import RunMetrics
+from smc_design.metrics import RunMetrics, sliding_variable
 from smc_design.params import load_scara_params
 from smc_design.plots import (
     plot_control_input,
@@ -143,6 +143,18 @@ def test_dead_zone_cuts_tv_rate_5x_against_plain_switching(report, payload_kg):
     plain = _run(report, "smc-plain", payload_kg)
     dead = _run(report, "smc-deadzone", payload_kg)
     assert 5.0 * _tv_rate(dead) <= _tv_rate(plain), (plain.tv_rate, dead.tv_rate)
+
+
+@pytest.mark.parametrize("payload_kg", [0.0, 8.0])
+def test_dead_zone_holds_the_state_at_rest_without_edge_chattering(report, gains, payload_kg):
+    """M1d holds the at-rest load: over the hold the state never leaves D (Eq. 16)."""
+    sim = report.simulation("smc-deadzone", payload_kg)
+    c = np.array([a.c for a in gains.axes])
+    hold = sim.t_s >= sim.t_s[-1] - report.hold_s
+    s = sliding_variable(sim.q - sim.qd, sim.dq - sim.dqd, c)[:, hold]
+    distance = np.abs(s) / np.hypot(c, 1.0)[:, None]
+    width = np.array([a.dead_zone_D for a in gains.axes])
+    assert np.all(distance.max(axis=1) < width), distance.max(axis=1) / width
 
 
 @pytest.mark.parametrize("payload_kg", [0.0, 8.0])
