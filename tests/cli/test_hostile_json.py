@@ -444,3 +444,27 @@ def test_identify_rejects_hostile_signal_json(tmp_path, signal_dict, log_csv, ca
     assert_clean_failure(result, fragment)
     assert _sha(src) == before and _sha(log_csv) == log_before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["signal.json"]
+
+
+@pytest.mark.parametrize("case", ["not-utf8", "too-deep", "J-nan", "duplicate-axis"])
+def test_optional_model_inputs_are_checked_the_same_way(
+    tmp_path, model_dict, gains_dict, log_csv, case
+):
+    """``validate --model`` and ``bode --reference`` read model.json through the same loader."""
+    data, fragment = _model_bytes(model_dict, case)
+    bad = tmp_path / "model.json"
+    bad.write_bytes(data)
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(model_dict), encoding="utf-8")
+    gains = tmp_path / "gains.json"
+    gains.write_text(json.dumps(gains_dict), encoding="utf-8")
+    before = {p.name: _sha(p) for p in tmp_path.iterdir()}
+    columns = ["--input-col", "u", "--output-col", "q"]
+    png = str(tmp_path / "bode.png")
+    runs = [
+        ["validate", str(gains), "--model", str(bad), "-o", str(tmp_path / "out")],
+        ["bode", str(good), str(log_csv), *columns, "--reference", str(bad), "-o", png],
+    ]
+    for args in runs:
+        assert_clean_failure(CliRunner().invoke(main, args), fragment)
+    assert {p.name: _sha(p) for p in tmp_path.iterdir()} == before
