@@ -49,7 +49,9 @@ MATCH_CORRELATION = 0.3
 #: of the RMS drive force (the model error of a noise-free fit is not friction).
 FRICTION_SIGMAS = 3.0
 FRICTION_SHARE = 0.01
-ENERGY_FLOOR_DB = -300.0
+#: Input-energy floor of the compression mask, dB below the strongest non-DC bin (sigcomp's
+#: default; a DC bias no longer sets it). Named so that the Bode plots mask the bins the fit does.
+ENERGY_FLOOR_DB = -40.0
 
 
 @dataclass(frozen=True)
@@ -276,8 +278,6 @@ def identify_tsp(
         measured_input=None if ideal else u,
         noise_model="per-bin",
         coherence_min=0.0,
-        # compress() sets its energy floor against the strongest bin, which is the DC bin of a
-        # biased signal; the variance weights already discount weakly excited bins.
         energy_floor_db=ENERGY_FLOOR_DB,
     )
     variance = None if comp.frequency_response_std is None else comp.frequency_response_std**2
