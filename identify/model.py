@@ -7,7 +7,6 @@ linear one); with ``k = 1`` they are "per unit input" (e.g. V·s²/rad).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sigcomp.errors import DataError
+from sigcomp.jsonio import finite_float, read_json
 
 if TYPE_CHECKING:
     import control
@@ -221,34 +221,6 @@ def load_model(path: str | Path) -> IdentifiedModel:
     return model_from_dict(read_json(path), source=str(path))
 
 
-def read_json(path: str | Path) -> Any:
-    """Parse a JSON file, turning every way its content can be unreadable into a DataError.
-
-    Raises
-    ------
-    DataError
-        Bytes that are not UTF-8, invalid JSON, an integer too long to parse, or nesting
-        too deep for the parser; the message names the file.
-    OSError
-        The file cannot be opened.
-    """
-    path = Path(path)
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise DataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    except RecursionError:
-        raise DataError(f"{path}: not valid JSON (nested too deeply)") from None
-    except ValueError as exc:
-        # e.g. an integer literal longer than Python's int-conversion limit
-        raise DataError(f"{path}: not valid JSON ({' '.join(str(exc).split())})") from None
-
-
 def model_from_dict(data: Any, *, source: str = "model") -> IdentifiedModel:
     """Build an :class:`IdentifiedModel` from a parsed model.json, validating it.
 
@@ -348,20 +320,6 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisModel:
         method_reason=reason,
         diagnostics=diagnostics,
     )
-
-
-def finite_float(value: Any) -> float | None:
-    """``value`` as a float if it is a JSON number (not a bool) with a finite value, else None.
-
-    Integers too large for a float (``1e400`` written out in digits) count as not finite.
-    """
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return None
-    try:
-        out = float(value)
-    except OverflowError:
-        return None
-    return out if math.isfinite(out) else None
 
 
 def _short(value: Any) -> str:

@@ -22,10 +22,13 @@ from typing import Any
 import numpy as np
 
 from sigcomp.errors import DataError
+from sigcomp.jsonio import read_json
 
 SIGNAL_SCHEMA = "smcid.signal/1"
 SIGNAL_KINDS = ("oatsp", "log")
 DIRECTIONS = ("up", "down")
+#: Longest waveform (warm-up plus measured periods) a signal may describe: 2^27 samples, 1 GiB.
+MAX_TOTAL_SAMPLES = 2**27
 
 _PARAMETER_KEYS = (
     "kind",
@@ -140,6 +143,12 @@ class ExcitationSignal:
         if warmup < 0:
             raise DataError(f"warmup={warmup} must be >= 0")
         set_(self, "warmup", warmup)
+        if (warmup + periods) * n > MAX_TOTAL_SAMPLES:
+            raise DataError(
+                f"n_samples={n} with warmup={warmup} and periods={periods} makes "
+                f"{(warmup + periods) * n} samples, more than the limit of {MAX_TOTAL_SAMPLES} "
+                "(2^27, a 1 GiB waveform)"
+            )
         if self.seed is not None:
             set_(self, "seed", _as_int("seed", self.seed))
         if self.kind == "oatsp":
@@ -533,11 +542,7 @@ def load_signal(path: str | Path) -> ExcitationSignal:
         The file cannot be read.
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    data = read_json(path)
     try:
         return ExcitationSignal.from_dict(data)
     except DataError as exc:

@@ -78,6 +78,7 @@ def test_excite_log_sweep(tmp_path):
         (["--periods", "0"], "periods=0 must be >= 1"),
         (["--warmup", "-1"], "warmup=-1 must be >= 0"),
         (["--amplitude", "-1"], "amplitude=-1.0 must be > 0"),
+        (["--n-samples", "10000000000"], "n_samples=10000000000 with warmup=1 and periods=4"),
         (["--kind", "log", "--f-start", "1", "--f-stop", "600"], "f_stop_hz=600.0 must be in"),
     ],
 )

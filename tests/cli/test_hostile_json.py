@@ -406,15 +406,6 @@ SIGNAL_CASES = {
     "stretch-too-big": (_top("stretch", 128), "stretch=128 must be < n_samples/2 = 128"),
     "direction-unknown": (_top("direction", "sideways"), "direction='sideways' must be one of"),
 }
-#: Known gaps in sigcomp.signals.load_signal (owner A), reported, not fixed here.
-SIGNAL_GAPS = {
-    "not-utf8": "load_signal lets UnicodeDecodeError escape (read it via identify.model.read_json)",
-    "too-deep": "load_signal lets RecursionError escape",
-    "overlong-int": "load_signal lets int-conversion ValueError escape",
-    "n-10^12": "ExcitationSignal has no size limit: MemoryError",
-}
-
-
 def _signal_bytes(signal_dict, case):
     if case in GARBAGE:
         return GARBAGE[case]
@@ -424,12 +415,7 @@ def _signal_bytes(signal_dict, case):
     return _edit(signal_dict, edit), fragment
 
 
-SIGNAL_CASE_NAMES = [
-    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=SIGNAL_GAPS[name]))
-    if name in SIGNAL_GAPS
-    else name
-    for name in [*GARBAGE, *SIGNAL_CASES, "n-10^12"]
-]
+SIGNAL_CASE_NAMES = [*GARBAGE, *SIGNAL_CASES, "n-10^12"]
 
 
 @pytest.mark.parametrize("case", SIGNAL_CASE_NAMES)

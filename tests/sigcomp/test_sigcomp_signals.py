@@ -1,6 +1,7 @@
 """OATSP and log-sweep construction, validation and serialization."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -119,13 +120,14 @@ def test_round_trip_through_dict_and_json(tmp_path):
         ({"periods": 0}, "periods=0 must be >= 1"),
         ({"warmup": -1}, "warmup=-1 must be >= 0"),
         ({"amplitude": 0}, "amplitude=0.0 must be > 0"),
+        ({"periods": 2**17}, "n_samples=1024 with warmup=1 and periods=131072 makes"),
         ({"amplitude": float("nan")}, "amplitude=nan must be a finite number"),
         ({"direction": "sideways"}, "direction='sideways' must be one of up, down"),
     ],
 )
 def test_oatsp_rejects_bad_parameters_naming_them(kwargs, message):
     args = {"n_samples": 1024, "stretch": 100} | kwargs
-    with pytest.raises(DataError, match="^" + message.replace("(", r"\(").replace(".", r"\.")):
+    with pytest.raises(DataError, match="^" + re.escape(message)):
         oatsp(**args)
 
 
