@@ -17,7 +17,7 @@ from typing import Any
 
 import click
 
-from sigcomp.atomic import atomic_path, write_text_atomic
+from sigcomp.atomic import atomic_path, atomic_paths, write_text_atomic
 from sigcomp.errors import SmcidError
 
 EXIT_ERROR = 1
@@ -110,7 +110,7 @@ def excite(output: str, kind: str, **params: Any) -> None:
             **common,
         )
     csv_text, json_text = signal_to_csv(signal), signal_to_json(signal)
-    with atomic_path(csv_path) as csv_tmp, atomic_path(json_path) as json_tmp:
+    with atomic_paths(csv_path, json_path) as (csv_tmp, json_tmp):
         csv_tmp.write_text(csv_text, encoding="utf-8")
         json_tmp.write_text(json_text, encoding="utf-8")
     summary = {
@@ -388,10 +388,10 @@ def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> 
     from smc_design.export_c import export_c
 
     export = export_c(gains_path, variant=variant, real=real)
-    with contextlib.ExitStack() as stack:
-        for name, text in export.files.items():
-            tmp = stack.enter_context(atomic_path(Path(out_dir) / name))
-            tmp.write_text(text, encoding="utf-8", newline="\n")
+    names = list(export.files)
+    with atomic_paths(*(Path(out_dir) / name for name in names)) as temps:
+        for name, tmp in zip(names, temps, strict=True):
+            tmp.write_text(export.files[name], encoding="utf-8", newline="\n")
     emit_json({"directory": str(out_dir), **export.to_dict()}, None)
 
 

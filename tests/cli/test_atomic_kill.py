@@ -13,8 +13,8 @@ its name starts with ``.<target name>.``, so it is hidden and never equals, nor 
 any target (e.g. the ``signal.json`` sidecar that ``identify`` looks for); and a later run in
 the same folder still writes exactly the reference outputs.
 
-Each file is atomic on its own; the ``signal.csv`` + ``signal.json`` pair is not (the last
-test, a strict xfail: a failure between the two renames leaves a mismatched pair).
+Each file is atomic on its own, and the ``signal.csv`` + ``signal.json`` pair is replaced as
+a pair (the last test: a failure between the two renames restores the old pair).
 """
 
 import json
@@ -201,11 +201,6 @@ def test_kill_during_validate_leaves_no_partial_file(tmp_path, validate_inputs):
     assert _reference(out, reference) == reference
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="excite renames signal.json before signal.csv: a failure between the two renames "
-    "leaves a new sidecar describing an old CSV (cli.py excite / sigcomp.atomic, owner A)",
-)
 def test_a_failed_second_rename_keeps_the_csv_json_pair_consistent(tmp_path, monkeypatch):
     """Overwriting an older pair: if the second rename fails, the old pair must survive whole."""
     from click.testing import CliRunner
@@ -228,5 +223,6 @@ def test_a_failed_second_rename_keeps_the_csv_json_pair_consistent(tmp_path, mon
 
     monkeypatch.setattr(sigcomp.atomic.os, "replace", replace_then_fail)
     result = CliRunner().invoke(main, ["excite", "-o", str(target), "--n-samples", 512])
-    assert result.exit_code == 1 and len(calls) == 2
+    # Two installs, the second failing, then the rollback of the first.
+    assert result.exit_code == 1 and len(calls) == 3
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
