@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from sigcomp.errors import DataError, InsufficientExcitationError
 
@@ -37,6 +36,10 @@ FIR_LENGTH_PERIODS = 3.0
 #: Default zero-velocity threshold as a share of the RMS velocity.
 ZERO_VELOCITY_SHARE = 0.05
 MIN_ROWS_PER_PARAMETER = 10
+#: Shortest FFT chunk of the overlap-save filters, samples (a power of two).
+MIN_CHUNK = 8192
+#: Relative level at which the zero-phase Butterworth impulse response counts as ended.
+TAIL_LEVEL = 1e-17
 
 
 @dataclass(frozen=True)
@@ -191,11 +194,9 @@ def identify_idim(
     if not math.isfinite(k) or k == 0:
         raise DataError(f"gain k={k} must be finite and nonzero")
     ts = 1.0 / fs
-    smooth = signal.sosfiltfilt(signal.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos"), log.y)
     parallel_hz = min(0.4 * fs / nd, 0.5 * cutoff)
-    taps = signal.firwin(
-        2 * math.ceil(FIR_LENGTH_PERIODS * fs / parallel_hz) + 1, parallel_hz, fs=fs
-    )
+    taps = _lowpass_taps(2 * math.ceil(FIR_LENGTH_PERIODS * fs / parallel_hz) + 1, parallel_hz / fs)
+    half = (taps.size - 1) // 2 + 1
     # Central differences followed by the parallel filter are one FIR each (linear operations
     # commute), evaluated only on the decimation grid: the full-rate derivatives are never built.
     first = np.array([1.0, 0.0, -1.0]) / (2.0 * ts)
@@ -206,7 +207,13 @@ def identify_idim(
         derivative_taps = (np.convolve(taps, first), taps)
     force_taps = k * np.convolve(taps, [0.5, 0.5])
     _check_range(log, derivative_taps[0], force_taps)
-    half = (taps.size - 1) // 2 + 1
+    bank = _FilterBank.for_filters(
+        nd, overlap=half + 1 + max_delay_samples + _butterworth_tail(cutoff / fs)
+    )
+    # The zero-phase Butterworth on the output is |H|^2 on the FFT grid, applied together with
+    # each output column's FIR; the output is extended oddly beyond its ends, as filtfilt does.
+    smoothing = _butterworth_power(bank.n_fft, cutoff / fs)
+    output_spectra = bank.spectra(log.y, odd_extension=True)
     # Edges: the Butterworth transient (a few time constants) plus the FIR half-length; at the
     # start also the longest input delay tried, so that no delayed force reaches before the log.
     edge = half + math.ceil(4.0 * fs / cutoff)
@@ -224,7 +231,8 @@ def identify_idim(
     one_sign = False
     velocity = None
     if friction:
-        velocity = np.gradient(smooth, ts) if log.output_kind == "position" else smooth
+        gradient = bank.fir_response(first, 1) if log.output_kind == "position" else 1.0
+        velocity = bank.apply(output_spectra, smoothing * gradient, log.n_samples, decimate=False)
         rms = _rms(velocity[keep])
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
@@ -256,18 +264,25 @@ def identify_idim(
         )
     # One column at a time keeps the peak memory near one extra copy of the log. The offset
     # column is constant: the unit-gain filter leaves it unchanged away from the dropped edges.
-    filtered = [_decimate_zero_phase(smooth, d_taps, nd)[grid] for d_taps in derivative_taps]
+    filtered = [
+        bank.apply(output_spectra, smoothing * bank.fir_response(d_taps), log.n_samples)[grid]
+        for d_taps in derivative_taps
+    ]
+    del output_spectra
+    parallel = bank.fir_response(taps)
     if sign_column is not None:
-        filtered.append(_decimate_zero_phase(sign_column, taps, nd)[grid])
+        filtered.append(bank.apply(bank.spectra(sign_column), parallel, log.n_samples)[grid])
     if friction:
         filtered.append(np.ones(rows.size))
     regressor = np.column_stack(filtered)
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
     fits = []
+    input_spectra = bank.spectra(log.u)
     for delay in range(max_delay_samples + 1):
-        delayed_taps = np.concatenate([np.zeros(delay), force_taps])
-        target = _decimate_zero_phase(log.u, delayed_taps, nd, centre=half - 1)[grid]
+        response = bank.fir_response(force_taps, half - 1 - delay)
+        target = bank.apply(input_spectra, response, log.n_samples)[grid]
         fits.append((delay, target, _least_squares(regressor, target, names, log.name)))
+    del input_spectra
     delay, target, fit = min(fits, key=lambda item: item[2]["relative_error_norm"])
 
     warnings = []
@@ -292,7 +307,7 @@ def identify_idim(
         value["offset"], error["offset"] = 0.0, None
     asym = None
     if asymmetric and velocity is not None and not one_sign:
-        asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, taps, nd, log.name)
+        asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, bank, parallel, log.name)
     return IdimResult(
         J=value["J"],
         B=value["B"],
@@ -316,22 +331,96 @@ def identify_idim(
     )
 
 
-def _decimate_zero_phase(
-    x: np.ndarray, taps: np.ndarray, nd: int, *, centre: int | None = None
-) -> np.ndarray:
-    """FIR ``taps`` applied around tap ``centre`` (zero lag), kept at samples 0, nd, 2 nd, ...
+def _lowpass_taps(n_taps: int, cutoff: float) -> np.ndarray:
+    """Hamming-windowed sinc low-pass, unit DC gain (``scipy.signal.firwin``'s default design).
 
-    ``out[i] = sum_m taps[m] x[i + centre - m]`` with x zero outside the log; ``centre``
-    defaults to the middle tap (zero phase for linear-phase taps). Polyphase (``upfirdn``):
-    only the kept outputs are computed, so the cost is ``len(x) * len(taps) / nd``. Leading
-    zero taps, not a padded copy of x, put the kept outputs on the decimation grid. Outputs
-    within the filter length of the ends are transients.
+    ``cutoff`` is in cycles per sample (cut-off in Hz over the sampling rate in Hz).
     """
-    centre = (taps.size - 1) // 2 if centre is None else centre
-    lead = -centre % nd
-    first = (centre + lead) // nd
-    out = signal.upfirdn(np.concatenate([np.zeros(lead), taps]), x, up=1, down=nd)
-    return out[first : first + -(-x.size // nd)]
+    lag = np.arange(n_taps) - (n_taps - 1) / 2.0
+    taps = 2.0 * cutoff * np.sinc(2.0 * cutoff * lag) * np.hamming(n_taps)
+    return taps / taps.sum()
+
+
+def _butterworth_power(n_fft: int, cutoff: float) -> np.ndarray:
+    """``|H|^2`` of the digital Butterworth low-pass (bilinear, pre-warped) on the rfft grid.
+
+    This is the response of the filter run forward and backward (filtfilt), the zero-phase
+    filter of DESIGN §5. ``cutoff`` is in cycles per sample.
+    """
+    omega = 2.0 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
+    ratio = np.tan(0.5 * omega) / math.tan(math.pi * cutoff)
+    # At Nyquist tan() is ~1e16: the clip keeps the power finite, the response is 0 there.
+    return 1.0 / (1.0 + np.minimum(ratio, 1e30) ** (2 * BUTTER_ORDER))
+
+
+def _butterworth_tail(cutoff: float) -> int:
+    """Samples after which the zero-phase Butterworth impulse response stays below TAIL_LEVEL."""
+    # The slowest pole decays like exp(-2 pi cutoff sin(pi / 2N)) per sample: a grid 64 times
+    # the cut-off period holds the response down to ~1e-30, so the circular wrap is negligible.
+    n_grid = 1 << max(10, math.ceil(math.log2(64.0 / cutoff)))
+    response = np.fft.irfft(_butterworth_power(n_grid, cutoff), n_grid)
+    above = np.flatnonzero(np.abs(response[: n_grid // 2]) > TAIL_LEVEL * response[0])
+    return int(above[-1]) + 1
+
+
+@dataclass(frozen=True)
+class _FilterBank:
+    """Linear filters applied by overlap-save FFT over chunks of ``n_fft`` samples.
+
+    A filter is its response on the chunk's rfft grid; its impulse response must lie within
+    ``overlap`` samples either side of lag 0. Chunks step by ``step`` samples (a multiple of
+    the decimation ``nd``), so the kept outputs 0, nd, 2 nd, ... fall on every chunk's grid and
+    only those are copied out. The cost is one forward FFT per signal and one inverse FFT per
+    filter, whatever the filter lengths: cheaper than a full-rate IIR pass plus polyphase FIRs.
+    """
+
+    n_fft: int
+    overlap: int
+    nd: int
+
+    @classmethod
+    def for_filters(cls, nd: int, *, overlap: int) -> _FilterBank:
+        """A bank whose chunks are mostly (>= 3/4) kept output."""
+        overlap = -(-overlap // nd) * nd
+        n_fft = max(MIN_CHUNK, 1 << math.ceil(math.log2(8 * overlap + nd)))
+        return cls(n_fft=n_fft, overlap=overlap, nd=nd)
+
+    @property
+    def step(self) -> int:
+        """Output samples kept per chunk (a multiple of nd)."""
+        return (self.n_fft - 2 * self.overlap) // self.nd * self.nd
+
+    def fir_response(self, kernel: np.ndarray, centre: int | None = None) -> np.ndarray:
+        """Response of ``out[i] = sum_m kernel[m] x[i + centre - m]`` (centre: middle tap)."""
+        centre = (kernel.size - 1) // 2 if centre is None else centre
+        placed = np.zeros(self.n_fft)
+        placed[(np.arange(kernel.size) - centre) % self.n_fft] = kernel
+        return np.fft.rfft(placed)
+
+    def spectra(self, x: np.ndarray, *, odd_extension: bool = False) -> np.ndarray:
+        """rfft of every chunk of x; beyond its ends x is zero or its odd reflection."""
+        n_chunks = -(-x.size // self.step)
+        after = (n_chunks - 1) * self.step + self.n_fft - self.overlap - x.size
+        if odd_extension:
+            padded = np.pad(x, (self.overlap, after), mode="reflect", reflect_type="odd")
+        else:
+            padded = np.pad(x, (self.overlap, after))
+        chunks = np.lib.stride_tricks.as_strided(
+            padded,
+            shape=(n_chunks, self.n_fft),
+            strides=(self.step * padded.strides[0], padded.strides[0]),
+            writeable=False,
+        )
+        return np.fft.rfft(chunks, axis=-1)
+
+    def apply(
+        self, spectra: np.ndarray, response: np.ndarray | float, n: int, *, decimate: bool = True
+    ) -> np.ndarray:
+        """The filtered signal (n samples) at samples 0, nd, 2 nd, ... or at every sample."""
+        chunks = np.fft.irfft(spectra * response, self.n_fft, axis=-1)
+        stride = self.nd if decimate else 1
+        kept = chunks[:, self.overlap : self.overlap + self.step : stride]
+        return kept.reshape(-1)[: -(-n // stride)]
 
 
 def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
@@ -359,7 +448,7 @@ def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.nda
         ("output", log.y, 2.0 * float(np.sum(np.abs(acceleration_taps)))),
         ("input", log.u, float(np.sum(np.abs(force_taps)))),
     ):
-        peak = float(np.max(np.abs(values)))
+        peak = max(abs(float(np.max(values))), abs(float(np.min(values))))
         if peak * gain > limit:
             what = "its derivatives" if role == "output" else "the force k*u"
             raise DataError(
@@ -430,15 +519,15 @@ def _asymmetric_fit(
     target: np.ndarray,
     grid: np.ndarray,
     velocity: np.ndarray,
-    taps: np.ndarray,
-    nd: int,
+    bank: _FilterBank,
+    parallel: np.ndarray,
     axis: str,
 ) -> dict[str, float]:
     """Refit with separate viscous and Coulomb terms per velocity sign."""
     positive = (velocity > 0).astype(float)
     negative = 1.0 - positive
     extra = [
-        _decimate_zero_phase(c, taps, nd)[grid]
+        bank.apply(bank.spectra(c), parallel, velocity.size)[grid]
         for c in (velocity * positive, velocity * negative, positive, negative)
     ]
     regressor = np.column_stack([acceleration, *extra])

@@ -61,18 +61,18 @@ def mutated_logs(draw):
         [f"{i / 1000:.6f}", f"{a:.9g}", f"{b:.9g}"] for i, a, b in zip(range(n), u, q, strict=True)
     ]
     for _ in range(draw(st.integers(0, 3))):
-        row = draw(st.integers(0, n - 1))
+        row = table[draw(st.integers(0, len(table) - 1))]
         kind = draw(st.sampled_from(["cell", "drop", "duplicate", "extra", "short"]))
-        if kind == "cell":
-            table[row][draw(st.integers(0, 2))] = draw(cells)
+        if kind == "cell" and row:
+            row[draw(st.integers(0, len(row) - 1))] = draw(cells)
         elif kind == "drop" and len(table) > 1:
-            table.pop(min(row, len(table) - 1))
+            table.remove(row)
         elif kind == "duplicate":
-            table.insert(row, list(table[min(row, len(table) - 1)]))
+            table.insert(table.index(row), list(row))
         elif kind == "extra":
-            table[min(row, len(table) - 1)].append(draw(cells))
-        elif kind == "short":
-            table[min(row, len(table) - 1)].pop()
+            row.append(draw(cells))
+        elif kind == "short" and row:
+            row.pop()
     delimiter = draw(delimiters)
     lines = [delimiter.join(["time_s", "u", "q"]), *(delimiter.join(r) for r in table)]
     return _finish(draw, lines)
