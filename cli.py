@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -44,6 +45,18 @@ def handle_errors(func: Callable[..., Any]) -> Callable[..., Any]:
             _fail(f"{exc.strerror or exc}: {name}".rstrip(": "))
 
     return wrapper
+
+
+class FiniteFloat(click.FloatRange):
+    """A float option that must be finite (click's FloatRange lets NaN through its bounds)."""
+
+    name = "finite float"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        number = click.types.FloatParamType.convert(self, value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return super().convert(number, param, ctx)
 
 
 def dumps_json(obj: Any) -> str:
@@ -81,7 +94,12 @@ def main() -> None:
 @click.option("--warmup", type=int, default=1, show_default=True, help="Warm-up periods.")
 @click.option("--f-start", "f_start_hz", type=float, default=None, help="Log sweep start, Hz.")
 @click.option("--f-stop", "f_stop_hz", type=float, default=None, help="Log sweep stop, Hz.")
-@click.option("--seed", type=int, default=None, help="Recorded only; signals are deterministic.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Recorded only; signals are deterministic.",
+)
 @handle_errors
 def excite(output: str, kind: str, **params: Any) -> None:
     """Write a periodic test signal to -o signal.csv (time_s,u) and its signal.json sidecar."""
@@ -262,7 +280,13 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     show_default=True,
     help="IDIM: also try input delays up to this many samples (open-loop logs).",
 )
-@click.option("--min-fit", type=float, default=50.0, show_default=True, help="Quality check, %.")
+@click.option(
+    "--min-fit",
+    type=FiniteFloat(0.0, 100.0),
+    default=50.0,
+    show_default=True,
+    help="Quality check: lowest acceptable fit_percent, %.",
+)
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
 @click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
 @handle_errors
@@ -417,7 +441,13 @@ def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> 
     help="paper-sim, paper-exp or a CSV file (time_s,q1..q4) [paper-sim].",
 )
 @click.option("--monte-carlo", type=int, default=0, show_default=True, help="Perturbed robots.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Monte Carlo.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Seed of the Monte Carlo.",
+)
 @click.option(
     "--model",
     "model_path",
@@ -563,7 +593,9 @@ def design(
     type=click.Path(file_okay=False),
     help="Folder for the logs, model, Bode plots, gains, validation and report.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the noise."
+)
 @handle_errors
 def demo(out_dir: str, seed: int) -> None:
     """The whole chain on the built-in SCARA: experiment, identify, Bode, design, validate, report.

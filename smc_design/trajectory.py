@@ -280,8 +280,11 @@ def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None)
 
 def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Rows of a trajectory CSV as time (n,) starting at 0 and joints (4, n)."""
-    with path.open(newline="", encoding="utf-8") as handle:
-        rows = list(csv.reader(handle))
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            rows = list(csv.reader(handle))
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     if not rows:
         raise DataError(f"{path}: empty file; expected header {','.join(FILE_COLUMNS)}")
     header = [h.strip() for h in rows[0]]

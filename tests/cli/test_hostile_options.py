@@ -144,34 +144,16 @@ CASES = [
     (["bode", "{model}", "{log}", *COLS, "--time-unit", "h"], 2, "'--time-unit': 'h' is not one"),
     (["export-c", "{gains}", "--variant", "pid"], 2, "'--variant': 'pid' is not one of 'smc',"),
     (["export-c", "{gains}", "--real", "int"], 2, "'--real': 'int' is not one of 'double',"),
-]
-
-#: Known gaps, reported to their owners: strict xfails that flip to failures once fixed.
-GAPS = [
-    (
-        ["design", "{model}", "--trajectory", "{binary}"],
-        1,
-        "binary.csv",
-        "smc_design.trajectory reads a non-UTF-8 trajectory file: UnicodeDecodeError traceback",
-    ),
+    (["design", "{model}", "--trajectory", "{binary}"], 1, "binary.csv: not UTF-8 text"),
     (
         ["validate", "{gains}", "--seed", "-1", "--monte-carlo", "1", *FAST_VALIDATE],
-        1,
-        "seed=-1",
-        "validation.validate passes a negative seed to numpy: ValueError traceback",
+        2,
+        "'--seed': -1 is not in the range x>=0",
     ),
-    (
-        ["demo", "--seed", "-1"],
-        1,
-        "seed=-1",
-        "smcid demo passes a negative seed to numpy: ValueError traceback",
-    ),
-    (
-        ["identify", "{log}", *COLS, "--min-fit", "nan"],
-        1,
-        "min_fit",
-        "identify --min-fit nan is accepted; the quality check then fails every fit (exit 3)",
-    ),
+    (["demo", "--seed", "-1"], 2, "'--seed': -1 is not in the range x>=0"),
+    (["excite", "--seed", "-1"], 2, "'--seed': -1 is not in the range x>=0"),
+    (["identify", "{log}", *COLS, "--min-fit", "nan"], 2, "'nan' is not a finite number"),
+    (["identify", "{log}", *COLS, "--min-fit", "101"], 2, "'--min-fit': 101.0 is not in the range"),
 ]
 
 FILES = {"model": "json", "gains": "json", "log": "csv", "short": "csv"}
@@ -218,15 +200,7 @@ def test_bad_option_fails_cleanly(inputs, tmp_path, args, code, fragment):
     _check(inputs, tmp_path, args, code, fragment)
 
 
-@pytest.mark.parametrize(
-    ("args", "code", "fragment"),
-    [pytest.param(*gap[:3], marks=pytest.mark.xfail(strict=True, reason=gap[3])) for gap in GAPS],
-)
-def test_known_option_gaps(inputs, tmp_path, args, code, fragment):
-    _check(inputs, tmp_path, args, code, fragment)
-
-
 def test_every_command_is_covered():
     """A new command (or one left out here) shows up as a failure, not as silent coverage loss."""
-    covered = {case[0][0] for case in [*CASES, *GAPS]}
+    covered = {case[0][0] for case in CASES}
     assert covered >= set(main.commands), sorted(set(main.commands) - covered)
