@@ -383,7 +383,7 @@ _VARIANT_FIELDS = {
     ),
     "smc": (
         ("norm", "sqrt(c^2 + 1): D = |s|/norm (Eq. 16)"),
-        ("center", "middle of the disturbance envelope / k, V"),
+        ("center", "middle of the envelope's at-rest part / k, V"),
         ("ml", "switching magnitude ML at D <= DL, V"),
         ("rise", "MH - ML, V"),
         ("dl", "DL, start of the ramp in D"),
