@@ -565,7 +565,11 @@ def design_axis_gains(
             f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{sigma:g}σ box "
             "and the payload range)"
         )
-    warnings: list[str] = []
+    warnings: list[str] = [
+        f"{name}: {key}_stderr is unknown: the design treats {key}={value:.6g} as exact"
+        for key, value, stderr in (("J", J, J_stderr), ("B", B, B_stderr))
+        if stderr is None
+    ]
     if c > (1.0 - margin) * b_min / j_max:
         warnings.append(f"{name}: c={c:g} is within {margin:.0%} of B/J={b_min / j_max:.6g}")
 

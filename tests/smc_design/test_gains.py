@@ -60,8 +60,9 @@ def scara_design():
 def test_single_axis_gains_match_hand_computed_values():
     t = np.linspace(0.0, 1.0, 11)
     gains = design_axis_gains(
-        "x", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=3.0, dqd=t, ddqd=t, margin=0.1
-    )
+        "x", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=3.0, dqd=t, ddqd=t, margin=0.1,
+        J_stderr=0.0, B_stderr=0.0,
+    )  # fmt: skip
     # bounds: alpha c(Jc-B)/k = -12; beta B/k = 10; gamma J/k = 2; phi_f -1 and 3 (ref 3)
     assert gains.alpha.pos == pytest.approx(-13.2)
     assert gains.alpha.neg == pytest.approx(-10.8)
@@ -379,9 +380,19 @@ def test_per_unit_model_gives_the_same_volts(scara_design):
 
 def test_design_warnings_name_the_axis_and_numbers():
     kwargs = dict(J=2.0, B=10.0, k=1.0, F_min=-1.0, F_max=1.0, dqd=np.zeros(2), ddqd=np.zeros(2))
+    kwargs |= dict(J_stderr=0.0, B_stderr=0.0)
     near = design_axis_gains("ax", c=4.8, **kwargs)  # B/J = 5
     assert near.warnings == ("ax: c=4.8 is within 10% of B/J=5",)
     tight = design_axis_gains("ax", c=2.0, allowable_error=1e-9, **kwargs)
     assert len(tight.warnings) == 1 and "allowable_error=1e-09" in tight.warnings[0]
     design = GainDesign(axes=(near,), margin=0.1, warnings=near.warnings)
     assert gains_from_dict(json.loads(json.dumps(design.to_dict()))).warnings == near.warnings
+
+
+def test_unknown_standard_errors_are_designed_as_exact_with_a_warning():
+    gains = design_axis_gains(
+        "ax", J=2.0, B=10.0, k=1.0, c=2.0, F_min=-1.0, F_max=1.0, dqd=np.zeros(2),
+        ddqd=np.zeros(2), J_stderr=None, B_stderr=0.1,
+    )  # fmt: skip
+    assert gains.warnings == ("ax: J_stderr is unknown: the design treats J=2 as exact",)
+    assert gains.J_range == (2.0, 2.0)
