@@ -995,6 +995,10 @@ def _axis_from_dict(entry: Any, *, source: str, index: int) -> AxisGains:
             raise DataError(f"{where}: margins: {key}={value!r:.40} must be a number or null")
     c = _number(entry, "c", where)
     _require(c > 0, where, "c", c, "> 0")
+    if math.isfinite(b_range[0]) and math.isfinite(j_design[1]):
+        # The file's own box: a slope no design could have produced (hand-edited or tampered).
+        bound = b_range[0] / j_design[1]
+        _require(c < bound, where, "c", c, f"< B_min/J_max={bound:.6g} (Eq. 15: c < B/J)")
     dead_zone_d = _number(entry, "dead_zone_D", where)
     _require(dead_zone_d >= 0, where, "dead_zone_D", dead_zone_d, ">= 0")
     eps = _number(entry, "eps", where)

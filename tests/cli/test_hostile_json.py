@@ -318,6 +318,7 @@ GAINS_CASES = {
     "c-nan": (_axis(0, "c", math.nan), "axis 'axis1': c=nan must be a finite number"),
     "c-negative": (_axis(0, "c", -15.0), "axis 'axis1': c=-15.0 must be > 0"),
     "c-zero": (_axis(3, "c", 0.0), "axis 'axis4': c=0.0 must be > 0"),
+    "c-above-b-over-j": (_axis(0, "c", 1e308), "axis 'axis1': c=1e+308 must be < B_min/J_max="),
     "k-zero": (_axis(0, "k", 0.0), "k=0.0 must be > 0"),
     "k-inf": (_axis(0, "k", math.inf), "k=inf must be a finite number"),
     "eps-zero": (_axis(0, "eps", 0.0), "eps=0.0 must be > 0"),
@@ -406,6 +407,8 @@ SIGNAL_CASES = {
     "stretch-too-big": (_top("stretch", 128), "stretch=128 must be < n_samples/2 = 128"),
     "direction-unknown": (_top("direction", "sideways"), "direction='sideways' must be one of"),
 }
+
+
 def _signal_bytes(signal_dict, case):
     if case in GARBAGE:
         return GARBAGE[case]
