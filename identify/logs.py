@@ -297,9 +297,7 @@ def _read_columns(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
             usecols=None if len(used) == len(header.names) else used,
             dtype=np.float64,
             engine="c",
-            index_col=False,
             skip_blank_lines=False,
-            skipinitialspace=True,
             encoding="utf-8",
             encoding_errors="replace",
         )
@@ -436,9 +434,7 @@ def _raise_non_numeric(path: Path, header: _Header, positions: dict[str, int]) -
         usecols=used,
         dtype=str,
         engine="c",
-        index_col=False,
         skip_blank_lines=False,
-        skipinitialspace=True,
         encoding="utf-8",
         encoding_errors="replace",
     )
