@@ -38,8 +38,9 @@ ZERO_VELOCITY_SHARE = 0.05
 MIN_ROWS_PER_PARAMETER = 10
 #: Shortest FFT chunk of the overlap-save filters, samples (a power of two).
 MIN_CHUNK = 8192
-#: Relative level at which the zero-phase Butterworth impulse response counts as ended.
-TAIL_LEVEL = 1e-17
+#: Relative level at which the zero-phase Butterworth impulse response counts as ended (above
+#: the ~1e-16 rounding floor of the FFT that computes it).
+TAIL_LEVEL = 1e-13
 
 
 @dataclass(frozen=True)
