@@ -8,8 +8,11 @@ recorded in ``method_reason``.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 from sigcomp.errors import DataError
@@ -139,8 +142,18 @@ def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
 
 
 def identify_logs(logs: Sequence[AxisLog], **options: Any) -> IdentifiedModel:
-    """Identify every axis of a log with the same options (see :func:`identify_axis`)."""
-    return IdentifiedModel(axes=tuple(identify_axis(log, **options) for log in logs))
+    """Identify every axis of a log with the same options (see :func:`identify_axis`).
+
+    The axes are independent, so they run in a thread pool of up to one thread per CPU: the
+    heavy parts (numpy's FFTs, LAPACK) release the GIL. The results are the same as one after
+    the other; a failing axis raises its error as it would alone (the first in axis order).
+    """
+    workers = min(len(logs), os.cpu_count() or 1)
+    if workers <= 1:
+        return IdentifiedModel(axes=tuple(identify_axis(log, **options) for log in logs))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        axes = tuple(pool.map(functools.partial(identify_axis, **options), logs))
+    return IdentifiedModel(axes=axes)
 
 
 def _choose(
