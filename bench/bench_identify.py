@@ -1,7 +1,9 @@
 """Benchmark: `smcid identify` on a 3.6 M-row, 4-axis, 1 kHz CSV versus pandas.read_csv of it.
 
-Both run as child processes (interpreter start-up and imports included in both), one after the
-other on the same file in a temporary directory. The log is an open-loop, position-only
+Both run as child processes (interpreter start-up and imports included in both), alternating,
+on the same file in a temporary directory; each one's fastest run counts (the machine is shared),
+and their CPU times are printed too. The in-process split (read_log / identification of the four
+axes, after the imports) follows. The log is an open-loop, position-only
 recording of four first-order axes (exact ZOH simulation, encoder quantization) driven by
 band-limited noise. Prints one JSON line last:
 ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}`` (goals <= 1.5 and <= 4).
@@ -58,8 +60,8 @@ def _write_log(path: Path, rows: int, seed: int = 0) -> dict[str, tuple[float, f
     return truth
 
 
-def _run_child(args: list[str]) -> tuple[float, int, str]:
-    """Wall time (s), peak RSS (bytes) and stdout of a child process."""
+def _run_child(args: list[str]) -> tuple[float, int, str, float]:
+    """Wall time (s), peak RSS (bytes), stdout and CPU time (user + system, s) of a child."""
     start = time.perf_counter()
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(proc.pid, 0)
@@ -69,7 +71,7 @@ def _run_child(args: list[str]) -> tuple[float, int, str]:
     code = os.waitstatus_to_exitcode(status)
     if code not in (0, 3):
         raise SystemExit(f"child {args[:3]} failed with exit code {code}: {err.strip()}")
-    return elapsed, usage.ru_maxrss * 1024, out
+    return elapsed, usage.ru_maxrss * 1024, out, usage.ru_utime + usage.ru_stime
 
 
 def _in_process_ratio(path: Path) -> dict[str, float]:
@@ -97,7 +99,7 @@ def _in_process_ratio(path: Path) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_600_000)
-    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     smcid = str(Path(sys.executable).with_name("smcid"))
     with tempfile.TemporaryDirectory() as tmp:
@@ -115,6 +117,8 @@ def main() -> None:
         ident_s = min(r[1][0] for r in runs)
         read_rss = max(r[0][1] for r in runs)
         ident_rss = max(r[1][1] for r in runs)
+        read_cpu_s = min(r[0][3] for r in runs)
+        ident_cpu_s = min(r[1][3] for r in runs)
         out = runs[-1][1][2]
         in_process = _in_process_ratio(path)
     model = json.loads(out)
@@ -134,6 +138,9 @@ def main() -> None:
                 "identify_s": ident_s,
                 "read_csv_s": read_s,
                 "read_csv_peak_rss_over_file_size": read_rss / size,
+                # CPU time (all threads) is less sensitive than wall time to a shared machine.
+                "identify_cpu_s": ident_cpu_s,
+                "read_csv_cpu_s": read_cpu_s,
                 "file_size_mb": size / 1e6,
                 "rows": args.rows,
                 "axes": len(AXES),
