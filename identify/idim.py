@@ -21,6 +21,7 @@ into u, so the least squares is biased by the loop: both are reported as warning
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +39,8 @@ ZERO_VELOCITY_SHARE = 0.05
 MIN_ROWS_PER_PARAMETER = 10
 #: Shortest FFT chunk of the overlap-save filters, samples (a power of two).
 MIN_CHUNK = 8192
+#: Chunks transformed together: a block of a few MB.
+CHUNKS_PER_BLOCK = 32
 #: Relative level at which the zero-phase Butterworth impulse response counts as ended (above
 #: the ~1e-16 rounding floor of the FFT that computes it).
 TAIL_LEVEL = 1e-13
@@ -214,7 +217,12 @@ def identify_idim(
     # The zero-phase Butterworth on the output is |H|^2 on the FFT grid, applied together with
     # each output column's FIR; the output is extended oddly beyond its ends, as filtfilt does.
     smoothing = _butterworth_power(bank.n_fft, cutoff / fs)
-    output_spectra = bank.spectra(log.y, odd_extension=True)
+    output_filters = [(smoothing * bank.fir_response(d_taps), nd) for d_taps in derivative_taps]
+    if friction:
+        gradient = bank.fir_response(first, 1) if log.output_kind == "position" else 1.0
+        output_filters.append((smoothing * gradient, 1))
+    # All output columns (and the full-rate velocity) in one pass over the output.
+    output_columns = bank.filter(log.y, output_filters, odd_extension=True)
     # Edges: the Butterworth transient (a few time constants) plus the FIR half-length; at the
     # start also the longest input delay tried, so that no delayed force reaches before the log.
     edge = half + math.ceil(4.0 * fs / cutoff)
@@ -232,8 +240,7 @@ def identify_idim(
     one_sign = False
     velocity = None
     if friction:
-        gradient = bank.fir_response(first, 1) if log.output_kind == "position" else 1.0
-        velocity = bank.apply(output_spectra, smoothing * gradient, log.n_samples, decimate=False)
+        velocity = output_columns.pop()
         rms = _rms(velocity[keep])
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
@@ -263,27 +270,24 @@ def identify_idim(
             f"zero-velocity exclusion (need {MIN_ROWS_PER_PARAMETER * n_par}); use a longer log "
             f"or a lower zero_velocity"
         )
-    # One column at a time keeps the peak memory near one extra copy of the log. The offset
-    # column is constant: the unit-gain filter leaves it unchanged away from the dropped edges.
-    filtered = [
-        bank.apply(output_spectra, smoothing * bank.fir_response(d_taps), log.n_samples)[grid]
-        for d_taps in derivative_taps
-    ]
-    del output_spectra
+    # The offset column is constant: the unit-gain filter leaves it unchanged away from the
+    # dropped edges.
+    filtered = [column[grid] for column in output_columns]
+    del output_columns
     parallel = bank.fir_response(taps)
     if sign_column is not None:
-        filtered.append(bank.apply(bank.spectra(sign_column), parallel, log.n_samples)[grid])
+        filtered.append(bank.filter(sign_column, [(parallel, nd)])[0][grid])
     if friction:
         filtered.append(np.ones(rows.size))
     regressor = np.column_stack(filtered)
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
-    fits = []
-    input_spectra = bank.spectra(log.u)
-    for delay in range(max_delay_samples + 1):
-        response = bank.fir_response(force_taps, half - 1 - delay)
-        target = bank.apply(input_spectra, response, log.n_samples)[grid]
-        fits.append((delay, target, _least_squares(regressor, target, names, log.name)))
-    del input_spectra
+    delays = range(max_delay_samples + 1)
+    force_filters = [(bank.fir_response(force_taps, half - 1 - d), nd) for d in delays]
+    targets = [column[grid] for column in bank.filter(log.u, force_filters)]
+    fits = [
+        (d, target, _least_squares(regressor, target, names, log.name))
+        for d, target in zip(delays, targets, strict=True)
+    ]
     delay, target, fit = min(fits, key=lambda item: item[2]["relative_error_norm"])
 
     warnings = []
@@ -398,30 +402,43 @@ class _FilterBank:
         placed[(np.arange(kernel.size) - centre) % self.n_fft] = kernel
         return np.fft.rfft(placed)
 
-    def spectra(self, x: np.ndarray, *, odd_extension: bool = False) -> np.ndarray:
-        """rfft of every chunk of x; beyond its ends x is zero or its odd reflection."""
+    def filter(
+        self,
+        x: np.ndarray,
+        filters: Sequence[tuple[np.ndarray | float, int]],
+        *,
+        odd_extension: bool = False,
+    ) -> list[np.ndarray]:
+        """x through each (response, stride) filter, kept at samples 0, stride, 2 stride, ...
+
+        ``stride`` is 1 or ``nd``. Beyond its ends x is zero or its odd reflection (as
+        filtfilt pads). The chunks are processed a block at a time, so the temporaries stay a
+        few MB (cache-sized, no page faults) whatever the length of the log.
+        """
         n_chunks = -(-x.size // self.step)
         after = (n_chunks - 1) * self.step + self.n_fft - self.overlap - x.size
         if odd_extension:
             padded = np.pad(x, (self.overlap, after), mode="reflect", reflect_type="odd")
         else:
             padded = np.pad(x, (self.overlap, after))
-        chunks = np.lib.stride_tricks.as_strided(
-            padded,
-            shape=(n_chunks, self.n_fft),
-            strides=(self.step * padded.strides[0], padded.strides[0]),
-            writeable=False,
-        )
-        return np.fft.rfft(chunks, axis=-1)
-
-    def apply(
-        self, spectra: np.ndarray, response: np.ndarray | float, n: int, *, decimate: bool = True
-    ) -> np.ndarray:
-        """The filtered signal (n samples) at samples 0, nd, 2 nd, ... or at every sample."""
-        chunks = np.fft.irfft(spectra * response, self.n_fft, axis=-1)
-        stride = self.nd if decimate else 1
-        kept = chunks[:, self.overlap : self.overlap + self.step : stride]
-        return kept.reshape(-1)[: -(-n // stride)]
+        outputs = [np.empty(n_chunks * self.step // stride) for _, stride in filters]
+        for first in range(0, n_chunks, CHUNKS_PER_BLOCK):
+            count = min(CHUNKS_PER_BLOCK, n_chunks - first)
+            chunks = np.lib.stride_tricks.as_strided(
+                padded[first * self.step :],
+                shape=(count, self.n_fft),
+                strides=(self.step * padded.strides[0], padded.strides[0]),
+                writeable=False,
+            )
+            spectra = np.fft.rfft(chunks, axis=-1)
+            for out, (response, stride) in zip(outputs, filters, strict=True):
+                filtered = np.fft.irfft(spectra * response, self.n_fft, axis=-1)
+                kept = filtered[:, self.overlap : self.overlap + self.step : stride]
+                per_chunk = self.step // stride
+                out[first * per_chunk : (first + count) * per_chunk] = kept.reshape(-1)
+        return [
+            out[: -(-x.size // stride)] for out, (_, stride) in zip(outputs, filters, strict=True)
+        ]
 
 
 def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
@@ -528,7 +545,7 @@ def _asymmetric_fit(
     positive = (velocity > 0).astype(float)
     negative = 1.0 - positive
     extra = [
-        bank.apply(bank.spectra(c), parallel, velocity.size)[grid]
+        bank.filter(c, [(parallel, bank.nd)])[0][grid]
         for c in (velocity * positive, velocity * negative, positive, negative)
     ]
     regressor = np.column_stack([acceleration, *extra])
