@@ -8,11 +8,19 @@ Model: ``J q'' + B q' + Fc sign(q') + offset = k u``. Steps (DESIGN §5):
 3. the regressor columns and the force k·u are low-passed by the *same* zero-phase (linear-phase
    FIR, centred) filter at ``cutoff_hz / 2`` and decimated together ("parallel filtering"),
    which keeps the linear model exact while discarding the band where differentiated noise
-   dominates; steps 2 and 3 run as one polyphase FIR per column on the decimation grid;
+   dominates;
 4. rows at the filter edges are dropped, and rows whose filter support contains a near-zero
    velocity are dropped too when friction is fitted: there the sign of q' is uncertain and a
    sticking axis does not obey ``Fc sign(q')`` at all;
 5. ordinary least squares on column-scaled regressors; standard errors from the residual variance.
+
+Steps 1-3 are linear and shift-invariant, so each regressor column is one zero-phase filter of
+the output: ``|H|^2`` of the Butterworth (its forward-backward response) times the response of
+the central difference and of the parallel FIR. They are applied by overlap-save FFT (the output
+extended oddly beyond its ends, as filtfilt does) and only the decimated samples are kept: one
+forward FFT per signal and one inverse FFT per column, in numpy alone. This gives the
+filtfilt-then-polyphase-FIR result to ~1e-12 at a fraction of the cost, without importing
+``scipy.signal`` (about 1 s of a command's start-up).
 
 The residual is not white after filtering, and in closed loop the measurement noise feeds back
 into u, so the least squares is biased by the loop: both are reported as warnings.

@@ -125,3 +125,43 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
     assert result.offset == 0.0 and result.offset_stderr is None
     assert result.J == pytest.approx(0.01, rel=0.01)
     assert any("one sign" in w for w in result.warnings)
+
+
+def test_filter_bank_equals_filtfilt_then_decimating_fir():
+    """The FFT filter bank reproduces scipy's sosfiltfilt + upfirdn away from the ends."""
+    from identify.idim import (
+        _butterworth_power,
+        _butterworth_tail,
+        _FilterBank,
+        _lowpass_taps,
+    )
+
+    rng = np.random.default_rng(9)
+    fs, cutoff, nd = 1000.0, 80.0, 5
+    x = np.cumsum(rng.standard_normal(50_000))  # a drifting, position-like signal
+    taps = _lowpass_taps(101, 30.0 / fs)
+    np.testing.assert_allclose(taps, signal.firwin(101, 30.0, fs=fs), rtol=0, atol=1e-15)
+    kernel = np.convolve(taps, [1.0, -2.0, 1.0])
+    bank = _FilterBank.for_filters(nd, overlap=kernel.size // 2 + _butterworth_tail(cutoff / fs))
+    assert bank.step % nd == 0 and bank.step > 0
+    smoothing = _butterworth_power(bank.n_fft, cutoff / fs)
+    fine, coarse = bank.filter(
+        x, [(smoothing, 1), (smoothing * bank.fir_response(kernel), nd)], odd_extension=True
+    )
+    smooth = signal.sosfiltfilt(signal.butter(4, cutoff, fs=fs, output="sos"), x)
+    full = np.convolve(smooth, kernel)[kernel.size // 2 :][: x.size]
+    inner = slice(500, x.size - 500)
+    scale = np.max(np.abs(x))
+    assert np.max(np.abs(fine - smooth)[inner]) < 1e-10 * scale
+    assert fine.size == x.size and coarse.size == -(-x.size // nd)
+    decimated = full[::nd][inner.start // nd : inner.stop // nd]
+    assert np.max(np.abs(coarse[inner.start // nd : inner.stop // nd] - decimated)) < 1e-10 * scale
+
+
+def test_butterworth_power_is_the_squared_digital_response():
+    from identify.idim import _butterworth_power
+
+    n_fft, cutoff = 4096, 0.07
+    omega = 2 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
+    _, h = signal.sosfreqz(signal.butter(4, 2 * cutoff, output="sos"), worN=omega)
+    np.testing.assert_allclose(_butterworth_power(n_fft, cutoff), np.abs(h) ** 2, atol=1e-13)
