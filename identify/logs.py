@@ -224,7 +224,7 @@ def read_log(
     _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
     columns = _columns_needed(time_col, axes)
     data = _read_columns(path, columns)
-    time_s = _scaled(data[time_col], TIME_UNITS[time_unit])
+    time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
     fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
     if time_s.shape[0] < min_samples:
         raise InsufficientExcitationError(
@@ -232,11 +232,11 @@ def read_log(
         )
     logs = []
     for spec in axes:
-        u = data[spec.input_col]
-        y = _scaled(data[spec.output_col], factor)
-        _check_varies(path, spec.input_col, u, "input")
-        _check_varies(path, spec.output_col, y, "output")
-        warnings = [*time_warnings, *_clip_warnings(spec.input_col, u)]
+        u = data[spec.input_col].values
+        y = _scaled(data[spec.output_col].values, factor)
+        _check_varies(path, spec.input_col, data[spec.input_col], "input")
+        _check_varies(path, spec.output_col, data[spec.output_col], "output")
+        warnings = [*time_warnings, *_clip_warnings(spec.input_col, data[spec.input_col])]
         logs.append(
             AxisLog(
                 name=spec.name,
@@ -282,7 +282,16 @@ def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
     return columns
 
 
-def _read_columns(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
+@dataclass(frozen=True)
+class _Column:
+    """One column as read (float64, all finite) with its extreme values."""
+
+    values: np.ndarray
+    low: float
+    high: float
+
+
+def _read_columns(path: Path, columns: list[str]) -> dict[str, _Column]:
     """The requested columns as finite float64 arrays; errors name the column and file line."""
     header = _read_header(path)
     positions = _column_positions(path, header, columns)
@@ -319,14 +328,15 @@ def _read_columns(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
         # By position, not name: pandas renames duplicated names.
         values = frame.iloc[:, used.index(pos)].to_numpy()
         # min and max are finite exactly when every value is (NaN propagates through both).
-        if not (math.isfinite(values.min()) and math.isfinite(values.max())):
+        low, high = float(values.min()), float(values.max())
+        if not (math.isfinite(low) and math.isfinite(high)):
             bad = np.flatnonzero(~np.isfinite(values))
             row = int(bad[0])
             raise DataError(
                 f"{path} line {row + 2}, column {col!r}: value {values[row]} is not finite "
                 f"(empty, NaN or inf cell, or a blank line; {bad.size} such row(s))"
             )
-        data[col] = values
+        data[col] = _Column(values, low, high)
     return data
 
 
@@ -493,17 +503,18 @@ def _scaled(values: np.ndarray, factor: float) -> np.ndarray:
     return values if factor == 1.0 else values * factor
 
 
-def _check_varies(path: Path, col: str, values: np.ndarray, role: str) -> None:
-    if float(np.max(values)) == float(np.min(values)):
+def _check_varies(path: Path, col: str, column: _Column, role: str) -> None:
+    if column.high == column.low:
         raise InsufficientExcitationError(
-            f"{path}: {role} column {col!r} is constant ({float(values[0])!r}): nothing to identify"
+            f"{path}: {role} column {col!r} is constant ({column.low!r}): nothing to identify"
         )
 
 
-def _clip_warnings(col: str, u: np.ndarray) -> list[str]:
+def _clip_warnings(col: str, column: _Column) -> list[str]:
     """Warn when a noticeable share of samples sits at the input's extreme value in runs."""
+    u = column.values
     warnings = []
-    for label, extreme in (("maximum", np.max(u)), ("minimum", np.min(u))):
+    for label, extreme in (("maximum", column.high), ("minimum", column.low)):
         at = u == extreme
         # Only samples at the extreme can be in runs: most logs stop at this count.
         if np.count_nonzero(at) < CLIP_FRACTION * u.size:
