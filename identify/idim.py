@@ -423,19 +423,26 @@ class _FilterBank:
         filtfilt pads). The chunks are processed a block at a time, so the temporaries stay a
         few MB (cache-sized, no page faults) whatever the length of the log.
         """
-        n_chunks = -(-x.size // self.step)
-        after = (n_chunks - 1) * self.step + self.n_fft - self.overlap - x.size
-        if odd_extension:
-            padded = np.pad(x, (self.overlap, after), mode="reflect", reflect_type="odd")
-        else:
-            padded = np.pad(x, (self.overlap, after))
+        n = x.size
+        n_chunks = -(-n // self.step)
+        origin = 0
+        if n <= 2 * self.n_fft:
+            # A short log is extended whole (np.pad reflects repeatedly where it must).
+            after = (n_chunks - 1) * self.step + self.n_fft - self.overlap - n
+            mode = "reflect" if odd_extension else "constant"
+            extra = {"reflect_type": "odd"} if odd_extension else {}
+            x = np.pad(x, (self.overlap, after), mode=mode, **extra)
+            origin = -self.overlap
         outputs = [np.empty(n_chunks * self.step // stride) for _, stride in filters]
         for first in range(0, n_chunks, CHUNKS_PER_BLOCK):
             count = min(CHUNKS_PER_BLOCK, n_chunks - first)
+            start = first * self.step - self.overlap - origin
+            stop = start + (count - 1) * self.step + self.n_fft
+            segment = _extended(x, start, stop, odd_extension)
             chunks = np.lib.stride_tricks.as_strided(
-                padded[first * self.step :],
+                segment,
                 shape=(count, self.n_fft),
-                strides=(self.step * padded.strides[0], padded.strides[0]),
+                strides=(self.step * segment.strides[0], segment.strides[0]),
                 writeable=False,
             )
             spectra = np.fft.rfft(chunks, axis=-1)
@@ -444,9 +451,29 @@ class _FilterBank:
                 kept = filtered[:, self.overlap : self.overlap + self.step : stride]
                 per_chunk = self.step // stride
                 out[first * per_chunk : (first + count) * per_chunk] = kept.reshape(-1)
-        return [
-            out[: -(-x.size // stride)] for out, (_, stride) in zip(outputs, filters, strict=True)
-        ]
+        strides = [stride for _, stride in filters]
+        return [out[: -(-n // stride)] for out, stride in zip(outputs, strides, strict=True)]
+
+
+def _extended(x: np.ndarray, start: int, stop: int, odd: bool) -> np.ndarray:
+    """Samples start..stop-1 of x extended beyond its ends: a view of x wherever it can be.
+
+    The extension is zero, or (``odd``) the odd reflection ``2 x[0] - x[-i]`` before the start
+    and ``2 x[n-1] - x[2 (n-1) - i]`` after the end, as filtfilt pads; it must reach less than
+    the length of x beyond either end.
+    """
+    if 0 <= start and stop <= x.size:
+        return x[start:stop]
+    index = np.arange(start, stop)
+    inside = np.clip(index, 0, x.size - 1)
+    segment = x[inside]
+    if odd:
+        before, after = index < 0, index >= x.size
+        segment[before] = 2.0 * x[0] - x[-index[before]]
+        segment[after] = 2.0 * x[-1] - x[2 * (x.size - 1) - index[after]]
+    else:
+        segment[(index < 0) | (index >= x.size)] = 0.0
+    return segment
 
 
 def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
