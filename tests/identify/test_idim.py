@@ -1,5 +1,7 @@
 """IDIM-LS on simulated closed-loop and open-loop logs with known truth (identify.idim)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -165,3 +167,19 @@ def test_butterworth_power_is_the_squared_digital_response():
     omega = 2 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
     _, h = signal.sosfreqz(signal.butter(4, 2 * cutoff, output="sos"), worN=omega)
     np.testing.assert_allclose(_butterworth_power(n_fft, cutoff), np.abs(h) ** 2, atol=1e-13)
+
+
+def test_axes_identified_in_threads_equal_one_at_a_time(sim):
+    from identify.estimate import identify_axis, identify_logs
+
+    rng = np.random.default_rng(10)
+    logs = []
+    for i, (J, B) in enumerate([(0.01, 0.8), (0.02, 0.3), (0.005, 0.1), (0.05, 1.0)]):
+        u = signal.sosfiltfilt(
+            signal.butter(4, 20.0, fs=1000.0, output="sos"), rng.standard_normal(20_000)
+        )
+        log = _axis_log(u, sim.zoh_position(u, J=J, B=B))
+        logs.append(dataclasses.replace(log, name=f"axis{i + 1}"))
+    together = identify_logs(logs, method="idim", friction=False).to_dict()
+    alone = [identify_axis(log, method="idim", friction=False).to_dict() for log in logs]
+    assert together["axes"] == alone
