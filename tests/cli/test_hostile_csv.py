@@ -149,6 +149,10 @@ def _bad_files():
             _text(_lines(q_scale=1e303)),
             r"axis 'axis1': output values up to 2.31e\+302 make its derivatives overflow",
         ),
+        "one cell of 1e308": (
+            with_row(500, f"{cells(500)[0]},{cells(500)[1]},1e308"),
+            r"axis 'axis1': output values up to 1e\+308 make its derivatives overflow",
+        ),
         "huge input values": (
             _text(_lines(u_scale=1e307)),
             r"axis 'axis1': input values up to 9.9e\+306 make the force k\*u overflow",
