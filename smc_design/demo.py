@@ -28,9 +28,14 @@ from typing import Any
 from identify.bode import bode_plots
 from identify.estimate import identify_axis
 from identify.logs import AxisColumns, OutputScale, read_log
-from identify.model import AxisModel, IdentifiedModel, parameter_units
+from identify.model import AxisModel, IdentifiedModel
 from sigcomp.atomic import write_bytes_atomic, write_text_atomic
-from smc_design.experiments import biased_tsp_for_axis, run_axis_experiment, write_experiment
+from smc_design.experiments import (
+    biased_tsp_for_axis,
+    run_axis_experiment,
+    true_model,
+    write_experiment,
+)
 from smc_design.gains import PAPER_SLOPES, design_for_scara
 from smc_design.outputs import figure_png, write_validation_dir
 from smc_design.params import AXIS_NAMES, load_scara_params
@@ -168,6 +173,7 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
     fitted: list[AxisModel] = []
     scores: list[AxisScore] = []
     truths: list[AxisTruth] = []
+    references: list[AxisModel] = []
     logs = []
     signals = []
     for index, axis in enumerate(AXIS_NAMES):
@@ -194,13 +200,15 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
         )
         fitted.append(identify_axis(log, method="auto", gain=truth.k, excitation=signal))
         truths.append(truth)
+        references.append(
+            true_model(robot, experiment.q0, fs_hz=log.fs_hz, n_samples=log.n_samples).axis(axis)
+        )
         scores.append(_score(fitted[-1], truth, direction=direction, f0_true=f0_true))
         logs.append(log)
         signals.append(signal)
 
     model = IdentifiedModel(tuple(fitted))
-    pairs = zip(truths, logs, strict=True)
-    reference = IdentifiedModel(tuple(_truth_model(t, log) for t, log in pairs))
+    reference = IdentifiedModel(tuple(references))
     write_text_atomic(out / "model.json", _json(model.to_dict()))
     write_text_atomic(out / "truth_model.json", _json(reference.to_dict()))
     files += ["model.json", "truth_model.json"]
@@ -247,29 +255,6 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
     )
     write_text_atomic(out / "summary.json", _json(result.to_dict()))
     return result
-
-
-def _truth_model(truth: AxisTruth, log: Any) -> AxisModel:
-    """The virtual robot's own Eq. 6 values as a model (the Bode plots' reference)."""
-    return AxisModel(
-        name=truth.name,
-        method="reference",
-        k=truth.k,
-        J=truth.J,
-        J_stderr=0.0,
-        B=truth.B,
-        B_stderr=0.0,
-        Fc=truth.Fc,
-        Fc_stderr=0.0,
-        offset=0.0,
-        offset_stderr=0.0,
-        delay_s=0.0,
-        fit_percent=100.0,
-        fs_hz=log.fs_hz,
-        n_samples=log.n_samples,
-        units=parameter_units(linear=log.linear, input_unit=log.input_unit, physical=True),
-        warnings=(),
-    )
 
 
 def _score(fit: AxisModel, truth: AxisTruth, *, direction: float, f0_true: float) -> AxisScore:

@@ -18,12 +18,14 @@ noise and quantization, the start pose and the true Eq. 6 values of every axis a
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from identify.model import AxisModel, IdentifiedModel, parameter_units
 from sigcomp.atomic import atomic_path
 from sigcomp.errors import DataError
 from sigcomp.signals import ExcitationSignal, oatsp, signal_to_json
@@ -394,3 +396,58 @@ def write_experiment(
     with atomic_path(Path(signal_path)) as tmp:
         tmp.write_text(signal_to_json(experiment.signal), encoding="utf-8")
     return ExperimentFiles(csv_path, json_path, Path(signal_path))
+
+
+def true_model(
+    model: ScaraModel,
+    q: np.ndarray,
+    *,
+    rel_stderr: float = 0.0,
+    fs_hz: float = 1000.0,
+    n_samples: int = 4096,
+) -> IdentifiedModel:
+    """The virtual robot's own Eq. 6 values at pose ``q`` as a model.json model.
+
+    What a perfect identification would return: a reference for Bode plots and for designing
+    gains without an experiment. Each axis has ``method="reference"``, the true J, B, k and Fc
+    (offset 0: gravity is part of the disturbance) and standard errors of ``rel_stderr`` times
+    J and B (0: exactly known).
+
+    Parameters
+    ----------
+    model : ScaraModel
+        The plant.
+    q : array (4,)
+        Pose, rad (axis 3: m).
+    rel_stderr : float
+        Relative standard error given to J and B.
+    fs_hz : float
+        Sampling rate recorded in the model, Hz.
+    n_samples : int
+        Number of samples recorded in the model.
+    """
+    if not (math.isfinite(rel_stderr) and rel_stderr >= 0.0):
+        raise DataError(f"rel_stderr={rel_stderr} must be a finite number >= 0")
+    axes = []
+    for index, truth in enumerate(model.axis_models(np.asarray(q, dtype=float))):
+        axes.append(
+            AxisModel(
+                name=truth.name,
+                method="reference",
+                k=truth.k,
+                J=truth.J,
+                J_stderr=rel_stderr * truth.J,
+                B=truth.B,
+                B_stderr=rel_stderr * truth.B,
+                Fc=truth.Fc,
+                Fc_stderr=0.0,
+                offset=0.0,
+                offset_stderr=0.0,
+                delay_s=0.0,
+                fit_percent=100.0,
+                fs_hz=float(fs_hz),
+                n_samples=int(n_samples),
+                units=parameter_units(linear=index == 2, input_unit="V", physical=True),
+            )
+        )
+    return IdentifiedModel(tuple(axes))

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from identify.model import load_model
 from sigcomp.errors import DataError
 from sigcomp.signals import load_signal, oatsp
 from smc_design.experiments import (
@@ -12,6 +13,7 @@ from smc_design.experiments import (
     biased_tsp_for_axis,
     default_start_pose,
     run_axis_experiment,
+    true_model,
     write_experiment,
 )
 from smc_design.params import AXIS_NAMES, load_scara_params
@@ -146,3 +148,20 @@ def test_colliding_output_paths_are_rejected(model, tmp_path):
     with pytest.raises(DataError, match=r"output paths .* must all differ"):
         write_experiment(run, tmp_path / "a.csv", signal_path=tmp_path / "a.json")
     assert not (tmp_path / "a.csv").exists()
+
+
+def test_true_model_is_the_plants_eq6_values_as_a_model(tmp_path):
+    robot = ScaraModel(load_scara_params())
+    q = np.array([0.1, 0.7, 0.05, -0.2])
+    model = true_model(robot, q, rel_stderr=0.02)
+    for axis, truth in zip(model.axes, robot.axis_models(q), strict=True):
+        assert (axis.name, axis.method) == (truth.name, "reference")
+        assert (axis.J, axis.B, axis.k, axis.Fc) == (truth.J, truth.B, truth.k, truth.Fc)
+        assert axis.J_stderr == pytest.approx(0.02 * truth.J)
+        assert axis.B_stderr == pytest.approx(0.02 * truth.B)
+    assert model.axes[2].units["J"] == "kg" and model.axes[0].units["J"] == "kg*m^2"
+    path = tmp_path / "truth.json"
+    path.write_text(json.dumps(model.to_dict()))
+    assert load_model(path) == model
+    with pytest.raises(DataError, match="rel_stderr=-1"):
+        true_model(robot, q, rel_stderr=-1)
