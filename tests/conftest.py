@@ -1,5 +1,83 @@
-"""Shared pytest configuration: a non-interactive matplotlib backend for every test."""
+"""Shared pytest configuration and the built-in SCARA's reference model, design and files.
+
+Every test gets a non-interactive matplotlib backend. The fixtures below are what many tests
+start from: the built-in robot's true Eq. 6 axis values at the start pose of the paper-sim move,
+as an identified model with 1 % standard errors on J and B (what a good identification returns),
+D1's gain design on it (what ``smcid design`` runs), and both written once as model.json and
+gains.json beside a short position log. They are session-scoped and shared: a test must never
+modify them; one that needs a changed model or file changes a copy.
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
 
 import matplotlib
+import numpy as np
+import pytest
+
+from smc_design.experiments import true_model
+from smc_design.gains import design_for_scara
+from smc_design.params import load_scara_params
+from smc_design.scara import ScaraModel
+from smc_design.trajectory import paper_trajectory
 
 matplotlib.use("Agg")
+
+#: Relative standard error of J and B in the reference model.
+REL_STDERR = 0.01
+#: Length of the short position log, samples at 1 kHz (0.3 s of paper-sim).
+SHORT_LOG_SAMPLES = 300
+
+
+@dataclass(frozen=True)
+class ScaraFiles:
+    """The shared input files, in one folder; tests read them and never write them."""
+
+    folder: Path
+    model: Path  # model.json of ``scara_truth_model``
+    gains: Path  # gains.json of ``scara_design.design``
+    short_log: Path  # short.csv: time_s,q1..q4 of the first 0.3 s of paper-sim
+
+
+def _joint_log_csv(trajectory, n_samples, *, fs_hz=1000.0):
+    """A ``time_s,q1,q2,q3,q4`` CSV text of the trajectory's first ``n_samples`` (rad / m)."""
+    t = np.arange(n_samples) / fs_hz
+    q = trajectory.sample(t).q
+    rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
+    return "time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n"
+
+
+@pytest.fixture(scope="session")
+def scara_params():
+    """The project's SCARA parameter file."""
+    return load_scara_params()
+
+
+@pytest.fixture(scope="session")
+def scara_truth_model(scara_params):
+    """True Eq. 6 values at the paper-sim start pose, method "reference", 1 % J and B stderrs."""
+    start = paper_trajectory("paper-sim", scara_params).start
+    return true_model(ScaraModel(scara_params), start, rel_stderr=REL_STDERR)
+
+
+@pytest.fixture(scope="session")
+def scara_design(scara_params, scara_truth_model):
+    """``design_for_scara`` on the reference model: ``.design`` (gains) and ``.envelope``."""
+    return design_for_scara(scara_truth_model, params=scara_params)
+
+
+@pytest.fixture(scope="session")
+def scara_files(tmp_path_factory, scara_params, scara_truth_model, scara_design):
+    """model.json, gains.json and short.csv of the reference model, written once per session."""
+    folder = tmp_path_factory.mktemp("scara_files")
+    files = ScaraFiles(folder, folder / "model.json", folder / "gains.json", folder / "short.csv")
+    files.model.write_text(json.dumps(scara_truth_model.to_dict(), indent=2), encoding="utf-8")
+    files.gains.write_text(json.dumps(scara_design.design.to_dict(), indent=2), encoding="utf-8")
+    move = paper_trajectory("paper-sim", scara_params)
+    files.short_log.write_text(_joint_log_csv(move, SHORT_LOG_SAMPLES), encoding="utf-8")
+    written = {path: path.read_bytes() for path in (files.model, files.gains, files.short_log)}
+    yield files
+    # A test that wrote to a shared file would have changed what the tests after it read.
+    changed = [path.name for path, data in written.items() if path.read_bytes() != data]
+    assert not changed, f"a test modified the shared file(s) {changed}: change a copy instead"

@@ -8,9 +8,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
-from smc_design.envelope import disturbance_envelope
 from smc_design.export_c import (
     BRANCH_BITS,
     CFLAGS,
@@ -21,9 +19,8 @@ from smc_design.export_c import (
     export_c,
     generate_c,
 )
-from smc_design.gains import Branches, design_gains
+from smc_design.gains import Branches
 from smc_design.metrics import run_metrics
-from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
 from smc_design.simulate import simulate, simulate_batch
 from smc_design.smc import VARIANTS, SlidingModeController
@@ -36,32 +33,10 @@ SURFACE_BAND = 1e-9
 FLOAT_SURFACE_REL = 5e-7
 
 
-def _truth_model(params, q, rel_stderr=0.01):
-    """The plant's true Eq. 6 values at pose q, as if identified with 1 % standard errors."""
-    fixed = {"method": "sigcomp", "Fc": 0.0, "Fc_stderr": 0.0, "offset": 0.0, "offset_stderr": 0.0}
-    fixed.update(delay_s=0.0, fit_percent=99.0, fs_hz=1000.0, n_samples=4096)
-    axes = tuple(
-        AxisModel(
-            name=a.name,
-            k=a.k,
-            J=a.J,
-            J_stderr=rel_stderr * a.J,
-            B=a.B,
-            B_stderr=rel_stderr * a.B,
-            **fixed,
-        )
-        for a in ScaraModel(params).axis_models(q)
-    )
-    return IdentifiedModel(axes=axes)
-
-
 @pytest.fixture(scope="module")
-def scara():
-    params = load_scara_params()
-    traj = paper_trajectory("paper-sim", params)
-    model = _truth_model(params, traj.sample(np.array([0.0])).q[:, 0])
-    design = design_gains(model, disturbance_envelope(params, model, traj), u_limit_v=10.0)
-    return params, traj, design
+def scara(scara_params, scara_design):
+    """The built-in robot, the paper-sim move and D1's design on its true axis values."""
+    return scara_params, paper_trajectory("paper-sim", scara_params), scara_design.design
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,6 @@ from smc_design.gains import (
     load_gains,
 )
 from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
 from smc_design.trajectory import paper_trajectory
 
 DESIGN_KEYS = {
@@ -38,23 +37,10 @@ def _axis(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
     )  # fmt: skip
 
 
-def _truth_model(params, q, rel_stderr=0.01):
-    """The plant's true Eq. 6 values at pose q, as if identified with 1 % standard errors."""
-    return IdentifiedModel(
-        axes=tuple(
-            _axis(a.name, a.J, a.B, a.k, rel_stderr * a.J, rel_stderr * a.B)
-            for a in ScaraModel(params).axis_models(q)
-        )
-    )
-
-
 @pytest.fixture(scope="module")
-def scara_design():
-    params = load_scara_params()
-    traj = paper_trajectory("paper-sim", params)
-    model = _truth_model(params, traj.sample(np.array([0.0])).q[:, 0])
-    env = disturbance_envelope(params, model, traj)
-    return model, env, design_gains(model, env, u_limit_v=10.0)
+def scara(scara_truth_model, scara_design):
+    """The built-in robot's true axis values (1 % stderrs), their envelope and D1's design."""
+    return scara_truth_model, scara_design.envelope, scara_design.design
 
 
 def test_single_axis_gains_match_hand_computed_values():
@@ -75,17 +61,17 @@ def test_single_axis_gains_match_hand_computed_values():
     assert gains.warnings == ()
 
 
-def test_every_inequality_row_has_the_required_margin(scara_design):
-    _, _, design = scara_design
+def test_every_inequality_row_has_the_required_margin(scara):
+    _, _, design = scara
     rows = design.inequalities()
     assert {r.axis for r in rows} == {"axis1", "axis2", "axis3", "axis4"}
     for row in rows:
         assert row.margin is not None and row.margin >= design.margin, row
 
 
-def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
+def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara):
     """Re-evaluate Eq. 15 term by term (written out here, not via the library)."""
-    model, env, design = scara_design
+    model, env, design = scara
     m = design.margin
     for ax, g in zip(model.axes, design.axes, strict=True):
         envelope = env.axis(ax.name)
@@ -126,16 +112,16 @@ def test_eq15_terms_negative_with_margin_on_a_dense_grid(scara_design):
         assert all(np.all(v <= 1e-12) for v in terms.values())
 
 
-def test_m2_opposes_s_and_covers_the_position_sensitivity(scara_design):
-    _, env, design = scara_design
+def test_m2_opposes_s_and_covers_the_position_sensitivity(scara):
+    _, env, design = scara
     for g in design.axes:
         slope = env.axis(g.name).dF_de_max
         assert g.M2.pos <= 0.0 <= g.M2.neg
         assert g.M2.neg * g.k >= slope * (1 + design.margin) - 1e-12
 
 
-def test_convergence_direction_gain_is_larger_and_bounds_asymmetric(scara_design):
-    _, _, design = scara_design
+def test_convergence_direction_gain_is_larger_and_bounds_asymmetric(scara):
+    _, _, design = scara
     for g in design.axes:
         assert g.M1L.pos < g.M1S.pos and g.M1L.neg > g.M1S.neg
     axis3 = design.axis("axis3")
@@ -213,9 +199,9 @@ def test_dead_zones_are_centred_on_the_at_rest_part_and_m1d_holds_it():
     assert (whole.M1d.pos, whole.M1d.neg) == pytest.approx((whole.M1S.pos, whole.M1S.neg))
 
 
-def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara_design):
+def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara):
     """SCARA: only axis 3 carries weight at rest; its zones hold the 0-8 kg weight range."""
-    _, env, design = scara_design
+    _, env, design = scara
     for g in design.axes:
         rest = env.axis(g.name)
         assert (g.F_rest_min, g.F_rest_max) == (rest.F_rest_min, rest.F_rest_max)
@@ -274,14 +260,14 @@ def test_bad_inputs_raise_data_errors(changes, pattern):
         design_axis_gains("x", **kwargs)
 
 
-def test_slopes_count_must_match_axes(scara_design):
-    model, env, _ = scara_design
+def test_slopes_count_must_match_axes(scara):
+    model, env, _ = scara
     with pytest.raises(DataError, match=r"slopes has 3 values; give 1 or one per axis \(4\)"):
         design_gains(model, env, slopes=(1.0, 2.0, 3.0))
 
 
-def test_gains_json_has_the_contract_keys_and_round_trips(scara_design, tmp_path):
-    _, _, design = scara_design
+def test_gains_json_has_the_contract_keys_and_round_trips(scara, tmp_path):
+    _, _, design = scara
     data = design.to_dict()
     assert data["schema"] == SCHEMA and data["convention"] == CONVENTION
     assert CONVENTION == "e = q - q_d, s = c*e + de/dt"
@@ -304,8 +290,8 @@ def test_gains_json_has_the_contract_keys_and_round_trips(scara_design, tmp_path
     assert json.dumps(loaded.to_dict(), allow_nan=False) == text
 
 
-def test_design_is_deterministic(scara_design):
-    model, env, design = scara_design
+def test_design_is_deterministic(scara):
+    model, env, design = scara
     again = design_gains(model, env, u_limit_v=10.0)
     assert json.dumps(again.to_dict()) == json.dumps(design.to_dict())
 
@@ -333,8 +319,8 @@ def test_design_is_deterministic(scara_design):
         (lambda d: d["axes"][3].update(identified=[]), r"axis 'axis4': identified=\[\] must be"),
     ],
 )
-def test_bad_gains_json_raises_data_error(scara_design, mutate, pattern):
-    data = json.loads(json.dumps(scara_design[2].to_dict()))
+def test_bad_gains_json_raises_data_error(scara, mutate, pattern):
+    data = json.loads(json.dumps(scara[2].to_dict()))
     mutate(data)
     with pytest.raises(DataError, match=pattern):
         gains_from_dict(data)
@@ -347,8 +333,8 @@ def test_load_gains_rejects_invalid_json(tmp_path):
         load_gains(path)
 
 
-def test_design_for_scara_uses_the_payload_range(scara_design):
-    model, _, design = scara_design
+def test_design_for_scara_uses_the_payload_range(scara):
+    model, _, design = scara
     result = design_for_scara(model, payload_max_kg=4.0)
     assert result.envelope.payloads_kg == (0.0, 1.0, 2.0, 3.0, 4.0)
     assert [a.c for a in result.design.axes] == [15.0, 15.0, 12.0, 20.0]
@@ -358,9 +344,9 @@ def test_design_for_scara_uses_the_payload_range(scara_design):
         design_for_scara(model, payload_max_kg=float("nan"))
 
 
-def test_per_unit_model_gives_the_same_volts(scara_design):
+def test_per_unit_model_gives_the_same_volts(scara):
     """k = 1 with J/k, B/k (parameters per volt) must design the same input in V."""
-    model, _, design = scara_design
+    model, _, design = scara
     per_unit = IdentifiedModel(
         axes=tuple(
             _axis(a.name, a.J / a.k, a.B / a.k, 1.0, a.J_stderr / a.k, a.B_stderr / a.k)

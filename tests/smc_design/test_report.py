@@ -1,17 +1,14 @@
 """The HTML report is self-contained and complete; the Markdown twin matches it."""
 
 import base64
+import dataclasses
 import re
 from html.parser import HTMLParser
 
 import pytest
 
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.gains import design_for_scara
-from smc_design.params import load_scara_params
+from identify.model import IdentifiedModel
 from smc_design.report import sign_convention_note, write_report
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 from smc_design.validation import validate
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -48,38 +45,20 @@ class _Collector(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory):
-    params = load_scara_params()
-    move = paper_trajectory("paper-sim", params)
-    truth = ScaraModel(params).axis_models(move.start)
+def written(tmp_path_factory, scara_params, scara_truth_model, scara_design):
+    # As identified: Coulomb friction with a stderr, an undefined offset stderr, a fit below 100 %.
     model = IdentifiedModel(
         tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.01 * a.J,
-                B=a.B,
-                B_stderr=0.01 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.05 * a.Fc,
-                offset=0.0,
-                offset_stderr=None,
-                delay_s=0.0,
-                fit_percent=98.5,
-                fs_hz=1000.0,
-                n_samples=4096,
-                units={"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"},
+            dataclasses.replace(
+                a, method="sigcomp", Fc_stderr=0.05 * a.Fc, offset_stderr=None, fit_percent=98.5
             )
-            for a in truth
+            for a in scara_truth_model.axes
         )
     )
-    result = design_for_scara(model, params=params)
-    design, envelope = result.design, result.envelope
-    validation = validate(design, params=params, monte_carlo=2)
+    design, envelope = scara_design.design, scara_design.envelope
+    validation = validate(design, params=scara_params, monte_carlo=2)
     out = tmp_path_factory.mktemp("report") / "report.html"
-    files = write_report(design, envelope, validation, out, model=model, params=params)
+    files = write_report(design, envelope, validation, out, model=model, params=scara_params)
     return files, design
 
 

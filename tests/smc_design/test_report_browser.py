@@ -20,10 +20,6 @@ from click.testing import CliRunner
 from PIL import Image
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 
 WIDTH, HEIGHT = 1200, 3000
 CHECK_ID = "smcid-image-check"
@@ -91,35 +87,10 @@ class _Report(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    params = load_scara_params()
-    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.01 * a.J,
-                B=a.B,
-                B_stderr=0.01 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.0,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=99.0,
-                fs_hz=1000.0,
-                n_samples=4096,
-            )
-            for a in ScaraModel(params).axis_models(q0)
-        )
-    )
+def report(tmp_path_factory, scara_files):
     folder = tmp_path_factory.mktemp("report")
-    (folder / "model.json").write_text(json.dumps(model.to_dict()), encoding="utf-8")
     html = folder / "report.html"
-    args = ["design", str(folder / "model.json"), "-o", str(folder / "gains.json")]
+    args = ["design", str(scara_files.model), "-o", str(folder / "gains.json")]
     result = CliRunner().invoke(main, [*args, "--report", str(html)])
     assert result.exit_code == 0, result.output
     parsed = _Report()

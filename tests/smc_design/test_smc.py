@@ -5,13 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
 from smc_design import metrics
 from smc_design.controller_factory import CONTROLLER_NAMES, make_controller
 from smc_design.controllers import ComputedTorqueController, PDController
-from smc_design.envelope import disturbance_envelope
-from smc_design.gains import GainDesign, design_axis_gains, design_gains, gains_from_dict
+from smc_design.gains import GainDesign, design_axis_gains, gains_from_dict
 from smc_design.kinematics import forward_kinematics
 from smc_design.params import load_scara_params
 from smc_design.scara import ScaraModel
@@ -162,24 +160,12 @@ def test_factory_builds_every_named_controller():
 # ---- closed loop on the built-in SCARA (paper-sim move, Ts = 1 ms) ----
 
 
-def _identified(params, q, rel_stderr=0.01):
-    axes = []
-    for a in ScaraModel(params).axis_models(q):
-        axes.append(AxisModel(
-            name=a.name, method="sigcomp", k=a.k, J=a.J, J_stderr=rel_stderr * a.J, B=a.B,
-            B_stderr=rel_stderr * a.B, Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0,
-            delay_s=0.0, fit_percent=99.0, fs_hz=1000.0, n_samples=4096,
-        ))  # fmt: skip
-    return IdentifiedModel(axes=tuple(axes))
-
-
 @pytest.fixture(scope="module")
-def closed_loop():
-    params = load_scara_params()
+def closed_loop(scara_params, scara_design):
+    params = scara_params
     traj = paper_trajectory("paper-sim", params)
-    model = _identified(params, traj.sample(np.array([0.0])).q[:, 0])
-    env = disturbance_envelope(params, model, traj)
-    design = design_gains(model, env, slopes=SLOPES, u_limit_v=10.0)
+    design = scara_design.design  # D1's design: the paper's slopes, the robot's 10 V limits
+    assert tuple(a.c for a in design.axes) == SLOPES
     nominal = ScaraModel(params)
     runs = {}
     for payload in (0.0, 8.0):

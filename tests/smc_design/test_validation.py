@@ -6,11 +6,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from identify.model import AxisModel, IdentifiedModel
 from sigcomp.errors import DataError
-from smc_design.gains import design_for_scara, gains_from_dict
+from smc_design.gains import gains_from_dict
 from smc_design.metrics import RunMetrics, sliding_variable
-from smc_design.params import load_scara_params
 from smc_design.plots import (
     plot_control_input,
     plot_envelope_series,
@@ -48,44 +46,15 @@ RUN_KEYS = [
 PER_AXIS = RUN_KEYS[5:]
 
 
-def scara_design(params, *, rel_stderr=0.01):
-    """D1's design on the built-in robot, from its true Eq. 6 values at the start of paper-sim."""
-    move = paper_trajectory("paper-sim", params)
-    truth = ScaraModel(params).axis_models(move.start)
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=rel_stderr * a.J,
-                B=a.B,
-                B_stderr=rel_stderr * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.0,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=99.0,
-                fs_hz=1000.0,
-                n_samples=4096,
-            )
-            for a in truth
-        )
-    )
-    result = design_for_scara(model, params=params)  # what `smcid design` runs
-    return model, result.envelope, result.design
+@pytest.fixture(scope="module")
+def params(scara_params):
+    return scara_params
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_scara_params()
-
-
-@pytest.fixture(scope="module")
-def gains(params):
-    return scara_design(params)[2]
+def gains(scara_design):
+    """D1's design on the built-in robot's true Eq. 6 values (1 % stderrs): `smcid design`."""
+    return scara_design.design
 
 
 @pytest.fixture(scope="module")
@@ -203,9 +172,9 @@ def test_comparison_checks_measure_the_paper_figures():
 # --- Monte Carlo --------------------------------------------------------------------------------
 
 
-def test_monte_carlo_is_seeded_and_summarised(gains, params):
-    model = scara_design(params)[0]
-    options = {"params": params, "controllers": ["pd"], "monte_carlo": 3, "model": model}
+def test_monte_carlo_is_seeded_and_summarised(gains, params, scara_truth_model):
+    options = {"params": params, "controllers": ["pd"], "monte_carlo": 3}
+    options["model"] = scara_truth_model
     first = validate(gains, payloads_kg=[8.0], **options)
     again = validate(gains, payloads_kg=[8.0], **options)
     other = validate(gains, payloads_kg=[0.0, 8.0], seed=1, **options)
@@ -221,9 +190,8 @@ def test_monte_carlo_is_seeded_and_summarised(gains, params):
     assert other.to_dict()["monte_carlo"] != mc
 
 
-def test_monte_carlo_draws_span_the_identified_uncertainty(gains, params):
-    model = scara_design(params)[0]
-    uncertainty = uncertainty_sigmas(gains, model)
+def test_monte_carlo_draws_span_the_identified_uncertainty(gains, params, scara_truth_model):
+    uncertainty = uncertainty_sigmas(gains, scara_truth_model)
     assert uncertainty.source == "model"
     np.testing.assert_allclose(uncertainty.j_sigma_rel, 0.01, rtol=1e-9)  # the fixture's 1 %
     np.testing.assert_allclose(uncertainty.b_sigma_rel, 0.01, rtol=1e-9)
