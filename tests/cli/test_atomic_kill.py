@@ -17,7 +17,6 @@ Each file is atomic on its own, and the ``signal.csv`` + ``signal.json`` pair is
 a pair (the last test: a failure between the two renames restores the old pair).
 """
 
-import json
 import os
 import signal
 import subprocess
@@ -125,48 +124,10 @@ def test_kill_during_excite_leaves_no_partial_file(tmp_path, excite_reference):
 
 
 @pytest.fixture(scope="module")
-def validate_inputs(tmp_path_factory):
+def validate_inputs(tmp_path_factory, scara_files):
     """gains.json of the built-in SCARA, 0.3 s of paper-sim, and an uninterrupted run's output."""
-    from identify.model import AxisModel, IdentifiedModel
-    from smc_design.gains import design_for_scara
-    from smc_design.params import load_scara_params
-    from smc_design.scara import ScaraModel
-    from smc_design.trajectory import paper_trajectory
-
-    root = tmp_path_factory.mktemp("validate_in")
-    params = load_scara_params()
-    move = paper_trajectory("paper-sim", params)
-    truth = ScaraModel(params).axis_models(move.sample(np.array([0.0])).q[:, 0])
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.01 * a.J,
-                B=a.B,
-                B_stderr=0.01 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.0,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=99.0,
-                fs_hz=1000.0,
-                n_samples=4096,
-            )
-            for a in truth
-        )
-    )
-    gains = root / "gains.json"
-    gains.write_text(json.dumps(design_for_scara(model, params=params).design.to_dict()))
-    t = np.arange(300) / 1000.0
-    q = move.sample(t).q
-    rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
-    short = root / "short.csv"
-    short.write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n")
-    out = root / "ref"
+    gains, short = scara_files.gains, scara_files.short_log
+    out = tmp_path_factory.mktemp("validate_ref") / "ref"
     start = time.monotonic()
     _run(_validate_args(gains, short, out))
     pngs = sorted(p.name for p in out.glob("*.png"))

@@ -2,50 +2,22 @@
 
 import json
 
-import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 
 
 @pytest.fixture(scope="module")
-def model_dict():
+def model_dict(scara_truth_model):
     """The built-in SCARA's true axis values at the paper-sim start, as an identified model."""
-    params = load_scara_params()
-    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
-    axes = tuple(
-        AxisModel(
-            name=a.name,
-            method="sigcomp",
-            k=a.k,
-            J=a.J,
-            J_stderr=0.01 * a.J,
-            B=a.B,
-            B_stderr=0.01 * a.B,
-            Fc=a.Fc,
-            Fc_stderr=0.0,
-            offset=0.0,
-            offset_stderr=0.0,
-            delay_s=0.0,
-            fit_percent=99.0,
-            fs_hz=1000.0,
-            n_samples=4096,
-        )
-        for a in ScaraModel(params).axis_models(q0)
-    )
-    return IdentifiedModel(axes=axes).to_dict()
+    return scara_truth_model.to_dict()
 
 
 @pytest.fixture
-def model_file(tmp_path, model_dict):
-    path = tmp_path / "model.json"
-    path.write_text(json.dumps(model_dict))
-    return path
+def model_file(scara_files):
+    """model.json of ``model_dict``, shared: tests read it and never write it."""
+    return scara_files.model
 
 
 def _run(*args):

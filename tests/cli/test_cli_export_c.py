@@ -6,47 +6,27 @@ import re
 import shutil
 import subprocess
 
-import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.envelope import disturbance_envelope
 from smc_design.export_c import CFLAGS, HEADER_NAME, SOURCE_NAME, generate_c
-from smc_design.gains import design_gains, load_gains
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
+from smc_design.gains import load_gains
 from smc_design.smc import VARIANTS
-from smc_design.trajectory import paper_trajectory
 
 FILES = (HEADER_NAME, SOURCE_NAME)
 
 
 @pytest.fixture(scope="module")
-def gains_dict():
+def gains_dict(scara_design):
     """gains.json of a design on the built-in SCARA's true axis values (1 % standard errors)."""
-    params = load_scara_params()
-    traj = paper_trajectory("paper-sim", params)
-    fixed = {"method": "sigcomp", "Fc": 0.0, "Fc_stderr": 0.0, "offset": 0.0, "offset_stderr": 0.0}
-    fixed.update(delay_s=0.0, fit_percent=99.0, fs_hz=1000.0, n_samples=4096)
-    truth = ScaraModel(params).axis_models(traj.sample(np.array([0.0])).q[:, 0])
-    model = IdentifiedModel(
-        axes=tuple(
-            AxisModel(
-                name=a.name, k=a.k, J=a.J, J_stderr=0.01 * a.J, B=a.B, B_stderr=0.01 * a.B, **fixed
-            )
-            for a in truth
-        )
-    )
-    return design_gains(model, disturbance_envelope(params, model, traj), u_limit_v=10.0).to_dict()
+    return scara_design.design.to_dict()
 
 
 @pytest.fixture
-def gains_file(gains_dict, tmp_path):
-    path = tmp_path / "gains.json"
-    path.write_text(json.dumps(gains_dict, indent=2))
-    return path
+def gains_file(scara_files):
+    """That design as a file, shared: tests read it and never write it."""
+    return scara_files.gains
 
 
 def run(*args):

@@ -6,11 +6,6 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.gains import design_for_scara
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 
 RUN_KEYS = [
     "controller",
@@ -28,43 +23,10 @@ RUN_KEYS = [
 ]
 
 
-def scara_model():
-    """The built-in robot's true Eq. 6 values at the start of paper-sim, with 1 % stderrs."""
-    params = load_scara_params()
-    move = paper_trajectory("paper-sim", params)
-    truth = ScaraModel(params).axis_models(move.start)
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.01 * a.J,
-                B=a.B,
-                B_stderr=0.01 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.0,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=99.0,
-                fs_hz=1000.0,
-                n_samples=4096,
-            )
-            for a in truth
-        )
-    )
-    return params, move, model
-
-
 @pytest.fixture(scope="module")
-def gains_json(tmp_path_factory):
-    params, _, model = scara_model()
-    design = design_for_scara(model, params=params).design
-    path = tmp_path_factory.mktemp("gains") / "gains.json"
-    path.write_text(json.dumps(design.to_dict(), indent=2), encoding="utf-8")
-    return path
+def gains_json(scara_files):
+    """D1's design on the built-in robot's true Eq. 6 values (1 % stderrs), shared: read only."""
+    return scara_files.gains
 
 
 def run(*args):
@@ -185,9 +147,8 @@ def test_missing_gains_file_is_a_usage_error(tmp_path):
 # --- smcid design --report (the option is D2's; the rest of the command is D1's) ---------------
 
 
-def test_design_report_writes_html_markdown_and_gains(tmp_path):
-    model_path = tmp_path / "model.json"
-    model_path.write_text(json.dumps(scara_model()[2].to_dict()), encoding="utf-8")
+def test_design_report_writes_html_markdown_and_gains(tmp_path, scara_files):
+    model_path = scara_files.model
     report = tmp_path / "out" / "report.html"
     gains = tmp_path / "gains.json"
     result = CliRunner().invoke(
@@ -201,9 +162,8 @@ def test_design_report_writes_html_markdown_and_gains(tmp_path):
     assert json.loads(gains.read_text())["schema"] == "smcid.gains/1"
 
 
-def test_design_report_is_not_written_when_the_design_fails(tmp_path):
-    model_path = tmp_path / "model.json"
-    model_path.write_text(json.dumps(scara_model()[2].to_dict()), encoding="utf-8")
+def test_design_report_is_not_written_when_the_design_fails(tmp_path, scara_files):
+    model_path = scara_files.model
     report = tmp_path / "report.html"
     result = CliRunner().invoke(
         main,
@@ -211,4 +171,4 @@ def test_design_report_is_not_written_when_the_design_fails(tmp_path):
     )
     assert result.exit_code == 1
     assert len(result.stderr.splitlines()) == 1
-    assert list(tmp_path.iterdir()) == [model_path]
+    assert list(tmp_path.iterdir()) == []

@@ -83,43 +83,16 @@ def test_identify_is_byte_identical(tmp_path, open_loop_log):
 
 
 @pytest.fixture(scope="module")
-def scara_model_json(tmp_path_factory):
-    from identify.model import AxisModel, IdentifiedModel
-    from smc_design.params import load_scara_params
+def scara_model_json(tmp_path_factory, scara_params):
+    """The built-in robot's true axis values at the paper-sim start, with 2 % stderrs."""
+    from smc_design.experiments import true_model
     from smc_design.scara import ScaraModel
     from smc_design.trajectory import paper_trajectory
 
-    params = load_scara_params()
-    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="idim",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.02 * a.J,
-                B=a.B,
-                B_stderr=0.02 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.1 * a.Fc,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=98.0,
-                fs_hz=1000.0,
-                n_samples=5000,
-            )
-            for a in ScaraModel(params).axis_models(q0)
-        )
-    )
-    folder = tmp_path_factory.mktemp("scara")
-    path = folder / "model.json"
+    start = paper_trajectory("paper-sim", scara_params).start
+    model = true_model(ScaraModel(scara_params), start, rel_stderr=0.02, n_samples=5000)
+    path = tmp_path_factory.mktemp("scara") / "model.json"
     path.write_text(json.dumps(model.to_dict(), indent=2))
-    t = np.arange(300) / 1000.0
-    q = paper_trajectory("paper-sim", params).sample(t).q
-    rows = [f"{ti:.3f}," + ",".join(f"{x:.17g}" for x in q[:, i]) for i, ti in enumerate(t)]
-    (folder / "short.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n")
     return path
 
 
@@ -138,10 +111,12 @@ def test_design_is_byte_identical(gains_texts):
     assert json.loads(gains_texts[0])["schema"] == "smcid.gains/1"
 
 
-def test_validate_with_monte_carlo_is_byte_identical(tmp_path, gains_texts, scara_model_json):
+def test_validate_with_monte_carlo_is_byte_identical(
+    tmp_path, gains_texts, scara_model_json, scara_files
+):
     gains = tmp_path / "gains.json"
     gains.write_bytes(gains_texts[0])
-    short = scara_model_json.parent / "short.csv"
+    short = scara_files.short_log
     options = ["--controllers", "smc,pd", "--payload", 2, "--trajectory", short]
     options += ["--monte-carlo", 3, "--seed", 11, "--model", scara_model_json]
     texts = _twice(

@@ -16,12 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
 from sigcomp.signals import oatsp
-from smc_design.gains import design_for_scara
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 
 #: Raw file contents no loader may choke on, each with a fragment the message must contain.
 GARBAGE = {
@@ -37,44 +32,15 @@ GARBAGE = {
 }
 
 
-def _scara_model_dict():
+@pytest.fixture(scope="module")
+def model_dict(scara_truth_model):
     """The built-in SCARA's true per-axis values at the paper-sim start, 1 % stderrs."""
-    params = load_scara_params()
-    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
-    axes = tuple(
-        AxisModel(
-            name=a.name,
-            method="sigcomp",
-            k=a.k,
-            J=a.J,
-            J_stderr=0.01 * a.J,
-            B=a.B,
-            B_stderr=0.01 * a.B,
-            Fc=a.Fc,
-            Fc_stderr=0.0,
-            offset=0.0,
-            offset_stderr=0.0,
-            delay_s=0.0,
-            fit_percent=99.0,
-            fs_hz=1000.0,
-            n_samples=4096,
-            units={"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"},
-        )
-        for a in ScaraModel(params).axis_models(q0)
-    )
-    return IdentifiedModel(axes=axes).to_dict()
+    return scara_truth_model.to_dict()
 
 
 @pytest.fixture(scope="module")
-def model_dict():
-    return _scara_model_dict()
-
-
-@pytest.fixture(scope="module")
-def gains_dict(model_dict):
-    from identify.model import model_from_dict
-
-    return design_for_scara(model_from_dict(model_dict)).design.to_dict()
+def gains_dict(scara_design):
+    return scara_design.design.to_dict()
 
 
 @pytest.fixture(scope="module")

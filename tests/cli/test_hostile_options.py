@@ -6,63 +6,30 @@ one ``Error: ...`` line. Either way: nothing on stdout, no output file, inputs u
 """
 
 import hashlib
-import json
+import shutil
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from cli import main
-from identify.model import AxisModel, IdentifiedModel
-from smc_design.gains import design_for_scara
-from smc_design.params import load_scara_params
-from smc_design.scara import ScaraModel
-from smc_design.trajectory import paper_trajectory
 
 
 @pytest.fixture(scope="module")
-def inputs(tmp_path_factory):
-    """model.json and gains.json of the built-in SCARA, and a short position log."""
+def inputs(tmp_path_factory, scara_files):
+    """model.json and gains.json of the built-in SCARA, a short position log and bad logs."""
     root = tmp_path_factory.mktemp("inputs")
-    params = load_scara_params()
-    q0 = paper_trajectory("paper-sim", params).sample(np.array([0.0])).q[:, 0]
-    model = IdentifiedModel(
-        tuple(
-            AxisModel(
-                name=a.name,
-                method="sigcomp",
-                k=a.k,
-                J=a.J,
-                J_stderr=0.01 * a.J,
-                B=a.B,
-                B_stderr=0.01 * a.B,
-                Fc=a.Fc,
-                Fc_stderr=0.0,
-                offset=0.0,
-                offset_stderr=0.0,
-                delay_s=0.0,
-                fit_percent=99.0,
-                fs_hz=1000.0,
-                n_samples=4096,
-            )
-            for a in ScaraModel(params).axis_models(q0)
-        )
-    )
-    (root / "model.json").write_text(json.dumps(model.to_dict()), encoding="utf-8")
-    design = design_for_scara(model, params=params).design
-    (root / "gains.json").write_text(json.dumps(design.to_dict()), encoding="utf-8")
+    # Copies: every input in one folder, which each case hashes before and after.
+    for shared in (scara_files.model, scara_files.gains, scara_files.short_log):
+        shutil.copyfile(shared, root / shared.name)
     rng = np.random.default_rng(1)
     u = rng.standard_normal(2000)
     q = np.cumsum(np.cumsum(u)) / 1e6
     rows = [f"{i / 1000:.6f},{a:.17g},{b:.17g}" for i, (a, b) in enumerate(zip(u, q, strict=True))]
     (root / "log.csv").write_text("time_s,u,q\n" + "\n".join(rows) + "\n", encoding="utf-8")
-    t = np.arange(300) / 1000.0
-    q = paper_trajectory("paper-sim", params).sample(t).q
-    rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
-    (root / "short.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n")
     (root / "empty.csv").write_text("")
-    bad_rows = [rows[0], "0.001,nan,0,0,0", *rows[2:]]
-    (root / "nan.csv").write_text("time_s,q1,q2,q3,q4\n" + "\n".join(bad_rows) + "\n")
+    header, first, _, *rest = (root / "short.csv").read_text().splitlines(keepends=True)
+    (root / "nan.csv").write_text("".join([header, first, "0.001,nan,0,0,0\n", *rest]))
     (root / "binary.csv").write_bytes(b"\xff\xfe\x00time_s")
     return root
 
