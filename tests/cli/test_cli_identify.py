@@ -39,23 +39,15 @@ def _run(args):
     return CliRunner().invoke(main, args, catch_exceptions=False)
 
 
+def _identify(log, *options, output="q"):
+    """``smcid identify log --input-col u --output-col <output> <options>``."""
+    args = ["identify", str(log), "--input-col", "u", "--output-col", output]
+    return _run([*args, *map(str, options)])
+
+
 def test_identify_writes_model_json_and_stdout(good_csv, tmp_path):
     out = tmp_path / "model.json"
-    res = _run(
-        [
-            "identify",
-            str(good_csv),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--no-friction",
-            "--method",
-            "idim",
-            "-o",
-            str(out),
-        ]
-    )
+    res = _identify(good_csv, "--no-friction", "--method", "idim", "-o", out)
     assert res.exit_code == 0, res.stderr
     model = json.loads(out.read_text())
     assert json.loads(res.stdout) == model
@@ -70,22 +62,8 @@ def test_identify_writes_model_json_and_stdout(good_csv, tmp_path):
 
 
 def test_gain_and_axis_name_and_output_units(good_csv):
-    res = _run(
-        [
-            "identify",
-            str(good_csv),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--axis",
-            "shoulder",
-            "--gain",
-            "2",
-            "--no-friction",
-            "--output-unit",
-            "deg",
-        ]
+    res = _identify(
+        good_csv, "--axis", "shoulder", "--gain", "2", "--no-friction", "--output-unit", "deg"
     )
     assert res.exit_code == 0, res.stderr
     axis = json.loads(res.stdout)["axes"][0]
@@ -137,21 +115,7 @@ def test_axis_name_alone_selects_suffixed_columns(tmp_path):
 
 def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
     out = tmp_path / "model.json"
-    res = _run(
-        [
-            "identify",
-            str(good_csv),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--no-friction",
-            "--min-fit",
-            "100",
-            "-o",
-            str(out),
-        ]
-    )
+    res = _identify(good_csv, "--no-friction", "--min-fit", "100", "-o", out)
     assert res.exit_code == 3
     assert out.exists()
     assert "Quality check failed" in res.stderr
@@ -191,7 +155,7 @@ def test_usage_errors_exit_2(good_csv, args, message):
     ],
 )
 def test_option_errors_exit_1_with_one_line(good_csv, args, message):
-    res = _run(["identify", str(good_csv), "--input-col", "u", "--output-col", "q", *args])
+    res = _identify(good_csv, *args)
     assert res.exit_code == 1
     assert res.stderr.count("\n") == 1 and message in res.stderr
 
@@ -206,21 +170,7 @@ def test_counts_are_scaled_to_radians(tmp_path):
         )
         + "\n"
     )
-    res = _run(
-        [
-            "identify",
-            str(path),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--no-friction",
-            "--output-unit",
-            "counts",
-            "--counts-per-unit",
-            "1000",
-        ]
-    )
+    res = _identify(path, "--no-friction", "--output-unit", "counts", "--counts-per-unit", "1000")
     assert res.exit_code == 0, res.stderr
     assert json.loads(res.stdout)["axes"][0]["J"] == pytest.approx(0.02, rel=1e-2)
 
@@ -261,18 +211,7 @@ def tsp_dir(tmp_path_factory):
 
 
 def test_identify_uses_the_excitation_sidecar(tsp_dir):
-    res = _run(
-        [
-            "identify",
-            str(tsp_dir / "log.csv"),
-            "--input-col",
-            "u",
-            "--output-col",
-            "v",
-            "--output-kind",
-            "velocity",
-        ]
-    )
+    res = _identify(tsp_dir / "log.csv", "--output-kind", "velocity", output="v")
     assert res.exit_code == 0, res.stderr
     axis = json.loads(res.stdout)["axes"][0]
     assert axis["method"] == "sigcomp"
@@ -284,60 +223,28 @@ def test_identify_uses_the_excitation_sidecar(tsp_dir):
 
 
 def test_method_idim_ignores_the_sidecar(tsp_dir):
-    res = _run(
-        [
-            "identify",
-            str(tsp_dir / "log.csv"),
-            "--input-col",
-            "u",
-            "--output-col",
-            "v",
-            "--output-kind",
-            "velocity",
-            "--method",
-            "idim",
-            "--no-friction",
-        ]
+    res = _identify(
+        tsp_dir / "log.csv",
+        "--output-kind",
+        "velocity",
+        "--method",
+        "idim",
+        "--no-friction",
+        output="v",
     )
     assert res.exit_code == 0, res.stderr
     assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
 
 
 def test_sigcomp_without_excitation_is_an_error(good_csv, tmp_path):
-    res = _run(
-        [
-            "identify",
-            str(good_csv),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--method",
-            "sigcomp",
-            "-o",
-            str(tmp_path / "m.json"),
-        ]
-    )
+    res = _identify(good_csv, "--method", "sigcomp", "-o", tmp_path / "m.json")
     assert res.exit_code == 1
     assert res.stderr == "Error: method='sigcomp' needs the excitation signal (signal.json)\n"
     assert not (tmp_path / "m.json").exists()
 
 
 def test_sigcomp_with_a_foreign_log_is_an_error(good_csv, tsp_dir):
-    res = _run(
-        [
-            "identify",
-            str(good_csv),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--method",
-            "sigcomp",
-            "--excitation",
-            str(tsp_dir / "signal.json"),
-        ]
-    )
+    res = _identify(good_csv, "--method", "sigcomp", "--excitation", tsp_dir / "signal.json")
     assert res.exit_code == 1
     assert "method='sigcomp' impossible" in res.stderr and res.stderr.count("\n") == 1
 
@@ -346,17 +253,7 @@ def test_broken_sidecar_is_ignored_with_a_warning(tmp_path):
     rows = _good_rows(n=2000)
     (tmp_path / "log.csv").write_text("\n".join(rows) + "\n")
     (tmp_path / "signal.json").write_text("{broken")
-    res = _run(
-        [
-            "identify",
-            str(tmp_path / "log.csv"),
-            "--input-col",
-            "u",
-            "--output-col",
-            "q",
-            "--no-friction",
-        ]
-    )
+    res = _identify(tmp_path / "log.csv", "--no-friction")
     assert res.exit_code == 0, res.stderr
     assert "Warning: ignoring the sidecar" in res.stderr
     assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
