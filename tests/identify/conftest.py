@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from identify.logs import AxisLog
+
 
 def zoh_velocity(u, *, J, B, k=1.0, fs_hz=1000.0):
     """Exact sampled velocity of J v' + B v = k u for a held input; time on the last axis."""
@@ -127,12 +129,29 @@ def closed_loop_log(
     )
 
 
+def axis_log(u, y, kind, *, fs_hz=1000.0):
+    """A simulated rotary axis's log ``axis1`` of input u (V) and output y of kind ``kind``."""
+    return AxisLog(
+        name="axis1",
+        u=np.asarray(u, dtype=float),
+        y=np.asarray(y, dtype=float),
+        output_kind=kind,
+        linear=False,
+        input_unit="V",
+        fs_hz=fs_hz,
+        t0_s=0.0,
+        warnings=(),
+        jitter=0.0,
+    )
+
+
 @pytest.fixture(scope="session")
 def sim():
-    """The simulators above, as one namespace."""
+    """The simulators above and the log they are read through, as one namespace."""
     return SimpleNamespace(
         zoh_velocity=zoh_velocity,
         zoh_position=zoh_position,
         FrictionAxis=FrictionAxis,
         closed_loop_log=closed_loop_log,
+        axis_log=axis_log,
     )

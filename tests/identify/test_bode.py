@@ -7,26 +7,10 @@ from matplotlib.figure import Figure
 from scipy import signal
 
 from identify.bode import BodePlot, empirical_response, model_response, plot_bode
-from identify.logs import AxisLog
 from identify.model import AxisModel
 from sigcomp.signals import oatsp
 
 J, B, FS = 0.01, 0.1, 1000.0
-
-
-def _log(u, y, kind="velocity"):
-    return AxisLog(
-        name="axis1",
-        u=u,
-        y=y,
-        output_kind=kind,
-        linear=False,
-        input_unit="V",
-        fs_hz=FS,
-        t0_s=0.0,
-        warnings=(),
-        jitter=0.0,
-    )
 
 
 def _model(j=J, b=B):
@@ -54,7 +38,7 @@ def test_compressed_response_matches_the_zoh_model(sim, kind):
     sig = oatsp(2048, 512, fs_hz=FS, periods=3, warmup=1)
     u = sig.waveform()
     y = (sim.zoh_velocity if kind == "velocity" else sim.zoh_position)(u, J=J, B=B)
-    emp = empirical_response(_log(u, y, kind), excitation=sig)
+    emp = empirical_response(sim.axis_log(u, y, kind), excitation=sig)
     assert emp.source == "compression"
     expected = model_response(_model(), emp.frequency_hz, fs_hz=FS, kind=emp.kind)
     np.testing.assert_allclose(
@@ -67,7 +51,7 @@ def test_h1_estimate_matches_the_model_where_coherent(sim):
     u = rng.standard_normal(40000)
     v = sim.zoh_velocity(u, J=J, B=B)
     y = v + 0.05 * np.std(v) * rng.standard_normal(v.size)
-    emp = empirical_response(_log(u, y))
+    emp = empirical_response(sim.axis_log(u, y, "velocity"))
     assert emp.source == "h1"
     good = emp.mask
     assert np.count_nonzero(good) > 100
@@ -82,7 +66,7 @@ def test_plot_bode_returns_handle_and_draws_on_given_axes(sim):
     rng = np.random.default_rng(3)
     u = signal.lfilter([1.0], [1.0, -0.5], rng.standard_normal(20000))
     v = sim.zoh_velocity(u, J=J, B=B) + 0.01 * rng.standard_normal(u.size)
-    emp = empirical_response(_log(u, v))
+    emp = empirical_response(sim.axis_log(u, v, "velocity"))
     fig = Figure()
     axes = tuple(fig.subplots(2, 1))
     plot = plot_bode(emp, _model(), reference=_model(0.012, 0.1), ax=axes)

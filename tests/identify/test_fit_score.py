@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import identify.tsp as tsp_module
-from identify.logs import AxisLog
 from identify.tsp import identify_tsp
 from sigcomp.signals import oatsp
 
@@ -18,18 +17,7 @@ def _position_log(sim, signal, *, noise_rad, quantum_rad, seed):
     q = sim.zoh_position(u, J=J, B=B)
     rng = np.random.default_rng(seed)
     q = np.round(q / quantum_rad) * quantum_rad + noise_rad * rng.standard_normal(q.size)
-    return AxisLog(
-        name="axis1",
-        u=u,
-        y=q,
-        output_kind="position",
-        linear=False,
-        input_unit="V",
-        fs_hz=FS,
-        t0_s=0.0,
-        warnings=(),
-        jitter=0.0,
-    )
+    return sim.axis_log(u, q, "position")
 
 
 @pytest.fixture(scope="module")

@@ -7,23 +7,7 @@ import pytest
 from scipy import signal
 
 from identify.idim import identify_idim
-from identify.logs import AxisLog
 from sigcomp.errors import DataError, InsufficientExcitationError
-
-
-def _axis_log(u, y, *, kind="position", fs_hz=1000.0):
-    return AxisLog(
-        name="axis1",
-        u=np.asarray(u, dtype=float),
-        y=np.asarray(y, dtype=float),
-        output_kind=kind,
-        linear=False,
-        input_unit="V",
-        fs_hz=fs_hz,
-        t0_s=0.0,
-        warnings=(),
-        jitter=0.0,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +15,10 @@ def closed_loop(sim):
     return sim.closed_loop_log(seed=3)
 
 
-def test_closed_loop_position_log_recovers_all_parameters(closed_loop):
+def test_closed_loop_position_log_recovers_all_parameters(sim, closed_loop):
     log = closed_loop
     truth = log.truth
-    result = identify_idim(_axis_log(log.u, log.q))
+    result = identify_idim(sim.axis_log(log.u, log.q, "position"))
     assert result.J == pytest.approx(truth["J"], rel=0.01)
     assert result.B == pytest.approx(truth["B"], rel=0.02)
     assert result.Fc == pytest.approx(truth["Fc"], rel=0.03)
@@ -44,23 +28,23 @@ def test_closed_loop_position_log_recovers_all_parameters(closed_loop):
     assert any("closed-loop" in w for w in result.warnings)
 
 
-def test_standard_errors_are_consistent_with_the_errors(closed_loop):
-    result = identify_idim(_axis_log(closed_loop.u, closed_loop.q))
+def test_standard_errors_are_consistent_with_the_errors(sim, closed_loop):
+    result = identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"))
     for key in ("J", "B", "Fc"):
         err = abs(getattr(result, key) - closed_loop.truth[key])
         # the residual is coloured by the filters, so allow a generous factor on 1 sigma
         assert err < 10 * getattr(result, f"{key}_stderr")
 
 
-def test_gain_scales_parameters_to_physical_units(closed_loop):
-    per_unit = identify_idim(_axis_log(closed_loop.u, closed_loop.q))
-    physical = identify_idim(_axis_log(closed_loop.u, closed_loop.q), k=2.5)
+def test_gain_scales_parameters_to_physical_units(sim, closed_loop):
+    per_unit = identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"))
+    physical = identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"), k=2.5)
     assert physical.J == pytest.approx(2.5 * per_unit.J, rel=1e-12)
     assert physical.Fc == pytest.approx(2.5 * per_unit.Fc, rel=1e-12)
 
 
-def test_asymmetric_friction_fit_matches_symmetric_truth(closed_loop):
-    result = identify_idim(_axis_log(closed_loop.u, closed_loop.q), asymmetric=True)
+def test_asymmetric_friction_fit_matches_symmetric_truth(sim, closed_loop):
+    result = identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"), asymmetric=True)
     asym = result.asymmetric
     truth = closed_loop.truth
     assert asym["Fv_pos"] == pytest.approx(truth["B"], rel=0.05)
@@ -75,7 +59,7 @@ def test_open_loop_velocity_log_without_friction(sim):
         signal.butter(4, 30.0, fs=1000.0, output="sos"), rng.standard_normal(8000)
     )
     v = sim.zoh_velocity(u, J=0.05, B=0.8)
-    result = identify_idim(_axis_log(u, v, kind="velocity"), friction=False)
+    result = identify_idim(sim.axis_log(u, v, "velocity"), friction=False)
     assert result.J == pytest.approx(0.05, rel=1e-3)
     assert result.B == pytest.approx(0.8, rel=1e-3)
     assert result.Fc == 0.0 and result.Fc_stderr is None
@@ -88,18 +72,18 @@ def test_half_sample_hold_is_accounted_for(sim):
         signal.butter(4, 20.0, fs=1000.0, output="sos"), rng.standard_normal(8000)
     )
     q = sim.zoh_position(u, J=0.01, B=0.8)
-    result = identify_idim(_axis_log(u, q), friction=False)
+    result = identify_idim(sim.axis_log(u, q, "position"), friction=False)
     assert result.J == pytest.approx(0.01, rel=2e-3)
 
 
-def test_invalid_cutoff_is_rejected(closed_loop):
+def test_invalid_cutoff_is_rejected(sim, closed_loop):
     with pytest.raises(DataError, match=r"cutoff_hz=600.0 must be in \(0, fs/2 = 500\) Hz"):
-        identify_idim(_axis_log(closed_loop.u, closed_loop.q), cutoff_hz=600.0)
+        identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"), cutoff_hz=600.0)
 
 
-def test_too_short_log_is_insufficient(closed_loop):
+def test_too_short_log_is_insufficient(sim, closed_loop):
     with pytest.raises(InsufficientExcitationError, match="usable rows"):
-        identify_idim(_axis_log(closed_loop.u[:300], closed_loop.q[:300]))
+        identify_idim(sim.axis_log(closed_loop.u[:300], closed_loop.q[:300], "position"))
 
 
 def test_input_delay_is_found(sim):
@@ -109,7 +93,7 @@ def test_input_delay_is_found(sim):
     )
     applied = np.concatenate([np.zeros(2), u[:-2]])  # the drive acts two samples late
     q = sim.zoh_position(applied, J=0.01, B=0.8)
-    result = identify_idim(_axis_log(u, q), friction=False, max_delay_samples=4)
+    result = identify_idim(sim.axis_log(u, q, "position"), friction=False, max_delay_samples=4)
     assert result.delay_s == pytest.approx(0.002)
     assert result.J == pytest.approx(0.01, rel=2e-3)
     assert result.B == pytest.approx(0.8, rel=2e-3)
@@ -122,7 +106,7 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
     )
     axis = sim.FrictionAxis(J=0.01, B=0.1, Fc=0.3, offset=0.0)
     q, _ = axis.run(drive)
-    result = identify_idim(_axis_log(drive, q))
+    result = identify_idim(sim.axis_log(drive, q, "position"))
     assert result.Fc == pytest.approx(0.3, rel=0.02)
     assert result.offset == 0.0 and result.offset_stderr is None
     assert result.J == pytest.approx(0.01, rel=0.01)
@@ -178,7 +162,7 @@ def test_axes_identified_in_threads_equal_one_at_a_time(sim):
         u = signal.sosfiltfilt(
             signal.butter(4, 20.0, fs=1000.0, output="sos"), rng.standard_normal(20_000)
         )
-        log = _axis_log(u, sim.zoh_position(u, J=J, B=B))
+        log = sim.axis_log(u, sim.zoh_position(u, J=J, B=B), "position")
         logs.append(dataclasses.replace(log, name=f"axis{i + 1}"))
     together = identify_logs(logs, method="idim", friction=False).to_dict()
     alone = [identify_axis(log, method="idim", friction=False).to_dict() for log in logs]

@@ -9,27 +9,11 @@ from scipy import signal
 
 from identify.estimate import identify_axis
 from identify.fit import zoh_response
-from identify.logs import AxisLog
 from identify.tsp import identify_tsp, match_signal
 from sigcomp.errors import DataError, InsufficientExcitationError
 from sigcomp.signals import oatsp
 
 J, B, FS = 0.01, 0.1, 1000.0
-
-
-def _log(u, y, kind="velocity"):
-    return AxisLog(
-        name="axis1",
-        u=np.asarray(u, dtype=float),
-        y=np.asarray(y, dtype=float),
-        output_kind=kind,
-        linear=False,
-        input_unit="V",
-        fs_hz=FS,
-        t0_s=0.0,
-        warnings=(),
-        jitter=0.0,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +44,7 @@ def test_zoh_response_is_the_dft_of_the_exact_impulse_response(sim):
 def test_noise_free_tsp_log_gives_exact_parameters(sim, tsp, kind):
     u = tsp.waveform()
     y = (sim.zoh_velocity if kind == "velocity" else sim.zoh_position)(u, J=J, B=B)
-    model = identify_axis(_log(u, y, kind), excitation=tsp, friction=False)
+    model = identify_axis(sim.axis_log(u, y, kind), excitation=tsp, friction=False)
     assert model.method == "sigcomp"
     assert model.J == pytest.approx(J, rel=5e-4)
     assert model.B == pytest.approx(B, rel=5e-4)
@@ -72,7 +56,7 @@ def test_delay_is_fitted(sim, tsp):
     u = tsp.waveform()
     v = sim.zoh_velocity(u, J=J, B=B)
     delayed = np.concatenate([np.zeros(2), v[:-2]])
-    result = identify_tsp(_log(u, delayed), tsp, friction=False)
+    result = identify_tsp(sim.axis_log(u, delayed, "velocity"), tsp, friction=False)
     assert result.delay_s == pytest.approx(2e-3, abs=1e-6)
     assert result.J == pytest.approx(J, rel=5e-4)
 
@@ -80,7 +64,7 @@ def test_delay_is_fitted(sim, tsp):
 def test_signal_is_found_after_idle_samples(sim, tsp):
     u = np.concatenate([np.zeros(777), tsp.waveform(), np.zeros(100)])
     v = sim.zoh_velocity(u, J=J, B=B)
-    result = identify_tsp(_log(u, v), tsp, friction=False)
+    result = identify_tsp(sim.axis_log(u, v, "velocity"), tsp, friction=False)
     assert result.match.start == 777
     assert result.J == pytest.approx(J, rel=5e-4)
 
@@ -90,7 +74,7 @@ def test_filtered_drive_input_uses_measured_input_mode(sim, tsp):
     ideal = tsp.waveform()
     applied = signal.lfilter(*signal.butter(1, 150.0, fs=FS), ideal)
     v = sim.zoh_velocity(applied, J=J, B=B)
-    result = identify_tsp(_log(applied, v), tsp, friction=False)
+    result = identify_tsp(sim.axis_log(applied, v, "velocity"), tsp, friction=False)
     assert result.compression.mode == "measured-input"
     assert result.J == pytest.approx(J, rel=2e-3)
     assert result.B == pytest.approx(B, rel=2e-3)
@@ -103,7 +87,7 @@ def _noisy_fits(sim, tsp, seeds, snr_db=20.0):
     sigma = np.std(v[tsp.n_samples :]) / 10 ** (snr_db / 20)
     rng = np.random.default_rng(20261214)
     noisy = v + sigma * rng.standard_normal((seeds, v.size))
-    fits = [identify_tsp(_log(u, y), tsp, friction=False) for y in noisy]
+    fits = [identify_tsp(sim.axis_log(u, y, "velocity"), tsp, friction=False) for y in noisy]
     # DESIGN §4: std(J)/J ~ std(B)/B ~ 2 sqrt(Ts/tau) sigma_h / h1, sigma_h = sigma/sqrt(E_x P)
     sigma_h = sigma / math.sqrt(tsp.energy_per_period * tsp.periods)
     bound = 2 * math.sqrt((1 / FS) / (J / B)) * sigma_h / ((1 / FS) / J)
@@ -138,9 +122,9 @@ def friction_logs(sim, tsp, biased_tsp):
     return out
 
 
-def test_velocity_bias_makes_coulomb_friction_harmless(friction_logs):
+def test_velocity_bias_makes_coulomb_friction_harmless(sim, friction_logs):
     sig, _, v, fc = friction_logs["biased"]
-    model = identify_axis(_log(sig.waveform(), v), excitation=sig)
+    model = identify_axis(sim.axis_log(sig.waveform(), v, "velocity"), excitation=sig)
     assert model.method == "sigcomp"
     assert model.J == pytest.approx(J, rel=0.01)
     assert model.B == pytest.approx(B, rel=0.01)
@@ -149,10 +133,10 @@ def test_velocity_bias_makes_coulomb_friction_harmless(friction_logs):
 
 
 @pytest.mark.parametrize("kind", ["velocity", "position"])
-def test_zero_mean_excitation_warns_and_joint_fit_recovers(friction_logs, kind):
+def test_zero_mean_excitation_warns_and_joint_fit_recovers(sim, friction_logs, kind):
     sig, q, v, fc = friction_logs["zero_mean"]
     model = identify_axis(
-        _log(sig.waveform(), v if kind == "velocity" else q, kind), excitation=sig
+        sim.axis_log(sig.waveform(), v if kind == "velocity" else q, kind), excitation=sig
     )
     assert any("velocity reverses" in w for w in model.warnings)
     linear_b = model.diagnostics["compression_fit"]["B"]
@@ -166,19 +150,23 @@ def test_zero_mean_excitation_warns_and_joint_fit_recovers(friction_logs, kind):
 def test_short_log_is_insufficient(sim, tsp):
     u = tsp.waveform()[:10000]
     with pytest.raises(InsufficientExcitationError, match="excitation needs"):
-        identify_tsp(_log(u, sim.zoh_velocity(u, J=J, B=B)), tsp)
+        identify_tsp(sim.axis_log(u, sim.zoh_velocity(u, J=J, B=B), "velocity"), tsp)
 
 
 def test_auto_falls_back_to_idim_when_the_log_is_too_short(sim, tsp):
     u = tsp.waveform()[:10000]
-    model = identify_axis(_log(u, sim.zoh_velocity(u, J=J, B=B)), excitation=tsp, friction=False)
+    model = identify_axis(
+        sim.axis_log(u, sim.zoh_velocity(u, J=J, B=B), "velocity"), excitation=tsp, friction=False
+    )
     assert model.method == "idim"
     assert "unusable" in model.method_reason
 
 
 def test_sampling_rate_mismatch_is_an_error(sim, tsp):
     u = tsp.waveform()
-    log = dataclasses.replace(_log(u, sim.zoh_velocity(u, J=J, B=B)), fs_hz=500.0)
+    log = dataclasses.replace(
+        sim.axis_log(u, sim.zoh_velocity(u, J=J, B=B), "velocity"), fs_hz=500.0
+    )
     with pytest.raises(DataError, match="log sampled at 500 Hz but the excitation at fs_hz=1000"):
         identify_tsp(log, tsp)
 
