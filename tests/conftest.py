@@ -5,7 +5,8 @@ start from: the built-in robot's true Eq. 6 axis values at the start pose of the
 as an identified model with 1 % standard errors on J and B (what a good identification returns),
 D1's gain design on it (what ``smcid design`` runs), and both written once as model.json and
 gains.json beside a short position log. They are session-scoped and shared: a test must never
-modify them; one that needs a changed model or file changes a copy.
+modify them; one that needs a changed model or file changes a copy. ``axis_model`` builds a
+frictionless identified axis from J and B alone, for tests on made-up axes.
 """
 
 import json
@@ -16,6 +17,7 @@ import matplotlib
 import numpy as np
 import pytest
 
+from identify.model import AxisModel
 from smc_design.experiments import true_model
 from smc_design.gains import design_for_scara
 from smc_design.params import load_scara_params
@@ -46,6 +48,21 @@ def _joint_log_csv(trajectory, n_samples, *, fs_hz=1000.0):
     q = trajectory.sample(t).q
     rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
     return "time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n"
+
+
+def _axis_model(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
+    """An identified axis with only J, B (per unit input when k = 1) and their stderrs."""
+    return AxisModel(
+        name=name, method="sigcomp", k=k, J=J, J_stderr=J_stderr, B=B, B_stderr=B_stderr,
+        Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0, delay_s=0.0, fit_percent=99.0,
+        fs_hz=1000.0, n_samples=4096,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def axis_model():
+    """``axis_model(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0)``: a frictionless axis."""
+    return _axis_model
 
 
 @pytest.fixture(scope="session")

@@ -5,20 +5,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from identify.model import AxisModel, IdentifiedModel
+from identify.model import IdentifiedModel
 from sigcomp.errors import DataError
 from smc_design.envelope import disturbance_envelope, payload_grid
-from smc_design.params import load_scara_params
+from smc_design.experiments import true_model
 from smc_design.scara import ScaraModel
 from smc_design.trajectory import paper_trajectory
-
-
-def _axis(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
-    return AxisModel(
-        name=name, method="sigcomp", k=k, J=J, J_stderr=J_stderr, B=B, B_stderr=B_stderr,
-        Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0, delay_s=0.0, fit_percent=99.0,
-        fs_hz=1000.0, n_samples=4096,
-    )  # fmt: skip
 
 
 def _sine(amplitude=0.5, duration=1.0):
@@ -47,8 +39,8 @@ class LinearAxis:
         return (self.k * u - self.B * dq - self.G - self.K * q) / self.J
 
 
-def test_exact_model_gives_the_load_alone():
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, k=4.0),))
+def test_exact_model_gives_the_load_alone(axis_model):
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, k=4.0),))
     env = disturbance_envelope(
         lambda m: LinearAxis(J=2.0, B=5.0, k=4.0, G=-3.0 - m), model, _sine(),
         payload_range_kg=(0.0, 2.0), n_payloads=3, error_allowance=0.0,
@@ -64,9 +56,9 @@ def test_exact_model_gives_the_load_alone():
     assert (axis.F_rest_min, axis.F_rest_max) == pytest.approx((-5.0, -3.0), abs=1e-12)
 
 
-def test_uncertainty_box_widens_by_sigma_times_motion():
+def test_uncertainty_box_widens_by_sigma_times_motion(axis_model):
     sigma_j, sigma_b = 0.01, 0.2
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, J_stderr=sigma_j, B_stderr=sigma_b),))
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, J_stderr=sigma_j, B_stderr=sigma_b),))
     traj = _sine(amplitude=0.5)
     env = disturbance_envelope(
         lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, traj, error_allowance=0.0,
@@ -81,8 +73,8 @@ def test_uncertainty_box_widens_by_sigma_times_motion():
     assert axis.uncertainty_widening[0] == pytest.approx(spread.max(), rel=1e-12)
 
 
-def test_allowance_is_a_fraction_of_the_span_and_spring_sets_slope():
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, k=2.0),))
+def test_allowance_is_a_fraction_of_the_span_and_spring_sets_slope(axis_model):
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, k=2.0),))
     env = disturbance_envelope(
         lambda m: LinearAxis(J=2.0, B=5.0, k=2.0, G=0.0, K=3.0), model, _sine(amplitude=0.5),
         error_allowance=0.1, n_payloads=2,
@@ -97,9 +89,9 @@ def test_allowance_is_a_fraction_of_the_span_and_spring_sets_slope():
     assert (axis.F_rest_min, axis.F_rest_max) == pytest.approx((-1.5, 1.5), rel=1e-9)
 
 
-def test_rest_part_has_no_motion_terms_and_no_uncertainty_widening():
+def test_rest_part_has_no_motion_terms_and_no_uncertainty_widening(axis_model):
     """Damping, inertia and the J/B box multiply zero at rest: only the load G remains."""
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0, J_stderr=0.1, B_stderr=0.5),))
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, J_stderr=0.1, B_stderr=0.5),))
     env = disturbance_envelope(
         lambda m: LinearAxis(J=2.4, B=7.0, k=1.0, G=1.0 + m), model, _sine(),
         payload_range_kg=(0.0, 3.0), n_payloads=2,
@@ -110,12 +102,10 @@ def test_rest_part_has_no_motion_terms_and_no_uncertainty_widening():
 
 
 @pytest.fixture(scope="module")
-def scara_envelope():
-    params = load_scara_params()
+def scara_envelope(scara_params):
+    params = scara_params
     traj = paper_trajectory("paper-sim", params)
-    q0 = traj.sample(np.array([0.0])).q[:, 0]
-    truth = ScaraModel(params).axis_models(q0)
-    model = IdentifiedModel(axes=tuple(_axis(a.name, a.J, a.B, a.k) for a in truth))
+    model = true_model(ScaraModel(params), traj.start)  # exactly known: no stderrs
     return params, model, disturbance_envelope(params, model, traj, error_allowance=0.0)
 
 
@@ -148,9 +138,11 @@ def test_scara_own_inertia_range_holds_the_payload(scara_envelope):
     assert low <= j1 < j1 + 8.0 * (0.25**2 + 0.1**2) - 1e-9 <= high
 
 
-def test_per_unit_model_scales_the_inertia_range(scara_envelope):
+def test_per_unit_model_scales_the_inertia_range(scara_envelope, axis_model):
     params, model, env = scara_envelope
-    per_volt = IdentifiedModel(axes=tuple(_axis(a.name, a.J / a.k, a.B / a.k) for a in model.axes))
+    per_volt = IdentifiedModel(
+        axes=tuple(axis_model(a.name, a.J / a.k, a.B / a.k) for a in model.axes)
+    )
     again = disturbance_envelope(params, per_volt, paper_trajectory("paper-sim", params),
                                  error_allowance=0.0, n_payloads=2)  # fmt: skip
     for ax in model.axes:
@@ -191,14 +183,14 @@ def test_envelope_summary_is_json_safe(scara_envelope):
         ({"error_allowance": -0.1}, r"error_allowance=-0.1 must be >= 0"),
     ],
 )
-def test_bad_options_raise(kwargs, pattern):
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0),))
+def test_bad_options_raise(kwargs, pattern, axis_model):
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0),))
     with pytest.raises(DataError, match=pattern):
         disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, _sine(),
                              **kwargs)  # fmt: skip
 
 
-def test_axis_count_must_match_the_trajectory():
-    model = IdentifiedModel(axes=(_axis("a", 2.0, 5.0), _axis("b", 1.0, 5.0)))
+def test_axis_count_must_match_the_trajectory(axis_model):
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0), axis_model("b", 1.0, 5.0)))
     with pytest.raises(DataError, match=r"the model has 2 axes but the trajectory has 1"):
         disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, _sine())

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from identify.model import AxisModel, IdentifiedModel
+from identify.model import IdentifiedModel
 from sigcomp.errors import DataError, DesignInfeasibleError
 from smc_design.envelope import disturbance_envelope
 from smc_design.gains import (
@@ -27,14 +27,6 @@ DESIGN_KEYS = {
     "name", "c", "k", "alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "dead_zone_D",
     "continuous_dead_zone", "eps", "kp_before_sliding", "disturbance_bound", "margins",
 }  # fmt: skip
-
-
-def _axis(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
-    return AxisModel(
-        name=name, method="sigcomp", k=k, J=J, J_stderr=J_stderr, B=B, B_stderr=B_stderr,
-        Fc=0.0, Fc_stderr=0.0, offset=0.0, offset_stderr=0.0, delay_s=0.0, fit_percent=99.0,
-        fs_hz=1000.0, n_samples=4096,
-    )  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -130,10 +122,10 @@ def test_convergence_direction_gain_is_larger_and_bounds_asymmetric(scara):
     assert abs(axis3.M1S.pos) > 3 * abs(axis3.M1S.neg)
 
 
-def test_paper_table3_gives_table4_pattern():
+def test_paper_table3_gives_table4_pattern(axis_model):
     """Table 3 (J, B) with c = 4 and a friction+offset disturbance: asymmetric M1 as in Table 4."""
     table3 = {"axis1": (0.20438, 1.2703), "axis2": (0.06162, 0.7864)}
-    model = IdentifiedModel(axes=tuple(_axis(n, J, B) for n, (J, B) in table3.items()))
+    model = IdentifiedModel(axes=tuple(axis_model(n, J, B) for n, (J, B) in table3.items()))
     fc = np.array([[0.05], [0.04]])  # Coulomb level per unit input, V
     offset = np.array([[-0.02], [0.015]])  # a constant load, V: makes the bound asymmetric
     jb = np.array([[v[0] for v in table3.values()], [v[1] for v in table3.values()]])
@@ -217,8 +209,8 @@ def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara):
     assert axis3.M1S.pos < axis3.M1d.pos < axis3.M1d.neg < axis3.M1S.neg
 
 
-def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers():
-    model = IdentifiedModel(axes=(_axis("axis1", 0.20438, 1.2703, J_stderr=0.001),))
+def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers(axis_model):
+    model = IdentifiedModel(axes=(axis_model("axis1", 0.20438, 1.2703, J_stderr=0.001),))
     env = SimpleNamespace(
         axis=lambda name: SimpleNamespace(
             F_min=-0.1, F_max=0.1, dqd=np.zeros(3), ddqd=np.zeros(3), dF_de_max=0.0,
@@ -344,12 +336,12 @@ def test_design_for_scara_uses_the_payload_range(scara):
         design_for_scara(model, payload_max_kg=float("nan"))
 
 
-def test_per_unit_model_gives_the_same_volts(scara):
+def test_per_unit_model_gives_the_same_volts(scara, axis_model):
     """k = 1 with J/k, B/k (parameters per volt) must design the same input in V."""
     model, _, design = scara
     per_unit = IdentifiedModel(
         axes=tuple(
-            _axis(a.name, a.J / a.k, a.B / a.k, 1.0, a.J_stderr / a.k, a.B_stderr / a.k)
+            axis_model(a.name, a.J / a.k, a.B / a.k, 1.0, a.J_stderr / a.k, a.B_stderr / a.k)
             for a in model.axes
         )
     )
