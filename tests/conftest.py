@@ -6,7 +6,8 @@ as an identified model with 1 % standard errors on J and B (what a good identifi
 D1's gain design on it (what ``smcid design`` runs), and both written once as model.json and
 gains.json beside a short position log. They are session-scoped and shared: a test must never
 modify them; one that needs a changed model or file changes a copy. ``axis_model`` builds a
-frictionless identified axis from J and B alone, for tests on made-up axes.
+frictionless identified axis from J and B alone, for tests on made-up axes;
+``assert_clean_failure`` checks that a CLI run failed with one clean error line.
 """
 
 import json
@@ -63,6 +64,29 @@ def _axis_model(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0):
 def axis_model():
     """``axis_model(name, J, B, k=1.0, J_stderr=0.0, B_stderr=0.0)``: a frictionless axis."""
     return _axis_model
+
+
+def _assert_clean_failure(result, *fragments, code=1):
+    """A CliRunner result that failed cleanly, with one ``Error: ...`` line holding each fragment.
+
+    Exit ``code``, no escaped exception (a traceback), nothing on stdout. For our own errors
+    (code 1) that line is all of stderr; click's usage errors (code 2) print the usage above it.
+    """
+    assert isinstance(result.exception, SystemExit), repr(result.exception)
+    assert result.exit_code == code, result.stderr
+    assert result.stdout == ""
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error: ")]
+    assert len(errors) == 1, result.stderr
+    if code == 1:
+        assert result.stderr.splitlines() == errors
+    for fragment in fragments:
+        assert fragment in errors[0], errors[0]
+
+
+@pytest.fixture(scope="session")
+def assert_clean_failure():
+    """``assert_clean_failure(result, *fragments, code=1)``: see ``_assert_clean_failure``."""
+    return _assert_clean_failure
 
 
 @pytest.fixture(scope="session")

@@ -58,15 +58,6 @@ def test_design_is_byte_identical_on_rerun(model_file, tmp_path):
     assert first.read_bytes() == second.read_bytes()
 
 
-def _assert_one_line_error(result, *fragments):
-    assert result.exit_code == 1, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
-    assert "Traceback" not in result.stderr
-    for fragment in fragments:
-        assert fragment in lines[0]
-
-
 @pytest.mark.parametrize(
     ("args", "fragments"),
     [
@@ -76,32 +67,34 @@ def _assert_one_line_error(result, *fragments):
         (("--trajectory", "nowhere"), ("trajectory='nowhere'", "paper-sim")),
     ],
 )
-def test_design_errors_are_one_line_and_leave_no_file(model_file, tmp_path, args, fragments):
+def test_design_errors_are_one_line_and_leave_no_file(
+    model_file, tmp_path, args, fragments, assert_clean_failure
+):
     out = tmp_path / "gains.json"
     before = model_file.read_bytes()
-    _assert_one_line_error(_run(model_file, *args, "-o", out), *fragments)
+    assert_clean_failure(_run(model_file, *args, "-o", out), *fragments)
     assert not out.exists()
     assert model_file.read_bytes() == before
 
 
-def test_actuator_limit_is_a_design_error(tmp_path, model_dict):
+def test_actuator_limit_is_a_design_error(tmp_path, model_dict, assert_clean_failure):
     weak = json.loads(json.dumps(model_dict))
     weak["axes"][2]["k"] = 12.0  # a tenth of the real gain: the bound needs more than 10 V
     path = tmp_path / "model.json"
     path.write_text(json.dumps(weak))
     out = tmp_path / "gains.json"
-    _assert_one_line_error(_run(path, "-o", out), "axis3", "u_limit=10 V")
+    assert_clean_failure(_run(path, "-o", out), "axis3", "u_limit=10 V")
     assert not out.exists()
 
 
-def test_model_with_wrong_axis_count_or_bad_json(tmp_path, model_dict):
+def test_model_with_wrong_axis_count_or_bad_json(tmp_path, model_dict, assert_clean_failure):
     one = dict(model_dict, axes=model_dict["axes"][:1])
     path = tmp_path / "one.json"
     path.write_text(json.dumps(one))
-    _assert_one_line_error(_run(path), "the model has 1 axes but the trajectory has 4")
+    assert_clean_failure(_run(path), "the model has 1 axes but the trajectory has 4")
     bad = tmp_path / "bad.json"
     bad.write_text("{")
-    _assert_one_line_error(_run(bad), "not valid JSON")
+    assert_clean_failure(_run(bad), "not valid JSON")
 
 
 def test_usage_errors_exit_2(model_file, tmp_path):

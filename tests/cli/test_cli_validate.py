@@ -93,14 +93,12 @@ def _bad_gains(tmp_path, text):
         (["--trajectory", "nowhere.csv"], "trajectory='nowhere.csv' is neither"),
     ],
 )
-def test_bad_options_fail_with_one_line_and_no_output(gains_json, tmp_path, extra, message):
+def test_bad_options_fail_with_one_line_and_no_output(
+    gains_json, tmp_path, extra, message, assert_clean_failure
+):
     before = gains_json.read_bytes()
     out = tmp_path / "val"
-    result = run(gains_json, *extra, "-o", out)
-    assert result.exit_code == 1
-    assert result.stdout == ""
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("Error: ") and message in lines[0]
+    assert_clean_failure(run(gains_json, *extra, "-o", out), message)
     assert not out.exists()
     assert gains_json.read_bytes() == before
 
@@ -117,14 +115,13 @@ def test_bad_options_fail_with_one_line_and_no_output(gains_json, tmp_path, extr
         ),
     ],
 )
-def test_malformed_gains_fail_with_one_line_and_no_output(tmp_path, text, message):
+def test_malformed_gains_fail_with_one_line_and_no_output(
+    tmp_path, text, message, assert_clean_failure
+):
     path = _bad_gains(tmp_path, text)
     out = tmp_path / "val"
-    result = run(path, "-o", out)
-    assert result.exit_code == 1
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("Error: ") and message in lines[0]
-    assert not out.exists() and result.stdout == ""
+    assert_clean_failure(run(path, "-o", out), message)
+    assert not out.exists()
     assert path.read_text(encoding="utf-8") == text
 
 

@@ -67,18 +67,6 @@ def _sha(path):
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def assert_clean_failure(result, fragment, *, code=1):
-    """Exit ``code``, no traceback, no stdout, exactly one ``Error:`` line containing fragment."""
-    assert isinstance(result.exception, SystemExit), repr(result.exception)
-    assert result.exit_code == code, result.stderr
-    assert result.stdout == ""
-    errors = [line for line in result.stderr.splitlines() if line.startswith("Error")]
-    assert len(errors) == 1, result.stderr
-    if code == 1:  # our own errors: the whole of stderr is that one line
-        assert result.stderr.splitlines() == errors
-    assert fragment in errors[0], errors[0]
-
-
 def _edit(base, edit):
     data = copy.deepcopy(base)
     edit(data)
@@ -194,7 +182,7 @@ MODEL_CASE_NAMES = [*GARBAGE, *MODEL_CASES, *MODEL_TEXT_CASES]
 
 
 @pytest.mark.parametrize("case", MODEL_CASE_NAMES)
-def test_design_rejects_hostile_model_json(tmp_path, model_dict, case):
+def test_design_rejects_hostile_model_json(tmp_path, model_dict, case, assert_clean_failure):
     data, fragment = _model_bytes(model_dict, case)
     src = tmp_path / "model.json"
     src.write_bytes(data)
@@ -207,7 +195,7 @@ def test_design_rejects_hostile_model_json(tmp_path, model_dict, case):
 
 
 @pytest.mark.parametrize("case", MODEL_CASE_NAMES)
-def test_bode_rejects_hostile_model_json(tmp_path, model_dict, log_csv, case):
+def test_bode_rejects_hostile_model_json(tmp_path, model_dict, log_csv, case, assert_clean_failure):
     data, fragment = _model_bytes(model_dict, case)
     src = tmp_path / "model.json"
     src.write_bytes(data)
@@ -219,7 +207,7 @@ def test_bode_rejects_hostile_model_json(tmp_path, model_dict, log_csv, case):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model.json"]
 
 
-def test_null_stderr_is_allowed_but_null_value_is_not(tmp_path, model_dict):
+def test_null_stderr_is_allowed_but_null_value_is_not(tmp_path, model_dict, assert_clean_failure):
     """stderr fields may be null (undefined); the parameter itself may not."""
     src = tmp_path / "model.json"
     src.write_bytes(_edit(model_dict, _axis(0, "Fc_stderr", None)))
@@ -234,7 +222,9 @@ def test_null_stderr_is_allowed_but_null_value_is_not(tmp_path, model_dict):
     assert not out.exists()
 
 
-def test_huge_but_finite_J_is_a_design_error_not_a_crash(tmp_path, model_dict):
+def test_huge_but_finite_J_is_a_design_error_not_a_crash(
+    tmp_path, model_dict, assert_clean_failure
+):
     src = tmp_path / "model.json"
     src.write_bytes(_edit(model_dict, _axis(0, "J", 1e308)))
     result = CliRunner().invoke(main, ["design", str(src), "-o", str(tmp_path / "g.json")])
@@ -243,7 +233,9 @@ def test_huge_but_finite_J_is_a_design_error_not_a_crash(tmp_path, model_dict):
 
 
 @pytest.mark.parametrize("command", ["design", "validate", "export-c", "bode", "identify"])
-def test_a_directory_or_missing_file_is_a_usage_error(tmp_path, log_csv, command):
+def test_a_directory_or_missing_file_is_a_usage_error(
+    tmp_path, log_csv, command, assert_clean_failure
+):
     for target, fragment in (
         (tmp_path, "is a directory"),
         (tmp_path / "absent.json", "does not exist"),
@@ -335,7 +327,9 @@ def _gains_bytes(gains_dict, case):
 
 @pytest.mark.parametrize("command", ["validate", "export-c"])
 @pytest.mark.parametrize("case", GAINS_CASE_NAMES)
-def test_gains_readers_reject_hostile_gains_json(tmp_path, gains_dict, command, case):
+def test_gains_readers_reject_hostile_gains_json(
+    tmp_path, gains_dict, command, case, assert_clean_failure
+):
     data, fragment = _gains_bytes(gains_dict, case)
     src = tmp_path / "gains.json"
     src.write_bytes(data)
@@ -388,7 +382,9 @@ SIGNAL_CASE_NAMES = [*GARBAGE, *SIGNAL_CASES, "n-10^12"]
 
 
 @pytest.mark.parametrize("case", SIGNAL_CASE_NAMES)
-def test_identify_rejects_hostile_signal_json(tmp_path, signal_dict, log_csv, case):
+def test_identify_rejects_hostile_signal_json(
+    tmp_path, signal_dict, log_csv, case, assert_clean_failure
+):
     data, fragment = _signal_bytes(signal_dict, case)
     src = tmp_path / "signal.json"
     src.write_bytes(data)
@@ -403,7 +399,7 @@ def test_identify_rejects_hostile_signal_json(tmp_path, signal_dict, log_csv, ca
 
 @pytest.mark.parametrize("case", ["not-utf8", "too-deep", "J-nan", "duplicate-axis"])
 def test_optional_model_inputs_are_checked_the_same_way(
-    tmp_path, model_dict, gains_dict, log_csv, case
+    tmp_path, model_dict, gains_dict, log_csv, case, assert_clean_failure
 ):
     """``validate --model`` and ``bode --reference`` read model.json through the same loader."""
     data, fragment = _model_bytes(model_dict, case)

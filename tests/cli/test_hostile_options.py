@@ -147,24 +147,12 @@ def _hashes(root):
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in root.iterdir()}
 
 
-def _check(inputs, tmp_path, args, code, fragment):
+@pytest.mark.parametrize(("args", "code", "fragment"), CASES)
+def test_bad_option_fails_cleanly(inputs, tmp_path, args, code, fragment, assert_clean_failure):
     before = _hashes(inputs)
-    result = _invoke(inputs, tmp_path, args)
-    assert isinstance(result.exception, SystemExit), repr(result.exception)
-    assert result.exit_code == code, result.stderr
-    assert result.stdout == ""
-    errors = [line for line in result.stderr.splitlines() if line.startswith("Error")]
-    assert len(errors) == 1, result.stderr
-    if code == 1:
-        assert result.stderr.splitlines() == errors
-    assert fragment in errors[0], errors[0]
+    assert_clean_failure(_invoke(inputs, tmp_path, args), fragment, code=code)
     assert list(tmp_path.iterdir()) == []
     assert _hashes(inputs) == before
-
-
-@pytest.mark.parametrize(("args", "code", "fragment"), CASES)
-def test_bad_option_fails_cleanly(inputs, tmp_path, args, code, fragment):
-    _check(inputs, tmp_path, args, code, fragment)
 
 
 def test_every_command_is_covered():
