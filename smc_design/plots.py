@@ -2,8 +2,8 @@
 
 Every function draws data that were computed elsewhere (a ``SimulationResult``, a
 ``DisturbanceEnvelope``, a ``GainDesign``), takes ``ax=None`` (one matplotlib Axes, or a
-sequence of them for multi-panel plots), never calls ``plt.show()`` and never touches rcParams,
-and returns a :class:`PlotHandle`. The caller saves and closes the figure.
+sequence of them for multi-panel plots), never opens a window (no pyplot state), never
+touches rcParams, and returns a :class:`PlotHandle`. The caller saves and closes the figure.
 """
 
 from __future__ import annotations
