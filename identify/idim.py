@@ -234,8 +234,9 @@ def identify_idim(
     # Edges: the Butterworth transient (a few time constants) plus the FIR half-length; at the
     # start also the longest input delay tried, so that no delayed force reaches before the log.
     edge = half + math.ceil(4.0 * fs / cutoff)
+    kept = slice(edge + max_delay_samples, log.n_samples - edge)
     keep = np.zeros(log.n_samples, dtype=bool)
-    keep[edge + max_delay_samples : log.n_samples - edge] = True
+    keep[kept] = True
 
     # u[n] is held over [n Ts, (n+1) Ts): at the sample instant, where the central differences
     # are centred, the held input is best represented by the mean of u[n-1] and u[n]. Regressing
@@ -249,7 +250,7 @@ def identify_idim(
     velocity = None
     if friction:
         velocity = output_columns.pop()
-        rms = _rms(velocity[keep])
+        rms = _rms(velocity[kept])
         threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
         if threshold < 0 or not math.isfinite(threshold):
             raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
@@ -511,11 +512,16 @@ def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.nda
 
 
 def _rms(values: np.ndarray) -> float:
-    """Root mean square, scaled by the peak first so that squares neither overflow nor underflow."""
-    peak = float(np.max(np.abs(values))) if values.size else 0.0
+    """Root mean square, scaled by the peak where the squares could overflow or underflow."""
+    if values.size == 0:
+        return 0.0
+    peak = max(float(values.max()), -float(values.min()))
     if peak == 0.0:
         return 0.0
-    return peak * float(np.sqrt(np.mean(np.square(values / peak))))
+    if 1e-150 < peak < 1e150:
+        # No temporary array: the sum of squares as one reduction.
+        return math.sqrt(float(np.einsum("i,i->", values, values)) / values.size)
+    return peak * math.sqrt(float(np.einsum("i,i->", values / peak, values / peak)) / values.size)
 
 
 def _least_squares(
