@@ -122,3 +122,26 @@ def scara_files(tmp_path_factory, scara_params, scara_truth_model, scara_design)
     # A test that wrote to a shared file would have changed what the tests after it read.
     changed = [path.name for path, data in written.items() if path.read_bytes() != data]
     assert not changed, f"a test modified the shared file(s) {changed}: change a copy instead"
+
+
+#: The keys of one run in validation.json, in order (the DESIGN §3 contract).
+VALIDATION_RUN_KEYS = (
+    "controller",
+    "trajectory",
+    "payload_kg",
+    "ee_max_error_mm",
+    "ee_rms_error_mm",
+    "max_error",
+    "rms_error",
+    "tv_rate",
+    "sign_changes_per_s",
+    "hf_energy_ratio",
+    "existence_violation_fraction",
+    "reaching_time_s",
+)
+
+
+@pytest.fixture(scope="session")
+def run_keys():
+    """The validation.json run keys, in contract order (the first three describe the run)."""
+    return list(VALIDATION_RUN_KEYS)

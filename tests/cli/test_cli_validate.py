@@ -7,21 +7,6 @@ from click.testing import CliRunner
 
 from cli import main
 
-RUN_KEYS = [
-    "controller",
-    "trajectory",
-    "payload_kg",
-    "ee_max_error_mm",
-    "ee_rms_error_mm",
-    "max_error",
-    "rms_error",
-    "tv_rate",
-    "sign_changes_per_s",
-    "hf_energy_ratio",
-    "existence_violation_fraction",
-    "reaching_time_s",
-]
-
 
 @pytest.fixture(scope="module")
 def gains_json(scara_files):
@@ -33,7 +18,7 @@ def run(*args):
     return CliRunner().invoke(main, ["validate", *map(str, args)])
 
 
-def test_validate_writes_json_and_plots(gains_json, tmp_path):
+def test_validate_writes_json_and_plots(gains_json, tmp_path, run_keys):
     out = tmp_path / "val"
     result = run(gains_json, "--controllers", "smc,ct", "--payload", "8", "-o", out)
     assert result.exit_code == 0, result.output
@@ -43,7 +28,7 @@ def test_validate_writes_json_and_plots(gains_json, tmp_path):
     assert summary["output_dir"] == str(out)
     data = json.loads((out / "validation.json").read_text())
     assert list(data) == ["schema", "runs"] and data["schema"] == "smcid.validation/1"
-    assert [list(r) for r in data["runs"]] == [RUN_KEYS, RUN_KEYS]
+    assert [list(r) for r in data["runs"]] == [run_keys, run_keys]
     assert {r["payload_kg"] for r in data["runs"]} == {8.0}
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted(summary["files"][1:])

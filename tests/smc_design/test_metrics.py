@@ -149,7 +149,7 @@ def test_end_effector_error_of_known_joint_offsets():
     np.testing.assert_allclose(error, [1e-3, 2 * radius * np.sin(0.005), 0.0], atol=1e-15)
 
 
-def test_run_metrics_of_a_synthetic_run():
+def test_run_metrics_of_a_synthetic_run(run_keys):
     from types import SimpleNamespace
 
     from smc_design.params import load_scara_params
@@ -171,15 +171,5 @@ def test_run_metrics_of_a_synthetic_run():
     assert got.hf_energy_ratio[0] > 0.99
     assert got.reaching_time_s == (None,) * 4  # no gains: no sliding variable
     d = got.to_dict()
-    assert list(d) == [
-        "ee_max_error_mm",
-        "ee_rms_error_mm",
-        "max_error",
-        "rms_error",
-        "tv_rate",
-        "sign_changes_per_s",
-        "hf_energy_ratio",
-        "existence_violation_fraction",
-        "reaching_time_s",
-    ]
+    assert list(d) == run_keys[3:]  # the metric keys of a validation.json run
     assert all(isinstance(v, list) and len(v) == 4 for k, v in d.items() if not k.startswith("ee"))

@@ -29,22 +29,6 @@ from smc_design.validation import (
     validate,
 )
 
-RUN_KEYS = [
-    "controller",
-    "trajectory",
-    "payload_kg",
-    "ee_max_error_mm",
-    "ee_rms_error_mm",
-    "max_error",
-    "rms_error",
-    "tv_rate",
-    "sign_changes_per_s",
-    "hf_energy_ratio",
-    "existence_violation_fraction",
-    "reaching_time_s",
-]
-PER_AXIS = RUN_KEYS[5:]
-
 
 @pytest.fixture(scope="module")
 def params(scara_params):
@@ -68,7 +52,7 @@ def _run(report, controller, payload_kg):
     return matches[0].metrics
 
 
-def test_runs_follow_the_validation_json_contract(report):
+def test_runs_follow_the_validation_json_contract(report, run_keys):
     out = report.to_dict()
     assert list(out) == ["schema", "runs"]
     assert out["schema"] == SCHEMA
@@ -77,9 +61,9 @@ def test_runs_follow_the_validation_json_contract(report):
         (c, p) for p in (0.0, 8.0) for c in ("smc", "smc-deadzone", "smc-plain", "pd", "ct")
     ]
     for run in out["runs"]:
-        assert list(run) == RUN_KEYS
+        assert list(run) == run_keys
         assert run["trajectory"] == "paper-sim"
-        for key in PER_AXIS:
+        for key in run_keys[5:]:
             assert len(run[key]) == 4
     json.dumps(out, allow_nan=False)  # JSON-safe: no NaN, plain types
 
