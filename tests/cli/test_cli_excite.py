@@ -131,3 +131,12 @@ def test_existing_files_survive_a_failed_run(tmp_path):
     assert result.exit_code == 1
     assert (out.read_text(), (tmp_path / "signal.json").read_text()) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["signal.csv", "signal.json"]
+
+
+def test_unwritable_output_is_one_line_naming_the_path(tmp_path):
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("keep")
+    result = run("-o", str(blocker / "signal.csv"))
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == [f"Error: File exists: {blocker}"]
+    assert blocker.read_text() == "keep"
