@@ -235,8 +235,9 @@ def identify_idim(
     # start also the longest input delay tried, so that no delayed force reaches before the log.
     edge = half + math.ceil(4.0 * fs / cutoff)
     kept = slice(edge + max_delay_samples, log.n_samples - edge)
-    keep = np.zeros(log.n_samples, dtype=bool)
-    keep[kept] = True
+    # Rows are the samples 0, nd, 2 nd, ... (the decimation grid) inside ``kept``.
+    keep = np.zeros(-(-log.n_samples // nd), dtype=bool)
+    keep[-(-kept.start // nd) : -(-kept.stop // nd)] = True
 
     # u[n] is held over [n Ts, (n+1) Ts): at the sample instant, where the central differences
     # are centred, the held input is best represented by the mean of u[n-1] and u[n]. Regressing
@@ -257,20 +258,22 @@ def identify_idim(
         # Widen by the main lobe of the parallel filter (two cut-off periods), not its full
         # length: its tails carry little weight, and a log with many reversals would lose
         # nearly every row.
-        slow = _dilate(np.abs(velocity) <= threshold, math.ceil(2.0 * fs / parallel_hz))
-        excluded_full = keep & slow
+        slow = _near_zero_rows(velocity, threshold, math.ceil(2.0 * fs / parallel_hz), nd)
+        excluded = int(np.count_nonzero(keep & slow))
         keep &= ~slow
-        excluded = int(np.count_nonzero(excluded_full[::nd]))
-        direction = np.sign(velocity[keep])
+        # The sign of the velocity at the rows used (between them it cannot change sign
+        # without passing through the excluded band around zero).
+        direction = np.sign(velocity[::nd][keep])
         one_sign = direction.size > 0 and bool(np.all(direction == direction[0]))
         if one_sign:
             # sign(q') is constant, so Coulomb friction and offset are one constant force.
             names.append("constant")
         else:
-            sign_column = np.sign(velocity)
+            # In place unless the asymmetric fit still needs the velocity itself.
+            sign_column = np.sign(velocity, out=None if asymmetric else velocity)
             names += ["Fc", "offset"]
 
-    grid = np.flatnonzero(keep[::nd])
+    grid = np.flatnonzero(keep)
     rows = grid * nd
     n_par = len(names)
     if rows.size < MIN_ROWS_PER_PARAMETER * n_par:
@@ -281,14 +284,16 @@ def identify_idim(
         )
     # The offset column is constant: the unit-gain filter leaves it unchanged away from the
     # dropped edges.
-    filtered = [column[grid] for column in output_columns]
+    # Without friction the kept rows are one run: a slice selects them without a copy.
+    if grid.size and grid[-1] - grid[0] + 1 == grid.size:
+        grid = slice(int(grid[0]), int(grid[-1]) + 1)
+    regressor = [column[grid] for column in output_columns]
     del output_columns
     parallel = bank.fir_response(taps)
     if sign_column is not None:
-        filtered.append(bank.filter(sign_column, [(parallel, nd)])[0][grid])
+        regressor.append(bank.filter(sign_column, [(parallel, nd)])[0][grid])
     if friction:
-        filtered.append(np.ones(rows.size))
-    regressor = np.column_stack(filtered)
+        regressor.append(np.ones(rows.size))
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
     delays = range(max_delay_samples + 1)
     force_filters = [(bank.fir_response(force_taps, half - 1 - d), nd) for d in delays]
@@ -321,7 +326,7 @@ def identify_idim(
         value["offset"], error["offset"] = 0.0, None
     asym = None
     if asymmetric and velocity is not None and not one_sign:
-        asym = _asymmetric_fit(regressor[:, 0], target, grid, velocity, bank, parallel, log.name)
+        asym = _asymmetric_fit(regressor[0], target, grid, velocity, bank, parallel, log.name)
     return IdimResult(
         J=value["J"],
         B=value["B"],
@@ -383,9 +388,13 @@ class _FilterBank:
 
     A filter is its response on the chunk's rfft grid; its impulse response must lie within
     ``overlap`` samples either side of lag 0. Chunks step by ``step`` samples (a multiple of
-    the decimation ``nd``), so the kept outputs 0, nd, 2 nd, ... fall on every chunk's grid and
-    only those are copied out. The cost is one forward FFT per signal and one inverse FFT per
-    filter, whatever the filter lengths: cheaper than a full-rate IIR pass plus polyphase FIRs.
+    the decimation ``nd``), so the kept outputs 0, nd, 2 nd, ... fall on every chunk's grid.
+    The chunk length ``n_fft`` is a multiple of nd, so a decimated filter never computes the
+    samples it drops: keeping every nd-th sample of a chunk is the same as summing its spectrum
+    over nd aliases (bins k, k + n_fft/nd, ...), and that folded spectrum is inverted by an FFT
+    nd times shorter. The cost is one forward FFT per signal, and per filter one product with
+    the folded spectrum and a short inverse FFT (a full one at stride 1), whatever the filter
+    lengths: cheaper than a full-rate IIR pass plus polyphase FIRs.
     """
 
     n_fft: int
@@ -394,9 +403,9 @@ class _FilterBank:
 
     @classmethod
     def for_filters(cls, nd: int, *, overlap: int) -> _FilterBank:
-        """A bank whose chunks are mostly (>= 3/4) kept output."""
+        """A bank whose chunks are mostly (>= 3/4) kept output, nd times a power of two long."""
         overlap = -(-overlap // nd) * nd
-        n_fft = max(MIN_CHUNK, 1 << math.ceil(math.log2(8 * overlap + nd)))
+        n_fft = nd << max(0, math.ceil(math.log2(max(MIN_CHUNK, 8 * overlap + nd) / nd)))
         return cls(n_fft=n_fft, overlap=overlap, nd=nd)
 
     @property
@@ -435,6 +444,12 @@ class _FilterBank:
             x = np.pad(x, (self.overlap, after), mode=mode, **extra)
             origin = -self.overlap
         outputs = [np.empty(n_chunks * self.step // stride) for _, stride in filters]
+        folded_responses = [
+            None
+            if stride == 1
+            else self._aliases(np.broadcast_to(response, (self.n_fft // 2 + 1,)) / self.nd)
+            for response, stride in filters
+        ]
         for first in range(0, n_chunks, CHUNKS_PER_BLOCK):
             count = min(CHUNKS_PER_BLOCK, n_chunks - first)
             start = first * self.step - self.overlap - origin
@@ -447,13 +462,51 @@ class _FilterBank:
                 writeable=False,
             )
             spectra = np.fft.rfft(chunks, axis=-1)
-            for out, (response, stride) in zip(outputs, filters, strict=True):
-                filtered = np.fft.irfft(spectra * response, self.n_fft, axis=-1)
-                kept = filtered[:, self.overlap : self.overlap + self.step : stride]
+            aliases = None
+            for out, (response, stride), folded in zip(
+                outputs, filters, folded_responses, strict=True
+            ):
+                if folded is None:
+                    filtered = np.fft.irfft(spectra * response, self.n_fft, axis=-1)
+                    kept = filtered[:, self.overlap : self.overlap + self.step]
+                else:
+                    if aliases is None:
+                        aliases = self._aliases(spectra)
+                    summed = np.einsum("cmk,mk->ck", aliases[0], folded[0])
+                    summed += np.conj(np.einsum("cmk,mk->ck", aliases[1], folded[1]))
+                    short = np.fft.irfft(summed, self.n_fft // stride, axis=-1)
+                    kept = short[:, self.overlap // stride : (self.overlap + self.step) // stride]
                 per_chunk = self.step // stride
-                out[first * per_chunk : (first + count) * per_chunk] = kept.reshape(-1)
+                out[first * per_chunk : (first + count) * per_chunk].reshape(count, -1)[...] = kept
         strides = [stride for _, stride in filters]
         return [out[: -(-n // stride)] for out, stride in zip(outputs, strides, strict=True)]
+
+    def _aliases(self, spectra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Views of the rfft bins that fold onto the decimated bins 0..M/2 (M = n_fft/nd).
+
+        Decimated bin k collects the full-spectrum bins ``k + m M``, m = 0..nd-1. For
+        ``m <= (nd-1)/2`` these are rfft bins (the *direct* view, shape (..., ceil(nd/2), M/2+1));
+        the others lie above n_fft/2, where the full spectrum of a real signal is the conjugate
+        of rfft bin ``m' M - k`` with m' = nd - m (the *mirrored* view, (..., floor(nd/2),
+        M/2+1), to be conjugated after the sum: conj(a) conj(b) = conj(a b)). No copy is made.
+        """
+        short = self.n_fft // self.nd
+        width = short // 2 + 1
+        direct = np.lib.stride_tricks.as_strided(
+            spectra,
+            shape=(*spectra.shape[:-1], (self.nd + 1) // 2, width),
+            strides=(*spectra.strides[:-1], short * spectra.strides[-1], spectra.strides[-1]),
+            writeable=False,
+        )
+        # Reversed, the mirrored bins m' M - k run forward from n_fft/2 - m' M.
+        reverse = spectra[..., ::-1][..., self.n_fft // 2 - (self.nd // 2) * short :]
+        mirrored = np.lib.stride_tricks.as_strided(
+            reverse,
+            shape=(*spectra.shape[:-1], self.nd // 2, width),
+            strides=(*reverse.strides[:-1], short * reverse.strides[-1], reverse.strides[-1]),
+            writeable=False,
+        )
+        return direct, mirrored
 
 
 def _extended(x: np.ndarray, start: int, stop: int, odd: bool) -> np.ndarray:
@@ -463,31 +516,65 @@ def _extended(x: np.ndarray, start: int, stop: int, odd: bool) -> np.ndarray:
     and ``2 x[n-1] - x[2 (n-1) - i]`` after the end, as filtfilt pads; it must reach less than
     the length of x beyond either end.
     """
-    if 0 <= start and stop <= x.size:
+    n = x.size
+    if 0 <= start and stop <= n:
         return x[start:stop]
-    index = np.arange(start, stop)
-    inside = np.clip(index, 0, x.size - 1)
-    segment = x[inside]
-    if odd:
-        before, after = index < 0, index >= x.size
-        segment[before] = 2.0 * x[0] - x[-index[before]]
-        segment[after] = 2.0 * x[-1] - x[2 * (x.size - 1) - index[after]]
-    else:
-        segment[(index < 0) | (index >= x.size)] = 0.0
+    segment = np.zeros(stop - start)
+    low, high = min(max(start, 0), n), max(min(stop, n), 0)
+    if high > low:
+        segment[low - start : high - start] = x[low:high]
+    if odd and start < 0:
+        # Indices start..min(stop, 0)-1 mirror to -start down to 1 - min(stop, 0) around x[0].
+        end = min(stop, 0)
+        segment[: end - start] = 2.0 * x[0] - x[-start:-end:-1]
+    if odd and stop > n:
+        # Indices max(start, n)..stop-1 mirror to 2(n-1) - max(start, n) downwards around x[n-1].
+        begin = max(start, n)
+        last = 2 * (n - 1) - stop
+        segment[begin - start :] = (
+            2.0 * x[-1] - x[2 * (n - 1) - begin : last if last >= 0 else None : -1]
+        )
     return segment
 
 
-def _dilate(mask: np.ndarray, half_width: int) -> np.ndarray:
-    """True wherever a True of ``mask`` lies within ``half_width`` samples."""
-    if half_width <= 0 or not mask.any():
-        return mask
-    # running[k] = number of Trues in mask[: k - w], clipped to the log; a window
-    # [i - w, i + w] holds running[i + 2w + 1] - running[i] of them.
-    inner = np.cumsum(mask, dtype=np.int64)
-    running = np.concatenate(
-        [np.zeros(half_width + 1, dtype=np.int64), inner, np.full(half_width, inner[-1])]
-    )
-    return running[2 * half_width + 1 :] > running[: mask.size]
+def _near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd: int) -> np.ndarray:
+    """For each row (sample 0, nd, 2 nd, ...): is ``|velocity| <= threshold`` within
+    ``half_width`` samples of it?
+
+    Row j's window ``[j nd - w, j nd + w]``, with ``w = whole nd + part``, is made of the
+    whole blocks j-whole .. j+whole-1 (block b = samples b nd .. b nd + nd-1), the last
+    ``part`` samples of block j-whole-1 and the first part+1 samples of block j+whole. So
+    three per-block flags (any near-zero sample in the block, in its head, in its tail) and
+    one running count over blocks answer every row, with no full-rate dilated mask.
+    """
+    n = velocity.size
+    n_rows = -(-n // nd)
+    near = np.zeros(n_rows * nd, dtype=bool)
+    np.less_equal(velocity, threshold, out=near[:n])
+    near[:n] &= np.greater_equal(velocity, -threshold)
+    blocks = near.reshape(n_rows, nd)
+
+    def any_of(columns: range) -> np.ndarray:
+        flags = np.zeros(n_rows, dtype=bool)
+        for column in columns:
+            flags |= blocks[:, column]
+        return flags
+
+    whole, part = divmod(half_width, nd)
+    head = any_of(range(part + 1))
+    rows = np.zeros(n_rows, dtype=bool)
+    if whole < n_rows:
+        rows[: n_rows - whole] |= head[whole:]
+    if part and whole + 1 < n_rows:
+        rows[whole + 1 :] |= any_of(range(nd - part, nd))[: n_rows - whole - 1]
+    if whole:
+        in_block = head | any_of(range(part + 1, nd))
+        # padded[i] = number of flagged blocks before block i - whole (clipped to the log).
+        padded = np.zeros(n_rows + 1 + 2 * whole, dtype=np.int64)
+        np.cumsum(in_block, out=padded[whole + 1 : whole + 1 + n_rows])
+        padded[whole + 1 + n_rows :] = padded[whole + n_rows]
+        rows |= padded[2 * whole : 2 * whole + n_rows] > padded[:n_rows]
+    return rows
 
 
 def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.ndarray) -> None:
@@ -512,47 +599,69 @@ def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.nda
 
 
 def _rms(values: np.ndarray) -> float:
-    """Root mean square, scaled by the peak where the squares could overflow or underflow."""
-    if values.size == 0:
-        return 0.0
-    peak = max(float(values.max()), -float(values.min()))
-    if peak == 0.0:
-        return 0.0
-    if 1e-150 < peak < 1e150:
-        # No temporary array: the sum of squares as one reduction.
-        return math.sqrt(float(np.einsum("i,i->", values, values)) / values.size)
-    return peak * math.sqrt(float(np.einsum("i,i->", values / peak, values / peak)) / values.size)
+    """Root mean square (overflow-safe, no temporary array)."""
+    return _norm(values) / math.sqrt(values.size) if values.size else 0.0
+
+
+#: Above this condition number of the normalised regressor, the least squares use a QR
+#: factorisation instead of the normal equations (whose accuracy goes with its square).
+NORMAL_EQUATIONS_MAX_CONDITION = 1e6
 
 
 def _least_squares(
-    regressor: np.ndarray, target: np.ndarray, names: list[str], axis: str
+    columns: Sequence[np.ndarray], target: np.ndarray, names: list[str], axis: str
 ) -> dict[str, Any]:
-    # Column and target scales from the peak first: the norms then neither overflow nor
-    # underflow, whatever the unit of the log.
-    peak = np.max(np.abs(regressor), axis=0)
-    if np.any(peak == 0):
-        dead = [n for n, p in zip(names, peak, strict=True) if p == 0]
-        raise InsufficientExcitationError(f"axis {axis!r}: regressor column(s) {dead} are zero")
-    scale = peak * np.sqrt(np.sum((regressor / peak) ** 2, axis=0))
-    target_scale = float(np.max(np.abs(target)))
+    """Least squares of ``target`` on the regressor ``columns`` (1-D, equal length).
+
+    The columns are scaled to unit norm (the target to a peak of 1) and stacked as the rows of
+    one matrix. A well-conditioned regressor (the usual case) is solved by the normal equations
+    with one step of iterative refinement (the corrected semi-normal equations), which is as
+    accurate as QR at this condition and runs in matrix products that release the GIL, so axes
+    solve in parallel threads. Above NORMAL_EQUATIONS_MAX_CONDITION a Householder QR is used.
+    The singular values of the normalised regressor give its condition number and the
+    covariance ``V S^-2 V^T sigma^2``.
+    """
+    n_par = len(names)
+    rows = np.empty((n_par + 1, target.size))
+    scale = np.empty(n_par)
+    for j, column in enumerate(columns):
+        norm = _norm(column)
+        if norm == 0:
+            raise InsufficientExcitationError(
+                f"axis {axis!r}: regressor column(s) {[names[j]]} are zero"
+            )
+        scale[j] = norm
+        np.divide(column, norm, out=rows[j])
+    target_scale = _peak(target)
     if target_scale == 0:
         raise InsufficientExcitationError(f"axis {axis!r}: the filtered force k*u is zero")
-    target = target / target_scale
-    # One Householder QR of [X / scale | f] gives R of the normalised regressor, Q^T f and the
-    # residual norm |f - X theta| (the last diagonal element) without forming Q: a pass over
-    # the rows instead of a thin SVD's several. The small SVD of R has the singular values of X.
-    augmented = np.column_stack([regressor / scale, target])
-    r_aug = np.linalg.qr(augmented, mode="r")
-    n_par = len(names)
-    u_r, sv, vt = np.linalg.svd(r_aug[:n_par, :n_par])
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    np.divide(target, target_scale, out=rows[n_par])
+    regressor, target = rows[:n_par], rows[n_par]
+    # einsum, not BLAS: OpenBLAS would run these long products on its own threads, which then
+    # spin and take the core that the next axis' thread needs.
+    gram = np.einsum("ji,ki->jk", rows, rows)
+    eigenvalues, vectors = np.linalg.eigh(gram[:n_par, :n_par])
+    cond = _condition(eigenvalues)
+    if cond <= NORMAL_EQUATIONS_MAX_CONDITION:
+        sv = np.sqrt(eigenvalues)
+        theta_n = vectors @ ((vectors.T @ gram[:n_par, n_par]) / eigenvalues)
+        residual = target - np.einsum("j,ji->i", theta_n, regressor)
+        correction = np.einsum("ji,i->j", regressor, residual)
+        theta_n += vectors @ ((vectors.T @ correction) / eigenvalues)
+        residual = target - np.einsum("j,ji->i", theta_n, regressor)
+        residual_norm = math.sqrt(float(np.einsum("i,i->", residual, residual)))
+        vt = vectors.T
+    else:
+        r_aug = np.linalg.qr(rows.T, mode="r")
+        u_r, sv, vt = np.linalg.svd(r_aug[:n_par, :n_par])
+        cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+        theta_n = vt.T @ ((u_r.T @ r_aug[:n_par, n_par]) / sv)
+        residual_norm = abs(float(r_aug[n_par, n_par]))
     if not math.isfinite(cond) or cond > 1e10:
         raise InsufficientExcitationError(
             f"axis {axis!r}: regressor is rank deficient (condition number {cond:.3g}); "
             f"the log does not excite {', '.join(names)} independently"
         )
-    theta_n = vt.T @ ((u_r.T @ r_aug[:n_par, n_par]) / sv)
-    residual_norm = abs(float(r_aug[n_par, n_par]))
     dof = max(target.size - n_par, 1)
     sigma2 = residual_norm**2 / dof
     cov_n = (vt.T / sv**2) @ vt * sigma2
@@ -563,20 +672,43 @@ def _least_squares(
             f"axis {axis!r}: estimates {dict(zip(names, theta.tolist(), strict=True))} leave the "
             f"float range; rescale the input or output column (its unit)"
         )
-    centred_norm = float(np.linalg.norm(target - target.mean()))
+    centred_norm = _norm(target - target.mean())
     return {
         "theta": theta,
         "stderr": stderr,
         "condition_number": cond,
-        "relative_error_norm": residual_norm / float(np.linalg.norm(target)),
+        "relative_error_norm": residual_norm / math.sqrt(float(gram[n_par, n_par])),
         "fit_percent": float(100.0 * (1.0 - residual_norm / centred_norm)),
     }
+
+
+def _condition(eigenvalues: np.ndarray) -> float:
+    """Condition number of a matrix from the eigenvalues of its Gram matrix (ascending)."""
+    if not np.all(np.isfinite(eigenvalues)) or eigenvalues[0] <= 0:
+        return math.inf
+    return math.sqrt(float(eigenvalues[-1] / eigenvalues[0]))
+
+
+def _peak(values: np.ndarray) -> float:
+    """Largest absolute value (two reductions, no temporary array)."""
+    return max(float(values.max()), -float(values.min())) if values.size else 0.0
+
+
+def _norm(values: np.ndarray) -> float:
+    """Euclidean norm, scaled by the peak where the squares could overflow or underflow."""
+    peak = _peak(values)
+    if peak == 0.0 or not math.isfinite(peak):
+        return peak
+    if 1e-150 < peak < 1e150:
+        return math.sqrt(float(np.einsum("i,i->", values, values)))
+    scaled = values / peak
+    return peak * math.sqrt(float(np.einsum("i,i->", scaled, scaled)))
 
 
 def _asymmetric_fit(
     acceleration: np.ndarray,
     target: np.ndarray,
-    grid: np.ndarray,
+    grid: np.ndarray | slice,
     velocity: np.ndarray,
     bank: _FilterBank,
     parallel: np.ndarray,
@@ -589,9 +721,8 @@ def _asymmetric_fit(
         bank.filter(c, [(parallel, bank.nd)])[0][grid]
         for c in (velocity * positive, velocity * negative, positive, negative)
     ]
-    regressor = np.column_stack([acceleration, *extra])
     names = ["J", "Fv_pos", "Fv_neg", "C_pos", "C_neg"]
-    fit = _least_squares(regressor, target, names, axis)
+    fit = _least_squares([acceleration, *extra], target, names, axis)
     out = {}
     for i, name in enumerate(names[1:], start=1):
         out[name] = float(fit["theta"][i])

@@ -468,9 +468,9 @@ def _check_time(
 ) -> tuple[float, float, list[str]]:
     if time_s.shape[0] < 2:
         raise InsufficientExcitationError(f"{path}: only {time_s.shape[0]} data row(s)")
-    dt = np.diff(time_s)
-    smallest, largest = float(dt.min()), float(dt.max())
+    smallest, largest = _step_extremes(time_s)
     if smallest <= 0:
+        dt = np.diff(time_s)
         row = int(np.flatnonzero(dt <= 0)[0]) + 1
         what = "duplicated" if dt[row - 1] == 0 else "decreasing"
         raise DataError(
@@ -478,11 +478,13 @@ def _check_time(
             f"after {float(time_s[row - 1])!r} (time must increase strictly)"
         )
     # The median of a strided subsample is as robust and much cheaper on long logs.
-    median = float(np.median(dt[:: max(dt.size // MEDIAN_SAMPLES, 1)]))
+    stride = max((time_s.size - 1) // MEDIAN_SAMPLES, 1)
+    median = float(np.median(time_s[1::stride] - time_s[:-1:stride]))
     # The largest deviation from the median is at the smallest or the largest step: two
     # reductions instead of a full-length deviation array.
     jitter = max(largest - median, median - smallest) / median
     if jitter > jitter_tol:
+        dt = np.diff(time_s)
         worst = int(np.argmax(dt) if largest - median >= median - smallest else np.argmin(dt))
         raise DataError(
             f"{path} line {worst + 3}, column {time_col!r}: time step {dt[worst]:.6g} s deviates "
@@ -496,6 +498,30 @@ def _check_time(
     if jitter > 1e-3:
         warnings.append(f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step")
     return float(f"{1.0 / step:.12g}"), jitter, warnings
+
+
+#: Samples per block of the blockwise passes (cache-sized temporaries, no page faults).
+BLOCK = 1 << 16
+
+
+def _step_extremes(time_s: np.ndarray) -> tuple[float, float]:
+    """Smallest and largest time step, a block at a time (no full-length difference array)."""
+    smallest, largest = math.inf, -math.inf
+    steps = np.empty(min(BLOCK, time_s.size - 1))
+    for start in range(0, time_s.size - 1, BLOCK):
+        stop = min(start + BLOCK, time_s.size - 1)
+        block = steps[: stop - start]
+        np.subtract(time_s[start + 1 : stop + 1], time_s[start:stop], out=block)
+        smallest, largest = min(smallest, float(block.min())), max(largest, float(block.max()))
+    return smallest, largest
+
+
+def _count_equal(values: np.ndarray, value: float) -> int:
+    """How many samples equal ``value``, a block at a time."""
+    return sum(
+        int(np.count_nonzero(values[start : start + BLOCK] == value))
+        for start in range(0, values.size, BLOCK)
+    )
 
 
 def _scaled(values: np.ndarray, factor: float) -> np.ndarray:
@@ -515,10 +541,10 @@ def _clip_warnings(col: str, column: _Column) -> list[str]:
     u = column.values
     warnings = []
     for label, extreme in (("maximum", column.high), ("minimum", column.low)):
-        at = u == extreme
         # Only samples at the extreme can be in runs: most logs stop at this count.
-        if np.count_nonzero(at) < CLIP_FRACTION * u.size:
+        if _count_equal(u, extreme) < CLIP_FRACTION * u.size:
             continue
+        at = u == extreme
         # Count samples that belong to runs of >= CLIP_RUN equal extreme samples.
         run_start = at[: at.size - CLIP_RUN + 1].copy()
         for shift in range(1, CLIP_RUN):
