@@ -113,8 +113,13 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
     assert any("one sign" in w for w in result.warnings)
 
 
-def test_filter_bank_equals_filtfilt_then_decimating_fir():
-    """The FFT filter bank reproduces scipy's sosfiltfilt + upfirdn away from the ends."""
+@pytest.mark.parametrize("nd", [1, 2, 5, 8, 13])
+def test_filter_bank_equals_filtfilt_then_decimating_fir(nd):
+    """The FFT filter bank reproduces scipy's sosfiltfilt + decimated FIR away from the ends.
+
+    Odd and even decimations fold the spectrum differently (the middle alias); nd = 1 takes
+    the full-length inverse FFT.
+    """
     from identify.idim import (
         _butterworth_power,
         _butterworth_tail,
@@ -123,7 +128,7 @@ def test_filter_bank_equals_filtfilt_then_decimating_fir():
     )
 
     rng = np.random.default_rng(9)
-    fs, cutoff, nd = 1000.0, 80.0, 5
+    fs, cutoff = 1000.0, 80.0
     x = np.cumsum(rng.standard_normal(50_000))  # a drifting, position-like signal
     taps = _lowpass_taps(101, 30.0 / fs)
     np.testing.assert_allclose(taps, signal.firwin(101, 30.0, fs=fs), rtol=0, atol=1e-15)
@@ -142,6 +147,59 @@ def test_filter_bank_equals_filtfilt_then_decimating_fir():
     assert fine.size == x.size and coarse.size == -(-x.size // nd)
     decimated = full[::nd][inner.start // nd : inner.stop // nd]
     assert np.max(np.abs(coarse[inner.start // nd : inner.stop // nd] - decimated)) < 1e-10 * scale
+
+
+def test_zero_velocity_rows_match_the_window_definition():
+    """Row j is near zero when |v| <= threshold anywhere in samples j nd - w .. j nd + w."""
+    from identify.idim import _near_zero_rows
+
+    rng = np.random.default_rng(11)
+    for _ in range(500):
+        n, nd, w = int(rng.integers(1, 400)), int(rng.integers(1, 12)), int(rng.integers(0, 50))
+        v = rng.standard_normal(n)
+        threshold = float(rng.uniform(0.0, 0.2))
+        near = np.abs(v) <= threshold
+        expected = [near[max(c - w, 0) : c + w + 1].any() for c in range(0, n, nd)]
+        np.testing.assert_array_equal(_near_zero_rows(v, threshold, w, nd), expected)
+
+
+def test_extension_beyond_the_ends_is_numpys_odd_reflection_or_zeros():
+    from identify.idim import _extended
+
+    rng = np.random.default_rng(12)
+    for _ in range(500):
+        n = int(rng.integers(2, 60))
+        x = rng.standard_normal(n)
+        start, stop = int(rng.integers(-(n - 1), n)), int(rng.integers(n, 2 * n))
+        before, after = max(-start, 0), max(stop - n, 0)
+        odd = np.pad(x, (before, after), mode="reflect", reflect_type="odd")
+        zero = np.pad(x, (before, after))
+        window = slice(start + before, stop + before)
+        np.testing.assert_array_equal(_extended(x, start, stop, True), odd[window])
+        np.testing.assert_array_equal(_extended(x, start, stop, False), zero[window])
+
+
+@pytest.mark.parametrize("condition", [1e2, 1e5, 1e8])
+def test_least_squares_agrees_with_lapack_at_any_conditioning(condition):
+    """Normal equations (cond <= 1e6) and the QR fallback (above) both match numpy's lstsq."""
+    from identify.idim import _least_squares
+
+    rng = np.random.default_rng(13)
+    n = 20_000
+    a = rng.standard_normal(n)
+    b = a + rng.standard_normal(n) * (2.0 / condition)  # nearly collinear: cond ~ condition
+    c = np.ones(n)
+    theta = np.array([2.0, -1.0, 0.3])
+    X = np.column_stack([a, b, c])
+    f = X @ theta + 1e-3 * rng.standard_normal(n)
+    fit = _least_squares([a, b, c], f, ["J", "B", "offset"], "axis1")
+    reference, residual, _, sv = np.linalg.lstsq(X / np.linalg.norm(X, axis=0), f, rcond=None)
+    reference /= np.linalg.norm(X, axis=0)
+    assert fit["condition_number"] == pytest.approx(sv[0] / sv[-1], rel=1e-4)
+    np.testing.assert_allclose(fit["theta"], reference, rtol=1e-13 * condition, atol=0)
+    assert fit["relative_error_norm"] == pytest.approx(
+        np.sqrt(residual[0]) / np.linalg.norm(f), rel=1e-6
+    )
 
 
 def test_butterworth_power_is_the_squared_digital_response():
