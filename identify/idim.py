@@ -273,7 +273,7 @@ def identify_idim(
             sign_column = np.sign(velocity, out=None if asymmetric else velocity)
             names += ["Fc", "offset"]
 
-    grid = np.flatnonzero(keep)
+    grid = row_index = np.flatnonzero(keep)
     rows = grid * nd
     n_par = len(names)
     if rows.size < MIN_ROWS_PER_PARAMETER * n_par:
@@ -291,7 +291,7 @@ def identify_idim(
     del output_columns
     parallel = bank.fir_response(taps)
     if sign_column is not None:
-        regressor.append(bank.filter(sign_column, [(parallel, nd)])[0][grid])
+        regressor.append(_piecewise_constant_fir(sign_column, taps, row_index, nd))
     if friction:
         regressor.append(np.ones(rows.size))
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
@@ -538,20 +538,19 @@ def _extended(x: np.ndarray, start: int, stop: int, odd: bool) -> np.ndarray:
 
 
 def _near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd: int) -> np.ndarray:
-    """For each row (sample 0, nd, 2 nd, ...): is ``|velocity| <= threshold`` within
-    ``half_width`` samples of it?
+    """For each row j (sample j nd): is ``|velocity| <= threshold`` within ``half_width``
+    samples of it?
 
-    Row j's window ``[j nd - w, j nd + w]``, with ``w = whole nd + part``, is made of the
-    whole blocks j-whole .. j+whole-1 (block b = samples b nd .. b nd + nd-1), the last
+    With ``half_width = whole nd + part``, row j's window ``[j nd - w, j nd + w]`` is made of
+    the whole blocks j-whole .. j+whole-1 (block b = samples b nd .. b nd + nd-1), the last
     ``part`` samples of block j-whole-1 and the first part+1 samples of block j+whole. So
-    three per-block flags (any near-zero sample in the block, in its head, in its tail) and
-    one running count over blocks answer every row, with no full-rate dilated mask.
+    three per-block flags (a near-zero sample in the block, in its head, in its tail) and one
+    running count over blocks answer every row, without a full-rate dilated mask.
     """
-    n = velocity.size
-    n_rows = -(-n // nd)
+    n_rows = -(-velocity.size // nd)
     near = np.zeros(n_rows * nd, dtype=bool)
-    np.less_equal(velocity, threshold, out=near[:n])
-    near[:n] &= np.greater_equal(velocity, -threshold)
+    np.less_equal(velocity, threshold, out=near[: velocity.size])
+    near[: velocity.size] &= np.greater_equal(velocity, -threshold)
     blocks = near.reshape(n_rows, nd)
 
     def any_of(columns: range) -> np.ndarray:
@@ -569,12 +568,49 @@ def _near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd:
         rows[whole + 1 :] |= any_of(range(nd - part, nd))[: n_rows - whole - 1]
     if whole:
         in_block = head | any_of(range(part + 1, nd))
-        # padded[i] = number of flagged blocks before block i - whole (clipped to the log).
-        padded = np.zeros(n_rows + 1 + 2 * whole, dtype=np.int64)
-        np.cumsum(in_block, out=padded[whole + 1 : whole + 1 + n_rows])
-        padded[whole + 1 + n_rows :] = padded[whole + n_rows]
-        rows |= padded[2 * whole : 2 * whole + n_rows] > padded[:n_rows]
+        # count[i] = flagged blocks before block i - whole, clipped to the log.
+        count = np.zeros(n_rows + 1 + 2 * whole, dtype=np.int64)
+        np.cumsum(in_block, out=count[whole + 1 : whole + 1 + n_rows])
+        count[whole + 1 + n_rows :] = count[whole + n_rows]
+        rows |= count[2 * whole : 2 * whole + n_rows] > count[:n_rows]
     return rows
+
+
+def _piecewise_constant_fir(
+    values: np.ndarray, taps: np.ndarray, rows: np.ndarray, nd: int
+) -> np.ndarray:
+    """``sum_m taps[m] values[r + c - m]`` (c: the middle tap) at full-rate samples r = rows nd.
+
+    For a signal that changes value seldom (the sign of the velocity): the support
+    ``s .. s + L-1`` of a row starts at ``values[s]`` and each change at k (by
+    ``d = values[k] - values[k-1]``) adds ``d`` to the rest, so the row is
+    ``values[s] sum(taps) + sum_k d tail[k - s]``, where ``tail[i]`` sums the taps met from
+    position i of the support on. The work goes with the number of changes times L/nd instead
+    of a forward FFT of the signal; the result is the FFT filter bank's to rounding. The
+    supports must lie inside the signal.
+    """
+    length = taps.size
+    centre = (length - 1) // 2
+    reversed_taps = taps[::-1]
+    tail = np.cumsum(reversed_taps[::-1])[::-1]
+    starts = rows * nd + centre - (length - 1)
+    if rows.size and (starts[0] < 0 or starts[-1] + length > values.size):
+        raise ValueError("a filter support reaches beyond the signal")
+    out = values[starts] * float(np.sum(taps))
+    changes = np.flatnonzero(values[1:] != values[:-1]) + 1
+    if changes.size == 0 or rows.size == 0:
+        return out
+    # Change k lies inside (start, start + L-1] of the rows j with j nd in [k - c, k + L-2 - c].
+    first = np.maximum(-((centre - changes) // nd), 0)
+    last = np.minimum((changes + length - 2 - centre) // nd, rows[-1])
+    counts = np.maximum(last - first + 1, 0)
+    offsets = np.cumsum(counts) - counts
+    row_of_pair = np.repeat(first - offsets, counts) + np.arange(int(counts.sum()))
+    change_of_pair = np.repeat(changes, counts)
+    step = np.repeat(values[changes] - values[changes - 1], counts)
+    position = change_of_pair - (row_of_pair * nd + centre - (length - 1))
+    added = np.bincount(row_of_pair, weights=step * tail[position], minlength=rows[-1] + 1)
+    return out + added[rows]
 
 
 def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.ndarray) -> None:

@@ -163,6 +163,27 @@ def test_zero_velocity_rows_match_the_window_definition():
         np.testing.assert_array_equal(_near_zero_rows(v, threshold, w, nd), expected)
 
 
+def test_sign_column_filter_equals_the_fft_filter_bank():
+    """The change-based FIR of a sign signal matches the FFT bank's decimated output."""
+    from identify.idim import _FilterBank, _lowpass_taps, _piecewise_constant_fir
+
+    rng = np.random.default_rng(14)
+    taps = _lowpass_taps(121, 0.05)
+    for nd, run in [(8, 40), (5, 300), (1, 7), (13, 2000)]:
+        n = 60_000
+        smooth = np.convolve(rng.standard_normal(n), np.ones(run), "same")
+        values = np.sign(smooth)
+        values[rng.integers(0, n, 20)] = 0.0  # the sign of an exact zero
+        bank = _FilterBank.for_filters(nd, overlap=taps.size)
+        expected = bank.filter(values, [(bank.fir_response(taps), nd)])[0]
+        rows = np.arange(-(-taps.size // nd), (n - taps.size) // nd)
+        rows = rows[rng.random(rows.size) < 0.6]
+        got = _piecewise_constant_fir(values, taps, rows, nd)
+        np.testing.assert_allclose(got, expected[rows], rtol=0, atol=1e-13)
+    with pytest.raises(ValueError, match="beyond the signal"):
+        _piecewise_constant_fir(values, taps, np.array([0]), 8)
+
+
 def test_extension_beyond_the_ends_is_numpys_odd_reflection_or_zeros():
     from identify.idim import _extended
 
