@@ -13,7 +13,14 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
-install: $(VENV)/.installed
+# Bytecode for the project's own modules: where PYTHONDONTWRITEBYTECODE is set, every command
+# would otherwise compile them again (about 25 ms of each `smcid identify`).
+SOURCES := cli.py $(wildcard sigcomp/*.py identify/*.py smc_design/*.py)
+$(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
+	$(BIN)/python -m compileall -q cli.py sigcomp identify smc_design
+	touch $@
+
+install: $(VENV)/.compiled
 
 demo: install
 	$(BIN)/smcid demo -o $(DEMO_DIR)

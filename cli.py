@@ -241,6 +241,26 @@ def _sidecar_signal(log_path: str) -> Path | None:
     return None
 
 
+def _excitation(path: str | None, log_path: str, method: str) -> Any:
+    """The excitation signal given, else a readable sidecar beside the log (unless IDIM)."""
+    if path is None and (method == "idim" or _sidecar_signal(log_path) is None):
+        return None  # sigcomp.signals is not even imported
+    from sigcomp.errors import DataError
+    from sigcomp.signals import load_signal
+
+    if path is not None:
+        return load_signal(path)
+    sidecar = _sidecar_signal(log_path)
+    # A sidecar found by name is a guess: an unreadable one must not stop the run.
+    try:
+        excitation = load_signal(sidecar)
+    except DataError as exc:
+        click.echo(f"Warning: ignoring the sidecar {sidecar}: {exc}", err=True)
+        return None
+    click.echo(f"using the excitation sidecar {sidecar}", err=True)
+    return excitation
+
+
 def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:
     """One file per axis: PATH itself for one axis, PATH_stem_NAME.suffix for several."""
     target = Path(path)
@@ -302,22 +322,12 @@ def identify(log_path: str, **opts: Any) -> None:
     """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
-    from sigcomp.errors import DataError
-    from sigcomp.signals import load_signal
 
     logs = _read_axis_logs(log_path, opts)
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
-    excitation = load_signal(opts["excitation"]) if opts["excitation"] else None
-    sidecar = _sidecar_signal(log_path) if excitation is None and opts["method"] != "idim" else None
-    if sidecar is not None:
-        # A sidecar found by name is a guess: an unreadable one must not stop the run.
-        try:
-            excitation = load_signal(sidecar)
-            click.echo(f"using the excitation sidecar {sidecar}", err=True)
-        except DataError as exc:
-            click.echo(f"Warning: ignoring the sidecar {sidecar}: {exc}", err=True)
+    excitation = _excitation(opts["excitation"], log_path, opts["method"])
     model = identify_logs(
         logs,
         method=opts["method"],

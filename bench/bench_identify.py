@@ -1,12 +1,16 @@
 """Benchmark: `smcid identify` on a 3.6 M-row, 4-axis, 1 kHz CSV versus pandas.read_csv of it.
 
-Both run as child processes (interpreter start-up and imports included in both), alternating,
-on the same file in a temporary directory; each one's fastest run counts (the machine is shared),
-and their CPU times are printed too. The in-process split (read_log / identification of the four
-axes, after the imports) follows. The log is an open-loop, position-only
-recording of four first-order axes (exact ZOH simulation, encoder quantization) driven by
-band-limited noise. Prints one JSON line last:
-``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}`` (goals <= 1.5 and <= 4).
+All run as child processes (interpreter start-up and imports included), alternating, on the
+same file in a temporary directory; each one's fastest run counts (the machine is shared), and
+their CPU times are printed too. The headline is ``smcid identify LOG.csv`` with the column
+options only, i.e. the defaults a user gets (method auto, which picks IDIM for a log without a
+test signal, with Coulomb friction and offset fitted); ``--no-friction`` is timed as well. The
+in-process split (read_log / identification of the four axes, after the imports) follows.
+The log is an open-loop, position-only recording of four first-order axes (exact ZOH
+simulation, encoder quantization) driven by band-limited noise, so the velocity reverses
+every ~90 samples: a worst case for the friction fit's zero-velocity handling. Prints one
+JSON line last: ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}``
+(goals <= 1.5 and <= 4).
 
 Usage: ``python bench/bench_identify.py [--rows N] [--repeats R]``
 """
@@ -86,7 +90,7 @@ def _in_process_ratio(path: Path) -> dict[str, float]:
         logs = read_log(path, specs)
         read_log_s.append(time.perf_counter() - start)
         start = time.perf_counter()
-        identify_logs(logs, method="idim", friction=False)
+        identify_logs(logs)
         fit_s.append(time.perf_counter() - start)
     return {
         "in_process_identify_vs_read_csv": (min(read_log_s) + min(fit_s)) / min(read_s),
@@ -109,17 +113,20 @@ def main() -> None:
         cols = []
         for i in range(1, len(AXES) + 1):
             cols += ["--input-col", f"u{i}", "--output-col", f"q{i}"]
-        read_cmd = [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"]
-        ident_cmd = [smcid, "identify", str(path), *cols, "--no-friction", "--method", "idim"]
-        # Alternate the two and keep each one's fastest run: the machine is shared.
-        runs = [(_run_child(read_cmd), _run_child(ident_cmd)) for _ in range(args.repeats)]
-        read_s = min(r[0][0] for r in runs)
-        ident_s = min(r[1][0] for r in runs)
-        read_rss = max(r[0][1] for r in runs)
-        ident_rss = max(r[1][1] for r in runs)
-        read_cpu_s = min(r[0][3] for r in runs)
-        ident_cpu_s = min(r[1][3] for r in runs)
-        out = runs[-1][1][2]
+        commands = {
+            "read_csv": [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"],
+            "identify": [smcid, "identify", str(path), *cols],
+            "identify_no_friction": [smcid, "identify", str(path), *cols, "--no-friction"],
+        }
+        # Alternate the commands and keep each one's fastest run: the machine is shared.
+        runs: dict[str, list[tuple[float, int, str, float]]] = {name: [] for name in commands}
+        for _ in range(args.repeats):
+            for name, command in commands.items():
+                runs[name].append(_run_child(command))
+        wall = {name: min(r[0] for r in result) for name, result in runs.items()}
+        rss = {name: max(r[1] for r in result) for name, result in runs.items()}
+        cpu = {name: min(r[3] for r in result) for name, result in runs.items()}
+        out = runs["identify"][-1][2]
         in_process = _in_process_ratio(path)
     model = json.loads(out)
     errors = {
@@ -133,14 +140,17 @@ def main() -> None:
     print(
         json.dumps(
             {
-                "identify_vs_read_csv": ident_s / read_s,
-                "peak_rss_over_file_size": ident_rss / size,
-                "identify_s": ident_s,
-                "read_csv_s": read_s,
-                "read_csv_peak_rss_over_file_size": read_rss / size,
+                "identify_vs_read_csv": wall["identify"] / wall["read_csv"],
+                "peak_rss_over_file_size": rss["identify"] / size,
+                "identify_no_friction_vs_read_csv": wall["identify_no_friction"] / wall["read_csv"],
+                "identify_s": wall["identify"],
+                "identify_no_friction_s": wall["identify_no_friction"],
+                "read_csv_s": wall["read_csv"],
+                "read_csv_peak_rss_over_file_size": rss["read_csv"] / size,
                 # CPU time (all threads) is less sensitive than wall time to a shared machine.
-                "identify_cpu_s": ident_cpu_s,
-                "read_csv_cpu_s": read_cpu_s,
+                "identify_cpu_s": cpu["identify"],
+                "identify_no_friction_cpu_s": cpu["identify_no_friction"],
+                "read_csv_cpu_s": cpu["read_csv"],
                 "file_size_mb": size / 1e6,
                 "rows": args.rows,
                 "axes": len(AXES),

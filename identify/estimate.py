@@ -16,13 +16,14 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 from sigcomp.errors import DataError
-from sigcomp.signals import ExcitationSignal
 
 from .idim import IdimResult, identify_idim
 from .logs import AxisLog
 from .model import AxisModel, IdentifiedModel, parameter_units
 
 if TYPE_CHECKING:
+    from sigcomp.signals import ExcitationSignal
+
     from .tsp import SignalMatch, TspResult
 
 METHODS = ("auto", "sigcomp", "idim")

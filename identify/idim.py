@@ -731,12 +731,13 @@ def _peak(values: np.ndarray) -> float:
 
 
 def _norm(values: np.ndarray) -> float:
-    """Euclidean norm, scaled by the peak where the squares could overflow or underflow."""
+    """Euclidean norm; rescaled by the peak only where the squares overflow or underflow."""
+    squares = float(np.einsum("i,i->", values, values))
+    if 1e-200 < squares < math.inf:
+        return math.sqrt(squares)
     peak = _peak(values)
     if peak == 0.0 or not math.isfinite(peak):
         return peak
-    if 1e-150 < peak < 1e150:
-        return math.sqrt(float(np.einsum("i,i->", values, values)))
     scaled = values / peak
     return peak * math.sqrt(float(np.einsum("i,i->", scaled, scaled)))
 

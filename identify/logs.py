@@ -28,8 +28,10 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import re
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -223,7 +225,7 @@ def read_log(
     factor, kind, linear = output.factor_kind_linear()
     _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
     columns = _columns_needed(time_col, axes)
-    data = _read_columns(path, columns)
+    data = _read_columns(path, columns, inputs={spec.input_col for spec in axes})
     time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
     fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
     if time_s.shape[0] < min_samples:
@@ -284,15 +286,35 @@ def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
 
 @dataclass(frozen=True)
 class _Column:
-    """One column as read (float64, all finite) with its extreme values."""
+    """One column as read (float64, all finite) with its extreme values.
+
+    ``at_low`` and ``at_high`` count the samples equal to ``low`` and ``high`` (for inputs,
+    whose clipping is checked; else None).
+    """
 
     values: np.ndarray
     low: float
     high: float
+    at_low: int | None = None
+    at_high: int | None = None
 
 
-def _read_columns(path: Path, columns: list[str]) -> dict[str, _Column]:
-    """The requested columns as finite float64 arrays; errors name the column and file line."""
+def _statistics(values: np.ndarray, count: bool) -> tuple[float, float, int | None, int | None]:
+    """min, max and (when asked and finite) how many samples equal each."""
+    low, high = float(values.min()), float(values.max())
+    if not (count and math.isfinite(low) and math.isfinite(high)):
+        return low, high, None, None
+    return low, high, _count_equal(values, low), _count_equal(values, high)
+
+
+def _read_columns(
+    path: Path, columns: list[str], inputs: set[str] = frozenset()
+) -> dict[str, _Column]:
+    """The requested columns as finite float64 arrays; errors name the column and file line.
+
+    The columns' statistics (extremes, and for ``inputs`` the counts at them) are computed in
+    a thread per CPU: numpy's reductions release the GIL.
+    """
     header = _read_header(path)
     positions = _column_positions(path, header, columns)
     used = sorted(set(positions.values()))
@@ -323,12 +345,13 @@ def _read_columns(path: Path, columns: list[str]) -> dict[str, _Column]:
             f"{path}: read {frame.shape[1]} columns where the header names {len(used)}: "
             f"malformed header"
         )
+    # By position, not name: pandas renames duplicated names.
+    arrays = {col: frame.iloc[:, used.index(pos)].to_numpy() for col, pos in positions.items()}
+    with ThreadPoolExecutor(max_workers=min(len(arrays), os.cpu_count() or 1)) as pool:
+        statistics = list(pool.map(_statistics, arrays.values(), [col in inputs for col in arrays]))
     data = {}
-    for col, pos in positions.items():
-        # By position, not name: pandas renames duplicated names.
-        values = frame.iloc[:, used.index(pos)].to_numpy()
+    for (col, values), (low, high, at_low, at_high) in zip(arrays.items(), statistics, strict=True):
         # min and max are finite exactly when every value is (NaN propagates through both).
-        low, high = float(values.min()), float(values.max())
         if not (math.isfinite(low) and math.isfinite(high)):
             bad = np.flatnonzero(~np.isfinite(values))
             row = int(bad[0])
@@ -336,7 +359,7 @@ def _read_columns(path: Path, columns: list[str]) -> dict[str, _Column]:
                 f"{path} line {row + 2}, column {col!r}: value {values[row]} is not finite "
                 f"(empty, NaN or inf cell, or a blank line; {bad.size} such row(s))"
             )
-        data[col] = _Column(values, low, high)
+        data[col] = _Column(values, low, high, at_low, at_high)
     return data
 
 
@@ -540,9 +563,14 @@ def _clip_warnings(col: str, column: _Column) -> list[str]:
     """Warn when a noticeable share of samples sits at the input's extreme value in runs."""
     u = column.values
     warnings = []
-    for label, extreme in (("maximum", column.high), ("minimum", column.low)):
+    for label, extreme, count in (
+        ("maximum", column.high, column.at_high),
+        ("minimum", column.low, column.at_low),
+    ):
         # Only samples at the extreme can be in runs: most logs stop at this count.
-        if _count_equal(u, extreme) < CLIP_FRACTION * u.size:
+        if count is None:
+            count = _count_equal(u, extreme)
+        if count < CLIP_FRACTION * u.size:
             continue
         at = u == extreme
         # Count samples that belong to runs of >= CLIP_RUN equal extreme samples.
