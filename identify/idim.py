@@ -673,19 +673,20 @@ def _least_squares(
         raise InsufficientExcitationError(f"axis {axis!r}: the filtered force k*u is zero")
     np.divide(target, target_scale, out=rows[n_par])
     regressor, target = rows[:n_par], rows[n_par]
-    # einsum, not BLAS: OpenBLAS would run these long products on its own threads, which then
-    # spin and take the core that the next axis' thread needs.
-    gram = np.einsum("ji,ki->jk", rows, rows)
+    # Dot products by einsum, not BLAS: OpenBLAS would run these long products on its own
+    # threads, which then spin and take the core that the next axis' thread needs.
+    gram = np.empty((n_par + 1, n_par + 1))
+    for i in range(n_par + 1):
+        for j in range(i, n_par + 1):
+            gram[i, j] = gram[j, i] = _dot(rows[i], rows[j])
     eigenvalues, vectors = np.linalg.eigh(gram[:n_par, :n_par])
     cond = _condition(eigenvalues)
     if cond <= NORMAL_EQUATIONS_MAX_CONDITION:
         sv = np.sqrt(eigenvalues)
         theta_n = vectors @ ((vectors.T @ gram[:n_par, n_par]) / eigenvalues)
-        residual = target - np.einsum("j,ji->i", theta_n, regressor)
-        correction = np.einsum("ji,i->j", regressor, residual)
+        correction, _ = _residual_products(target, regressor, theta_n)
         theta_n += vectors @ ((vectors.T @ correction) / eigenvalues)
-        residual = target - np.einsum("j,ji->i", theta_n, regressor)
-        residual_norm = math.sqrt(float(np.einsum("i,i->", residual, residual)))
+        _, residual_norm = _residual_products(target, regressor, theta_n)
         vt = vectors.T
     else:
         r_aug = np.linalg.qr(rows.T, mode="r")
@@ -716,6 +717,37 @@ def _least_squares(
         "relative_error_norm": residual_norm / math.sqrt(float(gram[n_par, n_par])),
         "fit_percent": float(100.0 * (1.0 - residual_norm / centred_norm)),
     }
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.einsum("i,i->", a, b))
+
+
+#: Rows per block of the least squares' residual passes (the block's temporaries stay in cache).
+RESIDUAL_BLOCK = 1 << 15
+
+
+def _residual_products(
+    target: np.ndarray, regressor: np.ndarray, theta: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """``X^T r`` and ``|r|`` for ``r = target - theta @ X``, a block of rows at a time.
+
+    No full-length residual is built, and no BLAS is called (see _least_squares).
+    """
+    products = np.zeros(len(regressor))
+    squares = 0.0
+    residual = np.empty(min(RESIDUAL_BLOCK, target.size))
+    term = np.empty_like(residual)
+    for start in range(0, target.size, RESIDUAL_BLOCK):
+        stop = min(start + RESIDUAL_BLOCK, target.size)
+        r, t = residual[: stop - start], term[: stop - start]
+        r[:] = target[start:stop]
+        for column, value in zip(regressor, theta, strict=True):
+            r -= np.multiply(column[start:stop], value, out=t)
+        for j, column in enumerate(regressor):
+            products[j] += _dot(column[start:stop], r)
+        squares += _dot(r, r)
+    return products, math.sqrt(squares)
 
 
 def _condition(eigenvalues: np.ndarray) -> float:
