@@ -103,7 +103,7 @@ def _in_process_ratio(path: Path) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_600_000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     smcid = str(Path(sys.executable).with_name("smcid"))
     with tempfile.TemporaryDirectory() as tmp:
