@@ -591,8 +591,8 @@ def _piecewise_constant_fir(
     """
     length = taps.size
     centre = (length - 1) // 2
-    reversed_taps = taps[::-1]
-    tail = np.cumsum(reversed_taps[::-1])[::-1]
+    # The support is read forward against the reversed taps; tail[i] sums taps[::-1][i:].
+    tail = np.cumsum(taps)[::-1]
     starts = rows * nd + centre - (length - 1)
     if rows.size and (starts[0] < 0 or starts[-1] + length > values.size):
         raise ValueError("a filter support reaches beyond the signal")
@@ -608,6 +608,11 @@ def _piecewise_constant_fir(
     row_of_pair = np.repeat(first - offsets, counts) + np.arange(int(counts.sum()))
     change_of_pair = np.repeat(changes, counts)
     step = np.repeat(values[changes] - values[changes - 1], counts)
+    # Only the pairs of requested rows are summed (rows near a reversal are mostly excluded).
+    wanted = np.zeros(rows[-1] + 1, dtype=bool)
+    wanted[rows] = True
+    used = wanted[row_of_pair]
+    row_of_pair, change_of_pair, step = row_of_pair[used], change_of_pair[used], step[used]
     position = change_of_pair - (row_of_pair * nd + centre - (length - 1))
     added = np.bincount(row_of_pair, weights=step * tail[position], minlength=rows[-1] + 1)
     return out + added[rows]
