@@ -146,8 +146,9 @@ def identify_logs(logs: Sequence[AxisLog], **options: Any) -> IdentifiedModel:
     """Identify every axis of a log with the same options (see :func:`identify_axis`).
 
     The axes are independent, so they run in a thread pool of up to one thread per CPU: the
-    heavy parts (numpy's FFTs, LAPACK) release the GIL. The results are the same as one after
-    the other; a failing axis raises its error as it would alone (the first in axis order).
+    heavy parts (numpy's FFTs, einsum and ufunc passes) release the GIL. The results are the
+    same as one after the other; a failing axis raises its error as it would alone (the first
+    in axis order).
     """
     workers = min(len(logs), os.cpu_count() or 1)
     if workers <= 1:

@@ -17,10 +17,15 @@ Model: ``J q'' + B q' + Fc sign(q') + offset = k u``. Steps (DESIGN §5):
 Steps 1-3 are linear and shift-invariant, so each regressor column is one zero-phase filter of
 the output: ``|H|^2`` of the Butterworth (its forward-backward response) times the response of
 the central difference and of the parallel FIR. They are applied by overlap-save FFT (the output
-extended oddly beyond its ends, as filtfilt does) and only the decimated samples are kept: one
-forward FFT per signal and one inverse FFT per column, in numpy alone. This gives the
+extended oddly beyond its ends, as filtfilt does), and a decimated column never computes the
+samples it drops (its spectrum is folded onto an FFT nd times shorter): one forward FFT per
+signal and a short inverse FFT per column, in numpy alone. This gives the
 filtfilt-then-polyphase-FIR result to ~1e-12 at a fraction of the cost, without importing
-``scipy.signal`` (about 1 s of a command's start-up).
+``scipy.signal`` (about 1 s of a command's start-up). The sign(q') column is filtered from its
+changes of value instead (few in a real log). The least squares run on the normal equations with
+one refinement step (QR when the regressor is ill-conditioned); no step calls BLAS or holds the
+GIL for long, so the axes of a log are identified in parallel threads (see
+:func:`identify.estimate.identify_logs`).
 
 The residual is not white after filtering, and in closed loop the measurement noise feeds back
 into u, so the least squares is biased by the loop: both are reported as warnings.
