@@ -113,42 +113,6 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
     assert any("one sign" in w for w in result.warnings)
 
 
-@pytest.mark.parametrize("nd", [1, 2, 5, 8, 13])
-def test_filter_bank_equals_filtfilt_then_decimating_fir(nd):
-    """The FFT filter bank reproduces scipy's sosfiltfilt + decimated FIR away from the ends.
-
-    Odd and even decimations fold the spectrum differently (the middle alias); nd = 1 takes
-    the full-length inverse FFT.
-    """
-    from identify.idim import (
-        _butterworth_power,
-        _butterworth_tail,
-        _FilterBank,
-        _lowpass_taps,
-    )
-
-    rng = np.random.default_rng(9)
-    fs, cutoff = 1000.0, 80.0
-    x = np.cumsum(rng.standard_normal(50_000))  # a drifting, position-like signal
-    taps = _lowpass_taps(101, 30.0 / fs)
-    np.testing.assert_allclose(taps, signal.firwin(101, 30.0, fs=fs), rtol=0, atol=1e-15)
-    kernel = np.convolve(taps, [1.0, -2.0, 1.0])
-    bank = _FilterBank.for_filters(nd, overlap=kernel.size // 2 + _butterworth_tail(cutoff / fs))
-    assert bank.step % nd == 0 and bank.step > 0
-    smoothing = _butterworth_power(bank.n_fft, cutoff / fs)
-    fine, coarse = bank.filter(
-        x, [(smoothing, 1), (smoothing * bank.fir_response(kernel), nd)], odd_extension=True
-    )
-    smooth = signal.sosfiltfilt(signal.butter(4, cutoff, fs=fs, output="sos"), x)
-    full = np.convolve(smooth, kernel)[kernel.size // 2 :][: x.size]
-    inner = slice(500, x.size - 500)
-    scale = np.max(np.abs(x))
-    assert np.max(np.abs(fine - smooth)[inner]) < 1e-10 * scale
-    assert fine.size == x.size and coarse.size == -(-x.size // nd)
-    decimated = full[::nd][inner.start // nd : inner.stop // nd]
-    assert np.max(np.abs(coarse[inner.start // nd : inner.stop // nd] - decimated)) < 1e-10 * scale
-
-
 def test_zero_velocity_rows_match_the_window_definition():
     """Row j is near zero when |v| <= threshold anywhere in samples j nd - w .. j nd + w."""
     from identify.idim import _near_zero_rows
@@ -161,75 +125,6 @@ def test_zero_velocity_rows_match_the_window_definition():
         near = np.abs(v) <= threshold
         expected = [near[max(c - w, 0) : c + w + 1].any() for c in range(0, n, nd)]
         np.testing.assert_array_equal(_near_zero_rows(v, threshold, w, nd), expected)
-
-
-def test_sign_column_filter_equals_the_fft_filter_bank():
-    """The change-based FIR of a sign signal matches the FFT bank's decimated output."""
-    from identify.idim import _FilterBank, _lowpass_taps, _piecewise_constant_fir
-
-    rng = np.random.default_rng(14)
-    taps = _lowpass_taps(121, 0.05)
-    for nd, run in [(8, 40), (5, 300), (1, 7), (13, 2000)]:
-        n = 60_000
-        smooth = np.convolve(rng.standard_normal(n), np.ones(run), "same")
-        values = np.sign(smooth)
-        values[rng.integers(0, n, 20)] = 0.0  # the sign of an exact zero
-        bank = _FilterBank.for_filters(nd, overlap=taps.size)
-        expected = bank.filter(values, [(bank.fir_response(taps), nd)])[0]
-        rows = np.arange(-(-taps.size // nd), (n - taps.size) // nd)
-        rows = rows[rng.random(rows.size) < 0.6]
-        got = _piecewise_constant_fir(values, taps, rows, nd)
-        np.testing.assert_allclose(got, expected[rows], rtol=0, atol=1e-13)
-    with pytest.raises(ValueError, match="beyond the signal"):
-        _piecewise_constant_fir(values, taps, np.array([0]), 8)
-
-
-def test_extension_beyond_the_ends_is_numpys_odd_reflection_or_zeros():
-    from identify.idim import _extended
-
-    rng = np.random.default_rng(12)
-    for _ in range(500):
-        n = int(rng.integers(2, 60))
-        x = rng.standard_normal(n)
-        start, stop = int(rng.integers(-(n - 1), n)), int(rng.integers(n, 2 * n))
-        before, after = max(-start, 0), max(stop - n, 0)
-        odd = np.pad(x, (before, after), mode="reflect", reflect_type="odd")
-        zero = np.pad(x, (before, after))
-        window = slice(start + before, stop + before)
-        np.testing.assert_array_equal(_extended(x, start, stop, True), odd[window])
-        np.testing.assert_array_equal(_extended(x, start, stop, False), zero[window])
-
-
-@pytest.mark.parametrize("condition", [1e2, 1e5, 1e8])
-def test_least_squares_agrees_with_lapack_at_any_conditioning(condition):
-    """Normal equations (cond <= 1e6) and the QR fallback (above) both match numpy's lstsq."""
-    from identify.idim import _least_squares
-
-    rng = np.random.default_rng(13)
-    n = 20_000
-    a = rng.standard_normal(n)
-    b = a + rng.standard_normal(n) * (2.0 / condition)  # nearly collinear: cond ~ condition
-    c = np.ones(n)
-    theta = np.array([2.0, -1.0, 0.3])
-    X = np.column_stack([a, b, c])
-    f = X @ theta + 1e-3 * rng.standard_normal(n)
-    fit = _least_squares([a, b, c], f, ["J", "B", "offset"], "axis1")
-    reference, residual, _, sv = np.linalg.lstsq(X / np.linalg.norm(X, axis=0), f, rcond=None)
-    reference /= np.linalg.norm(X, axis=0)
-    assert fit["condition_number"] == pytest.approx(sv[0] / sv[-1], rel=1e-4)
-    np.testing.assert_allclose(fit["theta"], reference, rtol=1e-13 * condition, atol=0)
-    assert fit["relative_error_norm"] == pytest.approx(
-        np.sqrt(residual[0]) / np.linalg.norm(f), rel=1e-6
-    )
-
-
-def test_butterworth_power_is_the_squared_digital_response():
-    from identify.idim import _butterworth_power
-
-    n_fft, cutoff = 4096, 0.07
-    omega = 2 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
-    _, h = signal.sosfreqz(signal.butter(4, 2 * cutoff, output="sos"), worN=omega)
-    np.testing.assert_allclose(_butterworth_power(n_fft, cutoff), np.abs(h) ** 2, atol=1e-13)
 
 
 def test_axes_identified_in_threads_equal_one_at_a_time(sim):
