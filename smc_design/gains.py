@@ -112,7 +112,7 @@ import numpy as np
 from identify.model import IdentifiedModel, finite_float, read_json
 from sigcomp.errors import DataError, DesignInfeasibleError
 from smc_design.envelope import DisturbanceEnvelope, disturbance_envelope
-from smc_design.params import ScaraParams, load_scara_params
+from smc_design.params import AXIS_NAMES, ScaraParams, load_scara_params
 from smc_design.trajectory import load_trajectory
 
 SCHEMA = "smcid.gains/1"
@@ -803,7 +803,9 @@ def design_for_scara(
     Parameters
     ----------
     model : IdentifiedModel
-        One identified axis per SCARA axis, in plant order.
+        One identified axis per SCARA axis. Axes named ``axis1`` .. ``axis4`` (the plant's
+        names) are matched by name, in any order; other names are taken in file order, with a
+        warning in the design.
     trajectory : str
         ``"paper-sim"``, ``"paper-exp"`` or a trajectory CSV path.
     slopes : float or sequence of float
@@ -819,6 +821,7 @@ def design_for_scara(
     params = load_scara_params() if params is None else params
     if not np.isfinite(payload_max_kg) or payload_max_kg < 0:
         raise DataError(f"payload_max_kg={payload_max_kg} must be a finite number >= 0")
+    model, order_warnings = _in_plant_order(model)
     traj = load_trajectory(trajectory, params)
     envelope = disturbance_envelope(params, model, traj, payload_range_kg=(0.0, payload_max_kg))
     design = design_gains(
@@ -828,7 +831,22 @@ def design_for_scara(
         margin=margin,
         u_limit_v=[float(v) for v in params.voltage_limit_v],
     )
+    if order_warnings:
+        design = replace(design, warnings=(*order_warnings, *design.warnings))
     return ScaraDesign(design=design, envelope=envelope)
+
+
+def _in_plant_order(model: IdentifiedModel) -> tuple[IdentifiedModel, list[str]]:
+    """The model's axes in plant order: by name when they carry the plant's axis names."""
+    names = list(model.names)
+    if names == list(AXIS_NAMES):
+        return model, []
+    if sorted(names) == sorted(AXIS_NAMES):
+        return replace(model, axes=tuple(model.axis(name) for name in AXIS_NAMES)), []
+    return model, [
+        f"model axes {', '.join(names)} are not named {', '.join(AXIS_NAMES)}: they are "
+        f"taken as the plant's axes in file order"
+    ]
 
 
 def existence_terms(

@@ -336,6 +336,29 @@ def test_design_for_scara_uses_the_payload_range(scara):
         design_for_scara(model, payload_max_kg=float("nan"))
 
 
+def test_model_axes_are_matched_to_the_plant_by_name(scara):
+    """A model.json listing axis3, axis1, axis4, axis2 designs the same gains per axis."""
+    import dataclasses
+
+    model, _, design = scara
+    shuffled = dataclasses.replace(
+        model, axes=tuple(model.axis(n) for n in ("axis3", "axis1", "axis4", "axis2"))
+    )
+    result = design_for_scara(shuffled)
+    assert result.design.names == design.names
+    assert result.design.to_dict() == design.to_dict()
+    renamed = dataclasses.replace(
+        model,
+        axes=tuple(dataclasses.replace(a, name=f"joint{i}") for i, a in enumerate(model.axes)),
+    )
+    warned = design_for_scara(renamed).design
+    assert warned.names == ("joint0", "joint1", "joint2", "joint3")
+    assert warned.warnings[0] == (
+        "model axes joint0, joint1, joint2, joint3 are not named axis1, axis2, axis3, axis4: "
+        "they are taken as the plant's axes in file order"
+    )
+
+
 def test_per_unit_model_gives_the_same_volts(scara, axis_model):
     """k = 1 with J/k, B/k (parameters per volt) must design the same input in V."""
     model, _, design = scara
