@@ -242,15 +242,18 @@ def _sidecar_signal(log_path: str) -> Path | None:
 
 
 def _excitation(path: str | None, log_path: str, method: str) -> Any:
-    """The excitation signal given, else a readable sidecar beside the log (unless IDIM)."""
-    if path is None and (method == "idim" or _sidecar_signal(log_path) is None):
-        return None  # sigcomp.signals is not even imported
+    """The excitation signal given, else a readable sidecar beside the log (unless IDIM).
+
+    Without either, ``sigcomp.signals`` is not even imported.
+    """
+    sidecar = None if path is not None or method == "idim" else _sidecar_signal(log_path)
+    if path is None and sidecar is None:
+        return None
     from sigcomp.errors import DataError
     from sigcomp.signals import load_signal
 
     if path is not None:
         return load_signal(path)
-    sidecar = _sidecar_signal(log_path)
     # A sidecar found by name is a guess: an unreadable one must not stop the run.
     try:
         excitation = load_signal(sidecar)

@@ -30,7 +30,7 @@ import csv
 import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -308,7 +308,7 @@ def _statistics(values: np.ndarray, count: bool) -> tuple[float, float, int | No
 
 
 def _read_columns(
-    path: Path, columns: list[str], inputs: set[str] = frozenset()
+    path: Path, columns: list[str], inputs: Collection[str] = ()
 ) -> dict[str, _Column]:
     """The requested columns as finite float64 arrays; errors name the column and file line.
 
