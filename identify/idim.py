@@ -243,7 +243,7 @@ def identify_idim(
     # are centred, the held input is best represented by the mean of u[n-1] and u[n]. Regressing
     # on u[n] itself would act as a half-sample delay (J biased by +B Ts/2). The mean is folded
     # into the parallel filter of the force (force_taps), so no centred copy is made.
-    sign_column = None
+    coulomb = None
     names = ["J", "B"]
     threshold = 0.0
     excluded = 0
@@ -261,19 +261,19 @@ def identify_idim(
         slow = _near_zero_rows(velocity, threshold, math.ceil(2.0 * fs / parallel_hz), nd)
         excluded = int(np.count_nonzero(keep & slow))
         keep &= ~slow
-        # The sign of the velocity at the rows used (between them it cannot change sign
-        # without passing through the excluded band around zero).
-        direction = np.sign(velocity[::nd][keep])
-        one_sign = direction.size > 0 and bool(np.all(direction == direction[0]))
+        # The sign(q') column at the rows used; in place unless the asymmetric fit still needs
+        # the velocity itself.
+        sign = np.sign(velocity, out=None if asymmetric else velocity)
+        coulomb = piecewise_constant_fir(sign, taps, np.flatnonzero(keep), nd)
+        one_sign = coulomb.size > 0 and bool(np.all(coulomb == coulomb[0]))
         if one_sign:
-            # sign(q') is constant, so Coulomb friction and offset are one constant force.
+            # sign(q') is the same all over the rows' filter supports, so Coulomb friction and
+            # offset are one constant force.
             names.append("constant")
         else:
-            # In place unless the asymmetric fit still needs the velocity itself.
-            sign_column = np.sign(velocity, out=None if asymmetric else velocity)
             names += ["Fc", "offset"]
 
-    grid = row_index = np.flatnonzero(keep)
+    grid = np.flatnonzero(keep)
     rows = grid * nd
     n_par = len(names)
     if rows.size < MIN_ROWS_PER_PARAMETER * n_par:
@@ -290,8 +290,8 @@ def identify_idim(
     regressor = [column[grid] for column in output_columns]
     del output_columns
     parallel = bank.fir_response(taps)
-    if sign_column is not None:
-        regressor.append(piecewise_constant_fir(sign_column, taps, row_index, nd))
+    if coulomb is not None and not one_sign:
+        regressor.append(coulomb)
     if friction:
         regressor.append(np.ones(rows.size))
     # Drives may apply u a few samples late; the delay that best explains the force is taken.
@@ -322,7 +322,8 @@ def identify_idim(
             "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
             "reported as Fc (offset assumed 0)"
         )
-        value["Fc"], error["Fc"] = direction[0] * value["constant"], error["constant"]
+        value["Fc"] = float(np.sign(coulomb[0])) * value["constant"]
+        error["Fc"] = error["constant"]
         value["offset"], error["offset"] = 0.0, None
     asym = None
     if asymmetric and velocity is not None and not one_sign:
