@@ -76,6 +76,15 @@ def test_half_sample_hold_is_accounted_for(sim):
     assert result.J == pytest.approx(0.01, rel=2e-3)
 
 
+def test_reversals_are_seen_without_a_zero_velocity_band(sim, closed_loop):
+    """zero_velocity=0 keeps every row; the reversals still make Fc and offset separable."""
+    log = sim.axis_log(closed_loop.u, closed_loop.q, "position")
+    result = identify_idim(log, zero_velocity=0.0)
+    assert result.excluded_rows < 10 < result.n_rows
+    assert result.offset_stderr is not None and result.Fc_stderr is not None
+    assert not any("one sign" in w for w in result.warnings)
+
+
 def test_invalid_cutoff_is_rejected(sim, closed_loop):
     with pytest.raises(DataError, match=r"cutoff_hz=600.0 must be in \(0, fs/2 = 500\) Hz"):
         identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"), cutoff_hz=600.0)
