@@ -215,8 +215,17 @@ def _extended(x: np.ndarray, start: int, stop: int, odd: bool) -> np.ndarray:
     return segment
 
 
+def value_changes(values: np.ndarray) -> np.ndarray:
+    """Indices k where ``values[k] != values[k-1]``."""
+    return np.flatnonzero(values[1:] != values[:-1]) + 1
+
+
 def piecewise_constant_fir(
-    values: np.ndarray, taps: np.ndarray, rows: np.ndarray, nd: int
+    values: np.ndarray,
+    taps: np.ndarray,
+    rows: np.ndarray,
+    nd: int,
+    changes: np.ndarray | None = None,
 ) -> np.ndarray:
     """``sum_m taps[m] values[r + c - m]`` (c: the middle tap) at full-rate samples r = rows nd.
 
@@ -226,7 +235,8 @@ def piecewise_constant_fir(
     ``values[s] sum(taps) + sum_k d tail[k - s]``, where ``tail[i]`` sums the taps met from
     position i of the support on. The work goes with the number of changes times L/nd instead
     of a forward FFT of the signal; the result is the FFT filter bank's to rounding. The
-    supports must lie inside the signal.
+    supports must lie inside the signal. ``changes`` is :func:`value_changes` of ``values``
+    when the caller has it.
     """
     length = taps.size
     centre = (length - 1) // 2
@@ -236,7 +246,7 @@ def piecewise_constant_fir(
     if rows.size and (starts[0] < 0 or starts[-1] + length > values.size):
         raise ValueError("a filter support reaches beyond the signal")
     out = values[starts] * float(np.sum(taps))
-    changes = np.flatnonzero(values[1:] != values[:-1]) + 1
+    changes = value_changes(values) if changes is None else changes
     if changes.size == 0 or rows.size == 0:
         return out
     # Change k lies inside (start, start + L-1] of the rows j with j nd in [k - c, k + L-2 - c].

@@ -43,6 +43,7 @@ from .filterbank import (
     butterworth_tail,
     lowpass_taps,
     piecewise_constant_fir,
+    value_changes,
 )
 from .leastsq import least_squares, rms_of
 from .logs import AxisLog
@@ -264,7 +265,7 @@ def identify_idim(
         # The sign(q') column at the rows used; in place unless the asymmetric fit still needs
         # the velocity itself.
         sign = np.sign(velocity, out=None if asymmetric else velocity)
-        coulomb = piecewise_constant_fir(sign, taps, np.flatnonzero(keep), nd)
+        coulomb = _coulomb_column(sign, taps, np.flatnonzero(keep), nd, bank)
         one_sign = coulomb.size > 0 and bool(np.all(coulomb == coulomb[0]))
         if one_sign:
             # sign(q') is the same all over the rows' filter supports, so Coulomb friction and
@@ -388,6 +389,23 @@ def _near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd:
         count[whole + 1 + n_rows :] = count[whole + n_rows]
         rows |= count[2 * whole : 2 * whole + n_rows] > count[:n_rows]
     return rows
+
+
+#: Above this many (change of sign, row) pairs per sample, the sign(q') column goes through the
+#: FFT filter bank, whose cost is about that of 0.25 pairs per sample (measured): a velocity
+#: chattering around zero (an axis at rest) could otherwise make tens of millions of pairs.
+MAX_SIGN_PAIRS_PER_SAMPLE = 0.25
+
+
+def _coulomb_column(
+    sign: np.ndarray, taps: np.ndarray, rows: np.ndarray, nd: int, bank: FilterBank
+) -> np.ndarray:
+    """The parallel-filtered sign(q') at the rows: from its changes when they are few."""
+    changes = value_changes(sign)
+    pairs_per_change = -(-(taps.size - 1) // nd)
+    if changes.size * pairs_per_change <= MAX_SIGN_PAIRS_PER_SAMPLE * sign.size:
+        return piecewise_constant_fir(sign, taps, rows, nd, changes=changes)
+    return bank.filter(sign, [(bank.fir_response(taps), nd)])[0][rows]
 
 
 def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.ndarray) -> None:

@@ -85,6 +85,23 @@ def test_reversals_are_seen_without_a_zero_velocity_band(sim, closed_loop):
     assert not any("one sign" in w for w in result.warnings)
 
 
+@pytest.mark.parametrize("run", [1, 3, 400])
+def test_sign_column_is_the_parallel_filter_of_sign_whatever_its_chatter(run):
+    """A velocity chattering every sample (an axis at rest) goes through the FFT bank, a slow
+    one through its changes; both give the FIR of sign(q') at the rows."""
+    from identify.filterbank import FilterBank, lowpass_taps
+    from identify.idim import _coulomb_column
+
+    rng = np.random.default_rng(15)
+    taps, nd, n = lowpass_taps(121, 0.05), 8, 40_000
+    sign = np.repeat(rng.choice([-1.0, 1.0], size=n // run + 1), run)[:n]
+    rows = np.arange(20, (n - 200) // nd)
+    bank = FilterBank.for_filters(nd, overlap=taps.size)
+    expected = [np.dot(taps[::-1], sign[r * nd - 60 : r * nd + 61]) for r in rows]
+    got = _coulomb_column(sign, taps, rows, nd, bank)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+
+
 def test_invalid_cutoff_is_rejected(sim, closed_loop):
     with pytest.raises(DataError, match=r"cutoff_hz=600.0 must be in \(0, fs/2 = 500\) Hz"):
         identify_idim(sim.axis_log(closed_loop.u, closed_loop.q, "position"), cutoff_hz=600.0)
