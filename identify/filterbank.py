@@ -111,6 +111,8 @@ class FilterBank:
         filtfilt pads). The chunks are processed a block at a time, so the temporaries stay a
         few MB (cache-sized, no page faults) whatever the length of the log.
         """
+        if any(stride not in (1, self.nd) for _, stride in filters):
+            raise ValueError(f"filter strides must be 1 or nd={self.nd}")
         n = x.size
         n_chunks = -(-n // self.step)
         origin = 0

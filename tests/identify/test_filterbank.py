@@ -85,3 +85,11 @@ def test_butterworth_power_is_the_squared_digital_response():
     omega = 2 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
     _, h = signal.sosfreqz(signal.butter(4, 2 * cutoff, output="sos"), worN=omega)
     np.testing.assert_allclose(butterworth_power(n_fft, cutoff), np.abs(h) ** 2, atol=1e-13)
+
+
+def test_a_stride_other_than_1_or_nd_is_refused():
+    from identify.filterbank import FilterBank
+
+    bank = FilterBank.for_filters(8, overlap=100)
+    with pytest.raises(ValueError, match="strides must be 1 or nd=8"):
+        bank.filter(np.zeros(1000), [(1.0, 4)])
