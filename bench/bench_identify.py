@@ -22,6 +22,7 @@ import json
 import math
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -124,6 +125,10 @@ def main() -> None:
             for name, command in commands.items():
                 runs[name].append(_run_child(command))
         wall = {name: min(r[0] for r in result) for name, result in runs.items()}
+        # Each repeat runs the commands back to back: the median of their ratios resists load
+        # that changes between repeats (reported beside the ratio of the fastest runs).
+        pairs = zip(runs["identify"], runs["read_csv"], strict=True)
+        pair_ratio = statistics.median(ident[0] / read[0] for ident, read in pairs)
         rss = {name: max(r[1] for r in result) for name, result in runs.items()}
         cpu = {name: min(r[3] for r in result) for name, result in runs.items()}
         out = runs["identify"][-1][2]
@@ -141,6 +146,7 @@ def main() -> None:
         json.dumps(
             {
                 "identify_vs_read_csv": wall["identify"] / wall["read_csv"],
+                "identify_vs_read_csv_median_of_pairs": pair_ratio,
                 "peak_rss_over_file_size": rss["identify"] / size,
                 "identify_no_friction_vs_read_csv": wall["identify_no_friction"] / wall["read_csv"],
                 "identify_s": wall["identify"],
