@@ -45,7 +45,7 @@ from .filterbank import (
     piecewise_constant_fir,
     value_changes,
 )
-from .leastsq import least_squares, rms_of
+from .leastsq import least_squares, peak_of, rms_of
 from .logs import AxisLog
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
@@ -420,7 +420,7 @@ def _check_range(log: AxisLog, acceleration_taps: np.ndarray, force_taps: np.nda
         ("output", log.y, 2.0 * float(np.sum(np.abs(acceleration_taps)))),
         ("input", log.u, float(np.sum(np.abs(force_taps)))),
     ):
-        peak = max(abs(float(np.max(values))), abs(float(np.min(values))))
+        peak = peak_of(values)
         if peak * gain > limit:
             what = "its derivatives" if role == "output" else "the force k*u"
             raise DataError(
