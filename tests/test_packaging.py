@@ -86,28 +86,78 @@ def test_the_wheel_holds_the_data_and_not_the_repository(installed, tmp_path):
     assert out[1].endswith("scara_params.json True") and str(installed) in out[1]
 
 
-@pytest.mark.slow
-def test_the_demo_runs_from_another_folder_and_matches_the_checkout(installed, tmp_path):
-    from click.testing import CliRunner
-
-    from cli import main
-
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
+@pytest.fixture(scope="module")
+def demo_elsewhere(installed, tmp_path_factory):
+    """``smcid demo -o demo_out`` run by the installed wheel in a folder outside the checkout."""
+    elsewhere = tmp_path_factory.mktemp("elsewhere")
     run = subprocess.run(
-        [installed / "bin" / "smcid", "demo", "-o", "d"],
+        [installed / "bin" / "smcid", "demo", "-o", "demo_out"],
         cwd=elsewhere,
         env=_clean_env(),
         capture_output=True,
         text=True,
     )
     assert run.returncode == 0, run.stderr
+    return elsewhere, run.stdout
+
+
+@pytest.mark.slow
+def test_the_demo_runs_from_another_folder_and_matches_the_checkout(demo_elsewhere, tmp_path):
+    from click.testing import CliRunner
+
+    from cli import main
+
+    elsewhere, stdout = demo_elsewhere
     here = CliRunner().invoke(main, ["demo", "-o", str(tmp_path / "here")])
     assert here.exit_code == 0, here.output
-    table = [line for line in run.stdout.splitlines() if not line.startswith("Files in")]
+    table = [line for line in stdout.splitlines() if not line.startswith("Files in")]
     local = [line for line in here.stdout.splitlines() if not line.startswith("Files in")]
     assert table == local
-    summary = json.loads((elsewhere / "d" / "summary.json").read_text())
+    summary = json.loads((elsewhere / "demo_out" / "summary.json").read_text())
     reference = json.loads((tmp_path / "here" / "summary.json").read_text())
     assert summary["identification"] == reference["identification"]
     assert summary["validation"] == reference["validation"]
+
+
+def _readme_api_block() -> str:
+    """The code block of the README's "Python API" section."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("\n## Python API\n", 1)[1].split("\n## ", 1)[0]
+    return section.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+def test_the_readme_has_a_python_api_example():
+    block = _readme_api_block()
+    compile(block, "README.md", "exec")
+    assert "identify.identify_axis(" in block and "smc_design.validate(" in block
+
+
+@pytest.mark.slow
+def test_the_readme_python_api_runs_on_the_installed_wheel(installed, demo_elsewhere):
+    """The README's example, as written, from the demo's folder; then its results are checked
+    against the demo's truth (the check is appended, the example is not changed)."""
+    elsewhere, _ = demo_elsewhere
+    check = """
+import json
+truths = json.load(open("demo_out/logs/axis2.truth.json"))["truth"]
+truth = next(a["J"] for a in truths if a["name"] == "axis2")
+assert isinstance(axis, identify.AxisModel) and isinstance(plant, control.TransferFunction)
+assert isinstance(model_frd, control.FrequencyResponseData)
+assert isinstance(measured, control.FrequencyResponseData)
+assert abs(axis.parameters.J - truth) < 4 * axis.parameters.J_stderr, (axis.parameters.J, truth)
+errors = {(r.controller, r.payload_kg): r.metrics.ee_max_error_mm for r in report.runs}
+assert set(errors) == {("smc", 0.0), ("smc", 8.0), ("pd", 0.0), ("pd", 8.0)}
+assert max(errors["smc", 0.0], errors["smc", 8.0]) < 1.0 < errors["pd", 0.0], errors
+print("checked")
+"""
+    run = subprocess.run(
+        [installed / "bin" / "python", "-c", _readme_api_block() + check],
+        cwd=elsewhere,
+        env=_clean_env(),
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[-1] == "checked"
+    assert lines[0].startswith("sigcomp ") and lines[0].endswith(" kg*m^2")
