@@ -18,7 +18,9 @@ differentiated signal:
    when the input excites it: the floor is then overestimated and the cut-off conservative);
 3. the highest cut-off of a geometric ladder (at most :data:`MAX_CUTOFF_SHARE` of fs) whose
    band keeps the noise-to-signal ratio below the limit is chosen; the excited band of the
-   input, where 99.9 % of its differenced power lies, bounds it from above.
+   input, where 99.9 % of its differenced power lies, bounds it from above;
+4. a short log bounds it from below: the filters' edges must leave rows to fit
+   (``lowest_hz``, :func:`identify.idim.lowest_cutoff_hz`).
 
 The result is a starting point, not a proof: :mod:`identify.sensitivity` refits around it.
 """
@@ -70,7 +72,8 @@ class CutoffChoice:
     noise_to_signal : float
         Noise-to-signal power ratio of the differentiated output in the band at the cut-off.
     limited_by : str
-        ``"noise"``, ``"input band"`` or ``"maximum"`` (MAX_CUTOFF_SHARE of fs).
+        ``"noise"``, ``"input band"``, ``"maximum"`` (MAX_CUTOFF_SHARE of fs) or
+        ``"log length"`` (raised to the lowest cut-off the log's length allows).
     """
 
     cutoff_hz: float
@@ -139,7 +142,9 @@ def _difference_spectrum(x: np.ndarray, order: int, fs_hz: float) -> tuple[np.nd
     return f, p, gain**2
 
 
-def choose_cutoff(y: np.ndarray, u: np.ndarray, *, fs_hz: float, output_kind: str) -> CutoffChoice:
+def choose_cutoff(
+    y: np.ndarray, u: np.ndarray, *, fs_hz: float, output_kind: str, lowest_hz: float = 0.0
+) -> CutoffChoice:
     """The IDIM cut-off for an output ``y`` (position or velocity) and input ``u``.
 
     Parameters
@@ -152,12 +157,20 @@ def choose_cutoff(y: np.ndarray, u: np.ndarray, *, fs_hz: float, output_kind: st
         Sampling rate, Hz.
     output_kind : str
         ``"position"`` or ``"velocity"``.
+    lowest_hz : float
+        Lowest cut-off the log allows, Hz: a lower one is raised to it (``"log length"``).
     """
-    order = 2 if output_kind == "position" else 1
     # Values near the float range overflow here; the estimator's range check reports them.
-    with np.errstate(over="ignore", invalid="ignore"):
-        f, p, gain2 = _difference_spectrum(y, order, fs_hz)
-        step = quantization_step(y)
+    with np.errstate(all="ignore"):
+        return _choose_cutoff(y, u, fs_hz, output_kind, lowest_hz)
+
+
+def _choose_cutoff(
+    y: np.ndarray, u: np.ndarray, fs_hz: float, output_kind: str, lowest_hz: float
+) -> CutoffChoice:
+    order = 2 if output_kind == "position" else 1
+    f, p, gain2 = _difference_spectrum(y, order, fs_hz)
+    step = quantization_step(y)
     quantization_floor = 0.0 if step is None else 2.0 * step**2 / 12.0 / fs_hz
     top = f >= (0.5 - 0.5 * FLOOR_BAND_SHARE) * fs_hz
     ratio = p[top] / np.maximum(gain2[top], 1e-300)
@@ -184,8 +197,11 @@ def choose_cutoff(y: np.ndarray, u: np.ndarray, *, fs_hz: float, output_kind: st
             break
         cutoff /= LADDER_STEP
         limited_by = "noise"
+    cutoff = float(f"{cutoff:.4g}")
+    if cutoff < lowest_hz:
+        cutoff, limited_by = lowest_hz, "log length"
     return CutoffChoice(
-        cutoff_hz=float(f"{cutoff:.4g}"),
+        cutoff_hz=cutoff,
         noise_floor=floor,
         quantization_step=step,
         floor_source=source,

@@ -21,8 +21,8 @@ import numpy as np
 
 from smcid_common.errors import DataError, InsufficientExcitationError
 
-from .bandwidth import choose_cutoff
-from .idim import IdimResult, identify_idim
+from .bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from .idim import IdimResult, identify_idim, lowest_cutoff_hz
 from .logs import AxisLog
 from .model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 
@@ -117,7 +117,13 @@ def identify_axis(
         timing = input_timing if chosen == "idim" else "held"
     else:
         if cutoff_hz is None:
-            choice = choose_cutoff(log.y, log.u, fs_hz=log.fs_hz, output_kind=log.output_kind)
+            choice = choose_cutoff(
+                log.y,
+                log.u,
+                fs_hz=log.fs_hz,
+                output_kind=log.output_kind,
+                lowest_hz=_lowest_data_cutoff_hz(log),
+            )
         result = identify_idim(
             log,
             k=k,
@@ -132,6 +138,12 @@ def identify_axis(
         )
         timing = input_timing
     warnings = [*log.warnings, *result.warnings]
+    if choice is not None and choice.limited_by == "log length":
+        warnings.append(
+            f"the log is short for the band its noise allows: the IDIM cut-off was raised to "
+            f"{choice.cutoff_hz:g} Hz so that the filters leave rows to fit (noise-to-signal "
+            f"{choice.noise_to_signal:.2g} in the band; a longer log gives a cleaner fit)"
+        )
     if timing != input_timing:
         warnings.append(
             f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
@@ -350,3 +362,19 @@ def _check_time_unit(log: AxisLog, excitation: ExcitationSignal) -> None:
             f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
             f"than --time-unit says (s, ms or us)"
         )
+
+
+def _lowest_data_cutoff_hz(log: AxisLog) -> float:
+    """The lowest cut-off chosen from data for ``log``, Hz: its filters' edges take at most
+    half the log; a log too short for it at the highest data-driven cut-off is refused."""
+    lowest = 2.0 * lowest_cutoff_hz(log.n_samples, log.fs_hz)
+    highest = MAX_CUTOFF_SHARE * log.fs_hz
+    if lowest > highest:
+        needed = math.ceil(2.0 * lowest_cutoff_hz(1, log.fs_hz) / highest)
+        raise InsufficientExcitationError(
+            f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM: at its highest "
+            f"cut-off chosen from data, {highest:g} Hz, the filters' edges would take more than "
+            f"half the log; use a log of at least {needed} samples, or give the cut-off "
+            f"(--cutoff-hz)"
+        )
+    return lowest

@@ -397,6 +397,15 @@ def identify_idim(
     )
 
 
+def lowest_cutoff_hz(n_samples: int, fs_hz: float) -> float:
+    """The lowest IDIM cut-off, Hz, whose filters leave rows in a log of ``n_samples``.
+
+    Both filter edges, each about ``(2 FIR_LENGTH_PERIODS + 4) fs / cutoff`` samples, must
+    leave rows to fit.
+    """
+    return (4.0 * FIR_LENGTH_PERIODS + 8.0) * fs_hz / n_samples
+
+
 def _design(
     log: AxisLog,
     *,
@@ -412,10 +421,9 @@ def _design(
     cutoff = fs / 10.0 if cutoff_hz is None else float(cutoff_hz)
     if not 0 < cutoff < 0.5 * fs:
         raise DataError(f"cutoff_hz={cutoff} must be in (0, fs/2 = {0.5 * fs:g}) Hz")
-    # Both filter edges, each about (2 FIR_LENGTH_PERIODS + 4) fs/cutoff samples, must leave
-    # rows to fit: checked before a filter that long is even allocated.
+    # Checked before a filter that long is even allocated.
     edges = 4.0 * FIR_LENGTH_PERIODS + 8.0
-    if cutoff < edges * fs / log.n_samples:
+    if cutoff < lowest_cutoff_hz(log.n_samples, fs):
         if cutoff_hz is None:
             raise InsufficientExcitationError(
                 f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM at the "

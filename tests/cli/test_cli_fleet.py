@@ -133,10 +133,21 @@ def test_an_axis_that_did_not_move_fails_alone(fleet_dir, tmp_path):
 
 
 @pytest.mark.parametrize(
+    ("name", "option"), [("manifest.csv", "'MANIFEST.csv'"), ("fleet.json", "'--config'")]
+)
+def test_a_missing_manifest_or_config_is_a_usage_error(fleet_dir, tmp_path, name, option):
+    folder = tmp_path / "fleet"
+    shutil.copytree(fleet_dir, folder)
+    (folder / name).unlink()
+    result = _identify(folder, tmp_path / "x.sqlite", "--serial")
+    assert result.exit_code == 2, result.output
+    assert f"Invalid value for {option}" in result.stderr and "does not exist" in result.stderr
+    assert not (tmp_path / "x.sqlite").exists()
+
+
+@pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda d: (d / "manifest.csv").unlink(), "manifest .* no such file"),
-        (lambda d: (d / "fleet.json").unlink(), "fleet config .* no such file"),
         (lambda d: (d / "r000" / "day000.csv").unlink(), "line 2, column 'path': log file"),
         (
             lambda d: _append(d / "manifest.csv", "r000/day000.csv,r000,2025-02-01\n"),

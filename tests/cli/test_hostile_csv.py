@@ -146,12 +146,13 @@ def _bad_files():
         "too few rows": (_text(good[:6]), r"5 data rows, at least 16 needed"),
         "too short for the method": (
             _text(good[:100]),
-            r"axis 'axis1': 99 samples are too short for IDIM at the default cut-off 100 Hz: the "
-            r"filters' edges would take the whole log; use a log of at least 200 samples",
+            r"axis 'axis1': 99 samples are too short for IDIM: at its highest cut-off chosen "
+            r"from data, 40 Hz, the filters' edges would take more than half the log; use a log "
+            r"of at least 1000 samples, or give the cut-off \(--cutoff-hz\)",
         ),
         "a little too short for the method": (
-            _text(good[:230]),
-            r"axis 'axis1': only \d+ usable rows after filtering",
+            _text(good[:1000]),
+            r"axis 'axis1': 999 samples are too short for IDIM: .* at least 1000 samples",
         ),
         "huge output values": (
             _text(_lines(q_scale=1e303)),
