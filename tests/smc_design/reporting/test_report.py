@@ -79,9 +79,7 @@ def model(scara_truth_model):
 
 @pytest.fixture(scope="module")
 def validation(scara_design, scara_params):
-    return validate(
-        scara_design.design, payloads_kg=(0.0, 8.0), params=scara_params, monte_carlo=2
-    )
+    return validate(scara_design.design, payloads_kg=(0.0, 8.0), params=scara_params, monte_carlo=2)
 
 
 @pytest.fixture(scope="module")
