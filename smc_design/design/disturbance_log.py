@@ -1,4 +1,5 @@
-"""The disturbance envelope from a measured log (``smcid design --disturbance-log LOG.csv``).
+"""The disturbance envelope from a measured log (``smcid design --disturbance-log LOG.csv``;
+docs/method.md §8.11).
 
 A closed-loop log of the axis doing its work (drive input u and position q) holds the
 disturbance of Eq. 6 in it: with the identified model ``J q'' + B q' + F = k u``,

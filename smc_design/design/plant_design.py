@@ -1,4 +1,5 @@
-"""The gain design for a plant described by its limits (``smcid design --plant plant.json``).
+"""The gain design for a plant described by its limits (``smcid design --plant plant.json``;
+docs/method.md §8.11).
 
 Each axis the plant names (and the model holds) gets an :class:`AxisEnvelope` built from its
 description (:mod:`smc_design.plant.description`) and is designed by

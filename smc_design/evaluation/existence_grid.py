@@ -1,4 +1,4 @@
-"""The discrete existence condition over a dense grid of states (docs/method.md §9.2).
+"""The discrete existence condition over a dense grid of states (docs/method.md §9.2, §10.6).
 
 A simulation visits the states its moves and disturbances lead to; the grid visits every
 state of a box around the switching line, for every corner of what the design holds over.
