@@ -7,16 +7,26 @@ Files are written atomically, so an error never leaves partial output.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import math
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import click
 
-from smcid_common.atomic import atomic_paths, write_bytes_atomic, write_text_atomic
-from smcid_common.errors import SmcidError
+from smcid_common.atomic import (
+    Terminated,
+    atomic_paths,
+    check_output_folder,
+    output_transaction,
+    write_bytes_atomic,
+    write_text_atomic,
+)
+from smcid_common.errors import OutputPathError, SmcidError
 from smcid_common.figures import figure_bytes
 from smcid_common.jsonio import dumps_json
 
@@ -36,11 +46,117 @@ class QualityCheckFailed(CliError):
     exit_code = 3
 
 
+class InputFile(click.Path):
+    """An input file option: it must exist; a symlink loop or a dangling link is said so."""
+
+    def __init__(self) -> None:
+        super().__init__(exists=True, dir_okay=False)
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        name = os.fspath(value)
+        try:
+            os.stat(name)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                self.fail(
+                    f"{name!r} is a symlink loop (its links point at each other).", param, ctx
+                )
+            if os.path.islink(name):
+                target = os.readlink(name)
+                self.fail(f"{name!r} is a symlink to {target!r}, which does not exist.", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+class OutputFile(click.Path):
+    """An output file option; ``-`` is standard output where ``stdout`` allows it.
+
+    :class:`SmcidCommand` checks it with the command's inputs before any work starts.
+    """
+
+    def __init__(self, *, stdout: bool = True):
+        super().__init__(dir_okay=False)
+        self.stdout = stdout
+
+
+class OutputFolder(click.Path):
+    """An output folder option (created when its first file is written)."""
+
+    def __init__(self) -> None:
+        super().__init__(file_okay=False)
+
+
+def _param_values(ctx: click.Context, param: click.Parameter) -> list[str]:
+    value = ctx.params.get(param.name) if param.name else None
+    values = value if isinstance(value, tuple | list) else [value]
+    return [os.fspath(v) for v in values if isinstance(v, str | os.PathLike)]
+
+
+def _declare_outputs(ctx: click.Context, transaction: Any) -> None:
+    """Check every output option before the command runs; any option value naming an
+    existing file is an input no output may replace."""
+    params = ctx.command.params
+    for param in params:
+        if not isinstance(param.type, OutputFile | OutputFolder):
+            for value in _param_values(ctx, param):
+                if os.path.exists(value):
+                    transaction.add_input(value)
+    for param in params:
+        label = "/".join(param.opts)
+        for value in _param_values(ctx, param):
+            if isinstance(param.type, OutputFolder):
+                try:
+                    check_output_folder(value)
+                except OutputPathError as exc:
+                    text = str(exc).removeprefix("output folder ").removeprefix("output ")
+                    raise OutputPathError(f"{label} {text}") from None
+            elif isinstance(param.type, OutputFile):
+                if value == "-" and not param.type.stdout:
+                    raise OutputPathError(f"{label} -: this output needs a file name")
+                transaction.declare(value, label=label)
+
+
+@contextlib.contextmanager
+def command_outputs(ctx: click.Context) -> Iterator[Any]:
+    """The outputs of one command as one unit (:mod:`smcid_common.atomic`).
+
+    Output options are checked first (usage error, exit 2, nothing written); every file the
+    command writes is staged and replaced together when it returns, also when it ends with
+    :class:`QualityCheckFailed` (written, but a check failed), and discarded on any other
+    error or on SIGINT/SIGTERM.
+    """
+    try:
+        with output_transaction() as transaction:
+            _declare_outputs(ctx, transaction)
+            try:
+                yield transaction
+            except QualityCheckFailed:
+                transaction.commit()
+                raise
+    except OutputPathError as exc:
+        raise click.UsageError(str(exc), ctx) from None
+    except Terminated as exc:
+        click.echo(f"Error: {exc}", err=True)
+        raise
+
+
+class SmcidCommand(click.Command):
+    """A command whose outputs form one transaction (:func:`command_outputs`)."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        with command_outputs(ctx):
+            return super().invoke(ctx)
+
+
 class SmcidGroup(click.Group):
     """The command group: smcid's own errors and unreadable files become :class:`CliError`.
 
-    Every command (and nested group) runs inside :meth:`invoke`, so no command handles them.
+    Every command (and nested group) runs inside :meth:`invoke`, so no command handles them;
+    every command is a :class:`SmcidCommand`. An exception nothing expected still ends as
+    one line (exit 1), naming its type, rather than a traceback.
     """
+
+    command_class = SmcidCommand
+    group_class = type
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
@@ -48,8 +164,21 @@ class SmcidGroup(click.Group):
         except SmcidError as exc:
             raise CliError(str(exc)) from None
         except OSError as exc:
-            name = exc.filename if exc.filename is not None else ""
-            raise CliError(f"{exc.strerror or exc}: {name}".rstrip(": ")) from None
+            raise CliError(_os_error_line(exc)) from None
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except MemoryError:
+            raise CliError("out of memory: the input or an option is too large") from None
+        except Exception as exc:  # the last resort; each known cause has its own check
+            raise CliError(
+                f"unexpected {type(exc).__name__}: {exc} (a bug in smcid: please report it "
+                f"with the command line)"
+            ) from None
+
+
+def _os_error_line(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    return f"{exc.strerror or exc}: {name}".rstrip(": ")
 
 
 def _example(command: str) -> str:
@@ -108,12 +237,8 @@ def _stderr_is_terminal() -> bool:
 
 
 def emit_json(obj: Any, output: str | None) -> None:
-    """Write a JSON result to ``output`` (atomically) or to stdout."""
-    text = dumps_json(obj)
-    if output is None or output == "-":
-        click.echo(text, nl=False)
-    else:
-        write_text_atomic(output, text)
+    """Write a JSON result to ``output`` or (None or ``-``) to stdout, with the other outputs."""
+    write_text_atomic("-" if output is None else output, dumps_json(obj))
 
 
 @click.group(cls=SmcidGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -129,7 +254,7 @@ def main() -> None:
     + "\n\n\b\n  smcid excite -o signal.csv --protocol reciprocating --stroke 1.0 --speed 0.2"
     " --n-samples 1024 --amplitude 1 --periods 24"
 )
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="signal.csv")
+@click.option("-o", "--output", required=True, type=OutputFile(stdout=False), help="signal.csv")
 @click.option(
     "--protocol",
     type=click.Choice(["tsp", "reciprocating"]),
@@ -428,11 +553,25 @@ def _excitation(path: str | None, log_path: str, method: str) -> Any:
     return excitation
 
 
+def _gains_per_axis(gains: tuple[float, ...], n_axes: int) -> list[float | None]:
+    """--gain given once (all axes), once per axis (by order of the column pairs), or not."""
+    if not gains:
+        return [None] * n_axes
+    if len(gains) == 1:
+        return [gains[0]] * n_axes
+    if len(gains) != n_axes:
+        raise click.UsageError(
+            f"--gain given {len(gains)} times for {n_axes} axes: give it once (all axes) or "
+            f"once per axis, in the order of the column pairs"
+        )
+    return list(gains)
+
+
 def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:
     """One file per axis: PATH itself for one axis, PATH_stem_NAME.suffix for several."""
     target = Path(path)
     if target.suffix.lower() not in (".png", ".svg"):
-        raise click.UsageError(f"bode file {path!r} must end in .png or .svg")
+        raise click.UsageError(f"plot file {path!r} must end in .png or .svg")
     if len(names) == 1:
         return [target]
     return [target.with_name(f"{target.stem}_{name}{target.suffix}") for name in names]
@@ -450,20 +589,40 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         "--axis axis2 --gain 64 -o model.json"
     )
 )
-@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@click.argument("log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=InputFile())
 @_log_column_options
-@click.option("--gain", type=float, default=None, help="Drive gain k (force per input unit).")
+@click.option(
+    "--gain",
+    "gains",
+    type=float,
+    multiple=True,
+    help="Drive gain k (force per input unit): once for all axes, or once per axis by order.",
+)
 @click.option(
     "--method", type=click.Choice(["auto", "sigcomp", "idim"]), default="auto", show_default=True
 )
 @click.option(
     "--excitation",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
 @click.option("--friction/--no-friction", default=True, show_default=True)
-@click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
-@click.option("--zero-velocity", type=float, default=None, help="IDIM sign(q') exclusion, rad/s.")
+@click.option(
+    "--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz [from the data]."
+)
+@click.option(
+    "--zero-velocity",
+    type=float,
+    default=None,
+    help="IDIM: drop rows near |q'| below this, rad/s or m/s; 0 keeps every row [5 % of RMS].",
+)
+@click.option(
+    "--input-timing",
+    type=click.Choice(["held", "sample"]),
+    default="held",
+    show_default=True,
+    help="IDIM force at sample n: held = (u[n-1]+u[n])/2 (a drive holds u), sample = u[n].",
+)
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
     "--max-delay-samples",
@@ -479,8 +638,8 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     show_default=True,
     help="Quality check: lowest acceptable fit_percent, %.",
 )
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
-@click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
+@click.option("--bode", "bode_path", type=OutputFile(stdout=False), help="Bode plot .png/.svg")
 def identify(log_path: str, **opts: Any) -> None:
     """Identify J, B, Fc and offset of each axis in a log.
 
@@ -488,15 +647,18 @@ def identify(log_path: str, **opts: Any) -> None:
 
     \b
     Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
-    or idim (any log, closed loop and position-only included; --cutoff-hz at least 5x the
-    closed-loop bandwidth). auto picks sigcomp when it can and says why in method_reason.
-    Exit 3 after writing the result when a quality check fails (fit below --min-fit, or a
-    J/B standard error above 20 %).
+    or idim (any log, closed loop and position-only included; the cut-off is chosen from the
+    data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
+    method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
+    result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
+    or the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
+    rows).
     """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
 
     logs = _read_axis_logs(log_path, opts)
+    gains = _gains_per_axis(opts["gains"], len(logs))
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
@@ -504,13 +666,14 @@ def identify(log_path: str, **opts: Any) -> None:
     model = identify_logs(
         logs,
         method=opts["method"],
-        gain=opts["gain"],
+        gains=gains,
         friction=opts["friction"],
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
+        input_timing=opts["input_timing"],
     )
     plots: tuple[Any, ...] = ()
     if targets:
@@ -523,7 +686,7 @@ def identify(log_path: str, **opts: Any) -> None:
         for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
     ]
     result = model.to_dict()
-    if opts["output"] is not None:
+    if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])
     _save_figures(plots, targets)
     emit_json(result, None)
@@ -540,44 +703,131 @@ def identify(log_path: str, **opts: Any) -> None:
         "smcid bode model.json axis2.csv --input-col u2 --output-col q2 --axis axis2 -o bode.png"
     )
 )
-@click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
-@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@click.argument("model_path", metavar="MODEL.json", type=InputFile())
+@click.argument("log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=InputFile())
 @_log_column_options
-@click.option("--excitation", type=click.Path(exists=True, dir_okay=False), help="signal.json")
 @click.option(
-    "--reference", type=click.Path(exists=True, dir_okay=False), help="Reference model.json."
+    "--excitation",
+    type=InputFile(),
+    help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help=".png/.svg")
+@click.option("--reference", type=InputFile(), help="Reference model.json.")
+@click.option("-o", "--output", required=True, type=OutputFile(stdout=False), help=".png/.svg")
 def bode(model_path: str, log_path: str, **opts: Any) -> None:
     """Bode plot of a log's measured response against a model.
 
-    LOG.csv's response against MODEL.json's, and a reference model's (e.g. the truth).
+    LOG's response against MODEL.json's, and a reference model's (e.g. the truth). The
+    measured response is the compressed one when the log holds the known test signal
+    (--excitation, or a sidecar found as identify finds it), else an H1 estimate. A JSON
+    summary (file and response source per axis) goes to stdout.
     """
     from identify.bode import bode_plots
     from identify.model import load_model
-    from sigcomp.protocol import load_excitation
 
     model = load_model(model_path)
     reference = load_model(opts["reference"]) if opts["reference"] else None
     logs = _read_axis_logs(log_path, opts)
     targets = _bode_targets(opts["output"], tuple(a.name for a in logs))
-    excitation = load_excitation(opts["excitation"]) if opts["excitation"] else None
+    excitation = _excitation(opts["excitation"], log_path, "auto")
     plots = bode_plots(logs, model, excitation=excitation, reference=reference)
     _save_figures(plots, targets)
     for target in targets:
         click.echo(f"wrote {target}", err=True)
+    summary = {
+        "axes": [
+            {
+                "name": log.name,
+                "file": str(target),
+                "source": plot.source,
+                "input_timing": model.axis(log.name).input_timing,
+            }
+            for log, plot, target in zip(logs, plots, targets, strict=True)
+        ]
+    }
+    emit_json(summary, None)
+
+
+@main.command(
+    epilog=_example(
+        "smcid compare model.json fresh.csv --input-col u2 --output-col q2 --axis axis2 "
+        "-o compare.json --plot compare.png"
+    )
+)
+@click.argument("model_path", metavar="MODEL.json", type=InputFile())
+@click.argument("log_paths", metavar="LOG...", nargs=-1, required=True, type=InputFile())
+@_log_column_options
+@click.option("-o", "--output", type=OutputFile(), default=None, help="compare.json")
+@click.option("--plot", "plot_path", type=OutputFile(stdout=False), help="Plot .png/.svg")
+@click.option(
+    "--min-fit",
+    type=FiniteFloat(0.0, 100.0),
+    default=50.0,
+    show_default=True,
+    help="Quality check: lowest acceptable force_fit_percent, %.",
+)
+def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
+    """Check a model against logs: fits and residual whiteness.
+
+    Ideally against fresh logs, not the ones the model was identified from.
+
+    \b
+    Per axis: force_fit_percent (the inverse model predicting k*u from the filtered output,
+    with the model's input timing), simulation_fit_percent (the model simulated from u) and
+    the residual's autocorrelation and cross-correlation with the input at lags 1..25.
+    Exit 3 after writing when a residual is not white or a force fit is below --min-fit.
+    """
+    from identify.compare import compare_logs, plot_compare
+    from identify.model import load_model
+
+    model = load_model(model_path)
+    logs = [log for log_path in log_paths for log in _read_axis_logs(log_path, opts)]
+    targets: list[Path] = []
+    if opts["plot_path"]:
+        targets = _bode_targets(opts["plot_path"], tuple(log.name for log in logs))
+    comparison = compare_logs(model, logs)
+    plots = [plot_compare(axis) for axis in comparison.axes] if targets else []
+    result = comparison.to_dict()
+    if opts["output"] not in (None, "-"):
+        emit_json(result, opts["output"])
+    _save_figures(tuple(plots), targets)
+    emit_json(result, None)
+    failures = comparison.failures(min_fit_percent=opts["min_fit"])
+    if failures:
+        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+
+
+@main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
+@click.argument(
+    "model_paths", metavar="A.json B.json ...", nargs=-1, required=True, type=InputFile()
+)
+@click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
+def merge(model_paths: tuple[str, ...], output: str | None) -> None:
+    """Merge per-axis models into one model.json.
+
+    For axes identified from separate logs (one excitation per axis, as the demo does).
+
+    The axes keep the order of the files. Two axes of the same name, or axes in different force
+    units (with and without --gain, or per V beside per A), are an error.
+    """
+    from identify.merge import merge_models
+    from identify.model import load_model
+
+    merged = merge_models([(path, load_model(path)) for path in model_paths])
+    emit_json(merged.to_dict(), output)
+    if output not in (None, "-"):
+        click.echo(f"wrote {output}: axes {', '.join(merged.names)}", err=True)
 
 
 @main.command(
     "export-c", epilog=_example("smcid export-c gains.json -o c_out/ --variant smc --real float")
 )
-@click.argument("gains_path", metavar="gains.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("gains_path", metavar="gains.json", type=InputFile())
 @click.option(
     "-o",
     "--output",
     "out_dir",
     required=True,
-    type=click.Path(file_okay=False),
+    type=OutputFolder(),
     help="Directory for smcid_controller.h and smcid_controller.c (created if missing).",
 )
 @click.option(
@@ -610,7 +860,7 @@ def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> 
         "smcid validate gains.json --payload 0 --payload 8 --controllers smc,pd,ct -o val/"
     )
 )
-@click.argument("gains_path", metavar="GAINS.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("gains_path", metavar="GAINS.json", type=InputFile())
 @click.option(
     "--payload", "payloads", type=float, multiple=True, help="Payload, kg; repeat [0, 2, 4, 6, 8]."
 )
@@ -637,19 +887,19 @@ def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> 
 @click.option(
     "--model",
     "model_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="model.json: its J/B stderrs set the Monte-Carlo spread [the gains' J/B box].",
 )
 @click.option(
     "--plant",
     "plant_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="plant.json: simulate each axis as J q'' + B q' + F(t) = k u on its limits "
     "[the built-in SCARA].",
 )
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="DIR")
+@click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
     gains_path: str,
     payloads: tuple[float, ...],
@@ -713,6 +963,13 @@ def validate(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
+    failed = [
+        f"{c['check']} (measured {c['measured']}, {c['trajectory']}, {c['payload_kg']:g} kg)"
+        for c in summary["checks"]
+        if not c["passed"]
+    ]
+    if failed:
+        raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
 
 
 def _validate_plant(
@@ -753,11 +1010,11 @@ def _validate_plant(
 
 
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
-@click.argument("model_path", metavar="model.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("model_path", metavar="model.json", type=InputFile())
 @click.option(
     "--plant",
     "plant_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="plant.json: your machine's F range, rates and limits per axis [the built-in SCARA].",
 )
@@ -765,7 +1022,7 @@ def _validate_plant(
     "--disturbance-log",
     "disturbance_log",
     metavar="LOG.csv",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="A closed-loop log of the axes at work (identify's column options): F = k u - J q'' "
     "- B q' sets each axis' F range and rates.",
@@ -782,7 +1039,7 @@ def _validate_plant(
 @click.option(
     "--write-plant",
     "plant_out",
-    type=click.Path(dir_okay=False),
+    type=OutputFile(stdout=False),
     default=None,
     help="--disturbance-log: also write the plant.json taken from the log.",
 )
@@ -807,11 +1064,11 @@ def _validate_plant(
     help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
 )
 @click.option("--margin", type=float, default=0.1, show_default=True, help="Inequality margin.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="gains.json")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="gains.json")
 @click.option(
     "--report",
     "report_path",
-    type=click.Path(dir_okay=False),
+    type=OutputFile(stdout=False),
     default=None,
     help="report.html (+ report.md and PNGs beside it): model, gains, envelope, validation.",
 )
@@ -941,7 +1198,7 @@ def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]
         "smcid sweep gains.json --param M1d --values 0.2,0.3,0.4 --axes axis3 -o sweep/"
     )
 )
-@click.argument("gains_path", metavar="gains.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("gains_path", metavar="gains.json", type=InputFile())
 @click.option("--param", type=click.Choice(["M1d", "D"]), required=True, help="Swept parameter.")
 @click.option(
     "--values",
@@ -953,7 +1210,7 @@ def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]
 @click.option(
     "--plant",
     "plant_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="plant.json: validate on the described plant [the built-in SCARA].",
 )
@@ -966,7 +1223,7 @@ def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]
     multiple=True,
     help="paper-sim, paper-exp or a CSV file (time_s,q1..q4) [paper-sim].",
 )
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="DIR")
+@click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def sweep(
     gains_path: str,
     param: str,
@@ -1040,7 +1297,7 @@ def plant() -> None:
 @click.option(
     "--model",
     "model_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="model.json whose units and J/B uncertainty the envelope uses [the robot's own values].",
 )
@@ -1051,7 +1308,7 @@ def plant() -> None:
     help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
 )
 @click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="plant.json")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="plant.json")
 def plant_scara(
     model_path: str | None, trajectory: str, payload_max: float, output: str | None
 ) -> None:
@@ -1086,7 +1343,7 @@ def plant_scara(
     "out_dir",
     default="demo_out",
     show_default=True,
-    type=click.Path(file_okay=False),
+    type=OutputFolder(),
     help="Folder for the logs, model, Bode plots, gains, validation and report.",
 )
 @click.option(
@@ -1103,7 +1360,139 @@ def demo(out_dir: str, seed: int) -> None:
     from smc_design.workflows.demo import run_demo
 
     result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
-    click.echo(result.table())
+    write_text_atomic("-", result.table() + "\n")
+
+
+# ---- fleet: many logs into a database, and drift ----
+
+
+@main.group(
+    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite")
+)
+def fleet() -> None:
+    """Identify a fleet's logs into SQLite and flag axes that drift."""
+
+
+@fleet.command(
+    "identify",
+    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite"),
+)
+@click.argument("manifest_path", metavar="MANIFEST.csv", type=InputFile())
+@click.option("--config", "config_path", required=True, type=InputFile(), help="fleet.json")
+@click.option(
+    "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
+)
+@click.option("--workers", type=click.IntRange(1), default=None, help="Local worker processes.")
+@click.option("--scheduler", default=None, help="Address of a running Dask scheduler.")
+@click.option("--serial", is_flag=True, help="Run in this process, without Dask.")
+@click.option(
+    "--batch-size",
+    type=click.IntRange(1),
+    default=64,
+    show_default=True,
+    help="Logs per database transaction.",
+)
+@click.option("--retry-failed", is_flag=True, help="Try the logs in the failures table again.")
+def fleet_identify(
+    manifest_path: str,
+    config_path: str,
+    db_path: str,
+    workers: int | None,
+    scheduler: str | None,
+    serial: bool,
+    batch_size: int,
+    retry_failed: bool,
+) -> None:
+    """Identify every log of MANIFEST.csv not yet in the database; a summary JSON on stdout.
+
+    \b
+    MANIFEST.csv: path,robot,recorded_at (ISO 8601)[,notes]; fleet.json (smcid.fleet/1):
+    per robot model the columns, units, drive gains and method options.
+    Runs on a new local Dask cluster (--workers N, default one per core), on a running one
+    (--scheduler tcp://HOST:8786), or in this process (--serial). Re-runs skip logs whose
+    content hash is stored; a killed run loses only its uncommitted batch. A log that fails
+    is recorded in the failures table; exit 3 if any did.
+    """
+    from identify.fleet.config import read_fleet_config
+    from identify.fleet.manifest import read_manifest
+    from identify.fleet.runner import dask_client, identify_fleet, plan
+    from identify.fleet.store import FleetStore
+
+    if sum([serial, workers is not None, scheduler is not None]) > 1:
+        raise click.UsageError("give at most one of --workers, --scheduler and --serial")
+    tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
+    with contextlib.ExitStack() as stack:
+        store = stack.enter_context(FleetStore(db_path))
+        if retry_failed:
+            store.forget_failures()
+        client = (
+            None
+            if serial
+            else stack.enter_context(dask_client(workers=workers, scheduler=scheduler))
+        )
+        progress = stack.enter_context(StageProgress())
+        summary = identify_fleet(
+            tasks,
+            store,
+            client=client,
+            batch_size=batch_size,
+            progress=lambda done, total: progress("identify", done, total),
+        )
+        result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
+    emit_json(result, None)
+    if summary.failed_logs:
+        raise QualityCheckFailed(
+            f"{summary.failed_logs} log(s) failed, in part or whole: see the failures table"
+        )
+
+
+@fleet.command(
+    "drift",
+    epilog=_example("smcid fleet drift --db fleet.sqlite --report fleet.html -o drift.json"),
+)
+@click.option(
+    "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
+)
+@click.option("--report", "report_path", type=OutputFile(stdout=False), help="fleet.html")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="drift.json")
+@click.option(
+    "--baseline-logs",
+    type=click.IntRange(5),
+    default=20,
+    show_default=True,
+    help="Logs of each series that make its baseline.",
+)
+def fleet_drift(
+    db_path: str, report_path: str | None, output: str | None, baseline_logs: int
+) -> None:
+    """Per robot, axis and parameter: baseline, change detector and alarms; JSON on stdout.
+
+    \b
+    The detector is a two-sided CUSUM of the estimates standardized by their standard error
+    and the fleet's own day-to-day scatter; its limits hold the false-alarm probability of a
+    series below 1e-4 over 40 monitored logs (20-log baseline). --report writes the HTML
+    fleet report.
+    """
+    from identify.fleet.drift import analyse_drift
+    from identify.fleet.store import FleetStore
+
+    with FleetStore(db_path, readonly=True) as store:
+        rows = store.series_rows()
+    report = analyse_drift(rows, baseline_logs=baseline_logs)
+    result = {**report.to_dict(), "database": str(db_path)}
+    if report_path is not None:
+        from identify.fleet.report import fleet_report_html
+
+        write_text_atomic(report_path, fleet_report_html(report))
+    if output not in (None, "-"):
+        emit_json(result, output)
+    emit_json(result, None)
+    for alarm in report.alarms:
+        click.echo(
+            f"alarm: {alarm.robot} {alarm.axis} {alarm.parameter} {alarm.direction} "
+            f"from {alarm.onset[:10]} (flagged {alarm.alarm_at[:10]})",
+            err=True,
+        )
 
 
 if __name__ == "__main__":

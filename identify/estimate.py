@@ -11,7 +11,6 @@ sticking axis fails the quality check.
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 from collections.abc import Sequence
@@ -20,11 +19,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from smcid_common.errors import DataError
+from smcid_common.errors import DataError, InsufficientExcitationError
 
+from .bandwidth import choose_cutoff
 from .idim import IdimResult, identify_idim
 from .logs import AxisLog
-from .model import AxisModel, IdentifiedModel, parameter_units
+from .model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 
 if TYPE_CHECKING:
     from sigcomp.protocol import ReciprocatingProtocol
@@ -46,6 +46,7 @@ def identify_axis(
     zero_velocity: float | None = None,
     asymmetric: bool = False,
     max_delay_samples: int = 0,
+    input_timing: str = "held",
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -65,14 +66,23 @@ def identify_axis(
         identified by :func:`identify.closed_loop.identify_closed_loop` (unless
         ``method="idim"``).
     cutoff_hz : float, optional
-        IDIM Butterworth cut-off, Hz (default fs/10; at least 5x the closed-loop bandwidth).
+        IDIM Butterworth cut-off, Hz. Default: chosen from the log
+        (:func:`identify.bandwidth.choose_cutoff`), then narrowed on the decimated rows while
+        J and B still move (:func:`identify.sensitivity.choose_band`).
     zero_velocity : float, optional
-        IDIM zero-velocity exclusion threshold, rad/s or m/s.
+        IDIM zero-velocity exclusion threshold, rad/s or m/s; 0 keeps every row.
     asymmetric : bool
         Also fit the asymmetric friction model (IDIM; reported in diagnostics).
     max_delay_samples : int
         IDIM: input delays tried, 0..max_delay_samples samples (see
         :func:`identify.idim.identify_idim`).
+    input_timing : str
+        ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
+        ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
+        compression fit models the held input exactly, so it always records ``"held"``.
+
+    Every IDIM fit is checked by refits (:func:`identify.sensitivity.check_sensitivity`):
+    a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
 
     Raises
     ------
@@ -83,11 +93,15 @@ def identify_axis(
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
     if gain is not None and (not math.isfinite(gain) or gain == 0):
         raise DataError(f"gain={gain} must be a finite nonzero number")
+    if gain is not None and not GAIN_RANGE[0] <= abs(gain) <= GAIN_RANGE[1]:
+        low, high = GAIN_RANGE
+        raise DataError(f"gain={gain} must be between {low:g} and {high:g} in size")
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
     chosen, reason, match = _choose(method, log, excitation)
+    choice = None
     if chosen == "sigcomp":
         result, chosen, reason = _compression(
             log,
@@ -98,20 +112,36 @@ def identify_axis(
             match=match,
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
+            input_timing=input_timing,
         )
+        timing = input_timing if chosen == "idim" else "held"
     else:
+        if cutoff_hz is None:
+            choice = choose_cutoff(log.y, log.u, fs_hz=log.fs_hz, output_kind=log.output_kind)
         result = identify_idim(
             log,
             k=k,
             friction=friction,
-            cutoff_hz=cutoff_hz,
+            cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
             zero_velocity=zero_velocity,
             asymmetric=asymmetric,
             max_delay_samples=max_delay_samples,
+            input_timing=input_timing,
+            sensitivity=True,
+            band_search=choice is not None,
         )
-    _check_finite(log.name, result)
+        timing = input_timing
+    warnings = [*log.warnings, *result.warnings]
+    if timing != input_timing:
+        warnings.append(
+            f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
+            f"fit models the drive's held input exactly (ZOH), so the model is 'held'"
+        )
     diagnostics = result.diagnostics()
-    warnings = (*log.warnings, *result.warnings)
+    if choice is not None:
+        diagnostics["cutoff_choice"] = choice.to_dict()
+    _check_finite(log.name, result)
+    warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
             log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
@@ -129,6 +159,7 @@ def identify_axis(
         warnings=warnings,
         method_reason=reason,
         diagnostics=diagnostics,
+        input_timing=timing,
     )
 
 
@@ -148,6 +179,9 @@ def _with_rest_check(
     excluded = None
     if friction and fit is not None:
         excluded = fit.excluded_rows / max(fit.excluded_rows + fit.n_rows, 1)
+        if fit.near_zero_share is not None:
+            # Rows near zero velocity, also where every row was fitted after all.
+            excluded = max(excluded, fit.near_zero_share)
     check = rest_check(log, excluded_share=excluded)
     diagnostics = {**diagnostics, "rest_check": check.to_dict()}
     if check.failed:
@@ -210,7 +244,14 @@ def _compression(
     """
     from .tsp import identify_tsp
 
-    result = identify_tsp(log, excitation, **options)
+    try:
+        result = identify_tsp(log, excitation, **options)
+    except InsufficientExcitationError as exc:
+        # The compression's own messages speak of the response; say whose it is.
+        text = str(exc)
+        if text.startswith("axis "):
+            raise
+        raise InsufficientExcitationError(f"axis {log.name!r}: {text}") from None
     if result.estimator != "joint_time_domain":
         return result, "sigcomp", reason
     return (
@@ -230,19 +271,34 @@ def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
             raise DataError(f"axis {axis!r}: the estimate {key}={value} is not finite")
 
 
-def identify_logs(logs: Sequence[AxisLog], **options: Any) -> IdentifiedModel:
+def identify_logs(
+    logs: Sequence[AxisLog], *, gains: Sequence[float | None] | None = None, **options: Any
+) -> IdentifiedModel:
     """Identify every axis of a log with the same options (see :func:`identify_axis`).
+
+    ``gains`` gives each axis its drive gain k, in the order of ``logs`` (``gain=`` in
+    ``options`` gives all axes the same one).
 
     The axes are independent, so they run in a thread pool of up to one thread per CPU: the
     heavy parts (numpy's FFTs, einsum and ufunc passes) release the GIL. The results are the
     same as one after the other; a failing axis raises its error as it would alone (the first
     in axis order).
     """
+    if gains is not None:
+        if len(gains) != len(logs):
+            raise DataError(f"{len(gains)} gain(s) for {len(logs)} axes: give one per axis")
+        if "gain" in options:
+            raise DataError("give gain= (all axes) or gains= (one per axis), not both")
+    per_axis = [None] * len(logs) if gains is None else list(gains)
+
+    def one(log: AxisLog, gain: float | None) -> AxisModel:
+        return identify_axis(log, **options, **({} if gains is None else {"gain": gain}))
+
     workers = min(len(logs), os.cpu_count() or 1)
     if workers <= 1:
-        return IdentifiedModel(axes=tuple(identify_axis(log, **options) for log in logs))
+        return IdentifiedModel(axes=tuple(map(one, logs, per_axis)))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        axes = tuple(pool.map(functools.partial(identify_axis, **options), logs))
+        axes = tuple(pool.map(one, logs, per_axis))
     return IdentifiedModel(axes=axes)
 
 
@@ -259,6 +315,7 @@ def _choose(
     # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
     from .tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
 
+    _check_time_unit(log, excitation)
     match = match_signal(log.u, excitation)
     problem = None
     if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
@@ -277,3 +334,19 @@ def _choose(
     if method == "sigcomp":
         raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
     return "idim", f"excitation given but unusable ({problem}): inverse-model least squares", None
+
+
+#: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.
+TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
+
+
+def _check_time_unit(log: AxisLog, excitation: ExcitationSignal) -> None:
+    """A log sampled 1000 or 10^6 times faster or slower than its excitation was played has
+    its time column in another unit: refuse it rather than fit wrong parameters."""
+    ratio = log.fs_hz / excitation.fs_hz
+    if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
+        raise DataError(
+            f"axis {log.name!r}: the log's sampling rate {log.fs_hz:g} Hz is {ratio:g} times "
+            f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
+            f"than --time-unit says (s, ms or us)"
+        )

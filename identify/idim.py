@@ -29,6 +29,7 @@ into u, so the least squares is biased by the loop: both are reported as warning
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -48,12 +49,32 @@ from .filterbank import (
 from .leastsq import LeastSquaresFit, least_squares, peak_of, rms_of
 from .logs import AxisLog
 from .parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
+from .rest import rest_share
+from .sensitivity import (
+    LADDER_STEPS,
+    BandFit,
+    FilteredRows,
+    after_fallback,
+    check_sensitivity,
+    choose_band,
+    ladder_fits,
+)
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
 #: Default zero-velocity threshold as a share of the RMS velocity.
 ZERO_VELOCITY_SHARE = 0.05
 MIN_ROWS_PER_PARAMETER = 10
+#: How the force at sample n is formed from the recorded input (docs/method.md §6.6):
+#: "held" (u[n] held over [t_n, t_n+1), the force at t_n is (u[n-1] + u[n]) / 2) or
+#: "sample" (the force at t_n is k u[n], the textbook IDIM).
+INPUT_TIMINGS = ("held", "sample")
+#: Above this share of the candidate rows dropped for near-zero velocity, a log with too few
+#: rows left is said to stick (the remedy is a velocity bias, not a lower threshold).
+STICKING_SHARE = 0.5
+#: Above this share of the rows dropped by the default zero-velocity threshold, every row is
+#: fitted first (see :func:`identify.sensitivity.after_fallback`).
+MAX_EXCLUDED_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -73,6 +94,8 @@ class IdimResult(ParameterView):
         Decimation factor of the parallel filter.
     zero_velocity : float
         Velocity threshold below which rows were excluded (rad/s or m/s; 0 without friction).
+    input_timing : str
+        ``"held"`` or ``"sample"``: how the force at a sample was formed from u.
     n_rows : int
         Rows used in the least squares.
     excluded_rows : int
@@ -88,6 +111,11 @@ class IdimResult(ParameterView):
         ``C_pos = Fc+ + offset`` and ``C_neg = offset - Fc-`` (offset and asymmetry are not
         separable).
     warnings : tuple of str
+    sensitivity : dict or None
+        The sensitivity check (:mod:`identify.sensitivity`), JSON-safe; None when not run.
+    near_zero_share : float or None
+        Share of the candidate rows whose filter support holds a near-zero velocity at the
+        threshold (dropped or, after the fallback to every row, kept); None without friction.
     """
 
     parameters: ParameterEstimate
@@ -95,6 +123,7 @@ class IdimResult(ParameterView):
     cutoff_hz: float
     decimation: int
     zero_velocity: float
+    input_timing: str
     n_rows: int
     excluded_rows: int
     condition_number: float
@@ -102,6 +131,8 @@ class IdimResult(ParameterView):
     fit_percent: float
     asymmetric: dict[str, float] | None
     warnings: tuple[str, ...]
+    sensitivity: dict[str, Any] | None = None
+    near_zero_share: float | None = None
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -110,6 +141,7 @@ class IdimResult(ParameterView):
             "cutoff_hz": self.cutoff_hz,
             "decimation": self.decimation,
             "zero_velocity": self.zero_velocity,
+            "input_timing": self.input_timing,
             "n_rows": self.n_rows,
             "excluded_rows": self.excluded_rows,
             "condition_number": self.condition_number,
@@ -117,6 +149,8 @@ class IdimResult(ParameterView):
         }
         if self.asymmetric is not None:
             out["asymmetric_friction"] = dict(self.asymmetric)
+        if self.sensitivity is not None:
+            out["sensitivity"] = self.sensitivity
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -154,6 +188,8 @@ class _Filters:
     edge: int
     #: Half-width of the parallel FIR's main lobe (two of its cut-off periods), samples.
     main_lobe: int
+    #: Corner of the parallel FIR: the band the least squares use, Hz.
+    band_hz: float
 
     @property
     def half(self) -> int:
@@ -175,6 +211,17 @@ class _FrictionRows:
     coulomb: np.ndarray
     #: The full-rate velocity, kept only for the asymmetric fit.
     velocity: np.ndarray | None
+    #: For the sensitivity check: the rows near zero velocity at ``check_threshold`` (the
+    #: default threshold when every row is used), and the sign(q') column at every candidate
+    #: row (0 beyond the edges); None without the check.
+    check_slow: np.ndarray | None = None
+    check_threshold: float = 0.0
+    coulomb_all: np.ndarray | None = None
+    #: Every row is fitted although the default threshold would drop most (``dropped``).
+    fallback: bool = False
+    dropped: int = 0
+    #: Share of the samples near zero velocity, measured when few rows may remain.
+    near_zero_share: float = 0.0
 
     @property
     def one_sign(self) -> bool:
@@ -193,6 +240,9 @@ def identify_idim(
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     closed_loop_warning: bool = True,
+    input_timing: str = "held",
+    sensitivity: bool = False,
+    band_search: bool = False,
 ) -> IdimResult:
     """Estimate J, B, Fc and offset from any log by inverse-model least squares.
 
@@ -206,13 +256,13 @@ def identify_idim(
         Fit Fc and offset (else both are 0).
     cutoff_hz : float, optional
         Butterworth cut-off on the output, Hz; at least 5x the closed-loop bandwidth.
-        Default fs/10.
+        Default fs/10 (:func:`identify.estimate.identify_axis` chooses one from the data).
     decimation : int, optional
         Decimation factor; default ``floor(0.8 fs / cutoff_hz)`` so that the parallel filter
         (at 0.4 fs / decimation) sits at about half the cut-off.
     zero_velocity : float, optional
         Rows with |q'| below this (rad/s or m/s) within the filter support are excluded when
-        friction is fitted. Default 5 % of the RMS velocity.
+        friction is fitted; 0 keeps every row. Default 5 % of the RMS velocity.
     asymmetric : bool
         Also fit the asymmetric model ``Fv± q' + C±`` per velocity sign (reported in
         ``asymmetric``).
@@ -223,6 +273,19 @@ def identify_idim(
         enable it only for open-loop logs or when the drive delay is known to matter.
     closed_loop_warning : bool
         Warn that closed-loop noise feedback biases the estimates (off for known open-loop logs).
+    input_timing : str
+        ``"held"`` (default): u[n] is held over [t_n, t_n+1), so the force at sample n is the
+        mean of u[n-1] and u[n]; ``"sample"``: the force at t_n is k u[n] (textbook IDIM; on a
+        held input it acts as a half-sample delay, J biased by about +B Ts/2).
+    sensitivity : bool
+        Refit with narrower bands and the zero-velocity rows toggled
+        (:func:`identify.sensitivity.check_sensitivity`); a failed check adds warnings. With
+        the default ``zero_velocity``, a log that would lose most rows to it is fitted on
+        every row first (:func:`identify.sensitivity.after_fallback`).
+    band_search : bool
+        With ``sensitivity``: also narrow the band (on the decimated rows) until J and B stop
+        moving (:func:`identify.sensitivity.choose_band`); the cut-off reported is then the
+        equivalent one, ``cutoff_hz`` times the share of the band kept.
 
     Raises
     ------
@@ -232,21 +295,34 @@ def identify_idim(
         Too few usable rows or a rank-deficient regressor.
     """
     filters = _design(
-        log, k=k, cutoff_hz=cutoff_hz, decimation=decimation, delays=max_delay_samples
+        log,
+        k=k,
+        cutoff_hz=cutoff_hz,
+        decimation=decimation,
+        delays=max_delay_samples,
+        input_timing=input_timing,
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
     columns = _output_columns(log, filters, friction=friction)
     kept, keep = _rows(log.n_samples, filters, max_delay_samples)
+    candidates = keep
     rows = None
     if friction:
         rows = _friction_rows(
-            columns.pop(), kept, keep, filters, zero_velocity=zero_velocity, asymmetric=asymmetric
+            columns.pop(),
+            kept,
+            keep,
+            filters,
+            zero_velocity=zero_velocity,
+            asymmetric=asymmetric,
+            sensitivity=sensitivity,
         )
         keep = rows.keep
     names = ["J", "B", *(rows.names if rows is not None else ())]
-    n_rows = _check_rows(log.name, keep, len(names))
+    n_rows = _check_rows(log.name, keep, len(names), rows)
     grid = _grid(keep)
     regressor = [column[grid] for column in columns]
+    full_columns = columns if sensitivity else []
     del columns  # the full columns, when ``grid`` is an index array (it copies)
     if rows is not None:
         if not rows.one_sign:
@@ -254,7 +330,7 @@ def identify_idim(
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
-    delay, target, fit = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
+    delay, target, fit, force = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
     one_sign = rows is not None and rows.one_sign
     asym = None
     if rows is not None and rows.velocity is not None and not one_sign:
@@ -262,24 +338,73 @@ def identify_idim(
         asym = _asymmetric_fit(
             regressor[0], target, grid, rows.velocity, filters.bank, parallel, log.name
         )
+    threshold = 0.0 if rows is None else rows.threshold
+    excluded = 0 if rows is None else rows.excluded
+    band_ratio, notes, checked = 1.0, [], None
+    if sensitivity:
+        friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
+        filtered = FilteredRows(
+            columns=[*full_columns, *friction_columns],
+            force=force,
+            names=names,
+            candidates=candidates,
+            slow=None if rows is None else rows.check_slow,
+            excluded=threshold > 0,
+            zero_velocity=0.0 if rows is None else rows.check_threshold,
+            band_hz=filters.band_hz,
+            grid_hz=log.fs_hz / filters.decimation,
+        )
+        first = BandFit(ratio=1.0, n_rows=n_rows, fit=fit)
+        if rows is not None and rows.fallback:
+            first, note = after_fallback(
+                filtered, first, rest_share(log)[0], log.name, rows.dropped, rows.near_zero_share
+            )
+            notes.append(note)
+            if first.n_rows != n_rows:
+                filtered = dataclasses.replace(filtered, excluded=True)
+                threshold, excluded = rows.check_threshold, rows.dropped
+        ladder = ladder_fits(filtered, first, log.name, LADDER_STEPS if band_search else 2)
+        chosen = choose_band(ladder) if band_search else first
+        fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
+        checked = check_sensitivity(filtered, ladder, chosen, log.name)
+        if rows is not None and rows.fallback and "sticks" in notes[-1]:
+            # The rows near zero velocity could not be left out to check them: fail.
+            checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
+    parameters = _parameters(fit, rows)
+    warnings = (
+        *notes,
+        *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
+        *(() if checked is None else checked.warnings(log.name)),
+    )
     return IdimResult(
-        parameters=_parameters(fit, rows),
+        parameters=parameters,
         delay_s=delay / log.fs_hz,
-        cutoff_hz=filters.cutoff_hz,
+        cutoff_hz=filters.cutoff_hz * band_ratio,
         decimation=filters.decimation,
-        zero_velocity=0.0 if rows is None else rows.threshold,
+        zero_velocity=threshold,
+        input_timing=input_timing,
         n_rows=n_rows,
-        excluded_rows=0 if rows is None else rows.excluded,
+        excluded_rows=excluded,
         condition_number=fit.condition_number,
         relative_error_norm=fit.relative_error_norm,
         fit_percent=fit.fit_percent,
         asymmetric=asym,
-        warnings=_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
+        warnings=warnings,
+        sensitivity=None if checked is None else checked.to_dict(_stderrs(parameters)),
+        near_zero_share=None
+        if rows is None
+        else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
     )
 
 
 def _design(
-    log: AxisLog, *, k: float, cutoff_hz: float | None, decimation: int | None, delays: int
+    log: AxisLog,
+    *,
+    k: float,
+    cutoff_hz: float | None,
+    decimation: int | None,
+    delays: int,
+    input_timing: str,
 ) -> _Filters:
     """Check the options and design the filters for ``log`` (``delays``: longest input delay
     tried, samples)."""
@@ -287,6 +412,21 @@ def _design(
     cutoff = fs / 10.0 if cutoff_hz is None else float(cutoff_hz)
     if not 0 < cutoff < 0.5 * fs:
         raise DataError(f"cutoff_hz={cutoff} must be in (0, fs/2 = {0.5 * fs:g}) Hz")
+    # Both filter edges, each about (2 FIR_LENGTH_PERIODS + 4) fs/cutoff samples, must leave
+    # rows to fit: checked before a filter that long is even allocated.
+    edges = 4.0 * FIR_LENGTH_PERIODS + 8.0
+    if cutoff < edges * fs / log.n_samples:
+        if cutoff_hz is None:
+            raise InsufficientExcitationError(
+                f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM at the "
+                f"default cut-off {cutoff:g} Hz: the filters' edges would take the whole log; "
+                f"use a log of at least {math.ceil(edges * fs / cutoff)} samples"
+            )
+        raise DataError(
+            f"cutoff_hz={cutoff:g} is too low for {log.n_samples} samples at {fs:g} Hz: the "
+            f"filters' edges would take the whole log; use cutoff_hz >= "
+            f"{edges * fs / log.n_samples:.3g} Hz or a longer log"
+        )
     nd = max(1, math.floor(0.8 * fs / cutoff)) if decimation is None else int(decimation)
     if nd < 1:
         raise DataError(f"decimation={decimation} must be >= 1")
@@ -294,6 +434,8 @@ def _design(
         raise DataError(f"max_delay_samples={delays} must be in [0, 100]")
     if not math.isfinite(k) or k == 0:
         raise DataError(f"gain k={k} must be finite and nonzero")
+    if input_timing not in INPUT_TIMINGS:
+        raise DataError(f"input_timing={input_timing!r} must be one of {', '.join(INPUT_TIMINGS)}")
     ts = 1.0 / fs
     parallel_hz = min(0.4 * fs / nd, 0.5 * cutoff)
     taps = lowpass_taps(2 * math.ceil(FIR_LENGTH_PERIODS * fs / parallel_hz) + 1, parallel_hz / fs)
@@ -307,8 +449,9 @@ def _design(
     # u[n] is held over [n Ts, (n+1) Ts): at the sample instant, where the central differences
     # are centred, the held input is best represented by the mean of u[n-1] and u[n].
     # Regressing on u[n] itself would act as a half-sample delay (J biased by +B Ts/2). The mean
-    # is folded into the parallel filter of the force, so no centred copy is made.
-    force_taps = k * np.convolve(taps, [0.5, 0.5])
+    # is folded into the parallel filter of the force, so no centred copy is made; both force
+    # FIRs have the same centre tap (the mean's second tap is u[n-1]).
+    force_taps = k * (np.convolve(taps, [0.5, 0.5]) if input_timing == "held" else taps)
     return _Filters(
         cutoff_hz=cutoff,
         decimation=nd,
@@ -319,6 +462,7 @@ def _design(
         bank=FilterBank.for_filters(nd, overlap=half + 1 + delays + butterworth_tail(cutoff / fs)),
         edge=half + math.ceil(4.0 * fs / cutoff),
         main_lobe=math.ceil(2.0 * fs / parallel_hz),
+        band_hz=parallel_hz,
     )
 
 
@@ -359,39 +503,95 @@ def _friction_rows(
     *,
     zero_velocity: float | None,
     asymmetric: bool,
+    sensitivity: bool = False,
 ) -> _FrictionRows:
     """Drop the rows near zero velocity (step 4) and build the sign(q') column at the others.
 
     ``velocity`` is the full-rate filtered velocity; unless the asymmetric fit still needs it,
-    it is overwritten by its sign (one full-length array less).
+    it is overwritten by its sign (one full-length array less). ``zero_velocity = 0`` keeps
+    every row. With ``sensitivity`` (and the default threshold), a log that would lose most
+    of its rows keeps them all for a first fit (see
+    :func:`identify.sensitivity.after_fallback`).
     """
     rms = rms_of(velocity[kept])
-    threshold = ZERO_VELOCITY_SHARE * rms if zero_velocity is None else float(zero_velocity)
+    default = ZERO_VELOCITY_SHARE * rms
+    threshold = default if zero_velocity is None else float(zero_velocity)
     if threshold < 0 or not math.isfinite(threshold):
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     nd = filters.decimation
     # Widen by the main lobe of the parallel filter, not its full length: its tails carry
     # little weight, and a log with many reversals would lose nearly every row.
-    slow = _near_zero_rows(velocity, threshold, filters.main_lobe, nd)
+    slow = (
+        _near_zero_rows(velocity, threshold, filters.main_lobe, nd)
+        if threshold > 0
+        else np.zeros_like(keep)
+    )
+    candidates = keep
     excluded = int(np.count_nonzero(keep & slow))
-    keep = keep & ~slow
+    fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
+    near_zero_share = 0.0
+    if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
+        # How much of the log is near zero velocity says why rows are missing (measured
+        # before the velocity is overwritten by its sign).
+        near = np.abs(velocity[kept]) <= threshold
+        near_zero_share = float(np.count_nonzero(near)) / max(near.size, 1)
+    check_slow = None
+    if sensitivity:
+        # The refits toggle the exclusion: they need the rows at the default threshold when
+        # every row is used.
+        check_slow = (
+            slow if threshold > 0 else _near_zero_rows(velocity, default, filters.main_lobe, nd)
+        )
+    keep = candidates if fallback else keep & ~slow
     sign = np.sign(velocity, out=None if asymmetric else velocity)
-    coulomb = _coulomb_column(sign, filters.taps, np.flatnonzero(keep), nd, filters.bank)
+    coulomb_all = None
+    if sensitivity:
+        # At every candidate row (0 beyond the edges, where no refit reaches).
+        coulomb_all = np.zeros(keep.size)
+        coulomb_all[candidates] = _coulomb_column(
+            sign, filters.taps, np.flatnonzero(candidates), nd, filters.bank
+        )
+        coulomb = coulomb_all[keep]
+    else:
+        coulomb = _coulomb_column(sign, filters.taps, np.flatnonzero(keep), nd, filters.bank)
     one_sign = coulomb.size > 0 and bool(np.all(coulomb == coulomb[0]))
     return _FrictionRows(
         keep=keep,
         names=("constant",) if one_sign else ("Fc", "offset"),
-        threshold=threshold,
-        excluded=excluded,
+        threshold=0.0 if fallback else threshold,
+        excluded=0 if fallback else excluded,
         coulomb=coulomb,
         velocity=velocity if asymmetric else None,
+        check_slow=check_slow,
+        check_threshold=threshold if threshold > 0 else default,
+        coulomb_all=coulomb_all,
+        fallback=fallback,
+        dropped=excluded,
+        near_zero_share=near_zero_share,
     )
 
 
-def _check_rows(axis: str, keep: np.ndarray, n_par: int) -> int:
-    """The number of rows kept; InsufficientExcitationError when too few for ``n_par``."""
+def _check_rows(axis: str, keep: np.ndarray, n_par: int, rows: _FrictionRows | None) -> int:
+    """The number of rows kept; InsufficientExcitationError when too few for ``n_par``.
+
+    When the zero-velocity exclusion dropped most of them, the axis sticks: the message says
+    how much of the log is near zero velocity, and that a velocity bias is the remedy.
+    """
     n_rows = int(np.count_nonzero(keep))
-    if n_rows < MIN_ROWS_PER_PARAMETER * n_par:
+    need = MIN_ROWS_PER_PARAMETER * n_par
+    if (
+        n_rows < need
+        and rows is not None
+        and rows.excluded > STICKING_SHARE * (n_rows + rows.excluded)
+    ):
+        raise InsufficientExcitationError(
+            f"axis {axis!r}: the axis sticks: {100 * rows.near_zero_share:.0f} % of the log "
+            f"is near zero velocity (|q'| <= {rows.threshold:.3g}), so {rows.excluded} of "
+            f"{n_rows + rows.excluded} rows were dropped and only {n_rows} remain (need "
+            f"{need}); Coulomb friction holds it where the input reverses: add a velocity bias "
+            f"(smcid excite --bias) so that it keeps moving one way"
+        )
+    if n_rows < need:
         raise InsufficientExcitationError(
             f"axis {axis!r}: only {n_rows} usable rows after filtering, edges and "
             f"zero-velocity exclusion (need {MIN_ROWS_PER_PARAMETER * n_par}); use a longer log "
@@ -416,21 +616,25 @@ def _best_delay(
     grid: np.ndarray | slice,
     names: list[str],
     delays: int,
-) -> tuple[int, np.ndarray, LeastSquaresFit]:
+) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray]:
     """The input delay (samples, 0..delays) whose force the regressor explains best, that
-    force at the rows, and its least-squares fit.
+    force at the rows, its least-squares fit, and that force at every grid row.
 
     Drives may apply u a few samples late; all the delayed forces come from one pass over u.
+    The force goes through the output's zero-phase Butterworth too, so that the linear model
+    holds exactly: the Butterworth bends the top of the band (0.4 % at half its cut-off),
+    enough to bias J in a closed loop whose acceleration sits there.
     """
     bank, half = filters.bank, filters.half
+    smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
     force_filters = [
-        (bank.fir_response(filters.force_taps, half - 1 - d), filters.decimation)
+        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), filters.decimation)
         for d in range(delays + 1)
     ]
-    targets = [column[grid] for column in bank.filter(log.u, force_filters)]
+    forces = bank.filter(log.u, force_filters)
     fits = [
-        (d, target, least_squares(regressor, target, names, log.name))
-        for d, target in enumerate(targets)
+        (d, force[grid], least_squares(regressor, force[grid], names, log.name), force)
+        for d, force in enumerate(forces)
     ]
     return min(fits, key=lambda item: item[2].relative_error_norm)
 
@@ -481,6 +685,11 @@ def _warnings(fit: LeastSquaresFit, *, closed_loop: bool, one_sign: bool) -> tup
             "reported as Fc (offset assumed 0)"
         )
     return tuple(warnings)
+
+
+def _stderrs(parameters: ParameterEstimate) -> dict[str, float | None]:
+    """The standard errors of J, B, Fc and offset by name."""
+    return {name: parameters.stderr(name) for name in PARAMETER_NAMES}
 
 
 def _near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd: int) -> np.ndarray:
@@ -624,18 +833,27 @@ def filtered_columns(
     k: float = 1.0,
     cutoff_hz: float | None = None,
     decimation: int | None = None,
+    input_timing: str = "held",
 ) -> FilteredColumns:
     """The filtered acceleration, velocity and force of ``log`` at IDIM's rows.
 
     Parameters as :func:`identify_idim` (no zero-velocity exclusion: every row away from the
-    edges is kept).
+    edges is kept); ``input_timing`` should be the one the model was identified with, so the
+    force is regressed on the same instant as J and B were.
 
     Raises
     ------
     DataError
         Invalid options, or a log too short for the filters (no row left).
     """
-    filters = _design(log, k=k, cutoff_hz=cutoff_hz, decimation=decimation, delays=0)
+    filters = _design(
+        log,
+        k=k,
+        cutoff_hz=cutoff_hz,
+        decimation=decimation,
+        delays=0,
+        input_timing=input_timing,
+    )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
     acceleration, velocity = _output_columns(log, filters, friction=False)
     _, keep = _rows(log.n_samples, filters, 0)

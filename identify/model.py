@@ -16,8 +16,7 @@ import numpy as np
 from smcid_common.errors import DataError
 from smcid_common.jsonio import (
     NONNEGATIVE,
-    NONZERO,
-    POSITIVE,
+    Bound,
     Fields,
     read_axes,
     read_document,
@@ -52,11 +51,27 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = ("input_timing", "method_reason", "diagnostics")
+#: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
+#: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
+#: without the key are "held", the convention of every model written before it existed.
+INPUT_TIMINGS = ("held", "sample")
 #: How the parameters were obtained; "reference" marks values from elsewhere (a datasheet, a
 #: simulation's truth) given to ``smcid bode --reference``.
 METHODS = ("sigcomp", "idim", "reference")
 UNIT_KEYS = ("J", "B", "Fc", "offset")
+#: Drive gains k accepted (force units per input unit, in size), as ``identify --gain``.
+GAIN_RANGE = (1e-9, 1e9)
+#: Sampling rates a model may record, Hz (the range a log is read at).
+FS_RANGE_HZ = (1e-3, 1e7)
+_GAIN = Bound(
+    lambda v: GAIN_RANGE[0] <= abs(v) <= GAIN_RANGE[1],
+    f"nonzero and between {GAIN_RANGE[0]:g} and {GAIN_RANGE[1]:g} in size",
+)
+_RATE = Bound(
+    lambda v: FS_RANGE_HZ[0] <= v <= FS_RANGE_HZ[1],
+    f"> 0, in [{FS_RANGE_HZ[0]:g}, {FS_RANGE_HZ[1]:g}] Hz",
+)
 
 
 def parameter_units(*, linear: bool, input_unit: str, physical: bool) -> dict[str, str]:
@@ -119,6 +134,9 @@ class AxisModel(ParameterView):
         Human-readable warnings raised during identification.
     method_reason : str or None
         Why this method was chosen (``--method auto``).
+    input_timing : str
+        ``"held"`` or ``"sample"`` (see :data:`INPUT_TIMINGS`); whatever predicts from the model
+        (compare, Bode) uses the same convention.
     diagnostics : dict or None
         JSON-safe method-specific figures (condition number, residual norm, ...).
     """
@@ -135,6 +153,7 @@ class AxisModel(ParameterView):
     warnings: tuple[str, ...] = ()
     method_reason: str | None = None
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
+    input_timing: str = "held"
 
     def transfer_function(self) -> control.TransferFunction:
         """Velocity response ``k / (J s + B)`` from u to q' (no delay), s in rad/s."""
@@ -166,6 +185,7 @@ class AxisModel(ParameterView):
             "n_samples": int(self.n_samples),
             "units": {key: str(self.units[key]) for key in UNIT_KEYS if key in self.units},
             "warnings": [str(w) for w in self.warnings],
+            "input_timing": str(self.input_timing),
         }
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
@@ -240,16 +260,17 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
     return AxisModel(
         name=fields.string("name"),
         method=fields.string("method", choices=METHODS),
-        k=fields.number("k", NONZERO),
+        k=fields.number("k", _GAIN),
         parameters=ParameterEstimate.from_fields(fields),
         delay_s=fields.number("delay_s"),
         fit_percent=fields.number("fit_percent", nullable=True),
-        fs_hz=fields.number("fs_hz", POSITIVE),
+        fs_hz=fields.number("fs_hz", _RATE),
         n_samples=fields.integer("n_samples", NONNEGATIVE),
         units=dict(units),
         warnings=fields.strings("warnings"),
         method_reason=_optional(fields, "method_reason", str, "a string or null"),
         diagnostics=_optional(fields, "diagnostics", dict, "an object or null"),
+        input_timing=fields.string("input_timing", choices=INPUT_TIMINGS, default="held"),
     )
 
 

@@ -204,6 +204,7 @@ def identify_tsp(
     match: SignalMatch | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
+    input_timing: str = "held",
 ) -> TspResult:
     """Identify J, B (delay, friction) from a log of a known periodic excitation.
 
@@ -225,6 +226,9 @@ def identify_tsp(
         A precomputed :func:`match_signal` result.
     cutoff_hz, zero_velocity : float, optional
         Options of the joint time-domain (IDIM) fit, see :func:`identify.idim.identify_idim`.
+    input_timing : str
+        ``"held"`` or ``"sample"``, for the joint time-domain fit only: the compression fit
+        models the drive's held input exactly (ZOH).
 
     Raises
     ------
@@ -265,6 +269,7 @@ def identify_tsp(
         friction=friction,
         cutoff_hz=cutoff_hz,
         zero_velocity=zero_velocity,
+        input_timing=input_timing,
     )
     notes += step.notes
     common = dict(
@@ -404,6 +409,7 @@ def _friction(
     friction: bool,
     cutoff_hz: float | None,
     zero_velocity: float | None,
+    input_timing: str,
 ) -> _FrictionStep:
     """Friction from a one-sign velocity's constant force, or from the joint time-domain fit
     (the IDIM regression on the excitation's samples) when the velocity reverses.
@@ -429,6 +435,7 @@ def _friction(
         cutoff_hz=cutoff_hz,
         zero_velocity=zero_velocity,
         closed_loop_warning=False,
+        input_timing=input_timing,
     )
     if friction and _significant(joint, rms_force=abs(k) * float(np.std(u))):
         note = (

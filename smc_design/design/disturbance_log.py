@@ -167,7 +167,7 @@ def estimate_disturbance(
         if not (np.isfinite(value) and value >= 0):
             raise DataError(f"{key}={value} must be a finite number >= 0")
     _check_kind(log, axis)
-    columns = filtered_columns(log, k=axis.k, cutoff_hz=cutoff_hz)
+    columns = filtered_columns(log, k=axis.k, cutoff_hz=cutoff_hz, input_timing=axis.input_timing)
     acc, vel = columns.acceleration, columns.velocity
     F = columns.force - axis.J * acc - axis.B * vel
     spread = sigma * ((axis.J_stderr or 0.0) * np.abs(acc) + (axis.B_stderr or 0.0) * np.abs(vel))

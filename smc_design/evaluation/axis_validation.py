@@ -318,7 +318,12 @@ class _Plan:
         move = (
             plant_moves(axes)
             if trajectory is None
-            else load_axes_trajectory(trajectory, gains.names)
+            else load_axes_trajectory(
+                trajectory,
+                gains.names,
+                units=[a.length_unit for a in axes.axes],
+                ranges=[a.range for a in axes.axes],
+            )
         )
         return cls(gains, axes, tuple(names), move, float(hold_s))
 
@@ -349,8 +354,8 @@ class _Plan:
 
     def disturbances(self, seeds: Sequence[int]) -> dict[str, Any]:
         """The worst case and one random walk per seed, for runs of ``len(seeds)`` plants."""
-        f_min = [a.F_min for a in self.gains.axes]
-        f_max = [a.F_max for a in self.gains.axes]
+        f_min = [a.F_min for a in self.plant.axes]
+        f_max = [a.F_max for a in self.plant.axes]
         n = round(self.t_end_s / self.ts_s) + 1
         return {
             "worst-case": WorstCaseDisturbance(f_min, f_max, [a.c for a in self.gains.axes]),

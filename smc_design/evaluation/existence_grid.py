@@ -8,7 +8,7 @@ Per axis and law variant, one sample of the held law is mapped exactly (ZOH) fro
   sampled band to ``s_max`` (dense near the band, where a sample is most likely to overshoot),
   both signs;
 * plant: J and B at the four corners of the design box (``J_design_range`` x ``B_range``);
-* disturbance: F at both ends of ``[F_min, F_max]`` (the extremes of Eq. 15's F term);
+* disturbance: F at both ends of the plant's ``[F_min, F_max]`` (the extremes of Eq. 15's F term);
 * reference: desired velocity and acceleration at every combination of ``{-qd_max, 0,
   qd_max}`` and ``{-qdd_max, 0, qdd_max}`` (the desired acceleration held over the sample);
 
@@ -140,7 +140,9 @@ class _GridStates:
         corners = {
             "J": axis.J_design_range,
             "B": axis.B_range,
-            "F": (axis.F_min, axis.F_max),
+            # The plant's range, not the design's: gains validated on another plant than
+            # their own meet that plant's disturbance.
+            "F": (plant_axis.F_min, plant_axis.F_max),
             "dqd": (-plant_axis.qd_max, 0.0, plant_axis.qd_max),
             "ddqd": (-plant_axis.qdd_max, 0.0, plant_axis.qdd_max),
         }

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,9 +34,16 @@ from scipy.interpolate import CubicSpline
 from smc_design.plant.kinematics import Pose, forward_kinematics, inverse_kinematics, jacobian
 from smc_design.plant.params import ScaraParams
 from smcid_common.errors import DataError
+from smcid_common.inputs import read_input_bytes
 
 PAPER_TRAJECTORIES = ("paper-sim", "paper-exp")
 FILE_COLUMNS = ("time_s", "q1", "q2", "q3", "q4")
+#: Largest trajectory file read, bytes (a million rows); checked before it is read.
+MAX_TRAJECTORY_BYTES = 64 * 1024 * 1024
+#: Longest move a file may describe, s, and its smallest time step, s: every validation run
+#: simulates the whole move at sub-millisecond steps.
+MAX_DURATION_S = 600.0
+MIN_STEP_S = 1e-6
 _SINGULAR_S2 = 1e-3  # |sin θ2| below this makes the line's joint rates blow up
 
 
@@ -254,8 +262,9 @@ def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None)
     Raises
     ------
     DataError
-        Unknown name that is not an existing file, or a malformed file (the message names the
-        file, the column or row and the value).
+        Unknown name that is not an existing file, a malformed file (the message names the
+        file, the column or row and the value), or a move that leaves a joint's range
+        (``params.joint_range``): no robot could follow it.
     """
     text = str(name_or_path)
     if text in PAPER_TRAJECTORIES:
@@ -265,32 +274,74 @@ def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None)
         raise DataError(
             f"trajectory={text!r} is neither a built-in name {list(PAPER_TRAJECTORIES)} nor a file"
         )
-    return _file_trajectory(path, FILE_COLUMNS)
+    if params is None:
+        from smc_design.plant.params import load_scara_params
+
+        params = load_scara_params()
+    limits = [
+        (f"q{index + 1}", "m" if index == 2 else "rad", (float(low), float(high)))
+        for index, (low, high) in enumerate(params.joint_range)
+    ]
+    return _file_trajectory(path, FILE_COLUMNS, limits)
 
 
-def load_axes_trajectory(path: str | Path, names: Sequence[str]) -> Trajectory:
+def load_axes_trajectory(
+    path: str | Path,
+    names: Sequence[str],
+    *,
+    units: Sequence[str] | None = None,
+    ranges: Sequence[tuple[float, float] | None] | None = None,
+) -> Trajectory:
     """A trajectory CSV for any axes: columns ``time_s`` and one per axis name (rad or m).
 
     Same rules as the robot's trajectory file (:func:`load_trajectory`): time strictly
     increasing, at least 4 rows, a spline through them, held at rest after the last.
 
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    names : sequence of str
+        The axes' names, one column each.
+    units : sequence of str, optional
+        Each axis' position unit ("rad" or "m"), for the messages; default "rad".
+    ranges : sequence of (float, float) or None, optional
+        Each axis' position limits (rad or m; None: unlimited). The rows must lie inside,
+        the spline between them within a thousandth of the span.
+
     Raises
     ------
     DataError
-        A missing file or column, a malformed row (names the file, the column or row, the value).
+        A missing file or column, a malformed row (names the file, the column or row, the
+        value), or a move that leaves an axis' range.
     """
     path = Path(path)
     if not path.is_file():
         raise DataError(f"trajectory={str(path)!r} is not a file")
-    return _file_trajectory(path, ("time_s", *names))
+    units = list(units) if units is not None else ["rad"] * len(names)
+    ranges = list(ranges) if ranges is not None else [None] * len(names)
+    if not len(units) == len(ranges) == len(names):
+        raise ValueError("names, units and ranges must have one entry per axis")
+    limits = list(zip(names, units, ranges, strict=True))
+    return _file_trajectory(path, ("time_s", *names), limits)
 
 
-def _file_trajectory(path: Path, columns: Sequence[str]) -> Trajectory:
-    """The spline trajectory through the rows of a CSV file with ``columns``."""
+def _file_trajectory(
+    path: Path,
+    columns: Sequence[str],
+    limits: Sequence[tuple[str, str, tuple[float, float] | None]],
+) -> Trajectory:
+    """The spline trajectory through the rows of a CSV file with ``columns``, kept inside
+    ``limits`` (per joint column: label, unit, range or None)."""
     t, q = _read_trajectory_csv(path, tuple(columns))
     spline = CubicSpline(t, q, axis=1, bc_type="not-a-knot")
     velocity, accel = spline.derivative(1), spline.derivative(2)
     duration = float(t[-1])
+    # The rows exactly; the spline between them within a thousandth of each range (it may
+    # overshoot a limit the rows only touch by a rounding error).
+    _check_inside(path, t, q, limits, tolerance=0.0)
+    times = np.linspace(0.0, duration, max(2001, 4 * t.size))
+    _check_inside(path, times, spline(times), limits, tolerance=1e-3)
 
     def sampler(times: np.ndarray) -> TrajectorySample:
         tc = np.clip(times, 0.0, duration)
@@ -300,15 +351,47 @@ def _file_trajectory(path: Path, columns: Sequence[str]) -> Trajectory:
     return Trajectory(str(path), duration, f"trajectory file {path.name}, {len(t)} rows", sampler)
 
 
+def _check_inside(
+    path: Path,
+    times: np.ndarray,
+    q: np.ndarray,
+    limits: Sequence[tuple[str, str, tuple[float, float] | None]],
+    *,
+    tolerance: float,
+) -> None:
+    """DataError naming the first joint, time and value of ``q`` (one row per joint) outside
+    its range (widened by ``tolerance`` times the range's span).
+
+    ``limits`` holds per row the joint's label, its unit and its range (None: no limit).
+    """
+    for index, (label, unit, bounds) in enumerate(limits):
+        if bounds is None:
+            continue
+        low, high = bounds
+        slack = tolerance * (high - low)
+        outside = np.flatnonzero((q[index] < low - slack) | (q[index] > high + slack))
+        if outside.size:
+            at = int(outside[0])
+            raise DataError(
+                f"{path}: {label} reaches {q[index, at]:.6g} {unit} at t = {times[at]:.6g} "
+                f"s, outside the joint's range [{low:g}, {high:g}] {unit}: no robot could "
+                f"follow this move"
+            )
+
+
 def _read_trajectory_csv(
     path: Path, columns: tuple[str, ...] = FILE_COLUMNS
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rows of a trajectory CSV as time (n,) starting at 0 and one row per joint column."""
+    raw = read_input_bytes(path, max_bytes=MAX_TRAJECTORY_BYTES, what="trajectory CSV")
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            rows = list(csv.reader(handle))
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise DataError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise DataError(f"{path}: not a CSV table ({exc})") from None
     if not rows:
         raise DataError(f"{path}: empty file; expected header {','.join(columns)}")
     header = [h.strip() for h in rows[0]]
@@ -339,6 +422,18 @@ def _read_trajectory_csv(
         raise DataError(
             f"{path}: time_s must increase strictly; row {linenos[k + 1]} has "
             f"{arr[k + 1, 0]} after {arr[k, 0]}"
+        )
+    if np.any(dt < MIN_STEP_S):
+        k = int(np.flatnonzero(dt < MIN_STEP_S)[0])
+        raise DataError(
+            f"{path}: row {linenos[k + 1]}: time step {dt[k]:.3g} s is below {MIN_STEP_S:g} s "
+            f"(is time_s in seconds?)"
+        )
+    duration = float(arr[-1, 0] - arr[0, 0])
+    if duration > MAX_DURATION_S:
+        raise DataError(
+            f"{path}: the move lasts {duration:.6g} s, more than {MAX_DURATION_S:g} s "
+            f"(is time_s in seconds?)"
         )
     return arr[:, 0] - arr[0, 0], arr[:, 1:].T
 

@@ -105,16 +105,15 @@ class SweepResult:
 
 
 def load_for_replay(path: str | Path) -> GainDesign:
-    """Read a gains.json to replay it, as it is: a file whose gains violate Eq. 15 loads, with
-    each violation a warning of the design (:func:`replay_warnings`), never silently.
+    """Read a gains.json to replay it, as it is: a file whose gains violate Eq. 15 (or break
+    its own record) loads, with each violation a warning of the design, never silently
+    (:func:`smc_design.design.gains_json.load_gains` with ``replay=True``).
 
     The explicit entry point for gains that are run on purpose although the designer would
     not choose them (the paper's own tables, a hand-tuned M1d): validation and sweeps of such
     a file go through here.
     """
-    design = load_gains(path)
-    found = tuple(f"replayed: {w}" for w in replay_warnings(design))
-    return dataclasses.replace(design, warnings=(*design.warnings, *found)) if found else design
+    return load_gains(path, replay=True)
 
 
 def replay_warnings(design: GainDesign, reference: GainDesign | None = None) -> list[str]:

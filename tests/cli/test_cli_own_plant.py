@@ -75,7 +75,11 @@ def test_own_two_axis_machine_identified_designed_and_validated(tmp_path):
             "--axis", name, "--output-unit", unit, "--gain", plant.k, "--method", "idim",
             "-o", out,
         )  # fmt: skip
-        assert result.exit_code == 0, result.output
+        # Stiction (Fs > Fc) at every reversal: the zero-velocity sensitivity check says the
+        # friction model is inadequate at low speed (exit 3, model.json written); J and B,
+        # what the design needs, are still within 1 %.
+        assert result.exit_code == 3, result.output
+        assert f"axis '{name}': sensitivity check failed (zero_velocity" in result.stderr
         (axis,) = json.loads(out.read_text())["axes"]
         assert axis["J"] == pytest.approx(plant.J, rel=0.01)
         assert axis["B"] == pytest.approx(plant.B, rel=0.01)

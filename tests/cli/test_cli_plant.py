@@ -157,7 +157,26 @@ def test_validate_on_the_plant_writes_json_and_figures(machine, tmp_path, run_ke
     assert sorted(p.name for p in out.glob("*.png")) == sorted(summary["files"][1:])
 
 
-def test_validate_on_the_plant_exits_3_when_the_law_does_not_dominate(machine, tmp_path):
+def test_validate_on_a_harsher_plant_exits_3_when_the_law_does_not_dominate(machine, tmp_path):
+    """The gains meet the plant they are validated on: an F range three times as wide as the
+    one they were designed for breaks the existence condition (exit 3, files written)."""
+    plant = json.loads(machine["plant"].read_text())
+    for axis in plant["axes"]:
+        span = axis["F_max"] - axis["F_min"]
+        axis["F_min"], axis["F_max"] = axis["F_min"] - span, axis["F_max"] + span
+    path = tmp_path / "harsh.json"
+    path.write_text(json.dumps(plant))
+    out = tmp_path / "val"
+    result = _run("validate", machine["gains"], "--plant", path, "--controllers", "smc-plain",
+                  "-o", out)  # fmt: skip
+    assert result.exit_code == 3, result.output
+    assert "Error: Quality check failed: largest existence-violation share" in result.stderr
+    assert (out / "validation.json").is_file()  # written, then the check failed
+
+
+def test_validate_refuses_gains_whose_law_does_not_dominate(
+    machine, tmp_path, assert_clean_failure
+):
     gains = json.loads(machine["gains"].read_text())
     for axis in gains["axes"]:
         center = 0.5 * (axis["disturbance_bound"]["F_min"] + axis["disturbance_bound"]["F_max"])
@@ -166,11 +185,9 @@ def test_validate_on_the_plant_exits_3_when_the_law_does_not_dominate(machine, t
     path = tmp_path / "weak.json"
     path.write_text(json.dumps(gains))
     out = tmp_path / "val"
-    result = _run("validate", path, "--plant", machine["plant"], "--controllers", "smc-plain",
-                  "-o", out)  # fmt: skip
-    assert result.exit_code == 3, result.output
-    assert "Error: Quality check failed: largest existence-violation share" in result.stderr
-    assert (out / "validation.json").is_file()  # written, then the check failed
+    result = _run("validate", path, "--plant", machine["plant"], "-o", out)
+    assert_clean_failure(result, "fails over the file's J/B box and envelope", code=1)
+    assert not out.exists()
 
 
 def test_validate_plant_usage_errors(machine, tmp_path, assert_clean_failure):

@@ -155,6 +155,12 @@ MODEL_CASES = {
     "axes-missing": (lambda d: d.pop("axes"), "model.json is missing key(s) axes"),
     "axes-object": (_top("axes", {"axis1": {}}), "axes={'axis1': {}} must be a non-empty list"),
     "duplicate-axis": (_dup_first, "duplicate axis name(s) axis1"),
+    # Bounds: each checked before any work (beyond them the design overflows).
+    "k-huge": (_axis(0, "k", 1e308), "k=1e+308 must be nonzero and between 1e-09 and 1e+09"),
+    "k-tiny": (_axis(1, "k", 5e-324), "k=5e-324 must be nonzero and between 1e-09 and 1e+09"),
+    "J_stderr-huge": (_axis(0, "J_stderr", 1e308), "J_stderr=1e+308 must be >= 0 or null (and"),
+    "Fc-huge": (_axis(0, "Fc", -1e300), "Fc=-1e+300 must be at most 1e+12 in size"),
+    "fs-tiny": (_axis(0, "fs_hz", 1e-300), "fs_hz=1e-300 must be > 0, in [0.001, 1e+07] Hz"),
 }
 MODEL_TEXT_CASES = {
     "J-400-digits": (_huge_int("J"), "J=1000000000000000000000000000000000000..."),
@@ -223,11 +229,19 @@ def test_null_stderr_is_allowed_but_null_value_is_not(tmp_path, model_dict, asse
     assert not out.exists()
 
 
-def test_huge_but_finite_J_is_a_design_error_not_a_crash(
+def test_huge_but_finite_J_is_refused_before_the_design(tmp_path, model_dict, assert_clean_failure):
+    src = tmp_path / "model.json"
+    src.write_bytes(_edit(model_dict, _axis(0, "J", 1e308)))
+    result = CliRunner().invoke(main, ["design", str(src), "-o", str(tmp_path / "g.json")])
+    assert_clean_failure(result, "axis 'axis1': J=1e+308 must be at most 1e+12 in size")
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_a_large_but_plausible_J_is_a_design_error_not_a_crash(
     tmp_path, model_dict, assert_clean_failure
 ):
     src = tmp_path / "model.json"
-    src.write_bytes(_edit(model_dict, _axis(0, "J", 1e308)))
+    src.write_bytes(_edit(model_dict, _axis(0, "J", 1e12)))
     result = CliRunner().invoke(main, ["design", str(src), "-o", str(tmp_path / "g.json")])
     assert_clean_failure(result, "c < B/J")
     assert not (tmp_path / "g.json").exists()
@@ -259,6 +273,37 @@ def test_a_directory_or_missing_file_is_a_usage_error(
         result = CliRunner().invoke(main, [command, *args, "-o", str(out)])
         assert_clean_failure(result, fragment, code=2)
         assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["design", "validate", "export-c", "bode", "identify"])
+@pytest.mark.parametrize(
+    ("link", "fragment"),
+    [
+        ("loop", "is a symlink loop (its links point at each other)"),
+        ("dangling", "is a symlink to 'gone.json', which does not exist"),
+    ],
+)
+def test_a_symlink_loop_or_a_dangling_link_as_input_says_so(
+    tmp_path, log_csv, command, link, fragment, snapshot, assert_clean_failure
+):
+    target = tmp_path / "in.json"
+    if link == "loop":
+        (tmp_path / "other.json").symlink_to(target)
+        target.symlink_to(tmp_path / "other.json")
+    else:
+        target.symlink_to("gone.json")
+    columns = ["--input-col", "u", "--output-col", "q"]
+    if command == "identify":
+        args = [str(log_csv), *columns, "--excitation", str(target)]
+    elif command == "bode":
+        args = [str(target), str(log_csv), *columns]
+    else:
+        args = [str(target)]
+    before = snapshot(tmp_path)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, [command, *args, "-o", str(out)])
+    assert_clean_failure(result, fragment, code=2)
+    assert snapshot(tmp_path) == before
 
 
 # --- gains.json: smcid validate and smcid export-c ----------------------------------------------
@@ -312,6 +357,42 @@ GAINS_CASES = {
     "duplicate-axis": (_dup_first, "duplicate axis name(s) axis1"),
     "warnings-not-list": (_top("warnings", "none"), "warnings='none' must be a list of strings"),
 }
+
+
+# A tampered file that keeps every branch in order: Eq. 15 re-evaluated from the file's own box,
+# envelope, c and k catches it (and a margin that lies about the gains).
+def _set(index, key, **values):
+    return lambda d: d["axes"][index][key].update(values)
+
+
+def _scale(index, key, branch, factor):
+    def edit(data):
+        data["axes"][index][key][branch] *= factor
+
+    return edit
+
+
+GAINS_CASES.update({
+    "alpha-zero": (_set(0, "alpha", se_pos=0.0, se_neg=0.0), "phi_alpha < c(J c - B)/k"),
+    "beta-too-big": (_scale(1, "beta", "s_dqd_pos", 1.2), "phi_beta < B/k (beta_s_dqd_pos) fails"),
+    "gamma-margin-short": (
+        _scale(2, "gamma", "s_ddqd_neg", 1.05 / 1.1),
+        "phi_gamma > J/k (gamma_s_ddqd_neg) fails over the file's J/B box and envelope",
+    ),
+    "M1L-wrong-sign": (_set(0, "M1L", s_pos=-0.3, s_neg=-0.2), "phi_f > F_max/k (M1L_s_neg)"),
+    "M1S-inside-envelope": (_set(3, "M1S", s_pos=0.0, s_neg=0.06), "(M1S_s_pos) fails"),
+    "MH-too-small": (_set(1, "continuous_dead_zone", MH=0.01), "center - MH < F_min/k (MH_s_pos)"),
+    "M1d-short-of-rest": (_set(2, "M1d", s_pos=-0.5), "M1d < F_rest/k (M1d_s_pos) fails"),
+    "M2-with-s": (_set(1, "M2", s_pos=0.1, s_neg=0.2), "M2 must oppose s"),
+    "margins-lie": (_set(0, "margins", alpha_se_pos=0.5), "margins: alpha_se_pos=0.5 recorded"),
+    "margin-claim": (_top("margin", 0.5), "margin 0.1 where 0.5 is required"),
+    "required-lie": (_set(0, "margins", required=0.3), "margins: required=0.3 differs"),
+    "box-widened": (_scale(0, "uncertainty_box", "B_min", 0.95), "(alpha_se_neg) fails"),
+    "J-outside-box": (_set(2, "identified", J=9.0), "identified J=9 is outside the uncertainty"),
+    "box-outside-design-box": (_set(2, "design_box", J_max=2.7), "is not inside the design box"),
+    "rest-outside-envelope": (_set(2, "rest_bound", F_max=-1.0), "is not inside the disturbance"),
+    "no-box": (_drop(1, "uncertainty_box"), "axis 'axis2': no uncertainty_box recorded"),
+})  # fmt: skip
 GAINS_TEXT_CASES = {"c-400-digits": (_huge_int("c"), f"c=1{'0' * 36}...")}
 GAINS_CASE_NAMES = [*GARBAGE, *GAINS_CASES, *GAINS_TEXT_CASES]
 
@@ -339,6 +420,33 @@ def test_gains_readers_reject_hostile_gains_json(
     assert_clean_failure(result, fragment)
     assert _sha(src) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gains.json"]
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "fragment"),
+    [
+        ("eps", 1e39, "constant eps=1e+39 overflows C float"),
+        ("kp_before_sliding", 5e38, "constant kp=5e+38 overflows C float"),
+        (
+            "continuous_dead_zone",
+            {"MH": 0.1665090746574162, "ML": 0.0, "DH": 0.0004, "DL": 1e-46},
+            "constant dl=1e-46 rounds to 0 in C float",
+        ),
+    ],
+)
+def test_export_c_float_refuses_a_constant_float_cannot_hold(
+    tmp_path, gains_dict, key, value, fragment, assert_clean_failure
+):
+    """Not an Eq. 15 row, so the file loads; only the C type cannot hold the constant."""
+    src = tmp_path / "gains.json"
+    src.write_bytes(_edit(gains_dict, _axis(0, key, value)))
+    before = _sha(src)
+    out = tmp_path / "c"
+    result = CliRunner().invoke(main, ["export-c", str(src), "--real", "float", "-o", str(out)])
+    assert_clean_failure(result, "axis 'axis1'", fragment, "export with --real double")
+    assert _sha(src) == before and not out.exists()
+    result = CliRunner().invoke(main, ["export-c", str(src), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
 
 
 def test_untampered_gains_still_load(tmp_path, gains_dict):
@@ -420,3 +528,37 @@ def test_optional_model_inputs_are_checked_the_same_way(
     for args in runs:
         assert_clean_failure(CliRunner().invoke(main, args), fragment)
     assert {p.name: _sha(p) for p in tmp_path.iterdir()} == before
+
+
+@pytest.mark.parametrize("command", ["design", "validate"])
+def test_an_endless_stream_as_json_is_refused_at_its_bound(
+    tmp_path, command, try_mknod, snapshot, assert_clean_failure
+):
+    """``design /dev/zero``: read at most the bound, then one line; never until memory runs out.
+
+    A zero device made under the test's folder where permitted, else a FIFO fed endlessly.
+    """
+    import os
+    import threading
+
+    source = tmp_path / "zero.json"
+    thread = None
+    if not try_mknod(source, 1, 5):
+        os.mkfifo(source)
+
+        def feed():
+            try:
+                with open(source, "wb") as out:
+                    while True:
+                        out.write(b" " * 65536)
+            except BrokenPipeError:
+                pass
+
+        thread = threading.Thread(target=feed, daemon=True)
+        thread.start()
+    before = snapshot(tmp_path)
+    result = CliRunner().invoke(main, [command, str(source), "-o", str(tmp_path / "out")])
+    assert_clean_failure(result, "zero.json: a stream of more than 64 MiB", "read once")
+    assert snapshot(tmp_path) == before
+    if thread is not None:
+        thread.join(timeout=30)

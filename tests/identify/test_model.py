@@ -51,10 +51,13 @@ CONTRACT_KEYS = [
 def test_to_dict_has_the_contract_keys_in_order():
     d = IdentifiedModel(axes=(_axis(),)).to_dict()
     assert d["schema"] == "smcid.model/1"
-    assert list(d["axes"][0]) == [*CONTRACT_KEYS, "method_reason", "diagnostics"]
+    assert list(d["axes"][0]) == [*CONTRACT_KEYS, "input_timing", "method_reason", "diagnostics"]
     assert d["axes"][0]["J"] == 0.05 and d["axes"][0]["offset_stderr"] == 0.005
     assert d["axes"][0]["diagnostics"] == {"condition_number": 12.5, "edges": 3}
-    assert list(_axis(method_reason=None, diagnostics=None).to_dict()) == CONTRACT_KEYS
+    assert list(_axis(method_reason=None, diagnostics=None).to_dict()) == [
+        *CONTRACT_KEYS,
+        "input_timing",
+    ]
     assert d["axes"][0]["units"] == {"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"}
     json.dumps(d, allow_nan=False)
 

@@ -8,7 +8,7 @@ import pytest
 from identify.model import IdentifiedModel
 from smc_design.design.disturbance_log import disturbance_plant, estimate_disturbance
 from smc_design.plant.axis import AxisPlant
-from smcid_common.errors import DataError
+from smcid_common.errors import DataError, InsufficientExcitationError
 
 
 @pytest.fixture(scope="module")
@@ -85,5 +85,5 @@ def test_a_plant_from_the_logs_and_errors(coulomb_log, model):
     with pytest.raises(DataError, match=r"the log's velocity is 0 throughout"):
         estimate_disturbance(still, model())
     short = dataclasses.replace(log, u=log.u[:50], y=log.y[:50])
-    with pytest.raises(DataError, match=r"50 samples leave no row after the filter edges"):
+    with pytest.raises(InsufficientExcitationError, match=r"50 samples are too short for IDIM"):
         estimate_disturbance(short, model())

@@ -79,7 +79,8 @@ def test_a_hand_edited_file_replays_with_warnings(scara_files, tmp_path):
     path = tmp_path / "table6.json"
     path.write_text(json.dumps(data))
     replayed = load_for_replay(path)
-    assert [w for w in replayed.warnings if w.startswith("replayed: axis3: M1d_s_")]
+    prefix = "replayed against Eq. 15: axis 'axis3': M1d < F_rest/k (M1d_s_"
+    assert [w for w in replayed.warnings if w.startswith(prefix)]
     assert load_for_replay(scara_files.gains).warnings == ()
 
 
