@@ -2,8 +2,9 @@
 
 ``hostile_inputs`` is a folder with one valid input of every kind a command reads: an open-loop
 position log ``log.csv`` of J q'' + B q' = u driven by a biased OATSP, with its excitation
-sidecar ``log.signal.json``; the built-in SCARA's ``model.json`` and ``gains.json``; the short
-joint trajectory ``short.csv``. Tests copy it into their own ``tmp_path``; ``snapshot(root)``
+sidecar ``log.signal.json``; the built-in SCARA's ``model.json``, ``gains.json`` and
+``plant.json`` (``smcid plant scara --model model.json``); the short joint trajectory
+``short.csv``. Tests copy it into their own ``tmp_path``; ``snapshot(root)``
 records every entry below a folder (regular files by content hash, symlinks by target, FIFOs
 and devices by kind and device number), so "nothing changed, nothing stray" is one comparison.
 """
@@ -17,7 +18,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from cli import main
 from sigcomp.signals import oatsp, signal_to_json
 
 J_TRUE, B_TRUE, FS_HZ = 0.02, 0.2, 1000.0
@@ -53,6 +56,11 @@ def hostile_inputs(tmp_path_factory, scara_files):
     (root / "log.signal.json").write_text(signal_to_json(signal), encoding="utf-8")
     for shared in (scara_files.model, scara_files.gains, scara_files.short_log):
         shutil.copyfile(shared, root / shared.name)
+    plant = CliRunner().invoke(
+        main,
+        ["plant", "scara", "--model", str(root / "model.json"), "-o", str(root / "plant.json")],
+    )
+    assert plant.exit_code == 0, plant.output
     return root
 
 

@@ -31,6 +31,14 @@ TEXT = st.one_of(
     st.sampled_from(["", "-", "..", "../x", "a,b", "smc,smc", "paper-sim", "nowhere", "\x00"]),
     st.text(max_size=12),
 )
+PLANT_FILES = st.sampled_from(["{in}/plant.json", "{in}/gains.json", "{in}/log.csv", ""])
+AXES = st.one_of(st.sampled_from(["axis1,axis2", "axis3", "axis9", "axis1,axis1", ","]), TEXT)
+#: A second output of the command: ordinary, an input, '-', '', a folder.
+SIDE_OUTPUTS = st.sampled_from(
+    ["{in}/../outs/side.json", "{in}/plant.json", "-", "", "{in}", "{in}/../loop"]
+)
+#: The log columns of identify, for design's --disturbance-log.
+LOG_COLUMNS = ("--input-col", "u", "--output-col", "q", "--axis", "axis1")
 #: An ordinary output most of the time, so that the options reach the work.
 OUTPUTS = st.sampled_from(["file"] * 6 + ["", "-", "folder", "through-file", "loop", "fifo"])
 
@@ -77,12 +85,36 @@ COMMANDS = {
         },
     ),
     "design": (
-        ["{in}/model.json", "--trajectory", "{in}/short.csv"],
+        ["{in}/model.json", "--trajectory", "{in}/short.csv", *LOG_COLUMNS],
         {
             "--slope": NUMBERS,
             "--payload-max": NUMBERS,
             "--margin": NUMBERS,
             "--trajectory": TEXT,
+            "--plant": PLANT_FILES,
+            "--axes": AXES,
+            "--disturbance-log": st.sampled_from(["{in}/short_log.csv", "{in}/short.csv", ""]),
+            "--disturbance-margin": NUMBERS,
+            "--cutoff-hz": NUMBERS,
+            "--write-plant": SIDE_OUTPUTS,
+        },
+    ),
+    "plant": (
+        ["scara"],
+        {
+            "--model": st.sampled_from(["{in}/model.json", "{in}/gains.json", "{in}/plant.json"]),
+            "--trajectory": TEXT,
+            "--payload-max": NUMBERS,
+        },
+    ),
+    "sweep": (
+        ["{in}/gains.json", "--trajectory", "{in}/short.csv", "--payload", "0", "--param", "D"],
+        {
+            "--param": st.sampled_from(["M1d", "D", "M2", ""]),
+            "--values": st.one_of(NUMBERS, TEXT, st.sampled_from(["0.5,1", "1,nan", "-1,2"])),
+            "--axes": AXES,
+            "--plant": PLANT_FILES,
+            "--payload": NUMBERS,
         },
     ),
     "validate": (
@@ -93,6 +125,7 @@ COMMANDS = {
             "--seed": NUMBERS,
             "--controllers": TEXT,
             "--trajectory": TEXT,
+            "--plant": PLANT_FILES,
         },
     ),
     "export-c": (
@@ -108,8 +141,9 @@ COMMANDS = {
     ),
 }
 #: Which commands write a folder (-o DIR) and the suffix a file output should have.
-FOLDER_OUTPUTS = {"validate", "export-c"}
+FOLDER_OUTPUTS = {"validate", "export-c", "sweep"}
 SUFFIX = {"excite": ".csv", "identify": ".json", "design": ".json", "bode": ".png"}
+SUFFIX |= {"plant": ".json"}
 
 
 @st.composite

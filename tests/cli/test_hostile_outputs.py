@@ -33,6 +33,7 @@ from cli import main
 
 COLS = ["--input-col", "u", "--output-col", "q"]
 FAST_VALIDATE = ["--controllers", "pd", "--payload", "0", "--trajectory", "{in}/short.csv"]
+DISTURBANCE_LOG = ["--disturbance-log", "{in}/log.csv", *COLS, "--axis", "axis1"]
 
 
 def _run(args, folder):
@@ -209,6 +210,54 @@ SAME_FILE_CASES = {
         "are the same file",
         None,
     ),
+    "design --write-plant the plant it reads": (
+        [
+            "design",
+            "{in}/model.json",
+            "--plant",
+            "{in}/plant.json",
+            "--write-plant",
+            "{in}/plant.json",
+        ],
+        "--write-plant {in}/plant.json is the input {in}/plant.json",
+        None,
+    ),
+    "design --write-plant onto -o": (
+        [
+            "design",
+            "{in}/model.json",
+            *DISTURBANCE_LOG,
+            "-o",
+            "{in}/p.json",
+            "--write-plant",
+            "{in}/p.json",
+        ],
+        "are the same file",
+        None,
+    ),
+    "design -o the disturbance log": (
+        ["design", "{in}/model.json", *DISTURBANCE_LOG, "-o", "{in}/log.csv"],
+        "-o/--output {in}/log.csv is the input {in}/log.csv",
+        None,
+    ),
+    "plant scara -o a symlink to its model": (
+        ["plant", "scara", "--model", "{in}/model.json", "-o", "{in}/m.json"],
+        "is the input",
+        _link("model.json", "m.json", "soft"),
+    ),
+    "validate --plant -o DIR whose validation.json is the plant": (
+        ["validate", "{in}/gains.json", "--plant", "{in}/out/validation.json", "-o", "{in}/out"],
+        "validation.json is the input",
+        lambda folder: (
+            _mkdir_out(folder),
+            os.replace(folder / "plant.json", folder / "out" / "validation.json"),
+        ),
+    ),
+    "sweep -o DIR whose sweep.json links to the gains": (
+        ["sweep", "{in}/gains.json", "--param", "D", "--values", "1", "-o", "{in}/out"],
+        "is the input {in}/gains.json",
+        _both(_mkdir_out, lambda f: os.symlink(f / "gains.json", f / "out" / "sweep.json")),
+    ),
     "fleet drift --report the database": (
         ["fleet", "drift", "--db", "{in}/fleet.sqlite", "--report", "{in}/fleet.sqlite"],
         "--report {in}/fleet.sqlite is the input",
@@ -356,6 +405,25 @@ NOT_A_FILE_CASES = {
         ["fleet", "drift", "--db", "{in}/model.json", "--report", "-"],
         2,
         "--report -: this output needs a file name",
+        None,
+    ),
+    "--write-plant -": (
+        ["design", "{in}/model.json", *DISTURBANCE_LOG, "--write-plant", "-"],
+        2,
+        "--write-plant -: this output needs a file name",
+        None,
+    ),
+    "empty -o (plant scara)": (["plant", "scara", "-o", ""], 2, "'' is empty", None),
+    "-o - for sweep's folder": (
+        ["sweep", "{in}/gains.json", "--param", "D", "--values", "1", "-o", "-"],
+        2,
+        "standard output cannot hold a folder",
+        None,
+    ),
+    "-o DIR through a file (sweep)": (
+        ["sweep", "{in}/gains.json", "--param", "D", "--values", "1", "-o", "{in}/gains.json/s"],
+        2,
+        "gains.json is a file, not a folder",
         None,
     ),
     "empty -o (merge)": (["merge", "{in}/model.json", "-o", ""], 2, "'' is empty", None),
