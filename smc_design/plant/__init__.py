@@ -1,4 +1,4 @@
-"""plant: the built-in SCARA robot and its simulator.
+"""plant: the built-in SCARA robot and its simulator, and a user's plant by its limits.
 
 Parameters (:func:`load_scara_params`, Table 1 in SI plus the documented assumptions), the
 Lagrange-Euler model (:class:`ScaraModel`, Eq. 1-5 and 17; per-axis Eq. 6 values as
@@ -8,6 +8,8 @@ trajectories (:func:`load_trajectory`, :func:`paper_trajectory`, :func:`quintic_
 :func:`simulate_batch`, the :class:`Controller` protocol), joint ranges (:class:`TravelReport`,
 :func:`travel_report`), and one axis with exact stick-slip friction in a sampled position loop
 (:class:`AxisPlant`, :class:`PositionLoop`, :func:`simulate_axis`, :func:`simulate_axis_batch`).
+A user's machine is described by its limits per axis in plant.json (:func:`load_plant`,
+:class:`PlantDescription`).
 Method: ``docs/method.md`` §7.
 """
 
@@ -28,6 +30,11 @@ _EXPORTS = {
     "paper_trajectory": "trajectory",
     "quintic_joint": "trajectory",
     "cartesian_line": "trajectory",
+    "hold_axes": "trajectory",
+    "PlantAxis": "description",
+    "PlantDescription": "description",
+    "load_plant": "description",
+    "plant_from_dict": "description",
     "Controller": "simulate",
     "SimulationOptions": "simulate",
     "SimulationResult": "simulate",
@@ -43,6 +50,8 @@ _EXPORTS = {
     "AxisRun": "axis",
     "simulate_axis": "axis",
     "simulate_axis_batch": "axis",
+    "simulate_axes": "axes_loop",
+    "AxesRun": "axes_loop",
 }
 
 __all__, __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -274,19 +274,74 @@ def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None)
         raise DataError(
             f"trajectory={text!r} is neither a built-in name {list(PAPER_TRAJECTORIES)} nor a file"
         )
-    t, q = _read_trajectory_csv(path)
-    spline = CubicSpline(t, q, axis=1, bc_type="not-a-knot")
-    velocity, accel = spline.derivative(1), spline.derivative(2)
-    duration = float(t[-1])
     if params is None:
         from smc_design.plant.params import load_scara_params
 
         params = load_scara_params()
+    limits = [
+        (f"q{index + 1}", "m" if index == 2 else "rad", (float(low), float(high)))
+        for index, (low, high) in enumerate(params.joint_range)
+    ]
+    return _file_trajectory(path, FILE_COLUMNS, limits)
+
+
+def load_axes_trajectory(
+    path: str | Path,
+    names: Sequence[str],
+    *,
+    units: Sequence[str] | None = None,
+    ranges: Sequence[tuple[float, float] | None] | None = None,
+) -> Trajectory:
+    """A trajectory CSV for any axes: columns ``time_s`` and one per axis name (rad or m).
+
+    Same rules as the robot's trajectory file (:func:`load_trajectory`): time strictly
+    increasing, at least 4 rows, a spline through them, held at rest after the last.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    names : sequence of str
+        The axes' names, one column each.
+    units : sequence of str, optional
+        Each axis' position unit ("rad" or "m"), for the messages; default "rad".
+    ranges : sequence of (float, float) or None, optional
+        Each axis' position limits (rad or m; None: unlimited). The rows must lie inside,
+        the spline between them within a thousandth of the span.
+
+    Raises
+    ------
+    DataError
+        A missing file or column, a malformed row (names the file, the column or row, the
+        value), or a move that leaves an axis' range.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"trajectory={str(path)!r} is not a file")
+    units = list(units) if units is not None else ["rad"] * len(names)
+    ranges = list(ranges) if ranges is not None else [None] * len(names)
+    if not len(units) == len(ranges) == len(names):
+        raise ValueError("names, units and ranges must have one entry per axis")
+    limits = list(zip(names, units, ranges, strict=True))
+    return _file_trajectory(path, ("time_s", *names), limits)
+
+
+def _file_trajectory(
+    path: Path,
+    columns: Sequence[str],
+    limits: Sequence[tuple[str, str, tuple[float, float] | None]],
+) -> Trajectory:
+    """The spline trajectory through the rows of a CSV file with ``columns``, kept inside
+    ``limits`` (per joint column: label, unit, range or None)."""
+    t, q = _read_trajectory_csv(path, tuple(columns))
+    spline = CubicSpline(t, q, axis=1, bc_type="not-a-knot")
+    velocity, accel = spline.derivative(1), spline.derivative(2)
+    duration = float(t[-1])
     # The rows exactly; the spline between them within a thousandth of each range (it may
     # overshoot a limit the rows only touch by a rounding error).
-    _check_inside(path, t, q, params.joint_range, tolerance=0.0)
+    _check_inside(path, t, q, limits, tolerance=0.0)
     times = np.linspace(0.0, duration, max(2001, 4 * t.size))
-    _check_inside(path, times, spline(times), params.joint_range, tolerance=1e-3)
+    _check_inside(path, times, spline(times), limits, tolerance=1e-3)
 
     def sampler(times: np.ndarray) -> TrajectorySample:
         tc = np.clip(times, 0.0, duration)
@@ -297,25 +352,37 @@ def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None)
 
 
 def _check_inside(
-    path: Path, times: np.ndarray, q: np.ndarray, ranges: np.ndarray, *, tolerance: float
+    path: Path,
+    times: np.ndarray,
+    q: np.ndarray,
+    limits: Sequence[tuple[str, str, tuple[float, float] | None]],
+    *,
+    tolerance: float,
 ) -> None:
-    """DataError naming the first joint, time and value of ``q`` (4, n) outside ``ranges``
-    (widened by ``tolerance`` times each range's span)."""
-    for index, (low, high) in enumerate(ranges):
+    """DataError naming the first joint, time and value of ``q`` (one row per joint) outside
+    its range (widened by ``tolerance`` times the range's span).
+
+    ``limits`` holds per row the joint's label, its unit and its range (None: no limit).
+    """
+    for index, (label, unit, bounds) in enumerate(limits):
+        if bounds is None:
+            continue
+        low, high = bounds
         slack = tolerance * (high - low)
         outside = np.flatnonzero((q[index] < low - slack) | (q[index] > high + slack))
         if outside.size:
             at = int(outside[0])
-            unit = "m" if index == 2 else "rad"
             raise DataError(
-                f"{path}: q{index + 1} reaches {q[index, at]:.6g} {unit} at t = {times[at]:.6g} "
+                f"{path}: {label} reaches {q[index, at]:.6g} {unit} at t = {times[at]:.6g} "
                 f"s, outside the joint's range [{low:g}, {high:g}] {unit}: no robot could "
                 f"follow this move"
             )
 
 
-def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of a trajectory CSV as time (n,) starting at 0 and joints (4, n)."""
+def _read_trajectory_csv(
+    path: Path, columns: tuple[str, ...] = FILE_COLUMNS
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of a trajectory CSV as time (n,) starting at 0 and one row per joint column."""
     raw = read_input_bytes(path, max_bytes=MAX_TRAJECTORY_BYTES, what="trajectory CSV")
     try:
         text = raw.decode("utf-8-sig")
@@ -326,12 +393,12 @@ def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     except csv.Error as exc:
         raise DataError(f"{path}: not a CSV table ({exc})") from None
     if not rows:
-        raise DataError(f"{path}: empty file; expected header {','.join(FILE_COLUMNS)}")
+        raise DataError(f"{path}: empty file; expected header {','.join(columns)}")
     header = [h.strip() for h in rows[0]]
-    missing = [c for c in FILE_COLUMNS if c not in header]
+    missing = [c for c in columns if c not in header]
     if missing:
         raise DataError(f"{path}: column(s) {missing} missing; header is {header}")
-    cols = [header.index(c) for c in FILE_COLUMNS]
+    cols = [header.index(c) for c in columns]
     data = []
     linenos = []
     for lineno, row in enumerate(rows[1:], start=2):
@@ -340,10 +407,8 @@ def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         try:
             values = [float(row[c]) for c in cols]
         except (IndexError, ValueError) as exc:
-            raise DataError(
-                f"{path}: row {lineno} {row}: {list(FILE_COLUMNS)} must be numbers"
-            ) from exc
-        bad = [FILE_COLUMNS[i] for i, v in enumerate(values) if not np.isfinite(v)]
+            raise DataError(f"{path}: row {lineno} {row}: {list(columns)} must be numbers") from exc
+        bad = [columns[i] for i, v in enumerate(values) if not np.isfinite(v)]
         if bad:
             raise DataError(f"{path}: row {lineno} column {bad[0]} is not finite: {row}")
         data.append(values)
@@ -376,3 +441,34 @@ def _read_trajectory_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def trajectory_pose(params: ScaraParams, trajectory: Trajectory, t_s: np.ndarray) -> Pose:
     """Desired tool pose along ``trajectory`` at times ``t_s`` (s)."""
     return forward_kinematics(params, trajectory.sample(t_s).q)
+
+
+def hold_axes(trajectory: Trajectory, held: Sequence[int]) -> Trajectory:
+    """``trajectory`` with the joints ``held`` (indices 0..3) kept at their start, at rest.
+
+    The move of an experiment that drives some axes only (the paper's §4 drives axes 1 and 2):
+    the held joints' reference is their position at t = 0 with zero velocity and acceleration.
+    The name is kept, so runs on the held move report the move they came from.
+
+    Raises
+    ------
+    DataError
+        An index outside 0..3 or listed twice.
+    """
+    indices = sorted(int(i) for i in held)
+    if len(set(indices)) != len(indices) or any(not 0 <= i < 4 for i in indices):
+        raise DataError(f"held={list(held)} must list distinct joint indices in 0..3")
+    if not indices:
+        return trajectory
+    start = trajectory.start
+
+    def sampler(t: np.ndarray) -> TrajectorySample:
+        out = trajectory.sample(t)
+        q, dq, ddq = (np.array(x, dtype=float) for x in (out.q, out.dq, out.ddq))
+        for i in indices:
+            q[i], dq[i], ddq[i] = start[i], 0.0, 0.0
+        return TrajectorySample(q, dq, ddq)
+
+    held_names = ", ".join(f"axis{i + 1}" for i in indices)
+    description = f"{trajectory.description}; {held_names} held at the start"
+    return Trajectory(trajectory.name, trajectory.duration_s, description, sampler)
