@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from identify.bode import bode_plots
+from identify.compare import Comparison, compare_logs, plot_compare
 from identify.estimate import identify_axis
 from identify.logs import AxisColumns, OutputScale, read_log
 from identify.model import AxisModel, IdentifiedModel
@@ -36,11 +37,11 @@ from smc_design.evaluation.validation import ValidationReport, validate
 from smc_design.plant.params import AXIS_NAMES, load_scara_params
 from smc_design.plant.ranges import AxisTravel
 from smc_design.plant.scara import AxisTruth, ScaraModel
-from smc_design.reporting.identification import AxisEvidence, TruthValue
+from smc_design.reporting.identification import AxisEvidence, TruthValue, read_compare
 from smc_design.reporting.outputs import write_validation_dir
 from smc_design.reporting.report import write_report
 from smc_design.workflows.experiments import AxisExperiment, true_model, write_experiment
-from smc_design.workflows.reciprocating import protocol_for_axis, run_protocol_experiment
+from smc_design.workflows.reciprocating import PLANS, protocol_for_axis, run_protocol_experiment
 from smcid_common.atomic import staged_path, write_bytes_atomic, write_text_atomic
 from smcid_common.figures import figure_bytes
 from smcid_common.jsonio import dumps_json
@@ -114,6 +115,7 @@ class DemoResult:
     out_dir: Path
     scores: tuple[AxisScore, ...]
     validation: dict[str, Any]
+    comparison: Comparison
     files: tuple[str, ...]
 
     def to_dict(self) -> dict[str, Any]:
@@ -121,6 +123,7 @@ class DemoResult:
         return {
             "schema": SUMMARY_SCHEMA,
             "identification": [s.to_dict() for s in self.scores],
+            "comparison": self.comparison.to_dict()["axes"],
             "validation": self.validation,
             "files": list(self.files),
         }
@@ -148,6 +151,14 @@ class DemoResult:
             lines.append(
                 f"{s.name:<6} [{t.low:+.4f}, {t.high:+.4f}] of [{t.range_low:+.4f}, "
                 f"{t.range_high:+.4f}] ({share:.0f} % of the range; {verdict})"
+            )
+        lines += ["", "The model on a fresh run of each protocol (smcid compare, lags 1-25):"]
+        for a in self.comparison.axes:
+            lines.append(
+                f"{a.name:<6} force fit {a.force_fit_percent:.1f} %, residual "
+                f"{'white' if a.white else 'NOT WHITE'} (autocorrelation "
+                f"{100 * a.autocorrelation_outside_99:.0f} %, input cross-correlation "
+                f"{100 * a.input_crosscorrelation_outside_99:.0f} % of lags outside the 99 % band)"
             )
         lines += [
             "",
@@ -237,6 +248,10 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
         files.append(f"bode_{log.name}.png")
         evidence[log.name] = _evidence(score, plot, model.axis(log.name).units)
 
+    say("Compare: the model against a fresh, shorter run of each axis' protocol")
+    comparison, written = _fresh_check(robot, model, out, seed=seed + len(AXIS_NAMES))
+    files += written
+
     say("Design: switching gains from the existence condition (Eq. 15)")
     designed = design_for_scara(
         model,
@@ -268,17 +283,57 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
         model=model,
         params=params,
         evidence=evidence,
+        compare=read_compare(comparison.to_dict()),
     )
     files += [report_files.html_path.name, report_files.markdown_path.name]
+    files += [path.name for path in report_files.image_paths]
 
     result = DemoResult(
         out_dir=out,
         scores=tuple(scores),
         validation=_validation_digest(report),
-        files=tuple(files),
+        comparison=comparison,
+        files=(*files, "summary.json"),
     )
     write_text_atomic(out / "summary.json", dumps_json(result.to_dict()))
     return result
+
+
+def _fresh_check(
+    robot: ScaraModel, model: IdentifiedModel, out: Path, *, seed: int
+) -> tuple[Comparison, list[str]]:
+    """Each axis' protocol run again, a quarter as long and with other noise, and the model
+    checked on it (``smcid compare``: fits and residual whiteness), as one would check a model
+    on a log it was not fitted to. Writes ``logs/<axis>.check.csv`` (with its sidecars),
+    ``compare.json`` and ``compare_<axis>.png``; returns the comparison and the files."""
+    files, logs = [], []
+    for index, axis in enumerate(AXIS_NAMES):
+        periods = max(4, PLANS[index].periods // 4)
+        protocol, q0 = protocol_for_axis(robot, axis, periods=periods)
+        experiment = run_protocol_experiment(robot, protocol, axis, q0=q0, seed=seed + index)
+        stem = f"logs/{axis}.check"
+        write_experiment(
+            experiment,
+            out / f"{stem}.csv",
+            json_path=out / f"{stem}.truth.json",
+            signal_path=out / f"{stem}.signal.json",
+        )
+        files += [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
+        logs += read_log(
+            staged_path(out / f"{stem}.csv"),
+            [AxisColumns(axis, f"u{index + 1}", f"q{index + 1}")],
+            time_col="time_s",
+            output=OutputScale("m" if index == 2 else "rad"),
+            output_kind="position",
+        )
+    comparison = compare_logs(model, logs)
+    write_text_atomic(out / "compare.json", dumps_json(comparison.to_dict()))
+    files.append("compare.json")
+    for axis in comparison.axes:
+        plot = plot_compare(axis)
+        write_bytes_atomic(out / f"compare_{axis.name}.png", figure_bytes(plot.figure, dpi=100))
+        files.append(f"compare_{axis.name}.png")
+    return comparison, files
 
 
 def _score(fit: AxisModel, experiment: AxisExperiment) -> AxisScore:

@@ -94,8 +94,12 @@ def protocol_for_axis(
     counts_per_motor_rev: int | None = 8192,
     gains: PDGains | None = None,
     fs_hz: float = 1000.0,
+    periods: int | None = None,
 ) -> tuple[ReciprocatingProtocol, np.ndarray]:
     """The protocol of ``axis`` (:data:`PLANS`) and the start pose of its run.
+
+    ``periods`` replaces the plan's number of test-signal periods (a shorter or longer run of
+    the same strokes, speed and amplitude).
 
     Raises
     ------
@@ -138,7 +142,7 @@ def protocol_for_axis(
         n_samples=plan.n_samples,
         fs_hz=fs_hz,
         amplitude=amplitude,
-        periods=plan.periods,
+        periods=plan.periods if periods is None else periods,
         settle_s=plan.settle_s,
         position_unit="m" if index == 2 else "rad",
         encoder_step=step,

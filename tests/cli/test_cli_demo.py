@@ -84,6 +84,26 @@ def test_demo_writes_every_listed_file_and_no_temporaries(demo_runs):
     assert not [p for p in out.rglob(".*") if p.is_file()]
     html = (out / "report.html").read_text()
     assert "<img" in html and "data:image/png;base64," in html
+    written = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()}
+    assert written == set(listed)  # and every file written is listed
+
+
+def test_demo_checks_the_model_on_fresh_runs_and_the_report_shows_it(demo_runs):
+    out, runs = demo_runs
+    compare = json.loads((out / "compare.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    assert compare["schema"] == "smcid.compare/1"
+    assert summary["comparison"] == compare["axes"]
+    assert [a["name"] for a in compare["axes"]] == ["axis1", "axis2", "axis3", "axis4"]
+    for axis in compare["axes"]:
+        assert axis["residual"]["white"] is True, axis
+        assert axis["force_fit_percent"] > 95.0, axis
+        fresh = (out / f"logs/{axis['name']}.check.csv").read_bytes()
+        assert fresh != (out / f"logs/{axis['name']}.csv").read_bytes()
+    assert runs[0][0].stdout.count("residual white") == 4
+    markdown = (out / "report.md").read_text()
+    assert "Not run for this report" not in markdown
+    assert markdown.count("Residual test (smcid compare)") == 4
 
 
 def test_demo_rerun_into_same_folder_is_safe_and_byte_identical(demo_runs):
