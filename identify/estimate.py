@@ -176,13 +176,14 @@ def _with_rest_check(
     from .rest import rest_check
 
     fit = result if isinstance(result, IdimResult) else result.friction_fit
-    excluded = None
+    excluded = negligible = None
     if friction and fit is not None:
         excluded = fit.excluded_rows / max(fit.excluded_rows + fit.n_rows, 1)
         if fit.near_zero_share is not None:
             # Rows near zero velocity, also where every row was fitted after all.
             excluded = max(excluded, fit.near_zero_share)
-    check = rest_check(log, excluded_share=excluded)
+        negligible = fit.friction_negligible
+    check = rest_check(log, excluded_share=excluded, friction_negligible=negligible)
     diagnostics = {**diagnostics, "rest_check": check.to_dict()}
     if check.failed:
         rms_force = abs(k) * float(np.sqrt(np.mean(log.u**2)))

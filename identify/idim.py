@@ -116,6 +116,9 @@ class IdimResult(ParameterView):
     near_zero_share : float or None
         Share of the candidate rows whose filter support holds a near-zero velocity at the
         threshold (dropped or, after the fallback to every row, kept); None without friction.
+    friction_negligible : bool or None
+        Friction is too small to hold the axis (:func:`identify.sensitivity.friction_negligible`):
+        rows near zero velocity and rest need no protection; None without friction.
     """
 
     parameters: ParameterEstimate
@@ -133,6 +136,7 @@ class IdimResult(ParameterView):
     warnings: tuple[str, ...]
     sensitivity: dict[str, Any] | None = None
     near_zero_share: float | None = None
+    friction_negligible: bool | None = None
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -341,6 +345,7 @@ def identify_idim(
     threshold = 0.0 if rows is None else rows.threshold
     excluded = 0 if rows is None else rows.excluded
     band_ratio, notes, checked = 1.0, [], None
+    negligible = None
     if sensitivity:
         friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
         filtered = FilteredRows(
@@ -357,7 +362,13 @@ def identify_idim(
         first = BandFit(ratio=1.0, n_rows=n_rows, fit=fit)
         if rows is not None and rows.fallback:
             first, note = after_fallback(
-                filtered, first, rest_share(log)[0], log.name, rows.dropped, rows.near_zero_share
+                filtered,
+                first,
+                rest_share(log)[0],
+                log.name,
+                rows.dropped,
+                rows.near_zero_share,
+                band_search=band_search,
             )
             notes.append(note)
             if first.n_rows != n_rows:
@@ -367,6 +378,7 @@ def identify_idim(
         chosen = choose_band(ladder) if band_search else first
         fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
         checked = check_sensitivity(filtered, ladder, chosen, log.name)
+        negligible = checked.friction_negligible
         if rows is not None and rows.fallback and "sticks" in notes[-1]:
             # The rows near zero velocity could not be left out to check them: fail.
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
@@ -394,6 +406,7 @@ def identify_idim(
         near_zero_share=None
         if rows is None
         else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
+        friction_negligible=negligible,
     )
 
 

@@ -45,6 +45,10 @@ class LeastSquaresFit:
         ``|target - theta @ columns| / |target|``.
     fit_percent : float
         NRMSE fit of the target, %: ``100 (1 - |r| / |target - mean(target)|)``.
+    residual_variance : float
+        The residual's variance per row, ``|r|^2 / (rows - n_par)``, in the target's unit
+        squared: ``stderr**2 / residual_variance`` is the unscaled variance ``(X^T X)^-1`` on
+        the diagonal, so fits of nested rows or columns can share one residual variance.
     """
 
     names: tuple[str, ...]
@@ -53,6 +57,7 @@ class LeastSquaresFit:
     condition_number: float
     relative_error_norm: float
     fit_percent: float
+    residual_variance: float
 
     def value(self, name: str) -> float:
         """The estimate of parameter ``name``."""
@@ -136,6 +141,7 @@ def least_squares(
         condition_number=cond,
         relative_error_norm=residual_norm / math.sqrt(float(gram[n_par, n_par])),
         fit_percent=float(100.0 * (1.0 - residual_norm / centred_norm)),
+        residual_variance=sigma2 * target_scale**2,
     )
 
 

@@ -7,6 +7,7 @@ kg, N·s/m, N for a linear one); with ``k = 1`` they are "per unit input" (e.g. 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,7 +24,7 @@ from smcid_common.jsonio import (
     read_json,
 )
 
-from .parameters import ParameterEstimate, ParameterView, finite_or_none
+from .parameters import STDERR, ParameterEstimate, ParameterView, finite_or_none
 
 if TYPE_CHECKING:
     import control
@@ -155,6 +156,21 @@ class AxisModel(ParameterView):
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     input_timing: str = "held"
 
+    def model_error(self, name: str) -> float:
+        """The choice-dependent spread of parameter ``name`` (its unit): the IDIM sensitivity
+        check's model-error term (``diagnostics.sensitivity.model_error``,
+        :mod:`identify.sensitivity`); 0 where no such check ran."""
+        sensitivity = (self.diagnostics or {}).get("sensitivity") or {}
+        value = (sensitivity.get("model_error") or {}).get(name)
+        return 0.0 if value is None else float(value)
+
+    def total_stderr(self, name: str) -> float | None:
+        """``sqrt(stderr² + model_error²)`` of parameter ``name`` (its unit): the statistical
+        standard error and the spread of the estimator's own choices together, the one-sigma
+        width every use of the interval should take; None where the stderr is undefined."""
+        error = self.parameters.stderr(name)
+        return None if error is None else math.hypot(error, self.model_error(name))
+
     def transfer_function(self) -> control.TransferFunction:
         """Velocity response ``k / (J s + B)`` from u to q' (no delay), s in rad/s."""
         import control  # about 1 s to import: only when a python-control object is wanted
@@ -257,6 +273,8 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         units,
         "an object of strings",
     )
+    diagnostics = _optional(fields, "diagnostics", dict, "an object or null")
+    _check_model_error(fields, diagnostics)
     return AxisModel(
         name=fields.string("name"),
         method=fields.string("method", choices=METHODS),
@@ -269,9 +287,27 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         units=dict(units),
         warnings=fields.strings("warnings"),
         method_reason=_optional(fields, "method_reason", str, "a string or null"),
-        diagnostics=_optional(fields, "diagnostics", dict, "an object or null"),
+        diagnostics=diagnostics,
         input_timing=fields.string("input_timing", choices=INPUT_TIMINGS, default="held"),
     )
+
+
+def _check_model_error(fields: Fields, diagnostics: dict[str, Any] | None) -> None:
+    """``diagnostics.sensitivity.model_error`` widens the intervals a design uses
+    (:meth:`AxisModel.total_stderr`): each must be null or a number like a standard error."""
+    sensitivity = (diagnostics or {}).get("sensitivity")
+    if sensitivity is None:
+        return
+    key = "diagnostics.sensitivity"
+    fields.require(isinstance(sensitivity, dict), key, sensitivity, "an object or null")
+    errors = sensitivity.get("model_error")
+    key += ".model_error"
+    fields.require(errors is None or isinstance(errors, dict), key, errors, "an object or null")
+    for name, value in (errors or {}).items():
+        good = value is None or (
+            isinstance(value, int | float) and not isinstance(value, bool) and STDERR.test(value)
+        )
+        fields.require(good, f"{key}.{name}", value, STDERR.rule)
 
 
 def _optional(fields: Fields, key: str, kind: type, rule: str) -> Any:

@@ -85,7 +85,8 @@ FC_SIGMAS = 3.0
 
 
 def physical_failures(axis: AxisModel) -> list[str]:
-    """What no real axis can have: J <= 0, B < 0, or Fc < 0 beyond 3 standard errors.
+    """What no real axis can have: J <= 0, B < 0, or Fc < 0 beyond 3 standard errors (its
+    total standard error, :meth:`~identify.model.AxisModel.total_stderr`).
 
     Each failure names the likely cause: the input and the output with opposite signs (an
     encoder or drive wired in reverse, or a negative ``--gain``), or an output that is not
@@ -97,7 +98,9 @@ def physical_failures(axis: AxisModel) -> list[str]:
         wrong.append(f"J={p.J:.6g} <= 0")
     if p.B < 0:
         wrong.append(f"B={p.B:.6g} < 0")
-    fc_bar = FC_SIGMAS * (p.Fc_stderr or 0.0)
+    # The total standard error: a Coulomb level that the estimator's own choices (band, rows
+    # near zero velocity) move across zero is not shown negative.
+    fc_bar = FC_SIGMAS * (axis.total_stderr("Fc") or 0.0)
     if p.Fc < -fc_bar:
         wrong.append(f"Fc={p.Fc:.6g} < 0 beyond {FC_SIGMAS:g} standard errors ({fc_bar:.3g})")
     if not wrong:

@@ -11,7 +11,11 @@ can put B tens of % off while the fit looks good (docs/protocol.md).
 The check fails the result (exit 3) when
 
 * with friction fitted: the fit had to drop more than :data:`EXCLUDED_SHARE_LIMIT` of its
-  rows for near-zero velocity: the log is mostly at rest or reversing;
+  rows for near-zero velocity: the log is mostly at rest or reversing, unless the fit shows
+  friction negligible (:func:`identify.sensitivity.friction_negligible`: the Coulomb level
+  and the unexplained force both below 1 % of the drive force). An axis with no friction to
+  hold it does not stick: a frictionless axis held by its loop "rests" only in that it moves
+  less than the encoder resolves, and the linear model explains it there too;
 * without friction: more than :data:`REST_SHARE_LIMIT` of the log is at rest (a model without
   friction cannot explain an axis that stops under a varying drive).
 
@@ -60,18 +64,22 @@ class RestCheck:
         Position spread below which a window counts as at rest, rad (m).
     window_samples : int
         L, samples.
+    friction_negligible : bool or None
+        The fit shows friction negligible (None without friction, or not known).
     """
 
     rest_share: float
     excluded_share: float | None
     resolution: float
     window_samples: int
+    friction_negligible: bool | None = None
 
     @property
     def failed(self) -> bool:
-        """The log is mostly at rest or reversing (see the module notes)."""
+        """The log is mostly at rest or reversing, and friction may hold it (see the module
+        notes)."""
         if self.excluded_share is not None:
-            return self.excluded_share > EXCLUDED_SHARE_LIMIT
+            return self.excluded_share > EXCLUDED_SHARE_LIMIT and not self.friction_negligible
         return self.rest_share > REST_SHARE_LIMIT
 
     def warning(self, *, friction: float | None = None, drive_force: float | None = None) -> str:
@@ -101,6 +109,7 @@ class RestCheck:
             "excluded_share_limit": EXCLUDED_SHARE_LIMIT,
             "rest_share_limit": REST_SHARE_LIMIT,
             "failed": self.failed,
+            "friction_negligible": self.friction_negligible,
             "resolution": self.resolution,
             "window_samples": self.window_samples,
         }
@@ -130,7 +139,9 @@ def rest_share(log: AxisLog) -> tuple[float, float, int]:
     return float(np.mean(spread <= resolution)), resolution, window
 
 
-def rest_check(log: AxisLog, *, excluded_share: float | None) -> RestCheck:
+def rest_check(
+    log: AxisLog, *, excluded_share: float | None, friction_negligible: bool | None = None
+) -> RestCheck:
     """Measure how much of ``log`` the axis spent at rest (see the module notes).
 
     Parameters
@@ -140,6 +151,8 @@ def rest_check(log: AxisLog, *, excluded_share: float | None) -> RestCheck:
     excluded_share : float or None
         Share of the fit's rows dropped for near-zero velocity; None when friction was not
         fitted.
+    friction_negligible : bool, optional
+        The fit shows friction negligible (:func:`identify.sensitivity.friction_negligible`).
     """
     share, resolution, window = rest_share(log)
-    return RestCheck(share, excluded_share, resolution, window)
+    return RestCheck(share, excluded_share, resolution, window, friction_negligible)

@@ -21,6 +21,15 @@ more than :data:`MAX_MOVE_SIGMAS` standard errors of the move and by more than
 :data:`MIN_RELATIVE_MOVE` of its value, the check fails (exit 3), names the cause, and the
 spread of the refits becomes a model-error term, reported apart from the statistical standard
 error; the interval ``estimate ± 2 sqrt(stderr² + model_error²)`` then covers the refits.
+
+The standard error of a move: a zero-velocity or friction refit is the same least squares on
+nested rows or columns, so the variance of the move is the difference of the two fits'
+variances with one residual variance (Hausman's), :func:`nested_move_stderr`; a band refit
+is not nested exactly, and its move is measured against at least the fit's own standard error
+(:func:`band_move_stderr`). Friction that is negligible (:func:`friction_negligible`) leaves
+the rows near zero velocity unprotected and its own moves (Fc's, and J's and B's without the
+Coulomb term) unchecked, though counted in the model error: an axis without friction to hold
+it cannot stick (docs/method.md §6.10).
 """
 
 from __future__ import annotations
@@ -46,10 +55,18 @@ MAX_MOVE_SIGMAS = 3.0
 #: held mean shift J and B by about ``(2 pi f Ts)^2 / 12`` at a frequency f of the band (0.1 %
 #: at fs/40), so smaller moves on a clean log are the method's resolution, not a problem.
 MIN_RELATIVE_MOVE = 2e-3
-#: Parameters whose moves are checked (the offset follows Fc where friction is asymmetric).
+#: Parameters whose moves are checked (the offset follows Fc where friction is asymmetric; Fc
+#: only where friction is not negligible).
 CHECKED = ("J", "B", "Fc")
 #: Coulomb friction below this share of the RMS (filtered) force is small enough to leave out.
 SIGNIFICANT_FRICTION_SHARE = 0.05
+#: Friction is negligible when the Coulomb level (plus 3 of its standard errors) stays below
+#: this share of the RMS (filtered) force at every band checked...
+NEGLIGIBLE_FRICTION_SHARE = 0.005
+#: ... and the force the fit leaves unexplained below this share.
+NEGLIGIBLE_RESIDUAL_SHARE = 0.01
+#: Standard errors added to |Fc| before it is compared with NEGLIGIBLE_FRICTION_SHARE.
+NEGLIGIBLE_FRICTION_SIGMAS = 3.0
 #: Above this share of the log at rest (:func:`identify.rest.rest_share`), the axis sticks.
 STICKING_LOG_SHARE = 0.2
 #: Half-length of the narrower FIR, in periods of its cut-off.
@@ -109,6 +126,18 @@ class Refit:
     n_rows: int
     values: dict[str, float]
     stderr: dict[str, float]
+    #: The refit's residual variance per row (:attr:`LeastSquaresFit.residual_variance`).
+    residual_variance: float = math.nan
+    #: The move of each parameter in standard errors of the move (set by the summary).
+    moved_sigmas: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, kind: str, band_ratio: float, zero_velocity: float, fit: BandFit) -> Refit:
+        """The refit of ``kind`` that gave ``fit``."""
+        return cls(
+            kind, band_ratio, zero_velocity, fit.n_rows, fit.values, fit.stderr,
+            fit.fit.residual_variance,
+        )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -117,6 +146,7 @@ class Refit:
             "zero_velocity": self.zero_velocity,
             "n_rows": self.n_rows,
             **self.values,
+            "moved_sigmas": dict(self.moved_sigmas),
         }
 
 
@@ -133,12 +163,15 @@ class Sensitivity:
         Largest move of each parameter, in its unit: the model-error term.
     causes : tuple of str
         Kinds of refit (``"band"``, ``"zero_velocity"``) that moved an estimate too far.
+    friction_negligible : bool or None
+        Friction was negligible (:func:`friction_negligible`); None without friction.
     """
 
     refits: tuple[Refit, ...]
     moved_sigmas: dict[str, float]
     model_error: dict[str, float]
     causes: tuple[str, ...]
+    friction_negligible: bool | None = None
 
     @property
     def failed(self) -> bool:
@@ -170,6 +203,7 @@ class Sensitivity:
             "moved_sigmas": dict(self.moved_sigmas),
             "model_error": dict(self.model_error),
             "total_stderr": self.total_stderr(stderr),
+            "friction_negligible": self.friction_negligible,
             "refits": [r.to_dict() for r in self.refits],
         }
 
@@ -318,6 +352,9 @@ def _spectral_fit(rows: FilteredRows, ratio: float) -> BandFit | None:
         condition_number=float(math.sqrt(eigenvalues[-1] / eigenvalues[0])),
         relative_error_norm=math.sqrt(residual / yy) if yy > 0 else math.nan,
         fit_percent=100.0 * (1.0 - math.sqrt(residual / centred)) if centred > 0 else math.nan,
+        # Per row of the grid, as a row fit at this band has it (on every 1/ratio-th row):
+        # fits at one band then share a scale for their residual variances.
+        residual_variance=ratio * residual / dof,
     )
     return BandFit(ratio=ratio, n_rows=n, fit=fit)
 
@@ -346,15 +383,96 @@ def choose_band(ladder: list[BandFit]) -> BandFit:
 
 def _agree(a: BandFit, b: BandFit) -> bool:
     return all(
-        abs(a.values[name] - b.values[name]) <= AGREE_SIGMAS * _move_stderr(a, b, name)
+        abs(a.values[name] - b.values[name])
+        <= AGREE_SIGMAS * band_move_stderr(a.stderr[name], b.stderr[name])
         for name in AGREEING
     )
 
 
-def _move_stderr(a: BandFit, b: BandFit, name: str) -> float:
-    """The standard error of the difference of two fits of the same data: about the
-    difference of their variances (at least the first fit's own)."""
-    return max(a.stderr[name], math.sqrt(abs(b.stderr[name] ** 2 - a.stderr[name] ** 2)))
+def band_move_stderr(stderr: float, refit_stderr: float) -> float:
+    """The standard error of the move of an estimate to a narrower band's: about the
+    difference of the two variances, and at least the fit's own standard error.
+
+    The narrower band sees part of the same data, but not a subset of its rows or columns, and
+    its standard error counts about ``n ratio`` independent rows: the difference of variances is
+    too rough to stand alone, so the fit's own standard error bounds it from below.
+    """
+    return max(stderr, math.sqrt(abs(refit_stderr**2 - stderr**2)))
+
+
+def nested_move_stderr(
+    stderr: float, residual_variance: float, refit_stderr: float, refit_variance: float
+) -> float:
+    """The standard error of the move between two least-squares fits of nested rows (some rows
+    left out) or nested columns (some columns left out) at one band.
+
+    Under the model, the fit on more rows (or with fewer columns) is the efficient one, and
+    its estimate is uncorrelated with its difference from the other (Hausman 1978), so
+    ``var(move) = var(less efficient) - var(efficient)``, both with one residual variance:
+    that of the less efficient fit, which holds whether or not the rows (columns) left out
+    obey the model. With each fit's own residual variance, rows that do not obey the model
+    would inflate the efficient fit's and shrink the difference, even below zero.
+
+    Parameters
+    ----------
+    stderr, refit_stderr : float
+        The two fits' standard errors of the parameter (its unit).
+    residual_variance, refit_variance : float
+        Their residual variances per row (the force's unit squared).
+    """
+    if not (residual_variance > 0 and refit_variance > 0):
+        return math.sqrt(abs(refit_stderr**2 - stderr**2))
+    unscaled, refit_unscaled = stderr**2 / residual_variance, refit_stderr**2 / refit_variance
+    common = residual_variance if unscaled >= refit_unscaled else refit_variance
+    return math.sqrt(common * abs(unscaled - refit_unscaled))
+
+
+def friction_negligible(fits: list[BandFit], force_rms: float) -> bool:
+    """Whether friction is too small to matter: in the fit (``fits[0]``) the force left
+    unexplained (its residual) stays below :data:`NEGLIGIBLE_RESIDUAL_SHARE`, and in it and
+    its refits on narrower bands (the rest) the Coulomb level plus
+    :data:`NEGLIGIBLE_FRICTION_SIGMAS` of its standard errors below
+    :data:`NEGLIGIBLE_FRICTION_SHARE`, of ``force_rms``, the RMS of the filtered force.
+
+    The residual is part of the test because a sticking axis's friction need not show in Fc:
+    fitted through its rests, it goes into B (tens of times B), and Fc can come out small and
+    uncertain; what friction holds then stays unexplained, at rest, in the residual. The
+    narrower bands are, because a velocity that dithers about zero (an axis held by its loop
+    and shaken by a broadband input) turns Coulomb friction into viscous damping in the band
+    fitted (the dither's describing function): Fc comes out near zero and B too high, and
+    only a narrower band, where the dither's share of the velocity differs, shows the Coulomb
+    level again. Without a Coulomb column (one velocity sign) friction cannot hold an axis that
+    never reverses: negligible when the residual is.
+    """
+    if not (force_rms > 0 and fits):
+        return False
+    # |r| / |f| over the rows: the residual's RMS over the force's
+    if not fits[0].fit.relative_error_norm <= NEGLIGIBLE_RESIDUAL_SHARE:
+        return False
+    for fit in fits:
+        if "Fc" in fit.values:
+            coulomb = abs(fit.values["Fc"]) + NEGLIGIBLE_FRICTION_SIGMAS * fit.stderr["Fc"]
+            if not coulomb <= NEGLIGIBLE_FRICTION_SHARE * force_rms:
+                return False
+    return True
+
+
+def narrower_fits(
+    rows: FilteredRows, ladder: list[BandFit], chosen: BandFit, axis: str
+) -> list[BandFit]:
+    """The refits of ``chosen`` on the bands :data:`BAND_STEPS` narrower (from ``ladder`` where
+    it holds them), where enough rows remain."""
+    at = next(i for i, fit in enumerate(ladder) if fit is chosen)
+    narrower = ladder[at + 1 :]
+    fits = []
+    for step in BAND_STEPS:
+        if step <= len(narrower):
+            fit = narrower[step - 1]
+        else:
+            fit = band_fit(rows, chosen.ratio * LADDER_STEP**-step, axis)
+        if fit is not None:
+            fits.append(fit)
+    return fits
 
 
 def check_sensitivity(
@@ -362,6 +480,11 @@ def check_sensitivity(
 ) -> Sensitivity:
     """Refit ``rows`` with bands narrower than the chosen one and with the zero-velocity rows
     toggled.
+
+    Friction that proves negligible (:func:`friction_negligible`, judged on the chosen fit and
+    its band refits) bounds what its column can trade with J and B: the moves of Fc, and those
+    of J and B when the Coulomb term is left out, then count in the model error but do not
+    fail the check.
 
     Parameters
     ----------
@@ -374,25 +497,17 @@ def check_sensitivity(
     axis : str
         Axis name (for messages).
     """
-    refits = []
     zero_velocity = rows.zero_velocity if rows.excluded else 0.0
-    at = next(i for i, fit in enumerate(ladder) if fit is chosen)
-    narrower = ladder[at + 1 :]
-    for step in BAND_STEPS:
-        if step <= len(narrower):
-            fit = narrower[step - 1]
-        else:
-            fit = band_fit(rows, chosen.ratio * LADDER_STEP**-step, axis)
-        if fit is not None:
-            ratio = fit.ratio / chosen.ratio
-            refits.append(Refit("band", ratio, zero_velocity, fit.n_rows, fit.values, fit.stderr))
+    narrower = narrower_fits(rows, ladder, chosen, axis)
+    refits = [Refit.of("band", fit.ratio / chosen.ratio, zero_velocity, fit) for fit in narrower]
     if rows.slow is not None:
         fit = band_fit(rows, chosen.ratio, axis, excluded=not rows.excluded)
         if fit is not None:
             toggled = 0.0 if rows.excluded else rows.zero_velocity
-            refits.append(Refit("zero_velocity", 1.0, toggled, fit.n_rows, fit.values, fit.stderr))
+            refits.append(Refit.of("zero_velocity", 1.0, toggled, fit))
+    force_rms = rms_of(rows.force[rows.candidates])
     fc = abs(chosen.values.get("Fc", math.inf))
-    if fc <= SIGNIFICANT_FRICTION_SHARE * rms_of(rows.force[rows.candidates]):
+    if fc <= SIGNIFICANT_FRICTION_SHARE * force_rms:
         # Coulomb friction too small to matter: J and B must not depend on fitting it (a
         # sign(q') column fitted to a velocity that dithers about zero can trade with B).
         kept = [i for i, name in enumerate(rows.names) if name != "Fc"]
@@ -404,8 +519,14 @@ def check_sensitivity(
         )
         fit = band_fit(without, chosen.ratio, axis)
         if fit is not None:
-            refits.append(Refit("friction", 1.0, zero_velocity, fit.n_rows, fit.values, fit.stderr))
-    return _summary(tuple(refits), chosen.values, chosen.stderr)
+            refits.append(Refit.of("friction", 1.0, zero_velocity, fit))
+    negligible = None
+    if rows.slow is not None:  # friction fitted
+        negligible = friction_negligible([chosen, *narrower], force_rms)
+    checked = tuple(n for n in CHECKED if not (negligible and n == "Fc"))
+    kinds = tuple(k for k in CAUSES if not (negligible and k == "friction"))
+    summary = _summary(tuple(refits), chosen, checked, kinds)
+    return dataclasses.replace(summary, friction_negligible=negligible)
 
 
 def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
@@ -414,12 +535,18 @@ def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
 
 
 def _summary(
-    refits: tuple[Refit, ...], values: dict[str, float], stderr: dict[str, float | None]
+    refits: tuple[Refit, ...], chosen: BandFit, checked: tuple[str, ...], kinds: tuple[str, ...]
 ) -> Sensitivity:
+    """The moves of ``refits`` from ``chosen``: those of the parameters ``checked`` in refits
+    of the ``kinds`` judged can fail the check; every move counts in the model error."""
+    values, stderr = chosen.values, chosen.stderr
+    variance = chosen.fit.residual_variance
     model_error = {name: 0.0 for name in values}
     moved: dict[str, float] = {}
     causes = []
+    summarised = []
     for refit in refits:
+        sigmas = {}
         for name, value in refit.values.items():
             if name not in values:
                 continue
@@ -430,15 +557,25 @@ def _summary(
             reach = move / (1.0 - refit.band_ratio**2) if refit.kind == "band" else move
             model_error[name] = max(model_error[name], reach)
             error = stderr.get(name)
-            if name in CHECKED and error:
-                # The standard error of the move: the refit shares the fit's data, so its
-                # variance is about the difference of theirs (at least the fit's own).
-                sigmas = move / max(error, math.sqrt(abs(refit.stderr[name] ** 2 - error**2)))
-                moved[name] = max(moved.get(name, 0.0), sigmas)
-                large = move > MIN_RELATIVE_MOVE * abs(values[name])
-                if sigmas > MAX_MOVE_SIGMAS and large and refit.kind not in causes:
-                    causes.append(refit.kind)
-    return Sensitivity(refits, moved, model_error, tuple(causes))
+            if not error:
+                continue
+            if refit.kind == "band":
+                spread = band_move_stderr(error, refit.stderr[name])
+            else:
+                spread = nested_move_stderr(
+                    error, variance, refit.stderr[name], refit.residual_variance
+                )
+            if not spread > 0:
+                continue  # the same rows and columns: nothing to compare
+            sigmas[name] = move / spread
+            if name not in checked or refit.kind not in kinds:
+                continue
+            moved[name] = max(moved.get(name, 0.0), sigmas[name])
+            large = move > MIN_RELATIVE_MOVE * abs(values[name])
+            if sigmas[name] > MAX_MOVE_SIGMAS and large and refit.kind not in causes:
+                causes.append(refit.kind)
+        summarised.append(dataclasses.replace(refit, moved_sigmas=sigmas))
+    return Sensitivity(tuple(summarised), moved, model_error, tuple(causes))
 
 
 def _eroded(keep: np.ndarray, reach: int) -> np.ndarray:
@@ -459,19 +596,25 @@ def after_fallback(
     axis: str,
     dropped: int,
     near_zero_share: float,
+    *,
+    band_search: bool = False,
 ) -> tuple[BandFit, str]:
     """The fit to keep after fitting every row of a log that the zero-velocity threshold
     would have mostly dropped, and a note saying which and why.
 
     A log that reverses often but briefly (an axis held in closed loop) loses most rows to the
     filter support around each reversal; without significant Coulomb friction those rows need
-    no protection, and every row is used. An axis that stands still over long runs of samples,
-    or significant Coulomb friction, gets them dropped after all; when too few rows would then
-    remain, the note says that the axis sticks.
+    no protection, and every row is used. So is every row of an axis whose friction is
+    negligible (:func:`friction_negligible`), however long it stands still: nothing holds it.
+    An axis that stands still over long runs of samples, or significant Coulomb friction, gets
+    them dropped after all; when too few rows would then remain, the note says that the axis
+    sticks.
 
     ``rest`` is the share of the log at rest (:func:`identify.rest.rest_share`), ``dropped``
     the rows the threshold would drop and ``near_zero_share`` the share of the samples near
-    zero velocity.
+    zero velocity. With ``band_search``, friction is judged negligible or not at the band the
+    search chooses on every row (:func:`choose_band`): at the widest band, the differentiated
+    noise of a coarse encoder can hold the residual above the limit by itself.
     """
     candidates = int(np.count_nonzero(rows.candidates))
     share = f"{dropped} of {candidates} rows"
@@ -480,6 +623,16 @@ def after_fallback(
     insignificant = (
         fc <= 3.0 * every.stderr.get("Fc", 0.0) or fc <= SIGNIFICANT_FRICTION_SHARE * force_rms
     )
+    ladder = ladder_fits(rows, every, axis, LADDER_STEPS if band_search else len(BAND_STEPS))
+    judged = choose_band(ladder) if band_search else every
+    if friction_negligible([judged, *narrower_fits(rows, ladder, judged, axis)], force_rms):
+        return every, (
+            f"the zero-velocity exclusion (|q'| <= {rows.zero_velocity:.3g}) would drop "
+            f"{share}, and friction is negligible (Coulomb level "
+            f"{abs(judged.values.get('Fc', 0.0)):.3g} and a residual of "
+            f"{100 * judged.fit.relative_error_norm:.2g} % against an RMS force "
+            f"{force_rms:.3g}): every row is used"
+        )
     if insignificant and rest <= STICKING_LOG_SHARE:
         return every, (
             f"the zero-velocity exclusion (|q'| <= {rows.zero_velocity:.3g}) would drop "
