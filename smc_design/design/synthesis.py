@@ -567,7 +567,21 @@ def design_gains(
     c_values = _per_axis("slopes", slopes, n)
     per_axis = _per_axis_options(options, n)
     envelopes = [envelope.axis(ax.name) for ax in model.axes]
-    identified = [ax.parameters for ax in model.axes]
+    # The J/B box takes the total standard error: the statistical one and the spread of the
+    # identification's own choices (AxisModel.total_stderr).
+    identified = [
+        replace(ax.parameters, J_stderr=ax.total_stderr("J"), B_stderr=ax.total_stderr("B"))
+        for ax in model.axes
+    ]
+    widened = tuple(
+        f"{ax.name}: the J/B box uses the total standard errors (statistical and the "
+        f"identification's model error): J {ax.total_stderr('J'):.3g}, B "
+        f"{ax.total_stderr('B'):.3g} (statistical {ax.J_stderr:.3g}, {ax.B_stderr:.3g})"
+        for ax in model.axes
+        if ax.J_stderr is not None
+        and ax.B_stderr is not None
+        and (ax.model_error("J") > 0 or ax.model_error("B") > 0)
+    )
 
     def one_axis(i: int, coupling: RelayCoupling) -> AxisGains:
         return design_axis_gains(
@@ -582,7 +596,7 @@ def design_gains(
     first = [one_axis(i, RelayCoupling()) for i in range(n)]
     couplings = _relay_couplings(envelopes, first, per_axis)
     axes = tuple(one_axis(i, couplings[i]) for i in range(n))
-    warnings = tuple(w for ax in axes for w in ax.warnings)
+    warnings = widened + tuple(w for ax in axes for w in ax.warnings)
     return GainDesign(axes=axes, margin=float(per_axis[0].margin), warnings=warnings)
 
 

@@ -145,3 +145,21 @@ def test_null_fit_and_absent_extras_are_read_back():
     assert axis.parameters == ParameterEstimate(
         J=0.05, B=0.4, Fc=0.3, offset=-0.05, J_stderr=1e-4, B_stderr=2e-3, Fc_stderr=0.01
     )
+
+
+def test_total_stderr_adds_the_model_error_and_a_bad_one_is_refused():
+    axis = AxisModel(
+        name="axis1", method="idim", k=1.0,
+        parameters=ParameterEstimate(J=0.02, B=0.2, J_stderr=3e-4, B_stderr=1e-3),
+        delay_s=0.0, fit_percent=90.0, fs_hz=1000.0, n_samples=100,
+        units={"J": "V*s^2/rad", "B": "V*s/rad", "Fc": "V", "offset": "V"},
+        diagnostics={"sensitivity": {"model_error": {"J": 4e-4, "B": 0.0}}},
+    )  # fmt: skip
+    assert axis.total_stderr("J") == pytest.approx(5e-4)
+    assert axis.total_stderr("B") == pytest.approx(1e-3)
+    assert axis.total_stderr("Fc") is None and axis.model_error("Fc") == 0.0
+    data = {"schema": "smcid.model/1", "axes": [axis.to_dict()]}
+    assert model_from_dict(data).axes[0].total_stderr("J") == pytest.approx(5e-4)
+    data["axes"][0]["diagnostics"]["sensitivity"]["model_error"]["J"] = -1.0
+    with pytest.raises(DataError, match=r"diagnostics\.sensitivity\.model_error\.J.*-1"):
+        model_from_dict(data)

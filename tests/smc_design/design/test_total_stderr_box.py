@@ -1,0 +1,39 @@
+"""The design's J/B box takes the identification's total standard error (statistical and
+model error, identify.model.AxisModel.total_stderr), and says so."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from identify.model import IdentifiedModel
+from smc_design.design.envelope import AxisEnvelope
+from smc_design.design.synthesis import design_gains
+
+MOTION = np.linspace(0.0, 1.0, 11)
+
+
+class _Envelope:
+    def axis(self, name):
+        return AxisEnvelope.from_bounds(name, -0.1, 0.1, dqd=MOTION, ddqd=MOTION)
+
+
+def _model(axis_model, *, J_error=0.0, B_error=0.0):
+    axis = axis_model("axis1", 0.2, 1.27, J_stderr=1e-4, B_stderr=1e-3)
+    errors = {"J": J_error, "B": B_error, "Fc": 0.0, "offset": 0.0}
+    axis = dataclasses.replace(axis, diagnostics={"sensitivity": {"model_error": errors}})
+    return IdentifiedModel(axes=(axis,))
+
+
+def test_a_large_model_error_widens_the_box(axis_model):
+    plain = design_gains(_model(axis_model), _Envelope(), slopes=2.0).axes[0]
+    wide_model = _model(axis_model, J_error=0.01, B_error=0.05)
+    design = design_gains(wide_model, _Envelope(), slopes=2.0)
+    wide = design.axes[0]
+    total_j = wide_model.axes[0].total_stderr("J")
+    assert total_j == pytest.approx(np.hypot(1e-4, 0.01))
+    assert wide.J_range[1] - wide.J_range[0] > 50 * (plain.J_range[1] - plain.J_range[0])
+    assert wide.B_range[1] - wide.B_range[0] > 20 * (plain.B_range[1] - plain.B_range[0])
+    assert any("total standard errors" in w for w in design.warnings)
+    assert not any("total standard errors" in w for w in design_gains(
+        _model(axis_model), _Envelope(), slopes=2.0).warnings)  # fmt: skip
