@@ -3,14 +3,15 @@
 A fleet has robots of a few models; robots of one model write the same log layout and have the
 same drives. The file says, per model, how a log is read (time column and unit, input unit,
 output unit or encoder resolution, one input/output column pair and drive gain per axis) and
-how it is identified (method, friction, IDIM cut-off and zero-velocity threshold), and which
+how it is identified (method, friction, IDIM cut-off, zero-velocity threshold and input
+timing), and which
 model each robot is::
 
     {"schema": "smcid.fleet/1",
      "models": {"scara-s4": {
          "time_col": "time_s", "input_unit": "V",
          "output_unit": "counts", "counts_per_unit": 41721.5, "counts_unit": "rad",
-         "method": "idim", "friction": true, "cutoff_hz": null,
+         "method": "idim", "friction": true, "cutoff_hz": null, "input_timing": "held",
          "axes": [{"name": "axis1", "input_col": "axis1_u", "output_col": "axis1_y",
                    "gain": 10.0}, ...]}},
      "robots": {"r000": "scara-s4"},
@@ -32,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from identify.idim import INPUT_TIMINGS
 from identify.logs import (
     COUNTS_UNITS,
     INPUT_UNITS,
@@ -70,6 +72,7 @@ _MODEL_KEYS = (
     "friction",
     "cutoff_hz",
     "zero_velocity",
+    "input_timing",
     "axes",
 )
 _AXIS_KEYS = ("name", "input_col", "output_col", "gain")
@@ -128,9 +131,12 @@ class ModelConfig:
     friction : bool
         Fit Coulomb friction and offset.
     cutoff_hz : float or None
-        IDIM low-pass cut-off, Hz (None: fs/10).
+        IDIM low-pass cut-off, Hz (None: chosen from each log's data).
     zero_velocity : float or None
         IDIM zero-velocity exclusion threshold, rad/s or m/s (None: 5 % of the RMS velocity).
+    input_timing : str
+        IDIM force at sample n: ``"held"`` (the mean of u[n-1] and u[n], a drive that holds
+        its input) or ``"sample"`` (u[n]), as ``smcid identify --input-timing``.
     """
 
     name: str
@@ -144,6 +150,7 @@ class ModelConfig:
     friction: bool = True
     cutoff_hz: float | None = None
     zero_velocity: float | None = None
+    input_timing: str = "held"
 
     def identify_options(self, axis: AxisConfig) -> dict[str, Any]:
         """Keyword arguments of :func:`identify.estimate.identify_axis` for ``axis``."""
@@ -153,6 +160,7 @@ class ModelConfig:
             "friction": self.friction,
             "cutoff_hz": self.cutoff_hz,
             "zero_velocity": self.zero_velocity,
+            "input_timing": self.input_timing,
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -169,6 +177,7 @@ class ModelConfig:
             "friction": self.friction,
             "cutoff_hz": self.cutoff_hz,
             "zero_velocity": self.zero_velocity,
+            "input_timing": self.input_timing,
             "axes": [
                 {
                     "name": a.name,
@@ -307,6 +316,7 @@ def _read_model(name: str, fields: Fields) -> ModelConfig:
         friction=friction,
         cutoff_hz=fields.number("cutoff_hz", POSITIVE, default=None, nullable=True),
         zero_velocity=fields.number("zero_velocity", NONNEGATIVE, default=None, nullable=True),
+        input_timing=fields.string("input_timing", choices=INPUT_TIMINGS, default="held"),
     )
 
 
