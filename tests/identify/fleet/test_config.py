@@ -34,5 +34,5 @@ def test_input_timing_defaults_to_held(tmp_path):
 
 
 def test_an_unknown_input_timing_is_named(tmp_path):
-    with pytest.raises(DataError, match="input_timing.*'delayed'.*one of held, sample"):
+    with pytest.raises(DataError, match=r"input_timing.*'delayed'.*one of held, sample"):
         read_fleet_config(_write(tmp_path, input_timing="delayed"))
