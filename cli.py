@@ -530,27 +530,26 @@ def _sidecar_signal(log_path: str) -> Path | None:
     return None
 
 
-def _excitation(path: str | None, log_path: str, method: str) -> Any:
-    """The excitation signal given, else a readable sidecar beside the log (unless IDIM).
+def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list[str]]:
+    """The excitation signal given, else a readable sidecar beside the log (unless IDIM), and
+    the notes to print once the command has succeeded (a failure stays one line).
 
     Without either, ``sigcomp.signals`` is not even imported.
     """
     sidecar = None if path is not None or method == "idim" else _sidecar_signal(log_path)
     if path is None and sidecar is None:
-        return None
+        return None, []
     from sigcomp.protocol import load_excitation
     from smcid_common.errors import DataError
 
     if path is not None:
-        return load_excitation(path)
+        return load_excitation(path), []
     # A sidecar found by name is a guess: an unreadable one must not stop the run.
     try:
         excitation = load_excitation(sidecar)
     except DataError as exc:
-        click.echo(f"Warning: ignoring the sidecar {sidecar}: {exc}", err=True)
-        return None
-    click.echo(f"using the excitation sidecar {sidecar}", err=True)
-    return excitation
+        return None, [f"Warning: ignoring the sidecar {sidecar}: {exc}"]
+    return excitation, [f"using the excitation sidecar {sidecar}"]
 
 
 def _gains_per_axis(gains: tuple[float, ...], n_axes: int) -> list[float | None]:
@@ -662,7 +661,7 @@ def identify(log_path: str, **opts: Any) -> None:
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
-    excitation = _excitation(opts["excitation"], log_path, opts["method"])
+    excitation, notes = _excitation(opts["excitation"], log_path, opts["method"])
     model = identify_logs(
         logs,
         method=opts["method"],
@@ -690,6 +689,8 @@ def identify(log_path: str, **opts: Any) -> None:
         emit_json(result, opts["output"])
     _save_figures(plots, targets)
     emit_json(result, None)
+    for note in notes:
+        click.echo(note, err=True)
     for axis in model.axes:
         for warning in axis.warnings:
             click.echo(f"Warning: {axis.name}: {warning}", err=True)
@@ -728,9 +729,11 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     reference = load_model(opts["reference"]) if opts["reference"] else None
     logs = _read_axis_logs(log_path, opts)
     targets = _bode_targets(opts["output"], tuple(a.name for a in logs))
-    excitation = _excitation(opts["excitation"], log_path, "auto")
+    excitation, notes = _excitation(opts["excitation"], log_path, "auto")
     plots = bode_plots(logs, model, excitation=excitation, reference=reference)
     _save_figures(plots, targets)
+    for note in notes:
+        click.echo(note, err=True)
     for target in targets:
         click.echo(f"wrote {target}", err=True)
     summary = {

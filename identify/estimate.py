@@ -96,6 +96,11 @@ def identify_axis(
     if gain is not None and not GAIN_RANGE[0] <= abs(gain) <= GAIN_RANGE[1]:
         low, high = GAIN_RANGE
         raise DataError(f"gain={gain} must be between {low:g} and {high:g} in size")
+    # Bounded whichever method runs: the compression path may still fall back to IDIM.
+    if cutoff_hz is not None and not 0 < cutoff_hz < 0.5 * log.fs_hz:
+        raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
+    if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
+        raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":

@@ -19,6 +19,9 @@ from scipy import signal
 
 from cli import main
 
+# A numpy RuntimeWarning would print before the error line: make it fail the case instead.
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
+
 J_TRUE, B_TRUE, FS_HZ = 0.02, 0.2, 1000.0
 COLUMNS = ["--input-col", "u", "--output-col", "q"]
 

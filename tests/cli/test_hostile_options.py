@@ -14,6 +14,8 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
+from sigcomp.signals import oatsp, signal_to_json
+from tests.cli.conftest import tsp_log_text
 
 
 @pytest.fixture(scope="module")
@@ -29,6 +31,10 @@ def inputs(tmp_path_factory, scara_files):
     rows = [f"{i / 1000:.6f},{a:.17g},{b:.17g}" for i, (a, b) in enumerate(zip(u, q, strict=True))]
     (root / "log.csv").write_text("time_s,u,q\n" + "\n".join(rows) + "\n", encoding="utf-8")
     (root / "empty.csv").write_text("")
+    # A log of the known test signal, its sidecar beside it: identify picks the compression.
+    signal = oatsp(2048, 512, periods=2, warmup=1, bias=0.5)
+    (root / "tsp.csv").write_text(tsp_log_text(signal), encoding="utf-8")
+    (root / "tsp.signal.json").write_text(signal_to_json(signal), encoding="utf-8")
     header, first, _, *rest = (root / "short.csv").read_text().splitlines(keepends=True)
     (root / "nan.csv").write_text("".join([header, first, "0.001,nan,0,0,0\n", *rest]))
     (root / "binary.csv").write_bytes(b"\xff\xfe\x00time_s")
@@ -56,6 +62,10 @@ FAST_VALIDATE = ("--controllers", "pd", "--payload", "0", "--trajectory", "{shor
 
 #: (command and options, exit code, fragment of the error line). ``{model}``, ``{gains}`` and
 #: ``{log}`` are the fixture's inputs; the output option is appended per command.
+SIDE_NAN = "cutoff_hz=nan must be in (0, fs/2 = 500) Hz"
+SIDE_NEG = "cutoff_hz=-5.0 must be in (0, fs/2 = 500) Hz"
+ZV = "zero_velocity=nan must be a finite number >= 0"
+
 CASES = [
     (["excite", "--n-samples", "3"], 1, "n_samples=3 must be an even integer >= 4"),
     (["excite", "--n-samples", "255"], 1, "n_samples=255 must be an even integer >= 4"),
@@ -123,6 +133,10 @@ CASES = [
     (["identify", "{log}", *COLS, "--cutoff-hz", "600"], 1, "cutoff_hz=600.0 must be in (0, fs/2"),
     (["identify", "{log}", *COLS, "--jitter-tol", "-1"], 1, "jitter_tol=-1.0 must be in (0, 0.5)"),
     (["identify", "{log}", *COLS, "--zero-velocity", "-1"], 1, "zero_velocity=-1.0 must be"),
+    # IDIM's options are bounded when the compression runs too (it may fall back to IDIM).
+    (["identify", "{tsp}", *COLS, "--cutoff-hz", "nan"], 1, SIDE_NAN),
+    (["identify", "{tsp}", *COLS, "--cutoff-hz", "-5"], 1, SIDE_NEG),
+    (["identify", "{tsp}", *COLS, "--zero-velocity", "nan"], 1, ZV),
     (
         ["identify", "{log}", *COLS, "--output-unit", "counts", "--counts-per-unit", "0"],
         1,
@@ -256,7 +270,7 @@ CASES = [
 
 FILES = {"model": "json", "gains": "json", "plant": "json", "log": "csv", "short": "csv"}
 FILES.update({"empty": "csv", "nan": "csv", "binary": "csv", "tinystep": "csv", "long": "csv"})
-FILES.update({"deep": "csv", "wide": "csv"})
+FILES.update({"deep": "csv", "wide": "csv", "tsp": "csv"})
 OUTPUT = {"excite": "signal.csv", "design": "gains.json", "identify": "model.json"}
 OUTPUT.update({"merge": "model.json", "compare": "compare.json", "fleet": "drift.json"})
 OUTPUT |= {"plant": "plant.json"}

@@ -48,6 +48,10 @@ def _plain(t, u, q):
     return u, q
 
 
+def _velocity_as_position(t, u, q):
+    return u, np.gradient(q, t)
+
+
 #: (log transform, extra options, fragments of the quality-check line).
 IMPOSSIBLE = {
     "output sign reversed (IDIM)": (
@@ -64,6 +68,11 @@ IMPOSSIBLE = {
         _plain,
         ["--method", "idim", "--gain", "-2"],
         ["J=-0.04", "is not physical: the drive gain k=-2 is negative: check the sign of --gain"],
+    ),
+    "a velocity column read as a position (IDIM)": (
+        _velocity_as_position,
+        ["--method", "idim"],
+        ["is not physical", "velocity read as a position"],
     ),
     "a negative --gain with the excitation": (
         _plain,
