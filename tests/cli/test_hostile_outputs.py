@@ -647,7 +647,18 @@ def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(si
         assert _stray(inputs_copy) == []
         assert sorted(p.name for p in out.iterdir()) == names
         assert {n: (out / n).read_bytes() for n in reference} == reference
-    assert inside in codes, codes
+    # The seeded times may all miss the transaction on a loaded machine: one more run gets the
+    # signal once a staged file exists, i.e. certainly inside it.
+    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    while not _stray(inputs_copy) and proc.poll() is None:
+        time.sleep(0.001)
+    assert proc.poll() is None, "the command ended before a staged file was seen"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == inside, (proc.returncode, err.decode(), codes)
+    assert b"Traceback" not in err and _stray(inputs_copy) == []
+    assert sorted(p.name for p in out.iterdir()) == names
+    assert {n: (out / n).read_bytes() for n in reference} == reference
 
 
 def test_sigterm_inside_a_transaction_discards_it_with_one_line(inputs_copy, monkeypatch):
