@@ -1075,6 +1075,13 @@ def _validate_plant(
     default=None,
     help="report.html (+ report.md and PNGs beside it): model, gains, envelope, validation.",
 )
+@click.option(
+    "--compare",
+    "compare_path",
+    type=InputFile(),
+    default=None,
+    help="compare.json (smcid compare): its residual test in the --report.",
+)
 def design(model_path: str, **opts: Any) -> None:
     """Design sliding-mode switching gains for an identified model.
 
@@ -1098,8 +1105,11 @@ def design(model_path: str, **opts: Any) -> None:
             if opts[key] is not None:
                 flag = "--write-plant" if key == "plant_out" else "--cutoff-hz"
                 raise click.UsageError(f"{flag} applies to --disturbance-log only")
+    if opts["compare_path"] is not None and opts["report_path"] is None:
+        raise click.UsageError("--compare applies to --report only")
+    compare = _read_compare(opts["compare_path"], model)
     if opts["plant_path"] is not None or opts["disturbance_log"] is not None:
-        _design_plant(model, chosen, opts)
+        _design_plant(model, chosen, opts, compare)
         return
     from smc_design.design.scara_design import design_for_scara
     from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
@@ -1127,13 +1137,33 @@ def design(model_path: str, **opts: Any) -> None:
                 model=model,
                 trajectory=opts["trajectory"],
                 payloads_kg=grid,
+                compare=compare,
                 progress=progress,
             )
         click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
     emit_json(result.design.to_dict(), opts["output"])
 
 
-def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]) -> None:
+def _read_compare(path: str | None, model: Any) -> Any:
+    """compare.json for the report: validated, and of axes the model has."""
+    if path is None:
+        return None
+    from smc_design.reporting.identification import read_compare
+    from smcid_common.errors import DataError
+    from smcid_common.jsonio import read_json
+
+    compare = read_compare(read_json(path), source=path)
+    unknown = [a.name for a in compare.axes if a.name not in model.names]
+    if unknown:
+        raise DataError(
+            f"{path}: axis {unknown[0]!r} is not in the model (axes {', '.join(model.names)})"
+        )
+    return compare
+
+
+def _design_plant(
+    model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any], compare: Any = None
+) -> None:
     """``design --plant`` or ``--disturbance-log``: the model axes the plant describes."""
     from smc_design.design.plant_design import design_for_plant
     from smc_design.plant.description import load_plant
@@ -1190,6 +1220,7 @@ def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]
                 opts["report_path"],
                 model=model,
                 disturbance=estimates,
+                compare=compare,
                 progress=progress,
             )
         click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)

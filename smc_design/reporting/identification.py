@@ -322,7 +322,8 @@ def _residual_block(name: str, compare: CompareResult | None) -> Group:
                 Paragraph(
                     "Not run for this report. smcid compare model.json LOG.csv -o compare.json "
                     "on a log not used for the fit tests whether the residuals are white and "
-                    "uncorrelated with the input; give its result to the report to show it here."
+                    "uncorrelated with the input; smcid design model.json --report report.html "
+                    "--compare compare.json shows its result here."
                 ),
             ),
             "pending",

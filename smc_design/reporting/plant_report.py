@@ -105,6 +105,7 @@ def write_plant_report(
     *,
     model: Any = None,
     disturbance: Sequence[Any] = (),
+    compare: Any = None,
     progress: Progress | None = None,
 ) -> ReportFiles:
     """Write the HTML report and its Markdown twin.
@@ -122,11 +123,16 @@ def write_plant_report(
         The identified model (its evidence section).
     disturbance : sequence of DisturbanceEstimate
         The measured disturbance per axis, when the plant came from a log.
+    compare : CompareResult, optional
+        ``smcid compare``'s residual test (:func:`.identification.read_compare`), shown in the
+        identification section.
     progress : callable, optional
         ``progress("figures", done, total)`` once the figures are drawn.
     """
     html_path = Path(html_path)
-    document = plant_report_document(design, validation, model=model, disturbance=disturbance)
+    document = plant_report_document(
+        design, validation, model=model, disturbance=disturbance, compare=compare
+    )
     if progress is not None:
         progress("figures", 1, 1)
     images = document.images()
@@ -144,7 +150,12 @@ def write_plant_report(
 
 
 def plant_report_document(
-    design: Any, validation: Any, *, model: Any = None, disturbance: Sequence[Any] = ()
+    design: Any,
+    validation: Any,
+    *,
+    model: Any = None,
+    disturbance: Sequence[Any] = (),
+    compare: Any = None,
 ) -> Document:
     """The report's blocks (parameters as :func:`write_plant_report`)."""
     plant = validation.plant
@@ -173,7 +184,7 @@ def plant_report_document(
         ),
     ]
     if model is not None:
-        blocks += identification_section(model)
+        blocks += identification_section(model, compare=compare)
     blocks += _plant_section(plant)
     blocks += disturbance_section(disturbance)
     blocks += design_section(design, linear=[a.linear for a in plant.axes])

@@ -192,6 +192,7 @@ def write_design_report(
     trajectory: str = "paper-sim",
     payloads_kg: Sequence[float] = (0.0, 8.0),
     params: Any = None,
+    compare: CompareResult | None = None,
     progress: Progress | None = None,
 ) -> ReportFiles:
     """Validate a fresh design with every controller, then write its report (``design --report``).
@@ -210,7 +211,14 @@ def write_design_report(
         run_progress=None if progress is None else lambda d, t: progress("simulations", d, t),
     )
     return write_report(
-        design, envelope, validation, html_path, model=model, params=params, progress=progress
+        design,
+        envelope,
+        validation,
+        html_path,
+        model=model,
+        params=params,
+        compare=compare,
+        progress=progress,
     )
 
 
