@@ -23,8 +23,6 @@ from smc_design.reporting.document import (
     Image,
     Paragraph,
     Table,
-    render_html,
-    render_markdown,
 )
 from smc_design.reporting.formatting import fmt, percent
 from smc_design.reporting.identification import identification_section
@@ -32,9 +30,8 @@ from smc_design.reporting.plant_plots import (
     plant_validation_figures,
     plot_disturbance_histogram,
 )
-from smc_design.reporting.report import ReportFiles
+from smc_design.reporting.report import ReportFiles, write_document
 from smc_design.reporting.style import REPORT_DPI
-from smcid_common.atomic import write_bytes_atomic
 from smcid_common.figures import figure_bytes
 
 TITLE = "smcid gain-design report: described plant"
@@ -135,18 +132,7 @@ def write_plant_report(
     )
     if progress is not None:
         progress("figures", 1, 1)
-    images = document.images()
-    image_paths = tuple(html_path.with_name(f"{html_path.stem}_{b.name}.png") for b in images)
-    markdown = render_markdown(
-        document, {b.name: p.name for b, p in zip(images, image_paths, strict=True)}
-    )
-    text = render_html(document)
-    for image, path in zip(images, image_paths, strict=True):
-        write_bytes_atomic(path, image.png)
-    markdown_path = html_path.with_suffix(".md")
-    write_bytes_atomic(markdown_path, markdown.encode("utf-8"))
-    write_bytes_atomic(html_path, text.encode("utf-8"))
-    return ReportFiles(html_path, markdown_path, image_paths)
+    return write_document(document, html_path)
 
 
 def plant_report_document(

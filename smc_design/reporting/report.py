@@ -169,6 +169,13 @@ def write_report(
         compare=compare,
         progress=progress,
     )
+    return write_document(document, html_path)
+
+
+def write_document(document: Document, html_path: str | os.PathLike[str]) -> ReportFiles:
+    """Write ``document`` as self-contained HTML at ``html_path``, its Markdown twin beside it
+    (suffix ``.md``) and the PNGs the twin links (``<stem>_<figure>.png``)."""
+    html_path = Path(html_path)
     images = document.images()
     image_paths = tuple(html_path.with_name(f"{html_path.stem}_{b.name}.png") for b in images)
     markdown_text = render_markdown(

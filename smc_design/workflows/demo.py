@@ -29,7 +29,7 @@ from typing import Any
 from identify.bode import bode_plots
 from identify.compare import Comparison, compare_logs, plot_compare
 from identify.estimate import identify_axis
-from identify.logs import AxisColumns, OutputScale, read_log
+from identify.logs import AxisColumns, AxisLog, OutputScale, read_log
 from identify.model import AxisModel, IdentifiedModel
 from identify.parameters import ParameterEstimate, ParameterView
 from smc_design.design.scara_design import PAPER_SLOPES, design_for_scara
@@ -217,14 +217,7 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
         )
         files += [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
         truth = experiment.excited_truth
-        # Read back as written: inside a command's transaction the file is still staged.
-        (log,) = read_log(
-            staged_path(out / f"{stem}.csv"),
-            [AxisColumns(axis, f"u{index + 1}", f"q{index + 1}")],
-            time_col="time_s",
-            output=OutputScale("m" if index == 2 else "rad"),
-            output_kind="position",
-        )
+        log = _read_back(out / f"{stem}.csv", axis)
         fitted.append(identify_axis(log, method="auto", gain=truth.k, excitation=protocol))
         truths.append(truth)
         references.append(
@@ -299,6 +292,22 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
     return result
 
 
+def _read_back(path: Path, axis: str) -> AxisLog:
+    """The excited axis' columns of a log the demo wrote, read as a user would read them.
+
+    Inside a command's transaction the file is still staged: it is read there.
+    """
+    index = AXIS_NAMES.index(axis)
+    (log,) = read_log(
+        staged_path(path),
+        [AxisColumns(axis, f"u{index + 1}", f"q{index + 1}")],
+        time_col="time_s",
+        output=OutputScale("m" if index == 2 else "rad"),
+        output_kind="position",
+    )
+    return log
+
+
 def _fresh_check(
     robot: ScaraModel, model: IdentifiedModel, out: Path, *, seed: int
 ) -> tuple[Comparison, list[str]]:
@@ -319,13 +328,7 @@ def _fresh_check(
             signal_path=out / f"{stem}.signal.json",
         )
         files += [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
-        logs += read_log(
-            staged_path(out / f"{stem}.csv"),
-            [AxisColumns(axis, f"u{index + 1}", f"q{index + 1}")],
-            time_col="time_s",
-            output=OutputScale("m" if index == 2 else "rad"),
-            output_kind="position",
-        )
+        logs.append(_read_back(out / f"{stem}.csv", axis))
     comparison = compare_logs(model, logs)
     write_text_atomic(out / "compare.json", dumps_json(comparison.to_dict()))
     files.append("compare.json")
