@@ -1,38 +1,124 @@
-"""The paper's sliding-mode controller (Eq. 13-14, 16, Fig. 18) with hierarchical switching.
+"""The sliding-mode controller (Eq. 13-14, 16, Fig. 18, the boundary layer) with the hierarchy.
 
 Convention ``e = q - q_d``, ``s = c*e + de/dt`` (see :mod:`smc_design.design.gains`). Per axis::
 
-    u = phi_alpha*e + phi_f + phi_beta*dq_d + phi_gamma*ddq_d,   phi_f = M1 + M2*|e|
+    u = phi_alpha*e + phi_f + phi_beta*dq_d + phi_gamma*ddq_d - K*s,   phi_f = M1 + M2*|e|
 
 with each phi picked by the sign of its switching product and M1 by Eq. 14 (M1L when s·e > 0,
-M1S otherwise). Variants:
+M1S otherwise); ``K`` is the designed term in s (0 unless the design has one). Variants:
 
 * ``"smc-plain"``: Eq. 13-14 as designed, no dead zone;
 * ``"smc-deadzone"``: M1 -> M1d while ``D = |s|/sqrt(c²+1) < dead_zone_D`` (Eq. 16, Fig. 2);
-* ``"smc"``: the continuous dead zone of Fig. 18, ``M1 = center - sign(s)*M(D)`` with M(D)
-  rising linearly from ML at DL to MH at DH (the paper's final law). As in Table 7 one
-  magnitude per axis replaces Eq. 14's M1L/M1S pair here; MH still meets the phi_f inequality.
+* ``"smc"``: the recommended law. With a boundary layer in the gains (docs/method.md §9.9)::
 
-The M2·|e| term and the alpha, beta, gamma branches are the same in all three variants.
+      r     = clip(s/phi, -1, 1)
+      phi_f = clip(w - G_f*s, P, N) + (M2_mid - M2_half*r)*|e|
+      x-term = x_mid*x - x_half*r*|x|          for x = e, dq_d, ddq_d (alpha, beta, gamma)
+      w    <- clip(w - ki*Ts*s, w_min, w_max)  while sliding, |s| < phi, outside the dead band
+
+  (P, N: the Eq. 14 pos/neg values by the sign of s·e; ``x_mid``, ``x_half`` the midpoint and
+  half-jump of a branch pair). For ``|s| >= phi`` every term equals its Eq. 13-14 branch, so
+  the law is ``smc-plain`` there; inside it is continuous, centred on the load estimate w.
+  Without a layer (gains designed before it) ``"smc"`` is the continuous dead zone of Fig. 18,
+  ``M1 = center - sign(s)*M(D)`` with M(D) rising linearly from ML at DL to MH at DH.
+
+The alpha, beta, gamma branches and M2·|e| of the relay variants are the same in all of them.
 
 Hierarchy: axis 1 is highest. Axis i uses proportional control ``u = -kp_before_sliding*e``
 until every higher axis j < i is sliding and has ``|s_j| < eps_j``; from then on it stays in
 sliding mode (entry *latches*), so a brief excursion of a higher axis (a disturbance kick)
 does not throw the lower axes back to P control and make them switch structure repeatedly.
-``reset()`` clears the latch. Branch ties (a switching product exactly 0) take the ``neg``
-branch; they only occur where the term they scale is zero or on a set of measure zero.
+``reset()`` clears the latch and sets the load estimate to w0; the estimate is updated after
+the input of the sample is formed (the input uses the estimate of the previous sample). Branch
+ties (a switching product exactly 0) take the ``neg`` branch; they only occur where the term
+they scale is zero or on a set of measure zero.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from smc_design.design.gains import GainDesign
+from smc_design.design.gains import LAW_BOUNDARY_LAYER, AxisGains, GainDesign
+from smc_design.design.layer import half, middle
 from smcid_common.errors import DataError
 
 VARIANTS = ("smc", "smc-deadzone", "smc-plain")
+
+
+@dataclass(frozen=True, eq=False)
+class _LayerColumns:
+    """The boundary-layer law's constants, one entry per axis (units as in gains.json).
+
+    ``x_mid``/``x_half`` are the midpoint and half-jump of a branch pair; ``ki_ts = ki·Ts``.
+    The C export forms the same values the same way (:mod:`smc_design.control.export_c`).
+    """
+
+    phi: np.ndarray
+    slope: np.ndarray
+    alpha_mid: np.ndarray
+    alpha_half: np.ndarray
+    beta_mid: np.ndarray
+    beta_half: np.ndarray
+    gamma_mid: np.ndarray
+    gamma_half: np.ndarray
+    m2_mid: np.ndarray
+    m2_half: np.ndarray
+    ki_ts: np.ndarray
+    w_min: np.ndarray
+    w_max: np.ndarray
+    w0: np.ndarray
+    deadband: np.ndarray
+
+    @classmethod
+    def of(cls, gains: GainDesign) -> _LayerColumns:
+        rows = [layer_constants(a) for a in gains.axes]
+        return cls(**{key: np.array([row[key] for row in rows]) for key in rows[0]})
+
+
+def layer_constants(axis: AxisGains) -> dict[str, float]:
+    """The boundary-layer constants of one axis (``_LayerColumns`` keys), in double.
+
+    Raises
+    ------
+    DataError
+        The axis carries no boundary layer.
+    """
+    layer, estimate = axis.boundary_layer, axis.load_estimate
+    if layer is None or estimate is None:
+        raise DataError(f"axis {axis.name!r} carries no boundary layer")
+
+    return {
+        "phi": layer.phi,
+        "slope": layer.slope,
+        "alpha_mid": middle(axis.alpha),
+        "alpha_half": half(axis.alpha),
+        "beta_mid": middle(axis.beta),
+        "beta_half": half(axis.beta),
+        "gamma_mid": middle(axis.gamma),
+        "gamma_half": half(axis.gamma),
+        "m2_mid": middle(axis.M2),
+        "m2_half": half(axis.M2),
+        "ki_ts": estimate.ki * axis.ts_s,
+        "w_min": estimate.w_min,
+        "w_max": estimate.w_max,
+        "w0": estimate.w0,
+        "deadband": estimate.deadband,
+    }
+
+
+def claimed_band(gains: GainDesign, variant: str) -> tuple[float, ...]:
+    """Per axis, the band of |s| outside which ``variant`` claims the discrete condition.
+
+    The boundary-layer ``smc`` claims ``existence_band`` (inside its layer it is continuous
+    and claims nothing); every other variant, and ``smc`` of gains without a layer, the
+    sampled band of the relay (docs/method.md §9.2, §9.9). rad/s (m/s).
+    """
+    if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER:
+        return tuple(a.existence_band for a in gains.axes)
+    return tuple(float(a.sampled_band) for a in gains.axes)
 
 
 class SlidingModeController:
@@ -43,7 +129,8 @@ class SlidingModeController:
     gains : GainDesign
         Designed gains, one entry per plant axis in plant order (first axis highest).
     variant : str
-        ``"smc"`` (continuous dead zone), ``"smc-deadzone"`` or ``"smc-plain"``.
+        ``"smc"`` (the boundary layer, or the continuous dead zone for gains without one),
+        ``"smc-deadzone"`` or ``"smc-plain"``.
     hierarchy : bool
         False puts every axis in sliding mode from the start (for tests and comparisons).
 
@@ -82,7 +169,12 @@ class SlidingModeController:
         self._center = col(lambda a: a.continuous_dead_zone.center)
         self._eps = col(lambda a: a.eps)
         self._kp = col(lambda a: a.kp_before_sliding)
+        self._s_gain = col(lambda a: a.s_gain)
+        self.layered = variant == "smc" and gains.law == LAW_BOUNDARY_LAYER
+        if self.layered:
+            self._layer = _LayerColumns.of(gains)
         self._sliding: np.ndarray | None = None
+        self._w: np.ndarray | None = None
 
     @property
     def n_axes(self) -> int:
@@ -94,10 +186,18 @@ class SlidingModeController:
         """Copy of the latched "in sliding mode" flags, shape (n_axes,) or (n_batch, n_axes)."""
         return None if self._sliding is None else self._sliding.copy()
 
+    @property
+    def load_estimate(self) -> np.ndarray | None:
+        """Copy of the load estimate w (V), shaped like ``sliding``; None without a layer."""
+        return None if self._w is None else self._w.copy()
+
     def reset(self, n_batch: int | None = None) -> None:
-        """Clear the hierarchy state before a run of one robot (None) or ``n_batch`` robots."""
+        """Clear the hierarchy state (and start the load estimate at w0) before a run of one
+        robot (None) or ``n_batch`` robots."""
         shape = (self.n_axes,) if n_batch is None else (int(n_batch), self.n_axes)
         self._sliding = np.zeros(shape, dtype=bool)
+        if self.layered:
+            self._w = np.broadcast_to(self._layer.w0, shape).copy()
 
     def sliding_variable(self, q: Any, dq: Any, qd: Any, dqd: Any) -> np.ndarray:
         """``s = c*(q - q_d) + (dq - dq_d)`` (rad/s or m/s), same shape as q."""
@@ -117,12 +217,46 @@ class SlidingModeController:
         if self._sliding is None or self._sliding.shape != q.shape:
             self.reset(None if q.ndim == 1 else q.shape[0])
         e = q - qd
-        s = self._c * e + (dq - dqd)
-        u_smc = self._switching_input(e, s, dqd, ddqd)
+        de = dq - dqd
+        s = self._c * e + de
+        if self.layered:
+            u_smc = self._layer_input(e, s, dqd, ddqd)
+        else:
+            u_smc = self._switching_input(e, s, dqd, ddqd)
+        u_smc = u_smc - self._s_gain * s
+        if self.hierarchy:
+            self._update_hierarchy(s)
+        if self.layered:
+            self._update_estimate(e, de, s)
         if not self.hierarchy:
             return u_smc
-        self._update_hierarchy(s)
         return np.where(self._sliding, u_smc, -self._kp * e)
+
+    def _layer_input(
+        self, e: np.ndarray, s: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray
+    ) -> np.ndarray:
+        """The boundary-layer law (module notes) with the estimate of the previous sample."""
+        lay = self._layer
+        r = np.clip(s / lay.phi, -1.0, 1.0)
+        converging = s * e > 0
+        low = np.where(converging, self._m1l[0], self._m1s[0])
+        high = np.where(converging, self._m1l[1], self._m1s[1])
+        abs_e = np.abs(e)
+        phi_f = np.clip(self._w - lay.slope * s, low, high)
+        phi_f = phi_f + (lay.m2_mid * abs_e - lay.m2_half * r * abs_e)
+        alpha = lay.alpha_mid * e - lay.alpha_half * r * abs_e
+        beta = lay.beta_mid * dqd - lay.beta_half * r * np.abs(dqd)
+        gamma = lay.gamma_mid * ddqd - lay.gamma_half * r * np.abs(ddqd)
+        return alpha + phi_f + beta + gamma
+
+    def _update_estimate(self, e: np.ndarray, de: np.ndarray, s: np.ndarray) -> None:
+        """Integrate s into w where the axis slides inside the layer, outside the dead band."""
+        lay = self._layer
+        active = self._sliding if self.hierarchy else np.ones(s.shape, dtype=bool)
+        frozen = (np.abs(e) <= lay.deadband) & (np.abs(de) <= self._c * lay.deadband)
+        update = active & (np.abs(s) < lay.phi) & ~frozen
+        stepped = np.clip(self._w - lay.ki_ts * s, lay.w_min, lay.w_max)
+        self._w = np.where(update, stepped, self._w)
 
     def _switching_input(
         self, e: np.ndarray, s: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray

@@ -12,8 +12,9 @@ bound. Along the desired motion the "true" input is
     F_i(t) = k_i·u_true,i(t) - J_i(t, m)·ddq_d,i(t) - B_i·dq_d,i(t)
 
 with the identified B_i, k_i, on a grid of payloads m that includes both ends of the range
-(a plant without ``axis_models`` uses the identified J_i throughout). Three widenings follow,
-each reported separately:
+(a plant without ``axis_models`` uses the identified J_i throughout). Several moves are one
+reference: their samples are taken together, so the envelope covers every one of them.
+Three widenings follow, each reported separately:
 
 1. **J/B uncertainty**: F is linear in (J, B), so its worst case over the ±σ box is
    ``F - σ_J·|ddq_d| - σ_B·|dq_d|`` (low end) and ``F + ...`` (high end), taken per sample.
@@ -23,6 +24,10 @@ each reported separately:
    both sides for this; the default 10 % is a judgement, not a bound.
 3. The growth of F with the axis' own position error, ``max |dF_i/dq_i|``, is returned as
    ``dF_de_max`` and covered by the gain M2 (``phi_f = M1 + M2·|e|``), not by the envelope.
+
+A fourth, :func:`with_friction_reversal`, needs the design's band and is applied by the caller:
+where the reference velocity is smaller than what the closed loop may add to it, the actual
+velocity can take either sign, and Coulomb friction with it (docs/method.md §8.5).
 
 **At-rest part.** The dead zones act where the axis holds still, so the envelope also reports
 ``[F_rest_min, F_rest_max]``: F with ``dq = ddq = 0`` at every pose of the trajectory over the
@@ -36,7 +41,7 @@ state out of the zone; it belongs to the motion part, which the full envelope (a
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -87,6 +92,13 @@ class AxisEnvelope:
         F(t) at the identified J, B, shape (n_payloads, n_t), for plots.
     dqd, ddqd : ndarray
         Desired velocity and acceleration of this axis on the time grid, shape (n_t,).
+    start_states : tuple of (float, float)
+        At the start pose of every move and every payload of the grid: the at-rest load F
+        (units of k·u) and the plant's own-axis inertia (units of J); what the load estimate
+        starts from. Empty when unknown.
+    reversal_speed : float or None
+        The |dq_d| below which Coulomb friction was taken with either sign
+        (:func:`with_friction_reversal`), rad/s (m/s); None when not widened.
     """
 
     name: str
@@ -105,6 +117,8 @@ class AxisEnvelope:
     F_series: np.ndarray = field(repr=False)
     dqd: np.ndarray = field(repr=False)
     ddqd: np.ndarray = field(repr=False)
+    start_states: tuple[tuple[float, float], ...] = ()
+    reversal_speed: float | None = None
 
     @classmethod
     def from_bounds(
@@ -170,12 +184,17 @@ class AxisEnvelope:
             "input_coupling": None
             if self.input_coupling is None
             else [float(v) for v in self.input_coupling],
+            "reversal_speed": None if self.reversal_speed is None else float(self.reversal_speed),
         }
 
 
 @dataclass(frozen=True, eq=False)
 class DisturbanceEnvelope:
-    """The envelope of every axis, with the grid it was computed on."""
+    """The envelope of every axis, with the grid it was computed on.
+
+    ``t_s`` runs through the moves one after the other (each next move starts one step after
+    the previous one ends); ``trajectory_name`` joins their names with "+", ``moves`` lists them.
+    """
 
     axes: tuple[AxisEnvelope, ...]
     t_s: np.ndarray = field(repr=False)
@@ -183,6 +202,12 @@ class DisturbanceEnvelope:
     trajectory_name: str
     sigma: float
     error_allowance: float
+    moves: tuple[str, ...] = ()
+
+    @property
+    def move_names(self) -> tuple[str, ...]:
+        """The names of the moves the envelope covers."""
+        return self.moves or (self.trajectory_name,)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -229,8 +254,9 @@ def disturbance_envelope(
         (and optionally ``forward_dynamics(q, dq, u)`` for the coupled input response).
     axis_models : IdentifiedModel or sequence of AxisModel
         Identified J, B, k (and their standard errors), one per plant axis in plant order.
-    trajectory : Trajectory
-        Desired motion; ``sample(t_s)`` gives q, dq, ddq of shape (n_axes, n_t).
+    trajectory : Trajectory or sequence of Trajectory
+        Desired motion; ``sample(t_s)`` gives q, dq, ddq of shape (n_axes, n_t). Several moves
+        are covered together (their union).
     payload_range_kg : (float, float)
         Payload range, kg; the grid includes both ends.
     n_payloads : int
@@ -257,17 +283,21 @@ def disturbance_envelope(
     if not error_allowance >= 0:
         raise DataError(f"error_allowance={error_allowance} must be >= 0")
     axes = tuple(getattr(axis_models, "axes", axis_models))
-    t = np.arange(0.0, float(trajectory.duration_s) + 0.5 * ts_s, ts_s)
-    reference = _Reference.sample(trajectory, t, len(axes))
+    moves = tuple(trajectory) if isinstance(trajectory, Sequence) else (trajectory,)
+    if not moves:
+        raise DataError("trajectory is an empty sequence; give at least one move")
+    t, reference = _Reference.of_moves(moves, ts_s, len(axes))
     identified = _Identified.of(axes, sigma)
     sweep = _sweep_payloads(_model_factory(plant), payloads, reference, identified)
+    names = tuple(str(getattr(move, "name", "trajectory")) for move in moves)
     return DisturbanceEnvelope(
         axes=_axis_envelopes(axes, sweep, reference, identified, error_allowance),
         t_s=_frozen(t),
         payloads_kg=payloads,
-        trajectory_name=str(getattr(trajectory, "name", "trajectory")),
+        trajectory_name="+".join(names),
         sigma=float(sigma),
         error_allowance=float(error_allowance),
+        moves=names,
     )
 
 
@@ -283,11 +313,15 @@ def _payloads(payload_range_kg: tuple[float, float], n_payloads: int) -> tuple[f
 
 @dataclass(frozen=True, eq=False)
 class _Reference:
-    """The desired motion on the grid, (n_axes, n_t) each: rad (m), rad/s (m/s), rad/s²."""
+    """The desired motion on the grid, (n_axes, n_t) each: rad (m), rad/s (m/s), rad/s².
+
+    ``starts`` are the sample indices where each move begins.
+    """
 
     qd: np.ndarray
     dqd: np.ndarray
     ddqd: np.ndarray
+    starts: tuple[int, ...] = (0,)
 
     @classmethod
     def sample(cls, trajectory: Any, t: np.ndarray, n_axes: int) -> _Reference:
@@ -299,6 +333,26 @@ class _Reference:
                 "give one identified axis per plant axis, in plant order"
             )
         return cls(qd, dqd, ddqd)
+
+    @classmethod
+    def of_moves(
+        cls, moves: Sequence[Any], ts_s: float, n_axes: int
+    ) -> tuple[np.ndarray, _Reference]:
+        """Every move sampled every ``ts_s`` over its duration, one after the other."""
+        times, parts, starts = [], [], []
+        offset = 0.0
+        for move in moves:
+            t = np.arange(0.0, float(move.duration_s) + 0.5 * ts_s, ts_s)
+            starts.append(sum(p.qd.shape[1] for p in parts))
+            parts.append(cls.sample(move, t, n_axes))
+            times.append(t + offset)
+            offset += t[-1] + ts_s
+        columns = (
+            np.concatenate([getattr(p, key) for p in parts], axis=1)
+            for key in ("qd", "dqd", "ddqd")
+        )
+        joined = cls(*columns, starts=tuple(starts))
+        return np.concatenate(times), joined
 
 
 @dataclass(frozen=True, eq=False)
@@ -409,6 +463,11 @@ def _axis_envelopes(
             F_series=_frozen(F[i]),
             dqd=_frozen(ref.dqd[i]),
             ddqd=_frozen(ref.ddqd[i]),
+            start_states=tuple(
+                (float(sweep.F_rest[i, m, n]), float(sweep.inertia[i, m, n]))
+                for n in ref.starts
+                for m in range(F.shape[1])
+            ),
         )
         for i, ax in enumerate(axes)
     )
@@ -472,3 +531,74 @@ def payload_grid(payload_range_kg: Sequence[float], n_payloads: int) -> tuple[fl
     """The payload grid (kg) used by :func:`disturbance_envelope`, both ends included."""
     low, high = (float(v) for v in payload_range_kg)
     return tuple(float(m) for m in np.unique(np.linspace(low, high, n_payloads)))
+
+
+def with_friction_reversal(
+    envelope: DisturbanceEnvelope,
+    *,
+    coulomb: Sequence[float],
+    smoothing_velocity: Sequence[float],
+    reversal_speed: Sequence[float],
+) -> DisturbanceEnvelope:
+    """The envelope with Coulomb friction of either sign where the velocity may reverse.
+
+    Along the reference the envelope holds the friction at the desired velocity,
+    ``Fc·tanh(dq_d/v_eps)``. In closed loop the velocity differs from ``dq_d`` by what the
+    sliding band lets ``de/dt`` be; wherever ``|dq_d|`` is below that (``reversal_speed``) the
+    actual velocity can have either sign, so there the friction is taken anywhere in
+    ``[-Fc, Fc]`` (docs/method.md §8.5). The nominal range widens accordingly and the existing
+    widenings (J/B box, allowance) are carried over unchanged; the at-rest part is untouched.
+
+    Parameters
+    ----------
+    envelope : DisturbanceEnvelope
+        From :func:`disturbance_envelope` (an axis without an F series is left as it is).
+    coulomb : sequence of float
+        Coulomb friction level Fc per axis, in the envelope's units (those of k·u).
+    smoothing_velocity : sequence of float
+        The plant's ``v_eps`` per axis (rad/s or m/s, > 0), as in ``tanh(dq/v_eps)``.
+    reversal_speed : sequence of float
+        Per axis, the |dq_d| below which the velocity may reverse, rad/s (m/s), >= 0.
+
+    Raises
+    ------
+    DataError
+        A count that does not match the axes, or a negative or non-finite value.
+    """
+    n = len(envelope.axes)
+    values = {"coulomb": coulomb, "smoothing_velocity": smoothing_velocity}
+    values["reversal_speed"] = reversal_speed
+    for key, value in values.items():
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise DataError(f"{key}={list(np.atleast_1d(arr))} must be {n} finite values >= 0")
+    if np.any(np.asarray(smoothing_velocity, dtype=float) <= 0):
+        raise DataError(f"smoothing_velocity={list(smoothing_velocity)} must be > 0")
+    axes = tuple(
+        _reversal_widened(ax, float(fc), float(veps), float(speed))
+        for ax, fc, veps, speed in zip(
+            envelope.axes, coulomb, smoothing_velocity, reversal_speed, strict=True
+        )
+    )
+    return replace(envelope, axes=axes)
+
+
+def _reversal_widened(ax: AxisEnvelope, fc: float, veps: float, speed: float) -> AxisEnvelope:
+    """One axis of :func:`with_friction_reversal`."""
+    if ax.F_series.size == 0:
+        return ax
+    dqd = np.asarray(ax.dqd)
+    near = np.abs(dqd) < speed
+    without = ax.F_series - fc * np.tanh(dqd / veps)
+    low = float(np.min(np.where(near, without - fc, ax.F_series)))
+    high = float(np.max(np.where(near, without + fc, ax.F_series)))
+    pad_low, pad_high = ax.F_min_nominal - ax.F_min, ax.F_max - ax.F_max_nominal
+    nominal_low, nominal_high = min(ax.F_min_nominal, low), max(ax.F_max_nominal, high)
+    return replace(
+        ax,
+        F_min=nominal_low - pad_low,
+        F_max=nominal_high + pad_high,
+        F_min_nominal=nominal_low,
+        F_max_nominal=nominal_high,
+        reversal_speed=speed,
+    )

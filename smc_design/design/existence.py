@@ -1,10 +1,11 @@
 """The existence condition, Eq. 15: its sufficient inequalities, their margins and its terms.
 
 With ``e = q - q_d``, ``s = c*e + de/dt``, the axis model ``J q'' + B q' + F = k u`` and the
-law of Eq. 13, ``s·ṡ`` splits into five terms, and each is made negative on its own for every
-J, B of a box and every F of the disturbance envelope (docs/method.md §8.2-§8.4):
+law of Eq. 13 plus the term in s, ``u_s = -K·s``, ``s·ṡ`` splits into five terms, and each is
+made negative on its own for every J, B of a box and every F of the disturbance envelope
+(docs/method.md §8.2-§8.4, §8.10):
 
-* ``c < B/J``;
+* ``c < (B + k·K)/J`` (``c < B/J`` without the term in s);
 * ``phi_alpha < c(J·c - B)/k`` when ``s·e > 0``, ``> c(J·c - B)/k`` when ``s·e < 0``;
 * ``phi_beta < B/k`` when ``s·dq_d > 0``, ``> B/k`` when ``s·dq_d < 0``;
 * ``phi_gamma < J/k`` when ``s·ddq_d > 0``, ``> J/k`` when ``s·ddq_d < 0``;
@@ -39,7 +40,7 @@ class TermBounds:
     Attributes
     ----------
     c : float
-        ``B_min/J_max``, 1/s: the slope must stay below it.
+        ``(B_min + k·K)/J_max``, 1/s: the slope must stay below it (``B_min/J_max`` for K = 0).
     alpha : (float, float)
         ``c(J_min·c - B_max)/k`` and ``c(J_max·c - B_min)/k``, V/rad (V/m).
     beta : (float, float)
@@ -55,7 +56,12 @@ class TermBounds:
 
 
 def term_bounds(
-    c: float, k: float, J_range: tuple[float, float], B_range: tuple[float, float]
+    c: float,
+    k: float,
+    J_range: tuple[float, float],
+    B_range: tuple[float, float],
+    *,
+    s_gain: float = 0.0,
 ) -> TermBounds:
     """The bounds of Eq. 15's c, alpha, beta and gamma inequalities over a J/B box.
 
@@ -67,10 +73,12 @@ def term_bounds(
         Input gain (force units per V).
     J_range, B_range : (float, float)
         (min, max) of the inertia (kg·m² or kg) and the damping (N·m·s/rad or N·s/m).
+    s_gain : float
+        K of the term ``-K·s``, V per rad/s (m/s); it adds ``k·K`` to the damping of the s² term.
     """
     (j_min, j_max), (b_min, b_max) = J_range, B_range
     return TermBounds(
-        c=b_min / j_max,
+        c=(b_min + k * s_gain) / j_max,
         alpha=(c * (j_min * c - b_max) / k, c * (j_max * c - b_min) / k),
         beta=(b_min / k, b_max / k),
         gamma=(j_min / k, j_max / k),
@@ -99,6 +107,8 @@ def relative_margin(bound: float, value: float, direction: str) -> float | None:
 @dataclass(frozen=True)
 class ExistenceTerms:
     """The five terms of Eq. 15 times J (``J·s·ṡ`` split by term); each negative is sufficient.
+
+    ``c`` is the s² term ``s²(c·J - B - k·K)`` with the term in s (docs/method.md §8.10).
 
     Units of k·u times those of s (N·m·rad/s, or V·rad/s per unit input). Arrays broadcast
     from the arguments of :func:`existence_terms`.
@@ -131,7 +141,7 @@ def existence_terms(
     F: Any,
     M1: Any = None,
 ) -> ExistenceTerms:
-    """The five terms of Eq. 15 under the designed law of one axis.
+    """The five terms of Eq. 15 under the designed law of one axis (Eq. 13-14 and ``-K·s``).
 
     Parameters
     ----------
@@ -164,7 +174,7 @@ def existence_terms(
         M1 = np.where(s * e > 0, large, small)
     phi_f = M1 + np.where(pos, gains.M2.pos, gains.M2.neg) * np.abs(e)
     return ExistenceTerms(
-        c=s * s * (c * J - B),
+        c=s * s * (c * J - B - k * gains.s_gain),
         alpha=s * e * (B * c - c * c * J + k * phi_alpha),
         f=s * (k * phi_f - F),
         beta=s * dqd * (k * phi_beta - B),

@@ -46,6 +46,11 @@ from smcid_common.errors import DataError
 
 SCHEMA = "smcid.gains/1"
 CONVENTION = "e = q - q_d, s = c*e + de/dt"
+#: ``"smc_law"`` of gains.json: what the ``smc`` controller runs (docs/method.md §9.9).
+LAW_BOUNDARY_LAYER = "boundary-layer"
+#: The law of files written before the boundary layer: the continuous dead zone (Fig. 18).
+LAW_CONTINUOUS_DEAD_ZONE = "continuous-dead-zone"
+LAWS = (LAW_BOUNDARY_LAYER, LAW_CONTINUOUS_DEAD_ZONE)
 #: gains.json's branch names of every two-branch gain: (pos branch, neg branch).
 PAIR_KEYS = {
     "alpha": ("se_pos", "se_neg"),
@@ -105,6 +110,97 @@ class ContinuousDeadZone:
             "DH": float(self.DH),
             "DL": float(self.DL),
             "center": float(self.center),
+        }
+
+
+@dataclass(frozen=True)
+class BoundaryLayer:
+    """The boundary layer ``|s| < phi`` of the recommended law (docs/method.md §9.9, §9.10).
+
+    Attributes
+    ----------
+    phi : float
+        Half-width in s, rad/s (m/s). Outside it the law is Eq. 13-14 exactly.
+    slope : float
+        ``G_f``: slope of the disturbance term about the load estimate, V per rad/s (m/s).
+    rho : float
+        Fraction of the dead-beat gain the layer's slopes (with K) may use, in (0, 1).
+    """
+
+    phi: float
+    slope: float
+    rho: float
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"phi", "slope", "rho"}``."""
+        return {"phi": float(self.phi), "slope": float(self.slope), "rho": float(self.rho)}
+
+
+@dataclass(frozen=True)
+class LoadEstimate:
+    """The clamped load estimate w of the recommended law (docs/method.md §9.11).
+
+    ``w <- clip(w - ki·Ts·s, w_min, w_max)`` while the axis slides inside the layer (and is
+    outside the dead band); ``w = w0`` at the start.
+
+    Attributes
+    ----------
+    ki : float
+        Integrator gain, V per (rad/s) per s (V per m/s per s).
+    w_min, w_max : float
+        Clamp, V: the disturbance envelope divided by k.
+    w0 : float
+        Start value, V.
+    deadband : float
+        The estimate is frozen while ``|e| <= deadband`` and ``|de/dt| <= c·deadband``,
+        rad (m); 0 for none.
+    """
+
+    ki: float
+    w_min: float
+    w_max: float
+    w0: float
+    deadband: float = 0.0
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"ki", "w_min", "w_max", "w0", "deadband"}``."""
+        return {
+            "ki": float(self.ki),
+            "w_min": float(self.w_min),
+            "w_max": float(self.w_max),
+            "w0": float(self.w0),
+            "deadband": float(self.deadband),
+        }
+
+
+@dataclass(frozen=True)
+class BandRates:
+    """The rates the sampled-data band and the layer were computed for (docs/method.md §9.12).
+
+    Attributes
+    ----------
+    dqd_max : float
+        Largest |dq_d|, rad/s (m/s).
+    ddqd_max : float
+        Largest |ddq_d|, rad/s² (m/s²).
+    e_max : float
+        Largest |e| the layer's slopes were sized for, rad (m).
+    trajectories : tuple of str
+        The design moves these rates come from (rate limits may raise them above the moves').
+    """
+
+    dqd_max: float
+    ddqd_max: float
+    e_max: float
+    trajectories: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"dqd_max", "ddqd_max", "e_max", "trajectories"}``."""
+        return {
+            "dqd_max": float(self.dqd_max),
+            "ddqd_max": float(self.ddqd_max),
+            "e_max": float(self.e_max),
+            "trajectories": list(self.trajectories),
         }
 
 
@@ -187,6 +283,16 @@ class AxisGains:
         The identified J, B and their standard errors the design started from.
     warnings : tuple of str
         Design warnings of this axis (also collected in ``GainDesign.warnings``).
+    s_gain : float
+        K of the term ``u_s = -K·s`` added to every variant, V per rad/s (m/s); 0 for none.
+        It enters Eq. 15's s² term only: ``c < (B + k·K)/J`` (docs/method.md §8.10).
+    boundary_layer : BoundaryLayer or None
+        The recommended law's layer; None in a design written before it (the ``smc``
+        controller then runs the continuous dead zone).
+    load_estimate : LoadEstimate or None
+        The recommended law's load estimate (with ``boundary_layer``).
+    band_rates : BandRates or None
+        The rates ``sampled_band`` and the layer were computed for.
     """
 
     name: str
@@ -215,14 +321,35 @@ class AxisGains:
     margins: dict[str, float | None] = field(default_factory=dict, hash=False, compare=False)
     identified: ParameterEstimate | None = None
     warnings: tuple[str, ...] = field(default=(), compare=False)
+    s_gain: float = 0.0
+    boundary_layer: BoundaryLayer | None = None
+    load_estimate: LoadEstimate | None = None
+    band_rates: BandRates | None = None
+
+    @property
+    def layered(self) -> bool:
+        """True when the axis carries the boundary layer and the load estimate."""
+        return self.boundary_layer is not None and self.load_estimate is not None
+
+    @property
+    def existence_band(self) -> float:
+        """The band of |s| the recommended law claims the discrete condition outside of.
+
+        ``max(phi, sampled_band)`` with a boundary layer (inside it the law is continuous and
+        claims nothing); ``sampled_band`` otherwise. rad/s (m/s).
+        """
+        if self.boundary_layer is None:
+            return float(self.sampled_band)
+        return float(max(self.boundary_layer.phi, self.sampled_band))
 
     def inequalities(self) -> tuple[InequalityRow, ...]:
         """Every sufficient inequality of Eq. 15 with its worst-case bound over (J, B)."""
-        bound = term_bounds(self.c, self.k, self.J_design_range, self.B_range)
+        bound = term_bounds(self.c, self.k, self.J_design_range, self.B_range, s_gain=self.s_gain)
         f_min, f_max = self.F_min / self.k, self.F_max / self.k
         cdz = self.continuous_dead_zone
+        c_text = "c < B/J" if self.s_gain == 0 else "c < (B + k K)/J"
         rows = (
-            ("c", "all", "c < B/J", bound.c, self.c, "<"),
+            ("c", "all", c_text, bound.c, self.c, "<"),
             ("alpha", "se_pos", "phi_alpha < c(J c - B)/k", bound.alpha[0], self.alpha.pos, "<"),
             ("alpha", "se_neg", "phi_alpha > c(J c - B)/k", bound.alpha[1], self.alpha.neg, ">"),
             ("beta", "s_dqd_pos", "phi_beta < B/k", bound.beta[0], self.beta.pos, "<"),
@@ -271,6 +398,14 @@ class AxisGains:
         out["ts_s"] = float(self.ts_s)
         if self.identified is not None:
             out["identified"] = identified_dict(self.identified)
+        out["s_gain"] = float(self.s_gain)
+        if self.boundary_layer is not None:
+            out["boundary_layer"] = self.boundary_layer.to_dict()
+        if self.load_estimate is not None:
+            out["load_estimate"] = self.load_estimate.to_dict()
+        if self.band_rates is not None:
+            out["band_rates"] = self.band_rates.to_dict()
+        out["existence_band"] = self.existence_band
         return out
 
 
@@ -291,6 +426,23 @@ class GainDesign:
     margin: float
     warnings: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        layered = {a.name: a.layered for a in self.axes}
+        if len(set(layered.values())) > 1:
+            without = [name for name, ok in layered.items() if not ok]
+            raise DataError(
+                f"axes {', '.join(without)} carry no boundary layer while the others do; "
+                "a design runs one smc law on every axis"
+            )
+
+    @property
+    def law(self) -> str:
+        """What the ``smc`` controller runs: :data:`LAW_BOUNDARY_LAYER` when every axis carries
+        the layer and the load estimate, else :data:`LAW_CONTINUOUS_DEAD_ZONE`."""
+        if self.axes and all(a.layered for a in self.axes):
+            return LAW_BOUNDARY_LAYER
+        return LAW_CONTINUOUS_DEAD_ZONE
+
     @property
     def names(self) -> tuple[str, ...]:
         """Axis names in hierarchy order."""
@@ -308,14 +460,29 @@ class GainDesign:
         return tuple(row for ax in self.axes for row in ax.inequalities())
 
     def to_dict(self) -> dict[str, Any]:
-        """gains.json: ``{"schema", "convention", "margin", "axes": [...], "warnings"}``."""
-        return {
-            "schema": SCHEMA,
-            "convention": CONVENTION,
-            "margin": float(self.margin),
-            "axes": [a.to_dict() for a in self.axes],
-            "warnings": list(self.warnings),
-        }
+        """gains.json: ``{"schema", "convention", "smc_law", "margin", "axes", "warnings"}``.
+
+        ``"smc_law"`` is written for the boundary-layer law only; a file without it is an
+        older design whose ``smc`` is the continuous dead zone.
+        """
+        out: dict[str, Any] = {"schema": SCHEMA, "convention": CONVENTION}
+        if self.law == LAW_BOUNDARY_LAYER:
+            out["smc_law"] = self.law
+        out["margin"] = float(self.margin)
+        out["axes"] = [a.to_dict() for a in self.axes]
+        out["warnings"] = list(self.warnings)
+        return out
+
+    @property
+    def law_notice(self) -> str | None:
+        """What ``smc`` runs when it is not the boundary-layer law (for a warning), else None."""
+        if self.law == LAW_BOUNDARY_LAYER:
+            return None
+        return (
+            "these gains carry no boundary layer (a design made before it): the smc controller "
+            "runs the continuous dead zone of Fig. 18, which switches about every sample at "
+            "mid-range payloads; design again for the boundary-layer law"
+        )
 
 
 def _float_or_none(value: Any) -> float | None:

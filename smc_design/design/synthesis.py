@@ -6,14 +6,21 @@ The rules, each step a function below:
 
 * **Box** (docs/method.md §8.4): J and B over the identified value ± ``sigma`` standard errors;
   the inequalities hold over the hull of that box and the plant's own-axis inertia along the
-  trajectory over the payloads. ``c >= B/J`` anywhere in it is infeasible.
+  trajectory over the payloads.
+* **Term in s** (§8.10): ``u_s = -K·s`` adds ``k·K`` to the damping of Eq. 15's s² term, so the
+  slope must satisfy ``c < (B + k·K)/J`` over the box. ``s_gain=0`` keeps ``c < B/J`` (infeasible
+  otherwise); ``"auto"`` takes the smallest K that gives the row the required margin (0 when
+  c < B/J already has it); a number is checked. K is capped at half the boundary layer's gain
+  budget, ``0.5·rho·G0`` (§9.10).
 * **Linear gains and Eq. 14** (§8.6, §8.7): every gain sits ``margin`` beyond its worst-case
   bound of :mod:`smc_design.design.existence`; phi_f's slack is measured against
   ``max(|F_min|, |F_max|)/k``. ``phi_f = M1 + M2·|e|``: M1L (``s·e > 0``, the convergence
   direction) with ``convergence_margin`` (3× margin), M1S with the margin, ``M2 =
   (1 + margin)·max|dF/dq|/k`` opposite to s.
-* **Sampled-data band** (§9.1): one sample of switching moves s by ``k·Δu·Ts/J_eff`` (J_eff the
-  lightest inertia the axis shows, coupling included).
+* **Rates and the sampled-data band** (§9.1, §9.12): the largest |dq_d| and |ddq_d| of the
+  design moves, or the rate limits of the options where larger; one sample of switching at
+  those rates moves s by ``k·Δu·Ts/J_eff`` (J_eff the lightest inertia the axis shows,
+  coupling included).
 * **Dead zones** (§9.3-§9.7), centred on the envelope's at-rest part: M1d holds the at-rest
   load with the full margin, and the zone's width D holds the zone relay's own one-sample
   excursion (at least DH). The continuous dead zone's ML holds it with the smaller
@@ -24,6 +31,11 @@ The rules, each step a function below:
   ``kp = c·B_min/(2k)`` puts the P loop's pole near ``-c/2``.
 * **Actuator** (§8.8): the input along the trajectory (worst branch, e = 0) above ``u_limit_v`` is
   infeasible.
+* **Boundary layer and load estimate** (§9.9-§9.11, :mod:`smc_design.design.layer`): the
+  recommended law's layer width, slope, integrator gain, clamp and start value. The gains.json
+  object ``continuous_dead_zone`` then describes the layer (ML = DL = 0, DH = phi/sqrt(c²+1),
+  MH = the slope's reach, center = w0), so a reader that knows only Fig. 18 runs a continuous
+  law that still meets Eq. 15 outside the layer.
 """
 
 from __future__ import annotations
@@ -37,94 +49,33 @@ import numpy as np
 
 from identify.model import IdentifiedModel
 from identify.parameters import ParameterEstimate
+from smc_design.design import sampled
 from smc_design.design.envelope import AxisEnvelope, DisturbanceEnvelope
 from smc_design.design.existence import ROUNDING_GUARD, above, below, term_bounds
-from smc_design.design.gains import AxisGains, Branches, ContinuousDeadZone, GainDesign
+from smc_design.design.gains import (
+    AxisGains,
+    BandRates,
+    Branches,
+    ContinuousDeadZone,
+    GainDesign,
+)
+from smc_design.design.layer import LayerSettings, design_layer
+from smc_design.design.options import DesignOptions
+from smc_design.design.zones import (
+    RelayCoupling,
+    dead_zone_warnings,
+    dead_zones,
+    outside,
+    relay_couplings,
+    rest_relays,
+)
 from smcid_common.errors import DataError, DesignInfeasibleError
 
-#: DL (and D) are this many times the relay excursion they must hold, so the cycle stays inside.
-RELAY_CONTAINMENT = 1.25
-
-
-@dataclass(frozen=True)
-class DesignOptions:
-    """The settings of the design rules of one axis (or of every axis).
-
-    Attributes
-    ----------
-    margin : float
-        Required relative margin of every inequality (> 0; ≥ 0.1 is the project's rule).
-    convergence_margin : float or None
-        Margin of M1L, the convergence-direction constant (>= margin); None: ``3 * margin``.
-    inner_margin : float or None
-        Slack of the continuous dead zone's ML over the at-rest half-range, relative to the
-        largest at-rest |F| (in [0, margin]); None: ``margin / 2``.
-    sigma : float
-        Half-width of the J/B uncertainty box in standard errors (>= 0).
-    ts_s : float
-        Controller sampling period, s.
-    layer_gain : float
-        Slope of the continuous dead zone's ramp as a fraction of the largest sampled-data
-        stable gain, in (0, 1]; sets DH - DL.
-    allowable_error : float or None
-        Acceptable steady error, rad (m); a warning when the dead zone allows more
-        (``D·sqrt(c²+1)/c``).
-    u_limit_v : float or None
-        Actuator limit, V; the input needed along the trajectory must stay below it.
-
-    Raises
-    ------
-    DataError
-        A setting out of its range (names it and echoes the value).
-    """
-
-    margin: float = 0.1
-    convergence_margin: float | None = None
-    inner_margin: float | None = None
-    sigma: float = 3.0
-    ts_s: float = 1e-3
-    layer_gain: float = 0.7
-    allowable_error: float | None = None
-    u_limit_v: float | None = None
-
-    def __post_init__(self) -> None:
-        for key in ("margin", "sigma", "ts_s", "layer_gain"):
-            if not math.isfinite(getattr(self, key)):
-                raise DataError(f"{key}={getattr(self, key)} must be finite")
-        checks = (
-            ("margin", self.margin > 0, "> 0"),
-            ("sigma", self.sigma >= 0, ">= 0"),
-            ("ts_s", self.ts_s > 0, "> 0"),
-            ("layer_gain", 0 < self.layer_gain <= 1, "in (0, 1]"),
-            ("inner_margin", 0.0 <= self.ml_margin <= self.margin, f"in [0, margin={self.margin}]"),
-            ("convergence_margin", self.m1l_margin >= self.margin, f">= margin={self.margin}"),
-        )
-        for key, ok, rule in checks:
-            if not ok:
-                value = getattr(self, key)
-                raise DataError(f"{key}={value} must be {rule}")
-
-    @property
-    def m1l_margin(self) -> float:
-        """The margin of M1L: ``convergence_margin``, by default 3 × ``margin``."""
-        return 3.0 * self.margin if self.convergence_margin is None else self.convergence_margin
-
-    @property
-    def ml_margin(self) -> float:
-        """The inner slack of ML: ``inner_margin``, by default ``margin / 2``."""
-        return 0.5 * self.margin if self.inner_margin is None else self.inner_margin
-
-
-@dataclass(frozen=True)
-class RelayCoupling:
-    """The amplitude of s (rad/s or m/s) that the other axes' relays excite through M(q).
-
-    ``inner``: from their continuous dead zones' inner relays (magnitude ML); DL holds it.
-    ``zone``: from their discrete dead zones' relays (half their M1d jump); D holds it.
-    """
-
-    inner: float = 0.0
-    zone: float = 0.0
+#: The defaults of :func:`design_axis_gains` and :func:`design_gains`.
+_DEFAULT_OPTIONS = DesignOptions()
+_NO_COUPLING = RelayCoupling()
+#: The term in s may use at most this share of the boundary layer's gain budget rho·G0.
+S_GAIN_SHARE = 0.5
 
 
 def design_axis_gains(
@@ -133,8 +84,9 @@ def design_axis_gains(
     envelope: AxisEnvelope,
     *,
     c: float,
-    options: DesignOptions = DesignOptions(),
-    coupling: RelayCoupling = RelayCoupling(),
+    options: DesignOptions = _DEFAULT_OPTIONS,
+    coupling: RelayCoupling = _NO_COUPLING,
+    moves: tuple[str, ...] = (),
 ) -> AxisGains:
     """Design the gains of one axis from Eq. 15 (the module docstring lists the rules).
 
@@ -150,11 +102,14 @@ def design_axis_gains(
         and acceleration along the trajectory, dF/de, the plant's inertia range and input
         response. Its name names the axis.
     c : float
-        Switching-line slope, 1/s; must satisfy ``c < B/J`` over the box.
+        Switching-line slope, 1/s; must satisfy ``c < (B + k·K)/J`` over the box.
     options : DesignOptions
-        Margins, box width, sampling period, ramp gain, allowed error, actuator limit.
+        Margins, box width, sampling period, ramp gain, allowed error, actuator limit, the
+        term in s, the layer's settings and rate limits.
     coupling : RelayCoupling
         What the other axes' relays excite on this axis (0 for a single axis).
+    moves : tuple of str
+        Names of the design moves, recorded with the rates.
 
     Returns
     -------
@@ -164,20 +119,24 @@ def design_axis_gains(
     Raises
     ------
     DesignInfeasibleError
-        ``c >= B/J`` somewhere in the box, or the input needed exceeds ``u_limit_v``.
+        ``c >= (B + k·K)/J`` somewhere in the box, a term in s beyond its sampled-data limit,
+        or the input needed exceeds ``u_limit_v``.
     DataError
         Non-physical inputs (k <= 0, a box reaching J <= 0 or B <= 0, an inverted envelope).
     """
     name = envelope.name
     _check_axis(name, identified, k, c, envelope)
     box = _Box.of(name, identified, envelope.J_true_range, options.sigma)
-    box.check_slope(name, c, options.sigma)
+    j_eff = _effective_inertia(k, box, envelope)
+    s_gain = _s_gain(name, c, k, box, j_eff, options)
     linear = _linear_gains(c, k, box, options.margin)
     switching = _switching_constants(k, envelope, options)
-    sampled = _SampledData.of(k, box, linear, switching, envelope, options.ts_s)
-    zones = _dead_zones(k, c, envelope, switching.M1S, sampled.j_eff, box.B, options, coupling)
-    eps, kp = _hierarchy(c, k, zones.D, sampled.band, box.B)
+    dqd_max, ddqd_max = _move_rates(envelope, options)
+    band = k * _jump(linear, switching, dqd_max, ddqd_max) * options.ts_s / j_eff
+    zones = dead_zones(k, c, envelope, switching.M1S, j_eff, box.B, options, coupling)
+    eps, kp = _hierarchy(c, k, zones.D, band, box.B)
     _check_actuator(name, linear, switching.M1L, envelope, k, options.u_limit_v)
+    rates = BandRates(dqd_max, ddqd_max, e_max=eps / c, trajectories=moves)
     gains = AxisGains(
         name=name,
         c=float(c),
@@ -200,7 +159,7 @@ def design_axis_gains(
         J_range=box.J_identified,
         B_range=box.B,
         J_design_range=box.J,
-        sampled_band=float(sampled.band),
+        sampled_band=float(band),
         ts_s=float(options.ts_s),
         identified=ParameterEstimate(
             J=float(identified.J),
@@ -208,15 +167,104 @@ def design_axis_gains(
             J_stderr=_float_or_none(identified.J_stderr),
             B_stderr=_float_or_none(identified.B_stderr),
         ),
+        s_gain=float(s_gain),
+        band_rates=rates,
     )
+    gains = _with_layer(gains, j_eff, rates, envelope, options)
     margins: dict[str, float | None] = {"required": float(options.margin)}
     margins |= {f"{row.term}_{row.branch}": row.margin for row in gains.inequalities()}
     margins |= gains.rest_margins()
     warnings = (
-        *_box_warnings(name, identified, c, box, options.margin),
-        *_dead_zone_warnings(name, zones.D * math.sqrt(c * c + 1.0) / c, options),
+        *_box_warnings(name, identified, c, k, s_gain, box, options.margin),
+        *dead_zone_warnings(name, zones.D * math.sqrt(c * c + 1.0) / c, options),
     )
     return replace(gains, margins=margins, warnings=warnings)
+
+
+def _with_layer(
+    gains: AxisGains,
+    j_eff: float,
+    rates: BandRates,
+    envelope: AxisEnvelope,
+    options: DesignOptions,
+) -> AxisGains:
+    """The gains with the boundary layer and load estimate, and the zone object describing it."""
+    settings = LayerSettings(
+        j_eff=j_eff,
+        rates=rates,
+        rho=options.layer_rho,
+        damping=options.estimate_damping,
+        deadband=options.estimate_deadband,
+        start_states=envelope.start_states,
+    )
+    layer, estimate = design_layer(gains, settings)
+    zone = ContinuousDeadZone(
+        MH=layer.slope * layer.phi,
+        ML=0.0,
+        DH=layer.phi / math.sqrt(gains.c * gains.c + 1.0),
+        DL=0.0,
+        center=estimate.w0,
+    )
+    return replace(gains, boundary_layer=layer, load_estimate=estimate, continuous_dead_zone=zone)
+
+
+def _effective_inertia(k: float, box: _Box, envelope: AxisEnvelope) -> float:
+    """The inertia one sample of input really moves (docs/method.md §9.1), units of J."""
+    j_eff = box.J[0]
+    if envelope.input_response_max:
+        # Coupling through M(q) makes an axis react faster than its own J suggests.
+        j_eff = min(j_eff, k / envelope.input_response_max)
+    return j_eff
+
+
+def _s_gain(
+    name: str, c: float, k: float, box: _Box, j_eff: float, options: DesignOptions
+) -> float:
+    """K of the term in s (docs/method.md §8.10), checked against Eq. 15 and its limit."""
+    (b_min, _), (_, j_max) = box.B, box.J
+    margin = options.margin
+    limit = S_GAIN_SHARE * options.layer_rho * sampled.deadbeat_gain(k, j_eff, box.B, options.ts_s)
+    where = (
+        f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{options.sigma:g}σ box "
+        "and the payload range)"
+    )
+    if options.s_gain == "auto":
+        needed = (c * j_max / (1.0 - margin) * ROUNDING_GUARD - b_min) / k
+        if needed <= 0:
+            return 0.0
+        if needed > limit:
+            c_max = (1.0 - margin) * (b_min + k * limit) / j_max
+            raise DesignInfeasibleError(
+                f"{name}: c={c:g} needs a term in s K={needed:.4g} (c < (B + k K)/J with the "
+                f"{margin:g} margin {where}), above its sampled-data limit {limit:.4g} = "
+                f"{S_GAIN_SHARE:g}·rho·G0 (J_eff={j_eff:.4g}, ts={options.ts_s:g} s); the "
+                f"largest slope it allows is c={c_max:.4g}"
+            )
+        return float(needed)
+    s_gain = float(options.s_gain)
+    bound = (b_min + k * s_gain) / j_max
+    if c >= bound:
+        if s_gain == 0:
+            raise DesignInfeasibleError(
+                f"{name}: c < B/J fails: c={c:g} >= B/J={bound:.6g} {where}; a term in s "
+                f"(s_gain='auto') would need K={(c * j_max / (1.0 - margin) - b_min) / k:.4g}"
+            )
+        raise DesignInfeasibleError(
+            f"{name}: c < (B + k K)/J fails: c={c:g} >= {bound:.6g} with K={s_gain:g} {where}"
+        )
+    if s_gain > limit:
+        raise DesignInfeasibleError(
+            f"{name}: s_gain K={s_gain:g} exceeds its sampled-data limit {limit:.4g} = "
+            f"{S_GAIN_SHARE:g}·rho·G0 (J_eff={j_eff:.4g}, ts={options.ts_s:g} s)"
+        )
+    return s_gain
+
+
+def _move_rates(envelope: AxisEnvelope, options: DesignOptions) -> tuple[float, float]:
+    """Largest |dq_d| and |ddq_d| the band covers: the moves', raised to the rate limits."""
+    dqd_max = max(_abs_max(np.asarray(envelope.dqd)), options.qd_max or 0.0)
+    ddqd_max = max(_abs_max(np.asarray(envelope.ddqd)), options.qdd_max or 0.0)
+    return float(dqd_max), float(ddqd_max)
 
 
 def _check_axis(
@@ -272,16 +320,6 @@ class _Box:
             B=_span(name, "B", B, identified.B_stderr, sigma),
         )
 
-    def check_slope(self, name: str, c: float, sigma: float) -> None:
-        """DesignInfeasibleError unless ``c < B/J`` holds over the whole box."""
-        (b_min, _), (_, j_max) = self.B, self.J
-        if c >= b_min / j_max:
-            raise DesignInfeasibleError(
-                f"{name}: c < B/J fails: c={c:g} >= B/J={b_min / j_max:.6g} "
-                f"(worst case B_min={b_min:.6g}, J_max={j_max:.6g} over the ±{sigma:g}σ box "
-                "and the payload range)"
-            )
-
 
 def _span(
     name: str,
@@ -307,7 +345,13 @@ def _span(
 
 
 def _box_warnings(
-    name: str, identified: ParameterEstimate, c: float, box: _Box, margin: float
+    name: str,
+    identified: ParameterEstimate,
+    c: float,
+    k: float,
+    s_gain: float,
+    box: _Box,
+    margin: float,
 ) -> tuple[str, ...]:
     """Unknown standard errors, and a slope within ``margin`` of its bound."""
     warnings = [
@@ -318,9 +362,10 @@ def _box_warnings(
         )
         if stderr is None
     ]
-    bound = box.B[0] / box.J[1]
+    bound = (box.B[0] + k * s_gain) / box.J[1]
     if c > (1.0 - margin) * bound:
-        warnings.append(f"{name}: c={c:g} is within {margin:.0%} of B/J={bound:.6g}")
+        text = "B/J" if s_gain == 0 else "(B + k K)/J"
+        warnings.append(f"{name}: c={c:g} is within {margin:.0%} of {text}={bound:.6g}")
     return tuple(warnings)
 
 
@@ -358,93 +403,21 @@ def _switching_constants(
     low, high = envelope.F_min / k, envelope.F_max / k
     m2 = (1.0 + options.margin) * abs(envelope.dF_de_max) / k
     return _SwitchingConstants(
-        M1L=_outside(low, high, options.m1l_margin, f_ref),
-        M1S=_outside(low, high, options.margin, f_ref),
+        M1L=outside(low, high, options.m1l_margin, f_ref),
+        M1S=outside(low, high, options.margin, f_ref),
         M2=Branches(pos=0.0 - m2, neg=m2),
     )
 
 
-def _outside(low: float, high: float, margin: float, reference: float) -> Branches:
-    """A switching pair below ``low`` and above ``high`` by ``margin`` of ``reference``."""
-    slack = margin * ROUNDING_GUARD * reference
-    return Branches(pos=low - slack, neg=high + slack)
-
-
-@dataclass(frozen=True)
-class _SampledData:
-    """The inertia one sample of switching moves (units of J) and the band of |s| it leaves."""
-
-    j_eff: float
-    band: float
-
-    @classmethod
-    def of(
-        cls,
-        k: float,
-        box: _Box,
-        linear: _LinearGains,
-        switching: _SwitchingConstants,
-        envelope: AxisEnvelope,
-        ts_s: float,
-    ) -> _SampledData:
-        j_eff = box.J[0]
-        if envelope.input_response_max:
-            # Coupling through M(q) makes an axis react faster than its own J suggests.
-            j_eff = min(j_eff, k / envelope.input_response_max)
-        return cls(j_eff=j_eff, band=k * _jump(linear, switching, envelope) * ts_s / j_eff)
-
-
-def _jump(linear: _LinearGains, switching: _SwitchingConstants, envelope: AxisEnvelope) -> float:
-    """The largest jump of u (V) across s = 0 along the trajectory."""
+def _jump(
+    linear: _LinearGains, switching: _SwitchingConstants, dqd_max: float, ddqd_max: float
+) -> float:
+    """The largest jump of u (V) across s = 0 at the given rates (rad/s, rad/s²)."""
     m1l, m1s, beta, gamma = switching.M1L, switching.M1S, linear.beta, linear.gamma
     jump = max(abs(m1l.pos - m1s.neg), abs(m1s.pos - m1l.neg))
-    reference = abs(beta.pos - beta.neg) * _abs_max(envelope.dqd)
-    reference += abs(gamma.pos - gamma.neg) * _abs_max(envelope.ddqd)
+    reference = abs(beta.pos - beta.neg) * dqd_max
+    reference += abs(gamma.pos - gamma.neg) * ddqd_max
     return jump + reference
-
-
-@dataclass(frozen=True)
-class _DeadZones:
-    M1d: Branches
-    continuous: ContinuousDeadZone
-    D: float
-
-
-def _dead_zones(
-    k: float,
-    c: float,
-    envelope: AxisEnvelope,
-    m1s: Branches,
-    j_eff: float,
-    b_range: tuple[float, float],
-    options: DesignOptions,
-    coupling: RelayCoupling,
-) -> _DeadZones:
-    """M1d, the continuous dead zone and the zone width D (docs/method.md §9.6, §9.7).
-
-    Both zones are centred on the at-rest load. M1d holds it with the full margin (phi_f's
-    slack rule); ML with the inner slack, because beyond DL the ramp rises to MH, which keeps
-    the full margin, and a load nearer ML's branch switches less. DL holds ML's own sampled
-    limit cycle; between DL and DH the magnitude acts as a proportional gain on s, kept at
-    ``layer_gain`` of the sampled-data stability limit. D holds one sample of the zone relay.
-    """
-    rest_lo, rest_hi = envelope.F_rest_min, envelope.F_rest_max
-    center = 0.5 * (rest_lo + rest_hi) / k
-    rest_half = 0.5 * (rest_hi - rest_lo) / k
-    rest_ref = max(abs(rest_lo), abs(rest_hi)) / k
-    m1d = _outside(rest_lo / k, rest_hi / k, options.margin, rest_ref)
-    ml = rest_half + options.ml_margin * rest_ref
-    mh = max(center - m1s.pos, m1s.neg - center, ml)
-    norm = math.sqrt(c * c + 1.0)
-    own_relay = _relay_amplitude(k, j_eff, b_range, options.ts_s) * ml
-    dl = RELAY_CONTAINMENT * (own_relay + coupling.inner) / norm
-    gain = options.layer_gain * _layer_gain_limit(k, j_eff, b_range, options.ts_s)
-    dh = dl + (mh - ml) / (gain * norm)
-    zone_excursion = k * (m1d.neg - m1d.pos) * options.ts_s / j_eff
-    width = max(dh, RELAY_CONTAINMENT * (zone_excursion + coupling.zone) / norm)
-    return _DeadZones(
-        M1d=m1d, continuous=ContinuousDeadZone(MH=mh, ML=ml, DH=dh, DL=dl, center=center), D=width
-    )
 
 
 def _hierarchy(
@@ -458,45 +431,6 @@ def _hierarchy(
     """
     eps = 1.5 * max(dead_zone * math.sqrt(c * c + 1.0), band)
     return float(eps), float(0.5 * c * b_range[0] / k)
-
-
-def _dead_zone_warnings(name: str, steady_error: float, options: DesignOptions) -> tuple[str, ...]:
-    """A warning when the dead zone allows a steady error above ``allowable_error``."""
-    allowed = options.allowable_error
-    if allowed is None or steady_error <= allowed:
-        return ()
-    return (
-        f"{name}: the dead zone allows a steady error up to {steady_error:.3g} "
-        f"> allowable_error={allowed:g} (sampled-data limit at ts={options.ts_s:g} s)",
-    )
-
-
-def _relay_amplitude(k: float, j_eff: float, b_range: tuple[float, float], ts_s: float) -> float:
-    """Amplitude of |s| per volt of a sampled relay ±M about the load (docs/method.md §9.3).
-
-    With a held input the velocity, and so s, obeys ``s[n+1] = a·s[n] - g·M·sign(s[n])`` with
-    ``a = exp(-B·Ts/J)`` and ``g = (k/B)(1 - a)``; the cycle ``±A`` has ``A = g·M/(1 + a)``
-    (about ``k·M·Ts/(2J)``). Worst case over the B range.
-    """
-    amplitudes = []
-    for b in b_range:
-        a = math.exp(-b * ts_s / j_eff)
-        amplitudes.append(k * (1.0 - a) / (b * (1.0 + a)))
-    return max(amplitudes)
-
-
-def _layer_gain_limit(k: float, j_eff: float, b_range: tuple[float, float], ts_s: float) -> float:
-    """Largest gain on s (V per rad/s) whose sampled loop is stable over the box (§9.4).
-
-    Over one held sample the axis' velocity (and so s) responds to a step of u by
-    ``(k/B)(1 - a)`` with ``a = exp(-B·Ts/J)``; the loop ``s[n+1] = (a - G·(k/B)(1 - a))·s[n]``
-    is stable for ``G < (1 + a)·B / (k·(1 - a))``.
-    """
-    limits = []
-    for b in b_range:
-        a = math.exp(-b * ts_s / j_eff)
-        limits.append((1.0 + a) * b / (k * (1.0 - a)))
-    return min(limits)
 
 
 def _check_actuator(
@@ -536,13 +470,14 @@ def design_gains(
     envelope: DisturbanceEnvelope,
     *,
     slopes: float | Sequence[float],
-    options: DesignOptions | Sequence[DesignOptions] = DesignOptions(),
+    options: DesignOptions | Sequence[DesignOptions] = _DEFAULT_OPTIONS,
 ) -> GainDesign:
     """Design the switching gains of every axis of ``model`` over a disturbance envelope.
 
-    Two passes: the inner relays of the other axes (their ML, or half their M1d jump in the
-    discrete zone) shake each axis through the coupled input response, so the second pass
-    widens every DL (and D) by what the first pass' relays excite (:class:`RelayCoupling`).
+    The inner relays of the other axes (their ML, or half their M1d jump in the discrete
+    zone) shake each axis through the coupled input response, so every DL (and D) is widened
+    by what they excite (:class:`RelayCoupling`); both levels follow from each axis' at-rest
+    load and options alone, so they are known before any axis is designed.
 
     Parameters
     ----------
@@ -569,45 +504,22 @@ def design_gains(
     envelopes = [envelope.axis(ax.name) for ax in model.axes]
     identified = [ax.parameters for ax in model.axes]
 
-    def one_axis(i: int, coupling: RelayCoupling) -> AxisGains:
-        return design_axis_gains(
+    levels = [rest_relays(model.axes[i].k, envelopes[i], per_axis[i]) for i in range(n)]
+    couplings = relay_couplings(envelopes, levels, per_axis)
+    axes = tuple(
+        design_axis_gains(
             identified[i],
             model.axes[i].k,
             envelopes[i],
             c=c_values[i],
             options=per_axis[i],
-            coupling=coupling,
+            coupling=couplings[i],
+            moves=envelope.move_names,
         )
-
-    first = [one_axis(i, RelayCoupling()) for i in range(n)]
-    couplings = _relay_couplings(envelopes, first, per_axis)
-    axes = tuple(one_axis(i, couplings[i]) for i in range(n))
+        for i in range(n)
+    )
     warnings = tuple(w for ax in axes for w in ax.warnings)
     return GainDesign(axes=axes, margin=float(per_axis[0].margin), warnings=warnings)
-
-
-def _relay_couplings(
-    envelopes: Sequence[AxisEnvelope],
-    first: Sequence[AxisGains],
-    options: Sequence[DesignOptions],
-) -> list[RelayCoupling]:
-    """What every axis' relays of the first pass excite on each other axis (half a sample)."""
-    n = len(first)
-    inner = [a.continuous_dead_zone.ML for a in first]
-    zone = [0.5 * (a.M1d.neg - a.M1d.pos) for a in first]
-    couplings = []
-    for i, env in enumerate(envelopes):
-        row = env.input_coupling
-        if row is None or len(row) != n:
-            couplings.append(RelayCoupling())
-            continue
-        ts_s = options[i].ts_s
-        excited = [
-            0.5 * ts_s * sum(row[j] * level[j] for j in range(n) if j != i)
-            for level in (inner, zone)
-        ]
-        couplings.append(RelayCoupling(*excited))
-    return couplings
 
 
 def _per_axis_options(

@@ -1,6 +1,7 @@
 """Sliding-mode controller: Eq. 13-14 branches, dead zones, hierarchy, closed-loop figures."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from smc_design.control.baselines import ComputedTorqueController, PDController
 from smc_design.control.factory import make_controller
 from smc_design.control.smc import SlidingModeController
 from smc_design.design.envelope import AxisEnvelope
-from smc_design.design.gains import GainDesign
+from smc_design.design.gains import ContinuousDeadZone, GainDesign
 from smc_design.design.gains_json import gains_from_dict
 from smc_design.design.synthesis import design_axis_gains
 from smc_design.evaluation import metrics
@@ -97,11 +98,23 @@ def test_dead_zone_replaces_m1_by_m1d_inside_d():
         assert u_out == pytest.approx(g.M1S.pos if sign > 0 else g.M1S.neg)
 
 
+def _fig18_design():
+    """The two-axis design as a file written before the boundary layer: smc runs Fig. 18."""
+    zone = ContinuousDeadZone(MH=2.0, ML=0.5, DH=0.01, DL=0.002, center=1.0)
+    axes = tuple(
+        replace(a, boundary_layer=None, load_estimate=None, continuous_dead_zone=zone)
+        for a in _two_axis_design().axes
+    )
+    return GainDesign(axes=axes, margin=0.1)
+
+
 def test_continuous_dead_zone_is_continuous_and_monotone_between_dl_and_dh():
-    design = _two_axis_design()
+    design = _fig18_design()
+    assert design.law == "continuous-dead-zone" and design.law_notice
     g = design.axes[0]
     cdz = g.continuous_dead_zone
     ctrl = SlidingModeController(design, variant="smc", hierarchy=False)
+    assert not ctrl.layered and ctrl.load_estimate is None
     norm = np.hypot(g.c, 1.0)
     s = np.linspace(1e-9, 3.0 * cdz.DH * norm, 3001)
     zeros = np.zeros_like(s)

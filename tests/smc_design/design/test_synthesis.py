@@ -11,15 +11,15 @@ from identify.parameters import ParameterEstimate
 from smc_design.design.envelope import AxisEnvelope, disturbance_envelope
 from smc_design.design.gains import GainDesign
 from smc_design.design.gains_json import gains_from_dict
-from smc_design.design.scara_design import PAPER_SLOPES
+from smc_design.design.scara_design import PAPER_SLOPES, design_for_scara
 from smc_design.design.synthesis import (
     DesignOptions,
     RelayCoupling,
     design_axis_gains,
     design_gains,
 )
+from smc_design.design.zones import dead_zones
 from smc_design.plant.params import load_scara_params
-from smc_design.plant.trajectory import paper_trajectory
 from smcid_common.errors import DataError, DesignInfeasibleError
 
 #: Desired velocity and acceleration of the hand-made envelopes (rad/s, rad/s²).
@@ -107,11 +107,13 @@ def test_dead_zones_are_centred_on_the_at_rest_part_and_m1d_holds_it():
     """Hand-computed: rest part [-4, -2] inside the envelope [-5, 1], margin 0.1, inner 0.05."""
     identified = ParameterEstimate(J=2.0, B=10.0)
     at_rest = _envelope(-5.0, 1.0, F_rest=(-4.0, -2.0))
-    g = design_axis_gains(identified, 2.0, at_rest, c=2.0, options=DesignOptions(margin=0.1))
-    cdz = g.continuous_dead_zone
+    options = DesignOptions(margin=0.1)
+    g = design_axis_gains(identified, 2.0, at_rest, c=2.0, options=options)
+    zones = dead_zones(2.0, 2.0, at_rest, g.M1S, 2.0, g.B_range, options, RelayCoupling())
+    cdz = zones.continuous  # Fig. 18's zone, the smc law of designs without a boundary layer
     assert cdz.center == pytest.approx(-1.5)  # (-4 - 2) / (2 k)
     # M1d: the rest bounds / k with 10 % of max|F_rest| / k = 0.2 slack
-    assert (g.M1d.pos, g.M1d.neg) == pytest.approx((-2.2, -0.8))
+    assert (g.M1d.pos, g.M1d.neg) == pytest.approx((-2.2, -0.8)) == (zones.M1d.pos, zones.M1d.neg)
     assert cdz.ML == pytest.approx(0.5 + 0.05 * 2.0)  # half rest range + inner slack
     # MH reaches both M1S values (-2.75, 0.75) from the centre
     assert cdz.MH == pytest.approx(max(-1.5 + 2.75, 0.75 + 1.5))
@@ -125,8 +127,16 @@ def test_dead_zones_are_centred_on_the_at_rest_part_and_m1d_holds_it():
     # the other axes' zone relays (RelayCoupling.zone, in s units) widen D, not DL
     shaken = design_axis_gains(identified, 2.0, at_rest, c=2.0, coupling=RelayCoupling(zone=0.01))
     assert shaken.dead_zone_D == pytest.approx(1.25 * (2.0 * 1.4e-3 / 2.0 + 0.01) / norm)
-    assert shaken.continuous_dead_zone == cdz
+    shaken_zones = dead_zones(
+        2.0, 2.0, at_rest, g.M1S, 2.0, g.B_range, options, RelayCoupling(zone=0.01)
+    )
+    assert shaken_zones.continuous == cdz
     assert (g.F_rest_min, g.F_rest_max) == (-4.0, -2.0)
+    # gains.json's zone object describes the boundary layer: a continuous law from 0 to phi
+    layer, estimate = g.boundary_layer, g.load_estimate
+    assert g.continuous_dead_zone.DH == pytest.approx(layer.phi / norm)
+    assert (g.continuous_dead_zone.ML, g.continuous_dead_zone.DL) == (0.0, 0.0)
+    assert g.continuous_dead_zone.center == estimate.w0 == pytest.approx(-1.5)
     # without a rest part the whole envelope is assumed: M1d then holds all of it
     whole = design_axis_gains(identified, 2.0, _envelope(-5.0, 1.0), c=2.0)
     assert (whole.M1d.pos, whole.M1d.neg) == pytest.approx((whole.M1S.pos, whole.M1S.neg))
@@ -142,6 +152,7 @@ def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara):
             assert rest.F_rest_min == rest.F_rest_max == 0.0
             assert (g.M1d.pos, g.M1d.neg) == (0.0, 0.0)
             assert g.continuous_dead_zone.ML == 0.0 and g.continuous_dead_zone.center == 0.0
+            assert g.load_estimate.w0 == 0.0
     axis3 = design.axis("axis3")
     g_n = 9.80665  # the payload's weight range is part of the rest range
     assert axis3.F_rest_max - axis3.F_rest_min == pytest.approx(8.0 * g_n, rel=1e-3)
@@ -152,7 +163,9 @@ def test_gravity_free_axes_get_no_disturbance_term_in_their_zones(scara):
 
 def test_slope_at_or_above_b_over_j_is_infeasible_and_names_the_numbers(axis_model):
     model = IdentifiedModel(axes=(axis_model("axis1", 0.20438, 1.2703, J_stderr=0.001),))
-    env = SimpleNamespace(axis=lambda name: _envelope(-0.1, 0.1, name=name, motion=np.zeros(3)))
+    env = SimpleNamespace(
+        axis=lambda name: _envelope(-0.1, 0.1, name=name, motion=np.zeros(3)), move_names=()
+    )
     with pytest.raises(DesignInfeasibleError) as info:
         design_gains(model, env, slopes=7.0)
     message = str(info.value)
@@ -230,15 +243,17 @@ def test_per_unit_model_gives_the_same_volts(scara, axis_model):
             for a in model.axes
         )
     )
-    params = load_scara_params()
-    env = disturbance_envelope(params, per_unit, paper_trajectory("paper-sim", params))
-    again = design_gains(per_unit, env, slopes=PAPER_SLOPES, options=DesignOptions(u_limit_v=10))
+    again = design_for_scara(per_unit, params=load_scara_params()).design
     for ours, theirs in zip(design.axes, again.axes, strict=True):
         for key in ("alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d"):
             a, b = getattr(ours, key), getattr(theirs, key)
             assert (a.pos, a.neg) == pytest.approx((b.pos, b.neg), rel=1e-9, abs=1e-12), key
         assert ours.dead_zone_D == pytest.approx(theirs.dead_zone_D, rel=1e-9)
         assert ours.eps == pytest.approx(theirs.eps, rel=1e-9)
+        for key in ("w_min", "w_max", "w0"):
+            value = getattr(theirs.load_estimate, key)
+            assert getattr(ours.load_estimate, key) == pytest.approx(value, rel=1e-9, abs=1e-12)
+        assert ours.boundary_layer.phi == pytest.approx(theirs.boundary_layer.phi, rel=1e-9)
 
 
 def test_design_warnings_name_the_axis_and_numbers():
