@@ -3,8 +3,9 @@
 :func:`generate_c` turns a :class:`~smc_design.design.gains.GainDesign` into
 ``smcid_controller.h`` and
 ``smcid_controller.c``: C99, no dynamic memory, nothing beyond ``<math.h>``, the gains as
-constants and the hierarchy latch plus the last branch decisions in a struct. The law is the one
-of :class:`~smc_design.control.smc.SlidingModeController` (same variant names, the same branch tie
+constants and the hierarchy latch, the last branch decisions and (for the boundary-layer
+``smc``) the load estimate in a struct. The law is the one of
+:class:`~smc_design.control.smc.SlidingModeController` (same variant names, the same branch tie
 rule, the same order of floating-point operations, so a double build reproduces it bit for bit
 on hardware without fused multiply-add)::
 
@@ -38,8 +39,8 @@ from typing import Any
 import numpy as np
 
 from smc_design.control import c_templates
-from smc_design.control.smc import VARIANTS
-from smc_design.design.gains import CONVENTION, SCHEMA, GainDesign
+from smc_design.control.smc import VARIANTS, layer_constants
+from smc_design.design.gains import CONVENTION, LAW_BOUNDARY_LAYER, SCHEMA, GainDesign
 from smc_design.design.gains_json import load_gains
 from smcid_common.errors import DataError, SmcidError
 
@@ -52,8 +53,9 @@ BRANCH_BITS = {
     "se_pos": 0x02,  # s*e > 0: alpha se_pos, M1L (Eq. 14)
     "s_dqd_pos": 0x04,  # s*dq_d > 0
     "s_ddqd_pos": 0x08,  # s*ddq_d > 0
-    "dead_zone": 0x10,  # D < dead_zone_D (smc-deadzone) or D < DH (smc); never for smc-plain
+    "dead_zone": 0x10,  # D < dead_zone_D (smc-deadzone), D < DH (Fig. 18 smc), |s| < phi (layer)
     "inside_eps": 0x20,  # |s| < eps (hierarchy threshold)
+    "integrating": 0x40,  # the load estimate integrated s this step (boundary-layer smc only)
 }
 #: Flags of every build :func:`compile_controller` makes: strict C99, every warning an error.
 CFLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC")
@@ -83,6 +85,8 @@ class CExport:
         Base name of the gains.json the design came from.
     gains_sha256 : str or None
         SHA-256 of that file's bytes.
+    law : str
+        The law the step runs: the variant, or ``"smc-layer"`` for the boundary-layer ``smc``.
     """
 
     header: str
@@ -92,6 +96,7 @@ class CExport:
     axis_names: tuple[str, ...]
     gains_file: str | None = None
     gains_sha256: str | None = None
+    law: str = ""
 
     @property
     def files(self) -> dict[str, str]:
@@ -107,6 +112,7 @@ class CExport:
             "axes": list(self.axis_names),
             "gains_file": self.gains_file,
             "gains_sha256": self.gains_sha256,
+            "law": self.law or self.variant,
         }
 
 
@@ -125,13 +131,14 @@ def generate_c(
     gains : GainDesign
         The designed gains (axis order = hierarchy order, first axis highest).
     variant : str
-        ``"smc"`` (continuous dead zone), ``"smc-deadzone"`` or ``"smc-plain"``, as in
+        ``"smc"`` (the boundary layer, or the continuous dead zone for gains without one),
+        ``"smc-deadzone"`` or ``"smc-plain"``, as in
         :class:`~smc_design.control.smc.SlidingModeController`.
     real : str
         Default ``SMCID_REAL``, ``"double"`` or ``"float"`` (a build can still override it
         with ``-DSMCID_REAL=...``).
     gains_file, gains_sha256 : str or None
-        Provenance recorded in the header comment.
+        Provenance recorded in the header comment (with the rates the band holds for).
 
     Returns
     -------
@@ -147,18 +154,18 @@ def generate_c(
         raise DataError(f"variant={variant!r} must be one of {', '.join(VARIANTS)}")
     if real not in REALS:
         raise DataError(f"real={real!r} must be one of {', '.join(REALS)}")
-    rows = [_axis_constants(axis, variant) for axis in gains.axes]
+    law = "smc-layer" if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER else variant
+    rows = [_axis_constants(axis, law) for axis in gains.axes]
     names = gains.names
     header = _header_text(
-        names,
+        gains,
         variant=variant,
+        law=law,
         real=real,
         gains_file=gains_file,
         gains_sha256=gains_sha256,
-        margin=gains.margin,
-        ts_s=sorted({float(axis.ts_s) for axis in gains.axes}),
     )
-    source = _source_text(names, rows, variant=variant)
+    source = _source_text(names, rows, variant=variant, law=law)
     return CExport(
         header=header,
         source=source,
@@ -167,6 +174,7 @@ def generate_c(
         axis_names=names,
         gains_file=gains_file,
         gains_sha256=gains_sha256,
+        law=law,
     )
 
 
@@ -198,11 +206,14 @@ class ControllerState:
         The latched "in sliding mode" flags of the hierarchy.
     branch : ndarray of uint8
         The ``SMCID_BRANCH_*`` bits (:data:`BRANCH_BITS`) of the last step.
+    w : ndarray
+        The load estimate after the step, V (0 where the law keeps none), as float64.
     """
 
     s: np.ndarray
     sliding: np.ndarray
     branch: np.ndarray
+    w: np.ndarray
 
 
 class CompiledController:
@@ -263,12 +274,20 @@ class CompiledController:
         s = np.empty((n, self.n_axes), dtype=self.dtype)
         sliding = np.empty((n, self.n_axes), dtype=np.uint8)
         branch = np.empty((n, self.n_axes), dtype=np.uint8)
+        w = np.empty((n, self.n_axes), dtype=self.dtype)
         self.library.smcid_harness_state(
-            self._state, ctypes.c_long(n), _pointer(s), _pointer(sliding), _pointer(branch)
+            self._state,
+            ctypes.c_long(n),
+            _pointer(s),
+            _pointer(sliding),
+            _pointer(branch),
+            _pointer(w),
         )
         if self._single:
-            s, sliding, branch = s[0], sliding[0], branch[0]
-        return ControllerState(s=s.astype(float), sliding=sliding.astype(bool), branch=branch)
+            s, sliding, branch, w = s[0], sliding[0], branch[0], w[0]
+        return ControllerState(
+            s=s.astype(float), sliding=sliding.astype(bool), branch=branch, w=w.astype(float)
+        )
 
 
 def compile_controller(
@@ -343,6 +362,7 @@ _COMMON_FIELDS = (
     ("m2_neg", "M2 otherwise, V/rad"),
     ("eps", "hierarchy threshold on |s|, rad/s"),
     ("kp", "proportional gain before sliding, V/rad"),
+    ("s_gain", "K of the term in s, V*s/rad"),
 )
 _M1_FIELDS = (
     ("m1l_pos", "M1L when s > 0 (s*e > 0), V"),
@@ -350,7 +370,25 @@ _M1_FIELDS = (
     ("m1s_pos", "M1S when s > 0 (s*e <= 0), V"),
     ("m1s_neg", "M1S when s <= 0 (s*e <= 0), V"),
 )
+_LAYER_FIELDS = (
+    ("phi", "boundary layer half-width in s, rad/s"),
+    ("slope", "slope of the disturbance term about w, V*s/rad"),
+    ("alpha_mid", "(alpha_pos + alpha_neg)/2, V/rad"),
+    ("alpha_half", "(alpha_neg - alpha_pos)/2, V/rad"),
+    ("beta_mid", "(beta_pos + beta_neg)/2, V*s/rad"),
+    ("beta_half", "(beta_neg - beta_pos)/2, V*s/rad"),
+    ("gamma_mid", "(gamma_pos + gamma_neg)/2, V*s^2/rad"),
+    ("gamma_half", "(gamma_neg - gamma_pos)/2, V*s^2/rad"),
+    ("m2_mid", "(M2 pos + M2 neg)/2, V/rad"),
+    ("m2_half", "(M2 neg - M2 pos)/2, V/rad"),
+    ("ki_ts", "integrator gain times the period, V per rad/s"),
+    ("w_min", "lower clamp of the load estimate, V"),
+    ("w_max", "upper clamp of the load estimate, V"),
+    ("w0", "start value of the load estimate, V"),
+    ("deadband", "the estimate freezes while |e| and |de|/c are below it, rad"),
+)
 _VARIANT_FIELDS = {
+    "smc-layer": (*_M1_FIELDS, *_LAYER_FIELDS),
     "smc-plain": _M1_FIELDS,
     "smc-deadzone": (
         *_M1_FIELDS,
@@ -371,7 +409,7 @@ _VARIANT_FIELDS = {
 }
 
 
-def _axis_constants(axis: Any, variant: str) -> dict[str, float]:
+def _axis_constants(axis: Any, law: str) -> dict[str, float]:
     cdz = axis.continuous_dead_zone
     # Derived constants are formed here in double exactly as the Python controller forms them.
     values = {
@@ -400,8 +438,11 @@ def _axis_constants(axis: Any, variant: str) -> dict[str, float]:
         "dl": cdz.DL,
         "dh": cdz.DH,
         "width": cdz.DH - cdz.DL,
+        "s_gain": axis.s_gain,
     }
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[variant])
+    if law == "smc-layer":
+        values |= layer_constants(axis)
+    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
     out = {}
     for key, _ in fields:
         value = float(values[key])
@@ -435,15 +476,15 @@ def _generator() -> str:
 
 
 def _header_text(
-    names: tuple[str, ...],
+    gains: GainDesign,
     *,
     variant: str,
+    law: str,
     real: str,
     gains_file: str | None,
     gains_sha256: str | None,
-    margin: float,
-    ts_s: list[float],
 ) -> str:
+    names = gains.names
     bits = "\n".join(
         f"#define SMCID_BRANCH_{name.upper()} 0x{bit:02x}u" for name, bit in BRANCH_BITS.items()
     )
@@ -453,18 +494,33 @@ def _header_text(
         sha256=gains_sha256 or "(none)",
         schema=SCHEMA,
         convention=CONVENTION,
-        variant=variant,
+        variant=variant if law == variant else f"{variant} (boundary layer, load estimate)",
         real=real,
-        margin=repr(margin),
-        periods=", ".join(f"{value!r} s" for value in ts_s),
+        margin=repr(gains.margin),
+        periods=", ".join(f"{value!r} s" for value in sorted({float(a.ts_s) for a in gains.axes})),
         axes=", ".join(f"[{i}] {_comment_safe(n)}" for i, n in enumerate(names)),
+        rates="\n".join(_rates_line(axis) for axis in gains.axes),
         n_axes=len(names),
+        load_estimate=1 if law == "smc-layer" else 0,
         bits=bits,
     )
 
 
-def _source_text(names: tuple[str, ...], rows: list[dict[str, float]], *, variant: str) -> str:
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[variant])
+def _rates_line(axis: Any) -> str:
+    """One header comment line: the rates the axis' sampled band was computed for."""
+    rates = axis.band_rates
+    if rates is None:
+        return f" *                {_comment_safe(axis.name)}: not recorded (an older gains file)"
+    return (
+        f" *                {_comment_safe(axis.name)}: |dq_d| <= {rates.dqd_max:.6g}, "
+        f"|ddq_d| <= {rates.ddqd_max:.6g}, |e| <= {rates.e_max:.6g}"
+    )
+
+
+def _source_text(
+    names: tuple[str, ...], rows: list[dict[str, float]], *, variant: str, law: str
+) -> str:
+    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
     width = max(len(key) for key, _ in fields)
     members = "\n".join(
         f"    SMCID_REAL {key + ';':<{width + 1}} /* {note} */" for key, note in fields
@@ -477,8 +533,10 @@ def _source_text(names: tuple[str, ...], rows: list[dict[str, float]], *, varian
         blocks.append("\n".join(lines))
     return c_templates.SOURCE.substitute(
         variant=variant,
+        law_text=c_templates.LAW_TEXT[law],
         members=members,
         table="\n".join(blocks),
-        locals=c_templates.LOCALS[variant],
-        m1_code=c_templates.M1_CODE[variant],
+        locals=c_templates.LOCALS[law],
+        law_code=c_templates.LAW_CODE[law],
+        update_code=c_templates.UPDATE_CODE[law],
     )

@@ -20,6 +20,7 @@ from smc_design.control.export_c import (
 )
 from smc_design.control.smc import VARIANTS, SlidingModeController
 from smc_design.design.gains import Branches
+from smc_design.design.gains_json import gains_from_dict
 from smc_design.evaluation.metrics import run_metrics
 from smc_design.plant.scara import ScaraModel
 from smc_design.plant.simulate import simulate, simulate_batch
@@ -104,11 +105,17 @@ def _sequences(design, n_batch, n_steps, seed):
     return qd + e, dqd + s - c * e, qd, dqd, ddqd
 
 
-def _reference(design, variant, q, dq, qd, dqd, ddqd):
+def _layered(design, variant):
+    return variant == "smc" and design.law == "boundary-layer"
+
+
+def _reference(design, variant, q, dq, qd, dqd, ddqd, sliding=None):
     """Python's decisions from the law's definitions and the distances to the switching surfaces.
 
     Returns the branch bits, the smallest |e|, |dq_d|, |ddq_d| (whose signs are exact in either
     precision), the smallest distance in s to a surface defined on s, and the operands of s.
+    ``sliding`` (the latch after the step) is needed for the boundary-layer ``smc``, whose load
+    estimate integrates only while the axis slides inside the layer.
     """
     c = _columns(design, lambda a: a.c)
     norm = np.sqrt(c * c + 1.0)
@@ -133,6 +140,12 @@ def _reference(design, variant, q, dq, qd, dqd, ddqd):
         dh = _columns(design, lambda a: a.continuous_dead_zone.DH)
         bits = bits + (distance < dh) * BRANCH_BITS["dead_zone"]
         gaps.append(np.abs(distance - dh) * norm)
+    if _layered(design, variant):
+        # the zone object of a layered design has DH = phi/norm: the bit above is |s| < phi
+        phi = _columns(design, lambda a: a.boundary_layer.phi)
+        gaps.append(np.abs(np.abs(s) - phi))
+        integrating = sliding & (np.abs(s) < phi) & ~((e == 0) & (dq == dqd))
+        bits = bits + integrating * BRANCH_BITS["integrating"]
     return bits.astype(np.uint8), sign_gap, np.min(gaps, axis=0), c * np.abs(e) + np.abs(dq - dqd)
 
 
@@ -162,6 +175,13 @@ def _u_error(design, real, u_c, u_py, e, dqd, ddqd):
 
 #: Largest accepted ``_u_error``: 1e-12 V in double, 1e-5 of the term scale in float.
 U_TOLERANCE = {"double": 1e-12, "float": 1e-5}
+#: Largest accepted difference of the load estimate relative to its clamp's span: the same
+#: operations in double; float rounds each step's update once more than Python does.
+W_TOLERANCE = {"double": 0.0, "float": 1e-5}
+
+
+def _w_scale(design):
+    return _columns(design, lambda a: a.load_estimate.w_max - a.load_estimate.w_min)
 
 
 def _rounded(real, arrays):
@@ -187,7 +207,7 @@ def test_c_matches_python_on_random_states(scara, build, variant, real):
     python = SlidingModeController(design, variant=variant)
     python.reset(n)
     u_py = python(0.0, q, dq, qd, dqd, ddqd)
-    bits, *gaps = _reference(design, variant, q, dq, qd, dqd, ddqd)
+    bits, *gaps = _reference(design, variant, q, dq, qd, dqd, ddqd, python.sliding)
     # A state near any axis' surface can change the hierarchy of the axes below it: drop it.
     near = np.any(_near_surface(real, *gaps), axis=1)
     kept = ~near
@@ -197,6 +217,9 @@ def test_c_matches_python_on_random_states(scara, build, variant, real):
     assert 0.2 < state.sliding.mean() < 0.95, "both P control and sliding must occur"
     for name, bit in BRANCH_BITS.items():
         if name == "dead_zone" and variant == "smc-plain":
+            continue
+        if name == "integrating" and not _layered(design, variant):
+            assert not np.any(state.branch & bit)
             continue
         share = np.mean((bits[kept] & bit) != 0)
         assert 0.01 < share < 0.99, f"branch {name} taken in {share:.3f} of the states only"
@@ -222,7 +245,7 @@ def test_c_matches_python_on_stateful_sequences(scara, build, variant, real):
         u_c = compiled(k * 1e-3, q, dq, qd, dqd, ddqd)
         u_py = python(k * 1e-3, q, dq, qd, dqd, ddqd)
         state = compiled.state()
-        bits, *gaps = _reference(design, variant, q, dq, qd, dqd, ddqd)
+        bits, *gaps = _reference(design, variant, q, dq, qd, dqd, ddqd, python.sliding)
         # Once a robot's decision was within rounding of a surface its latch may differ for good.
         diverged |= np.any(_near_surface(real, *gaps), axis=1)
         ok = ~diverged
@@ -230,6 +253,11 @@ def test_c_matches_python_on_stateful_sequences(scara, build, variant, real):
         assert np.array_equal(state.branch[ok], bits[ok]), f"step {k}"
         err = _u_error(design, real, u_c, u_py, q - qd, dqd, ddqd)[ok]
         assert err.max(initial=0.0) <= U_TOLERANCE[real], f"step {k}"
+        if _layered(design, variant):
+            w_err = np.abs(state.w - python.load_estimate)[ok] / _w_scale(design)
+            assert w_err.max(initial=0.0) <= W_TOLERANCE[real], f"step {k}"
+        else:
+            assert not np.any(state.w)
         s = python.sliding_variable(q, dq, qd, dqd)
         outside_above = np.cumsum(np.abs(s) >= eps, axis=1) > 0  # some axis <= i is outside
         latched_outside += int(np.sum(python.sliding[:, 1:] & outside_above[:, :-1]))
@@ -259,7 +287,7 @@ def test_exact_ties_take_the_negative_branch_like_python(scara, build, variant, 
         python.reset(3)
         u_c = compiled(0.0, q, dq, qd_, dqd, ddqd)
         u_py = python(0.0, q, dq, qd_, dqd, ddqd)
-        bits = _reference(design, variant, q, dq, qd_, dqd, ddqd)[0]
+        bits = _reference(design, variant, q, dq, qd_, dqd, ddqd, python.sliding)[0]
         assert np.array_equal(compiled.state().branch, bits), name
         err = _u_error(design, real, u_c, u_py, q - qd_, dqd, ddqd)
         assert err.max() <= U_TOLERANCE[real], name
@@ -273,11 +301,17 @@ def test_single_robot_shape_and_reset_clear_the_latch(scara, build):
     sample = traj.sample(np.array([0.1]))
     qd, dqd, ddqd = (x[:, 0] for x in (sample.q, sample.dq, sample.ddq))
     q, dq = qd + 1e-6, dqd  # |s| well inside eps: the whole hierarchy enters at once
-    assert compiled(0.0, q, dq, qd, dqd, ddqd).shape == (4,)
+    u = compiled(0.0, q, dq, qd, dqd, ddqd)
+    assert u.shape == (4,)
+    assert np.array_equal(u, python(0.0, q, dq, qd, dqd, ddqd))
+    # the load estimate keeps state: the second step of each agrees too
     assert np.array_equal(compiled(0.0, q, dq, qd, dqd, ddqd), python(0.0, q, dq, qd, dqd, ddqd))
+    assert np.array_equal(compiled.state().w, python.load_estimate)
     assert compiled.state().sliding.all()
     compiled.reset()
     assert not compiled.state().sliding.any()
+    w0 = [a.load_estimate.w0 for a in design.axes]
+    assert np.array_equal(compiled.state().w, w0)
     with pytest.raises(DataError, match="q has 3 axes"):
         compiled(0.0, q[:3], dq[:3], qd[:3], dqd[:3], ddqd[:3])
 
@@ -480,3 +514,48 @@ def test_names_from_the_gains_file_cannot_break_out_of_comments(scara, tmp_path)
     )
     assert "oops" in export.header and "*/ int oops" not in export.header + export.source
     assert compile_controller(export, tmp_path).n_axes == 4
+
+
+def test_layer_law_closed_loop_is_bit_for_bit_over_the_payloads(scara, build):
+    """The boundary-layer smc in double, 0..8 kg on paper-sim: the same inputs, sample by sample."""
+    params, traj, design = scara
+    robots = [ScaraModel(params, payload_kg=float(m)) for m in range(9)]
+    python = SlidingModeController(design, variant="smc")
+    compiled = build("smc", "double")
+    runs = [simulate_batch(robots, ctrl, traj) for ctrl in (python, compiled)]
+    assert np.array_equal(runs[0].u, runs[1].u)
+    assert np.array_equal(compiled.state().w, python.load_estimate)
+    # the estimate really moved away from its start on the loaded axis 3
+    w0 = design.axis("axis3").load_estimate.w0
+    assert np.ptp(python.load_estimate[:, 2]) > 0.5 and np.any(python.load_estimate[:, 2] != w0)
+    assert np.any(compiled.state().branch & BRANCH_BITS["integrating"])
+
+
+def test_gains_without_a_layer_export_the_continuous_dead_zone(scara, tmp_path):
+    """An older gains file (no smc_law) exports the Fig. 18 law, which C and Python agree on."""
+    data = scara[2].to_dict()
+    del data["smc_law"]
+    old = gains_from_dict(data)
+    assert old.law == "continuous-dead-zone"
+    export = generate_c(old, variant="smc")
+    assert export.law == "smc" and "#define SMCID_LOAD_ESTIMATE 0" in export.header
+    assert "continuous dead zone of Fig. 18" in export.source
+    compiled = compile_controller(export, tmp_path)
+    q, dq, qd, dqd, ddqd = _random_states(old, 20_000, seed=3)
+    compiled.reset(20_000)
+    python = SlidingModeController(old, variant="smc")
+    assert not python.layered
+    u_c, u_py = compiled(0.0, q, dq, qd, dqd, ddqd), python(0.0, q, dq, qd, dqd, ddqd)
+    assert np.max(np.abs(u_c - u_py)) <= U_TOLERANCE["double"]
+    assert not np.any(compiled.state().w)
+
+
+def test_header_records_the_rates_the_band_was_computed_for(scara):
+    export = generate_c(scara[2], variant="smc")
+    for axis in scara[2].axes:
+        rates = axis.band_rates
+        line = f"{axis.name}: |dq_d| <= {rates.dqd_max:.6g}, |ddq_d| <= {rates.ddqd_max:.6g}"
+        assert line in export.header
+    assert "#define SMCID_LOAD_ESTIMATE 1" in export.header
+    assert "SMCID_REAL w[SMCID_AXES];" in export.header
+    assert export.to_dict()["law"] == "smc-layer"
