@@ -389,6 +389,7 @@ def validate(
     params: ScaraParams | None = None,
     hold_s: float = DEFAULT_HOLD_S,
     model: IdentifiedModel | None = None,
+    run_progress: Progress | None = None,
 ) -> ValidationReport:
     """Run every controller on every trajectory and payload; optionally a Monte Carlo.
 
@@ -415,6 +416,8 @@ def validate(
     model : IdentifiedModel, optional
         The identified model behind the gains: its J, B standard errors set the Monte-Carlo
         spread (see :func:`uncertainty_sigmas`; without it the gains' box is used).
+    run_progress : callable, optional
+        ``run_progress(done, total)`` after every nominal run (not the Monte Carlo's).
 
     Returns
     -------
@@ -432,7 +435,7 @@ def validate(
     if isinstance(monte_carlo, bool) or int(monte_carlo) != monte_carlo or monte_carlo < 0:
         raise DataError(f"monte_carlo={monte_carlo} must be an integer >= 0")
     plan = _Plan.of(gains, params, trajectories, check_controllers(controllers), hold_s)
-    runs, sims = _nominal_runs(plan, payloads)
+    runs, sims = _nominal_runs(plan, payloads, run_progress)
     summary = None
     if monte_carlo > 0:
         summary = _monte_carlo(
@@ -488,11 +491,12 @@ class _Plan:
 
 
 def _nominal_runs(
-    plan: _Plan, payloads: Sequence[float]
+    plan: _Plan, payloads: Sequence[float], progress: Progress | None = None
 ) -> tuple[tuple[ValidationRun, ...], tuple[SimulationResult, ...]]:
     """Every controller on every move and payload, on the unperturbed robot."""
     runs: list[ValidationRun] = []
     sims: list[SimulationResult] = []
+    total = len(plan.moves) * len(payloads) * len(plan.controllers)
     for move in plan.moves:
         t_end_s = move.duration_s + plan.hold_s
         for payload in payloads:
@@ -501,6 +505,8 @@ def _nominal_runs(
                 sim = simulate(plant, plan.controller(name), move, t_end_s=t_end_s)
                 runs.append(ValidationRun(name, move.name, payload, plan.metrics(sim)))
                 sims.append(sim)
+                if progress is not None:
+                    progress(len(runs), total)
     return tuple(runs), tuple(sims)
 
 
