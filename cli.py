@@ -107,6 +107,29 @@ def _stderr_is_terminal() -> bool:
     return sys.stderr.isatty()
 
 
+class SGain(click.ParamType):
+    """``--s-gain``: ``auto`` or a finite number >= 0 (V per rad/s)."""
+
+    name = "auto|K"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        if isinstance(value, float) or value == "auto":
+            return value
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not (math.isfinite(number) and number >= 0):
+            self.fail(f"{value!r} is neither 'auto' nor a finite number >= 0.", param, ctx)
+        return number
+
+
+def _law_notice(gains: Any) -> None:
+    """Warn on stderr when gains.json predates the boundary layer (what smc then runs)."""
+    if gains.law_notice is not None:
+        click.echo(f"Warning: {gains.law_notice}", err=True)
+
+
 def emit_json(obj: Any, output: str | None) -> None:
     """Write a JSON result to ``output`` (atomically) or to stdout."""
     text = dumps_json(obj)
@@ -469,11 +492,32 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     show_default=True,
     help="Default SMCID_REAL (a build may override it with -DSMCID_REAL=...).",
 )
-def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> None:
+@click.option(
+    "--trajectory",
+    "trajectories",
+    multiple=True,
+    help="Warn if this move (paper-sim, paper-exp or a CSV) exceeds the rates the band holds for.",
+)
+def export_c_command(
+    gains_path: str, out_dir: str, variant: str, real: str, trajectories: tuple[str, ...]
+) -> None:
     """Export the sliding-mode controller of gains.json as C99 source."""
     from smc_design.control.export_c import export_c
+    from smc_design.design.gains_json import load_gains
+    from smc_design.design.rates import rate_exceedances
+    from smc_design.plant.params import POSITION_UNITS, load_scara_params
+    from smc_design.plant.trajectory import load_trajectory
 
+    gains = load_gains(gains_path)
+    params = load_scara_params() if trajectories else None
+    moves = [load_trajectory(name, params) for name in trajectories]
     export = export_c(gains_path, variant=variant, real=real)
+    if variant == "smc":
+        _law_notice(gains)
+    units = POSITION_UNITS if len(gains.axes) == len(POSITION_UNITS) else ()
+    for move in moves:
+        for found in rate_exceedances(gains, move, position_units=units):
+            click.echo(f"Warning: {found.message}", err=True)
     names = list(export.files)
     with atomic_paths(*(Path(out_dir) / name for name in names)) as temps:
         for name, tmp in zip(names, temps, strict=True):
@@ -538,6 +582,7 @@ def validate(
     from smc_design.reporting.outputs import write_validation_dir
 
     gains = load_gains(gains_path)
+    _law_notice(gains)
     model = None if model_path is None else load_model(model_path)
     params = load_scara_params()
     with StageProgress() as progress:
@@ -564,6 +609,14 @@ def validate(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
+    for warning in report.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    if report.warnings:
+        raise QualityCheckFailed(
+            f"Quality check failed: {len(report.warnings)} rate(s) above what the gains' "
+            "sampled-data band was computed for (see the warnings); design over this move, or "
+            "with --rate-headroom"
+        )
 
 
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
@@ -578,11 +631,25 @@ def validate(
 @click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
 @click.option(
     "--trajectory",
-    default="paper-sim",
-    show_default=True,
-    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
+    "trajectories",
+    multiple=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4); repeat to cover several [paper-sim].",
 )
 @click.option("--margin", type=float, default=0.1, show_default=True, help="Inequality margin.")
+@click.option(
+    "--s-gain",
+    type=SGain(),
+    default=0.0,
+    show_default=True,
+    help="Term -K*s in the law: 0 (c < B/J), auto (the smallest K the slope needs) or K.",
+)
+@click.option(
+    "--rate-headroom",
+    type=FiniteFloat(min=1.0),
+    default=1.0,
+    show_default=True,
+    help="The band also holds for the moves run this many times faster.",
+)
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="gains.json")
 @click.option(
     "--report",
@@ -595,8 +662,10 @@ def design(
     model_path: str,
     slopes: tuple[float, ...],
     payload_max: float,
-    trajectory: str,
+    trajectories: tuple[str, ...],
     margin: float,
+    s_gain: float | str,
+    rate_headroom: float,
     output: str | None,
     report_path: str | None,
 ) -> None:
@@ -610,10 +679,12 @@ def design(
 
     result = design_for_scara(
         load_model(model_path),
-        trajectory=trajectory,
+        trajectory=trajectories or ("paper-sim",),
         slopes=slopes or PAPER_SLOPES,
         payload_max_kg=payload_max,
         margin=margin,
+        s_gain=s_gain,
+        rate_headroom=rate_headroom,
     )
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
@@ -626,7 +697,7 @@ def design(
                 result.envelope,
                 report_path,
                 model=load_model(model_path),
-                trajectory=trajectory,
+                trajectory=(trajectories or ("paper-sim",))[0],
                 payloads_kg=(0.0, payload_max),
                 progress=progress,
             )

@@ -1,8 +1,10 @@
 """control: the control laws, and the designed law as C for a DSP.
 
-The paper's sliding-mode law (:class:`SlidingModeController`, variants ``smc``,
-``smc-deadzone``, ``smc-plain``), the baselines (:class:`PDController`,
-:class:`ComputedTorqueController`), :func:`make_controller` by name, and the C99 export
+The sliding-mode law (:class:`SlidingModeController`, variants ``smc`` (the boundary layer
+with its load estimate; the continuous dead zone for older gains), ``smc-deadzone``,
+``smc-plain``; :func:`claimed_band`, the band each claims the discrete condition outside
+of), the baselines (:class:`PDController`, :class:`ComputedTorqueController`),
+:func:`make_controller` by name, and the C99 export
 (:func:`export_c`, :func:`generate_c`, :func:`compile_controller` for testing it).
 """
 
@@ -10,6 +12,7 @@ from smcid_common.lazy import lazy_namespace
 
 _EXPORTS = {
     "SlidingModeController": "smc",
+    "claimed_band": "smc",
     "PDGains": "baselines",
     "PDController": "baselines",
     "paper_pd_gains": "baselines",

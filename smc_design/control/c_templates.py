@@ -71,6 +71,7 @@ HEADER = Template(
  * Schema:      ${schema}
  * Convention:  ${convention}
  * Variant:     ${variant}
+ * Law:         ${law}
  * Real type:   ${real} by default (-DSMCID_REAL=float or -DSMCID_REAL=double overrides)
  * Hierarchy:   on (axis 0 highest); design margin ${margin}
  * Sampling:    designed for a controller period of ${periods}

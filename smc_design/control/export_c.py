@@ -494,7 +494,8 @@ def _header_text(
         sha256=gains_sha256 or "(none)",
         schema=SCHEMA,
         convention=CONVENTION,
-        variant=variant if law == variant else f"{variant} (boundary layer, load estimate)",
+        variant=variant,
+        law=_LAW_NAMES[law],
         real=real,
         margin=repr(gains.margin),
         periods=", ".join(f"{value!r} s" for value in sorted({float(a.ts_s) for a in gains.axes})),
@@ -504,6 +505,15 @@ def _header_text(
         load_estimate=1 if law == "smc-layer" else 0,
         bits=bits,
     )
+
+
+#: The header's one-line name of each law.
+_LAW_NAMES = {
+    "smc-plain": "Eq. 13-14 switching",
+    "smc-deadzone": "Eq. 13-14 with the discrete dead zone (Eq. 16)",
+    "smc": "the continuous dead zone (Fig. 18); the gains carry no boundary layer",
+    "smc-layer": "Eq. 13-14 outside the boundary layer |s| < phi, a load estimate inside",
+}
 
 
 def _rates_line(axis: Any) -> str:

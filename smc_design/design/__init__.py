@@ -1,10 +1,13 @@
 """design: sliding-mode switching gains from the existence condition (Eq. 15).
 
-The disturbance envelope (:func:`disturbance_envelope`, :class:`AxisEnvelope`), the per-term
-bounds and terms of Eq. 15 (:func:`term_bounds`, :func:`existence_terms`), the synthesis
-(:func:`design_gains`, :func:`design_axis_gains`, :class:`DesignOptions`), the result
-(:class:`GainDesign`, :class:`AxisGains`; gains.json through :func:`load_gains`) and the
-built-in robot's path (:func:`design_for_scara`). Method: ``docs/method.md`` §8-§9.
+The disturbance envelope over one or several moves (:func:`disturbance_envelope`,
+:class:`AxisEnvelope`, :func:`with_friction_reversal`), the per-term bounds and terms of
+Eq. 15 (:func:`term_bounds`, :func:`existence_terms`), the synthesis (:func:`design_gains`,
+:func:`design_axis_gains`, :class:`DesignOptions`) with the boundary layer and load estimate
+(:func:`design_layer`) and the term in s, the result (:class:`GainDesign`, :class:`AxisGains`,
+:class:`BoundaryLayer`, :class:`LoadEstimate`, :class:`BandRates`; gains.json through
+:func:`load_gains`), the check of a move against the recorded rates (:func:`rate_exceedances`)
+and the built-in robot's path (:func:`design_for_scara`). Method: ``docs/method.md`` §8-§9.
 """
 
 from smcid_common.lazy import lazy_namespace
@@ -13,6 +16,7 @@ _EXPORTS = {
     "AxisEnvelope": "envelope",
     "DisturbanceEnvelope": "envelope",
     "disturbance_envelope": "envelope",
+    "with_friction_reversal": "envelope",
     "TermBounds": "existence",
     "term_bounds": "existence",
     "ExistenceTerms": "existence",
@@ -22,10 +26,16 @@ _EXPORTS = {
     "InequalityRow": "gains",
     "AxisGains": "gains",
     "GainDesign": "gains",
+    "BoundaryLayer": "gains",
+    "LoadEstimate": "gains",
+    "BandRates": "gains",
+    "design_layer": "layer",
+    "RateExceedance": "rates",
+    "rate_exceedances": "rates",
     "load_gains": "gains_json",
     "gains_from_dict": "gains_json",
-    "DesignOptions": "synthesis",
-    "RelayCoupling": "synthesis",
+    "DesignOptions": "options",
+    "RelayCoupling": "zones",
     "design_axis_gains": "synthesis",
     "design_gains": "synthesis",
     "ScaraDesign": "scara_design",

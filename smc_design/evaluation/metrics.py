@@ -345,6 +345,7 @@ def run_metrics(
     gains: GainDesign | None = None,
     params: ScaraParams | None = None,
     steady_window_s: float | None = None,
+    band: Sequence[float] | None = None,
 ) -> RunMetrics:
     """Every metric (docs/method.md §10) of one closed-loop run.
 
@@ -360,6 +361,10 @@ def run_metrics(
         Robot geometry for the end-effector error (default: the project's parameter file).
     steady_window_s : float, optional
         Length of the chattering window at the end of the run, s (default: last 30 %).
+    band : sequence of float, optional
+        Per axis, the band of |s| outside which the discrete existence condition is checked
+        (rad/s or m/s); default the gains' ``sampled_band``. A law claims its own band (see
+        :func:`smc_design.control.smc.claimed_band`).
 
     Returns
     -------
@@ -385,7 +390,8 @@ def run_metrics(
             e, _rows(result.dq, "dq") - _rows(result.dqd, "dqd"), [a.c for a in gains.axes]
         )
         reach = tuple(reaching_time(s, t, [a.eps for a in gains.axes]))
-        violation = _floats(existence_violation_fraction(s, [a.sampled_band for a in gains.axes]))
+        claimed = [a.sampled_band for a in gains.axes] if band is None else list(band)
+        violation = _floats(existence_violation_fraction(s, claimed))
     return RunMetrics(
         ee_max_error_mm=1e3 * float(np.max(ee)),
         ee_rms_error_mm=1e3 * float(np.sqrt(np.mean(ee**2))),

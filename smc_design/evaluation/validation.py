@@ -15,6 +15,13 @@ identified standard errors the gains carry (gains.json ``"identified"``), else r
 design's box (``J_range``, ``B_range``) as ±3σ (see :func:`uncertainty_sigmas`). The payload
 is uniform over [min, max] of ``payloads_kg``. One ``numpy.random.default_rng(seed)`` draws
 everything, in a fixed order, so the same inputs and seed give the same report.
+
+Each sliding-mode law is scored for the discrete existence condition outside the band it claims
+(:func:`~smc_design.control.smc.claimed_band`; PD and computed torque against the sampled band).
+Before any run, every move is checked against the rates the gains' sampled-data band was
+computed for, and after the runs the ``smc`` errors against the error it was sized for
+(:func:`~smc_design.design.rates.rate_exceedances`); each exceedance is a warning of the report
+(``smcid validate`` exits 3 on one).
 """
 
 from __future__ import annotations
@@ -28,9 +35,12 @@ import numpy as np
 
 from identify.model import IdentifiedModel
 from smc_design.control.factory import CONTROLLER_NAMES, make_controller
+from smc_design.control.smc import VARIANTS, claimed_band
 from smc_design.design.gains import GainDesign
+from smc_design.design.rates import rate_exceedances
+from smc_design.evaluation.checks import ComparisonCheck, comparison_checks, monte_carlo_checks
 from smc_design.evaluation.metrics import RunMetrics, run_metrics
-from smc_design.plant.params import ScaraParams, load_scara_params
+from smc_design.plant.params import POSITION_UNITS, ScaraParams, load_scara_params
 from smc_design.plant.scara import ScaraModel
 from smc_design.plant.simulate import Controller, SimulationResult, simulate, simulate_batch
 from smc_design.plant.trajectory import Trajectory, load_trajectory
@@ -50,6 +60,7 @@ MC_METRICS = (
     "max_error",
     "rms_error",
     "tv_rate",
+    "sign_changes_per_s",
     "existence_violation_fraction",
 )
 
@@ -58,12 +69,17 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class ValidationRun:
-    """One controller on one trajectory with one payload, and its metrics."""
+    """One controller on one trajectory with one payload, and its metrics.
+
+    ``final_error`` is |e| per axis at the last sample of the run (rad or m; not in
+    validation.json), for the rest check.
+    """
 
     controller: str
     trajectory: str
     payload_kg: float
     metrics: RunMetrics
+    final_error: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The validation.json run entry (contract keys, in contract order)."""
@@ -119,6 +135,7 @@ class ControllerSpread:
     max_error: Distribution
     rms_error: Distribution
     tv_rate: Distribution
+    sign_changes_per_s: Distribution
     existence_violation_fraction: Distribution
 
     @classmethod
@@ -153,6 +170,8 @@ class MonteCarloSummary:
         Relative one-sigma spread of each axis' J and B scale factors, and its source.
     summaries : tuple of ControllerSpread
         One per (trajectory, controller), in run order.
+    checks : tuple of ComparisonCheck
+        The chattering targets on the worst draw, per trajectory (when ``smc`` ran).
     """
 
     n_draws: int
@@ -160,6 +179,7 @@ class MonteCarloSummary:
     payload_range_kg: tuple[float, float]
     uncertainty: Uncertainty
     summaries: tuple[ControllerSpread, ...]
+    checks: tuple[ComparisonCheck, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict (the ``"monte_carlo"`` block of validation.json)."""
@@ -180,18 +200,26 @@ class ValidationReport:
     """Every validation run, the Monte-Carlo summary and the simulations behind them.
 
     ``simulations[i]`` is the run behind ``runs[i]`` (kept for plots; not in ``to_dict``).
+    ``axis_names`` and ``rest_loaded`` (the axes whose design carries a load at rest) serve the
+    rest check; ``warnings`` are the moves' and runs' rate exceedances (messages).
     """
 
     runs: tuple[ValidationRun, ...]
     monte_carlo: MonteCarloSummary | None
     simulations: tuple[SimulationResult, ...] = field(repr=False)
     hold_s: float = DEFAULT_HOLD_S
+    axis_names: tuple[str, ...] = ()
+    rest_loaded: tuple[bool, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        """validation.json: ``{"schema", "runs": [...]}`` plus ``"monte_carlo"`` if drawn."""
+        """validation.json: ``{"schema", "runs": [...]}`` plus ``"monte_carlo"`` if drawn and
+        ``"warnings"`` if any."""
         out: dict[str, Any] = {"schema": SCHEMA, "runs": [r.to_dict() for r in self.runs]}
         if self.monte_carlo is not None:
             out["monte_carlo"] = self.monte_carlo.to_dict()
+        if self.warnings:
+            out["warnings"] = list(self.warnings)
         return out
 
     def summary(self) -> dict[str, Any]:
@@ -210,6 +238,8 @@ class ValidationReport:
             ],
         }
         out["checks"] = [c.to_dict() for c in comparison_checks(self)]
+        if self.warnings:
+            out["warnings"] = list(self.warnings)
         if self.monte_carlo is not None:
             out["monte_carlo"] = [
                 {
@@ -241,101 +271,6 @@ class ValidationReport:
                 return sim
         known = ", ".join(f"{r.controller}@{r.payload_kg:g}kg/{r.trajectory}" for r in self.runs)
         raise DataError(f"no run controller={controller!r}, payload_kg={payload_kg}; have {known}")
-
-
-@dataclass(frozen=True)
-class ComparisonCheck:
-    """One of the paper's comparison figures (its simulation section), measured against its target.
-
-    ``measured`` and ``target`` are in the unit the description names (mm, or a ratio).
-    """
-
-    trajectory: str
-    payload_kg: float
-    description: str
-    measured: float
-    target: float
-    passed: bool
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-safe dict."""
-        return {
-            "trajectory": self.trajectory,
-            "payload_kg": float(self.payload_kg),
-            "check": self.description,
-            "measured": float(self.measured) if math.isfinite(self.measured) else None,
-            "target": float(self.target),
-            "passed": bool(self.passed),
-        }
-
-
-def comparison_checks(report: ValidationReport) -> tuple[ComparisonCheck, ...]:
-    """The paper's comparison figures for every trajectory whose runs allow them.
-
-    With the lightest payload m0 and the heaviest m1 of the report: SMC end-effector max error
-    at m1 ≤ 1 mm and ≤ 1.5 × its error at m0; computed torque at m1 ≥ 5 × worse than SMC; and
-    per payload, the dead zone's input TV rate (summed over axes) ≤ 1/5 of plain switching's,
-    the continuous dead zone's ≤ the dead zone's, with an end-effector error ≤ 2 × plain's.
-    A check whose controllers were not run is left out.
-    """
-    by_key = {(r.trajectory, r.payload_kg, r.controller): r.metrics for r in report.runs}
-    checks: list[ComparisonCheck] = []
-
-    def add(traj: str, payload: float, text: str, measured: float, target: float, ok: bool):
-        checks.append(ComparisonCheck(traj, payload, text, measured, target, ok))
-
-    for traj in dict.fromkeys(r.trajectory for r in report.runs):
-        payloads = sorted({r.payload_kg for r in report.runs if r.trajectory == traj})
-        light, heavy = payloads[0], payloads[-1]
-
-        def get(payload: float, name: str, traj: str = traj) -> RunMetrics | None:
-            return by_key.get((traj, payload, name))
-
-        smc_h, smc_l, ct_h = get(heavy, "smc"), get(light, "smc"), get(heavy, "ct")
-        if smc_h is not None:
-            e = smc_h.ee_max_error_mm
-            add(traj, heavy, "smc end-effector max error (mm) <= 1", e, 1.0, e <= 1.0)
-            if smc_l is not None and heavy != light:
-                ratio = _ratio(e, smc_l.ee_max_error_mm)
-                add(
-                    traj,
-                    heavy,
-                    f"smc error ratio {heavy:g} kg / {light:g} kg <= 1.5",
-                    ratio,
-                    1.5,
-                    ratio <= 1.5,
-                )
-            if ct_h is not None:
-                ratio = _ratio(ct_h.ee_max_error_mm, e)
-                add(traj, heavy, "ct / smc end-effector max error >= 5", ratio, 5.0, ratio >= 5.0)
-        for payload in payloads:
-            plain, dead, smc = (get(payload, n) for n in ("smc-plain", "smc-deadzone", "smc"))
-            if plain is not None and dead is not None:
-                ratio = _ratio(sum(plain.tv_rate), sum(dead.tv_rate))
-                add(
-                    traj, payload, "TV rate smc-plain / smc-deadzone >= 5", ratio, 5.0, ratio >= 5.0
-                )
-            if smc is not None and dead is not None:
-                ratio = _ratio(sum(smc.tv_rate), sum(dead.tv_rate))
-                add(traj, payload, "TV rate smc / smc-deadzone <= 1", ratio, 1.0, ratio <= 1.0)
-            if smc is not None and plain is not None:
-                ratio = _ratio(smc.ee_max_error_mm, plain.ee_max_error_mm)
-                add(
-                    traj,
-                    payload,
-                    "end-effector error smc / smc-plain <= 2",
-                    ratio,
-                    2.0,
-                    ratio <= 2.0,
-                )
-    return tuple(checks)
-
-
-def _ratio(numerator: float, denominator: float) -> float:
-    """numerator / denominator; +inf for x / 0 with x > 0, and 1 for 0 / 0 (equal)."""
-    if denominator > 0.0:
-        return numerator / denominator
-    return math.inf if numerator > 0.0 else 1.0
 
 
 def check_payloads(payloads_kg: Sequence[float]) -> tuple[float, ...]:
@@ -446,7 +381,33 @@ def validate(
             progress=progress,
             model=model,
         )
-    return ValidationReport(runs, summary, sims, hold_s=plan.hold_s)
+    return ValidationReport(
+        runs,
+        summary,
+        sims,
+        hold_s=plan.hold_s,
+        axis_names=gains.names,
+        rest_loaded=tuple(a.F_rest_min != 0 or a.F_rest_max != 0 for a in gains.axes),
+        warnings=_rate_warnings(plan, runs),
+    )
+
+
+def _rate_warnings(plan: _Plan, runs: Sequence[ValidationRun]) -> tuple[str, ...]:
+    """Every move's rates, and the smc runs' largest errors, above the gains' record."""
+    units = POSITION_UNITS if len(plan.gains.axes) == len(POSITION_UNITS) else ()
+    found = []
+    for move in plan.moves:
+        found += rate_exceedances(plan.gains, move, position_units=units)
+        errors = [
+            r.metrics.max_error for r in runs if r.controller == "smc" and r.trajectory == move.name
+        ]
+        if errors:
+            worst = np.max(np.array(errors), axis=0)
+            source = f"the smc runs on {move.name}"
+            found += rate_exceedances(
+                plan.gains, None, position_units=units, max_error=worst, source=source
+            )
+    return tuple(f.message for f in found)
 
 
 @dataclass(frozen=True, eq=False)
@@ -485,9 +446,17 @@ class _Plan:
         """A fresh controller ``name`` (computed torque on the nominal robot)."""
         return make_controller(name, self.gains, self.nominal)
 
-    def metrics(self, sim: SimulationResult) -> RunMetrics:
-        """The run's metrics, chattering over the hold at the end."""
-        return run_metrics(sim, gains=self.gains, params=self.params, steady_window_s=self.hold_s)
+    def metrics(self, sim: SimulationResult, controller: str) -> RunMetrics:
+        """The run's metrics, chattering over the hold at the end, existence outside the band
+        ``controller`` claims."""
+        variant = controller if controller in VARIANTS else "smc-plain"
+        return run_metrics(
+            sim,
+            gains=self.gains,
+            params=self.params,
+            steady_window_s=self.hold_s,
+            band=claimed_band(self.gains, variant),
+        )
 
 
 def _nominal_runs(
@@ -503,7 +472,9 @@ def _nominal_runs(
             plant = ScaraModel(plan.params, payload_kg=payload)
             for name in plan.controllers:
                 sim = simulate(plant, plan.controller(name), move, t_end_s=t_end_s)
-                runs.append(ValidationRun(name, move.name, payload, plan.metrics(sim)))
+                final = tuple(float(v) for v in np.abs(sim.error[:, -1]))
+                metrics = plan.metrics(sim, name)
+                runs.append(ValidationRun(name, move.name, payload, metrics, final))
                 sims.append(sim)
                 if progress is not None:
                     progress(len(runs), total)
@@ -631,24 +602,32 @@ def _monte_carlo(
     total = n_draws * len(plan.controllers) * len(plan.moves)
     done = 0
     summaries = []
+    checks: list[ComparisonCheck] = []
     for move in plan.moves:
         t_end_s = move.duration_s + plan.hold_s
+        per_controller: dict[str, list[RunMetrics]] = {}
         for name in plan.controllers:
             metrics: list[RunMetrics] = []
             for start in range(0, n_draws, MC_CHUNK):
                 chunk = robots[start : start + MC_CHUNK]
                 batch = simulate_batch(chunk, plan.controller(name), move, t_end_s=t_end_s)
-                metrics.extend(plan.metrics(batch.run(i)) for i in range(len(chunk)))
+                metrics.extend(plan.metrics(batch.run(i), name) for i in range(len(chunk)))
                 done += len(chunk)
                 if progress is not None:
                     progress(done, total)
             summaries.append(ControllerSpread.of(name, move.name, metrics))
+            per_controller[name] = metrics
+        if "smc" in per_controller:
+            top = float(payload_range_kg[1])
+            plain = per_controller.get("smc-plain")
+            checks += monte_carlo_checks(move.name, top, per_controller["smc"], plain)
     return MonteCarloSummary(
         n_draws=n_draws,
         seed=seed,
         payload_range_kg=(float(payload_range_kg[0]), float(payload_range_kg[1])),
         uncertainty=uncertainty,
         summaries=tuple(summaries),
+        checks=tuple(checks),
     )
 
 

@@ -33,6 +33,8 @@ from smcid_common.jsonio import (
 DEFAULT_PARAMS_PATH = Path(str(resources.files("smcid_data") / "scara_params.json"))
 SCHEMA = "smcid.scara_params/1"
 AXIS_NAMES = ("axis1", "axis2", "axis3", "axis4")
+#: The position unit of every axis: revolute joints in rad, the quill (axis 3) in m.
+POSITION_UNITS = ("rad", "rad", "m", "rad")
 
 KGF_N = 9.80665  # 1 kgf in N (standard gravity, by definition of the kilogram-force)
 RPM_RAD_S = 2.0 * math.pi / 60.0  # 1 rpm in rad/s

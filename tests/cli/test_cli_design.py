@@ -100,3 +100,45 @@ def test_model_with_wrong_axis_count_or_bad_json(tmp_path, model_dict, assert_cl
 def test_usage_errors_exit_2(model_file, tmp_path):
     assert _run(model_file, "--payload-max", "heavy").exit_code == 2
     assert _run(tmp_path / "missing.json").exit_code == 2
+
+
+def test_design_covers_several_moves_and_records_their_rates(model_file):
+    one = json.loads(_run(model_file).stdout)
+    both = json.loads(
+        _run(model_file, "--trajectory", "paper-sim", "--trajectory", "paper-exp").stdout
+    )
+    assert both["smc_law"] == "boundary-layer"
+    for a, b in zip(one["axes"], both["axes"], strict=True):
+        assert a["band_rates"]["trajectories"] == ["paper-sim"]
+        assert b["band_rates"]["trajectories"] == ["paper-sim", "paper-exp"]
+        assert b["band_rates"]["dqd_max"] >= a["band_rates"]["dqd_max"]
+        assert b["disturbance_bound"]["F_min"] <= a["disturbance_bound"]["F_min"]
+        assert b["disturbance_bound"]["F_max"] >= a["disturbance_bound"]["F_max"]
+    # paper-exp moves axis 2 1.6x faster than paper-sim
+    ratio = both["axes"][1]["band_rates"]["dqd_max"] / one["axes"][1]["band_rates"]["dqd_max"]
+    assert ratio == pytest.approx(1.6, rel=0.01)
+    headroom = json.loads(_run(model_file, "--rate-headroom", 2).stdout)
+    for a, b in zip(one["axes"], headroom["axes"], strict=True):
+        assert b["band_rates"]["dqd_max"] == pytest.approx(2 * a["band_rates"]["dqd_max"])
+        assert b["band_rates"]["ddqd_max"] == pytest.approx(4 * a["band_rates"]["ddqd_max"])
+        assert b["sampled_band"] > a["sampled_band"]
+
+
+def test_slope_beyond_b_over_j_needs_the_term_in_s(model_file, assert_clean_failure):
+    result = _run(model_file, "--slope", 60)
+    assert_clean_failure(result, "axis3: c < B/J fails: c=60", "s_gain='auto'")
+    data = json.loads(_run(model_file, "--slope", 60, "--s-gain", "auto").stdout)
+    k_values = {a["name"]: a["s_gain"] for a in data["axes"]}
+    assert k_values["axis3"] > 0 and k_values["axis4"] == 0.0  # axis 4's B/J is above 60
+    for axis in data["axes"]:
+        assert axis["margins"]["c_all"] >= 0.1
+    assert_clean_failure(_run(model_file, "--slope", 60, "--s-gain", 0.01), "c < (B + k K)/J fails")
+    assert_clean_failure(
+        _run(model_file, "--slope", 500, "--s-gain", "auto"), "above its sampled-data limit"
+    )
+
+
+@pytest.mark.parametrize("value", ["fast", "-1", "nan"])
+def test_bad_s_gain_is_a_usage_error(model_file, value, assert_clean_failure):
+    result = _run(model_file, "--s-gain", value)
+    assert_clean_failure(result, "--s-gain", "neither 'auto' nor a finite number >= 0", code=2)

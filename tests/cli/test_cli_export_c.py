@@ -48,6 +48,7 @@ def test_export_writes_header_and_source_and_reports_them(gains_file, tmp_path):
         "axes": ["axis1", "axis2", "axis3", "axis4"],
         "gains_file": "gains.json",
         "gains_sha256": digest,
+        "law": "smc-deadzone",
     }
     expected = generate_c(
         load_gains(gains_file),
@@ -205,3 +206,20 @@ def test_output_that_is_a_file_is_a_usage_error(gains_file, tmp_path):
     result = run(gains_file, "-o", target)
     assert result.exit_code == 2 and "is a file" in result.stderr
     assert target.read_text() == "x"
+
+
+def test_export_warns_when_a_move_exceeds_the_recorded_rates(gains_file, tmp_path):
+    ok = run(gains_file, "-o", tmp_path / "a", "--trajectory", "paper-sim")
+    assert ok.exit_code == 0 and ok.stderr == "", ok.output
+    header = (tmp_path / "a" / HEADER_NAME).read_text()
+    assert " * Law:         Eq. 13-14 outside the boundary layer" in header
+    assert "axis2: |dq_d| <= " in header and "#define SMCID_LOAD_ESTIMATE 1" in header
+    # paper-exp moves axis 2 faster than paper-sim, which the gains were designed on
+    result = run(gains_file, "-o", tmp_path / "b", "--trajectory", "paper-exp")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "b" / HEADER_NAME).is_file()
+    warnings = result.stderr.splitlines()
+    assert warnings and all(w.startswith("Warning: ") for w in warnings)
+    assert any(
+        w.startswith("Warning: axis2: |dq_d| reaches") and "paper-exp" in w for w in warnings
+    )

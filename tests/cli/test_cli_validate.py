@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -154,3 +155,55 @@ def test_design_report_is_not_written_when_the_design_fails(tmp_path, scara_file
     assert result.exit_code == 1
     assert len(result.stderr.splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def fast_move_csv(tmp_path_factory, scara_params):
+    """The paper-sim line run 3x faster (1/3 s), as a trajectory CSV at 1 kHz."""
+    from smc_design.plant.kinematics import Pose
+    from smc_design.plant.trajectory import cartesian_line
+
+    start = Pose.from_mm_deg(250.0, 100.0, 20.0, 40.0)
+    end = Pose.from_mm_deg(250.0, -100.0, 200.0, -40.0)
+    move = cartesian_line(scara_params, start, end, 1.0 / 3.0, name="paper-sim-3x")
+    t = np.arange(0, 334) * 1e-3
+    q = move.sample(t).q
+    rows = [f"{ti:.3f}," + ",".join(f"{v:.17g}" for v in q[:, i]) for i, ti in enumerate(t)]
+    path = tmp_path_factory.mktemp("fast") / "fast.csv"
+    path.write_text("time_s,q1,q2,q3,q4\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def test_gains_replayed_on_a_3x_faster_move_warn_and_exit_3(gains_json, fast_move_csv, tmp_path):
+    out = tmp_path / "val"
+    result = run(
+        gains_json, "--trajectory", fast_move_csv, "--controllers", "smc", "--payload", "0",
+        "-o", out,
+    )  # fmt: skip
+    assert result.exit_code == 3, result.output
+    assert (out / "validation.json").is_file(), "the result is written before the check fails"
+    warnings = [line for line in result.stderr.splitlines() if line.startswith("Warning: ")]
+    # every axis moves 3x faster (9x the acceleration): speed and acceleration warned per axis
+    for axis in ("axis1", "axis2", "axis3", "axis4"):
+        speed = [w for w in warnings if w.startswith(f"Warning: {axis}: |dq_d| reaches")]
+        accel = [w for w in warnings if w.startswith(f"Warning: {axis}: |ddq_d| reaches")]
+        assert len(speed) == 1 and len(accel) == 1, result.stderr
+        assert "(3.00x)" in speed[0] and "(9.0" in accel[0]
+    assert "m/s on" in next(w for w in warnings if "axis3: |dq_d|" in w)
+    assert "the sampled-data band was computed for" in warnings[0]
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error: ")]
+    assert len(errors) == 1 and "Quality check failed" in errors[0] and "rate(s)" in errors[0]
+    data = json.loads((out / "validation.json").read_text())
+    assert len(data["warnings"]) == len(warnings)
+    assert json.loads(result.stdout)["warnings"] == data["warnings"]
+
+
+def test_gains_without_a_layer_warn_what_smc_runs(gains_json, tmp_path):
+    data = json.loads(gains_json.read_text())
+    del data["smc_law"]
+    old = tmp_path / "old_gains.json"
+    old.write_text(json.dumps(data))
+    result = run(old, "--controllers", "pd", "--payload", "0", "-o", tmp_path / "val")
+    assert result.exit_code == 0, result.output
+    assert result.stderr.startswith("Warning: these gains carry no boundary layer")
+    assert "continuous dead zone of Fig. 18" in result.stderr

@@ -123,24 +123,26 @@ def test_smc_meets_the_discrete_existence_condition(report):
         assert max(_run(report, "smc-plain", payload_kg).existence_violation_fraction) <= 1e-3
 
 
-def _synthetic(controller, payload_kg, ee_mm, tv):
+def _synthetic(controller, payload_kg, ee_mm, tv, changes=(0.0,) * 4, final=(0.0,) * 4):
     metrics = RunMetrics(
-        ee_mm, ee_mm, (0.0,) * 4, (0.0,) * 4, tv, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4
+        ee_mm, ee_mm, (0.0,) * 4, (0.0,) * 4, tv, changes, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4
     )
-    return ValidationRun(controller, "paper-sim", payload_kg, metrics)
+    return ValidationRun(controller, "paper-sim", payload_kg, metrics, final)
 
 
 def test_comparison_checks_measure_the_paper_figures():
     runs = (
-        _synthetic("smc", 0.0, 0.6, (1.0, 1.0, 0.0, 0.0)),
+        _synthetic("smc", 0.0, 0.6, (1.0, 1.0, 0.0, 0.0), (3.0, 60.0, 0, 0), (0, 0, 1e-5, 0)),
         _synthetic("smc-deadzone", 0.0, 0.7, (2.0, 1.0, 0.0, 0.0)),
         _synthetic("smc-plain", 0.0, 0.5, (10.0, 10.0, 0.0, 0.0)),
-        _synthetic("smc", 8.0, 0.8, (3.0, 0.0, 0.0, 0.0)),
+        _synthetic("smc", 8.0, 0.8, (3.0, 0.0, 0.0, 0.0), (1.0, 2.0, 0, 0), (1.0, 0, 3e-5, 0)),
         _synthetic("smc-deadzone", 8.0, 0.9, (2.0, 0.0, 0.0, 0.0)),
         _synthetic("smc-plain", 8.0, 0.3, (8.0, 0.0, 0.0, 0.0)),
         _synthetic("ct", 8.0, 20.0, (0.0,) * 4),
     )
-    report = ValidationReport(runs, None, (None,) * len(runs))
+    names = ("axis1", "axis2", "axis3", "axis4")
+    loaded = (False, False, True, False)  # only axis 3 holds a load at rest
+    report = ValidationReport(runs, None, (None,) * len(runs), axis_names=names, rest_loaded=loaded)
     got = {(c.payload_kg, c.description): (c.measured, c.passed) for c in comparison_checks(report)}
     assert got[(8.0, "smc end-effector max error (mm) <= 1")] == (0.8, True)
     assert got[(8.0, "smc error ratio 8 kg / 0 kg <= 1.5")] == (pytest.approx(0.8 / 0.6), True)
@@ -149,7 +151,22 @@ def test_comparison_checks_measure_the_paper_figures():
     assert got[(8.0, "TV rate smc-plain / smc-deadzone >= 5")] == (4.0, False)
     assert got[(8.0, "TV rate smc / smc-deadzone <= 1")] == (1.5, False)
     assert got[(8.0, "end-effector error smc / smc-plain <= 2")] == (pytest.approx(8 / 3), False)
-    assert len(got) == 9
+    # the recommended law's chattering: per axis against plain (0 / 0 is no chattering), ...
+    assert got[(0.0, "TV rate smc / smc-plain <= 0.2 on every axis")] == (0.1, True)
+    assert got[(8.0, "TV rate smc / smc-plain <= 0.2 on every axis")] == (3 / 8, False)
+    assert got[(0.0, "smc sign changes per s <= 50 on every axis")] == (60.0, False)
+    assert got[(8.0, "smc sign changes per s <= 50 on every axis")] == (2.0, True)
+    # ... and the loaded axis at the end of the hold (axis 1's large error is not checked)
+    assert got[(0.0, "smc axis3 error at the end (mm, mrad) <= 0.02")] == (
+        pytest.approx(0.01),
+        True,
+    )
+    assert got[(8.0, "smc axis3 error at the end (mm, mrad) <= 0.02")] == (
+        pytest.approx(0.03),
+        False,
+    )
+    assert got[(0.0, "smc end-effector max error (mm) <= 1")] == (0.6, True)
+    assert len(got) == 16
 
 
 # --- Monte Carlo --------------------------------------------------------------------------------
