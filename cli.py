@@ -644,6 +644,12 @@ def validate(
     help="Term -K*s in the law: 0 (c < B/J), auto (the smallest K the slope needs) or K.",
 )
 @click.option(
+    "--encoder-counts",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Counts per motor revolution of the encoders the law reads [ideal measurement].",
+)
+@click.option(
     "--rate-headroom",
     type=FiniteFloat(min=1.0),
     default=1.0,
@@ -665,6 +671,7 @@ def design(
     trajectories: tuple[str, ...],
     margin: float,
     s_gain: float | str,
+    encoder_counts: int | None,
     rate_headroom: float,
     output: str | None,
     report_path: str | None,
@@ -685,6 +692,7 @@ def design(
         margin=margin,
         s_gain=s_gain,
         rate_headroom=rate_headroom,
+        encoder_counts=encoder_counts,
     )
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)

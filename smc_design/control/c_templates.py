@@ -200,7 +200,6 @@ void smcid_step(smcid_controller *c, const SMCID_REAL q[], const SMCID_REAL dq[]
         unsigned int bits = 0u;
         SMCID_REAL phi_f, u_smc;
 ${locals}${law_code}\
-        u_smc = u_smc - g->s_gain * s;
         if (allowed) {
             c->sliding[i] = 1u;
         }
@@ -224,6 +223,7 @@ _RELAY_TERMS = """\
         u_smc = (converging ? g->alpha_pos : g->alpha_neg) * e + phi_f
                 + (beta_pos ? g->beta_pos : g->beta_neg) * dqd[i]
                 + (gamma_pos ? g->gamma_pos : g->gamma_neg) * ddqd[i];
+        u_smc = u_smc - g->s_gain * s;
 """
 
 LAW_TEXT = {
@@ -272,18 +272,26 @@ LAW_CODE = {
 """
     + _RELAY_TERMS,
     "smc-layer": """\
+        /* Near rest a velocity error within one encoder count per sample is count flicker. */
+        s_law = s;
+        if (SMCID_FABS(s) < g->phi && SMCID_FABS(e) <= g->rest_band) {
+            stepped = de > g->count_rate ? g->count_rate : de;
+            stepped = de < -g->count_rate ? -g->count_rate : stepped;
+            s_law = g->c * e + (de - stepped);
+        }
         /* Boundary layer: the relays become saturations about their branch midpoints. */
-        r = s / g->phi;
+        r = s_law / g->phi;
         r = r < SMCID_LIT(-1.0) ? SMCID_LIT(-1.0) : (r > SMCID_LIT(1.0) ? SMCID_LIT(1.0) : r);
         low = converging ? g->m1l_pos : g->m1s_pos;
         high = converging ? g->m1l_neg : g->m1s_neg;
         abs_e = SMCID_FABS(e);
-        phi_f = c->w[i] - g->slope * s;
+        phi_f = c->w[i] - g->slope * s_law;
         phi_f = phi_f < low ? low : (phi_f > high ? high : phi_f);
         phi_f = phi_f + (g->m2_mid * abs_e - g->m2_half * r * abs_e);
         u_smc = (g->alpha_mid * e - g->alpha_half * r * abs_e) + phi_f
                 + (g->beta_mid * dqd[i] - g->beta_half * r * SMCID_FABS(dqd[i]))
                 + (g->gamma_mid * ddqd[i] - g->gamma_half * r * SMCID_FABS(ddqd[i]));
+        u_smc = u_smc - g->s_gain * s_law;
         if (SMCID_FABS(s) < g->phi) {
             bits |= SMCID_BRANCH_DEAD_ZONE;
         }
@@ -294,7 +302,7 @@ LOCALS = {
     "smc-plain": "        SMCID_REAL m1;\n",
     "smc-deadzone": "        SMCID_REAL m1, distance;\n",
     "smc": "        SMCID_REAL m1, distance, weight, magnitude;\n",
-    "smc-layer": "        SMCID_REAL r, low, high, abs_e, stepped;\n",
+    "smc-layer": "        SMCID_REAL s_law, r, low, high, abs_e, stepped;\n",
 }
 
 #: The load estimate's step, after the hierarchy latch of the same sample (layer law only).
@@ -303,10 +311,10 @@ UPDATE_CODE = {
     "smc-deadzone": "",
     "smc": "",
     "smc-layer": """\
-        /* Conditional integration: only while sliding inside the layer, outside the dead band. */
+        /* Conditional integration: while sliding inside the layer, not at rest within a count. */
         if (c->sliding[i] && SMCID_FABS(s) < g->phi
-            && !(SMCID_FABS(e) <= g->deadband && SMCID_FABS(de) <= g->c * g->deadband)) {
-            stepped = c->w[i] - g->ki_ts * s;
+            && !(SMCID_FABS(e) <= g->resolution && SMCID_FABS(de) <= g->count_rate)) {
+            stepped = c->w[i] - g->ki_ts * s_law;
             c->w[i] = stepped < g->w_min ? g->w_min : (stepped > g->w_max ? g->w_max : stepped);
             bits |= SMCID_BRANCH_INTEGRATING;
         }

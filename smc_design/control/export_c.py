@@ -385,7 +385,9 @@ _LAYER_FIELDS = (
     ("w_min", "lower clamp of the load estimate, V"),
     ("w_max", "upper clamp of the load estimate, V"),
     ("w0", "start value of the load estimate, V"),
-    ("deadband", "the estimate freezes while |e| and |de|/c are below it, rad"),
+    ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, rad"),
+    ("count_rate", "one encoder count per sample, rad/s"),
+    ("rest_band", "|e| within which a one-count velocity error is count flicker, rad"),
 )
 _VARIANT_FIELDS = {
     "smc-layer": (*_M1_FIELDS, *_LAYER_FIELDS),

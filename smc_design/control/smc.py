@@ -14,11 +14,15 @@ M1S otherwise); ``K`` is the designed term in s (0 unless the design has one). V
       r     = clip(s/phi, -1, 1)
       phi_f = clip(w - G_f*s, P, N) + (M2_mid - M2_half*r)*|e|
       x-term = x_mid*x - x_half*r*|x|          for x = e, dq_d, ddq_d (alpha, beta, gamma)
-      w    <- clip(w - ki*Ts*s, w_min, w_max)  while sliding, |s| < phi, outside the dead band
+      w    <- clip(w - ki*Ts*s, w_min, w_max)  while sliding and |s| < phi
 
   (P, N: the Eq. 14 pos/neg values by the sign of s·e; ``x_mid``, ``x_half`` the midpoint and
   half-jump of a branch pair). For ``|s| >= phi`` every term equals its Eq. 13-14 branch, so
   the law is ``smc-plain`` there; inside it is continuous, centred on the load estimate w.
+  With a quantized position (gains' ``resolution`` > 0), inside the layer and within
+  ``REST_COUNTS`` counts of the reference, a velocity error of up to one count per sample is
+  taken as 0 (its reading there is the count flicker of an axis on a count boundary), and w is
+  frozen within one count at rest (docs/method.md §9.13).
   Without a layer (gains designed before it) ``"smc"`` is the continuous dead zone of Fig. 18,
   ``M1 = center - sign(s)*M(D)`` with M(D) rising linearly from ML at DL to MH at DH.
 
@@ -41,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from smc_design.design.gains import LAW_BOUNDARY_LAYER, AxisGains, GainDesign
+from smc_design.design.gains import LAW_BOUNDARY_LAYER, REST_COUNTS, AxisGains, GainDesign
 from smc_design.design.layer import half, middle
 from smcid_common.errors import DataError
 
@@ -52,7 +56,8 @@ VARIANTS = ("smc", "smc-deadzone", "smc-plain")
 class _LayerColumns:
     """The boundary-layer law's constants, one entry per axis (units as in gains.json).
 
-    ``x_mid``/``x_half`` are the midpoint and half-jump of a branch pair; ``ki_ts = ki·Ts``.
+    ``x_mid``/``x_half`` are the midpoint and half-jump of a branch pair; ``ki_ts = ki·Ts``;
+    ``count_rate = resolution/Ts`` (one count per sample), ``rest_band = REST_COUNTS·resolution``.
     The C export forms the same values the same way (:mod:`smc_design.control.export_c`).
     """
 
@@ -70,7 +75,9 @@ class _LayerColumns:
     w_min: np.ndarray
     w_max: np.ndarray
     w0: np.ndarray
-    deadband: np.ndarray
+    resolution: np.ndarray
+    count_rate: np.ndarray
+    rest_band: np.ndarray
 
     @classmethod
     def of(cls, gains: GainDesign) -> _LayerColumns:
@@ -105,7 +112,9 @@ def layer_constants(axis: AxisGains) -> dict[str, float]:
         "w_min": estimate.w_min,
         "w_max": estimate.w_max,
         "w0": estimate.w0,
-        "deadband": estimate.deadband,
+        "resolution": estimate.resolution,
+        "count_rate": estimate.resolution / axis.ts_s,
+        "rest_band": REST_COUNTS * estimate.resolution,
     }
 
 
@@ -220,14 +229,14 @@ class SlidingModeController:
         de = dq - dqd
         s = self._c * e + de
         if self.layered:
-            u_smc = self._layer_input(e, s, dqd, ddqd)
+            s_law = self._c * e + self._rest_velocity(e, de, s)
+            u_smc = self._layer_input(e, s_law, dqd, ddqd) - self._s_gain * s_law
         else:
-            u_smc = self._switching_input(e, s, dqd, ddqd)
-        u_smc = u_smc - self._s_gain * s
+            u_smc = self._switching_input(e, s, dqd, ddqd) - self._s_gain * s
         if self.hierarchy:
             self._update_hierarchy(s)
         if self.layered:
-            self._update_estimate(e, de, s)
+            self._update_estimate(e, de, s, s_law)
         if not self.hierarchy:
             return u_smc
         return np.where(self._sliding, u_smc, -self._kp * e)
@@ -249,13 +258,23 @@ class SlidingModeController:
         gamma = lay.gamma_mid * ddqd - lay.gamma_half * r * np.abs(ddqd)
         return alpha + phi_f + beta + gamma
 
-    def _update_estimate(self, e: np.ndarray, de: np.ndarray, s: np.ndarray) -> None:
-        """Integrate s into w where the axis slides inside the layer, outside the dead band."""
+    def _rest_velocity(self, e: np.ndarray, de: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """de/dt as the layer law uses it: near rest, velocity errors within one encoder count
+        per sample are not measured (docs/method.md §9.13); de itself everywhere else."""
+        lay = self._layer
+        near = (np.abs(s) < lay.phi) & (np.abs(e) <= lay.rest_band)
+        return np.where(near, de - np.clip(de, -lay.count_rate, lay.count_rate), de)
+
+    def _update_estimate(
+        self, e: np.ndarray, de: np.ndarray, s: np.ndarray, s_law: np.ndarray
+    ) -> None:
+        """Integrate s into w where the axis slides inside the layer and is not at rest
+        within one encoder count."""
         lay = self._layer
         active = self._sliding if self.hierarchy else np.ones(s.shape, dtype=bool)
-        frozen = (np.abs(e) <= lay.deadband) & (np.abs(de) <= self._c * lay.deadband)
+        frozen = (np.abs(e) <= lay.resolution) & (np.abs(de) <= lay.count_rate)
         update = active & (np.abs(s) < lay.phi) & ~frozen
-        stepped = np.clip(self._w - lay.ki_ts * s, lay.w_min, lay.w_max)
+        stepped = np.clip(self._w - lay.ki_ts * s_law, lay.w_min, lay.w_max)
         self._w = np.where(update, stepped, self._w)
 
     def _switching_input(

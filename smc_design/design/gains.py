@@ -51,6 +51,9 @@ LAW_BOUNDARY_LAYER = "boundary-layer"
 #: The law of files written before the boundary layer: the continuous dead zone (Fig. 18).
 LAW_CONTINUOUS_DEAD_ZONE = "continuous-dead-zone"
 LAWS = (LAW_BOUNDARY_LAYER, LAW_CONTINUOUS_DEAD_ZONE)
+#: Inside the layer the velocity error's one-count dead zone acts while |e| is within this many
+#: encoder counts of the reference (docs/method.md §9.13).
+REST_COUNTS = 5.0
 #: gains.json's branch names of every two-branch gain: (pos branch, neg branch).
 PAIR_KEYS = {
     "alpha": ("se_pos", "se_neg"),
@@ -141,7 +144,7 @@ class LoadEstimate:
     """The clamped load estimate w of the recommended law (docs/method.md §9.11).
 
     ``w <- clip(w - ki·Ts·s, w_min, w_max)`` while the axis slides inside the layer (and is
-    outside the dead band); ``w = w0`` at the start.
+    not at rest within one encoder count); ``w = w0`` at the start.
 
     Attributes
     ----------
@@ -151,25 +154,28 @@ class LoadEstimate:
         Clamp, V: the disturbance envelope divided by k.
     w0 : float
         Start value, V.
-    deadband : float
-        The estimate is frozen while ``|e| <= deadband`` and ``|de/dt| <= c·deadband``,
-        rad (m); 0 for none.
+    resolution : float
+        The position measurement's step (an encoder count), rad (m); 0 for an ideal
+        measurement. Inside the layer, while ``|e| <= REST_COUNTS·resolution``, the law ignores
+        velocity errors up to one count per sample (what differencing a quantized position
+        reads when the axis sits on a count boundary), and the estimate is frozen while
+        ``|e| <= resolution`` and ``|de/dt| <= resolution/Ts`` (docs/method.md §9.13).
     """
 
     ki: float
     w_min: float
     w_max: float
     w0: float
-    deadband: float = 0.0
+    resolution: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
-        """``{"ki", "w_min", "w_max", "w0", "deadband"}``."""
+        """``{"ki", "w_min", "w_max", "w0", "resolution"}``."""
         return {
             "ki": float(self.ki),
             "w_min": float(self.w_min),
             "w_max": float(self.w_max),
             "w0": float(self.w0),
-            "deadband": float(self.deadband),
+            "resolution": float(self.resolution),
         }
 
 

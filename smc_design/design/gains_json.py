@@ -175,14 +175,14 @@ def _boundary_layer(entry: Fields) -> BoundaryLayer:
 
 
 def _load_estimate(entry: Fields) -> LoadEstimate:
-    """``ki >= 0``, ``w_min <= w0 <= w_max``, ``deadband >= 0``."""
+    """``ki >= 0``, ``w_min <= w0 <= w_max``, ``resolution >= 0``."""
     sub = entry.obj("load_estimate")
     estimate = LoadEstimate(
         ki=sub.number("ki", NONNEGATIVE),
         w_min=sub.number("w_min"),
         w_max=sub.number("w_max"),
         w0=sub.number("w0"),
-        deadband=sub.number("deadband", NONNEGATIVE, default=0.0),
+        resolution=sub.number("resolution", NONNEGATIVE, default=0.0),
     )
     low, high = estimate.w_min, estimate.w_max
     sub.require(high >= low, "w_max", high, f">= w_min={low}")

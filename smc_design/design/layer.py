@@ -49,8 +49,8 @@ class LayerSettings:
         Share of the dead-beat gain the layer's slopes may use, in (0, 1).
     damping : float
         Smallest damping ratio of the (s, w) poles, in (0, 1].
-    deadband : float
-        Integrator dead band, rad (m).
+    resolution : float
+        The position measurement's step (an encoder count), rad (m); 0 for ideal.
     start_states : sequence of (float, float)
         (at-rest load in units of k·u, own-axis inertia) at every start condition.
     """
@@ -59,7 +59,7 @@ class LayerSettings:
     rates: BandRates
     rho: float
     damping: float
-    deadband: float = 0.0
+    resolution: float = 0.0
     start_states: Sequence[tuple[float, float]] = ()
 
 
@@ -118,7 +118,7 @@ def design_layer(axis: AxisGains, settings: LayerSettings) -> tuple[BoundaryLaye
     w0 = _start_value(axis, settings, slope, ki, (w_min, w_max))
     layer = BoundaryLayer(phi=float(phi), slope=float(slope), rho=float(settings.rho))
     estimate = LoadEstimate(
-        ki=float(ki), w_min=float(w_min), w_max=float(w_max), w0=w0, deadband=settings.deadband
+        ki=float(ki), w_min=float(w_min), w_max=float(w_max), w0=w0, resolution=settings.resolution
     )
     return layer, estimate
 

@@ -40,8 +40,9 @@ class DesignOptions:
         Share of the dead-beat gain the boundary layer's slopes may use, in (0, 1).
     estimate_damping : float
         Smallest damping ratio of the load estimate's poles, in (0, 1].
-    estimate_deadband : float
-        The load estimate freezes while |e| and |de/dt|/c are below it, rad (m), >= 0.
+    measurement_step : float
+        The position measurement's step (an encoder count), rad (m), >= 0; 0 for an ideal
+        measurement. The law uses it near rest (docs/method.md §9.13).
     qd_max, qdd_max : float or None
         Rate limits the sampled band and the layer must also cover, rad/s and rad/s² (m/s,
         m/s²); None: the design moves' own rates.
@@ -63,7 +64,7 @@ class DesignOptions:
     s_gain: float | str = 0.0
     layer_rho: float = 0.8
     estimate_damping: float = 0.5
-    estimate_deadband: float = 0.0
+    measurement_step: float = 0.0
     qd_max: float | None = None
     qdd_max: float | None = None
 
@@ -71,7 +72,7 @@ class DesignOptions:
         if isinstance(self.s_gain, str) and self.s_gain != "auto":
             raise DataError(f"s_gain={self.s_gain!r} must be 'auto' or a number >= 0")
         finite = ["margin", "sigma", "ts_s", "layer_gain", "layer_rho", "estimate_damping"]
-        finite += ["estimate_deadband"]
+        finite += ["measurement_step"]
         finite += [k for k in ("qd_max", "qdd_max") if getattr(self, k) is not None]
         finite += [] if isinstance(self.s_gain, str) else ["s_gain"]
         for key in finite:
@@ -87,7 +88,7 @@ class DesignOptions:
             ("s_gain", isinstance(self.s_gain, str) or self.s_gain >= 0, ">= 0 or 'auto'"),
             ("layer_rho", 0 < self.layer_rho < 1, "in (0, 1)"),
             ("estimate_damping", 0 < self.estimate_damping <= 1, "in (0, 1]"),
-            ("estimate_deadband", self.estimate_deadband >= 0, ">= 0"),
+            ("measurement_step", self.measurement_step >= 0, ">= 0"),
             ("qd_max", self.qd_max is None or self.qd_max >= 0, ">= 0"),
             ("qdd_max", self.qdd_max is None or self.qdd_max >= 0, ">= 0"),
         )

@@ -27,6 +27,7 @@ from smc_design.design.options import DesignOptions
 from smc_design.design.synthesis import design_gains
 from smc_design.plant.params import AXIS_NAMES, ScaraParams, load_scara_params
 from smc_design.plant.scara import ScaraModel
+from smc_design.plant.simulate import encoder_quantization
 from smc_design.plant.trajectory import load_trajectory
 from smcid_common.errors import DataError, DesignInfeasibleError
 
@@ -55,6 +56,7 @@ def design_for_scara(
     s_gain: float | str = 0.0,
     rate_headroom: float = 1.0,
     rate_limits: Sequence[tuple[float, float]] | None = None,
+    encoder_counts: int | None = None,
 ) -> ScaraDesign:
     """Envelope + gains for the SCARA plant.
 
@@ -84,6 +86,10 @@ def design_for_scara(
     rate_limits : sequence of (float, float), optional
         Per axis (|dq_d| max, |ddq_d| max) in rad/s, rad/s² (m/s, m/s²) the band must also
         cover, e.g. the drive's limits.
+    encoder_counts : int, optional
+        Counts per motor revolution of the position encoders the law will read (velocity by
+        differencing); the law then ignores the count flicker near rest (docs/method.md
+        §9.13). None: an ideal measurement.
 
     Raises
     ------
@@ -102,6 +108,11 @@ def design_for_scara(
     moves = [load_trajectory(name, params) for name in names]
     base = disturbance_envelope(params, model, moves, payload_range_kg=(0.0, payload_max_kg))
     options = _axis_options(params, base, margin, s_gain, rate_headroom, rate_limits)
+    if encoder_counts is not None:
+        steps = encoder_quantization(ScaraModel(params), int(encoder_counts))
+        options = [
+            replace(o, measurement_step=float(v)) for o, v in zip(options, steps, strict=True)
+        ]
     design, envelope = _with_reversal(params, model, base, slopes, options)
     if order_warnings:
         design = replace(design, warnings=(*order_warnings, *design.warnings))

@@ -194,7 +194,7 @@ def _with_layer(
         rates=rates,
         rho=options.layer_rho,
         damping=options.estimate_damping,
-        deadband=options.estimate_deadband,
+        resolution=options.measurement_step,
         start_states=envelope.start_states,
     )
     layer, estimate = design_layer(gains, settings)
