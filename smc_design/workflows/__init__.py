@@ -1,4 +1,5 @@
-"""workflows: virtual identification experiments on the built-in robot, and the demo."""
+"""workflows: virtual identification experiments on the built-in robot, the demo, and the
+torque-mode axis example of the term in s."""
 
 from smcid_common.lazy import lazy_namespace
 
@@ -7,6 +8,8 @@ _EXPORTS = {
     "run_axis_experiment": "experiments",
     "write_experiment": "experiments",
     "true_model": "experiments",
+    "TorqueAxis": "torque_axis",
+    "torque_axis_example": "torque_axis",
     "DemoResult": "demo",
     "run_demo": "demo",
 }
