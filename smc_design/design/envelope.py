@@ -571,7 +571,8 @@ def with_friction_reversal(
     for key, value in values.items():
         arr = np.asarray(value, dtype=float)
         if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-            raise DataError(f"{key}={list(np.atleast_1d(arr))} must be {n} finite values >= 0")
+            shown = [float(v) for v in np.atleast_1d(arr)]
+            raise DataError(f"{key}={shown} must be {n} finite values >= 0")
     if np.any(np.asarray(smoothing_velocity, dtype=float) <= 0):
         raise DataError(f"smoothing_velocity={list(smoothing_velocity)} must be > 0")
     axes = tuple(

@@ -275,3 +275,137 @@ def test_gains_json_round_trip_drives_the_same_law(closed_loop):
         ours = SlidingModeController(design, variant=variant, hierarchy=False)
         theirs = SlidingModeController(reloaded, variant=variant, hierarchy=False)
         assert np.array_equal(ours(0.0, *states), theirs(0.0, *states))
+
+
+# --- the boundary-layer law ---------------------------------------------------------------------
+
+
+def _random_layer_states(design, n, seed, *, scale=5.0):
+    rng = np.random.default_rng(seed)
+    phi = np.array([a.boundary_layer.phi for a in design.axes])
+    c = np.array([a.c for a in design.axes])
+    shape = (n, len(design.axes))
+    e = rng.normal(0.0, 1.0, shape) * scale * phi / c
+    de = rng.normal(0.0, 1.0, shape) * scale * phi
+    dqd, ddqd = rng.normal(0.0, 1.0, shape), rng.normal(0.0, 5.0, shape)
+    return e, de, dqd, ddqd
+
+
+def test_layer_law_is_the_plain_law_outside_the_layer_whatever_the_estimate():
+    design = _two_axis_design()
+    e, de, dqd, ddqd = _random_layer_states(design, 20_000, seed=4)
+    plain = SlidingModeController(design, variant="smc-plain", hierarchy=False)
+    u_plain = plain(0.0, e, de + dqd, 0 * e, dqd, ddqd)
+    s = np.array([a.c for a in design.axes]) * e + de
+    outside = np.abs(s) >= np.array([a.boundary_layer.phi for a in design.axes])
+    assert 0.3 < outside.mean() < 0.95
+    for which in ("w_min", "w0", "w_max"):
+        law = SlidingModeController(design, hierarchy=False)
+        law.reset(e.shape[0])
+        law._w[:] = [getattr(a.load_estimate, which) for a in design.axes]
+        u = law(0.0, e, de + dqd, 0 * e, dqd, ddqd)
+        assert np.max(np.abs(u - u_plain)[outside]) <= 1e-12, which
+        assert np.max(np.abs(u - u_plain)[~outside]) > 1e-3  # and differs inside
+
+
+def test_layer_law_is_continuous_through_s_0_and_centred_on_the_estimate():
+    design = _two_axis_design()
+    g = design.axes[0]
+    law = SlidingModeController(design, hierarchy=False)
+    s = np.linspace(-2.0, 2.0, 40_001) * g.boundary_layer.phi
+    zeros = np.zeros_like(s)
+    q = np.stack([zeros, zeros], axis=-1)
+    dq = np.stack([s, zeros], axis=-1)
+    law.reset(s.size)
+    u = law(0.0, q, dq, q, q, q)[:, 0]
+    du = np.diff(u)
+    assert np.all(du <= 0)  # monotone: more s, more push back
+    assert np.max(np.abs(du)) <= g.boundary_layer.slope * (s[1] - s[0]) * (1 + 1e-9)  # no jumps
+    assert u[s.size // 2] == pytest.approx(g.load_estimate.w0)  # at s = 0: the estimate
+    assert u[0] == pytest.approx(g.M1S.neg) and u[-1] == pytest.approx(g.M1S.pos)
+
+
+def test_estimate_integrates_only_inside_the_layer_and_stays_in_its_clamp():
+    design = _two_axis_design()
+    g = design.axes[0]
+    law = SlidingModeController(design, hierarchy=False)
+    law.reset()
+    w0 = np.array([a.load_estimate.w0 for a in design.axes])
+    assert np.array_equal(law.load_estimate, w0)
+    ki_ts = g.load_estimate.ki * g.ts_s
+    inside = 0.5 * g.boundary_layer.phi
+    zeros = np.zeros(2)
+    law(0.0, zeros, np.array([inside, 0.0]), zeros, zeros, zeros)
+    assert law.load_estimate[0] == pytest.approx(w0[0] - ki_ts * inside)
+    assert law.load_estimate[1] == w0[1]  # s = 0 exactly: no change
+    before = law.load_estimate
+    law(0.0, zeros, np.array([2.0 * g.boundary_layer.phi, 0.0]), zeros, zeros, zeros)
+    assert np.array_equal(law.load_estimate, before)  # outside the layer: frozen
+    for _ in range(100_000):
+        law(0.0, zeros, np.array([inside, -inside]), zeros, zeros, zeros)
+    assert law.load_estimate[0] == g.load_estimate.w_min
+    assert law.load_estimate[1] == design.axes[1].load_estimate.w_max
+    law.reset()
+    assert np.array_equal(law.load_estimate, w0)
+
+
+def test_estimate_waits_for_the_hierarchy():
+    design = _two_axis_design()
+    g1 = design.axes[0]
+    law = SlidingModeController(design)
+    law.reset()
+    zeros = np.zeros(2)
+    far = np.array([3.0 * g1.eps, 0.5 * design.axes[1].boundary_layer.phi])
+    law(0.0, zeros, far, zeros, zeros, zeros)
+    assert law.sliding.tolist() == [True, False]
+    assert law.load_estimate[1] == design.axes[1].load_estimate.w0  # P control: no integration
+
+
+def test_term_in_s_is_added_to_every_variant():
+    design = _two_axis_design()
+    with_k = GainDesign(axes=tuple(replace(a, s_gain=3.0) for a in design.axes), margin=0.1)
+    e, de, dqd, ddqd = _random_layer_states(design, 500, seed=9)
+    s = np.array([a.c for a in design.axes]) * e + de
+    for variant in ("smc", "smc-deadzone", "smc-plain"):
+        base = SlidingModeController(design, variant=variant, hierarchy=False)
+        shifted = SlidingModeController(with_k, variant=variant, hierarchy=False)
+        for law in (base, shifted):
+            law.reset(e.shape[0])
+        u0 = base(0.0, e, de + dqd, 0 * e, dqd, ddqd)
+        u1 = shifted(0.0, e, de + dqd, 0 * e, dqd, ddqd)
+        assert u1 == pytest.approx(u0 - 3.0 * s, abs=1e-12), variant
+
+
+def test_near_rest_a_one_count_velocity_error_is_count_flicker():
+    """With an encoder step in the gains, |de| <= one count per sample near rest is read as 0."""
+    design = _two_axis_design()
+    step = 1e-3 * 0.05 * design.axes[0].boundary_layer.phi  # a count per sample well inside phi
+    quantized = GainDesign(
+        axes=tuple(
+            replace(a, load_estimate=replace(a.load_estimate, resolution=step)) for a in design.axes
+        ),
+        margin=0.1,
+    )
+    count = step / 1e-3  # one count per sample, rad/s
+    zeros = np.zeros(2)
+
+    def first_u(gains, e, de):
+        law = SlidingModeController(gains, hierarchy=False)
+        return law(0.0, np.array([e, 0.0]), np.array([de, 0.0]), zeros, zeros, zeros)[0]
+
+    near = 2 * step
+    assert first_u(quantized, near, count) == first_u(quantized, near, 0.0)
+    assert first_u(quantized, near, count) != first_u(design, near, count)
+    # beyond one count per sample only the excess is taken
+    assert first_u(quantized, near, 3 * count) == pytest.approx(first_u(design, near, 2 * count))
+    assert first_u(quantized, near, -3 * count) == pytest.approx(first_u(design, near, -2 * count))
+    # beyond 5 counts of error every velocity error is used
+    far = 6 * step
+    assert first_u(quantized, far, count) == pytest.approx(first_u(design, far, count))
+    # at rest within one count the estimate is frozen; two counts off it integrates
+    law = SlidingModeController(quantized, hierarchy=False)
+    w0 = quantized.axes[0].load_estimate.w0
+    law(0.0, np.array([step, 0.0]), zeros, zeros, zeros, zeros)
+    assert law.load_estimate[0] == w0
+    law(0.0, np.array([step, 0.0]), np.array([2 * count, 0.0]), zeros, zeros, zeros)
+    assert law.load_estimate[0] != w0

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from identify.model import IdentifiedModel
-from smc_design.design.envelope import disturbance_envelope, payload_grid
+from smc_design.design.envelope import disturbance_envelope, payload_grid, with_friction_reversal
 from smc_design.plant.scara import ScaraModel
 from smc_design.plant.trajectory import paper_trajectory
 from smc_design.workflows.experiments import true_model
@@ -194,3 +194,93 @@ def test_axis_count_must_match_the_trajectory(axis_model):
     model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0), axis_model("b", 1.0, 5.0)))
     with pytest.raises(DataError, match=r"the model has 2 axes but the trajectory has 1"):
         disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=1.0, G=0.0), model, _sine())
+
+
+def test_several_moves_are_covered_together(axis_model):
+    """Two sines: the union of their envelopes, their rates and their start conditions."""
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, k=4.0),))
+
+    def plant(m):
+        return LinearAxis(J=2.0, B=5.0, k=4.0, G=-3.0 - m, K=10.0)
+
+    slow, fast = _sine(0.5, 1.0), _sine(0.2, 0.25)
+    fast.name = "fast"
+    kw = {"payload_range_kg": (0.0, 2.0), "n_payloads": 3}
+    parts = [disturbance_envelope(plant, model, move, **kw).axis("a") for move in (slow, fast)]
+    both = disturbance_envelope(plant, model, [slow, fast], **kw)
+    union = both.axis("a")
+    assert both.moves == ("sine", "fast") and both.trajectory_name == "sine+fast"
+    assert union.F_min_nominal == min(p.F_min_nominal for p in parts)
+    assert union.F_max_nominal == max(p.F_max_nominal for p in parts)
+    assert union.F_min <= min(p.F_min for p in parts) and union.F_max >= max(p.F_max for p in parts)
+    assert np.max(np.abs(union.ddqd)) == max(np.max(np.abs(p.ddqd)) for p in parts)
+    assert union.F_series.shape == (3, parts[0].dqd.size + parts[1].dqd.size)
+    assert np.all(np.diff(both.t_s) > 0)
+    # each move's start: the at-rest load at its first pose (sin 0 = 0) for every payload
+    expected = [(-3.0 - m, 2.0) for m in (0, 1, 2)] * 2
+    assert np.asarray(union.start_states) == pytest.approx(np.asarray(expected))
+    with pytest.raises(DataError, match="trajectory is an empty sequence"):
+        disturbance_envelope(plant, model, [], **kw)
+
+
+def test_friction_reversal_takes_either_sign_where_the_move_is_slow(axis_model):
+    """A move that stops: where |dq_d| < the speed, Coulomb friction may have either sign."""
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, k=4.0),))
+    fc, veps = 0.4, 1e-3
+
+    class Coulomb(LinearAxis):
+        def input_for(self, q, dq, ddq):
+            return super().input_for(q, dq, ddq) + fc * np.tanh(dq / veps) / self.k
+
+    env = disturbance_envelope(
+        lambda m: Coulomb(J=2.0, B=5.0, k=4.0, G=-3.0), model, _sine(), error_allowance=0.1
+    )
+    axis = env.axis("a")
+    # along the reference: -3 -+ Fc, the sign following dq_d
+    assert (axis.F_min_nominal, axis.F_max_nominal) == pytest.approx((-3.4, -2.6), abs=1e-3)
+    wide = with_friction_reversal(
+        env, coulomb=[fc], smoothing_velocity=[veps], reversal_speed=[0.5]
+    )
+    widened = wide.axis("a")
+    assert (widened.F_min_nominal, widened.F_max_nominal) == pytest.approx((-3.4, -2.6), abs=1e-3)
+    # where dq_d ~ 0 the reference friction is ~0 and either sign is now taken: still ±Fc; the
+    # pads (J/B box, allowance) carry over unchanged and the at-rest part is untouched
+    assert axis.F_min_nominal - axis.F_min == pytest.approx(widened.F_min_nominal - widened.F_min)
+    assert widened.reversal_speed == 0.5 and axis.reversal_speed is None
+    assert (widened.F_rest_min, widened.F_rest_max) == (axis.F_rest_min, axis.F_rest_max)
+
+    # a move that creeps at +0.01 rad/s (above v_eps): friction +Fc along it, either sign now
+    def creep(t):
+        t = np.asarray(t, dtype=float)
+        return SimpleNamespace(q=np.array([0.01 * t]), dq=np.full((1, t.size), 0.01),
+                               ddq=np.zeros((1, t.size)))  # fmt: skip
+
+    move = SimpleNamespace(name="creep", duration_s=1.0, sample=creep)
+    env = disturbance_envelope(lambda m: Coulomb(J=2.0, B=5.0, k=4.0, G=-3.0), model, move)
+    before = env.axis("a")
+    assert before.F_min_nominal == pytest.approx(-3.0 + fc, abs=1e-6)
+    after = with_friction_reversal(
+        env, coulomb=[fc], smoothing_velocity=[veps], reversal_speed=[0.02]
+    ).axis("a")
+    assert after.F_min_nominal == pytest.approx(-3.0 - fc, abs=1e-6)
+    assert after.F_max_nominal == pytest.approx(before.F_max_nominal)
+    slower = with_friction_reversal(
+        env, coulomb=[fc], smoothing_velocity=[veps], reversal_speed=[0.005]
+    ).axis("a")
+    assert slower.F_min_nominal == before.F_min_nominal  # 0.01 rad/s is above that speed
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"coulomb": [1.0, 2.0]}, r"coulomb=\[1.0, 2.0\] must be 1 finite values >= 0"),
+        ({"reversal_speed": [-1.0]}, r"reversal_speed=\[-1.0\] must be 1 finite"),
+        ({"smoothing_velocity": [0.0]}, r"smoothing_velocity=\[0.0\] must be > 0"),
+    ],
+)
+def test_friction_reversal_rejects_bad_arguments(kwargs, pattern, axis_model):
+    model = IdentifiedModel(axes=(axis_model("a", 2.0, 5.0, k=4.0),))
+    env = disturbance_envelope(lambda m: LinearAxis(J=2.0, B=5.0, k=4.0, G=0.0), model, _sine())
+    args = {"coulomb": [0.1], "smoothing_velocity": [1e-3], "reversal_speed": [0.1]} | kwargs
+    with pytest.raises(DataError, match=pattern):
+        with_friction_reversal(env, **args)

@@ -59,6 +59,50 @@ def test_gains_json_has_the_contract_keys_and_round_trips(scara, tmp_path):
             r"axis 'axis2': identified: B_stderr=-0.5 must be >= 0",
         ),
         (lambda d: d["axes"][3].update(identified=[]), r"axis 'axis4': identified=\[\] must be"),
+        (lambda d: d.update(smc_law="fast"), r"smc_law='fast' must be one of boundary-layer, cont"),
+        (lambda d: d["axes"][0].update(s_gain=-1.0), r"axis 'axis1': s_gain=-1.0 must be >= 0"),
+        (
+            lambda d: d["axes"][2].update(c=60.0),
+            r"axis 'axis3': c=60.0 must be < B_min/J_max=37\.\d+ \(Eq. 15: c < B/J\)",
+        ),
+        (
+            lambda d: d["axes"][2].update(c=60.0, s_gain=0.5),
+            r"axis3': c=60.0 must be < \(B_min \+ k\*s_gain\)/J_max=4\d\.\d+ \(Eq. 15: c < \(B",
+        ),
+        (lambda d: d["axes"][1].pop("boundary_layer"), r"axis 'axis2' is missing key\(s\) bound"),
+        (
+            lambda d: d["axes"][1]["boundary_layer"].update(phi=0.0),
+            r"axis 'axis2': boundary_layer: phi=0.0 must be > 0",
+        ),
+        (
+            lambda d: d["axes"][1]["boundary_layer"].update(rho=1.0),
+            r"axis 'axis2': boundary_layer: rho=1.0 must be < 1",
+        ),
+        (
+            lambda d: d["axes"][1]["boundary_layer"].update(slope=-1.0),
+            r"boundary_layer: slope=-1.0 must be >= 0",
+        ),
+        (lambda d: d["axes"][0]["load_estimate"].update(ki=-2.0), r"load_estimate: ki=-2.0 must"),
+        (
+            lambda d: d["axes"][2]["load_estimate"].update(w0=5.0),
+            r"axis 'axis3': load_estimate: w0=5.0 must be in \[w_min, w_max\]=\[-1.0",
+        ),
+        (
+            lambda d: d["axes"][2]["load_estimate"].update(w_max=-2.0),
+            r"load_estimate: w_max=-2.0 must be >= w_min=-1.0",
+        ),
+        (
+            lambda d: d["axes"][2]["load_estimate"].update(resolution=-1e-6),
+            r"load_estimate: resolution=-1e-06 must be >= 0",
+        ),
+        (
+            lambda d: d["axes"][0]["band_rates"].update(dqd_max=-1.0),
+            r"axis 'axis1': band_rates: dqd_max=-1.0 must be >= 0",
+        ),
+        (
+            lambda d: d["axes"][0]["band_rates"].update(trajectories="paper-sim"),
+            r"band_rates: trajectories='paper-sim' must be a list of strings",
+        ),
     ],
 )
 def test_bad_gains_json_raises_data_error(scara, mutate, pattern):
@@ -73,3 +117,47 @@ def test_load_gains_rejects_invalid_json(tmp_path):
     path.write_text("{not json")
     with pytest.raises(DataError, match=r"gains.json: not valid JSON"):
         load_gains(path)
+
+
+def test_a_file_without_smc_law_is_read_as_the_continuous_dead_zone_design(scara):
+    """An older gains.json: smc runs Fig. 18 as when it was written, with a notice."""
+    data = json.loads(json.dumps(scara[2].to_dict()))
+    del data["smc_law"]
+    old = gains_from_dict(data)
+    assert old.law == "continuous-dead-zone" and "Fig. 18" in old.law_notice
+    assert all(a.boundary_layer is None and a.load_estimate is None for a in old.axes)
+    assert [a.band_rates for a in old.axes] == [a.band_rates for a in scara[2].axes]
+    assert "smc_law" not in old.to_dict()
+    for axis in data["axes"]:  # a file written before the layer has none of its keys
+        for key in ("boundary_layer", "load_estimate", "band_rates", "s_gain", "existence_band"):
+            del axis[key]
+    older = gains_from_dict(data)
+    assert all(a.s_gain == 0.0 and a.band_rates is None for a in older.axes)
+    assert older.axes[0].existence_band == older.axes[0].sampled_band
+    explicit = gains_from_dict(data | {"smc_law": "continuous-dead-zone"})
+    assert explicit.law == "continuous-dead-zone"
+
+
+def test_the_boundary_layer_keys_round_trip(scara):
+    design = scara[2]
+    assert design.law == "boundary-layer" and design.law_notice is None
+    data = design.to_dict()
+    assert data["smc_law"] == "boundary-layer"
+    for axis, entry in zip(design.axes, data["axes"], strict=True):
+        assert set(entry["boundary_layer"]) == {"phi", "slope", "rho"}
+        assert set(entry["load_estimate"]) == {"ki", "w_min", "w_max", "w0", "resolution"}
+        assert set(entry["band_rates"]) == {"dqd_max", "ddqd_max", "e_max", "trajectories"}
+        assert entry["existence_band"] == axis.existence_band >= entry["sampled_band"]
+        zone = entry["continuous_dead_zone"]  # the layer as a continuous zone (ML = DL = 0)
+        assert zone["ML"] == zone["DL"] == 0.0 and zone["center"] == entry["load_estimate"]["w0"]
+    loaded = gains_from_dict(json.loads(json.dumps(data)))
+    assert loaded.axes == design.axes
+
+
+def test_a_design_runs_one_law_on_every_axis(scara):
+    from dataclasses import replace
+
+    axes = scara[2].axes
+    mixed = (replace(axes[0], boundary_layer=None, load_estimate=None), *axes[1:])
+    with pytest.raises(DataError, match=r"axes axis1 carry no boundary layer while the others"):
+        GainDesign(axes=mixed, margin=0.1)

@@ -303,3 +303,59 @@ def test_envelope_plot_marks_the_bounds():
     handle = plot_envelope_series(t, series, [-1.0, -2.0], [2.0, 3.0], units=("N·m", "N"))
     bounds = [ln.get_ydata()[0] for ln in handle.lines if ln.get_label() in ("F_min", "F_max")]
     assert bounds == [-1.0, 2.0, -2.0, 3.0]
+
+
+# --- the recommended law's band, rates and chattering checks ------------------------------------
+
+
+def test_each_law_is_scored_outside_the_band_it_claims(gains, params):
+    from smc_design.control.smc import claimed_band
+
+    smc, plain = claimed_band(gains, "smc"), claimed_band(gains, "smc-plain")
+    assert smc == tuple(a.existence_band for a in gains.axes)
+    assert plain == tuple(a.sampled_band for a in gains.axes)
+    assert all(s >= p for s, p in zip(smc, plain, strict=True))
+    assert any(s > p for s, p in zip(smc, plain, strict=True))  # the layer is wider somewhere
+
+
+def test_a_3x_faster_move_is_reported_as_warnings(gains, params):
+    from smc_design.plant.kinematics import Pose
+    from smc_design.plant.trajectory import cartesian_line
+
+    start = Pose.from_mm_deg(250.0, 100.0, 20.0, 40.0)
+    end = Pose.from_mm_deg(250.0, -100.0, 200.0, -40.0)
+    fast = cartesian_line(params, start, end, 1.0 / 3.0, name="paper-sim-3x")
+    report = validate(gains, payloads_kg=(0.0,), controllers=("smc",), trajectories=(fast,),
+                      params=params)  # fmt: skip
+    speed = [w for w in report.warnings if "|dq_d| reaches" in w]
+    assert [w.split(":")[0] for w in speed] == ["axis1", "axis2", "axis3", "axis4"]
+    assert all("on paper-sim-3x" in w and "(3.00x)" in w for w in speed)
+    assert report.to_dict()["warnings"] == list(report.warnings)
+    assert report.summary()["warnings"] == list(report.warnings)
+    assert validate(gains, payloads_kg=(0.0,), controllers=("pd",), params=params).warnings == ()
+
+
+def test_the_recommended_law_meets_its_chattering_checks(report):
+    targets = ("TV rate smc / smc-plain", "sign changes", "at the end")
+    checks = [c for c in comparison_checks(report) if any(t in c.description for t in targets)]
+    assert {c.payload_kg for c in checks} == {0.0, 8.0}
+    assert len(checks) == 6  # TV ratio, sign changes and axis 3 at the end, per payload
+    assert all(c.passed for c in checks), [c.to_dict() for c in checks if not c.passed]
+    ends = [c for c in checks if "axis3 error at the end" in c.description]
+    assert len(ends) == 2 and all(c.measured <= 0.02 for c in ends)
+
+
+def test_monte_carlo_adds_the_worst_draw_checks(gains, params, scara_truth_model):
+    report = validate(
+        gains, payloads_kg=(0.0, 8.0), controllers=("smc", "smc-plain"), monte_carlo=4, seed=2,
+        params=params, model=scara_truth_model,
+    )  # fmt: skip
+    checks = [c for c in comparison_checks(report) if c.description.startswith("Monte Carlo")]
+    assert [c.description.split(": ", 1)[1] for c in checks] == [
+        "TV rate smc / smc-plain <= 0.2 on every axis",
+        "smc sign changes per s <= 50 on every axis",
+        "smc end-effector max error (mm) <= 1",
+    ]
+    assert all(c.passed for c in checks) and checks[0].payload_kg == 8.0
+    spread = next(s for s in report.monte_carlo.summaries if s.controller == "smc")
+    assert max(spread.sign_changes_per_s.max) <= 50
