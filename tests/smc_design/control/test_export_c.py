@@ -559,3 +559,23 @@ def test_header_records_the_rates_the_band_was_computed_for(scara):
     assert "#define SMCID_LOAD_ESTIMATE 1" in export.header
     assert "SMCID_REAL w[SMCID_AXES];" in export.header
     assert export.to_dict()["law"] == "smc-layer"
+
+
+def test_layer_law_with_an_encoder_is_bit_for_bit_on_quantized_runs(
+    scara, scara_truth_model, tmp_path
+):
+    """The count-flicker handling near rest in C: quantized closed loop over 0..8 kg, paper-exp."""
+    from smc_design.design.scara_design import design_for_scara
+    from smc_design.plant.simulate import encoder_quantization
+
+    params = scara[0]
+    design = design_for_scara(scara_truth_model, params=params, encoder_counts=8192).design
+    steps = encoder_quantization(ScaraModel(params), 8192)
+    assert [a.load_estimate.resolution for a in design.axes] == pytest.approx(steps)
+    compiled = compile_controller(generate_c(design, variant="smc"), tmp_path)
+    python = SlidingModeController(design)
+    move = paper_trajectory("paper-exp", params)
+    robots = [ScaraModel(params, payload_kg=float(m)) for m in (0, 4, 8)]
+    runs = [simulate_batch(robots, c, move, quantization=steps) for c in (python, compiled)]
+    assert np.array_equal(runs[0].u, runs[1].u)
+    assert np.array_equal(compiled.state().w, python.load_estimate)
