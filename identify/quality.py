@@ -46,8 +46,10 @@ def quality_failures(
 ) -> list[str]:
     """Reasons an identified axis fails the quality check; an empty list when it passes.
 
-    Checks: ``fit_percent >= min_fit_percent`` (%; an unknown fit fails), and ``J_stderr/J``,
-    ``B_stderr/B`` at most ``max_relative_stderr`` (an unknown standard error passes).
+    Checks: ``fit_percent >= min_fit_percent`` (%; an unknown fit fails), ``J_stderr/J``,
+    ``B_stderr/B`` at most ``max_relative_stderr`` (an unknown standard error passes), and
+    that the axis did not stick through the log (``diagnostics["rest_check"]``,
+    :mod:`identify.rest`).
     """
     failures = []
     fit = axis.fit_percent
@@ -60,4 +62,10 @@ def quality_failures(
                 f"axis {axis.name!r}: {key}_stderr={err:.3g} exceeds "
                 f"{100 * max_relative_stderr:g} % of {key}={value:.6g}"
             )
+    rest = (axis.diagnostics or {}).get("rest_check") or {}
+    if rest.get("failed"):
+        failures.append(
+            f"axis {axis.name!r}: the axis sticks (at rest in {100 * rest['rest_share']:.0f} % "
+            "of the log): J and B are unreliable; use the reciprocating protocol"
+        )
     return failures

@@ -5,6 +5,8 @@ trajectory for each payload. Computed torque is built on the *nominal* robot (no
 is not told about the payload, as in the paper's §3. Each run lasts the move plus
 ``hold_s`` at rest; the chattering metrics are taken over that hold (the steady window), the
 tracking metrics over the whole run (definitions in :mod:`smc_design.evaluation.metrics`).
+validation.json lists every run's joint extremes against the joint ranges (``joint_travel``,
+beside ``runs`` so that the run entries keep their contract keys).
 
 Monte Carlo (``monte_carlo=N``): N virtual robots whose inertial parameters (link mass,
 link inertia, rotor inertia) of axis i are scaled by ``a_i`` and whose damping parameters
@@ -41,6 +43,7 @@ from smc_design.design.rates import rate_exceedances
 from smc_design.evaluation.checks import ComparisonCheck, comparison_checks, monte_carlo_checks
 from smc_design.evaluation.metrics import RunMetrics, run_metrics
 from smc_design.plant.params import POSITION_UNITS, ScaraParams, load_scara_params
+from smc_design.plant.ranges import TravelReport
 from smc_design.plant.scara import ScaraModel
 from smc_design.plant.simulate import Controller, SimulationResult, simulate, simulate_batch
 from smc_design.plant.trajectory import Trajectory, load_trajectory
@@ -69,7 +72,7 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class ValidationRun:
-    """One controller on one trajectory with one payload, and its metrics.
+    """One controller on one trajectory with one payload, its metrics and its joint travel.
 
     ``final_error`` is |e| per axis at the last sample of the run (rad or m; not in
     validation.json), for the rest check.
@@ -79,6 +82,7 @@ class ValidationRun:
     trajectory: str
     payload_kg: float
     metrics: RunMetrics
+    travel: TravelReport | None = None
     final_error: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
@@ -216,6 +220,16 @@ class ValidationReport:
         """validation.json: ``{"schema", "runs": [...]}`` plus ``"monte_carlo"`` if drawn and
         ``"warnings"`` if any."""
         out: dict[str, Any] = {"schema": SCHEMA, "runs": [r.to_dict() for r in self.runs]}
+        out["joint_travel"] = [
+            {
+                "controller": r.controller,
+                "trajectory": r.trajectory,
+                "payload_kg": float(r.payload_kg),
+                **r.travel.to_dict(),
+            }
+            for r in self.runs
+            if r.travel is not None
+        ]
         if self.monte_carlo is not None:
             out["monte_carlo"] = self.monte_carlo.to_dict()
         if self.warnings:
@@ -233,6 +247,7 @@ class ValidationReport:
                     "payload_kg": float(r.payload_kg),
                     "ee_max_error_mm": r.metrics.ee_max_error_mm,
                     "tv_rate_max": max(r.metrics.tv_rate),
+                    "inside_joint_ranges": None if r.travel is None else r.travel.inside,
                 }
                 for r in self.runs
             ],
@@ -474,7 +489,7 @@ def _nominal_runs(
                 sim = simulate(plant, plan.controller(name), move, t_end_s=t_end_s)
                 final = tuple(float(v) for v in np.abs(sim.error[:, -1]))
                 metrics = plan.metrics(sim, name)
-                runs.append(ValidationRun(name, move.name, payload, metrics, final))
+                runs.append(ValidationRun(name, move.name, payload, metrics, sim.travel(), final))
                 sims.append(sim)
                 if progress is not None:
                     progress(len(runs), total)

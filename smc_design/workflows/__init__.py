@@ -1,5 +1,9 @@
-"""workflows: virtual identification experiments on the built-in robot, the demo, and the
-torque-mode axis example of the term in s."""
+"""workflows: virtual identification experiments on the built-in robot, and the demo.
+
+The reciprocating protocol on one axis, the others held: :func:`protocol_for_axis`,
+:func:`run_protocol_experiment`, :func:`run_protocol_batch`. The torque-mode axis example of
+the term in s: :class:`TorqueAxis`, :func:`torque_axis_example`.
+"""
 
 from smcid_common.lazy import lazy_namespace
 
@@ -8,6 +12,9 @@ _EXPORTS = {
     "run_axis_experiment": "experiments",
     "write_experiment": "experiments",
     "true_model": "experiments",
+    "protocol_for_axis": "reciprocating",
+    "run_protocol_experiment": "reciprocating",
+    "run_protocol_batch": "reciprocating",
     "TorqueAxis": "torque_axis",
     "torque_axis_example": "torque_axis",
     "DemoResult": "demo",
