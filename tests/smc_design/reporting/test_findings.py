@@ -19,6 +19,7 @@ from smc_design.reporting.findings import (
     payload_effect,
     sign_off_checks,
 )
+from smc_design.reporting.formatting import times
 
 NAMES = ("axis1", "axis2", "axis3", "axis4")
 G = 9.80665
@@ -57,10 +58,10 @@ def test_axis_contribution_is_the_tool_displacement_of_that_axis_alone(scara_par
 
 
 def test_payload_effect_names_the_axis_and_the_moved_mass(validation, scara_params):
-    (text,) = payload_effect(validation, scara_params, NAMES)
     e0 = _metric(validation, "smc", 0.0, "ee_max_error_mm")
-    e1 = _metric(validation, "smc", 8.0, "ee_max_error_mm")
-    assert e1 < 0.9 * e0  # the premise of this test: the built-in robot's error falls
+    e1 = 0.5 * e0  # an error that falls with the payload, whatever the built-in robot's does
+    falling = _with(validation, "smc", 8.0, ee_max_error_mm=e1)
+    (text,) = payload_effect(falling, scara_params, NAMES)
     assert f"falls from {e0:.3g} mm at 0 kg to {e1:.3g} mm at 8 kg" in text
     assert "axis3 sets it" in text
     # axis 3 carries the payload's whole mass: 8 kg more to move
@@ -85,9 +86,9 @@ def test_computed_torque_sentences_follow_the_ratio_and_the_missing_load(
     )
     ct0, smc0 = (_metric(validation, n, 0.0, "ee_max_error_mm") for n in ("ct", "smc"))
     assert ct0 < smc0
-    assert f"ct is {smc0 / ct0:.0f}× better" in light and "exact here" in light
+    assert f"ct is {times(smc0 / ct0)} better" in light and "exact here" in light
     ct8, smc8 = (_metric(validation, n, 8.0, "ee_max_error_mm") for n in ("ct", "smc"))
-    assert f"smc is {ct8 / smc8:.0f}× better" in heavy
+    assert f"smc is {times(ct8 / smc8)} better" in heavy
     # the load computed torque does not know about is the payload's weight on axis 3
     extra = float(heavy.split("it meets ")[1].split(" N ")[0])
     assert extra == pytest.approx(8.0 * G, rel=0.02)
