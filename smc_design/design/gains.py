@@ -1,24 +1,27 @@
 """The designed switching gains of every axis, the content of gains.json.
 
-Per axis a design holds a signed value for every branch of Eq. 13-14, the dead zones of
-Eq. 16 and Fig. 18, the hierarchy threshold, the disturbance envelope and J/B box it holds
-over, and the achieved margin of every sufficient inequality of Eq. 15
-(:meth:`AxisGains.inequalities`). :mod:`smc_design.design.synthesis` makes a design,
+Per axis a design holds a signed value for every branch of Eq. 13-14, the term in s, the
+dead zone of Eq. 16, the recommended law's boundary layer and load estimate
+(docs/method.md §9.9-§9.11; older designs carry the continuous dead zone of Fig. 18 instead),
+the hierarchy threshold, the rates its sampled-data band was computed for, the disturbance
+envelope and J/B box it holds over, and the achieved margin of every sufficient inequality of
+Eq. 15 (:meth:`AxisGains.inequalities`). :mod:`smc_design.design.synthesis` makes a design,
 :mod:`smc_design.design.gains_json` reads gains.json back; ``to_dict()`` writes it.
 
 Sign convention
 ---------------
 Everything here uses ``e = q - q_d`` and ``s = c*e + de/dt`` with the axis model of Eq. 6,
-``J q'' + B q' + F = k u``, and the control law of Eq. 13,
-``u = phi_alpha*e + phi_f + phi_beta*dq_d + phi_gamma*ddq_d``. Substituting gives Eq. 15::
+``J q'' + B q' + F = k u``, and the control law of Eq. 13 with the term in s,
+``u = phi_alpha*e + phi_f + phi_beta*dq_d + phi_gamma*ddq_d - K*s``. Substituting gives
+Eq. 15::
 
-    s*ds/dt = s²(c - B/J) + s·e·(B·c/J - c² + k·phi_alpha/J) + s·(k·phi_f - F)/J
+    s*ds/dt = s²(c - B/J - k·K/J) + s·e·(B·c/J - c² + k·phi_alpha/J) + s·(k·phi_f - F)/J
               + s·dq_d·(k·phi_beta - B)/J + s·ddq_d·(k·phi_gamma/J - 1)
 
 and each term is made negative on its own, for every J, B in the design range and every F in
 the disturbance envelope [F_min, F_max]:
 
-* ``c < B/J``;
+* ``c < (B + k·K)/J`` (``c < B/J`` for K = 0);
 * ``phi_alpha < c(J·c - B)/k`` when ``s·e > 0``, ``> c(J·c - B)/k`` when ``s·e < 0``;
 * ``phi_beta < B/k`` when ``s·dq_d > 0``, ``> B/k`` when ``s·dq_d < 0``;
 * ``phi_gamma < J/k`` when ``s·ddq_d > 0``, ``> J/k`` when ``s·ddq_d < 0``;
@@ -263,7 +266,9 @@ class AxisGains:
     dead_zone_D : float
         Dead-zone width in Eq. 16's distance D (same units as s/sqrt(c²+1)).
     continuous_dead_zone : ContinuousDeadZone
-        MH, ML (V), DH, DL and the envelope centre.
+        MH, ML (V), DH, DL and the centre: Fig. 18's zone in a design without a boundary layer;
+        with one, the layer written as such a zone (ML = DL = 0, DH = phi/sqrt(c²+1),
+        MH = slope·phi, center = w0), for programs that implement Fig. 18 only.
     eps : float
         Hierarchy threshold on |s| (rad/s or m/s).
     kp_before_sliding : float
@@ -278,7 +283,8 @@ class AxisGains:
         The range of J the inequalities hold over: the hull of ``J_range`` and the plant's
         inertia along the trajectory over the payloads (the envelope's ``J_true_range``), ±σ.
     sampled_band : float
-        Estimated sampled-data band of |s|, ``k·Δu·Ts/J_min`` (rad/s or m/s).
+        Estimated sampled-data band of the relay laws' |s|, ``k·Δu·Ts/J_eff`` at the recorded
+        rates (rad/s or m/s); the boundary-layer law claims ``existence_band``.
     ts_s : float
         Controller sampling period assumed, s.
     margins : dict

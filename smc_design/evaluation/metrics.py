@@ -18,9 +18,9 @@ returns one value per row. Definitions (all stated once here, quoted by the repo
   well above the content of a 1–2 s move), counted with a ±1 mV hysteresis so that rounding
   noise of a constant input is not counted; ``hf_energy_ratio`` = share of the power of the
   mean-removed, Hann-windowed u that lies in 50–500 Hz.
-* **Existence violation fraction**: among the samples with ``|s[k]|`` outside the sampled-data
-  band, the share with ``|s[k+1]| >= |s[k]|`` (the discrete existence condition fails); 0 when
-  no sample lies outside the band.
+* **Existence violation fraction**: among the samples with ``|s[k]|`` outside the band the law
+  claims (the sampled-data band by default), the share with ``|s[k+1]| >= |s[k]|`` (the
+  discrete existence condition fails); 0 when no sample lies outside the band.
 """
 
 from __future__ import annotations

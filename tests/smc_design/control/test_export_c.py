@@ -579,3 +579,27 @@ def test_layer_law_with_an_encoder_is_bit_for_bit_on_quantized_runs(
     runs = [simulate_batch(robots, c, move, quantization=steps) for c in (python, compiled)]
     assert np.array_equal(runs[0].u, runs[1].u)
     assert np.array_equal(compiled.state().w, python.load_estimate)
+
+
+def test_the_term_in_s_is_exported_and_matches_python(tmp_path):
+    """The torque-mode axis at c = 15 with K: one axis, K > 0, the layer law and smc-plain."""
+    from smc_design.workflows.torque_axis import TorqueAxis, design_torque_axis
+
+    design = design_torque_axis(TorqueAxis(), c=15.0, s_gain="auto")
+    assert design.axes[0].s_gain > 0.5
+    rng = np.random.default_rng(21)
+    n = 5000
+    phi = design.axes[0].boundary_layer.phi
+    q, dq = rng.normal(0, phi / 15, (n, 1)), rng.normal(0, 3 * phi, (n, 1))
+    qd, dqd, ddqd = (rng.normal(0, 1, (n, 1)) for _ in range(3))
+    for variant in ("smc", "smc-plain"):
+        export = generate_c(design, variant=variant)
+        assert "g->s_gain" in export.source
+        compiled = compile_controller(export, tmp_path / variant)
+        python = SlidingModeController(design, variant=variant)
+        compiled.reset(n)
+        python.reset(n)
+        for _ in range(3):  # three steps: the estimate's state carries over
+            u_c = compiled(0.0, qd + q, dqd + dq, qd, dqd, ddqd)
+            u_py = python(0.0, qd + q, dqd + dq, qd, dqd, ddqd)
+            assert np.array_equal(u_c, u_py), variant
