@@ -99,3 +99,43 @@ def test_placed_values_have_the_margin_relative_to_the_bound():
         assert relative_margin(bound, below(bound, 0.1), "<") >= 0.1  # the rounding guard
     assert relative_margin(2.0, 3.0, "<") == pytest.approx(-0.5)  # a failed inequality
     assert relative_margin(0.0, -1.0, "<") is None  # no relative measure at a zero bound
+
+
+def test_the_layer_law_meets_the_condition_outside_its_layer_on_a_dense_grid(scara):
+    """J·s·ṡ from the dynamics under the controller itself (written out here), every SCARA
+    axis, the estimate at both ends and the middle of its clamp: negative wherever |s| >= phi,
+    where the law equals Eq. 13-14."""
+    from dataclasses import replace
+
+    from smc_design.control.smc import SlidingModeController
+    from smc_design.design.gains import GainDesign
+
+    _, _, design = scara
+    for g in design.axes:
+        (j_lo, j_hi), (b_lo, b_hi) = g.J_design_range, g.B_range
+        phi, rates, w = g.boundary_layer.phi, g.band_rates, g.load_estimate
+        grid = np.meshgrid(
+            np.linspace(j_lo, j_hi, 5),
+            np.linspace(b_lo, b_hi, 5),
+            np.linspace(-5 * phi / g.c, 5 * phi / g.c, 9),  # e
+            np.linspace(-5 * phi, 5 * phi, 17),  # de
+            np.linspace(-rates.dqd_max, rates.dqd_max, 5),
+            np.linspace(-rates.ddqd_max, rates.ddqd_max, 5),
+            np.linspace(g.F_min, g.F_max, 5),
+            indexing="ij",
+        )
+        J, B, e, de, dqd, ddqd, F = (x.ravel()[:, None] for x in grid)
+        s = (g.c * e + de)[:, 0]
+        outside = np.abs(s) >= phi
+        assert outside.sum() > 200_000
+        plain = SlidingModeController(GainDesign(axes=(g,), margin=0.1), variant="smc-plain",
+                                      hierarchy=False)  # fmt: skip
+        u_plain = plain(0.0, e, de + dqd, 0 * e, dqd, ddqd)[:, 0]
+        for start in (w.w_min, 0.5 * (w.w_min + w.w_max), w.w_max):
+            one = GainDesign(axes=(replace(g, load_estimate=replace(w, w0=start)),), margin=0.1)
+            u = SlidingModeController(one, hierarchy=False)(0.0, e, de + dqd, 0 * e, dqd, ddqd)
+            u = u[:, 0]
+            assert np.max(np.abs(u - u_plain)[outside]) <= 1e-12
+            ddq = (g.k * u - B[:, 0] * (de + dqd)[:, 0] - F[:, 0]) / J[:, 0]
+            s_sdot = s * (g.c * de[:, 0] + ddq - ddqd[:, 0])
+            assert np.all(s_sdot[outside] < 0), (g.name, start)
