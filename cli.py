@@ -7,6 +7,7 @@ Files are written atomically, so an error never leaves partial output.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 from collections.abc import Callable
@@ -451,11 +452,25 @@ def _excitation(path: str | None, log_path: str, method: str) -> Any:
     return excitation
 
 
+def _gains_per_axis(gains: tuple[float, ...], n_axes: int) -> list[float | None]:
+    """--gain given once (all axes), once per axis (by order of the column pairs), or not."""
+    if not gains:
+        return [None] * n_axes
+    if len(gains) == 1:
+        return [gains[0]] * n_axes
+    if len(gains) != n_axes:
+        raise click.UsageError(
+            f"--gain given {len(gains)} times for {n_axes} axes: give it once (all axes) or "
+            f"once per axis, in the order of the column pairs"
+        )
+    return list(gains)
+
+
 def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:
     """One file per axis: PATH itself for one axis, PATH_stem_NAME.suffix for several."""
     target = Path(path)
     if target.suffix.lower() not in (".png", ".svg"):
-        raise click.UsageError(f"bode file {path!r} must end in .png or .svg")
+        raise click.UsageError(f"plot file {path!r} must end in .png or .svg")
     if len(names) == 1:
         return [target]
     return [target.with_name(f"{target.stem}_{name}{target.suffix}") for name in names]
@@ -473,9 +488,17 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         "--axis axis2 --gain 64 -o model.json"
     )
 )
-@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@click.argument(
+    "log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=click.Path(exists=True, dir_okay=False)
+)
 @_log_column_options
-@click.option("--gain", type=float, default=None, help="Drive gain k (force per input unit).")
+@click.option(
+    "--gain",
+    "gains",
+    type=float,
+    multiple=True,
+    help="Drive gain k (force per input unit): once for all axes, or once per axis by order.",
+)
 @click.option(
     "--method", type=click.Choice(["auto", "sigcomp", "idim"]), default="auto", show_default=True
 )
@@ -485,8 +508,22 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
 @click.option("--friction/--no-friction", default=True, show_default=True)
-@click.option("--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz (fs/10).")
-@click.option("--zero-velocity", type=float, default=None, help="IDIM sign(q') exclusion, rad/s.")
+@click.option(
+    "--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz [from the data]."
+)
+@click.option(
+    "--zero-velocity",
+    type=float,
+    default=None,
+    help="IDIM: drop rows near |q'| below this, rad/s or m/s; 0 keeps every row [5 % of RMS].",
+)
+@click.option(
+    "--input-timing",
+    type=click.Choice(["held", "sample"]),
+    default="held",
+    show_default=True,
+    help="IDIM force at sample n: held = (u[n-1]+u[n])/2 (a drive holds u), sample = u[n].",
+)
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
     "--max-delay-samples",
@@ -511,15 +548,18 @@ def identify(log_path: str, **opts: Any) -> None:
 
     \b
     Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
-    or idim (any log, closed loop and position-only included; --cutoff-hz at least 5x the
-    closed-loop bandwidth). auto picks sigcomp when it can and says why in method_reason.
-    Exit 3 after writing the result when a quality check fails (fit below --min-fit, or a
-    J/B standard error above 20 %).
+    or idim (any log, closed loop and position-only included; the cut-off is chosen from the
+    data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
+    method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
+    result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
+    or the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
+    rows).
     """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures
 
     logs = _read_axis_logs(log_path, opts)
+    gains = _gains_per_axis(opts["gains"], len(logs))
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
@@ -527,13 +567,14 @@ def identify(log_path: str, **opts: Any) -> None:
     model = identify_logs(
         logs,
         method=opts["method"],
-        gain=opts["gain"],
+        gains=gains,
         friction=opts["friction"],
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
+        input_timing=opts["input_timing"],
     )
     plots: tuple[Any, ...] = ()
     if targets:
@@ -564,9 +605,15 @@ def identify(log_path: str, **opts: Any) -> None:
     )
 )
 @click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
-@click.argument("log_path", metavar="LOG.csv", type=click.Path(exists=True, dir_okay=False))
+@click.argument(
+    "log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=click.Path(exists=True, dir_okay=False)
+)
 @_log_column_options
-@click.option("--excitation", type=click.Path(exists=True, dir_okay=False), help="signal.json")
+@click.option(
+    "--excitation",
+    type=click.Path(exists=True, dir_okay=False),
+    help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
+)
 @click.option(
     "--reference", type=click.Path(exists=True, dir_okay=False), help="Reference model.json."
 )
@@ -574,21 +621,116 @@ def identify(log_path: str, **opts: Any) -> None:
 def bode(model_path: str, log_path: str, **opts: Any) -> None:
     """Bode plot of a log's measured response against a model.
 
-    LOG.csv's response against MODEL.json's, and a reference model's (e.g. the truth).
+    LOG's response against MODEL.json's, and a reference model's (e.g. the truth). The
+    measured response is the compressed one when the log holds the known test signal
+    (--excitation, or a sidecar found as identify finds it), else an H1 estimate. A JSON
+    summary (file and response source per axis) goes to stdout.
     """
     from identify.bode import bode_plots
     from identify.model import load_model
-    from sigcomp.protocol import load_excitation
 
     model = load_model(model_path)
     reference = load_model(opts["reference"]) if opts["reference"] else None
     logs = _read_axis_logs(log_path, opts)
     targets = _bode_targets(opts["output"], tuple(a.name for a in logs))
-    excitation = load_excitation(opts["excitation"]) if opts["excitation"] else None
+    excitation = _excitation(opts["excitation"], log_path, "auto")
     plots = bode_plots(logs, model, excitation=excitation, reference=reference)
     _save_figures(plots, targets)
     for target in targets:
         click.echo(f"wrote {target}", err=True)
+    summary = {
+        "axes": [
+            {
+                "name": log.name,
+                "file": str(target),
+                "source": plot.source,
+                "input_timing": model.axis(log.name).input_timing,
+            }
+            for log, plot, target in zip(logs, plots, targets, strict=True)
+        ]
+    }
+    emit_json(summary, None)
+
+
+@main.command(
+    epilog=_example(
+        "smcid compare model.json fresh.csv --input-col u2 --output-col q2 --axis axis2 "
+        "-o compare.json --plot compare.png"
+    )
+)
+@click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument(
+    "log_paths",
+    metavar="LOG...",
+    nargs=-1,
+    required=True,
+    type=click.Path(exists=True, dir_okay=False),
+)
+@_log_column_options
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="compare.json")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Plot .png/.svg")
+@click.option(
+    "--min-fit",
+    type=FiniteFloat(0.0, 100.0),
+    default=50.0,
+    show_default=True,
+    help="Quality check: lowest acceptable force_fit_percent, %.",
+)
+def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
+    """Check a model against logs: fits and residual whiteness.
+
+    Ideally against fresh logs, not the ones the model was identified from.
+
+    \b
+    Per axis: force_fit_percent (the inverse model predicting k*u from the filtered output,
+    with the model's input timing), simulation_fit_percent (the model simulated from u) and
+    the residual's autocorrelation and cross-correlation with the input at lags 1..25.
+    Exit 3 after writing when a residual is not white or a force fit is below --min-fit.
+    """
+    from identify.compare import compare_logs, plot_compare
+    from identify.model import load_model
+
+    model = load_model(model_path)
+    logs = [log for log_path in log_paths for log in _read_axis_logs(log_path, opts)]
+    targets: list[Path] = []
+    if opts["plot_path"]:
+        targets = _bode_targets(opts["plot_path"], tuple(log.name for log in logs))
+    comparison = compare_logs(model, logs)
+    plots = [plot_compare(axis) for axis in comparison.axes] if targets else []
+    result = comparison.to_dict()
+    if opts["output"] is not None:
+        emit_json(result, opts["output"])
+    _save_figures(tuple(plots), targets)
+    emit_json(result, None)
+    failures = comparison.failures(min_fit_percent=opts["min_fit"])
+    if failures:
+        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+
+
+@main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
+@click.argument(
+    "model_paths",
+    metavar="A.json B.json ...",
+    nargs=-1,
+    required=True,
+    type=click.Path(exists=True, dir_okay=False),
+)
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
+def merge(model_paths: tuple[str, ...], output: str | None) -> None:
+    """Merge per-axis models into one model.json.
+
+    For axes identified from separate logs (one excitation per axis, as the demo does).
+
+    The axes keep the order of the files. Two axes of the same name, or axes in different force
+    units (with and without --gain, or per V beside per A), are an error.
+    """
+    from identify.merge import merge_models
+    from identify.model import load_model
+
+    merged = merge_models([(path, load_model(path)) for path in model_paths])
+    emit_json(merged.to_dict(), output)
+    if output is not None:
+        click.echo(f"wrote {output}: axes {', '.join(merged.names)}", err=True)
 
 
 @main.command(
@@ -862,6 +1004,140 @@ def demo(out_dir: str, seed: int) -> None:
 
     result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
     click.echo(result.table())
+
+
+# ---- fleet: many logs into a database, and drift ----
+
+
+@main.group(
+    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite")
+)
+def fleet() -> None:
+    """Identify a fleet's logs into SQLite and flag axes that drift."""
+
+
+@fleet.command(
+    "identify",
+    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite"),
+)
+@click.argument("manifest_path", metavar="MANIFEST.csv", type=click.Path(dir_okay=False))
+@click.option(
+    "--config", "config_path", required=True, type=click.Path(dir_okay=False), help="fleet.json"
+)
+@click.option(
+    "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
+)
+@click.option("--workers", type=click.IntRange(1), default=None, help="Local worker processes.")
+@click.option("--scheduler", default=None, help="Address of a running Dask scheduler.")
+@click.option("--serial", is_flag=True, help="Run in this process, without Dask.")
+@click.option(
+    "--batch-size",
+    type=click.IntRange(1),
+    default=64,
+    show_default=True,
+    help="Logs per database transaction.",
+)
+@click.option("--retry-failed", is_flag=True, help="Try the logs in the failures table again.")
+def fleet_identify(
+    manifest_path: str,
+    config_path: str,
+    db_path: str,
+    workers: int | None,
+    scheduler: str | None,
+    serial: bool,
+    batch_size: int,
+    retry_failed: bool,
+) -> None:
+    """Identify every log of MANIFEST.csv not yet in the database; a summary JSON on stdout.
+
+    \b
+    MANIFEST.csv: path,robot,recorded_at (ISO 8601)[,notes]; fleet.json (smcid.fleet/1):
+    per robot model the columns, units, drive gains and method options.
+    Runs on a new local Dask cluster (--workers N, default one per core), on a running one
+    (--scheduler tcp://HOST:8786), or in this process (--serial). Re-runs skip logs whose
+    content hash is stored; a killed run loses only its uncommitted batch. A log that fails
+    is recorded in the failures table; exit 3 if any did.
+    """
+    from identify.fleet.config import read_fleet_config
+    from identify.fleet.manifest import read_manifest
+    from identify.fleet.runner import dask_client, identify_fleet, plan
+    from identify.fleet.store import FleetStore
+
+    if sum([serial, workers is not None, scheduler is not None]) > 1:
+        raise click.UsageError("give at most one of --workers, --scheduler and --serial")
+    tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
+    with contextlib.ExitStack() as stack:
+        store = stack.enter_context(FleetStore(db_path))
+        if retry_failed:
+            store.forget_failures()
+        client = (
+            None
+            if serial
+            else stack.enter_context(dask_client(workers=workers, scheduler=scheduler))
+        )
+        progress = stack.enter_context(StageProgress())
+        summary = identify_fleet(
+            tasks,
+            store,
+            client=client,
+            batch_size=batch_size,
+            progress=lambda done, total: progress("identify", done, total),
+        )
+        result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
+    emit_json(result, None)
+    if summary.failed_logs:
+        raise QualityCheckFailed(
+            f"{summary.failed_logs} log(s) failed, in part or whole: see the failures table"
+        )
+
+
+@fleet.command(
+    "drift",
+    epilog=_example("smcid fleet drift --db fleet.sqlite --report fleet.html -o drift.json"),
+)
+@click.option(
+    "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
+)
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), help="fleet.html")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="drift.json")
+@click.option(
+    "--baseline-logs",
+    type=click.IntRange(5),
+    default=20,
+    show_default=True,
+    help="Logs of each series that make its baseline.",
+)
+def fleet_drift(
+    db_path: str, report_path: str | None, output: str | None, baseline_logs: int
+) -> None:
+    """Per robot, axis and parameter: baseline, change detector and alarms; JSON on stdout.
+
+    \b
+    The detector is a two-sided CUSUM of the estimates standardized by their standard error
+    and the fleet's own day-to-day scatter; its limits hold the false-alarm probability of a
+    series below 1e-4 over 40 monitored logs (20-log baseline). --report writes the HTML
+    fleet report.
+    """
+    from identify.fleet.drift import analyse_drift
+    from identify.fleet.store import FleetStore
+
+    with FleetStore(db_path, readonly=True) as store:
+        rows = store.series_rows()
+    report = analyse_drift(rows, baseline_logs=baseline_logs)
+    result = {**report.to_dict(), "database": str(db_path)}
+    if report_path is not None:
+        from identify.fleet.report import fleet_report_html
+
+        write_text_atomic(report_path, fleet_report_html(report))
+    if output is not None:
+        emit_json(result, output)
+    emit_json(result, None)
+    for alarm in report.alarms:
+        click.echo(
+            f"alarm: {alarm.robot} {alarm.axis} {alarm.parameter} {alarm.direction} "
+            f"from {alarm.onset[:10]} (flagged {alarm.alarm_at[:10]})",
+            err=True,
+        )
 
 
 if __name__ == "__main__":

@@ -8,7 +8,10 @@ whose parameters are a :class:`ParameterEstimate`; the estimators themselves are
 :func:`identify_tsp`, :func:`identify_idim` and, for a reciprocating-protocol log,
 :func:`identify_closed_loop`; :func:`rest_check` says whether an axis stuck through a log.
 Evidence: :func:`empirical_response` (the measured frequency response), :func:`plot_bode` /
-:func:`bode_plots`, :func:`quality_failures`.
+:func:`bode_plots`, :func:`quality_failures`; :func:`compare_axis` / :func:`compare_logs` (a
+model against a fresh log, :func:`plot_compare`). IDIM's data-driven cut-off is
+:func:`choose_cutoff`, its refits :func:`check_sensitivity`; :func:`merge_models` joins
+per-axis models. ``.mat`` and Parquet logs read like CSV.
 Each model gives ``transfer_function()`` (a ``control.TransferFunction``). Names load on use.
 """
 
@@ -31,6 +34,12 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "identify_idim": "idim",
         "identify_closed_loop": "closed_loop",
         "rest_check": "rest",
+        "choose_cutoff": "bandwidth",
+        "check_sensitivity": "sensitivity",
+        "compare_axis": "compare",
+        "compare_logs": "compare",
+        "plot_compare": "compare",
+        "merge_models": "merge",
         "fit_percent": "quality",
         "quality_failures": "quality",
         "EmpiricalResponse": "bode",

@@ -52,7 +52,11 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = ("input_timing", "method_reason", "diagnostics")
+#: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
+#: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
+#: without the key are "held", the convention of every model written before it existed.
+INPUT_TIMINGS = ("held", "sample")
 #: How the parameters were obtained; "reference" marks values from elsewhere (a datasheet, a
 #: simulation's truth) given to ``smcid bode --reference``.
 METHODS = ("sigcomp", "idim", "reference")
@@ -119,6 +123,9 @@ class AxisModel(ParameterView):
         Human-readable warnings raised during identification.
     method_reason : str or None
         Why this method was chosen (``--method auto``).
+    input_timing : str
+        ``"held"`` or ``"sample"`` (see :data:`INPUT_TIMINGS`); whatever predicts from the model
+        (compare, Bode) uses the same convention.
     diagnostics : dict or None
         JSON-safe method-specific figures (condition number, residual norm, ...).
     """
@@ -135,6 +142,7 @@ class AxisModel(ParameterView):
     warnings: tuple[str, ...] = ()
     method_reason: str | None = None
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
+    input_timing: str = "held"
 
     def transfer_function(self) -> control.TransferFunction:
         """Velocity response ``k / (J s + B)`` from u to q' (no delay), s in rad/s."""
@@ -166,6 +174,7 @@ class AxisModel(ParameterView):
             "n_samples": int(self.n_samples),
             "units": {key: str(self.units[key]) for key in UNIT_KEYS if key in self.units},
             "warnings": [str(w) for w in self.warnings],
+            "input_timing": str(self.input_timing),
         }
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
@@ -250,6 +259,7 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         warnings=fields.strings("warnings"),
         method_reason=_optional(fields, "method_reason", str, "a string or null"),
         diagnostics=_optional(fields, "diagnostics", dict, "an object or null"),
+        input_timing=fields.string("input_timing", choices=INPUT_TIMINGS, default="held"),
     )
 
 
