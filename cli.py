@@ -8,16 +8,25 @@ Files are written atomically, so an error never leaves partial output.
 from __future__ import annotations
 
 import contextlib
+import errno
 import math
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import click
 
-from smcid_common.atomic import atomic_paths, write_bytes_atomic, write_text_atomic
-from smcid_common.errors import SmcidError
+from smcid_common.atomic import (
+    Terminated,
+    atomic_paths,
+    check_output_folder,
+    output_transaction,
+    write_bytes_atomic,
+    write_text_atomic,
+)
+from smcid_common.errors import OutputPathError, SmcidError
 from smcid_common.figures import figure_bytes
 from smcid_common.jsonio import dumps_json
 
@@ -37,11 +46,117 @@ class QualityCheckFailed(CliError):
     exit_code = 3
 
 
+class InputFile(click.Path):
+    """An input file option: it must exist; a symlink loop or a dangling link is said so."""
+
+    def __init__(self) -> None:
+        super().__init__(exists=True, dir_okay=False)
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        name = os.fspath(value)
+        try:
+            os.stat(name)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                self.fail(
+                    f"{name!r} is a symlink loop (its links point at each other).", param, ctx
+                )
+            if os.path.islink(name):
+                target = os.readlink(name)
+                self.fail(f"{name!r} is a symlink to {target!r}, which does not exist.", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+class OutputFile(click.Path):
+    """An output file option; ``-`` is standard output where ``stdout`` allows it.
+
+    :class:`SmcidCommand` checks it with the command's inputs before any work starts.
+    """
+
+    def __init__(self, *, stdout: bool = True):
+        super().__init__(dir_okay=False)
+        self.stdout = stdout
+
+
+class OutputFolder(click.Path):
+    """An output folder option (created when its first file is written)."""
+
+    def __init__(self) -> None:
+        super().__init__(file_okay=False)
+
+
+def _param_values(ctx: click.Context, param: click.Parameter) -> list[str]:
+    value = ctx.params.get(param.name) if param.name else None
+    values = value if isinstance(value, tuple | list) else [value]
+    return [os.fspath(v) for v in values if isinstance(v, str | os.PathLike)]
+
+
+def _declare_outputs(ctx: click.Context, transaction: Any) -> None:
+    """Check every output option before the command runs; any option value naming an
+    existing file is an input no output may replace."""
+    params = ctx.command.params
+    for param in params:
+        if not isinstance(param.type, OutputFile | OutputFolder):
+            for value in _param_values(ctx, param):
+                if os.path.exists(value):
+                    transaction.add_input(value)
+    for param in params:
+        label = "/".join(param.opts)
+        for value in _param_values(ctx, param):
+            if isinstance(param.type, OutputFolder):
+                try:
+                    check_output_folder(value)
+                except OutputPathError as exc:
+                    text = str(exc).removeprefix("output folder ").removeprefix("output ")
+                    raise OutputPathError(f"{label} {text}") from None
+            elif isinstance(param.type, OutputFile):
+                if value == "-" and not param.type.stdout:
+                    raise OutputPathError(f"{label} -: this output needs a file name")
+                transaction.declare(value, label=label)
+
+
+@contextlib.contextmanager
+def command_outputs(ctx: click.Context) -> Iterator[Any]:
+    """The outputs of one command as one unit (:mod:`smcid_common.atomic`).
+
+    Output options are checked first (usage error, exit 2, nothing written); every file the
+    command writes is staged and replaced together when it returns, also when it ends with
+    :class:`QualityCheckFailed` (written, but a check failed), and discarded on any other
+    error or on SIGINT/SIGTERM.
+    """
+    try:
+        with output_transaction() as transaction:
+            _declare_outputs(ctx, transaction)
+            try:
+                yield transaction
+            except QualityCheckFailed:
+                transaction.commit()
+                raise
+    except OutputPathError as exc:
+        raise click.UsageError(str(exc), ctx) from None
+    except Terminated as exc:
+        click.echo(f"Error: {exc}", err=True)
+        raise
+
+
+class SmcidCommand(click.Command):
+    """A command whose outputs form one transaction (:func:`command_outputs`)."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        with command_outputs(ctx):
+            return super().invoke(ctx)
+
+
 class SmcidGroup(click.Group):
     """The command group: smcid's own errors and unreadable files become :class:`CliError`.
 
-    Every command (and nested group) runs inside :meth:`invoke`, so no command handles them.
+    Every command (and nested group) runs inside :meth:`invoke`, so no command handles them;
+    every command is a :class:`SmcidCommand`. An exception nothing expected still ends as
+    one line (exit 1), naming its type, rather than a traceback.
     """
+
+    command_class = SmcidCommand
+    group_class = type
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
@@ -49,8 +164,21 @@ class SmcidGroup(click.Group):
         except SmcidError as exc:
             raise CliError(str(exc)) from None
         except OSError as exc:
-            name = exc.filename if exc.filename is not None else ""
-            raise CliError(f"{exc.strerror or exc}: {name}".rstrip(": ")) from None
+            raise CliError(_os_error_line(exc)) from None
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except MemoryError:
+            raise CliError("out of memory: the input or an option is too large") from None
+        except Exception as exc:  # the last resort; each known cause has its own check
+            raise CliError(
+                f"unexpected {type(exc).__name__}: {exc} (a bug in smcid: please report it "
+                f"with the command line)"
+            ) from None
+
+
+def _os_error_line(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    return f"{exc.strerror or exc}: {name}".rstrip(": ")
 
 
 def _example(command: str) -> str:
@@ -132,12 +260,8 @@ def _law_notice(gains: Any) -> None:
 
 
 def emit_json(obj: Any, output: str | None) -> None:
-    """Write a JSON result to ``output`` (atomically) or to stdout."""
-    text = dumps_json(obj)
-    if output is None or output == "-":
-        click.echo(text, nl=False)
-    else:
-        write_text_atomic(output, text)
+    """Write a JSON result to ``output`` or (None or ``-``) to stdout, with the other outputs."""
+    write_text_atomic("-" if output is None else output, dumps_json(obj))
 
 
 @click.group(cls=SmcidGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -153,7 +277,7 @@ def main() -> None:
     + "\n\n\b\n  smcid excite -o signal.csv --protocol reciprocating --stroke 1.0 --speed 0.2"
     " --n-samples 1024 --amplitude 1 --periods 24"
 )
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="signal.csv")
+@click.option("-o", "--output", required=True, type=OutputFile(stdout=False), help="signal.csv")
 @click.option(
     "--protocol",
     type=click.Choice(["tsp", "reciprocating"]),
@@ -488,9 +612,7 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         "--axis axis2 --gain 64 -o model.json"
     )
 )
-@click.argument(
-    "log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=click.Path(exists=True, dir_okay=False)
-)
+@click.argument("log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=InputFile())
 @_log_column_options
 @click.option(
     "--gain",
@@ -504,7 +626,7 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 )
 @click.option(
     "--excitation",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
 @click.option("--friction/--no-friction", default=True, show_default=True)
@@ -539,8 +661,8 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     show_default=True,
     help="Quality check: lowest acceptable fit_percent, %.",
 )
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
-@click.option("--bode", "bode_path", type=click.Path(dir_okay=False), help="Bode plot .png/.svg")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
+@click.option("--bode", "bode_path", type=OutputFile(stdout=False), help="Bode plot .png/.svg")
 def identify(log_path: str, **opts: Any) -> None:
     """Identify J, B, Fc and offset of each axis in a log.
 
@@ -587,7 +709,7 @@ def identify(log_path: str, **opts: Any) -> None:
         for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
     ]
     result = model.to_dict()
-    if opts["output"] is not None:
+    if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])
     _save_figures(plots, targets)
     emit_json(result, None)
@@ -604,20 +726,16 @@ def identify(log_path: str, **opts: Any) -> None:
         "smcid bode model.json axis2.csv --input-col u2 --output-col q2 --axis axis2 -o bode.png"
     )
 )
-@click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
-@click.argument(
-    "log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=click.Path(exists=True, dir_okay=False)
-)
+@click.argument("model_path", metavar="MODEL.json", type=InputFile())
+@click.argument("log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=InputFile())
 @_log_column_options
 @click.option(
     "--excitation",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
-@click.option(
-    "--reference", type=click.Path(exists=True, dir_okay=False), help="Reference model.json."
-)
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help=".png/.svg")
+@click.option("--reference", type=InputFile(), help="Reference model.json.")
+@click.option("-o", "--output", required=True, type=OutputFile(stdout=False), help=".png/.svg")
 def bode(model_path: str, log_path: str, **opts: Any) -> None:
     """Bode plot of a log's measured response against a model.
 
@@ -658,17 +776,11 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
         "-o compare.json --plot compare.png"
     )
 )
-@click.argument("model_path", metavar="MODEL.json", type=click.Path(exists=True, dir_okay=False))
-@click.argument(
-    "log_paths",
-    metavar="LOG...",
-    nargs=-1,
-    required=True,
-    type=click.Path(exists=True, dir_okay=False),
-)
+@click.argument("model_path", metavar="MODEL.json", type=InputFile())
+@click.argument("log_paths", metavar="LOG...", nargs=-1, required=True, type=InputFile())
 @_log_column_options
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="compare.json")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Plot .png/.svg")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="compare.json")
+@click.option("--plot", "plot_path", type=OutputFile(stdout=False), help="Plot .png/.svg")
 @click.option(
     "--min-fit",
     type=FiniteFloat(0.0, 100.0),
@@ -698,7 +810,7 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
     comparison = compare_logs(model, logs)
     plots = [plot_compare(axis) for axis in comparison.axes] if targets else []
     result = comparison.to_dict()
-    if opts["output"] is not None:
+    if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])
     _save_figures(tuple(plots), targets)
     emit_json(result, None)
@@ -709,13 +821,9 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
 
 @main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
 @click.argument(
-    "model_paths",
-    metavar="A.json B.json ...",
-    nargs=-1,
-    required=True,
-    type=click.Path(exists=True, dir_okay=False),
+    "model_paths", metavar="A.json B.json ...", nargs=-1, required=True, type=InputFile()
 )
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="model.json")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
 def merge(model_paths: tuple[str, ...], output: str | None) -> None:
     """Merge per-axis models into one model.json.
 
@@ -729,20 +837,20 @@ def merge(model_paths: tuple[str, ...], output: str | None) -> None:
 
     merged = merge_models([(path, load_model(path)) for path in model_paths])
     emit_json(merged.to_dict(), output)
-    if output is not None:
+    if output not in (None, "-"):
         click.echo(f"wrote {output}: axes {', '.join(merged.names)}", err=True)
 
 
 @main.command(
     "export-c", epilog=_example("smcid export-c gains.json -o c_out/ --variant smc --real float")
 )
-@click.argument("gains_path", metavar="gains.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("gains_path", metavar="gains.json", type=InputFile())
 @click.option(
     "-o",
     "--output",
     "out_dir",
     required=True,
-    type=click.Path(file_okay=False),
+    type=OutputFolder(),
     help="Directory for smcid_controller.h and smcid_controller.c (created if missing).",
 )
 @click.option(
@@ -796,7 +904,7 @@ def export_c_command(
         "smcid validate gains.json --payload 0 --payload 8 --controllers smc,pd,ct -o val/"
     )
 )
-@click.argument("gains_path", metavar="GAINS.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("gains_path", metavar="GAINS.json", type=InputFile())
 @click.option("--payload", "payloads", type=float, multiple=True, help="Payload, kg [0 and 8].")
 @click.option(
     "--controllers",
@@ -821,11 +929,11 @@ def export_c_command(
 @click.option(
     "--model",
     "model_path",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="model.json: its J/B stderrs set the Monte-Carlo spread [the gains' J/B box].",
 )
-@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="DIR")
+@click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
     gains_path: str,
     payloads: tuple[float, ...],
@@ -877,16 +985,22 @@ def validate(
     emit_json(summary, None)
     for warning in report.warnings:
         click.echo(f"Warning: {warning}", err=True)
+    failed = [
+        f"{c['check']} (measured {c['measured']}, {c['trajectory']}, {c['payload_kg']:g} kg)"
+        for c in summary["checks"]
+        if not c["passed"]
+    ]
     if report.warnings:
-        raise QualityCheckFailed(
-            f"Quality check failed: {len(report.warnings)} rate(s) above what the gains' "
-            "sampled-data band was computed for (see the warnings); design over this move, or "
-            "with --rate-headroom"
+        failed.append(
+            f"{len(report.warnings)} rate(s) above what the gains' sampled-data band was "
+            "computed for (see the warnings); design over this move, or with --rate-headroom"
         )
+    if failed:
+        raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
 
 
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
-@click.argument("model_path", metavar="model.json", type=click.Path(exists=True, dir_okay=False))
+@click.argument("model_path", metavar="model.json", type=InputFile())
 @click.option(
     "--slope",
     "slopes",
@@ -922,11 +1036,11 @@ def validate(
     show_default=True,
     help="The band also holds for the moves run this many times faster.",
 )
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="gains.json")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="gains.json")
 @click.option(
     "--report",
     "report_path",
-    type=click.Path(dir_okay=False),
+    type=OutputFile(stdout=False),
     default=None,
     help="report.html (+ report.md and PNGs beside it): model, gains, envelope, validation.",
 )
@@ -986,7 +1100,7 @@ def design(
     "out_dir",
     default="demo_out",
     show_default=True,
-    type=click.Path(file_okay=False),
+    type=OutputFolder(),
     help="Folder for the logs, model, Bode plots, gains, validation and report.",
 )
 @click.option(
@@ -1003,7 +1117,7 @@ def demo(out_dir: str, seed: int) -> None:
     from smc_design.workflows.demo import run_demo
 
     result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
-    click.echo(result.table())
+    write_text_atomic("-", result.table() + "\n")
 
 
 # ---- fleet: many logs into a database, and drift ----
@@ -1020,10 +1134,8 @@ def fleet() -> None:
     "identify",
     epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite"),
 )
-@click.argument("manifest_path", metavar="MANIFEST.csv", type=click.Path(dir_okay=False))
-@click.option(
-    "--config", "config_path", required=True, type=click.Path(dir_okay=False), help="fleet.json"
-)
+@click.argument("manifest_path", metavar="MANIFEST.csv", type=InputFile())
+@click.option("--config", "config_path", required=True, type=InputFile(), help="fleet.json")
 @click.option(
     "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
 )
@@ -1098,8 +1210,8 @@ def fleet_identify(
 @click.option(
     "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"
 )
-@click.option("--report", "report_path", type=click.Path(dir_okay=False), help="fleet.html")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="drift.json")
+@click.option("--report", "report_path", type=OutputFile(stdout=False), help="fleet.html")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="drift.json")
 @click.option(
     "--baseline-logs",
     type=click.IntRange(5),
@@ -1129,7 +1241,7 @@ def fleet_drift(
         from identify.fleet.report import fleet_report_html
 
         write_text_atomic(report_path, fleet_report_html(report))
-    if output is not None:
+    if output not in (None, "-"):
         emit_json(result, output)
     emit_json(result, None)
     for alarm in report.alarms:

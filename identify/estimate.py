@@ -19,12 +19,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from smcid_common.errors import DataError
+from smcid_common.errors import DataError, InsufficientExcitationError
 
 from .bandwidth import choose_cutoff
 from .idim import IdimResult, identify_idim
 from .logs import AxisLog
-from .model import AxisModel, IdentifiedModel, parameter_units
+from .model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 
 if TYPE_CHECKING:
     from sigcomp.protocol import ReciprocatingProtocol
@@ -93,6 +93,9 @@ def identify_axis(
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
     if gain is not None and (not math.isfinite(gain) or gain == 0):
         raise DataError(f"gain={gain} must be a finite nonzero number")
+    if gain is not None and not GAIN_RANGE[0] <= abs(gain) <= GAIN_RANGE[1]:
+        low, high = GAIN_RANGE
+        raise DataError(f"gain={gain} must be between {low:g} and {high:g} in size")
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
@@ -241,7 +244,14 @@ def _compression(
     """
     from .tsp import identify_tsp
 
-    result = identify_tsp(log, excitation, **options)
+    try:
+        result = identify_tsp(log, excitation, **options)
+    except InsufficientExcitationError as exc:
+        # The compression's own messages speak of the response; say whose it is.
+        text = str(exc)
+        if text.startswith("axis "):
+            raise
+        raise InsufficientExcitationError(f"axis {log.name!r}: {text}") from None
     if result.estimator != "joint_time_domain":
         return result, "sigcomp", reason
     return (
@@ -305,6 +315,7 @@ def _choose(
     # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
     from .tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
 
+    _check_time_unit(log, excitation)
     match = match_signal(log.u, excitation)
     problem = None
     if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
@@ -323,3 +334,19 @@ def _choose(
     if method == "sigcomp":
         raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
     return "idim", f"excitation given but unusable ({problem}): inverse-model least squares", None
+
+
+#: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.
+TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
+
+
+def _check_time_unit(log: AxisLog, excitation: ExcitationSignal) -> None:
+    """A log sampled 1000 or 10^6 times faster or slower than its excitation was played has
+    its time column in another unit: refuse it rather than fit wrong parameters."""
+    ratio = log.fs_hz / excitation.fs_hz
+    if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
+        raise DataError(
+            f"axis {log.name!r}: the log's sampling rate {log.fs_hz:g} Hz is {ratio:g} times "
+            f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
+            f"than --time-unit says (s, ms or us)"
+        )

@@ -412,6 +412,21 @@ def _design(
     cutoff = fs / 10.0 if cutoff_hz is None else float(cutoff_hz)
     if not 0 < cutoff < 0.5 * fs:
         raise DataError(f"cutoff_hz={cutoff} must be in (0, fs/2 = {0.5 * fs:g}) Hz")
+    # Both filter edges, each about (2 FIR_LENGTH_PERIODS + 4) fs/cutoff samples, must leave
+    # rows to fit: checked before a filter that long is even allocated.
+    edges = 4.0 * FIR_LENGTH_PERIODS + 8.0
+    if cutoff < edges * fs / log.n_samples:
+        if cutoff_hz is None:
+            raise InsufficientExcitationError(
+                f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM at the "
+                f"default cut-off {cutoff:g} Hz: the filters' edges would take the whole log; "
+                f"use a log of at least {math.ceil(edges * fs / cutoff)} samples"
+            )
+        raise DataError(
+            f"cutoff_hz={cutoff:g} is too low for {log.n_samples} samples at {fs:g} Hz: the "
+            f"filters' edges would take the whole log; use cutoff_hz >= "
+            f"{edges * fs / log.n_samples:.3g} Hz or a longer log"
+        )
     nd = max(1, math.floor(0.8 * fs / cutoff)) if decimation is None else int(decimation)
     if nd < 1:
         raise DataError(f"decimation={decimation} must be >= 1")

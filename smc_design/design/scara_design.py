@@ -33,6 +33,11 @@ from smcid_common.errors import DataError, DesignInfeasibleError
 
 #: The paper's Table 2 switching-line slopes (1/s), axes 1-4.
 PAPER_SLOPES = (15.0, 15.0, 12.0, 20.0)
+#: Largest ``rate_headroom``: a move 1000 times faster than the design move (10^6 times the
+#: acceleration) is beyond any drive; above it the rates overflow before they mean anything.
+MAX_RATE_HEADROOM = 1000.0
+#: Largest ``encoder_counts`` per motor revolution (32-bit, the finest encoders made).
+MAX_ENCODER_COUNTS = 2**32
 #: Rounds of envelope and design before the friction-reversal speed must have settled.
 MAX_REVERSAL_PASSES = 6
 
@@ -82,14 +87,14 @@ def design_for_scara(
         K of the term in s (V per rad/s), or "auto" (docs/method.md §8.10).
     rate_headroom : float
         The sampled band and the layer cover the moves run up to this many times faster
-        (speed × h, acceleration × h²), >= 1.
+        (speed × h, acceleration × h²), in [1, MAX_RATE_HEADROOM].
     rate_limits : sequence of (float, float), optional
         Per axis (|dq_d| max, |ddq_d| max) in rad/s, rad/s² (m/s, m/s²) the band must also
         cover, e.g. the drive's limits.
     encoder_counts : int, optional
         Counts per motor revolution of the position encoders the law will read (velocity by
         differencing); the law then ignores the count flicker near rest (docs/method.md
-        §9.13). None: an ideal measurement.
+        §9.13), in [1, MAX_ENCODER_COUNTS]. None: an ideal measurement.
 
     Raises
     ------
@@ -101,11 +106,17 @@ def design_for_scara(
     params = load_scara_params() if params is None else params
     if not np.isfinite(payload_max_kg) or payload_max_kg < 0:
         raise DataError(f"payload_max_kg={payload_max_kg} must be a finite number >= 0")
-    if not (math.isfinite(rate_headroom) and rate_headroom >= 1.0):
-        raise DataError(f"rate_headroom={rate_headroom} must be a finite number >= 1")
+    if not (math.isfinite(rate_headroom) and 1.0 <= rate_headroom <= MAX_RATE_HEADROOM):
+        raise DataError(f"rate_headroom={rate_headroom} must be in [1, {MAX_RATE_HEADROOM:g}]")
+    if encoder_counts is not None and not 1 <= encoder_counts <= MAX_ENCODER_COUNTS:
+        raise DataError(f"encoder_counts={encoder_counts} must be in [1, {MAX_ENCODER_COUNTS}]")
     model, order_warnings = _in_plant_order(model)
     names = (trajectory,) if isinstance(trajectory, str) else tuple(trajectory)
     moves = [load_trajectory(name, params) for name in names]
+    loaded = [move.name for move in moves]
+    repeated = sorted({n for n in loaded if loaded.count(n) > 1})
+    if repeated:
+        raise DataError(f"trajectory {repeated[0]!r} is given twice; give each move once")
     base = disturbance_envelope(params, model, moves, payload_range_kg=(0.0, payload_max_kg))
     options = _axis_options(params, base, margin, s_gain, rate_headroom, rate_limits)
     if encoder_counts is not None:

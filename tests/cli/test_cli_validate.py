@@ -194,7 +194,7 @@ def test_gains_replayed_on_a_3x_faster_move_warn_and_exit_3(gains_json, fast_mov
     assert "m/s on" in next(w for w in warnings if "axis3: |dq_d|" in w)
     assert "the sampled-data band was computed for" in warnings[0]
     errors = [line for line in result.stderr.splitlines() if line.startswith("Error: ")]
-    assert len(errors) == 1 and "Quality check failed" in errors[0] and "rate(s)" in errors[0]
+    assert len(errors) == 1 and "Validation check(s) failed" in errors[0] and "rate(s)" in errors[0]
     data = json.loads((out / "validation.json").read_text())
     assert len(data["warnings"]) == len(warnings)
     assert json.loads(result.stdout)["warnings"] == data["warnings"]

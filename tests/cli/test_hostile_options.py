@@ -31,10 +31,22 @@ def inputs(tmp_path_factory, scara_files):
     header, first, _, *rest = (root / "short.csv").read_text().splitlines(keepends=True)
     (root / "nan.csv").write_text("".join([header, first, "0.001,nan,0,0,0\n", *rest]))
     (root / "binary.csv").write_bytes(b"\xff\xfe\x00time_s")
+    moves = (
+        [(i * 1e-9, 0.1 * i, 0.1) for i in range(5)],
+        [(i * 2.5e5, 0.1 * i, 0.1) for i in range(5)],
+    )
+    moves += (
+        [(i * 0.25, 0.1, 1.25 * i) for i in range(5)],
+        [(i * 0.25, 0.7 * i, 0.1) for i in range(5)],
+    )
+    for name, rows in zip(("tinystep", "long", "deep", "wide"), moves, strict=True):
+        text = "".join(f"{t!r},{q1},0,{q3},0\n" for t, q1, q3 in rows)
+        (root / f"{name}.csv").write_text("time_s,q1,q2,q3,q4\n" + text)
     return root
 
 
 COLS = ("--input-col", "u", "--output-col", "q")
+RECIPROCATING = ("--protocol", "reciprocating", "--n-samples", "1024", "--periods", "24")
 #: One controller, one payload, 0.3 s of paper-sim: enough to reach the Monte Carlo quickly.
 FAST_VALIDATE = ("--controllers", "pd", "--payload", "0", "--trajectory", "{short}")
 
@@ -81,6 +93,21 @@ CASES = [
     (["design", "{model}", "--margin", "nan"], 1, "margin=nan must be finite"),
     (["design", "{model}", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
     (["design", "{model}", "--trajectory", "{empty}"], 1, "empty.csv: empty file; expected header"),
+    (["design", "{model}", "--s-gain", "-1"], 2, "'-1' is neither 'auto' nor a finite number"),
+    (["design", "{model}", "--s-gain", "inf"], 2, "'inf' is neither 'auto' nor a finite number"),
+    (["design", "{model}", "--s-gain", "1e300"], 1, "s_gain K=1e+300 exceeds its sampled-data"),
+    (["design", "{model}", "--rate-headroom", "0.5"], 2, "0.5 is not in the range x>=1"),
+    (["design", "{model}", "--rate-headroom", "nan"], 2, "'nan' is not a finite number"),
+    (["design", "{model}", "--rate-headroom", "1e300"], 1, "rate_headroom=1e+300 must be in [1"),
+    (["design", "{model}", "--encoder-counts", "0"], 2, "0 is not in the range x>=1"),
+    (["design", "{model}", "--encoder-counts", "1e3"], 2, "'1e3' is not a valid integer"),
+    (["design", "{model}", "--encoder-counts", "10" * 10], 1, "must be in [1, 4294967296]"),
+    (
+        ["design", "{model}", "--trajectory", "{short}", "--trajectory", "{short}"],
+        1,
+        "short.csv' is given twice",
+    ),
+    (["export-c", "{gains}", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
     (["validate", "{gains}", "--trajectory", "{nan}"], 1, "row 3 column q1 is not finite"),
     (["validate", "{gains}", "--payload", "nan"], 1, "payload_kg=nan must be a finite number"),
     (["validate", "{gains}", "--payload", "-1"], 1, "payload_kg=-1.0 must be a finite number"),
@@ -128,6 +155,72 @@ CASES = [
     (["excite", "--seed", "-1"], 2, "'--seed': -1 is not in the range x>=0"),
     (["identify", "{log}", *COLS, "--min-fit", "nan"], 2, "'nan' is not a finite number"),
     (["identify", "{log}", *COLS, "--min-fit", "101"], 2, "'--min-fit': 101.0 is not in the range"),
+    # Bounds checked before any work: a constant or non-finite signal, huge allocations.
+    (["excite", "--bias", "1e17"], 1, "bias=1e+17 must be at most 1e+09 in size"),
+    (["excite", "--bias", "2e6"], 1, "bias=2000000.0 must be at most 1e+06 times amplitude=1.0"),
+    (["excite", "--amplitude", "1e-300", "--bias", "1"], 1, "must be at most 1e+06 times"),
+    (["excite", "--amplitude", "1e300"], 1, "amplitude=1e+300 must be at most 1e+09 in size"),
+    (["excite", "--fs", "1e300"], 1, "fs_hz=1e+300 must be in [0.001, 1e+07] Hz"),
+    (["excite", "--fs", "1e-9"], 1, "fs_hz=1e-09 must be in [0.001, 1e+07] Hz"),
+    (["excite", "--n-samples", "1000000000"], 1, "more than the limit of 134217728"),
+    (["excite", "--periods", "100000000"], 1, "more than the limit of 134217728"),
+    (
+        ["excite", *RECIPROCATING, "--stroke", "1e300", "--speed", "0.2"],
+        1,
+        "2 strokes of 1e+300 rad at 0.2 rad/s make 1e+304 samples at 1000 Hz, more than the limit",
+    ),
+    (["excite", *RECIPROCATING, "--stroke", "1", "--speed", "1e-300"], 1, "make 2e+303 samples"),
+    (
+        ["excite", *RECIPROCATING, "--stroke", "1", "--speed", "0.2", "--settle", "1e306"],
+        1,
+        "settle_s=1e+306 s makes a prefix of more than 134217728 samples",
+    ),
+    (
+        ["excite", *RECIPROCATING, "--stroke", "1", "--speed", "0.2", "--ramp", "1e308"],
+        1,
+        "make inf samples",
+    ),
+    (
+        ["excite", *RECIPROCATING, "--stroke", "1", "--speed", "0.2", "--encoder-step", "1e300"],
+        1,
+        "encoder_step=1e+300 must be smaller than the stroke=1.0",
+    ),
+    (["identify", "{log}", *COLS, "--cutoff-hz", "1e-9"], 1, "cutoff_hz=1e-09 is too low for"),
+    (["identify", "{log}", *COLS, "--gain", "1e300"], 1, "gain=1e+300 must be between 1e-09"),
+    (["identify", "{log}", *COLS, "--gain", "-1e-300"], 1, "gain=-1e-300 must be between"),
+    (
+        ["identify", "{log}", *COLS, "--output-unit", "counts", "--counts-per-unit", "1e300"],
+        1,
+        "counts_per_unit=1e+300 must be in [1e-06, 1e+12]",
+    ),
+    (["identify", "{log}", *COLS, "--axis", "../x"], 2, "axis name '../x' must be 1-64 letters"),
+    (["identify", "{log}", *COLS, "--axis", ".hidden"], 2, "axis name '.hidden' must be"),
+    (["identify", "{log}", *COLS, "--axis", "a" * 65], 2, "must be 1-64 letters"),
+    (["identify", "{log}", "--axis", "x/y"], 2, "axis name 'x/y' must be"),
+    (["bode", "{model}", "{log}", *COLS, "--axis", "../../etc"], 2, "axis name '../../etc'"),
+    (["validate", "{gains}", "--monte-carlo", "100000000"], 1, "must be at most 10000 perturbed"),
+    (["design", "{model}", "--trajectory", "{tinystep}"], 1, "time step 1e-09 s is below 1e-06"),
+    (
+        ["design", "{model}", "--trajectory", "{deep}"],
+        1,
+        "q3 reaches 1.25 m at t = 0.25 s, outside the joint's range [0, 0.4] m",
+    ),
+    (
+        ["validate", "{gains}", "--trajectory", "{deep}"],
+        1,
+        "outside the joint's range [0, 0.4] m: no robot could follow this move",
+    ),
+    (
+        ["validate", "{gains}", "--trajectory", "{wide}"],
+        1,
+        "q1 reaches 2.8 rad at t = 1 s, outside the joint's range [-2.5307, 2.5307] rad",
+    ),
+    (["validate", "{gains}", "--trajectory", "{long}"], 1, "the move lasts 1e+06 s, more than 600"),
+    (
+        ["validate", "{gains}", "--trajectory", "{short}", "--trajectory", "{short}"],
+        1,
+        "short.csv' is given twice",
+    ),
     (
         ["fleet", "drift", "--db", "{model}", "--baseline-logs", "3"],
         2,
@@ -137,7 +230,8 @@ CASES = [
 ]
 
 FILES = {"model": "json", "gains": "json", "log": "csv", "short": "csv"}
-FILES.update({"empty": "csv", "nan": "csv", "binary": "csv"})
+FILES.update({"empty": "csv", "nan": "csv", "binary": "csv", "tinystep": "csv", "long": "csv"})
+FILES.update({"deep": "csv", "wide": "csv"})
 OUTPUT = {"excite": "signal.csv", "design": "gains.json", "identify": "model.json"}
 OUTPUT.update({"merge": "model.json", "compare": "compare.json", "fleet": "drift.json"})
 OUTPUT_DIR = {"validate", "export-c", "demo"}

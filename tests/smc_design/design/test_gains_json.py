@@ -161,3 +161,101 @@ def test_a_design_runs_one_law_on_every_axis(scara):
     mixed = (replace(axes[0], boundary_layer=None, load_estimate=None), *axes[1:])
     with pytest.raises(DataError, match=r"axes axis1 carry no boundary layer while the others"):
         GainDesign(axes=mixed, margin=0.1)
+
+
+def test_every_design_reads_back_with_no_existence_violation(scara):
+    from smc_design.design.gains_json import existence_violations
+
+    _, _, design = scara
+    assert existence_violations(gains_from_dict(json.loads(json.dumps(design.to_dict())))) == []
+
+
+def test_a_replayed_violation_loads_with_a_warning_never_silently(scara):
+    """A sweep of M1d replays gains against Eq. 15 on purpose: loaded, each violation a warning."""
+    _, _, design = scara
+    data = design.to_dict()
+    data["axes"][2]["M1d"]["s_pos"] = -0.5
+    with pytest.raises(DataError, match=r"axis 'axis3': M1d < F_rest/k \(M1d_s_pos\) fails"):
+        gains_from_dict(data)
+    replayed = gains_from_dict(data, replay=True)
+    assert replayed.axis("axis3").M1d.pos == -0.5
+    new = [w for w in replayed.warnings if w not in design.warnings]
+    assert len(new) == 2  # the inequality, and the margin the file records for it
+    assert new[0].startswith("replayed against Eq. 15: axis 'axis3': M1d < F_rest/k")
+    assert "margins: M1d_s_pos=0.1 recorded" in new[1]
+
+
+def _violations(design_dict, edit):
+    """Every line of the re-check of ``design_dict`` after ``edit`` (replayed: none raised)."""
+    data = json.loads(json.dumps(design_dict))
+    edit(data)
+    loaded = gains_from_dict(data, replay=True)
+    return [w.removeprefix("replayed against Eq. 15: ") for w in loaded.warnings if "replayed" in w]
+
+
+def test_a_layer_whose_slope_does_not_reach_the_branches_is_refused(scara):
+    """slope·phi short of max(w_max - P, N - w_min): outside |s| >= phi the law is not Eq. 14."""
+    data = scara[2].to_dict()
+    layer = data["axes"][1]["boundary_layer"]
+
+    def short(d):
+        d["axes"][1]["boundary_layer"]["slope"] = layer["slope"] * 0.9
+
+    found = _violations(data, short)
+    assert found[0].startswith("axis 'axis2': boundary_layer slope*phi=0.13137 does not reach")
+    assert "max(w_max - P, N - w_min)=0.145966" in found[0]
+    assert "continuous_dead_zone MH=0.145966314613967 is not" in found[1]
+    edited = json.loads(json.dumps(data))
+    short(edited)
+    with pytest.raises(DataError, match=r"axis 'axis2': boundary_layer slope\*phi=.* \(1 more\)"):
+        gains_from_dict(edited)
+
+
+@pytest.mark.parametrize("key, value", [("w_min", -1.2), ("w_max", 0.1)])
+def test_a_load_estimate_clamp_beyond_the_envelope_is_refused(scara, key, value):
+    def edit(d):
+        d["axes"][2]["load_estimate"][key] = value
+
+    found = _violations(scara[2].to_dict(), edit)
+    assert any(
+        line.startswith("axis 'axis3': load_estimate clamp [")
+        and "is not inside the disturbance bound [F_min, F_max]/k = [-1.0052, -0.0416926] V" in line
+        for line in found
+    ), found
+
+
+def test_a_term_in_s_beyond_the_layer_budget_is_refused(scara):
+    found = _violations(scara[2].to_dict(), lambda d: d["axes"][0].update(s_gain=20.0))
+    assert found[0].startswith("axis 'axis1': boundary_layer slope + s_gain = 25.233 exceeds")
+    assert "rho*G0=13.3263 at J_min=1.9097" in found[0]
+    assert "margins: c_all=0.827179 recorded" in found[1]
+
+
+@pytest.mark.parametrize(
+    "key, factor, fragment",
+    [
+        ("center", 1.02, "continuous_dead_zone center=-0.549"),
+        ("DH", 1.01, "continuous_dead_zone DH="),
+        ("MH", 1.01, "continuous_dead_zone MH="),
+    ],
+)
+def test_a_fig18_zone_that_is_not_the_layer_is_refused(scara, key, factor, fragment):
+    def edit(d):
+        d["axes"][2]["continuous_dead_zone"][key] *= factor
+
+    found = _violations(scara[2].to_dict(), edit)
+    assert any(line.startswith(f"axis 'axis3': {fragment}") for line in found), found
+
+
+def test_the_term_in_s_row_is_re_checked_from_the_file(scara):
+    """c = 15 on a torque-mode axis holds only with its K: without it the file is refused."""
+    from smc_design.workflows.torque_axis import FAST_SLOPE, TorqueAxis, design_torque_axis
+
+    data = design_torque_axis(TorqueAxis(), c=FAST_SLOPE, s_gain="auto").to_dict()
+    assert gains_from_dict(json.loads(json.dumps(data))).axes[0].s_gain > 0.7
+    data["axes"][0]["s_gain"] = 0.0
+    with pytest.raises(DataError, match=r"axis 'torque': c=15.0 must be < B_min/J_max=1.88"):
+        gains_from_dict(data)
+    data["axes"][0]["s_gain"] = 0.5  # a K that leaves c on the wrong side of (B + k K)/J
+    with pytest.raises(DataError, match=r"c=15.0 must be < \(B_min \+ k\*s_gain\)/J_max=11.5"):
+        gains_from_dict(data)
