@@ -905,7 +905,9 @@ def export_c_command(
     )
 )
 @click.argument("gains_path", metavar="GAINS.json", type=InputFile())
-@click.option("--payload", "payloads", type=float, multiple=True, help="Payload, kg [0 and 8].")
+@click.option(
+    "--payload", "payloads", type=float, multiple=True, help="Payload, kg; repeat [0, 2, 4, 6, 8]."
+)
 @click.option(
     "--controllers",
     default="smc,smc-deadzone,smc-plain,pd,ct",
@@ -933,6 +935,14 @@ def export_c_command(
     default=None,
     help="model.json: its J/B stderrs set the Monte-Carlo spread [the gains' J/B box].",
 )
+@click.option(
+    "--plant",
+    "plant_path",
+    type=InputFile(),
+    default=None,
+    help="plant.json: simulate each axis as J q'' + B q' + F(t) = k u on its limits "
+    "[the built-in SCARA].",
+)
 @click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
     gains_path: str,
@@ -942,11 +952,17 @@ def validate(
     monte_carlo: int,
     seed: int,
     model_path: str | None,
+    plant_path: str | None,
     output: str,
 ) -> None:
     """Simulate the gains against PD and computed torque.
 
     Writes DIR/validation.json and the validation plots (PNG).
+
+    \b
+    With --plant: worst-case and random-walk disturbances inside each axis' [F_min, F_max],
+    moves at its rates and range (or --trajectory CSV: time_s + one column per axis), the
+    existence condition over a state grid; exit 3 when an existence check fails.
     """
     from identify.model import load_model
     from smc_design.design.gains_json import load_gains
@@ -958,6 +974,15 @@ def validate(
     gains = load_gains(gains_path)
     _law_notice(gains)
     model = None if model_path is None else load_model(model_path)
+    if plant_path is not None:
+        if payloads:
+            raise click.UsageError("--payload applies to the built-in SCARA, not to --plant")
+        if len(trajectories) > 1:
+            raise click.UsageError("--plant takes at most one --trajectory CSV")
+        options = {"controllers": controllers.split(","), "monte_carlo": monte_carlo, "seed": seed}
+        trajectory = trajectories[0] if trajectories else None
+        _validate_plant(gains, plant_path, model, trajectory, options, output)
+        return
     params = load_scara_params()
     with StageProgress() as progress:
         report = run_validation(
@@ -999,14 +1024,89 @@ def validate(
         raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
 
 
+def _validate_plant(
+    gains: Any,
+    plant_path: str,
+    model: Any,
+    trajectory: str | None,
+    options: dict[str, Any],
+    output: str,
+) -> None:
+    """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
+    from smc_design.evaluation.axis_validation import validate_plant
+    from smc_design.plant.description import load_plant
+    from smc_design.reporting.outputs import write_plant_validation_dir
+
+    with StageProgress() as stages:
+
+        def progress(done: int, total: int) -> None:
+            stages("simulations", done, total)
+
+        report = validate_plant(
+            gains,
+            load_plant(plant_path),
+            trajectory=trajectory,
+            model=model,
+            progress=progress,
+            source=plant_path,
+            **options,
+        )
+    files = write_plant_validation_dir(report, gains, output)
+    summary = report.summary()
+    summary["output_dir"] = str(output)
+    summary["files"] = files
+    emit_json(summary, None)
+    failed = [c.description for c in report.checks() if not c.passed]
+    if failed:
+        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failed)}")
+
+
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
 @click.argument("model_path", metavar="model.json", type=InputFile())
+@click.option(
+    "--plant",
+    "plant_path",
+    type=InputFile(),
+    default=None,
+    help="plant.json: your machine's F range, rates and limits per axis [the built-in SCARA].",
+)
+@click.option(
+    "--disturbance-log",
+    "disturbance_log",
+    metavar="LOG.csv",
+    type=InputFile(),
+    default=None,
+    help="A closed-loop log of the axes at work (identify's column options): F = k u - J q'' "
+    "- B q' sets each axis' F range and rates.",
+)
+@_log_column_options
+@click.option("--cutoff-hz", type=float, default=None, help="--disturbance-log: cut-off, Hz.")
+@click.option(
+    "--disturbance-margin",
+    type=FiniteFloat(0.0, 10.0),
+    default=0.1,
+    show_default=True,
+    help="--disturbance-log: margin on both sides, share of the measured range.",
+)
+@click.option(
+    "--write-plant",
+    "plant_out",
+    type=OutputFile(stdout=False),
+    default=None,
+    help="--disturbance-log: also write the plant.json taken from the log.",
+)
+@click.option(
+    "--axes",
+    default=None,
+    help="Comma list of the axes to design, e.g. axis1,axis2 (on the SCARA the others are held).",
+)
 @click.option(
     "--slope",
     "slopes",
     type=float,
     multiple=True,
-    help="Switching-line slope c, 1/s; once for all axes or once per axis [15,15,12,20].",
+    help="Switching-line slope c, 1/s; once for all axes or once per axis "
+    "[SCARA: 15,15,12,20; --plant: half of B/J].",
 )
 @click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
 @click.option(
@@ -1044,53 +1144,280 @@ def validate(
     default=None,
     help="report.html (+ report.md and PNGs beside it): model, gains, envelope, validation.",
 )
-def design(
-    model_path: str,
-    slopes: tuple[float, ...],
-    payload_max: float,
-    trajectories: tuple[str, ...],
-    margin: float,
-    s_gain: float | str,
-    encoder_counts: int | None,
-    rate_headroom: float,
-    output: str | None,
-    report_path: str | None,
-) -> None:
+def design(model_path: str, **opts: Any) -> None:
     """Design sliding-mode switching gains for an identified model.
 
     Every gain satisfies the existence condition (Eq. 15) with the required margin; the
     gains go to stdout as gains.json (and to -o FILE).
+
+    \b
+    Without --plant the model is the built-in SCARA's (axes axis1..axis4; a model of some
+    of them designs those, the others held). With --plant plant.json every model axis the
+    plant names is designed from the plant's F range, rates and drive limit; with
+    --disturbance-log LOG.csv from the F range and rates measured on the log's axes.
     """
     from identify.model import load_model
-    from smc_design.design.scara_design import PAPER_SLOPES, design_for_scara
 
+    model = load_model(model_path)
+    chosen = None if opts["axes"] is None else tuple(a.strip() for a in opts["axes"].split(","))
+    if opts["plant_path"] is not None and opts["disturbance_log"] is not None:
+        raise click.UsageError("give --plant or --disturbance-log, not both")
+    if opts["disturbance_log"] is None:
+        for key in ("plant_out", "cutoff_hz"):
+            if opts[key] is not None:
+                flag = "--write-plant" if key == "plant_out" else "--cutoff-hz"
+                raise click.UsageError(f"{flag} applies to --disturbance-log only")
+    if opts["plant_path"] is not None or opts["disturbance_log"] is not None:
+        # A described plant states its rates as limits and has no gear for an encoder count.
+        for key, flag, unset in (
+            ("encoder_counts", "--encoder-counts", None),
+            ("rate_headroom", "--rate-headroom", 1.0),
+            ("trajectories", "--trajectory", ()),
+        ):
+            if opts[key] != unset:
+                raise click.UsageError(f"{flag} applies to the built-in SCARA only, not --plant")
+        _design_plant(model, chosen, opts)
+        return
+    from smc_design.design.scara_design import design_for_scara
+    from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
+
+    payload_max = opts["payload_max"]
     result = design_for_scara(
-        load_model(model_path),
-        trajectory=trajectories or ("paper-sim",),
-        slopes=slopes or PAPER_SLOPES,
+        model,
+        trajectory=opts["trajectories"] or ("paper-sim",),
+        slopes=opts["slopes"] or None,
         payload_max_kg=payload_max,
-        margin=margin,
-        s_gain=s_gain,
-        rate_headroom=rate_headroom,
-        encoder_counts=encoder_counts,
+        margin=opts["margin"],
+        axes=chosen,
+        s_gain=opts["s_gain"],
+        rate_headroom=opts["rate_headroom"],
+        encoder_counts=opts["encoder_counts"],
     )
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
-    if report_path is not None:
+    if opts["report_path"] is not None:
         from smc_design.reporting.report import write_design_report
 
+        grid = (*(m for m in DEFAULT_PAYLOADS_KG if m < payload_max), payload_max)
         with StageProgress() as progress:
             files = write_design_report(
                 result.design,
                 result.envelope,
-                report_path,
-                model=load_model(model_path),
-                trajectory=(trajectories or ("paper-sim",))[0],
-                payloads_kg=(0.0, payload_max),
+                opts["report_path"],
+                model=model,
+                trajectory=(opts["trajectories"] or ("paper-sim",))[0],
+                payloads_kg=grid,
                 progress=progress,
             )
         click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
-    emit_json(result.design.to_dict(), output)
+    emit_json(result.design.to_dict(), opts["output"])
+
+
+def _design_plant(model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any]) -> None:
+    """``design --plant`` or ``--disturbance-log``: the model axes the plant describes."""
+    from smc_design.design.plant_design import design_for_plant
+    from smc_design.plant.description import load_plant
+
+    estimates: tuple[Any, ...] = ()
+    if opts["plant_path"] is not None:
+        source = opts["plant_path"]
+        plant = load_plant(source)
+    else:
+        from smc_design.design.disturbance_log import disturbance_plant
+
+        source = opts["disturbance_log"]
+        plant, estimates = disturbance_plant(
+            _read_axis_logs(source, opts),
+            model,
+            margin=opts["disturbance_margin"],
+            cutoff_hz=opts["cutoff_hz"],
+            source=source,
+        )
+        for e in estimates:
+            click.echo(
+                f"{e.name}: F measured in [{e.F_min_nominal:.4g}, {e.F_max_nominal:.4g}], "
+                f"bounds [{e.F_min:.4g}, {e.F_max:.4g}] (J/B box and "
+                f"{100 * e.margin:g} % margin)",
+                err=True,
+            )
+    result = design_for_plant(
+        model,
+        plant,
+        axes=axes,
+        slopes=opts["slopes"] or None,
+        margin=opts["margin"],
+        s_gain=opts["s_gain"],
+        source=source,
+    )
+    for warning in result.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    if opts["plant_out"] is not None:
+        emit_json(plant.to_dict(), opts["plant_out"])
+    if opts["report_path"] is not None:
+        from smc_design.evaluation.axis_validation import validate_plant
+        from smc_design.reporting.plant_report import write_plant_report
+
+        with StageProgress() as progress:
+            validation = validate_plant(
+                result.design,
+                result.plant,
+                model=model,
+                progress=lambda done, total: progress("simulations", done, total),
+                source=source,
+            )
+            files = write_plant_report(
+                result.design,
+                validation,
+                opts["report_path"],
+                model=model,
+                disturbance=estimates,
+                progress=progress,
+            )
+        click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
+    emit_json(result.design.to_dict(), opts["output"])
+
+
+@main.command(
+    epilog=_example(
+        "smcid sweep gains.json --param M1d --values 0.2,0.3,0.4 --axes axis3 -o sweep/"
+    )
+)
+@click.argument("gains_path", metavar="gains.json", type=InputFile())
+@click.option("--param", type=click.Choice(["M1d", "D"]), required=True, help="Swept parameter.")
+@click.option(
+    "--values",
+    required=True,
+    help="Comma list: M1d's half-width about the zone centre (V), or D (Eq. 16's distance).",
+)
+@click.option("--relative", is_flag=True, help="Values are multiples of the design's own.")
+@click.option("--axes", default=None, help="Comma list of the axes swept [every axis].")
+@click.option(
+    "--plant",
+    "plant_path",
+    type=InputFile(),
+    default=None,
+    help="plant.json: validate on the described plant [the built-in SCARA].",
+)
+@click.option(
+    "--payload", "payloads", type=float, multiple=True, help="Payload, kg; repeat [0, 2, 4, 6, 8]."
+)
+@click.option(
+    "--trajectory",
+    "trajectories",
+    multiple=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4) [paper-sim].",
+)
+@click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
+def sweep(
+    gains_path: str,
+    param: str,
+    values: str,
+    relative: bool,
+    axes: str | None,
+    plant_path: str | None,
+    payloads: tuple[float, ...],
+    trajectories: tuple[str, ...],
+    output: str,
+) -> None:
+    """Sweep the dead zone's M1d or D: tracking error against chattering.
+
+    Each value is validated with the discrete dead-zone law (smc-deadzone); DIR gets
+    sweep.json, tradeoff.png and sweep.html/.md. A value the designer would not choose (an
+    M1d below the at-rest load, a narrower zone) is run for replay, with a warning.
+    """
+    from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
+    from smc_design.plant.params import AXIS_NAMES, load_scara_params
+    from smc_design.reporting.sweep_report import write_sweep_dir
+    from smc_design.workflows.sweep import load_for_replay
+    from smc_design.workflows.sweep import sweep as run_sweep
+
+    try:
+        numbers = [float(v) for v in values.split(",")]
+    except ValueError:
+        raise click.UsageError(f"--values {values!r} must be a comma list of numbers") from None
+    gains = load_for_replay(gains_path)
+    for warning in gains.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    chosen = None if axes is None else tuple(a.strip() for a in axes.split(","))
+    plant_description = None
+    if plant_path is not None:
+        from smc_design.plant.description import load_plant
+
+        if payloads or trajectories:
+            raise click.UsageError("--payload and --trajectory apply to the built-in SCARA")
+        plant_description = load_plant(plant_path)
+    result = run_sweep(
+        gains,
+        param,
+        numbers,
+        axes=chosen,
+        relative=relative,
+        plant=plant_description,
+        trajectories=trajectories or ("paper-sim",),
+        payloads_kg=payloads or DEFAULT_PAYLOADS_KG,
+        params=None if plant_path is not None else load_scara_params(),
+        source=plant_path or "plant.json",
+    )
+    for point in result.points:
+        for warning in point.warnings:
+            click.echo(f"Warning: {param}={point.value:g}: {warning}", err=True)
+    if plant_description is not None:
+        linear = [plant_description.axis(n).linear for n in result.axes]
+    else:
+        linear = [AXIS_NAMES.index(n) == 2 if n in AXIS_NAMES else False for n in result.axes]
+    files = write_sweep_dir(result, linear, output)
+    emit_json({**result.to_dict(), "output_dir": str(output), "files": files}, None)
+
+
+@main.group(epilog=_example("smcid plant scara -o plant.json"))
+def plant() -> None:
+    """Describe a plant by its limits: plant.json.
+
+    The file (schema smcid.plant/1) that smcid design --plant and validate --plant read.
+    """
+
+
+@plant.command("scara", epilog=_example("smcid plant scara -o plant.json"))
+@click.option(
+    "--model",
+    "model_path",
+    type=InputFile(),
+    default=None,
+    help="model.json whose units and J/B uncertainty the envelope uses [the robot's own values].",
+)
+@click.option(
+    "--trajectory",
+    default="paper-sim",
+    show_default=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
+)
+@click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
+@click.option("-o", "--output", type=OutputFile(), default=None, help="plant.json")
+def plant_scara(
+    model_path: str | None, trajectory: str, payload_max: float, output: str | None
+) -> None:
+    """The built-in SCARA as a plant.json, from its disturbance envelope along the trajectory.
+
+    Designing with --plant on this file gives the gains of the built-in path (same model,
+    same slopes).
+    """
+    from identify.model import load_model
+    from smc_design.design.plant_design import scara_plant_description
+    from smc_design.plant.params import load_scara_params
+    from smc_design.plant.scara import ScaraModel
+    from smc_design.plant.trajectory import load_trajectory
+    from smc_design.workflows.experiments import true_model
+
+    params = load_scara_params()
+    if model_path is None:
+        start = load_trajectory(trajectory, params).start
+        model = true_model(ScaraModel(params), start)
+    else:
+        model = load_model(model_path)
+    description = scara_plant_description(
+        model, trajectory=trajectory, payload_max_kg=payload_max, params=params
+    )
+    emit_json(description.to_dict(), output)
 
 
 @main.command(epilog=_example("smcid demo -o demo_out --seed 0"))

@@ -75,17 +75,18 @@ class RateExceedance:
 
 
 def trajectory_rates(
-    trajectory: Any, n_axes: int, *, ts_s: float = 1e-3
+    trajectory: Any, n_axes: int | None, *, ts_s: float = 1e-3
 ) -> tuple[np.ndarray, np.ndarray]:
     """Largest |dq_d| and |ddq_d| per axis of a move, sampled every ``ts_s`` s over its duration.
 
     The grid is the one the disturbance envelope samples a move on, so a design move replayed
-    on its own gains meets its record exactly.
+    on its own gains meets its record exactly. ``n_axes``: the axes the move must have (None:
+    any).
     """
     t = np.arange(0.0, float(trajectory.duration_s) + 0.5 * ts_s, ts_s)
     sample = trajectory.sample(t)
     dq, ddq = np.asarray(sample.dq, dtype=float), np.asarray(sample.ddq, dtype=float)
-    if dq.shape[0] != n_axes:
+    if n_axes is not None and dq.shape[0] != n_axes:
         raise DataError(f"the trajectory has {dq.shape[0]} axes; the gains have {n_axes}")
     return np.max(np.abs(dq), axis=-1), np.max(np.abs(ddq), axis=-1)
 
@@ -97,6 +98,7 @@ def rate_exceedances(
     position_units: Sequence[str] = (),
     max_error: Sequence[float] | None = None,
     source: str | None = None,
+    rows: Sequence[int] | None = None,
 ) -> tuple[RateExceedance, ...]:
     """Every recorded rate that ``trajectory`` (or a run's ``max_error``) exceeds, per axis.
 
@@ -112,6 +114,9 @@ def rate_exceedances(
         Largest |e| per axis of a closed-loop run (rad or m), checked against ``e_max``.
     source : str, optional
         What the values come from, for the messages (default: the trajectory's name).
+    rows : sequence of int, optional
+        Per gains axis, its row of the move, of ``max_error`` and of ``position_units`` (gains
+        of some axes of a robot); default one row per gains axis, in order.
 
     Returns
     -------
@@ -119,17 +124,20 @@ def rate_exceedances(
         In axis order, speed before acceleration before error.
     """
     n = len(gains.axes)
+    index = list(range(n)) if rows is None else [int(r) for r in rows]
+    if len(index) != n:
+        raise DataError(f"rows={index} must name one row per gains axis ({n})")
     values: dict[str, np.ndarray] = {}
     if trajectory is not None:
         values["dqd_max"], values["ddqd_max"] = trajectory_rates(
-            trajectory, n, ts_s=min(a.ts_s for a in gains.axes)
+            trajectory, n if rows is None else None, ts_s=min(a.ts_s for a in gains.axes)
         )
     if max_error is not None:
         values["e_max"] = np.asarray(max_error, dtype=float)
     name = source or str(getattr(trajectory, "name", "the move"))
-    units = list(position_units) or [""] * n
+    units = list(position_units) or [""] * (max(index) + 1)
     found = []
-    for i, axis in enumerate(gains.axes):
+    for i, axis in zip(index, gains.axes, strict=True):
         recorded = axis.band_rates
         if recorded is None:
             continue
