@@ -163,6 +163,26 @@ CASES = [
     (["plant", "scara", "--trajectory", "nowhere"], 1, "trajectory='nowhere' is neither"),
     (["plant", "scara", "--model", "{gains}"], 1, "schema='smcid.gains/1' must be"),
     (["design", "{model}", "--plant", "{gains}"], 1, "schema='smcid.gains/1' must be"),
+    (
+        ["design", "{model}", "--plant", "{plant}", "--encoder-counts", "8192"],
+        2,
+        "--encoder-counts applies to the built-in SCARA only, not --plant",
+    ),
+    (
+        ["design", "{model}", "--plant", "{plant}", "--rate-headroom", "2"],
+        2,
+        "--rate-headroom applies to the built-in SCARA only",
+    ),
+    (
+        ["design", "{model}", "--plant", "{plant}", "--trajectory", "paper-exp"],
+        2,
+        "--trajectory applies to the built-in SCARA only",
+    ),
+    (
+        ["design", "{model}", "--plant", "{plant}", "--s-gain", "1e300"],
+        1,
+        "s_gain K=1e+300 exceeds its sampled-data limit",
+    ),
     (["design", "{model}", "--plant", "{plant}", "--axes", "axis9"], 1, "axis 'axis9' is missing"),
     (
         ["design", "{model}", "--plant", "{plant}", "--disturbance-log", "{log}"],
