@@ -236,6 +236,29 @@ def _stderr_is_terminal() -> bool:
     return sys.stderr.isatty()
 
 
+class SGain(click.ParamType):
+    """``--s-gain``: ``auto`` or a finite number >= 0 (V per rad/s)."""
+
+    name = "auto|K"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        if isinstance(value, float) or value == "auto":
+            return value
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not (math.isfinite(number) and number >= 0):
+            self.fail(f"{value!r} is neither 'auto' nor a finite number >= 0.", param, ctx)
+        return number
+
+
+def _law_notice(gains: Any) -> None:
+    """Warn on stderr when gains.json predates the boundary layer (what smc then runs)."""
+    if gains.law_notice is not None:
+        click.echo(f"Warning: {gains.law_notice}", err=True)
+
+
 def emit_json(obj: Any, output: str | None) -> None:
     """Write a JSON result to ``output`` or (None or ``-``) to stdout, with the other outputs."""
     write_text_atomic("-" if output is None else output, dumps_json(obj))
@@ -846,11 +869,32 @@ def merge(model_paths: tuple[str, ...], output: str | None) -> None:
     show_default=True,
     help="Default SMCID_REAL (a build may override it with -DSMCID_REAL=...).",
 )
-def export_c_command(gains_path: str, out_dir: str, variant: str, real: str) -> None:
+@click.option(
+    "--trajectory",
+    "trajectories",
+    multiple=True,
+    help="Warn if this move (paper-sim, paper-exp or a CSV) exceeds the rates the band holds for.",
+)
+def export_c_command(
+    gains_path: str, out_dir: str, variant: str, real: str, trajectories: tuple[str, ...]
+) -> None:
     """Export the sliding-mode controller of gains.json as C99 source."""
     from smc_design.control.export_c import export_c
+    from smc_design.design.gains_json import load_gains
+    from smc_design.design.rates import rate_exceedances
+    from smc_design.plant.params import POSITION_UNITS, load_scara_params
+    from smc_design.plant.trajectory import load_trajectory
 
+    gains = load_gains(gains_path)
+    params = load_scara_params() if trajectories else None
+    moves = [load_trajectory(name, params) for name in trajectories]
     export = export_c(gains_path, variant=variant, real=real)
+    if variant == "smc":
+        _law_notice(gains)
+    units = POSITION_UNITS if len(gains.axes) == len(POSITION_UNITS) else ()
+    for move in moves:
+        for found in rate_exceedances(gains, move, position_units=units):
+            click.echo(f"Warning: {found.message}", err=True)
     names = list(export.files)
     with atomic_paths(*(Path(out_dir) / name for name in names)) as temps:
         for name, tmp in zip(names, temps, strict=True):
@@ -931,6 +975,7 @@ def validate(
     from smc_design.reporting.outputs import write_validation_dir
 
     gains = load_gains(gains_path)
+    _law_notice(gains)
     model = None if model_path is None else load_model(model_path)
     if plant_path is not None:
         if payloads:
@@ -966,11 +1011,18 @@ def validate(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
+    for warning in report.warnings:
+        click.echo(f"Warning: {warning}", err=True)
     failed = [
         f"{c['check']} (measured {c['measured']}, {c['trajectory']}, {c['payload_kg']:g} kg)"
         for c in summary["checks"]
         if not c["passed"]
     ]
+    if report.warnings:
+        failed.append(
+            f"{len(report.warnings)} rate(s) above what the gains' sampled-data band was "
+            "computed for (see the warnings); design over this move, or with --rate-headroom"
+        )
     if failed:
         raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
 
@@ -1062,11 +1114,31 @@ def _validate_plant(
 @click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
 @click.option(
     "--trajectory",
-    default="paper-sim",
-    show_default=True,
-    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4).",
+    "trajectories",
+    multiple=True,
+    help="paper-sim, paper-exp or a CSV file (time_s,q1..q4); repeat to cover several [paper-sim].",
 )
 @click.option("--margin", type=float, default=0.1, show_default=True, help="Inequality margin.")
+@click.option(
+    "--s-gain",
+    type=SGain(),
+    default=0.0,
+    show_default=True,
+    help="Term -K*s in the law: 0 (c < B/J), auto (the smallest K the slope needs) or K.",
+)
+@click.option(
+    "--encoder-counts",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Counts per motor revolution of the encoders the law reads [ideal measurement].",
+)
+@click.option(
+    "--rate-headroom",
+    type=FiniteFloat(min=1.0),
+    default=1.0,
+    show_default=True,
+    help="The band also holds for the moves run this many times faster.",
+)
 @click.option("-o", "--output", type=OutputFile(), default=None, help="gains.json")
 @click.option(
     "--report",
@@ -1109,6 +1181,14 @@ def design(model_path: str, **opts: Any) -> None:
         raise click.UsageError("--compare applies to --report only")
     compare = _read_compare(opts["compare_path"], model)
     if opts["plant_path"] is not None or opts["disturbance_log"] is not None:
+        # A described plant states its rates as limits and has no gear for an encoder count.
+        for key, flag, unset in (
+            ("encoder_counts", "--encoder-counts", None),
+            ("rate_headroom", "--rate-headroom", 1.0),
+            ("trajectories", "--trajectory", ()),
+        ):
+            if opts[key] != unset:
+                raise click.UsageError(f"{flag} applies to the built-in SCARA only, not --plant")
         _design_plant(model, chosen, opts, compare)
         return
     from smc_design.design.scara_design import design_for_scara
@@ -1117,11 +1197,14 @@ def design(model_path: str, **opts: Any) -> None:
     payload_max = opts["payload_max"]
     result = design_for_scara(
         model,
-        trajectory=opts["trajectory"],
+        trajectory=opts["trajectories"] or ("paper-sim",),
         slopes=opts["slopes"] or None,
         payload_max_kg=payload_max,
         margin=opts["margin"],
         axes=chosen,
+        s_gain=opts["s_gain"],
+        rate_headroom=opts["rate_headroom"],
+        encoder_counts=opts["encoder_counts"],
     )
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
@@ -1135,7 +1218,7 @@ def design(model_path: str, **opts: Any) -> None:
                 result.envelope,
                 opts["report_path"],
                 model=model,
-                trajectory=opts["trajectory"],
+                trajectory=(opts["trajectories"] or ("paper-sim",))[0],
                 payloads_kg=grid,
                 compare=compare,
                 progress=progress,
@@ -1196,6 +1279,7 @@ def _design_plant(
         axes=axes,
         slopes=opts["slopes"] or None,
         margin=opts["margin"],
+        s_gain=opts["s_gain"],
         source=source,
     )
     for warning in result.warnings:

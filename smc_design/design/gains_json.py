@@ -3,20 +3,36 @@
 :meth:`GainDesign.to_dict` writes the file; this module validates what comes back. Beyond
 types and finiteness it rejects what no design can produce and the law would run as nonsense:
 branches in the wrong order (Eq. 15 puts every ``pos`` branch below its bound and the ``neg``
-one above it), ``k, c, eps, ts_s <= 0``, negative widths or gains, inverted ranges, and a slope
-outside the file's own box (``c >= B_min/J_max``). Every message names the file, the axis and
-the key, and echoes the value.
+one above it), ``k, c, eps, ts_s <= 0``, negative widths or gains, inverted ranges, a slope
+outside the file's own box (``c·J_max >= B_min + k·K``), and a boundary layer or load estimate
+that could not run (``phi <= 0``, a start value outside the clamp, ...). Every message names
+the file, the axis and the key, and echoes the value.
 
-Then every sufficient inequality of Eq. 15 is evaluated again (:func:`existence_violations`)
-from what the file itself records: the J/B box (``uncertainty_box``, ``design_box``), the
-disturbance envelope and its at-rest part, c and k. Each must hold with the file's required
-``margin`` (the slope only strictly: c is the user's choice), M1d must hold the at-rest part
-with it, the recorded ``margins`` must be the ones the gains give, and the boxes must nest
+**Which law.** ``"smc_law": "boundary-layer"`` requires every axis to carry
+``boundary_layer`` and ``load_estimate``, and ``smc`` runs that law (docs/method.md §9.9). A file
+without ``"smc_law"`` (one written before the layer existed), or with
+``"continuous-dead-zone"``, is read as its own design: any layer keys in it are ignored and
+``smc`` runs the continuous dead zone of Fig. 18, as it did when the file was written;
+:attr:`GainDesign.law_notice` says so, for a warning. The term in s (``"s_gain"``, 0 when
+absent) and the recorded rates (``"band_rates"``) are read in either case.
+
+**Re-checked, not trusted.** Then every sufficient inequality of Eq. 15 is evaluated again
+(:func:`existence_violations`) from what the file itself records: the J/B box
+(``uncertainty_box``, ``design_box``), the disturbance envelope and its at-rest part, c, k and
+the term in s (the s² row ``c·J_max < B_min + k·K``). Each must hold with the file's required
+``margin`` (the slope only strictly: c and K are the user's choice), M1d must hold the at-rest
+part with it, the recorded ``margins`` must be the ones the gains give, and the boxes must nest
 (identified values inside the box, the box inside the design box, the at-rest part inside the
-envelope). A file that fails was edited by hand or tampered with, and its gains are not proven
-to reach the sliding mode: it is refused, naming the inequality and its numbers, unless the
-caller replays it against the condition on purpose (``replay=True``, e.g. a sweep of M1d),
-in which case every violation is a warning of the returned design.
+envelope). A boundary-layer file must also be the law that proof covers: outside ``|s| >= phi``
+it is Eq. 13-14 only if ``slope·phi`` reaches the farthest disturbance branch from the clamp
+(``max(w_max - P, N - w_min)``, docs/method.md §9.10); the clamp must lie inside the envelope
+(``[w_min, w_max]`` within ``[F_min, F_max]/k``); the layer's slopes and K must stay within
+``rho·G0`` at the box's lightest J (an upper bound of the budget the design spent); and
+``continuous_dead_zone`` must be the layer written as a Fig. 18 zone. A file that fails was
+edited by hand or tampered with, and its gains are not proven to reach the sliding mode: it is
+refused, naming the inequality and its numbers, unless the caller replays it against the
+condition on purpose (``replay=True``, e.g. a sweep of M1d), in which case every violation is
+a warning of the returned design.
 """
 
 from __future__ import annotations
@@ -27,15 +43,22 @@ from pathlib import Path
 from typing import Any
 
 from identify.parameters import ParameterEstimate
+from smc_design.design import sampled
 from smc_design.design.gains import (
     CONVENTION,
     IDENTIFIED_NAMES,
+    LAW_BOUNDARY_LAYER,
+    LAW_CONTINUOUS_DEAD_ZONE,
+    LAWS,
     PAIR_KEYS,
     SCHEMA,
     AxisGains,
+    BandRates,
+    BoundaryLayer,
     Branches,
     ContinuousDeadZone,
     GainDesign,
+    LoadEstimate,
 )
 from smcid_common.errors import DataError
 from smcid_common.jsonio import NONNEGATIVE, POSITIVE, Fields, read_axes, read_document, read_json
@@ -88,7 +111,8 @@ def gains_from_dict(data: Any, *, source: str = "gains", replay: bool = False) -
     doc = read_document(data, schema=SCHEMA, source=source)
     convention = doc.data.get("convention")
     doc.require(convention == CONVENTION, "convention", convention, repr(CONVENTION))
-    axes = read_axes(doc, _axis_gains)
+    law = doc.string("smc_law", choices=LAWS, default=LAW_CONTINUOUS_DEAD_ZONE)
+    axes = read_axes(doc, lambda entry: _axis_gains(entry, layered=law == LAW_BOUNDARY_LAYER))
     warnings = doc.strings("warnings", default=())
     margin = doc.number("margin", default=DEFAULT_MARGIN)
     design = GainDesign(axes=axes, margin=margin, warnings=warnings)
@@ -153,7 +177,72 @@ def _axis_violations(axis: AxisGains, required: float) -> list[str]:
                 f"at-rest bound {bound:.6g}, margin {_text(rest[key])} where {required:g} is "
                 f"required (the dead zone would not hold the axis at rest)"
             )
+    problems += _layer_problems(axis, where)
     return problems + _recorded_margin_problems(axis, achieved, required, where)
+
+
+def _layer_problems(axis: AxisGains, where: str) -> list[str]:
+    """A boundary-layer axis must be the law Eq. 15's proof covers (docs/method.md §9.9-§9.11).
+
+    Outside ``|s| >= phi`` the law is Eq. 13-14 only when ``slope·phi`` reaches the farthest
+    disturbance branch from the clamp; the clamp lies inside the envelope; the slopes and K
+    stay within ``rho·G0`` at the box's lightest J (the design spent at most that, at the
+    lighter J_eff); the Fig. 18 description is the layer's own.
+    """
+    layer, estimate = axis.boundary_layer, axis.load_estimate
+    if layer is None or estimate is None:
+        return []
+    problems = []
+    low = min(axis.M1L.pos, axis.M1S.pos)
+    high = max(axis.M1L.neg, axis.M1S.neg)
+    f_half = max(estimate.w_max - low, high - estimate.w_min)
+    reach = layer.slope * layer.phi
+    if reach < f_half * (1.0 - MARGIN_TOLERANCE):
+        problems.append(
+            f"{where}: boundary_layer slope*phi={reach:.6g} does not reach the farthest "
+            f"disturbance branch from the clamp, max(w_max - P, N - w_min)={f_half:.6g}: "
+            "outside the layer the law would not be Eq. 13-14, and Eq. 15 would not hold there"
+        )
+    w_low, w_high = axis.F_min / axis.k, axis.F_max / axis.k
+    slack = MARGIN_TOLERANCE * max(abs(w_low), abs(w_high))
+    if estimate.w_min < w_low - slack or estimate.w_max > w_high + slack:
+        problems.append(
+            f"{where}: load_estimate clamp [{estimate.w_min:.6g}, {estimate.w_max:.6g}] V is not "
+            f"inside the disturbance bound [F_min, F_max]/k = [{w_low:.6g}, {w_high:.6g}] V"
+        )
+    budget = layer.rho * sampled.deadbeat_gain(
+        axis.k, axis.J_design_range[0], axis.B_range, axis.ts_s
+    )
+    if layer.slope + axis.s_gain > budget * (1.0 + MARGIN_TOLERANCE):
+        problems.append(
+            f"{where}: boundary_layer slope + s_gain = {layer.slope + axis.s_gain:.6g} exceeds "
+            f"rho*G0={budget:.6g} at J_min={axis.J_design_range[0]:.6g}: the sampled loop "
+            "inside the layer would alternate sign from sample to sample"
+        )
+    problems += _zone_problems(axis, layer, estimate.w0, where)
+    return problems
+
+
+def _zone_problems(axis: AxisGains, layer: BoundaryLayer, w0: float, where: str) -> list[str]:
+    """``continuous_dead_zone`` of a layered axis: ML = DL = 0, DH = phi/sqrt(c² + 1),
+    MH = slope·phi, center = w0 (what a program running Fig. 18 alone would run)."""
+    cdz = axis.continuous_dead_zone
+    expected = {
+        "ML": 0.0,
+        "DL": 0.0,
+        "DH": layer.phi / math.sqrt(axis.c * axis.c + 1.0),
+        "MH": layer.slope * layer.phi,
+        "center": w0,
+    }
+    problems = []
+    for key, want in expected.items():
+        got = getattr(cdz, key)
+        if abs(got - want) > MARGIN_TOLERANCE * max(abs(want), abs(got), 1e-300):
+            problems.append(
+                f"{where}: continuous_dead_zone {key}={got!r} is not the boundary layer's "
+                f"{want!r} (a program running Fig. 18 would run another law)"
+            )
+    return problems
 
 
 def _holds(
@@ -234,8 +323,9 @@ def _text(margin: float | None) -> str:
     return "none" if margin is None else f"{margin:.6g}"
 
 
-def _axis_gains(entry: Fields) -> AxisGains:
+def _axis_gains(entry: Fields, *, layered: bool) -> AxisGains:
     k = entry.number("k", POSITIVE)
+    s_gain = entry.number("s_gain", NONNEGATIVE, default=0.0)
     f_min, f_max = _force_range(entry.obj("disturbance_bound"))
     if "rest_bound" in entry:
         rest_min, rest_max = _force_range(entry.obj("rest_bound"))
@@ -249,7 +339,7 @@ def _axis_gains(entry: Fields) -> AxisGains:
     j_design = j_range if design_box is None else _range(design_box, "J")
     return AxisGains(
         name=entry.data["name"],
-        c=_slope(entry, b_range[0], j_design[1]),
+        c=_slope(entry, b_range[0], j_design[1], k * s_gain),
         k=k,
         **_branches(entry),
         dead_zone_D=entry.number("dead_zone_D", NONNEGATIVE),
@@ -267,6 +357,10 @@ def _axis_gains(entry: Fields) -> AxisGains:
         ts_s=entry.number("ts_s", POSITIVE, default=DEFAULT_TS_S),
         margins=_margins(entry),
         identified=_identified(entry),
+        s_gain=s_gain,
+        boundary_layer=_boundary_layer(entry) if layered else None,
+        load_estimate=_load_estimate(entry) if layered else None,
+        band_rates=_band_rates(entry),
     )
 
 
@@ -297,14 +391,59 @@ def _range(box: Fields, key: str) -> tuple[float, float]:
     return low, high
 
 
-def _slope(entry: Fields, b_min: float, j_max: float) -> float:
-    """c > 0, and below the file's own box bound ``B_min/J_max`` when the file has a box."""
+def _slope(entry: Fields, b_min: float, j_max: float, k_s_gain: float) -> float:
+    """c > 0, and ``c·J_max < B_min + k·K`` over the file's own box when it has one."""
     c = entry.number("c", POSITIVE)
     if math.isfinite(b_min) and math.isfinite(j_max):
         # A slope no design could have produced (hand-edited or tampered).
-        bound = b_min / j_max
-        entry.require(c < bound, "c", c, f"< B_min/J_max={bound:.6g} (Eq. 15: c < B/J)")
+        bound = (b_min + k_s_gain) / j_max
+        if k_s_gain == 0:
+            rule = f"< B_min/J_max={bound:.6g} (Eq. 15: c < B/J)"
+        else:
+            rule = f"< (B_min + k*s_gain)/J_max={bound:.6g} (Eq. 15: c < (B + k K)/J)"
+        entry.require(c < bound, "c", c, rule)
     return c
+
+
+def _boundary_layer(entry: Fields) -> BoundaryLayer:
+    """``phi > 0``, ``slope >= 0``, ``0 < rho < 1``."""
+    sub = entry.obj("boundary_layer")
+    layer = BoundaryLayer(
+        phi=sub.number("phi", POSITIVE),
+        slope=sub.number("slope", NONNEGATIVE),
+        rho=sub.number("rho", POSITIVE),
+    )
+    sub.require(layer.rho < 1.0, "rho", layer.rho, "< 1")
+    return layer
+
+
+def _load_estimate(entry: Fields) -> LoadEstimate:
+    """``ki >= 0``, ``w_min <= w0 <= w_max``, ``resolution >= 0``."""
+    sub = entry.obj("load_estimate")
+    estimate = LoadEstimate(
+        ki=sub.number("ki", NONNEGATIVE),
+        w_min=sub.number("w_min"),
+        w_max=sub.number("w_max"),
+        w0=sub.number("w0"),
+        resolution=sub.number("resolution", NONNEGATIVE, default=0.0),
+    )
+    low, high = estimate.w_min, estimate.w_max
+    sub.require(high >= low, "w_max", high, f">= w_min={low}")
+    sub.require(low <= estimate.w0 <= high, "w0", estimate.w0, f"in [w_min, w_max]=[{low}, {high}]")
+    return estimate
+
+
+def _band_rates(entry: Fields) -> BandRates | None:
+    """The optional recorded rates: ``dqd_max, ddqd_max, e_max >= 0`` and the move names."""
+    sub = entry.obj("band_rates", default=None)
+    if sub is None:
+        return None
+    return BandRates(
+        dqd_max=sub.number("dqd_max", NONNEGATIVE),
+        ddqd_max=sub.number("ddqd_max", NONNEGATIVE),
+        e_max=sub.number("e_max", NONNEGATIVE),
+        trajectories=sub.strings("trajectories", default=()),
+    )
 
 
 def _continuous_dead_zone(entry: Fields, rest_center: float) -> ContinuousDeadZone:

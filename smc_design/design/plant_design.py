@@ -17,6 +17,11 @@ order. From the description:
   the inertia over the load range and the position sensitivity (absent: the whole range, the
   identified box alone, 0).
 
+Each axis gets the recommended law as the built-in robot does (``design_gains``): the boundary
+layer sized at the plant's rates, the load estimate clamped to ``[F_min, F_max]/k`` and started
+at the middle of the at-rest part (a plant records no start poses), and the term in s when
+``s_gain`` asks for it (docs/method.md §8.10, §9.9-§9.11).
+
 Without a slope, each axis gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max`` over its design box,
 half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3).
 
@@ -89,6 +94,7 @@ def design_for_plant(
     margin: float = 0.1,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
+    s_gain: float | str = 0.0,
     source: str = "plant.json",
 ) -> PlantDesign:
     """Design every model axis the plant names (or the ``axes`` chosen), in the plant's order.
@@ -110,6 +116,8 @@ def design_for_plant(
         Half-width of the J/B box in standard errors.
     ts_s : float
         Controller sampling period, s.
+    s_gain : float or "auto"
+        K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10).
     source : str
         The plant's file name for messages.
 
@@ -126,7 +134,8 @@ def design_for_plant(
     if slopes is None:
         slopes = [default_slope(m, p, sigma) for m, p in pairs]
     options = [
-        DesignOptions(margin=margin, sigma=sigma, ts_s=ts_s, u_limit_v=p.u_max) for _, p in pairs
+        DesignOptions(margin=margin, sigma=sigma, ts_s=ts_s, u_limit_v=p.u_max, s_gain=s_gain)
+        for _, p in pairs
     ]
     envelope = DisturbanceEnvelope(
         axes=envelopes,

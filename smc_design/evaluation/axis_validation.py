@@ -39,6 +39,8 @@ from smc_design.control.axis_baselines import (
     make_axis_controller,
     model_values,
 )
+from smc_design.control.smc import VARIANTS as SMC_VARIANTS
+from smc_design.control.smc import claimed_band
 from smc_design.design.gains import GainDesign
 from smc_design.evaluation.existence_grid import GridCheck, existence_grid
 from smc_design.evaluation.metrics import RunMetrics, joint_metrics, sliding_variable
@@ -349,8 +351,11 @@ class _Plan:
             u_limit=[a.u_max for a in self.plant.axes],
         )
 
-    def metrics(self, run: AxesRun) -> RunMetrics:
-        return joint_metrics(run, gains=self.gains, steady_window_s=self.hold_s)
+    def metrics(self, run: AxesRun, controller: str) -> RunMetrics:
+        """The run's metrics, existence outside the band ``controller`` claims."""
+        variant = controller if controller in SMC_VARIANTS else "smc-plain"
+        band = claimed_band(self.gains, variant)
+        return joint_metrics(run, gains=self.gains, steady_window_s=self.hold_s, band=band)
 
     def disturbances(self, seeds: Sequence[int]) -> dict[str, Any]:
         """The worst case and one random walk per seed, for runs of ``len(seeds)`` plants."""
@@ -383,7 +388,7 @@ def _nominal_runs(plan: _Plan, seed: int, steps: _Steps) -> tuple[list[PlantRun]
     for kind, disturbance in plan.disturbances([seed]).items():
         for name in plan.controllers:
             sim = plan.simulate(name, plants, disturbance).run(0)
-            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim)))
+            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name)))
             sims.append(sim)
             steps.step()
     return runs, sims
@@ -412,7 +417,7 @@ def _monte_carlo(
     for kind, disturbance in plan.disturbances(walk_seeds).items():
         for name in plan.controllers:
             batch = plan.simulate(name, plants, disturbance)
-            metrics = [plan.metrics(batch.run(i)) for i in range(n_draws)]
+            metrics = [plan.metrics(batch.run(i), name) for i in range(n_draws)]
             summaries.append(
                 PlantSpread(
                     name,

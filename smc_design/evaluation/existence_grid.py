@@ -17,7 +17,9 @@ through ``J q'' + B q' + F = k u`` with u saturated at ``u_max``::
     a = exp(-B Ts/J),  v_ss = (k u - F)/B,
     q' -> v_ss + (q' - v_ss) a,   q -> q + v_ss Ts + (q' - v_ss)(J/B)(1 - a)
 
-and counted as a violation where ``|s[0]|`` exceeds the band and ``|s[1]| >= |s[0]|``.
+and counted as a violation where ``|s[0]|`` exceeds the band the law claims
+(:func:`~smc_design.control.smc.claimed_band`: the sampled band of the relay laws, at least the
+layer's width for the boundary-layer law) and ``|s[1]| >= |s[0]|``.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from smc_design.control.smc import SlidingModeController
+from smc_design.control.smc import SlidingModeController, claimed_band
 from smc_design.design.gains import AxisGains, GainDesign
 from smc_design.plant.description import PlantAxis
 
@@ -48,7 +50,7 @@ class GridCheck:
     e_max, s_max : float
         The grid's half-widths in e (rad, m) and s (rad/s, m/s).
     band : float
-        The sampled band of |s| outside which a sample must decrease |s|.
+        The band of |s| the law claims, outside which a sample must decrease |s|.
     n_states : int
         Grid states outside the band (each state times every plant, F and reference corner).
     n_violations : int
@@ -163,7 +165,9 @@ class _GridStates:
         u = np.clip(u, -self.u_max, self.u_max)
         s1 = _one_sample(axis, e, de, u, col)
         a0, a1 = np.abs(s0), np.abs(s1)
-        outside = a0 > axis.sampled_band
+        # Each law is held to the band it claims: the boundary layer's is at least phi.
+        band = claimed_band(gains, variant)[0]
+        outside = a0 > band
         bad = outside & (a1 >= a0)
         worst = None
         if np.any(bad):
@@ -175,7 +179,7 @@ class _GridStates:
             variant=variant,
             e_max=self.e_max,
             s_max=self.s_max,
-            band=float(axis.sampled_band),
+            band=float(band),
             n_states=int(np.count_nonzero(outside)),
             n_violations=int(np.count_nonzero(bad)),
             worst=worst,

@@ -18,9 +18,9 @@ returns one value per row. Definitions (all stated once here, quoted by the repo
   well above the content of a 1–2 s move), counted with a ±1 mV hysteresis so that rounding
   noise of a constant input is not counted; ``hf_energy_ratio`` = share of the power of the
   mean-removed, Hann-windowed u that lies in 50–500 Hz.
-* **Existence violation fraction**: among the samples with ``|s[k]|`` outside the sampled-data
-  band, the share with ``|s[k+1]| >= |s[k]|`` (the discrete existence condition fails); 0 when
-  no sample lies outside the band.
+* **Existence violation fraction**: among the samples with ``|s[k]|`` outside the band the law
+  claims (the sampled-data band by default), the share with ``|s[k+1]| >= |s[k]|`` (the
+  discrete existence condition fails); 0 when no sample lies outside the band.
 """
 
 from __future__ import annotations
@@ -346,6 +346,7 @@ def run_metrics(
     gains: GainDesign | None = None,
     params: ScaraParams | None = None,
     steady_window_s: float | None = None,
+    band: Sequence[float] | None = None,
 ) -> RunMetrics:
     """Every metric (docs/method.md §10) of one closed-loop run of the SCARA robot.
 
@@ -362,6 +363,10 @@ def run_metrics(
         Robot geometry for the end-effector error (default: the project's parameter file).
     steady_window_s : float, optional
         Length of the chattering window at the end of the run, s (default: last 30 %).
+    band : sequence of float, optional
+        Per axis, the band of |s| outside which the discrete existence condition is checked
+        (rad/s or m/s); default the gains' ``sampled_band``. A law claims its own band (see
+        :func:`smc_design.control.smc.claimed_band`).
 
     Returns
     -------
@@ -376,7 +381,7 @@ def run_metrics(
         rows = [AXIS_NAMES.index(name) for name in gains.names]
     ee = end_effector_error_m(params, result.q, result.qd)
     return joint_metrics(
-        result, gains=gains, steady_window_s=steady_window_s, ee_error_m=ee, rows=rows
+        result, gains=gains, steady_window_s=steady_window_s, ee_error_m=ee, rows=rows, band=band
     )
 
 
@@ -387,6 +392,7 @@ def joint_metrics(
     steady_window_s: float | None = None,
     ee_error_m: Any = None,
     rows: Sequence[int] | None = None,
+    band: Sequence[float] | None = None,
 ) -> RunMetrics:
     """The metrics of one run of any axes; the end-effector figures from ``ee_error_m``.
 
@@ -403,6 +409,10 @@ def joint_metrics(
         metrics are None.
     rows : sequence of int, optional
         The run's axis of each gains axis.
+    band : sequence of float, optional
+        Per gains axis, the band of |s| outside which the discrete existence condition is
+        checked (rad/s or m/s); default the gains' ``sampled_band`` (a law claims its own, see
+        :func:`smc_design.control.smc.claimed_band`).
     """
     t = np.asarray(result.t_s, dtype=float)
     q, qd = _rows(result.q, "q"), _rows(result.qd, "qd")
@@ -420,7 +430,8 @@ def joint_metrics(
         de = _rows(result.dq, "dq") - _rows(result.dqd, "dqd")
         s = sliding_variable(e[rows], de[rows], [a.c for a in gains.axes])
         times = reaching_time(s, t, [a.eps for a in gains.axes])
-        shares = existence_violation_fraction(s, [a.sampled_band for a in gains.axes])
+        claimed = [a.sampled_band for a in gains.axes] if band is None else list(band)
+        shares = existence_violation_fraction(s, claimed)
         for row, time, share in zip(rows, times, shares, strict=True):
             reach[row], violation[row] = time, float(share)
     ee = None if ee_error_m is None else np.asarray(ee_error_m, dtype=float)

@@ -156,7 +156,9 @@ def with_value(
         if param == "D":
             width = value * axis.dead_zone_D if relative else value
             return dataclasses.replace(axis, dead_zone_D=float(width))
-        center = axis.continuous_dead_zone.center
+        # The discrete zone's centre (with a boundary layer the Fig. 18 object is centred on
+        # the load estimate's start value instead).
+        center = 0.5 * (axis.F_rest_min + axis.F_rest_max) / axis.k
         half = value * 0.5 * (axis.M1d.neg - axis.M1d.pos) if relative else value
         return dataclasses.replace(axis, M1d=Branches(center - half, center + half))
 

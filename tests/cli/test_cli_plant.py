@@ -41,11 +41,20 @@ def test_design_through_the_scara_plant_json_gives_the_built_in_gains(
     result = _run("design", scara_files.model, "--plant", scara_plant, *slopes, "-o", through)
     assert result.exit_code == 0, result.output
     a, b = (json.loads(p.read_text()) for p in (built_in, through))
+    keys = ("alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "continuous_dead_zone")
+    keys += ("boundary_layer", "load_estimate")
     for mine, theirs in zip(a["axes"], b["axes"], strict=True):
-        for key in ("alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "continuous_dead_zone"):
+        # a plant records no start poses: the load estimate starts at the at-rest middle
+        rest = theirs["rest_bound"]
+        start = 0.5 * (rest["F_min"] + rest["F_max"]) / theirs["k"]
+        assert theirs["load_estimate"]["w0"] == theirs["continuous_dead_zone"]["center"]
+        assert theirs["load_estimate"]["w0"] == pytest.approx(start, abs=1e-15)
+        for key in keys:
             for branch, value in mine[key].items():
-                assert theirs[key][branch] == pytest.approx(value, rel=1e-12, abs=1e-15)
+                if branch not in ("w0", "center"):
+                    assert theirs[key][branch] == pytest.approx(value, rel=1e-12, abs=1e-15)
         assert theirs["sampled_band"] == pytest.approx(mine["sampled_band"], rel=1e-12)
+        assert theirs["existence_band"] == pytest.approx(mine["existence_band"], rel=1e-12)
 
 
 def test_design_with_plant_of_one_axis_and_axes(scara_files, scara_plant, tmp_path):

@@ -91,6 +91,9 @@ COMMANDS = {
             "--payload-max": NUMBERS,
             "--margin": NUMBERS,
             "--trajectory": TEXT,
+            "--s-gain": st.one_of(st.sampled_from(["auto", "0", "0.5", "auto "]), NUMBERS),
+            "--rate-headroom": NUMBERS,
+            "--encoder-counts": st.one_of(st.sampled_from(["8192", "1", "0", "2e3"]), NUMBERS),
             "--plant": PLANT_FILES,
             "--axes": AXES,
             "--disturbance-log": st.sampled_from(["{in}/short_log.csv", "{in}/short.csv", ""]),
@@ -133,6 +136,7 @@ COMMANDS = {
         {
             "--variant": st.sampled_from(["smc", "smc-plain", "pid", ""]),
             "--real": st.sampled_from(["double", "float", "int"]),
+            "--trajectory": TEXT,
         },
     ),
     "bode": (

@@ -393,6 +393,30 @@ GAINS_CASES.update({
     "rest-outside-envelope": (_set(2, "rest_bound", F_max=-1.0), "is not inside the disturbance"),
     "no-box": (_drop(1, "uncertainty_box"), "axis 'axis2': no uncertainty_box recorded"),
 })  # fmt: skip
+# The boundary-layer law's keys: read strictly, and re-checked as the law Eq. 15's proof covers.
+GAINS_CASES.update({
+    "law-unknown": (_top("smc_law", "sigmoid"), "smc_law='sigmoid' must be one of"),
+    "no-layer": (_drop(0, "boundary_layer"), "axis 'axis1' is missing key(s) boundary_layer"),
+    "phi-zero": (_axis(0, "phi", 0.0, "boundary_layer"), "boundary_layer: phi=0.0 must be > 0"),
+    "rho-one": (_axis(1, "rho", 1.0, "boundary_layer"), "boundary_layer: rho=1.0 must be < 1"),
+    "ki-negative": (_axis(2, "ki", -1.0, "load_estimate"), "load_estimate: ki=-1.0 must be >= 0"),
+    "w0-outside": (_axis(2, "w0", 0.5, "load_estimate"), "w0=0.5 must be in [w_min, w_max]"),
+    "s-gain-negative": (_axis(3, "s_gain", -0.1), "axis 'axis4': s_gain=-0.1 must be >= 0"),
+    "rates-nan": (_axis(1, "dqd_max", math.nan, "band_rates"), "band_rates: dqd_max=nan must be"),
+    "layer-slope-short": (
+        _scale(1, "boundary_layer", "slope", 0.9),
+        "axis 'axis2': boundary_layer slope*phi=0.13137 does not reach the farthest",
+    ),
+    "clamp-widened": (
+        _set(2, "load_estimate", w_min=-1.2),
+        "axis 'axis3': boundary_layer slope*phi=1.26507 does not reach",
+    ),
+    "s-gain-over-budget": (_axis(0, "s_gain", 20.0), "boundary_layer slope + s_gain = 25.233"),
+    "zone-not-the-layer": (
+        _scale(3, "continuous_dead_zone", "DH", 1.01),
+        "axis 'axis4': continuous_dead_zone DH=",
+    ),
+})  # fmt: skip
 GAINS_TEXT_CASES = {"c-400-digits": (_huge_int("c"), f"c=1{'0' * 36}...")}
 GAINS_CASE_NAMES = [*GARBAGE, *GAINS_CASES, *GAINS_TEXT_CASES]
 
@@ -423,23 +447,22 @@ def test_gains_readers_reject_hostile_gains_json(
 
 
 @pytest.mark.parametrize(
-    ("key", "value", "fragment"),
+    ("edit", "fragment"),
     [
-        ("eps", 1e39, "constant eps=1e+39 overflows C float"),
-        ("kp_before_sliding", 5e38, "constant kp=5e+38 overflows C float"),
+        (_axis(0, "eps", 1e39), "constant eps=1e+39 overflows C float"),
+        (_axis(0, "kp_before_sliding", 5e38), "constant kp=5e+38 overflows C float"),
         (
-            "continuous_dead_zone",
-            {"MH": 0.1665090746574162, "ML": 0.0, "DH": 0.0004, "DL": 1e-46},
-            "constant dl=1e-46 rounds to 0 in C float",
+            _axis(0, "resolution", 1e-46, "load_estimate"),
+            "constant resolution=1e-46 rounds to 0 in C float",
         ),
     ],
 )
 def test_export_c_float_refuses_a_constant_float_cannot_hold(
-    tmp_path, gains_dict, key, value, fragment, assert_clean_failure
+    tmp_path, gains_dict, edit, fragment, assert_clean_failure
 ):
     """Not an Eq. 15 row, so the file loads; only the C type cannot hold the constant."""
     src = tmp_path / "gains.json"
-    src.write_bytes(_edit(gains_dict, _axis(0, key, value)))
+    src.write_bytes(_edit(gains_dict, edit))
     before = _sha(src)
     out = tmp_path / "c"
     result = CliRunner().invoke(main, ["export-c", str(src), "--real", "float", "-o", str(out)])

@@ -174,7 +174,10 @@ def test_validate_exits_3_when_its_own_checks_fail(inputs_copy):
     assert len(errors) == 1
     assert "Validation check(s) failed: smc end-effector max error (mm) <= 1" in errors[0]
     summary = json.loads(result.stdout)
-    assert [c["passed"] for c in summary["checks"]] == [False]
+    passed = {c["check"]: c["passed"] for c in summary["checks"]}
+    assert passed["smc end-effector max error (mm) <= 1"] is False
+    for check in (c for c, ok in passed.items() if not ok):
+        assert check in errors[0]
     assert (out / "validation.json").is_file()
 
 

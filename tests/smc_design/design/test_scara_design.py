@@ -48,10 +48,17 @@ def test_paper_experiment_axes_1_and_2_give_table4_asymmetric_m1(scara_params):
     Table 4's M1 of axis 1 is larger for one sign of s (0.0625 / -0.1719), of axis 2 for the
     other (0.156 / -0.0547): the one-signed friction of a one-way move and the coupling push
     the two axes' envelopes to opposite sides. The magnitudes' pattern, not the signs, carries
-    over (docs/method.md §8.9).
+    over (docs/method.md §8.9). It is the pattern of the move's own envelope, which Table 4's
+    design used; the design then also covers Coulomb friction of either sign where the closed
+    loop may reverse the velocity (§8.5, the start and the end of every move), which widens
+    axis 2's envelope to both sides: its M1 no longer leans, axis 1's still does.
     """
+    from smc_design.design.envelope import disturbance_envelope
+    from smc_design.design.options import DesignOptions
+    from smc_design.design.scara_design import _restricted
+    from smc_design.design.synthesis import design_gains
     from smc_design.plant.scara import ScaraModel
-    from smc_design.plant.trajectory import paper_trajectory
+    from smc_design.plant.trajectory import hold_axes, paper_trajectory
     from smc_design.workflows.experiments import true_model
 
     start = paper_trajectory("paper-exp", scara_params).start
@@ -61,13 +68,26 @@ def test_paper_experiment_axes_1_and_2_give_table4_asymmetric_m1(scara_params):
     )
     assert result.design.names == ("axis1", "axis2")
     assert result.envelope.names == ("axis1", "axis2")
+    # the move's own envelope (held axes 3-4), designed as Table 4 was
+    move = hold_axes(paper_trajectory("paper-exp", scara_params), [2, 3])
+    own = disturbance_envelope(scara_params, model, move, payload_range_kg=(0.0, 8.0))
+    two = dataclasses.replace(model, axes=model.axes[:2])
+    options = [DesignOptions(u_limit_v=10.0)] * 2
+    envelope = _restricted(own, ("axis1", "axis2"))
+    table4 = design_gains(two, envelope, slopes=4.0, options=options)
     leaning = []
-    for g in result.design.axes:
+    for g in table4.axes:
         assert g.M1S.pos < 0 < g.M1S.neg
         big, small = sorted((abs(g.M1S.pos), abs(g.M1S.neg)), reverse=True)
         assert big > 1.4 * small
         leaning.append(abs(g.M1S.pos) > abs(g.M1S.neg))
     assert leaning == [True, False]
+    # the design's envelope holds the move's, widened for the friction reversal
+    for mine, move_own in zip(result.envelope.axes, envelope.axes, strict=True):
+        assert mine.F_min <= move_own.F_min and mine.F_max >= move_own.F_max
+    axis1, axis2 = result.design.axes
+    assert abs(axis1.M1S.pos) > 1.2 * abs(axis1.M1S.neg)
+    assert abs(axis2.M1S.pos) == pytest.approx(abs(axis2.M1S.neg), rel=0.01)
     # the coupling rows are cut to the designed axes
     assert all(len(a.input_coupling) == 2 for a in result.envelope.axes)
 

@@ -14,6 +14,8 @@ MOTION = np.linspace(0.0, 1.0, 11)
 
 
 class _Envelope:
+    move_names = ("a test move",)
+
     def axis(self, name):
         return AxisEnvelope.from_bounds(name, -0.1, 0.1, dqd=MOTION, ddqd=MOTION)
 

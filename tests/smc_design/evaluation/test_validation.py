@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 from smc_design.design.gains_json import gains_from_dict
 from smc_design.evaluation.metrics import RunMetrics, sliding_variable
 from smc_design.evaluation.validation import (
+    DEFAULT_PAYLOADS_KG,
     ValidationReport,
     ValidationRun,
     comparison_checks,
@@ -126,24 +127,26 @@ def test_smc_meets_the_discrete_existence_condition(report):
         assert max(_run(report, "smc-plain", payload_kg).existence_violation_fraction) <= 1e-3
 
 
-def _synthetic(controller, payload_kg, ee_mm, tv):
+def _synthetic(controller, payload_kg, ee_mm, tv, changes=(0.0,) * 4, final=(0.0,) * 4):
     metrics = RunMetrics(
-        ee_mm, ee_mm, (0.0,) * 4, (0.0,) * 4, tv, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4
+        ee_mm, ee_mm, (0.0,) * 4, (0.0,) * 4, tv, changes, (0.0,) * 4, (0.0,) * 4, (0.0,) * 4
     )
-    return ValidationRun(controller, "paper-sim", payload_kg, metrics)
+    return ValidationRun(controller, "paper-sim", payload_kg, metrics, final_error=final)
 
 
 def test_comparison_checks_measure_the_paper_figures():
     runs = (
-        _synthetic("smc", 0.0, 0.6, (1.0, 1.0, 0.0, 0.0)),
+        _synthetic("smc", 0.0, 0.6, (1.0, 1.0, 0.0, 0.0), (3.0, 60.0, 0, 0), (0, 0, 1e-5, 0)),
         _synthetic("smc-deadzone", 0.0, 0.7, (2.0, 1.0, 0.0, 0.0)),
         _synthetic("smc-plain", 0.0, 0.5, (10.0, 10.0, 0.0, 0.0)),
-        _synthetic("smc", 8.0, 0.8, (3.0, 0.0, 0.0, 0.0)),
+        _synthetic("smc", 8.0, 0.8, (3.0, 0.0, 0.0, 0.0), (1.0, 2.0, 0, 0), (1.0, 0, 3e-5, 0)),
         _synthetic("smc-deadzone", 8.0, 0.9, (2.0, 0.0, 0.0, 0.0)),
         _synthetic("smc-plain", 8.0, 0.3, (8.0, 0.0, 0.0, 0.0)),
         _synthetic("ct", 8.0, 20.0, (0.0,) * 4),
     )
-    report = ValidationReport(runs, None, (None,) * len(runs))
+    names = ("axis1", "axis2", "axis3", "axis4")
+    loaded = (False, False, True, False)  # only axis 3 holds a load at rest
+    report = ValidationReport(runs, None, (None,) * len(runs), axis_names=names, rest_loaded=loaded)
     got = {(c.payload_kg, c.description): (c.measured, c.passed) for c in comparison_checks(report)}
     assert got[(8.0, "smc end-effector max error (mm) <= 1")] == (0.8, True)
     assert got[(8.0, "smc error ratio 8 kg / 0 kg <= 1.5")] == (pytest.approx(0.8 / 0.6), True)
@@ -152,7 +155,22 @@ def test_comparison_checks_measure_the_paper_figures():
     assert got[(8.0, "TV rate smc-plain / smc-deadzone >= 5")] == (4.0, False)
     assert got[(8.0, "TV rate smc / smc-deadzone <= 1")] == (1.5, False)
     assert got[(8.0, "end-effector error smc / smc-plain <= 2")] == (pytest.approx(8 / 3), False)
-    assert len(got) == 9
+    # the recommended law's chattering: per axis against plain (0 / 0 is no chattering), ...
+    assert got[(0.0, "TV rate smc / smc-plain <= 0.2 on every axis")] == (0.1, True)
+    assert got[(8.0, "TV rate smc / smc-plain <= 0.2 on every axis")] == (3 / 8, False)
+    assert got[(0.0, "smc sign changes per s <= 50 on every axis")] == (60.0, False)
+    assert got[(8.0, "smc sign changes per s <= 50 on every axis")] == (2.0, True)
+    # ... and the loaded axis at the end of the hold (axis 1's large error is not checked)
+    assert got[(0.0, "smc axis3 error at the end (mm, mrad) <= 0.02")] == (
+        pytest.approx(0.01),
+        True,
+    )
+    assert got[(8.0, "smc axis3 error at the end (mm, mrad) <= 0.02")] == (
+        pytest.approx(0.03),
+        False,
+    )
+    assert got[(0.0, "smc end-effector max error (mm) <= 1")] == (0.6, True)
+    assert len(got) == 16
 
 
 # --- Monte Carlo --------------------------------------------------------------------------------
@@ -304,6 +322,63 @@ def test_every_run_reports_its_joint_travel_against_the_ranges(report, scara_par
             assert axis["max"] == pytest.approx(float(row.max()))
             assert axis["range"] == list(limits)
     assert all(run["inside_joint_ranges"] for run in report.summary()["runs"])
+
+
+# --- the recommended law's band, rates and chattering checks ------------------------------------
+
+
+def test_each_law_is_scored_outside_the_band_it_claims(gains, params):
+    from smc_design.control.smc import claimed_band
+
+    smc, plain = claimed_band(gains, "smc"), claimed_band(gains, "smc-plain")
+    assert smc == tuple(a.existence_band for a in gains.axes)
+    assert plain == tuple(a.sampled_band for a in gains.axes)
+    assert all(s >= p for s, p in zip(smc, plain, strict=True))
+    assert any(s > p for s, p in zip(smc, plain, strict=True))  # the layer is wider somewhere
+
+
+def test_a_3x_faster_move_is_reported_as_warnings(gains, params):
+    from smc_design.plant.kinematics import Pose
+    from smc_design.plant.trajectory import cartesian_line
+
+    start = Pose.from_mm_deg(250.0, 100.0, 20.0, 40.0)
+    end = Pose.from_mm_deg(250.0, -100.0, 200.0, -40.0)
+    fast = cartesian_line(params, start, end, 1.0 / 3.0, name="paper-sim-3x")
+    report = validate(gains, payloads_kg=(0.0,), controllers=("smc",), trajectories=(fast,),
+                      params=params)  # fmt: skip
+    speed = [w for w in report.warnings if "|dq_d| reaches" in w]
+    assert [w.split(":")[0] for w in speed] == ["axis1", "axis2", "axis3", "axis4"]
+    assert all("on paper-sim-3x" in w and "(3.00x)" in w for w in speed)
+    assert report.to_dict()["warnings"] == list(report.warnings)
+    assert report.summary()["warnings"] == list(report.warnings)
+    assert validate(gains, payloads_kg=(0.0,), controllers=("pd",), params=params).warnings == ()
+
+
+def test_the_recommended_law_meets_its_chattering_checks(report):
+    targets = ("TV rate smc / smc-plain", "sign changes", "at the end")
+    checks = [c for c in comparison_checks(report) if any(t in c.description for t in targets)]
+    payloads = {c.payload_kg for c in checks}
+    assert payloads == {float(m) for m in DEFAULT_PAYLOADS_KG}
+    assert len(checks) == 3 * len(payloads)  # TV ratio, sign changes, axis 3 at the end
+    assert all(c.passed for c in checks), [c.to_dict() for c in checks if not c.passed]
+    ends = [c for c in checks if "axis3 error at the end" in c.description]
+    assert len(ends) == len(payloads) and all(c.measured <= 0.02 for c in ends)
+
+
+def test_monte_carlo_adds_the_worst_draw_checks(gains, params, scara_truth_model):
+    report = validate(
+        gains, payloads_kg=(0.0, 8.0), controllers=("smc", "smc-plain"), monte_carlo=4, seed=2,
+        params=params, model=scara_truth_model,
+    )  # fmt: skip
+    checks = [c for c in comparison_checks(report) if c.description.startswith("Monte Carlo")]
+    assert [c.description.split(": ", 1)[1] for c in checks] == [
+        "TV rate smc / smc-plain <= 0.2 on every axis",
+        "smc sign changes per s <= 50 on every axis",
+        "smc end-effector max error (mm) <= 1",
+    ]
+    assert all(c.passed for c in checks) and checks[0].payload_kg == 8.0
+    spread = next(s for s in report.monte_carlo.summaries if s.controller == "smc")
+    assert max(spread.sign_changes_per_s.max) <= 50
 
 
 def test_gains_of_axes_1_and_2_run_with_the_others_held(params):

@@ -57,7 +57,7 @@ def test_values_below_the_at_rest_load_run_with_a_warning(scara_sweep, scara_des
 def test_setting_the_values(scara_design):
     design = scara_design.design
     axis3 = design.axis("axis3")
-    center = axis3.continuous_dead_zone.center
+    center = 0.5 * (axis3.F_rest_min + axis3.F_rest_max) / axis3.k  # the at-rest load's middle
     m1d = with_value(design, "M1d", 0.25, axes=["axis3"], relative=False).axis("axis3").M1d
     assert (m1d.pos, m1d.neg) == pytest.approx((center - 0.25, center + 0.25))
     same = with_value(design, "M1d", 1.0, axes=["axis3"], relative=True).axis("axis3").M1d
@@ -74,7 +74,8 @@ def test_setting_the_values(scara_design):
 def test_a_hand_edited_file_replays_with_warnings(scara_files, tmp_path):
     data = json.loads(scara_files.gains.read_text())
     axis3 = data["axes"][2]
-    center = axis3["continuous_dead_zone"]["center"]
+    rest = axis3["rest_bound"]
+    center = 0.5 * (rest["F_min"] + rest["F_max"]) / axis3["k"]
     axis3["M1d"] = {"s_pos": center - 0.1, "s_neg": center + 0.1}  # the paper's small M1d
     path = tmp_path / "table6.json"
     path.write_text(json.dumps(data))
