@@ -207,17 +207,11 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
     for index, axis in enumerate(AXIS_NAMES):
         say(f"[{index + 1}/4] {axis}: reciprocating protocol in closed loop and identification")
         protocol, q0 = protocol_for_axis(robot, axis)
-        experiment = run_protocol_experiment(robot, protocol, axis, q0=q0, seed=seed + index)
-        stem = f"logs/{axis}"
-        write_experiment(
-            experiment,
-            out / f"{stem}.csv",
-            json_path=out / f"{stem}.truth.json",
-            signal_path=out / f"{stem}.signal.json",
+        experiment, log, written = _run_and_log(
+            robot, protocol, axis, q0, seed + index, out, f"logs/{axis}"
         )
-        files += [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
+        files += written
         truth = experiment.excited_truth
-        log = _read_back(out / f"{stem}.csv", axis)
         fitted.append(identify_axis(log, method="auto", gain=truth.k, excitation=protocol))
         truths.append(truth)
         references.append(
@@ -292,6 +286,25 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
     return result
 
 
+def _run_and_log(
+    robot: ScaraModel,
+    protocol: Any,
+    axis: str,
+    q0: Any,
+    seed: int,
+    out: Path,
+    stem: str,
+) -> tuple[AxisExperiment, AxisLog, list[str]]:
+    """Run ``protocol`` on ``axis``, write ``<stem>.csv`` with its truth and signal sidecars,
+    and read the log back; returns the experiment, the log and the files written."""
+    experiment = run_protocol_experiment(robot, protocol, axis, q0=q0, seed=seed)
+    names = [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
+    write_experiment(
+        experiment, out / names[0], json_path=out / names[1], signal_path=out / names[2]
+    )
+    return experiment, _read_back(out / names[0], axis), names
+
+
 def _read_back(path: Path, axis: str) -> AxisLog:
     """The excited axis' columns of a log the demo wrote, read as a user would read them.
 
@@ -319,16 +332,11 @@ def _fresh_check(
     for index, axis in enumerate(AXIS_NAMES):
         periods = max(4, PLANS[index].periods // 4)
         protocol, q0 = protocol_for_axis(robot, axis, periods=periods)
-        experiment = run_protocol_experiment(robot, protocol, axis, q0=q0, seed=seed + index)
-        stem = f"logs/{axis}.check"
-        write_experiment(
-            experiment,
-            out / f"{stem}.csv",
-            json_path=out / f"{stem}.truth.json",
-            signal_path=out / f"{stem}.signal.json",
+        _, log, written = _run_and_log(
+            robot, protocol, axis, q0, seed + index, out, f"logs/{axis}.check"
         )
-        files += [f"{stem}.csv", f"{stem}.truth.json", f"{stem}.signal.json"]
-        logs.append(_read_back(out / f"{stem}.csv", axis))
+        files += written
+        logs.append(log)
     comparison = compare_logs(model, logs)
     write_text_atomic(out / "compare.json", dumps_json(comparison.to_dict()))
     files.append("compare.json")
