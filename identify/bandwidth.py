@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal as sps
 
 #: Largest cut-off, as a share of the sampling rate: the central differences and the held
 #: mean err by about (2 pi f Ts)^2 / 12 at a frequency f of the band (0.13 % at fs/50).
@@ -121,6 +120,25 @@ def quantization_step(y: np.ndarray, *, max_samples: int = 50_000) -> float | No
     return step if np.count_nonzero(on_grid) >= 0.99 * steps.size else None
 
 
+def _welch(x: np.ndarray, fs_hz: float, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided Welch PSD of ``x``: back-to-back segments of ``nperseg`` samples (the rest
+    dropped), each with its mean removed and a periodic Hann window, periodograms averaged.
+
+    The same estimate as ``scipy.signal.welch(x, fs, nperseg=nperseg, noverlap=0,
+    detrend="constant")``, in numpy: importing scipy.signal would cost every identification
+    more time than the estimate itself.
+    """
+    count = x.size // nperseg
+    segments = x[: count * nperseg].reshape(count, nperseg)
+    segments = segments - segments.mean(axis=1, keepdims=True)
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    power = np.abs(np.fft.rfft(segments * window, axis=1)) ** 2
+    psd = power.mean(axis=0) / (fs_hz * float(np.sum(window**2)))
+    # One-sided: every bin but 0 Hz (and Nyquist for an even length) counts twice.
+    psd[1 : None if nperseg % 2 else -1] *= 2.0
+    return np.fft.rfftfreq(nperseg, 1.0 / fs_hz), psd
+
+
 def _difference_spectrum(x: np.ndarray, order: int, fs_hz: float) -> tuple[np.ndarray, ...]:
     """Welch PSD of the ``order``-th difference of x (times fs^order) on spread segments, and
     ``|D(f)|^2`` of that difference (so that a white x of PSD N gives ``N |D|^2``)."""
@@ -135,7 +153,7 @@ def _difference_spectrum(x: np.ndarray, order: int, fs_hz: float) -> tuple[np.nd
         segments = np.concatenate([np.diff(x[s : s + n + order], n=order) for s in starts])
         segments *= fs_hz**order
         nperseg = n
-    f, p = sps.welch(segments, fs=fs_hz, nperseg=nperseg, noverlap=0, detrend="constant")
+    f, p = _welch(segments, fs_hz, min(nperseg, segments.size))
     omega = 2 * np.pi * f / fs_hz
     gain = ((2 - 2 * np.cos(omega)) if order == 2 else (2 - 2 * np.cos(omega)) ** 0.5) * fs_hz
     gain = gain * fs_hz ** (order - 1)

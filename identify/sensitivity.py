@@ -41,7 +41,6 @@ from typing import Any
 
 import numpy as np
 from scipy import fft as sp_fft
-from scipy import signal as sps
 
 from .filterbank import lowpass_taps
 from .leastsq import LeastSquaresFit, least_squares, rms_of
@@ -530,8 +529,13 @@ def check_sensitivity(
 
 
 def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
-    """``column`` through the centred FIR ``taps`` (zero beyond its ends)."""
-    return sps.oaconvolve(column, taps, mode="same")
+    """``column`` through the centred FIR ``taps`` (zero beyond its ends): the "same" part of
+    the full convolution, by FFT (scipy.fft; scipy.signal is not imported on this path)."""
+    n = column.size + taps.size - 1
+    n_fft = sp_fft.next_fast_len(n, real=True)
+    full = sp_fft.irfft(sp_fft.rfft(column, n_fft) * sp_fft.rfft(taps, n_fft), n_fft)
+    start = (taps.size - 1) // 2
+    return full[start : start + column.size]
 
 
 def _summary(
