@@ -435,18 +435,17 @@ def _design(
     if not 0 < cutoff < 0.5 * fs:
         raise DataError(f"cutoff_hz={cutoff} must be in (0, fs/2 = {0.5 * fs:g}) Hz")
     # Checked before a filter that long is even allocated.
-    edges = 4.0 * FIR_LENGTH_PERIODS + 8.0
     if cutoff < lowest_cutoff_hz(log.n_samples, fs):
         if cutoff_hz is None:
             raise InsufficientExcitationError(
                 f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM at the "
                 f"default cut-off {cutoff:g} Hz: the filters' edges would take the whole log; "
-                f"use a log of at least {math.ceil(edges * fs / cutoff)} samples"
+                f"use a log of at least {math.ceil(lowest_cutoff_hz(1, fs) / cutoff)} samples"
             )
         raise DataError(
             f"cutoff_hz={cutoff:g} is too low for {log.n_samples} samples at {fs:g} Hz: the "
             f"filters' edges would take the whole log; use cutoff_hz >= "
-            f"{edges * fs / log.n_samples:.3g} Hz or a longer log"
+            f"{lowest_cutoff_hz(log.n_samples, fs):.3g} Hz or a longer log"
         )
     nd = max(1, math.floor(0.8 * fs / cutoff)) if decimation is None else int(decimation)
     if nd < 1:
