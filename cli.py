@@ -29,6 +29,7 @@ from smcid_common.atomic import (
 from smcid_common.errors import OutputPathError, SmcidError
 from smcid_common.figures import figure_bytes
 from smcid_common.jsonio import dumps_json
+from smcid_common.memory import prefer_small_pages
 
 
 class CliError(click.ClickException):
@@ -268,6 +269,8 @@ def emit_json(obj: Any, output: str | None) -> None:
 @click.version_option(package_name="smcid")
 def main() -> None:
     """smcid: identify robot axes and design sliding-mode switching gains."""
+    # Before any command imports numpy (smcid_common.memory says why).
+    prefer_small_pages()
 
 
 @main.command(

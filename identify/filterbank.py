@@ -28,6 +28,25 @@ CHUNKS_PER_BLOCK = 32
 TAIL_LEVEL = 1e-13
 
 
+def fast_length(n: int) -> int:
+    """The smallest ``2^a 3^b 5^c >= n``: a length pocketfft transforms fast (a length with a
+    large prime factor can be many times slower). Equal to ``scipy.fft.next_fast_len(n,
+    real=True)``, without importing scipy.fft (0.2 s of a command's start-up)."""
+    if n <= 6:
+        return max(n, 1)
+    best = 1 << (n - 1).bit_length()
+    power5 = 1
+    while power5 < best:
+        power35 = power5
+        while power35 < best:
+            # The smallest power of two taking power35 to n or beyond.
+            candidate = power35 << max(0, (-(-n // power35) - 1).bit_length())
+            best = min(best, candidate)
+            power35 *= 3
+        power5 *= 5
+    return best
+
+
 def lowpass_taps(n_taps: int, cutoff: float) -> np.ndarray:
     """Hamming-windowed sinc low-pass, unit DC gain (``scipy.signal.firwin``'s default design).
 

@@ -14,6 +14,7 @@ estimates are identical. Row numbers in messages count data rows from 1.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -136,26 +137,41 @@ def _read_parquet(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    # Into the system allocator, memory-mapped: into pyarrow's default pool (mimalloc) the
+    # read and the numpy work after it took 2 to 6 times longer (page faults); and through
+    # ParquetFile rather than read_table, whose dataset layer imports pandas (0.2 s).
+    previous = pa.default_memory_pool()
+    pa.set_memory_pool(pa.system_memory_pool())
     try:
-        schema = pq.read_schema(path)
-    except (pa.ArrowException, OSError) as exc:
-        raise DataError(f"{path}: not a readable Parquet file ({_one_line(exc)})") from None
-    _missing(path, columns, schema.names, "column")
-    for name in columns:
-        field = schema.field(name)
-        if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)):
-            raise DataError(
-                f"{path}: column {name!r} has type {field.type}; a column must be numeric"
+        try:
+            file = pq.ParquetFile(path, memory_map=True)
+            schema = file.schema_arrow
+        except (pa.ArrowException, OSError) as exc:
+            raise DataError(f"{path}: not a readable Parquet file ({_one_line(exc)})") from None
+        with file:
+            _missing(path, columns, schema.names, "column")
+            for name in columns:
+                field = schema.field(name)
+                if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)):
+                    raise DataError(
+                        f"{path}: column {name!r} has type {field.type}; a column must be numeric"
+                    )
+            table = file.read(columns=list(dict.fromkeys(columns)))
+        out = {}
+        for name in columns:
+            chunked = table.column(name)
+            if chunked.type != pa.float64():
+                chunked = chunked.cast(pa.float64())
+            array = chunked.combine_chunks() if chunked.num_chunks != 1 else chunked.chunk(0)
+            if array.null_count:
+                # Nulls become NaN: the caller reports them as non-finite cells with their row.
+                array = array.fill_null(math.nan)
+            # The values buffer itself (to_numpy would import pandas).
+            out[name] = np.frombuffer(
+                array.buffers()[1], np.float64, count=len(array), offset=8 * array.offset
             )
-    table = pq.read_table(path, columns=list(dict.fromkeys(columns)), use_threads=True)
-    out = {}
-    for name in columns:
-        chunked = table.column(name)
-        if chunked.type != pa.float64():
-            chunked = chunked.cast(pa.float64())
-        # Nulls become NaN: the caller reports them as non-finite cells with their row.
-        array = chunked.combine_chunks() if chunked.num_chunks != 1 else chunked.chunk(0)
-        out[name] = np.asarray(array.to_numpy(zero_copy_only=False), dtype=np.float64)
+    finally:
+        pa.set_memory_pool(previous)
     return out
 
 

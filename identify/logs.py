@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import io
 import math
 import os
 import re
@@ -46,16 +47,18 @@ from collections.abc import Collection, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
-import pandas as pd
 
 from smcid_common.errors import DataError, InsufficientExcitationError
 from smcid_common.inputs import is_stream, open_input
 
 from .formats import read_columns, table_kind
 from .logfaults import check_glitches, check_magnitude
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Output units: factor to SI, kind, and whether the axis is linear (m) rather than rotary (rad).
 OUTPUT_UNITS: dict[str, tuple[float, str, bool]] = {
@@ -381,13 +384,16 @@ def _read_columns(
     header = _read_header(path, source)
     positions = _column_positions(path, header, columns)
     used = sorted(set(positions.values()))
+    # pandas is imported here, for CSV only: it took a third of a .mat or Parquet run.
+    import pandas as pd
+
     try:
         # Blank lines are kept (as NaN rows) so that row i is always file line i + 2. usecols is
         # slower than reading every column, so it is used only to skip some; reading every
         # column also makes pandas reject a row with more fields than the header.
         source.seek(0)
         frame = pd.read_csv(
-            source,
+            _parser_input(path, source),
             sep=header.delimiter,
             lineterminator=header.line_end,
             usecols=None if len(used) == len(header.names) else used,
@@ -413,6 +419,13 @@ def _read_columns(
     # By position, not name: pandas renames duplicated names.
     arrays = {col: frame.iloc[:, used.index(pos)].to_numpy() for col, pos in positions.items()}
     return _validated(path, arrays, inputs)
+
+
+def _parser_input(path: Path, source: BinaryIO) -> str | BinaryIO:
+    """What pandas should read: a regular file by its name, which its C parser reads itself
+    (through a Python file object every 256 KB chunk is a fresh allocation, which made the
+    read about twice as slow), and a stream's buffer as it is."""
+    return os.fspath(path) if isinstance(source, io.BufferedReader) else source
 
 
 def _validated(
@@ -567,6 +580,8 @@ def _raise_non_numeric(
     path: Path, source: BinaryIO, header: _Header, positions: dict[str, int]
 ) -> None:
     """Find the first cell that is not a number (slow path, only after a parse failure)."""
+    import pandas as pd
+
     used = sorted(set(positions.values()))
     source.seek(0)
     text = pd.read_csv(

@@ -31,6 +31,7 @@ to the moves', so such a log passes.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,7 +117,25 @@ class RestCheck:
 
 
 def rest_share(log: AxisLog) -> tuple[float, float, int]:
-    """The share of ``log`` at rest, the resolution used (rad, m) and the window (samples)."""
+    """The share of ``log`` at rest, the resolution used (rad, m) and the window (samples).
+
+    Computed once per log (the fit's fallback and the quality check both ask), in chunks of
+    :data:`CHUNK_WINDOWS` windows so that every pass over the data stays in the CPU's cache.
+    """
+    key = id(log)
+    if key not in _MEASURED:
+        _MEASURED[key] = _rest_share(log)
+        # The entry goes with the log: its id cannot be reused before the callback runs.
+        weakref.finalize(log, _MEASURED.pop, key, None)
+    return _MEASURED[key]
+
+
+#: Windows per chunk of the rest measurement.
+CHUNK_WINDOWS = 2048
+_MEASURED: dict[int, tuple[float, float, int]] = {}
+
+
+def _rest_share(log: AxisLog) -> tuple[float, float, int]:
     if log.output_kind == "velocity":
         q = np.concatenate([[0.0], np.cumsum(log.y[:-1])]) / log.fs_hz
     else:
@@ -125,18 +144,48 @@ def rest_share(log: AxisLog) -> tuple[float, float, int]:
     blocks = (q.size - 2) // window
     if blocks < 1:
         return 0.0, 0.0, window
-    # The noise from the quietest blocks' second differences: where the axis moves they hold
-    # its motion too (a test signal reaches up to Nyquist), so a median would overstate it.
-    d2 = np.diff(q, 2)[: blocks * window].reshape(blocks, window)
-    block_rms = np.sqrt(np.mean(d2 * d2, axis=1))
-    sigma = float(np.quantile(block_rms, NOISE_QUANTILE)) / math.sqrt(6.0)
-    steps = np.abs(np.diff(q))
-    positive = steps[steps > 0]
-    count = float(positive.min()) if positive.size else 0.0
-    resolution = max(REST_SIGMAS * sigma, count)
-    windows = np.lib.stride_tricks.sliding_window_view(q, window + 1)[:: max(window // 2, 1)]
-    spread = windows.max(axis=1) - windows.min(axis=1)
-    return float(np.mean(spread <= resolution)), resolution, window
+    # Windows of window + 1 samples start every hop samples; a chunk holds whole noise blocks
+    # (window samples of second differences) and whole hops.
+    hop = max(window // 2, 1)
+    span = window * hop // math.gcd(window, hop) * CHUNK_WINDOWS
+    block_rms, spreads, count = [], [], math.inf
+    for start in range(0, q.size - window, span):
+        segment = q[start : start + span + window]
+        steps = np.diff(segment)
+        # The noise from the quietest blocks' second differences: where the axis moves they
+        # hold its motion too (a test signal reaches up to Nyquist), so a median would
+        # overstate it.
+        second = np.diff(steps)
+        n_blocks = min(blocks - start // window, span // window)
+        block = second[: n_blocks * window].reshape(n_blocks, window)
+        block_rms.append(np.sqrt(np.einsum("ij,ij->i", block, block) / window))
+        np.abs(steps, out=steps)
+        moving = steps[steps > 0]
+        if moving.size:
+            count = min(count, float(moving.min()))
+        spreads.append(_window_spreads(segment, window, hop, min(span, q.size - window - start)))
+    sigma = float(np.quantile(np.concatenate(block_rms), NOISE_QUANTILE)) / math.sqrt(6.0)
+    resolution = max(REST_SIGMAS * sigma, 0.0 if math.isinf(count) else count)
+    return float(np.mean(np.concatenate(spreads) <= resolution)), resolution, window
+
+
+def _window_spreads(q: np.ndarray, window: int, hop: int, starts: int) -> np.ndarray:
+    """max - min of ``q`` over the windows ``q[s : s + window + 1]``, ``s = 0, hop, ...`` below
+    ``starts``: from the extremes of hop-sample blocks (two per window, and the window's last
+    ``window + 1 - 2 hop`` samples), one strided pass per column (numpy reduces short rows
+    slowly)."""
+    m = -(-starts // hop)
+    blocks = q[: (m + 1) * hop].reshape(m + 1, hop)
+    high, low = blocks[:, 0].copy(), blocks[:, 0].copy()
+    for j in range(1, hop):
+        np.maximum(high, blocks[:, j], out=high)
+        np.minimum(low, blocks[:, j], out=low)
+    high, low = np.maximum(high[:-1], high[1:]), np.minimum(low[:-1], low[1:])
+    for k in range(window + 1 - 2 * hop):
+        column = q[2 * hop + k :: hop][:m]
+        np.maximum(high, column, out=high)
+        np.minimum(low, column, out=low)
+    return high - low
 
 
 def rest_check(

@@ -40,9 +40,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import fft as sp_fft
 
-from .filterbank import lowpass_taps
+from .filterbank import fast_length, lowpass_taps
 from .leastsq import LeastSquaresFit, least_squares, rms_of
 
 #: Narrower bands refitted by the check, as powers of LADDER_STEP below the band chosen (the
@@ -302,8 +301,8 @@ def _spectral_fit(rows: FilteredRows, ratio: float) -> BandFit | None:
         )
         # Zero-padded to a length with small prime factors: an arbitrary row count can make
         # the FFT many times slower, and the padding only makes the sums less circular.
-        n_fft = sp_fft.next_fast_len(n, real=True)
-        transforms = sp_fft.rfft(stacked, n=n_fft, axis=-1)
+        n_fft = fast_length(n)
+        transforms = np.fft.rfft(stacked, n=n_fft, axis=-1)
         weights = np.full(transforms.shape[-1], 2.0 / n_fft)
         weights[0] = 1.0 / n_fft
         if n_fft % 2 == 0:
@@ -324,7 +323,7 @@ def _spectral_fit(rows: FilteredRows, ratio: float) -> BandFit | None:
     taps = lowpass_taps(2 * math.ceil(FIR_PERIODS / corner) + 1, corner)
     placed = np.zeros(n_fft)
     placed[: taps.size] = taps
-    sums = spectra["products"] @ (np.abs(sp_fft.rfft(placed)) ** 2)
+    sums = spectra["products"] @ (np.abs(np.fft.rfft(placed)) ** 2)
     size = len(rows.names) + 1
     gram = np.empty((size, size))
     for (i, j), value in zip(spectra["pairs"], sums, strict=True):
@@ -530,10 +529,10 @@ def check_sensitivity(
 
 def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
     """``column`` through the centred FIR ``taps`` (zero beyond its ends): the "same" part of
-    the full convolution, by FFT (scipy.fft; scipy.signal is not imported on this path)."""
+    the full convolution, by numpy's FFT (scipy.signal and scipy.fft stay off this path)."""
     n = column.size + taps.size - 1
-    n_fft = sp_fft.next_fast_len(n, real=True)
-    full = sp_fft.irfft(sp_fft.rfft(column, n_fft) * sp_fft.rfft(taps, n_fft), n_fft)
+    n_fft = fast_length(n)
+    full = np.fft.irfft(np.fft.rfft(column, n_fft) * np.fft.rfft(taps, n_fft), n_fft)
     start = (taps.size - 1) // 2
     return full[start : start + column.size]
 

@@ -93,3 +93,13 @@ def test_a_stride_other_than_1_or_nd_is_refused():
     bank = FilterBank.for_filters(8, overlap=100)
     with pytest.raises(ValueError, match="strides must be 1 or nd=8"):
         bank.filter(np.zeros(1000), [(1.0, 4)])
+
+
+def test_fast_length_is_scipys_next_fast_len_for_real_transforms():
+    from scipy.fft import next_fast_len
+
+    from identify.filterbank import fast_length
+
+    rng = np.random.default_rng(0)
+    sizes = [*range(1, 5000), *rng.integers(5000, 10**9, 500).tolist()]
+    assert [fast_length(n) for n in sizes] == [next_fast_len(n, real=True) for n in sizes]

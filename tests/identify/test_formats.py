@@ -151,3 +151,25 @@ def test_an_unreadable_file_is_a_data_error(tmp_path, suffix):
     path.write_bytes(b"this is not a binary log at all" * 10)
     with pytest.raises(DataError, match=r"not a readable (MAT|Parquet) file"):
         read_log(path, AXIS, time_col="t")
+
+
+@pytest.mark.parametrize(("fmt", "absent"), [("csv", ["scipy"]), ("parquet", ["pandas", "scipy"])])
+def test_identify_imports_neither_scipy_nor_for_a_table_pandas(logged, fmt, absent):
+    """Start-up is part of every identification: scipy (0.2 s and more) stays off the IDIM
+    path, and pandas (0.3 s) off the Parquet one (pyarrow's read_table would import it)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import sys, cli\n"
+        f"args = ['identify', {str(logged[fmt])!r}, '--time-col', 't', '--input-col', 'vir',"
+        " '--output-col', 'qm', '-o', '-']\n"
+        "try:\n    cli.main(args, standalone_mode=False)\nexcept Exception:\n    pass\n"
+        f"print([m for m in {absent!r} if m in sys.modules])\n"
+    )
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert '"schema": "smcid.model/1"' in out.stdout
+    assert out.stdout.strip().splitlines()[-1] == "[]"

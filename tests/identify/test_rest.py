@@ -122,3 +122,36 @@ def test_rest_share_counts_windows_that_do_not_move():
     assert resolution > 0.0
     quantized = np.round(q / 1e-3) * 1e-3  # a noise-free encoder rests on one count
     assert rest_share(_log(np.zeros(2000), quantized))[0] == pytest.approx(0.5, abs=0.02)
+
+
+def _reference_rest_share(q, window):
+    """The measurement as the module notes define it, written plainly over the whole log."""
+    blocks = (q.size - 2) // window
+    if blocks < 1:  # too short to measure: nothing at rest
+        return 0.0, 0.0
+    d2 = np.diff(q, 2)[: blocks * window].reshape(blocks, window)
+    sigma = np.quantile(np.sqrt(np.mean(d2 * d2, axis=1)), 0.2) / np.sqrt(6.0)
+    steps = np.abs(np.diff(q))
+    count = steps[steps > 0].min() if np.any(steps > 0) else 0.0
+    resolution = max(6.0 * sigma, count)
+    windows = np.lib.stride_tricks.sliding_window_view(q, window + 1)[:: max(window // 2, 1)]
+    spread = windows.max(axis=1) - windows.min(axis=1)
+    return float(np.mean(spread <= resolution)), float(resolution)
+
+
+@pytest.mark.parametrize("fs_hz", [100.0, 150.0, 350.0, 1000.0, 1050.0])
+@pytest.mark.parametrize("n", [4, 23, 1001, 40_001, 123_457])
+def test_the_chunked_rest_measurement_equals_the_plain_one(fs_hz, n):
+    """Chunk edges, odd and even windows, short logs, dwells: the same share and resolution."""
+    rng = np.random.default_rng(n + int(fs_hz))
+    q = np.round(np.cumsum(rng.standard_normal(n)) * 3.0) / 3.0
+    q[: n // 3] = q[0]  # a dwell
+    log = AxisLog(
+        name="a", u=np.ones(n), y=q, output_kind="position", linear=False, input_unit="V",
+        fs_hz=fs_hz, t0_s=0.0, warnings=(), jitter=0.0,
+    )  # fmt: skip
+    share, resolution, window = rest_share(log)
+    expected_share, expected_resolution = _reference_rest_share(q, window)
+    assert share == expected_share
+    assert resolution == pytest.approx(expected_resolution, rel=1e-12)
+    assert rest_share(log) is rest_share(log)  # measured once per log
