@@ -13,6 +13,13 @@ JSON line last: ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, 
 (goals <= 1.5 and <= 4). The same log as Parquet (the CSV's values) is identified too:
 ``identify_csv_over_parquet`` is how many times faster that is (goal >= 4).
 
+The ``smcid`` command turns numpy's transparent-huge-page hint off where the kernel compacts
+memory synchronously for it (:mod:`smcid_common.memory`); a plain ``pandas.read_csv`` keeps
+numpy's default and pays those stalls. So read_csv runs twice: as a user would run it
+(``read_csv``, the headline's peer) and with ``NUMPY_MADVISE_HUGEPAGE=0`` like smcid
+(``read_csv_small_pages``, the like-for-like peer); both ratios are printed. This process
+(the in-process split) follows smcid's policy.
+
 Usage: ``python bench/bench_identify.py [--rows N] [--repeats R]``
 """
 
@@ -30,12 +37,16 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-from scipy import signal
+from smcid_common.memory import hugepage_hints_stall, prefer_small_pages
 
-from identify.estimate import identify_logs
-from identify.logs import AxisColumns, read_log
+prefer_small_pages()  # before numpy loads, as the smcid command does
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy import signal  # noqa: E402
+
+from identify.estimate import identify_logs  # noqa: E402
+from identify.logs import AxisColumns, read_log  # noqa: E402
 
 FS_HZ = 1000.0
 AXES = (  # (J, B): per unit input
@@ -66,10 +77,12 @@ def _write_log(path: Path, rows: int, seed: int = 0) -> dict[str, tuple[float, f
     return truth
 
 
-def _run_child(args: list[str]) -> tuple[float, int, str, float]:
+def _run_child(args: list[str], env: dict[str, str]) -> tuple[float, int, str, float]:
     """Wall time (s), peak RSS (bytes), stdout and CPU time (user + system, s) of a child."""
     start = time.perf_counter()
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
     _, status, usage = os.wait4(proc.pid, 0)
     elapsed = time.perf_counter() - start
     out = proc.stdout.read() if proc.stdout else ""
@@ -117,17 +130,27 @@ def main() -> None:
         cols = []
         for i in range(1, len(AXES) + 1):
             cols += ["--input-col", f"u{i}", "--output-col", f"q{i}"]
+        read_csv = [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"]
+        # The user's environment, without this process's huge-page setting.
+        user_env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+        if os.environ.get("NUMPY_MADVISE_HUGEPAGE") == "1":
+            user_env["NUMPY_MADVISE_HUGEPAGE"] = "1"  # asked for: smcid keeps it too
+        small_pages = {**user_env, "NUMPY_MADVISE_HUGEPAGE": "0"}
         commands = {
-            "read_csv": [sys.executable, "-c", f"import pandas; pandas.read_csv({str(path)!r})"],
-            "identify": [smcid, "identify", str(path), *cols],
-            "identify_no_friction": [smcid, "identify", str(path), *cols, "--no-friction"],
-            "identify_parquet": [smcid, "identify", str(parquet), *cols],
+            "read_csv": (read_csv, user_env),
+            "read_csv_small_pages": (read_csv, small_pages),
+            "identify": ([smcid, "identify", str(path), *cols], user_env),
+            "identify_no_friction": (
+                [smcid, "identify", str(path), *cols, "--no-friction"],
+                user_env,
+            ),
+            "identify_parquet": ([smcid, "identify", str(parquet), *cols], user_env),
         }
         # Alternate the commands and keep each one's fastest run: the machine is shared.
         runs: dict[str, list[tuple[float, int, str, float]]] = {name: [] for name in commands}
         for _ in range(args.repeats):
-            for name, command in commands.items():
-                runs[name].append(_run_child(command))
+            for name, (command, env) in commands.items():
+                runs[name].append(_run_child(command, env))
         wall = {name: min(r[0] for r in result) for name, result in runs.items()}
         # Each repeat runs the commands back to back: the median of their ratios resists load
         # that changes between repeats (reported beside the ratio of the fastest runs).
@@ -152,6 +175,10 @@ def main() -> None:
             {
                 "identify_vs_read_csv": wall["identify"] / wall["read_csv"],
                 "identify_vs_read_csv_median_of_pairs": pair_ratio,
+                "identify_vs_read_csv_small_pages": wall["identify"] / wall["read_csv_small_pages"],
+                "parquet_vs_read_csv_small_pages": wall["identify_parquet"]
+                / wall["read_csv_small_pages"],
+                "numpy_hugepage_hints_stall": hugepage_hints_stall(),
                 "peak_rss_over_file_size": rss["identify"] / size,
                 "identify_no_friction_vs_read_csv": wall["identify_no_friction"] / wall["read_csv"],
                 "identify_csv_over_parquet": wall["identify"] / wall["identify_parquet"],
@@ -160,6 +187,7 @@ def main() -> None:
                 "identify_s": wall["identify"],
                 "identify_no_friction_s": wall["identify_no_friction"],
                 "read_csv_s": wall["read_csv"],
+                "read_csv_small_pages_s": wall["read_csv_small_pages"],
                 "read_csv_peak_rss_over_file_size": rss["read_csv"] / size,
                 # CPU time (all threads) is less sensitive than wall time to a shared machine.
                 "identify_cpu_s": cpu["identify"],

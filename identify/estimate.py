@@ -297,10 +297,10 @@ def identify_logs(
     ``gains`` gives each axis its drive gain k, in the order of ``logs`` (``gain=`` in
     ``options`` gives all axes the same one).
 
-    The axes are independent, so they run in a thread pool of up to one thread per CPU: the
-    heavy parts (numpy's FFTs, einsum and ufunc passes) release the GIL. The results are the
-    same as one after the other; a failing axis raises its error as it would alone (the first
-    in axis order).
+    The axes are independent, so they run in a thread pool of up to one thread per CPU (the
+    heavy parts, numpy's FFTs, einsum and ufunc passes, release the GIL), each with one BLAS
+    thread while it runs. The results are the same as one after the other; a failing axis
+    raises its error as it would alone (the first in axis order).
     """
     if gains is not None:
         if len(gains) != len(logs):
@@ -315,7 +315,11 @@ def identify_logs(
     workers = min(len(logs), os.cpu_count() or 1)
     if workers <= 1:
         return IdentifiedModel(axes=tuple(map(one, logs, per_axis)))
-    with ThreadPoolExecutor(max_workers=workers) as pool:
+    from threadpoolctl import threadpool_limits
+
+    # One BLAS thread per axis thread: OpenBLAS's own threads, spinning beside the pool's,
+    # made four axes on two cores take 0.70 s rather than 0.53 s.
+    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
         axes = tuple(pool.map(one, logs, per_axis))
     return IdentifiedModel(axes=axes)
 
