@@ -66,6 +66,8 @@ class AxisComparison:
         Half-widths of the 99 % bands.
     time_s, force, predicted : numpy.ndarray
         The decimated rows: time (s), measured force k u and the model's prediction.
+    force_unit : str
+        Unit of the force (the model's, as its Fc: V, A, N*m or N); empty when unknown.
     """
 
     name: str
@@ -79,6 +81,7 @@ class AxisComparison:
     time_s: np.ndarray
     force: np.ndarray
     predicted: np.ndarray
+    force_unit: str = ""
 
     @property
     def autocorrelation_outside_99(self) -> float:
@@ -196,6 +199,7 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
         time_s=log.t0_s + rows / fs,
         force=measured,
         predicted=predicted,
+        force_unit=model.units.get("Fc", ""),
     )
 
 
@@ -361,7 +365,7 @@ def plot_compare(comparison: AxisComparison, *, ax: Sequence[Any] | None = None)
     force_ax.plot(c.time_s, c.force, lw=0.8, label="measured k·u")
     force_ax.plot(c.time_s, c.predicted, lw=0.8, label=f"model ({c.force_fit_percent:.1f} %)")
     force_ax.set_xlabel("time [s]")
-    force_ax.set_ylabel("force")
+    force_ax.set_ylabel(f"force k·u [{c.force_unit}]" if c.force_unit else "force k·u")
     force_ax.legend(loc="upper right", fontsize="small")
     force_ax.set_title(f"{c.name}: inverse-model force prediction", fontsize="medium")
     lags = np.arange(1, MAX_LAG + 1)

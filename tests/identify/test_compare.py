@@ -115,6 +115,8 @@ def test_plot_compare_draws_on_given_axes(sim, models):
     handle = plot_compare(result, ax=axes)
     assert handle.figure is figure and handle.force_axes is axes[0]
     assert len(axes[1].patches) >= MAX_LAG
+    unit = models[0].units["Fc"]
+    assert unit and axes[0].get_ylabel() == f"force k·u [{unit}]"
 
 
 def test_simulate_with_coulomb_friction_matches_a_fine_step_integration(sim):
