@@ -92,7 +92,7 @@ def test_sign_column_is_the_parallel_filter_of_sign_whatever_its_chatter(run):
     """A velocity chattering every sample (an axis at rest) goes through the FFT bank, a slow
     one through its changes; both give the FIR of sign(q') at the rows."""
     from identify.filterbank import FilterBank, lowpass_taps
-    from identify.idim import _coulomb_column
+    from identify.idim_rows import coulomb_column
 
     rng = np.random.default_rng(15)
     taps, nd, n = lowpass_taps(121, 0.05), 8, 40_000
@@ -100,7 +100,7 @@ def test_sign_column_is_the_parallel_filter_of_sign_whatever_its_chatter(run):
     rows = np.arange(20, (n - 200) // nd)
     bank = FilterBank.for_filters(nd, overlap=taps.size)
     expected = [np.dot(taps[::-1], sign[r * nd - 60 : r * nd + 61]) for r in rows]
-    got = _coulomb_column(sign, taps, rows, nd, bank)
+    got = coulomb_column(sign, taps, rows, nd, bank)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
 
@@ -139,7 +139,7 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
 
 def test_zero_velocity_rows_match_the_window_definition():
     """Row j is near zero when |v| <= threshold anywhere in samples j nd - w .. j nd + w."""
-    from identify.idim import _near_zero_rows
+    from identify.idim_rows import near_zero_rows
 
     rng = np.random.default_rng(11)
     for _ in range(500):
@@ -148,7 +148,7 @@ def test_zero_velocity_rows_match_the_window_definition():
         threshold = float(rng.uniform(0.0, 0.2))
         near = np.abs(v) <= threshold
         expected = [near[max(c - w, 0) : c + w + 1].any() for c in range(0, n, nd)]
-        np.testing.assert_array_equal(_near_zero_rows(v, threshold, w, nd), expected)
+        np.testing.assert_array_equal(near_zero_rows(v, threshold, w, nd), expected)
 
 
 def test_axes_identified_in_threads_equal_one_at_a_time(sim):
