@@ -20,8 +20,9 @@ the central difference and of the parallel FIR. :mod:`identify.filterbank` appli
 overlap-save FFT (the output extended oddly beyond its ends, as filtfilt does), computing only
 the decimated samples, and filters the sign(q') column from its changes of value (few in a
 real log): the filtfilt-then-polyphase-FIR result to ~1e-12 at a fraction of the cost.
-:mod:`identify.leastsq` solves the rows. Neither calls BLAS or holds the GIL for long, so the
-axes of a log are identified in parallel threads (see :func:`identify.estimate.identify_logs`).
+:mod:`identify.leastsq` solves the rows. Their heavy parts release the GIL, so the axes of a
+log are identified in parallel threads, each with one BLAS thread
+(:func:`identify.estimate.identify_logs`).
 
 The residual is not white after filtering, and in closed loop the measurement noise feeds back
 into u, so the least squares is biased by the loop: both are reported as warnings.
