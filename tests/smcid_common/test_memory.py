@@ -66,7 +66,8 @@ def _hint_after_a_command(tmp_path: Path, enabled: str, defrag: str, env: dict[s
         cli.main(["excite", "-o", {str(tmp_path / "signal.csv")!r}, "--n-samples", "256",
                   "--amplitude", "1"], standalone_mode=False)
         import numpy
-        print(numpy._core.multiarray._get_madvise_hugepage())
+        core = getattr(numpy, "_core", None) or numpy.core  # numpy 2 / numpy 1.26
+        print(core.multiarray._get_madvise_hugepage())
         """
     )
     run_env = {k: v for k, v in os.environ.items() if k != memory.NUMPY_SWITCH} | env
