@@ -173,3 +173,30 @@ def test_identify_imports_neither_scipy_nor_for_a_table_pandas(logged, fmt, abse
     assert out.returncode == 0, out.stderr
     assert '"schema": "smcid.model/1"' in out.stdout
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_an_empty_parquet_table_has_no_data_rows(tmp_path):
+    path = tmp_path / "e.parquet"
+    empty = pa.array([], pa.float64())
+    pq.write_table(pa.table({"t": empty, "vir": empty, "qm": empty}), path)
+    with pytest.raises(DataError, match=r"e\.parquet: no data rows"):
+        read_log(path, AXIS, time_col="t")
+
+
+def test_parquet_row_groups_float32_and_nulls_read_value_for_value(tmp_path):
+    """Several row groups (chunks joined), a float32 column (cast) and a null in a later group
+    (filled with NaN): the values the file holds, in order."""
+    path = tmp_path / "g.parquet"
+    n = 1000
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal(n)
+    q = rng.standard_normal(n).astype(np.float32)
+    table = pa.table({"t": np.arange(n) / 1e3, "vir": u, "qm": q})
+    pq.write_table(table, path, row_group_size=128)
+    (log,) = read_log(path, AXIS, time_col="t")
+    np.testing.assert_array_equal(log.u, u)
+    np.testing.assert_array_equal(log.y, q.astype(np.float64))
+    with_null = table.set_column(1, "vir", pa.array([*u[:700], None, *u[701:]]))
+    pq.write_table(with_null, path, row_group_size=128)
+    with pytest.raises(DataError, match=r"row 701, column 'vir': value nan is not finite"):
+        read_log(path, AXIS, time_col="t")
