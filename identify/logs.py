@@ -402,6 +402,7 @@ def _read_columns(
             skip_blank_lines=False,
             encoding="utf-8",
             encoding_errors="replace",
+            compression=None,
         )
     except ValueError as exc:
         if isinstance(exc, pd.errors.ParserError):
@@ -422,10 +423,16 @@ def _read_columns(
 
 
 def _parser_input(path: Path, source: BinaryIO) -> str | BinaryIO:
-    """What pandas should read: a regular file by its name, which its C parser reads itself
-    (through a Python file object every 256 KB chunk is a fresh allocation, which made the
-    read about twice as slow), and a stream's buffer as it is."""
-    return os.fspath(path) if isinstance(source, io.BufferedReader) else source
+    """What pandas should read: a regular file by its name, which pandas reads in parallel
+    threads (through a Python file object it read serially, every 256 KB chunk a fresh
+    allocation: about twice as slow), and a stream's buffer as it is.
+
+    The name is made absolute: pandas expands a leading ``~`` and takes ``scheme://`` for a
+    URL, so a relative ``~/log.csv`` (a folder named ``~``) would be another file. (With
+    ``compression=None`` beside it, a ``.gz`` name is not decompressed either, as through the
+    file object.)
+    """
+    return os.path.abspath(path) if isinstance(source, io.BufferedReader) else source
 
 
 def _validated(

@@ -86,3 +86,22 @@ def test_axis_columns_pairs_by_order():
     specs = axis_columns(["u1", "u2"], ["q1", "q2"], [])
     assert specs == (AxisColumns("axis1", "u1", "q1"), AxisColumns("axis2", "u2", "q2"))
     assert axis_columns([], [], ["elbow"]) == (AxisColumns("elbow", "elbow_u", "elbow_y"),)
+
+
+def test_a_relative_tilde_folder_and_a_gz_name_read_the_file_named(tmp_path, signals, monkeypatch):
+    """The parser gets the file by name: a folder literally named ``~`` is not the home folder,
+    and a plain CSV named ``.csv.gz`` is read as the text it is (no decompression)."""
+    t, u, y = signals
+    home = tmp_path / "home"
+    home.mkdir()
+    _write(home / "log.csv", t, 2 * u, 2 * y)  # another log where ~ would expand to
+    monkeypatch.setenv("HOME", str(home))
+    work = tmp_path / "work"
+    (work / "~").mkdir(parents=True)
+    _write(work / "~" / "log.csv", t, u, y)
+    _write(work / "log.csv.gz", t, u, y)
+    monkeypatch.chdir(work)
+    for name in ("~/log.csv", "log.csv.gz"):
+        (log,) = read_log(name, AXIS)
+        np.testing.assert_allclose(log.u, u, rtol=1e-8)
+        np.testing.assert_allclose(log.y, y, rtol=1e-8)
