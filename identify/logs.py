@@ -9,8 +9,9 @@ an error that says so (it shows up as a cell that is not a number, or, in a comm
 file, as a row with more fields than the header). A requested column whose name appears twice
 in the header is an error (which one is meant is unknowable).
 
-The data are then read once with pandas' C parser, as float64, all columns when all are needed
-(then any row with more fields than the header is an error) or only the needed ones
+The data are then read once with pandas' C parser (a regular file by its absolute name, which
+pandas parses in parallel threads; a stream from its buffer), as float64, all columns when all
+are needed (then any row with more fields than the header is an error) or only the needed ones
 (``usecols``; then extra fields beyond the header are ignored, except on the first data line).
 Outputs are converted to SI at this edge: positions to rad or m, velocities to rad/s or m/s.
 Inputs keep their unit (V, A, N·m or N): it is only a label for the parameters' units.
