@@ -43,11 +43,18 @@ def check_magnitude(path: Path, col: str, peak: float, role: str) -> None:
 
 
 def check_glitches(
-    path: Path, col: str, y: np.ndarray, time_s: np.ndarray, place: Callable[[int], str]
+    path: Path,
+    col: str,
+    y: np.ndarray,
+    time_s: np.ndarray,
+    place: Callable[[int], str],
+    extremes: tuple[float, float] | None = None,
 ) -> None:
     """A spike (one sample far outside the rest) or a dropout (a block of zeros the output
     jumps into and out of): a logger fault, named with its rows and times. ``place(row)``
-    says where data row ``row`` (from 0) is in the file (``"line 12"``)."""
+    says where data row ``row`` (from 0) is in the file (``"line 12"``); ``extremes`` are the
+    column's (min, max) when known (the reader has them), so that a column whose extremes are
+    inside the spike limits is not scanned for spikes."""
 
     def where(row: int) -> str:
         return f"{place(row)} (t = {float(time_s[row]):.6g} s)"
@@ -55,7 +62,9 @@ def check_glitches(
     stride = max(y.size // SUBSAMPLE, 1)
     low, high = np.percentile(y[::stride], [1.0, 99.0])
     band = high - low
-    if band > 0:
+    smallest, largest = (float(y.min()), float(y.max())) if extremes is None else extremes
+    inside = low - SPIKE_BANDS * band <= smallest and largest <= high + SPIKE_BANDS * band
+    if band > 0 and not inside:
         far = np.flatnonzero((y < low - SPIKE_BANDS * band) | (y > high + SPIKE_BANDS * band))
         if far.size and far.size <= max(1, y.size // 1000):
             row = int(far[0])
@@ -81,7 +90,7 @@ def _dropout(y: np.ndarray) -> tuple[int, int, float] | None:
     zero = y == 0.0
     if not zero.any():
         return None
-    edges = np.flatnonzero(np.diff(zero.astype(np.int8)))
+    edges = np.flatnonzero(zero[1:] != zero[:-1])
     if zero[0]:
         edges = np.r_[-1, edges]
     # Blocks [start, stop); one still open at the end has no stop and is dropped by zip.

@@ -305,7 +305,8 @@ def _axis_log(
         _check_varies(path, col, data[col], role)
         check_magnitude(path, col, max(abs(data[col].low), abs(data[col].high)), role)
     place = functools.partial(_row, path)
-    check_glitches(path, spec.output_col, data[spec.output_col].values, time_s, place)
+    output = data[spec.output_col]
+    check_glitches(path, spec.output_col, output.values, time_s, place, (output.low, output.high))
     return AxisLog(
         name=spec.name,
         u=data[spec.input_col].values,
