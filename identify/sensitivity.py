@@ -281,6 +281,15 @@ def band_fit(
 
 
 def _spectral_fit(rows: FilteredRows, ratio: float) -> BandFit | None:
+    """:func:`_spectral_refit`, once per band: the fallback's ladder and the fit's ladder ask
+    for the same bands of the same rows."""
+    fits = rows.spectra.setdefault("fits", {})
+    if ratio not in fits:
+        fits[ratio] = _spectral_refit(rows, ratio)
+    return fits[ratio]
+
+
+def _spectral_refit(rows: FilteredRows, ratio: float) -> BandFit | None:
     """:func:`band_fit` on every candidate row (one run), from the columns' spectra.
 
     The sums of products of two filtered columns over the rows are, by Parseval's theorem,
@@ -290,7 +299,7 @@ def _spectral_fit(rows: FilteredRows, ratio: float) -> BandFit | None:
     white only at the band's Nyquist rate: ``n ratio`` rows count as independent.
     """
     spectra = rows.spectra
-    if not spectra:
+    if "products" not in spectra:
         index = np.flatnonzero(rows.candidates)
         run = slice(int(index[0]), int(index[-1]) + 1) if index.size else slice(0, 0)
         n = run.stop - run.start
