@@ -261,16 +261,19 @@ class OutputTransaction:
         if self._done:
             raise RuntimeError("the output transaction is already closed")
         target = resolve_output(path)
-        if target.kind == STDOUT:
-            tmp = self._scratch(".stdout")
-        else:
+        if target.kind != STDOUT:
             staged = [_identity(s.target.name, s.target.path) for s in self._staged]
             self._check_new(_identity(target.name, target.path), staged)
-            if target.kind == STREAM:
+        # A signal between creating the temporary file (or a parent folder) and recording it
+        # would leave it behind: it is held back until then, and discards it with the rest.
+        with _deferred_signals(self._guard, committed=False):
+            if target.kind == STDOUT:
+                tmp = self._scratch(".stdout")
+            elif target.kind == STREAM:
                 tmp = self._scratch(target.path.suffix)
             else:
                 tmp = self._temp_beside(target.path)
-        self._staged.append(_Staged(target, tmp))
+            self._staged.append(_Staged(target, tmp))
         return tmp
 
     def unstage(self, tmp: Path) -> None:
@@ -469,7 +472,9 @@ class _SignalGuard:
 
 
 @contextlib.contextmanager
-def _deferred_signals(guard: _SignalGuard | None) -> Iterator[None]:
+def _deferred_signals(guard: _SignalGuard | None, *, committed: bool = True) -> Iterator[None]:
+    """Hold SIGTERM, SIGHUP and SIGINT back while the block runs; one that came is raised
+    after it (``committed``: whether the outputs are installed by then)."""
     if guard is None:
         yield
         return
@@ -480,7 +485,7 @@ def _deferred_signals(guard: _SignalGuard | None) -> Iterator[None]:
         guard.deferring = False
         pending, guard.pending = guard.pending, None
     if pending is not None:
-        guard.raise_for(pending, committed=True)
+        guard.raise_for(pending, committed=committed)
 
 
 @contextlib.contextmanager

@@ -178,3 +178,32 @@ def test_a_replaced_file_keeps_its_permissions(tmp_path):
     target.chmod(0o600)
     write_text_atomic(target, "new")
     assert target.read_text() == "new" and stat.S_IMODE(target.stat().st_mode) == 0o600
+
+
+@pytest.mark.parametrize("target", ["deeper/out.json", "out.json", "-"])
+def test_a_signal_while_a_temporary_file_is_made_leaves_none(tmp_path, monkeypatch, target):
+    """SIGTERM right after the temporary file (and its new parent folder) exists, before the
+    transaction has recorded it: it is held back until then, and everything is discarded."""
+    import signal
+    import tempfile
+
+    from smcid_common import atomic
+
+    real = tempfile.mkstemp
+
+    def mkstemp_then_signal(*args, **kwargs):
+        made = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return made
+
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", mkstemp_then_signal)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "scratch"))
+    (tmp_path / "scratch").mkdir()
+    out = tmp_path / "out"
+    out.mkdir()
+    with pytest.raises(atomic.Terminated) as raised, atomic.output_transaction() as transaction:
+        transaction.stage(target if target == "-" else out / target)
+        pytest.fail("the signal was not raised once the file was recorded")
+    assert not raised.value.committed
+    assert list(out.iterdir()) == [] and list((tmp_path / "scratch").iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
