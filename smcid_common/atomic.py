@@ -234,6 +234,8 @@ class OutputTransaction:
     _created_dirs: list[Path] = field(default_factory=list)
     _guard: _SignalGuard | None = None
     _done: bool = False
+    #: Every output is installed (the commit went through).
+    committed: bool = False
 
     def add_input(self, path: str | os.PathLike[str]) -> None:
         """Record a file the command reads: no output may be the same file."""
@@ -344,6 +346,7 @@ class OutputTransaction:
                 for staged in self._staged:
                     if staged.target.kind == STDOUT:
                         _write_stdout(staged.tmp)
+                self.committed = True
             finally:
                 self.discard()
 
@@ -521,9 +524,12 @@ def output_transaction(
         yield transaction
         transaction.commit()
     finally:
-        transaction.discard()
-        _ACTIVE.reset(token)
-        guard.restore()
+        # The clean-up holds signals back too: one arriving now must not cut it short, leaving
+        # temporaries behind or smcid's handlers installed in the caller's process.
+        with _deferred_signals(transaction._guard, committed=transaction.committed):
+            transaction.discard()
+            _ACTIVE.reset(token)
+            guard.restore()
 
 
 def active_transaction() -> OutputTransaction | None:

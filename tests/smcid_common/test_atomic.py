@@ -207,3 +207,38 @@ def test_a_signal_while_a_temporary_file_is_made_leaves_none(tmp_path, monkeypat
     assert not raised.value.committed
     assert list(out.iterdir()) == [] and list((tmp_path / "scratch").iterdir()) == []
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+@pytest.mark.parametrize("fail", [True, False])
+def test_a_signal_during_the_clean_up_does_not_cut_it_short(tmp_path, monkeypatch, fail):
+    """SIGTERM while the temporaries are removed (after a failure, or after the commit): every
+    one is removed, the default handler is back, and the signal says whether the outputs were
+    written."""
+    import pathlib
+    import signal
+
+    from smcid_common import atomic
+
+    real = pathlib.Path.unlink
+    sent = []
+
+    def unlink_then_signal(self, *args, **kwargs):
+        real(self, *args, **kwargs)
+        if not sent:
+            sent.append(self)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    out = tmp_path / "out"
+    with pytest.raises(atomic.Terminated) as raised, atomic.output_transaction() as transaction:
+        for name in ("a.json", "b.json", "c.json"):
+            transaction.stage(out / name).write_text(name)
+        monkeypatch.setattr(pathlib.Path, "unlink", unlink_then_signal)
+        if fail:
+            raise OSError(28, "No space left on device")
+    assert sent, "the clean-up removed nothing"
+    assert raised.value.committed is not fail
+    if fail:  # the folder the transaction made goes too
+        assert not out.exists()
+    else:
+        assert sorted(p.name for p in out.iterdir()) == ["a.json", "b.json", "c.json"]
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
