@@ -15,8 +15,10 @@ estimates are identical. Row numbers in messages count data rows from 1.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -133,46 +135,60 @@ def _read_mat_hdf5(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     return out
 
 
+#: Held while a Parquet read has pyarrow's (process-wide) default memory pool swapped.
+_POOL_SWAP = threading.Lock()
+
+
 def _read_parquet(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
+    """Into the system allocator, memory-mapped: into pyarrow's default pool (mimalloc) the
+    read and the numpy work after it took 2 to 6 times longer (page faults); and through
+    ParquetFile rather than read_table, whose dataset layer imports pandas (0.2 s). One reader
+    at a time swaps the default pool, and puts it back."""
+    import pyarrow as pa
+
+    with _POOL_SWAP:
+        previous = pa.default_memory_pool()
+        pa.set_memory_pool(pa.system_memory_pool())
+        try:
+            table = _parquet_table(path, columns)
+            return {name: _float64_values(table.column(name)) for name in columns}
+        finally:
+            pa.set_memory_pool(previous)
+
+
+def _parquet_table(path: Path, columns: Sequence[str]) -> Any:
+    """The requested numeric columns of a Parquet file, as a pyarrow Table."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    # Into the system allocator, memory-mapped: into pyarrow's default pool (mimalloc) the
-    # read and the numpy work after it took 2 to 6 times longer (page faults); and through
-    # ParquetFile rather than read_table, whose dataset layer imports pandas (0.2 s).
-    previous = pa.default_memory_pool()
-    pa.set_memory_pool(pa.system_memory_pool())
     try:
-        try:
-            file = pq.ParquetFile(path, memory_map=True)
-            schema = file.schema_arrow
-        except (pa.ArrowException, OSError) as exc:
-            raise DataError(f"{path}: not a readable Parquet file ({_one_line(exc)})") from None
-        with file:
-            _missing(path, columns, schema.names, "column")
-            for name in columns:
-                field = schema.field(name)
-                if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)):
-                    raise DataError(
-                        f"{path}: column {name!r} has type {field.type}; a column must be numeric"
-                    )
-            table = file.read(columns=list(dict.fromkeys(columns)))
-        out = {}
+        file = pq.ParquetFile(path, memory_map=True)
+        schema = file.schema_arrow
+    except (pa.ArrowException, OSError) as exc:
+        raise DataError(f"{path}: not a readable Parquet file ({_one_line(exc)})") from None
+    with file:
+        _missing(path, columns, schema.names, "column")
         for name in columns:
-            chunked = table.column(name)
-            if chunked.type != pa.float64():
-                chunked = chunked.cast(pa.float64())
-            array = chunked.combine_chunks() if chunked.num_chunks != 1 else chunked.chunk(0)
-            if array.null_count:
-                # Nulls become NaN: the caller reports them as non-finite cells with their row.
-                array = array.fill_null(math.nan)
-            # The values buffer itself (to_numpy would import pandas).
-            out[name] = np.frombuffer(
-                array.buffers()[1], np.float64, count=len(array), offset=8 * array.offset
-            )
-    finally:
-        pa.set_memory_pool(previous)
-    return out
+            field = schema.field(name)
+            if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)):
+                raise DataError(
+                    f"{path}: column {name!r} has type {field.type}; a column must be numeric"
+                )
+        return file.read(columns=list(dict.fromkeys(columns)))
+
+
+def _float64_values(chunked: Any) -> np.ndarray:
+    """A numeric pyarrow ChunkedArray as one float64 array; nulls become NaN (the caller
+    reports them as non-finite cells with their row)."""
+    import pyarrow as pa
+
+    if chunked.type != pa.float64():
+        chunked = chunked.cast(pa.float64())
+    array = chunked.combine_chunks() if chunked.num_chunks != 1 else chunked.chunk(0)
+    if array.null_count:
+        array = array.fill_null(math.nan)
+    # The values buffer itself (to_numpy would import pandas).
+    return np.frombuffer(array.buffers()[1], np.float64, count=len(array), offset=8 * array.offset)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -200,3 +200,18 @@ def test_parquet_row_groups_float32_and_nulls_read_value_for_value(tmp_path):
     pq.write_table(with_null, path, row_group_size=128)
     with pytest.raises(DataError, match=r"row 701, column 'vir': value nan is not finite"):
         read_log(path, AXIS, time_col="t")
+
+
+def test_parquet_reads_in_threads_leave_pyarrows_default_pool_as_it_was(logged):
+    """Each read swaps the process-wide default pool for the system one and puts it back: reads
+    in parallel threads must not leave the swap behind (nor see another's)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    before = pa.default_memory_pool().backend_name
+    reference = read_log(logged["parquet"], AXIS, time_col="t")[0]
+    with ThreadPoolExecutor(4) as pool:
+        logs = list(
+            pool.map(lambda _: read_log(logged["parquet"], AXIS, time_col="t")[0], range(8))
+        )
+    assert pa.default_memory_pool().backend_name == before
+    assert all(np.array_equal(log.y, reference.y) for log in logs)
