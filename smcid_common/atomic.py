@@ -42,7 +42,7 @@ import stat
 import sys
 import tempfile
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -475,10 +475,14 @@ class _SignalGuard:
 
 
 @contextlib.contextmanager
-def _deferred_signals(guard: _SignalGuard | None, *, committed: bool = True) -> Iterator[None]:
+def _deferred_signals(
+    guard: _SignalGuard | None, *, committed: bool | Callable[[], bool] = True
+) -> Iterator[None]:
     """Hold SIGTERM, SIGHUP and SIGINT back while the block runs; one that came is raised
-    after it (``committed``: whether the outputs are installed by then)."""
-    if guard is None:
+    after it (``committed``: whether the outputs are installed by then, or a function that
+    says so at the end). Inside a hold already in place this adds nothing: the outer one
+    raises."""
+    if guard is None or guard.deferring:
         yield
         return
     guard.deferring = True
@@ -488,7 +492,7 @@ def _deferred_signals(guard: _SignalGuard | None, *, committed: bool = True) -> 
         guard.deferring = False
         pending, guard.pending = guard.pending, None
     if pending is not None:
-        guard.raise_for(pending, committed=committed)
+        guard.raise_for(pending, committed=committed() if callable(committed) else committed)
 
 
 @contextlib.contextmanager
@@ -522,11 +526,24 @@ def output_transaction(
         for path in inputs:
             transaction.add_input(path)
         yield transaction
-        transaction.commit()
-    finally:
-        # The clean-up holds signals back too: one arriving now must not cut it short, leaving
-        # temporaries behind or smcid's handlers installed in the caller's process.
-        with _deferred_signals(transaction._guard, committed=transaction.committed):
+    except BaseException:
+        _close(transaction, token, guard, commit=False)
+        raise
+    _close(transaction, token, guard, commit=True)
+
+
+def _close(
+    transaction: OutputTransaction, token: contextvars.Token, guard: _SignalGuard, *, commit: bool
+) -> None:
+    """Commit (or not), clean up and put the signal handlers back, with signals held back
+    throughout: one arriving meanwhile must not cut the clean-up short (leaving temporaries
+    behind, or smcid's handlers in the caller's process), and is raised after it, saying
+    whether the outputs were written."""
+    with _deferred_signals(transaction._guard, committed=lambda: transaction.committed):
+        try:
+            if commit:
+                transaction.commit()
+        finally:
             transaction.discard()
             _ACTIVE.reset(token)
             guard.restore()

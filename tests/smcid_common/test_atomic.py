@@ -242,3 +242,24 @@ def test_a_signal_during_the_clean_up_does_not_cut_it_short(tmp_path, monkeypatc
     else:
         assert sorted(p.name for p in out.iterdir()) == ["a.json", "b.json", "c.json"]
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_a_signal_just_after_the_commit_says_the_outputs_were_written(tmp_path, monkeypatch):
+    """The window between the commit and the clean-up: the outputs are installed, so the
+    signal must not say that none was written."""
+    import signal
+
+    from smcid_common import atomic
+
+    real = atomic.OutputTransaction.commit
+
+    def commit_then_signal(self):
+        real(self)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(atomic.OutputTransaction, "commit", commit_then_signal)
+    with pytest.raises(atomic.Terminated) as raised, atomic.output_transaction() as transaction:
+        transaction.stage(tmp_path / "a.json").write_text("{}")
+    assert raised.value.committed and "after the outputs were written" in str(raised.value)
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
