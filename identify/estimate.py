@@ -200,7 +200,10 @@ def _with_rest_check(
             # Rows near zero velocity, also where every row was fitted after all.
             excluded = max(excluded, fit.near_zero_share)
         negligible = fit.friction_negligible
-    check = rest_check(log, excluded_share=excluded, friction_negligible=negligible)
+    measured = result.rest if isinstance(result, IdimResult) else None
+    check = rest_check(
+        log, excluded_share=excluded, friction_negligible=negligible, measured=measured
+    )
     diagnostics = {**diagnostics, "rest_check": check.to_dict()}
     if check.failed:
         rms_force = abs(k) * float(np.sqrt(np.mean(log.u**2)))

@@ -110,6 +110,9 @@ class IdimResult(ParameterView):
     friction_negligible : bool or None
         Friction is too small to hold the axis (:func:`identify.sensitivity.friction_negligible`):
         rows near zero velocity and rest need no protection; None without friction.
+    rest : tuple or None
+        :func:`identify.rest.rest_share` of the log when the fit measured it (the fallback to
+        every row does), for the quality check to reuse; not part of the diagnostics.
     """
 
     parameters: ParameterEstimate
@@ -128,6 +131,7 @@ class IdimResult(ParameterView):
     sensitivity: dict[str, Any] | None = None
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
+    rest: tuple[float, float, int] | None = None
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -270,6 +274,7 @@ def identify_idim(
     kept, keep = _rows(log.n_samples, filters, max_delay_samples)
     candidates = keep
     rows = None
+    rest = None
     if friction:
         rows = friction_rows(
             columns.pop(),
@@ -322,10 +327,11 @@ def identify_idim(
         )
         first = BandFit(ratio=1.0, n_rows=n_rows, fit=fit)
         if rows is not None and rows.fallback:
+            rest = rest_share(log)
             first, note = after_fallback(
                 filtered,
                 first,
-                rest_share(log)[0],
+                rest[0],
                 log.name,
                 rows.dropped,
                 rows.near_zero_share,
@@ -368,6 +374,7 @@ def identify_idim(
         if rows is None
         else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
         friction_negligible=negligible,
+        rest=rest,
     )
 
 

@@ -31,7 +31,6 @@ to the moves', so such a log passes.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,26 +115,16 @@ class RestCheck:
         }
 
 
+#: Windows per chunk of the rest measurement.
+CHUNK_WINDOWS = 2048
+
+
 def rest_share(log: AxisLog) -> tuple[float, float, int]:
     """The share of ``log`` at rest, the resolution used (rad, m) and the window (samples).
 
-    Computed once per log (the fit's fallback and the quality check both ask), in chunks of
-    :data:`CHUNK_WINDOWS` windows so that every pass over the data stays in the CPU's cache.
+    Computed in chunks of :data:`CHUNK_WINDOWS` windows, so that every pass over the data stays
+    in the CPU's cache.
     """
-    key = id(log)
-    if key not in _MEASURED:
-        _MEASURED[key] = _rest_share(log)
-        # The entry goes with the log: its id cannot be reused before the callback runs.
-        weakref.finalize(log, _MEASURED.pop, key, None)
-    return _MEASURED[key]
-
-
-#: Windows per chunk of the rest measurement.
-CHUNK_WINDOWS = 2048
-_MEASURED: dict[int, tuple[float, float, int]] = {}
-
-
-def _rest_share(log: AxisLog) -> tuple[float, float, int]:
     if log.output_kind == "velocity":
         q = np.concatenate([[0.0], np.cumsum(log.y[:-1])]) / log.fs_hz
     else:
@@ -189,7 +178,11 @@ def _window_spreads(q: np.ndarray, window: int, hop: int, starts: int) -> np.nda
 
 
 def rest_check(
-    log: AxisLog, *, excluded_share: float | None, friction_negligible: bool | None = None
+    log: AxisLog,
+    *,
+    excluded_share: float | None,
+    friction_negligible: bool | None = None,
+    measured: tuple[float, float, int] | None = None,
 ) -> RestCheck:
     """Measure how much of ``log`` the axis spent at rest (see the module notes).
 
@@ -202,6 +195,8 @@ def rest_check(
         fitted.
     friction_negligible : bool, optional
         The fit shows friction negligible (:func:`identify.sensitivity.friction_negligible`).
+    measured : tuple, optional
+        :func:`rest_share` of ``log`` when the fit measured it already.
     """
-    share, resolution, window = rest_share(log)
+    share, resolution, window = rest_share(log) if measured is None else measured
     return RestCheck(share, excluded_share, resolution, window, friction_negligible)

@@ -5,8 +5,9 @@ Where the kernel's huge-page defragmentation policy is ``madvise`` or ``defer+ma
 default of many distributions), a fault in such a region compacts memory synchronously when
 no huge page is free, and on a long-running or virtual machine that stall can cost more than
 the pages save: measured on a 2-core VM, a first difference of 3.6 M samples took 125 ms with
-the hint and 15 ms without, and identifying a 3.6 M-row log about 1.3 times as long with the
-hint (numpy issue 31590 describes the mechanism). numpy reads its switch,
+the hint and 15 ms without, and identifying a 3.6 M-row CSV log 2.9-3.8 s with the hint
+against 1.9-2.0 s without, most of the difference system time (numpy issue 31590 describes
+the mechanism). numpy reads its switch,
 ``NUMPY_MADVISE_HUGEPAGE``, once, when it is imported; the ``smcid`` command sets it to ``0``
 before that, on such kernels, unless the user has set it (``NUMPY_MADVISE_HUGEPAGE=1`` keeps
 the hint). Library users decide for their own process.

@@ -154,4 +154,30 @@ def test_the_chunked_rest_measurement_equals_the_plain_one(fs_hz, n):
     expected_share, expected_resolution = _reference_rest_share(q, window)
     assert share == expected_share
     assert resolution == pytest.approx(expected_resolution, rel=1e-12)
-    assert rest_share(log) is rest_share(log)  # measured once per log
+
+
+def test_the_quality_check_reuses_the_fits_rest_measurement(monkeypatch):
+    """A log that reverses every few dozen samples makes the fit fall back to every row, which
+    measures the rest share; the quality check takes that measurement, not a second one."""
+    import identify.idim
+    import identify.rest
+
+    rng = np.random.default_rng(4)
+    u = np.convolve(rng.standard_normal(40_000), np.ones(25) / 25, mode="same") * 5.0
+    plant = AxisPlant(J=0.02, B=0.2, Fc=0.0, Fs=0.0, offset=0.0)
+    run = simulate_axis(plant, u, encoder_step=1e-5, noise_std=0.0, seed=4)
+    calls = []
+    real = identify.rest.rest_share
+
+    def counted(log):
+        calls.append(log.name)
+        return real(log)
+
+    monkeypatch.setattr(identify.rest, "rest_share", counted)
+    monkeypatch.setattr(identify.idim, "rest_share", counted)
+    model = identify_axis(_log(run.u, run.q_meas), method="idim")
+    assert "every row is used" in " ".join(model.warnings)  # the fallback ran
+    assert calls == ["axis1"]
+    assert model.diagnostics["rest_check"]["rest_share"] == pytest.approx(
+        real(_log(run.u, run.q_meas))[0]
+    )
