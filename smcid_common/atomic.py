@@ -315,7 +315,14 @@ class OutputTransaction:
                 break
             missing.append(parent)
         for parent in reversed(missing):
-            parent.mkdir()
+            try:
+                parent.mkdir()
+            except FileExistsError:
+                # Another process (a fleet worker writing the same robot's next day) made it
+                # between the check and here: it is theirs, so it is not ours to remove.
+                if not parent.is_dir():
+                    raise
+                continue
             self._created_dirs.append(parent)
 
     def _temp_beside(self, target: Path) -> Path:

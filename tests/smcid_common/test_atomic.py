@@ -2,6 +2,7 @@
 
 import os
 import stat
+from pathlib import Path
 
 import pytest
 
@@ -263,3 +264,51 @@ def test_a_signal_just_after_the_commit_says_the_outputs_were_written(tmp_path, 
     assert raised.value.committed and "after the outputs were written" in str(raised.value)
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_a_folder_another_process_makes_meanwhile_is_used_and_left_alone(tmp_path, monkeypatch):
+    # Two fleet workers write one robot's days: both see logs/r000 missing, one makes it first.
+    # The other must write into it, and a failure afterwards must not remove the folder it
+    # did not make.
+    folder = tmp_path / "logs" / "r000"
+    real_mkdir = Path.mkdir
+
+    def raced_mkdir(self, *args, **kwargs):
+        if self == folder:
+            real_mkdir(self)  # the other worker
+            (self / "day2.csv").write_text("theirs")
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", raced_mkdir)
+    write_text_atomic(folder / "day1.csv", "ours")
+    assert (folder / "day1.csv").read_text() == "ours"
+
+    other = tmp_path / "logs" / "r001"
+    raced = {"done": False}
+
+    def raced_empty(self, *args, **kwargs):
+        if self == other and not raced["done"]:
+            raced["done"] = True
+            real_mkdir(self)  # made by the other worker, still empty
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", raced_empty)
+    with pytest.raises(RuntimeError), atomic_path(other / "day1.csv") as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("failed while writing")
+    assert other.is_dir() and list(other.iterdir()) == []
+
+
+def test_a_file_where_the_folder_should_be_is_still_an_error(tmp_path, monkeypatch):
+    folder = tmp_path / "logs"
+    real_mkdir = Path.mkdir
+
+    def file_meanwhile(self, *args, **kwargs):
+        if self == folder:
+            folder.write_text("a file")
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", file_meanwhile)
+    with pytest.raises(FileExistsError):
+        write_text_atomic(folder / "day1.csv", "ours")
+    assert folder.read_text() == "a file"
