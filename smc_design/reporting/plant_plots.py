@@ -191,9 +191,10 @@ def _phase_planes(
     for i, (panel, axis) in enumerate(zip(panels, gains.axes, strict=True)):
         handle = plot_phase_plane(
             smc[name], c=axis.c, axis_index=i, eps=axis.eps, dead_zone_d=axis.dead_zone_D,
-            label=name, ax=panel,
+            label=name, linear=linear[i], ax=panel,
         )  # fmt: skip
-        unit = "m" if linear[i] else "rad"
+        # The ticks read in mm or mrad (plot_phase_plane scales them), so the labels do too.
+        unit = "mm" if linear[i] else "mrad"
         panel.set_xlabel(f"e {names[i]} ({unit})")
         panel.set_ylabel(f"de/dt {names[i]} ({unit}/s)")
         lines += handle.lines

@@ -369,11 +369,12 @@ def plot_phase_plane(
     eps: float | None = None,
     dead_zone_d: float | None = None,
     label: str | None = None,
+    linear: bool | None = None,
     ax: Axes | None = None,
 ) -> PlotHandle:
     """Error phase plane (e, de/dt) with the switching line and the dead-zone lines (Fig. 2, 13).
 
-    The data stay in SI units; the ticks read in mrad and mrad/s (mm, mm/s on axis 3). The
+    The data stay in SI units; the ticks read in mrad and mrad/s (mm, mm/s on a linear axis). The
     view zooms out to a boundary line (|s| = ε, the dead zone) within three times the
     state's spread; the legend lists only the lines inside the view and names the others as
     off scale.
@@ -393,6 +394,9 @@ def plot_phase_plane(
         |c·e + de/dt| / sqrt(c² + 1) = D (Fig. 2's a–a and b–b).
     label : str, optional
         Legend label of the state trajectory (a controller name gets its colour).
+    linear : bool, optional
+        Whether the axis moves in m (labelled mm) rather than rad (mrad); default: the SCARA's
+        layout, where only axis 3 (``axis_index`` 2) is linear.
     ax : Axes, optional
         A new figure if None.
     """
@@ -413,7 +417,7 @@ def plot_phase_plane(
         if offset is not None and offset + c * half <= _SHOW_LINES_WITHIN * spread:
             spread = max(spread, 1.05 * (offset + c * half))
     xlim, ylim = (-half, half), (-spread, spread)
-    unit = "mm" if i == 2 else "mrad"
+    unit = "mm" if (i == 2 if linear is None else linear) else "mrad"
     e_line = np.array(xlim)
     lines.extend(panel.plot(e_line, -c * e_line, color="k", lw=1.0, label="s = 0"))
     off_scale = []

@@ -45,3 +45,24 @@ def test_the_plant_report_holds_every_section_with_each_axis_units(two_axis, est
     assert files.html_path.read_text().count("<img") == len(files.image_paths)
     assert "PASS: the gains meet all 2 existence checks." in files.markdown_path.read_text()
     assert all(isinstance(b, Image) for b in document.images())
+
+
+def test_the_phase_plane_labels_the_unit_its_ticks_are_in(two_axis):
+    """The ticks read in mrad and mm (SI × 1000): the labels must say so for every axis."""
+    from smc_design.reporting.plant_plots import plant_validation_figures
+    from smc_design.reporting.plots import plot_phase_plane
+
+    model, plant, design = two_axis
+    validation = validate_plant(design, plant, controllers=["smc"], model=model)
+    figures = plant_validation_figures(validation, design)
+    panels = figures["phase_plane_worst-case"].axes
+    for panel, unit, name in zip(panels, ("mrad", "mm"), ("arm", "slide"), strict=True):
+        assert panel.get_xlabel() == f"e {name} ({unit})"
+        assert panel.get_ylabel() == f"de/dt {name} ({unit}/s)"
+        assert panel.xaxis.get_major_formatter()(1e-3, 0) == "1"  # 1e-3 m reads 1 mm
+    # An off-scale line is named in the axis' own unit, also for a linear axis that is not
+    # the SCARA's axis 3.
+    slide = design.axes[1]
+    handle = plot_phase_plane(validation.simulations[0], c=slide.c, axis_index=1,
+                              eps=1e3 * slide.eps, linear=True)  # fmt: skip
+    assert "mm/s" in handle.axes[0].get_legend().get_title().get_text()
