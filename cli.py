@@ -676,8 +676,8 @@ def identify(log_path: str, **opts: Any) -> None:
     data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
     method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
     result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
-    or the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
-    rows).
+    the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
+    rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
     """
     from identify.estimate import identify_logs
     from identify.quality import quality_failures

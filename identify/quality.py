@@ -13,6 +13,10 @@ if TYPE_CHECKING:
 MIN_FIT_PERCENT = 50.0
 #: Above this relative standard error a parameter fails the quality check.
 MAX_RELATIVE_STDERR = 0.2
+#: Below this sample rate (Hz) a log is taken for one whose time column is in another unit:
+#: servo drives log at hundreds of Hz or more, and a time column in ms read as s turns a 1 kHz
+#: log into 1 Hz, scaling J by 1e6 and B by 1e3 with an otherwise perfect fit.
+MIN_FS_HZ = 50.0
 
 
 def fit_percent(measured: np.ndarray, predicted: np.ndarray) -> float:
@@ -50,9 +54,16 @@ def quality_failures(
     min_fit_percent`` (%; an unknown fit fails), ``J_stderr/J``, ``B_stderr/B`` at most
     ``max_relative_stderr`` (an unknown standard error passes), the IDIM sensitivity check
     (``diagnostics.sensitivity``, :mod:`identify.sensitivity`), and that the axis did not
-    stick through the log (``diagnostics["rest_check"]``, :mod:`identify.rest`).
+    stick through the log (``diagnostics["rest_check"]``, :mod:`identify.rest`), and that the
+    log's sample rate is one a servo log has (at least ``MIN_FS_HZ``).
     """
     failures = physical_failures(axis)
+    if axis.fs_hz < MIN_FS_HZ:
+        failures.append(
+            f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is below {MIN_FS_HZ:g} Hz, slow for "
+            "a servo log: if the time column is in ms or us, give --time-unit ms or us (read "
+            "as s, a time in ms makes J 1e6 and B 1e3 times too large)"
+        )
     fit = axis.fit_percent
     if fit is None or not fit >= min_fit_percent:
         failures.append(f"axis {axis.name!r}: fit_percent={fit} below {min_fit_percent} %")

@@ -257,3 +257,21 @@ def test_broken_sidecar_is_ignored_with_a_warning(tmp_path):
     assert res.exit_code == 0, res.stderr
     assert "Warning: ignoring the sidecar" in res.stderr
     assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
+
+
+def test_a_time_column_in_ms_read_as_seconds_exits_3(tmp_path):
+    """The log's time in ms, --time-unit left at s: 1 Hz, J 1e6 too large; written, exit 3."""
+    rows = _good_rows()
+    path = tmp_path / "drive.csv"
+    lines = [f"{1e3 * float(r.split(',')[0]):.3f},{r.split(',', 1)[1]}" for r in rows[1:]]
+    path.write_text("\n".join(["time_ms,u,q", *lines]) + "\n")
+    out = tmp_path / "model.json"
+    res = _run(["identify", str(path), "--time-col", "time_ms", "--input-col", "u",
+                "--output-col", "q", "--no-friction", "-o", str(out)])  # fmt: skip
+    assert res.exit_code == 3, res.stderr
+    assert json.loads(out.read_text())["axes"][0]["fs_hz"] == 1.0
+    (error,) = [line for line in res.stderr.splitlines() if line.startswith("Error: ")]
+    assert "fs_hz=1 Hz is below 50 Hz" in error and "--time-unit ms" in error
+    res = _run(["identify", str(path), "--time-col", "time_ms", "--time-unit", "ms",
+                "--input-col", "u", "--output-col", "q", "--no-friction"])  # fmt: skip
+    assert res.exit_code == 0, res.stderr

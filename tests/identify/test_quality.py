@@ -41,3 +41,12 @@ def test_a_good_axis_passes_and_unknown_figures_are_judged_apart(axis_model):
         "axis 'axis1': fit_percent=99.0 below 99.5 %",
         "axis 'axis1': J_stderr=0.01 exceeds 5 % of J=0.1",
     ]
+
+
+def test_a_log_sampled_too_slowly_for_a_servo_fails_and_names_the_time_unit(axis_model):
+    # A time column in ms read as s makes a 1 kHz log 1 Hz: J comes out 1e6 times too large.
+    slow = dataclasses.replace(axis_model("slide", J=6.0e6, B=5.0e4, J_stderr=3e3), fs_hz=1.0)
+    (failure,) = quality_failures(slow)
+    assert failure.startswith("axis 'slide': fs_hz=1 Hz is below 50 Hz")
+    assert "--time-unit ms" in failure
+    assert quality_failures(dataclasses.replace(slow, fs_hz=50.0)) == []
