@@ -469,13 +469,33 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
     return protocol_to_csv(protocol), protocol_to_json(protocol), summary
 
 
+def _once(*decls: str, default: Any = None, show_default: bool = False, **kwargs: Any) -> Any:
+    """An option that holds one value for the whole log (every axis): given twice, it is a
+    usage error rather than click's silent last-one-wins, since a repeat reads as per axis."""
+
+    def pick(ctx: click.Context, param: click.Parameter, values: tuple[Any, ...]) -> Any:
+        if len(values) > 1:
+            listed = ", ".join(repr(v) for v in values)
+            raise click.UsageError(
+                f"{param.opts[0]} given {len(values)} times ({listed}): it applies to every "
+                "axis of the log; identify axes that differ in it in separate runs and join "
+                "them with smcid merge",
+                ctx,
+            )
+        return values[0] if values else default
+
+    if show_default:  # as click shows a single option's default (a multiple's reads "(x)")
+        shown = f"[default: {default}]"
+        kwargs["help"] = f"{kwargs['help']}  {shown}" if kwargs.get("help") else shown
+    return click.option(*decls, multiple=True, callback=pick, **kwargs)
+
+
 def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """The CSV column and unit options shared by ``identify`` and ``bode``."""
+    """The CSV column and unit options shared by ``identify``, ``bode``, ``compare`` and
+    ``design --disturbance-log``."""
     options = [
-        click.option("--time-col", default="time_s", show_default=True, help="Time column."),
-        click.option(
-            "--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True
-        ),
+        _once("--time-col", default="time_s", show_default=True, help="Time column."),
+        _once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
         click.option(
             "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
         ),
@@ -488,30 +508,27 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
             multiple=True,
             help="Axis name, paired with the column pairs by order; alone, selects NAME_u/NAME_y.",
         ),
-        click.option("--output-kind", type=click.Choice(["position", "velocity"]), default=None),
-        click.option(
+        _once("--output-kind", type=click.Choice(["position", "velocity"])),
+        _once(
             "--input-unit",
             type=click.Choice(["V", "A", "N*m", "N"]),
             default="V",
             show_default=True,
         ),
-        click.option(
+        _once(
             "--output-unit",
             type=click.Choice(["rad", "deg", "m", "mm", "rad/s", "rpm", "m/s", "counts"]),
-            default=None,
             help="Default rad, or rad/s with --output-kind velocity.",
         ),
-        click.option(
-            "--counts-per-unit", type=float, default=None, help="Encoder counts per unit."
-        ),
-        click.option(
+        _once("--counts-per-unit", type=float, help="Encoder counts per unit."),
+        _once(
             "--counts-unit",
             type=click.Choice(["rad", "deg", "m", "mm"]),
             default="rad",
             show_default=True,
             help="The unit --counts-per-unit refers to.",
         ),
-        click.option(
+        _once(
             "--jitter-tol",
             type=float,
             default=0.05,

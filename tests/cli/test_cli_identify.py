@@ -132,6 +132,25 @@ def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
             ["--input-col", "u", "--output-col", "q", "--output-unit", "furlong"],
             "'furlong' is not one of",
         ),
+        # A unit applies to every axis of the log: repeating it (as if per axis) used to keep
+        # the last one for all axes, silently.
+        (
+            [
+                "--input-col",
+                "u",
+                "--output-col",
+                "q",
+                "--output-unit",
+                "mm",
+                "--output-unit",
+                "deg",
+            ],
+            "--output-unit given 2 times ('mm', 'deg'): it applies to every axis",
+        ),
+        (
+            ["--input-col", "u", "--output-col", "q", "--time-unit", "ms", "--time-unit", "s"],
+            "--time-unit given 2 times",
+        ),
     ],
 )
 def test_usage_errors_exit_2(good_csv, args, message):
