@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from smcid_common.errors import DataError
+from smcid_common.errors import DataError, one_line
 
 #: File suffixes (lower case) read by this module, and the kind of file each is.
 SUFFIXES = {".mat": "mat", ".parquet": "parquet", ".pq": "parquet"}
@@ -98,7 +98,7 @@ def _read_mat(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
         # scipy refuses MAT v7.3 (HDF5 inside): read it with h5py.
         return _read_mat_hdf5(path, columns)
     except (ValueError, TypeError, OSError) as exc:
-        raise DataError(f"{path}: not a readable MAT file ({_one_line(exc)})") from None
+        raise DataError(f"{path}: not a readable MAT file ({one_line(exc)})") from None
     _missing(path, columns, available, "variable")
     contents = loadmat(path, variable_names=list(columns), squeeze_me=False, mat_dtype=False)
     return {name: _vector(path, name, np.asarray(contents[name])) for name in columns}
@@ -110,7 +110,7 @@ def _read_mat_hdf5(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     try:
         handle = h5py.File(path, "r")
     except OSError as exc:
-        raise DataError(f"{path}: not a readable MAT v7.3 (HDF5) file ({_one_line(exc)})") from None
+        raise DataError(f"{path}: not a readable MAT v7.3 (HDF5) file ({one_line(exc)})") from None
     with handle:
         # MATLAB's own bookkeeping groups start with '#'.
         available = [
@@ -165,7 +165,7 @@ def _parquet_table(path: Path, columns: Sequence[str]) -> Any:
         file = pq.ParquetFile(path, memory_map=True)
         schema = file.schema_arrow
     except (pa.ArrowException, OSError) as exc:
-        raise DataError(f"{path}: not a readable Parquet file ({_one_line(exc)})") from None
+        raise DataError(f"{path}: not a readable Parquet file ({one_line(exc)})") from None
     with file:
         _missing(path, columns, schema.names, "column")
         for name in columns:
@@ -189,7 +189,3 @@ def _float64_values(chunked: Any) -> np.ndarray:
         array = array.fill_null(math.nan)
     # The values buffer itself (to_numpy would import pandas).
     return np.frombuffer(array.buffers()[1], np.float64, count=len(array), offset=8 * array.offset)
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())

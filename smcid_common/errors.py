@@ -31,3 +31,9 @@ class OutputPathError(SmcidError, ValueError):
 
     A usage error: the CLI reports it with exit code 2, before (or instead of) writing anything.
     """
+
+
+def one_line(exc: BaseException) -> str:
+    """``exc``'s message with its line breaks and runs of blanks folded into single spaces, for
+    an error of ours that quotes a library's (the CLI prints one line)."""
+    return " ".join(str(exc).split())
