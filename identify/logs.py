@@ -249,7 +249,9 @@ def read_log(
     with open_input(path, max_bytes=MAX_LOG_BYTES, what="log") as source:
         data = _read_columns(path, source, columns, inputs={spec.input_col for spec in axes})
     time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
-    fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
+    fs_hz, jitter, time_warnings = _check_time(
+        path, time_col, time_s, jitter_tol, recorded=(data[time_col].values, time_unit)
+    )
     if time_s.shape[0] < min_samples:
         raise InsufficientExcitationError(
             f"{path}: {time_s.shape[0]} data rows, at least {min_samples} needed for this method"
@@ -400,8 +402,18 @@ def _row(path: Path, row: int) -> str:
 
 
 def _check_time(
-    path: Path, time_col: str, time_s: np.ndarray, jitter_tol: float
+    path: Path,
+    time_col: str,
+    time_s: np.ndarray,
+    jitter_tol: float,
+    *,
+    recorded: tuple[np.ndarray, str],
 ) -> tuple[float, float, list[str]]:
+    """The sampling rate (Hz), the largest step deviation (fraction of the step) and warnings.
+
+    ``recorded`` is the time column as the file holds it and its unit: a message about single
+    time stamps quotes them so, as the user finds them in the file.
+    """
     if time_s.shape[0] < 2:
         raise InsufficientExcitationError(f"{path}: only {time_s.shape[0]} data row(s)")
     smallest, largest = _step_extremes(time_s)
@@ -409,9 +421,11 @@ def _check_time(
         dt = np.diff(time_s)
         row = int(np.flatnonzero(dt <= 0)[0]) + 1
         what = "duplicated" if dt[row - 1] == 0 else "decreasing"
+        values, unit = recorded
         raise DataError(
-            f"{path} {_row(path, row)}, column {time_col!r}: {what} time {float(time_s[row])!r} "
-            f"after {float(time_s[row - 1])!r} (time must increase strictly)"
+            f"{path} {_row(path, row)}, column {time_col!r}: {what} time "
+            f"{float(values[row])!r} {unit} after {float(values[row - 1])!r} {unit} "
+            f"(time must increase strictly)"
         )
     # The median of a strided subsample is as robust and much cheaper on long logs.
     stride = max((time_s.size - 1) // MEDIAN_SAMPLES, 1)

@@ -129,11 +129,11 @@ def _bad_files():
         ),
         "duplicated time": (
             with_row(10, f"{cells(9)[0]},1.0,0.0"),
-            r"line 12, column 'time_s': duplicated time 0.009 after 0.009",
+            r"line 12, column 'time_s': duplicated time 0.009 s after 0.009 s",
         ),
         "decreasing time": (
             with_row(10, "0.002000,1.0,0.0"),
-            r"line 12, column 'time_s': decreasing time 0.002 after 0.009",
+            r"line 12, column 'time_s': decreasing time 0.002 s after 0.009 s",
         ),
         "jitter beyond tolerance": (
             with_row(50, jittered),
@@ -215,7 +215,7 @@ def _bad_files():
                     ),
                 ]
             ),
-            r"duplicated time 1e\+308 after 1e\+308",
+            r"duplicated time 1e\+308 s after 1e\+308 s",
         ),
         "CR-only line ends with a bad cell": (
             _text([header, *body[:5], f"{t10},x,0", *body[6:]], end="\r"),

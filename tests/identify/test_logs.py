@@ -49,6 +49,24 @@ def test_counts_and_milliseconds(tmp_path, signals):
     assert log.linear and log.fs_hz == 1000.0
 
 
+def test_a_repeated_time_stamp_is_quoted_as_the_file_holds_it(tmp_path, signals):
+    # A drive log in ms: the message must show 34999.0 ms, not the 34.999 s it was turned into.
+    t, u, y = signals
+    t_ms = 34_000.0 + t * 1000.0
+    t_ms[11] = t_ms[10]
+    path = _write(tmp_path / "a.csv", t_ms, u, y, header="time_ms,u,y")
+    with pytest.raises(
+        DataError,
+        match=r"line 13, column 'time_ms': duplicated time 34010.0 ms "
+        r"after 34010.0 ms \(time must increase strictly\)",
+    ):
+        read_log(path, AXIS, time_col="time_ms", time_unit="ms")
+    t_ms[11] = t_ms[9]
+    _write(path, t_ms, u, y, header="time_ms,u,y")
+    with pytest.raises(DataError, match=r"decreasing time 34009.0 ms after 34010.0 ms"):
+        read_log(path, AXIS, time_col="time_ms", time_unit="ms")
+
+
 def test_trailing_blank_lines_are_ignored(tmp_path, signals):
     t, u, y = signals
     (log,) = read_log(_write(tmp_path / "a.csv", t, u, y, tail="\n\n"), AXIS)
