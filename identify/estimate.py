@@ -104,6 +104,7 @@ def identify_axis(
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
+        _check_time_unit(log, excitation)
         return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
     chosen, reason, match = _choose(method, log, excitation)
     choice = None
@@ -365,9 +366,10 @@ def _choose(
 TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
 
 
-def _check_time_unit(log: AxisLog, excitation: ExcitationSignal) -> None:
-    """A log sampled 1000 or 10^6 times faster or slower than its excitation was played has
-    its time column in another unit: refuse it rather than fit wrong parameters."""
+def _check_time_unit(log: AxisLog, excitation: Any) -> None:
+    """A log sampled 1000 or 10^6 times faster or slower than its excitation (a test signal
+    or a reciprocating protocol: anything with ``fs_hz``) was played has its time column in
+    another unit: refuse it rather than fit wrong parameters."""
     ratio = log.fs_hz / excitation.fs_hz
     if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
         raise DataError(

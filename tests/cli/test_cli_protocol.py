@@ -76,6 +76,27 @@ def test_identify_reads_the_protocol_sidecar_and_is_within_half_a_percent(protoc
     assert (folder / "bode.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.parametrize(("factor", "unit", "shown"), [(1000.0, "s", "0.001 times"),
+                                                       (1.0, "ms", "1000 times")])  # fmt: skip
+def test_a_protocol_log_in_the_wrong_time_unit_gets_the_time_unit_hint(
+    protocol_files, tmp_path, factor, unit, shown
+):
+    # A drive log with its time in ms read as s, and one in s read as ms.
+    folder, _, _ = protocol_files
+    table = np.loadtxt(folder / "log.csv", delimiter=",", skiprows=1)
+    table[:, 0] *= factor
+    log = tmp_path / "log.csv"
+    np.savetxt(log, table, fmt="%.12g", delimiter=",", header="time_s,u,q", comments="")
+    out = tmp_path / "model.json"
+    result = invoke("identify", log, "--input-col", "u", "--output-col", "q", "--time-unit",
+                    unit, "--excitation", folder / "signal.json", "-o", out)  # fmt: skip
+    assert result.exit_code == 1
+    assert shown in result.stderr
+    assert "the time column is in another unit than --time-unit says" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
 def test_bode_draws_the_indirect_response_of_a_protocol_log(protocol_files, tmp_path):
     folder, _, _ = protocol_files
     model = tmp_path / "model.json"
