@@ -129,6 +129,7 @@ def design_for_plant(
         An inequality cannot hold on some axis.
     """
     pairs, warnings = _matched_axes(model, plant, axes, source)
+    warnings.extend(filter(None, (_load_range_warning(m, p, sigma, source) for m, p in pairs)))
     envelopes = tuple(plant_envelope(p) for _, p in pairs)
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
     if slopes is None:
@@ -149,6 +150,29 @@ def design_for_plant(
     if warnings:
         design = replace(design, warnings=(*warnings, *design.warnings))
     return PlantDesign(design, envelope, PlantDescription(tuple(p for _, p in pairs)))
+
+
+def _load_range_warning(
+    axis: AxisModel, plant_axis: PlantAxis, sigma: float, source: str
+) -> str | None:
+    """A warning when the identified J (± sigma standard errors) misses the plant's J range.
+
+    The design covers the hull of both, so it is not unsafe; but an axis identified at a load
+    outside the range the user gave means either range or identification is not what the
+    user thinks (a J range in other units, the wrong payload mounted during the test).
+    """
+    if plant_axis.J_range is None:
+        return None
+    lo, hi = plant_axis.J_range
+    spread = sigma * (axis.J_stderr or 0.0)
+    if axis.J + spread >= lo and axis.J - spread <= hi:
+        return None
+    return (
+        f"axis {axis.name!r}: the identified J={axis.J:.6g} (± {sigma:g} standard errors: "
+        f"± {spread:.3g}) lies outside {source}'s J_range [{lo:.6g}, {hi:.6g}]; the design "
+        f"covers both, but check the range (in the model's units, {axis.units.get('J', '?')}) "
+        f"and the load the axis was identified at"
+    )
 
 
 def default_slope(axis: AxisModel, plant_axis: PlantAxis, sigma: float) -> float:

@@ -72,6 +72,22 @@ def test_rest_part_inertia_range_and_position_slope_reach_the_design(axis_model)
     assert (g.M2.pos, g.M2.neg) == pytest.approx((-4.4, 4.4))
 
 
+@pytest.mark.parametrize(
+    ("J_range", "warned"), [((3.5, 5.0), True), ((0.5, 1.6), True), ((2.2, 3.0), False)]
+)
+def test_an_identified_inertia_outside_the_load_range_is_a_warning(axis_model, J_range, warned):
+    # J = 2 ± 3 x 0.1: [1.7, 2.3] overlaps (2.2, 3.0) but neither (3.5, 5.0) nor (0.5, 1.6).
+    model = IdentifiedModel((axis_model("x", 2.0, 10.0, J_stderr=0.1),))
+    result = design_for_plant(model, _plant(_x(J_range=J_range)), slopes=1.0, source="p.json")
+    lo, hi = J_range
+    expected = (
+        f"axis 'x': the identified J=2 (± 3 standard errors: ± 0.3) lies outside p.json's "
+        f"J_range [{lo:g}, {hi:g}]; the design covers both"
+    )
+    assert any(w.startswith(expected) for w in result.warnings) == warned
+    assert len(result.warnings) == warned
+
+
 def test_default_slope_is_half_the_bound_over_the_box(axis_model):
     model = IdentifiedModel((axis_model("x", 2.0, 10.0, J_stderr=0.1, B_stderr=0.5),))
     g = design_for_plant(model, _plant(_x(J_range=(1.0, 2.5)))).design.axis("x")
