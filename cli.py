@@ -515,18 +515,25 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
             default="V",
             show_default=True,
         ),
-        _once(
+        click.option(
             "--output-unit",
             type=click.Choice(["rad", "deg", "m", "mm", "rad/s", "rpm", "m/s", "counts"]),
-            help="Default rad, or rad/s with --output-kind velocity.",
+            multiple=True,
+            help="Default rad, or rad/s with --output-kind velocity; once for all axes or "
+            "once per axis.",
         ),
-        _once("--counts-per-unit", type=float, help="Encoder counts per unit."),
-        _once(
+        click.option(
+            "--counts-per-unit",
+            type=float,
+            multiple=True,
+            help="Encoder counts per unit; once, or once per axis in counts.",
+        ),
+        click.option(
             "--counts-unit",
             type=click.Choice(["rad", "deg", "m", "mm"]),
-            default="rad",
-            show_default=True,
-            help="The unit --counts-per-unit refers to.",
+            multiple=True,
+            help="The unit --counts-per-unit refers to; once, or once per axis in counts.  "
+            "[default: rad]",
         ),
         _once(
             "--jitter-tol",
@@ -549,15 +556,21 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
     except DataError as exc:
         raise click.UsageError(str(exc)) from None
-    unit = columns["output_unit"]
-    if unit is None:
-        unit = "rad/s" if columns["output_kind"] == "velocity" else "rad"
+    units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
+    cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
+    if len(units) == len(cpus) == len(counts_units) == 1:
+        output = OutputScale(units[0], cpus[0], counts_units[0])
+    elif len(units) == len(counts_units) == 1 and not cpus:
+        output = OutputScale(units[0], None, counts_units[0])
+    else:
+        output = None
+        specs = _own_output_scales(specs, units, cpus, counts_units)
     return read_log(
         log_path,
         specs,
         time_col=columns["time_col"],
         time_unit=columns["time_unit"],
-        output=OutputScale(unit, columns["counts_per_unit"], columns["counts_unit"]),
+        output=output,
         output_kind=columns["output_kind"],
         input_unit=columns["input_unit"],
         jitter_tol=columns["jitter_tol"],
@@ -595,18 +608,53 @@ def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list
     return excitation, [f"using the excitation sidecar {sidecar}"]
 
 
+def _per_axis(option: str, values: tuple[Any, ...], n_axes: int, which: str = "") -> list:
+    """An option given once (every axis), once per axis (by order of the column pairs), or not
+    (None for each); ``which`` qualifies the axes counted (" in counts")."""
+    if not values:
+        return [None] * n_axes
+    if len(values) == 1:
+        return [values[0]] * n_axes
+    if len(values) != n_axes:
+        axes = "axis" if n_axes == 1 else "axes"
+        raise click.UsageError(
+            f"{option} given {len(values)} times for {n_axes} {axes}{which}: give it once (all of "
+            f"them) or once per axis, in the order of the column pairs"
+        )
+    return list(values)
+
+
 def _gains_per_axis(gains: tuple[float, ...], n_axes: int) -> list[float | None]:
     """--gain given once (all axes), once per axis (by order of the column pairs), or not."""
-    if not gains:
-        return [None] * n_axes
-    if len(gains) == 1:
-        return [gains[0]] * n_axes
-    if len(gains) != n_axes:
-        raise click.UsageError(
-            f"--gain given {len(gains)} times for {n_axes} axes: give it once (all axes) or "
-            f"once per axis, in the order of the column pairs"
+    return _per_axis("--gain", gains, n_axes)
+
+
+def _own_output_scales(
+    specs: tuple[Any, ...], units: tuple[str, ...], cpus: tuple[float, ...], counts_units: tuple
+) -> tuple[Any, ...]:
+    """Each axis with its own output scale: --output-unit once or per axis; the counts options
+    once or once per axis in counts (in their order), applied to those axes only."""
+    import dataclasses
+
+    from identify.logs import OutputScale
+
+    per_axis = _per_axis("--output-unit", units, len(specs))
+    counted = [i for i, unit in enumerate(per_axis) if unit == "counts"]
+    if not counted:  # the counts options then make each axis' error, as for one axis
+        counted = list(range(len(specs)))
+    which = " in counts" if len(counted) < len(specs) else ""
+    per_cpu = dict(
+        zip(counted, _per_axis("--counts-per-unit", cpus, len(counted), which), strict=True)
+    )
+    per_unit = dict(
+        zip(counted, _per_axis("--counts-unit", counts_units, len(counted), which), strict=True)
+    )
+    return tuple(
+        dataclasses.replace(
+            spec, output=OutputScale(unit, per_cpu.get(i), per_unit.get(i) or "rad")
         )
-    return list(gains)
+        for i, (spec, unit) in enumerate(zip(specs, per_axis, strict=True))
+    )
 
 
 def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:

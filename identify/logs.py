@@ -85,11 +85,16 @@ class AxisColumns:
         Axis name used in the model (e.g. ``"axis1"``).
     input_col, output_col : str
         Column names of the input u and the measured output y.
+    output : OutputScale, optional
+        This axis' output unit, where the axes of one log differ (a SCARA's rotary joints in
+        deg beside its vertical axis in mm, or encoders of different resolutions); None takes
+        the ``output`` given to :func:`read_log`.
     """
 
     name: str
     input_col: str
     output_col: str
+    output: OutputScale | None = None
 
 
 @dataclass(frozen=True)
@@ -216,9 +221,10 @@ def read_log(
     time_unit : str
         ``"s"``, ``"ms"`` or ``"us"``.
     output : OutputScale, optional
-        Unit of the output columns (default rad).
+        Unit of the output columns (default rad), for the axes without their own
+        (:attr:`AxisColumns.output`).
     output_kind : str, optional
-        ``"position"`` or ``"velocity"``; must agree with the unit when given.
+        ``"position"`` or ``"velocity"``; must agree with every axis' unit when given.
     input_unit : str
         Unit label of the inputs: V, A, N*m or N.
     min_samples : int
@@ -238,9 +244,8 @@ def read_log(
         A constant input or output.
     """
     path = Path(path)
-    output = output or OutputScale()
-    factor, kind, linear = output.factor_kind_linear()
-    _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
+    _check_options(axes, output_kind, input_unit, time_unit, jitter_tol)
+    scales = _output_scales(axes, output or OutputScale(), output_kind)
     columns = _columns_needed(time_col, axes)
     if table_kind(path) is not None and is_stream(path):
         raise DataError(
@@ -261,15 +266,38 @@ def read_log(
             path,
             spec,
             data,
-            scale=(factor, kind, linear),
+            scale=scale,
             input_unit=input_unit,
             fs_hz=fs_hz,
             time_s=time_s,
             jitter=jitter,
             warnings=time_warnings,
         )
-        for spec in axes
+        for spec, scale in zip(axes, scales, strict=True)
     )
+
+
+def _output_scales(
+    axes: Sequence[AxisColumns], default: OutputScale, output_kind: str | None
+) -> list[tuple[float, str, bool]]:
+    """Each axis' (factor to SI, kind, linear), its own scale or ``default``; an invalid scale
+    or one that contradicts ``output_kind`` is an error (naming the axis when they differ)."""
+    own = any(spec.output is not None for spec in axes)
+    scales = []
+    for spec in axes:
+        scale = spec.output or default
+        where = f"axis {spec.name!r}: " if own else ""
+        try:
+            factor, kind, linear = scale.factor_kind_linear()
+        except DataError as exc:
+            raise DataError(f"{where}{exc}") from None
+        if output_kind is not None and output_kind != kind:
+            raise DataError(
+                f"{where}output_kind={output_kind!r} contradicts output_unit={scale.unit!r} "
+                f"({kind})"
+            )
+        scales.append((factor, kind, linear))
+    return scales
 
 
 def _axis_log(
@@ -308,7 +336,7 @@ def _axis_log(
     )
 
 
-def _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, unit) -> None:
+def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None:
     if not axes:
         raise DataError("no axis given: need at least one input/output column pair")
     names = [a.name for a in axes]
@@ -317,8 +345,6 @@ def _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, u
         raise DataError(f"axis name(s) {', '.join(duplicates)} given more than once")
     if output_kind is not None and output_kind not in OUTPUT_KINDS:
         raise DataError(f"output_kind={output_kind!r} must be one of {', '.join(OUTPUT_KINDS)}")
-    if output_kind is not None and output_kind != kind:
-        raise DataError(f"output_kind={output_kind!r} contradicts output_unit={unit!r} ({kind})")
     if input_unit not in INPUT_UNITS:
         raise DataError(f"input_unit={input_unit!r} must be one of {', '.join(INPUT_UNITS)}")
     if time_unit not in TIME_UNITS:

@@ -132,8 +132,8 @@ def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
             ["--input-col", "u", "--output-col", "q", "--output-unit", "furlong"],
             "'furlong' is not one of",
         ),
-        # A unit applies to every axis of the log: repeating it (as if per axis) used to keep
-        # the last one for all axes, silently.
+        # An output unit is given once (every axis) or once per axis: twice for one axis used
+        # to keep the last one, silently.
         (
             [
                 "--input-col",
@@ -145,7 +145,7 @@ def test_quality_failure_exits_3_after_writing(good_csv, tmp_path):
                 "--output-unit",
                 "deg",
             ],
-            "--output-unit given 2 times ('mm', 'deg'): it applies to every axis",
+            "--output-unit given 2 times for 1 axis: give it once (all of them) or once per axis",
         ),
         (
             ["--input-col", "u", "--output-col", "q", "--time-unit", "ms", "--time-unit", "s"],
@@ -294,3 +294,81 @@ def test_a_time_column_in_ms_read_as_seconds_exits_3(tmp_path):
     res = _run(["identify", str(path), "--time-col", "time_ms", "--time-unit", "ms",
                 "--input-col", "u", "--output-col", "q", "--no-friction"])  # fmt: skip
     assert res.exit_code == 0, res.stderr
+
+
+@pytest.fixture(scope="module")
+def mixed_units_csv(tmp_path_factory):
+    """One log, three axes with the same motion logged as a drive would: counts of a rotary
+    encoder (1e5 per rad), degrees, and counts of a linear scale (2000 per mm, the motion in m)."""
+    rows = [line.split(",") for line in _good_rows()[1:]]
+    t, u, q = (np.array([float(r[i]) for r in rows]) for i in range(3))
+    table = np.column_stack([t, u, q * 1e5, u, np.degrees(q), u, q * 1e3 * 2000.0])
+    path = tmp_path_factory.mktemp("mixed") / "mixed.csv"
+    header = "time_s,a_u,a_y,b_u,b_y,c_u,c_y"
+    np.savetxt(path, table, fmt="%.17g", delimiter=",", header=header, comments="")
+    return path
+
+
+MIXED = ["--axis", "a", "--axis", "b", "--axis", "c", "--method", "idim", "--no-friction"]
+
+
+def test_each_axis_may_have_its_own_output_unit(mixed_units_csv):
+    res = _run(["identify", str(mixed_units_csv), *MIXED,
+                "--output-unit", "counts", "--output-unit", "deg", "--output-unit", "counts",
+                "--counts-per-unit", "1e5", "--counts-per-unit", "2000",
+                "--counts-unit", "rad", "--counts-unit", "mm"])  # fmt: skip
+    assert res.exit_code == 0, res.stderr
+    axes = {a["name"]: a for a in json.loads(res.stdout)["axes"]}
+    for name in "abc":
+        assert axes[name]["J"] == pytest.approx(0.02, rel=1e-2)
+        assert axes[name]["B"] == pytest.approx(0.2, rel=1e-2)
+    assert axes["a"]["units"]["J"] == axes["b"]["units"]["J"] == "V*s^2/rad"
+    assert axes["c"]["units"]["J"] == "V*s^2/m"
+    # The same as each axis read on its own with one unit.
+    alone = _run(["identify", str(mixed_units_csv), "--axis", "c", "--method", "idim",
+                  "--no-friction", "--output-unit", "counts", "--counts-per-unit", "2000",
+                  "--counts-unit", "mm"])  # fmt: skip
+    assert alone.exit_code == 0, alone.stderr
+    assert json.loads(alone.stdout)["axes"][0] == axes["c"]
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (
+            ["--output-unit", "deg", "--output-unit", "rad"],
+            "--output-unit given 2 times for 3 axes",
+        ),
+        (
+            ["--output-unit", "counts", "--output-unit", "deg", "--output-unit", "counts",
+             "--counts-per-unit", "1", "--counts-per-unit", "2", "--counts-per-unit", "3"],
+            "--counts-per-unit given 3 times for 2 axes in counts",
+        ),
+        (
+            ["--output-unit", "counts", "--counts-per-unit", "1e5", "--counts-unit", "rad",
+             "--counts-unit", "mm"],
+            "--counts-unit given 2 times for 3 axes: give it once (all of them) or once per axis",
+        ),
+    ],
+)  # fmt: skip
+def test_per_axis_unit_options_of_the_wrong_count_are_usage_errors(
+    mixed_units_csv, options, message
+):
+    res = _run(["identify", str(mixed_units_csv), *MIXED, *options])
+    assert res.exit_code == 2
+    assert message in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_bad_unit_of_one_axis_is_named_with_the_axis(mixed_units_csv):
+    res = _run(["identify", str(mixed_units_csv), *MIXED,
+                "--output-unit", "counts", "--output-unit", "deg", "--output-unit", "rad/s",
+                "--counts-per-unit", "1e5", "--output-kind", "position"])  # fmt: skip
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "Error: axis 'c': output_kind='position' contradicts output_unit='rad/s' (velocity)"
+    )
+    res = _run(["identify", str(mixed_units_csv), *MIXED,
+                "--output-unit", "counts", "--output-unit", "deg", "--output-unit", "counts",
+                "--counts-per-unit", "1e5", "--counts-per-unit", "-2"])  # fmt: skip
+    assert res.exit_code == 1
+    assert res.stderr.strip() == "Error: axis 'c': counts_per_unit=-2.0 must be a finite number > 0"
