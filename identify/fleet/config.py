@@ -17,6 +17,11 @@ model each robot is::
      "robots": {"r000": "scara-s4"},
      "default_model": "scara-s4"}
 
+An axis may carry its own ``output_unit``, ``counts_per_unit`` and ``counts_unit`` where the
+model's axes differ (a SCARA's vertical axis on a linear scale: ``{"name": "axis3", ...,
+"counts_per_unit": 2000, "counts_unit": "mm"}``); each key the axis leaves out is the model's
+(the counts keys only for an axis in counts).
+
 ``robots`` maps robot names (the manifest's ``robot`` column) to models; ``default_model``,
 when given, is the model of every robot not listed. Routine closed-loop logs are identified by
 inverse-model least squares (``method`` ``"idim"``, the default; ``"auto"`` picks IDIM too, as
@@ -76,6 +81,9 @@ _MODEL_KEYS = (
     "axes",
 )
 _AXIS_KEYS = ("name", "input_col", "output_col", "gain")
+#: An axis' own output unit, where the model's axes differ (a SCARA's linear axis): each key
+#: missing from the axis is the model's (the counts keys only for an axis in counts).
+_AXIS_OUTPUT_KEYS = ("output_unit", "counts_per_unit", "counts_unit")
 
 
 def _known_keys(fields: Fields, keys: tuple[str, ...]) -> None:
@@ -100,12 +108,15 @@ class AxisConfig:
         Columns of the drive input u and the measured output.
     gain : float or None
         Drive gain k, force per input unit (N·m/V, N/A, ...); None for per-unit-input parameters.
+    output : identify.logs.OutputScale or None
+        The axis' own output unit; None for the model's.
     """
 
     name: str
     input_col: str
     output_col: str
     gain: float | None = None
+    output: OutputScale | None = None
 
 
 @dataclass(frozen=True)
@@ -178,16 +189,24 @@ class ModelConfig:
             "cutoff_hz": self.cutoff_hz,
             "zero_velocity": self.zero_velocity,
             "input_timing": self.input_timing,
-            "axes": [
-                {
-                    "name": a.name,
-                    "input_col": a.input_col,
-                    "output_col": a.output_col,
-                    "gain": a.gain,
-                }
-                for a in self.axes
-            ],
+            "axes": [_axis_dict(a) for a in self.axes],
         }
+
+
+def _axis_dict(axis: AxisConfig) -> dict[str, Any]:
+    entry = {
+        "name": axis.name,
+        "input_col": axis.input_col,
+        "output_col": axis.output_col,
+        "gain": axis.gain,
+    }
+    if axis.output is not None:
+        entry |= {
+            "output_unit": axis.output.unit,
+            "counts_per_unit": axis.output.counts_per_unit,
+            "counts_unit": axis.output.counts_unit,
+        }
+    return entry
 
 
 @dataclass(frozen=True)
@@ -281,23 +300,22 @@ def _read_model(name: str, fields: Fields) -> ModelConfig:
         counts_per_unit=counts_per_unit,
         counts_unit=fields.string("counts_unit", choices=COUNTS_UNITS, default="rad"),
     )
-    try:
-        output.factor_kind_linear()
-    except DataError as exc:
-        raise DataError(f"{fields.where}: {exc}") from None
     entries = fields.items("axes")
     axes = []
     for index, entry in enumerate(entries):
         axis = Fields(entry, f"{fields.where}: axes[{index}]")
-        _known_keys(axis, _AXIS_KEYS)
+        _known_keys(axis, _AXIS_KEYS + _AXIS_OUTPUT_KEYS)
         axes.append(
             AxisConfig(
                 name=axis.string("name"),
                 input_col=axis.string("input_col"),
                 output_col=axis.string("output_col"),
                 gain=axis.number("gain", NONZERO, default=None, nullable=True),
+                output=_axis_output(axis, output),
             )
         )
+    if any(a.output is None for a in axes):
+        _check_output(fields.where, output)
     names = [a.name for a in axes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
@@ -320,6 +338,35 @@ def _read_model(name: str, fields: Fields) -> ModelConfig:
     )
 
 
+def _axis_output(axis: Fields, model: OutputScale) -> OutputScale | None:
+    """The axis' own :class:`OutputScale` when it has one of :data:`_AXIS_OUTPUT_KEYS`."""
+    if not any(key in axis.data for key in _AXIS_OUTPUT_KEYS):
+        return None
+    unit = axis.string("output_unit", choices=tuple(OUTPUT_UNITS), default=model.unit)
+    inherit = unit == "counts" and model.unit == "counts"
+    output = OutputScale(
+        unit=unit,
+        counts_per_unit=axis.number(
+            "counts_per_unit",
+            POSITIVE,
+            default=model.counts_per_unit if inherit else None,
+            nullable=True,
+        ),
+        counts_unit=axis.string(
+            "counts_unit", choices=COUNTS_UNITS, default=model.counts_unit if inherit else "rad"
+        ),
+    )
+    _check_output(axis.where, output)
+    return output
+
+
+def _check_output(where: str, output: OutputScale) -> None:
+    try:
+        output.factor_kind_linear()
+    except DataError as exc:
+        raise DataError(f"{where}: {exc}") from None
+
+
 def read_model_log(
     path: str | Path, model: ModelConfig, axes: Sequence[AxisConfig] | None = None
 ) -> tuple[AxisLog, ...]:
@@ -329,7 +376,7 @@ def read_model_log(
     """
     return read_log(
         path,
-        [AxisColumns(a.name, a.input_col, a.output_col) for a in axes or model.axes],
+        [AxisColumns(a.name, a.input_col, a.output_col, a.output) for a in axes or model.axes],
         time_col=model.time_col,
         time_unit=model.time_unit,
         output=model.output,
