@@ -14,19 +14,6 @@ Per axis, with the conventions the model records (input timing, cut-off):
   1..25, and the share of lags outside the 99 % band. A correct model leaves a white residual
   uncorrelated with the input; an unmodelled pole or delay, or friction that ``Fc sign(q')``
   does not describe, leaves structure in it.
-
-The residual tests use only the rows where ``Fc sign(q')`` is the friction force, by the rule
-identification uses (:func:`identify.idim_rows.near_zero_rows`): a row is left out when the
-parallel filter around it holds a sample with ``|q'|`` at or below the threshold the model
-records, else 5 % of the log's RMS velocity. Near a reversal the sign is uncertain and a
-sticking axis's friction balances whatever force acts; the filter smears that error over its
-support, and it would give the residual a structure that follows the stroke direction, not a
-model error. Identification drops the rows within the main lobe of its short filter; this
-filter is longer (:data:`FIR_PERIODS`) and its tails ring at the band's edge, so the rows
-within its whole half-length are dropped. The kept rows have gaps, so each lag's
-correlation is the mean product over the pairs of rows that are both kept, over the variances
-of the kept rows; the 99 % band is ``2.576 / sqrt(n)`` with n the fewest pairs at any lag (a
-band at least as wide as each lag's own). The force fit stays on every decimated row.
 """
 
 from __future__ import annotations
@@ -43,8 +30,6 @@ from smcid_common.errors import DataError
 
 from .bandwidth import choose_cutoff
 from .filterbank import lowpass_taps
-from .idim_rows import ZERO_VELOCITY_SHARE
-from .leastsq import rms_of
 from .logs import AxisLog
 from .model import AxisModel, IdentifiedModel
 
@@ -58,8 +43,7 @@ Z99 = 2.5758293035489
 MAX_OUTSIDE = 2 / MAX_LAG
 #: Butterworth order of the output low-pass (as identification).
 BUTTER_ORDER = 4
-#: Half-length of the parallel FIR, in periods of its cut-off (a sharp edge at the band, so
-#: that a white equation error stays white on rows at the band's Nyquist rate).
+#: Half-length of the parallel FIR, in periods of its cut-off (as identification).
 FIR_PERIODS = 10.0
 
 
@@ -82,10 +66,6 @@ class AxisComparison:
         Half-widths of the 99 % bands.
     time_s, force, predicted : numpy.ndarray
         The decimated rows: time (s), measured force k u and the model's prediction.
-    residual_rows : numpy.ndarray
-        Boolean mask of the decimated rows the residual tests use (away from zero velocity).
-    zero_velocity : float
-        The threshold of that exclusion, rad/s or m/s.
     force_unit : str
         Unit of the force (the model's, as its Fc: V, A, N*m or N); empty when unknown.
     """
@@ -101,8 +81,6 @@ class AxisComparison:
     time_s: np.ndarray
     force: np.ndarray
     predicted: np.ndarray
-    residual_rows: np.ndarray
-    zero_velocity: float
     force_unit: str = ""
 
     @property
@@ -186,15 +164,14 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
     Raises
     ------
     DataError
-        Sampling rate too low for the cut-off, a log too short for the filters, or one too
-        near zero velocity to leave rows for the residual tests.
+        Sampling rate too low for the cut-off, or a log too short for the filters.
     """
     fs = log.fs_hz
     cutoff = _cutoff(model, log)
     band = 0.5 * cutoff
     # Rows at the band's Nyquist rate: a white equation error stays (nearly) white.
     step = max(1, math.floor(fs / (2.0 * band)))
-    columns, force, full_velocity = _filtered_columns(model, log, cutoff, band)
+    columns, force = _filtered_columns(model, log, cutoff, band)
     half = math.ceil(FIR_PERIODS * fs / band) + math.ceil(4.0 * fs / cutoff) + 2
     rows = np.arange(half, log.n_samples - half, step)
     if rows.size < 4 * MAX_LAG:
@@ -208,14 +185,7 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
     residual = measured - predicted
     spread = float(np.linalg.norm(measured - measured.mean()))
     fit = 100.0 * (1.0 - float(np.linalg.norm(residual)) / spread) if spread > 0 else math.nan
-    threshold = _zero_velocity(model, full_velocity[rows[0] : rows[-1] + 1])
-    # The whole half-length of the parallel FIR, not only its main lobe as identification: the
-    # FIR's tails ring at the band's edge, which the rows sample as a residual alternating in
-    # sign, and they reach FIR_PERIODS periods of it.
-    kept = _away_from_zero(full_velocity, rows, threshold, math.ceil(FIR_PERIODS * fs / band))
-    auto, cross, auto_band, cross_band = _correlations(
-        residual, measured, kept, log.name, threshold
-    )
+    auto, cross, auto_band, cross_band = _correlations(residual, measured - measured.mean())
     sim_fit, note = _simulation_fit(model, log)
     return AxisComparison(
         name=log.name,
@@ -229,29 +199,8 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
         time_s=log.t0_s + rows / fs,
         force=measured,
         predicted=predicted,
-        residual_rows=kept,
-        zero_velocity=threshold,
         force_unit=model.units.get("Fc", ""),
     )
-
-
-def _zero_velocity(model: AxisModel, velocity: np.ndarray) -> float:
-    """The zero-velocity threshold the model records (IDIM's), else identification's default
-    share of the RMS ``velocity`` (rad/s or m/s)."""
-    recorded = (model.diagnostics or {}).get("zero_velocity")
-    if isinstance(recorded, int | float) and 0 < recorded < math.inf:
-        return float(recorded)
-    return ZERO_VELOCITY_SHARE * rms_of(velocity)
-
-
-def _away_from_zero(
-    velocity: np.ndarray, rows: np.ndarray, threshold: float, half_width: int
-) -> np.ndarray:
-    """For each row: no sample within ``half_width`` of it has ``|velocity| <= threshold``."""
-    near = np.concatenate([[0], np.cumsum(np.abs(velocity) <= threshold)])
-    low = np.clip(rows - half_width, 0, velocity.size)
-    high = np.clip(rows + half_width + 1, 0, velocity.size)
-    return near[high] == near[low]
 
 
 def _cutoff(model: AxisModel, log: AxisLog) -> float:
@@ -269,9 +218,8 @@ def _cutoff(model: AxisModel, log: AxisLog) -> float:
 
 def _filtered_columns(
     model: AxisModel, log: AxisLog, cutoff: float, band: float
-) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
-    """q'', q', sign(q') and the force k u, all through the same zero-phase low-pass; and the
-    velocity before the parallel filter (for the zero-velocity rows)."""
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """q'', q', sign(q') and the force k u, all through the same zero-phase low-pass."""
     fs, ts = log.fs_hz, log.ts_s
     sos = sps.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos")
     smooth = sps.sosfiltfilt(sos, log.y)
@@ -292,43 +240,26 @@ def _filtered_columns(
     columns = [
         sps.oaconvolve(c, taps, mode="same") for c in (acceleration, velocity, np.sign(velocity))
     ]
-    return columns, model.k * sps.oaconvolve(u, taps, mode="same"), velocity
+    return columns, model.k * sps.oaconvolve(u, taps, mode="same")
 
 
-def _correlations(
-    residual: np.ndarray, inputs: np.ndarray, kept: np.ndarray, name: str, threshold: float
-) -> tuple[np.ndarray, ...]:
+def _correlations(residual: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, ...]:
     """Autocorrelation of the residual and its cross-correlation with past inputs at lags
-    1..MAX_LAG over the pairs of ``kept`` rows, with the half-widths of their 99 % bands
-    (Bartlett's for the cross one) from the fewest pairs at any lag."""
+    1..MAX_LAG, with the half-widths of their 99 % bands (Bartlett's for the cross one)."""
+    r = residual - residual.mean()
+    n = r.size
     lags = np.arange(1, MAX_LAG + 1)
-    pairs = [kept[lag:] & kept[:-lag] for lag in lags]
-    n = min(int(np.count_nonzero(p)) for p in pairs)
-    if n < 4 * MAX_LAG:
-        raise DataError(
-            f"axis {name!r}: the residual tests need {4 * MAX_LAG} pairs of rows away from "
-            f"zero velocity (|q'| > {threshold:.3g} within the filter's half-length) at every "
-            f"lag 1..{MAX_LAG}; the log leaves {int(np.count_nonzero(kept))} such rows of "
-            f"{kept.size} and {n} pairs: the axis is near zero velocity in most of it; use a "
-            f"log where it keeps moving"
-        )
-    r = np.where(kept, residual - residual[kept].mean(), 0.0)
-    x = np.where(kept, inputs - inputs[kept].mean(), 0.0)
-    count = int(np.count_nonzero(kept))
-    counts = np.array([np.count_nonzero(p) for p in pairs], dtype=float)
 
     def normalised(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # Rows left out are 0 in a and b: a product over all rows is one over the pairs.
-        scale = math.sqrt(float(a @ a) * float(b @ b)) / count
+        scale = math.sqrt(float(a @ a) * float(b @ b))
         if scale == 0:
             return np.zeros(MAX_LAG)
-        sums = np.array([float(a[lag:] @ b[:-lag]) for lag in lags])
-        return sums / counts / scale
+        return np.array([float(a[lag:] @ b[: n - lag]) for lag in lags]) / scale
 
     auto = normalised(r, r)
-    cross = normalised(r, x)
+    cross = normalised(r, inputs)
     auto_band = Z99 / math.sqrt(n)
-    input_auto = normalised(x, x)
+    input_auto = normalised(inputs, inputs)
     # Bartlett: the variance of the cross-correlation of two independent series grows with
     # the product of their autocorrelations.
     cross_band = Z99 * math.sqrt(max(1.0 + 2.0 * float(input_auto @ auto), 1.0) / n)
