@@ -177,6 +177,7 @@ def identify_axis(
         method_reason=reason,
         diagnostics=diagnostics,
         input_timing=timing,
+        input_unit=log.input_unit,
     )
 
 
@@ -252,6 +253,7 @@ def _closed_loop_axis(
         warnings=(*log.warnings, *result.warnings),
         method_reason=reason,
         diagnostics=result.diagnostics(),
+        input_unit=log.input_unit,
     )
 
 

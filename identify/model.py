@@ -24,6 +24,7 @@ from smcid_common.jsonio import (
     read_json,
 )
 
+from .logs import INPUT_UNITS
 from .parameters import STDERR, ParameterEstimate, ParameterView, finite_or_none
 
 if TYPE_CHECKING:
@@ -52,7 +53,7 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("input_timing", "method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "method_reason", "diagnostics")
 #: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
 #: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
 #: without the key are "held", the convention of every model written before it existed.
@@ -73,6 +74,17 @@ _RATE = Bound(
     lambda v: FS_RANGE_HZ[0] <= v <= FS_RANGE_HZ[1],
     f"> 0, in [{FS_RANGE_HZ[0]:g}, {FS_RANGE_HZ[1]:g}] Hz",
 )
+
+
+def default_input_unit(k: float, units: dict[str, str]) -> str:
+    """The input unit of a model.json axis written without ``"input_unit"``.
+
+    Per unit input (``k == 1``) the force unit is the input's, so ``units["Fc"]`` names it
+    when it is one of :data:`~identify.logs.INPUT_UNITS`; otherwise ``"V"``, what every
+    model written before the key existed meant.
+    """
+    unit = units.get("Fc")
+    return unit if k == 1.0 and unit in INPUT_UNITS else "V"
 
 
 def parameter_units(*, linear: bool, input_unit: str, physical: bool) -> dict[str, str]:
@@ -140,6 +152,10 @@ class AxisModel(ParameterView):
         (compare, Bode) uses the same convention.
     diagnostics : dict or None
         JSON-safe method-specific figures (condition number, residual norm, ...).
+    input_unit : str
+        Unit of the drive input u the model is driven by (one of
+        :data:`~identify.logs.INPUT_UNITS`): the unit of the controller output a design
+        from this model commands.
     """
 
     name: str
@@ -155,6 +171,7 @@ class AxisModel(ParameterView):
     method_reason: str | None = None
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     input_timing: str = "held"
+    input_unit: str = "V"
 
     def model_error(self, name: str) -> float:
         """The choice-dependent spread of parameter ``name`` (its unit): the IDIM sensitivity
@@ -202,6 +219,7 @@ class AxisModel(ParameterView):
             "units": {key: str(self.units[key]) for key in UNIT_KEYS if key in self.units},
             "warnings": [str(w) for w in self.warnings],
             "input_timing": str(self.input_timing),
+            "input_unit": str(self.input_unit),
         }
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
@@ -275,10 +293,11 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
     )
     diagnostics = _optional(fields, "diagnostics", dict, "an object or null")
     _check_model_error(fields, diagnostics)
+    k = fields.number("k", _GAIN)
     return AxisModel(
         name=fields.string("name"),
         method=fields.string("method", choices=METHODS),
-        k=fields.number("k", _GAIN),
+        k=k,
         parameters=ParameterEstimate.from_fields(fields),
         delay_s=fields.number("delay_s"),
         fit_percent=fields.number("fit_percent", nullable=True),
@@ -289,6 +308,9 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         method_reason=_optional(fields, "method_reason", str, "a string or null"),
         diagnostics=diagnostics,
         input_timing=fields.string("input_timing", choices=INPUT_TIMINGS, default="held"),
+        input_unit=fields.string(
+            "input_unit", choices=INPUT_UNITS, default=default_input_unit(k, units)
+        ),
     )
 
 

@@ -51,12 +51,19 @@ CONTRACT_KEYS = [
 def test_to_dict_has_the_contract_keys_in_order():
     d = IdentifiedModel(axes=(_axis(),)).to_dict()
     assert d["schema"] == "smcid.model/1"
-    assert list(d["axes"][0]) == [*CONTRACT_KEYS, "input_timing", "method_reason", "diagnostics"]
+    assert list(d["axes"][0]) == [
+        *CONTRACT_KEYS,
+        "input_timing",
+        "input_unit",
+        "method_reason",
+        "diagnostics",
+    ]
     assert d["axes"][0]["J"] == 0.05 and d["axes"][0]["offset_stderr"] == 0.005
     assert d["axes"][0]["diagnostics"] == {"condition_number": 12.5, "edges": 3}
     assert list(_axis(method_reason=None, diagnostics=None).to_dict()) == [
         *CONTRACT_KEYS,
         "input_timing",
+        "input_unit",
     ]
     assert d["axes"][0]["units"] == {"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"}
     json.dumps(d, allow_nan=False)
@@ -163,3 +170,30 @@ def test_total_stderr_adds_the_model_error_and_a_bad_one_is_refused():
     data["axes"][0]["diagnostics"]["sensitivity"]["model_error"]["J"] = -1.0
     with pytest.raises(DataError, match=r"diagnostics\.sensitivity\.model_error\.J.*-1"):
         model_from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("k", "input_unit", "physical", "expected"),
+    [
+        (1.0, "A", False, "A"),  # per unit input: units["Fc"] names the input
+        (1.0, "N", False, "N"),
+        (1.0, "V", False, "V"),
+        (2.0, "A", True, "V"),  # physical parameters without the key: every old model meant V
+    ],
+)
+def test_a_model_without_input_unit_reads_it_from_its_units(k, input_unit, physical, expected):
+    units = parameter_units(linear=False, input_unit=input_unit, physical=physical)
+    d = IdentifiedModel(axes=(_axis(k=k, units=units),)).to_dict()
+    del d["axes"][0]["input_unit"]
+    assert model_from_dict(d, source="m.json").axes[0].input_unit == expected
+
+
+def test_input_unit_round_trips_and_a_bad_one_is_one_line():
+    d = IdentifiedModel(axes=(_axis(input_unit="A"),)).to_dict()
+    assert d["axes"][0]["input_unit"] == "A"
+    assert model_from_dict(d).axes[0].input_unit == "A"
+    d["axes"][0]["input_unit"] = "mA"
+    with pytest.raises(DataError) as info:
+        model_from_dict(d, source="m.json")
+    message = str(info.value)
+    assert message == "m.json: axis 'axis1': input_unit='mA' must be one of V, A, N*m, N"
