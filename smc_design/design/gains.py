@@ -305,6 +305,10 @@ class AxisGains:
         The recommended law's load estimate (with ``boundary_layer``).
     band_rates : BandRates or None
         The rates ``sampled_band`` and the layer were computed for.
+    input_unit : str
+        Unit of the controller output u, the drive input of the model the gains come from
+        (one of :data:`identify.logs.INPUT_UNITS`). "V" above stands for it: an axis driven
+        in A has gains in A/rad, A·s/rad, ..., and k in force per A.
     """
 
     name: str
@@ -337,6 +341,7 @@ class AxisGains:
     boundary_layer: BoundaryLayer | None = None
     load_estimate: LoadEstimate | None = None
     band_rates: BandRates | None = None
+    input_unit: str = "V"
 
     @property
     def layered(self) -> bool:
@@ -387,6 +392,7 @@ class AxisGains:
     def to_dict(self) -> dict[str, Any]:
         """The gains.json axis entry (the README's keys, then the design box and band)."""
         out: dict[str, Any] = {"name": self.name, "c": float(self.c), "k": float(self.k)}
+        out["input_unit"] = str(self.input_unit)
         for key, keys in PAIR_KEYS.items():
             out[key] = getattr(self, key).to_dict(keys)
         out["dead_zone_D"] = float(self.dead_zone_D)

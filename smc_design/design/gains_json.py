@@ -42,6 +42,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from identify.logs import INPUT_UNITS
 from identify.parameters import ParameterEstimate
 from smc_design.design import sampled
 from smc_design.design.gains import (
@@ -207,8 +208,9 @@ def _layer_problems(axis: AxisGains, where: str) -> list[str]:
     slack = MARGIN_TOLERANCE * max(abs(w_low), abs(w_high))
     if estimate.w_min < w_low - slack or estimate.w_max > w_high + slack:
         problems.append(
-            f"{where}: load_estimate clamp [{estimate.w_min:.6g}, {estimate.w_max:.6g}] V is not "
-            f"inside the disturbance bound [F_min, F_max]/k = [{w_low:.6g}, {w_high:.6g}] V"
+            f"{where}: load_estimate clamp [{estimate.w_min:.6g}, {estimate.w_max:.6g}] "
+            f"{axis.input_unit} is not inside the disturbance bound [F_min, F_max]/k = "
+            f"[{w_low:.6g}, {w_high:.6g}] {axis.input_unit}"
         )
     budget = layer.rho * sampled.deadbeat_gain(
         axis.k, axis.J_design_range[0], axis.B_range, axis.ts_s
@@ -361,6 +363,8 @@ def _axis_gains(entry: Fields, *, layered: bool) -> AxisGains:
         boundary_layer=_boundary_layer(entry) if layered else None,
         load_estimate=_load_estimate(entry) if layered else None,
         band_rates=_band_rates(entry),
+        # Files written before the key existed were designed for a drive commanded in V.
+        input_unit=entry.string("input_unit", choices=INPUT_UNITS, default="V"),
     )
 
 

@@ -267,6 +267,7 @@ def _with_reference_axes(
                 fs_hz=1000.0,
                 n_samples=0,
                 units=parameter_units(linear=index == 2, input_unit="V", physical=True),
+                input_unit="V",
             )
         )
     return IdentifiedModel(tuple(axes))

@@ -87,6 +87,7 @@ def design_axis_gains(
     options: DesignOptions = _DEFAULT_OPTIONS,
     coupling: RelayCoupling = _NO_COUPLING,
     moves: tuple[str, ...] = (),
+    input_unit: str = "V",
 ) -> AxisGains:
     """Design the gains of one axis from Eq. 15 (the module docstring lists the rules).
 
@@ -110,6 +111,9 @@ def design_axis_gains(
         What the other axes' relays excite on this axis (0 for a single axis).
     moves : tuple of str
         Names of the design moves, recorded with the rates.
+    input_unit : str
+        Unit of the drive input u (the model's ``input_unit``); "V" in the units here stands
+        for it, and the gains record it.
 
     Returns
     -------
@@ -135,7 +139,7 @@ def design_axis_gains(
     band = k * _jump(linear, switching, dqd_max, ddqd_max) * options.ts_s / j_eff
     zones = dead_zones(k, c, envelope, switching.M1S, j_eff, box.B, options, coupling)
     eps, kp = _hierarchy(c, k, zones.D, band, box.B)
-    _check_actuator(name, linear, switching.M1L, envelope, k, options.u_limit_v)
+    _check_actuator(name, linear, switching.M1L, envelope, k, options.u_limit_v, input_unit)
     rates = BandRates(dqd_max, ddqd_max, e_max=eps / c, trajectories=moves)
     gains = AxisGains(
         name=name,
@@ -169,6 +173,7 @@ def design_axis_gains(
         ),
         s_gain=float(s_gain),
         band_rates=rates,
+        input_unit=input_unit,
     )
     gains = _with_layer(gains, j_eff, rates, envelope, options)
     margins: dict[str, float | None] = {"required": float(options.margin)}
@@ -440,6 +445,7 @@ def _check_actuator(
     envelope: AxisEnvelope,
     k: float,
     u_limit_v: float | None,
+    unit: str,
 ) -> None:
     """DesignInfeasibleError when Eq. 13 on the trajectory (e = 0) needs more than the limit."""
     if u_limit_v is None:
@@ -447,8 +453,8 @@ def _check_actuator(
     needed = _input_needed(linear, m1, np.asarray(envelope.dqd), np.asarray(envelope.ddqd))
     if needed > u_limit_v:
         raise DesignInfeasibleError(
-            f"{name}: the switching input needs |u|={needed:.4g} V along the trajectory "
-            f"> u_limit={u_limit_v:g} V (phi_f < F_min/k={envelope.F_min / k:.4g}, "
+            f"{name}: the switching input needs |u|={needed:.4g} {unit} along the trajectory "
+            f"> u_limit={u_limit_v:g} {unit} (phi_f < F_min/k={envelope.F_min / k:.4g}, "
             f"phi_f > F_max/k={envelope.F_max / k:.4g})"
         )
 
@@ -529,6 +535,7 @@ def design_gains(
             options=per_axis[i],
             coupling=couplings[i],
             moves=envelope.move_names,
+            input_unit=model.axes[i].input_unit,
         )
         for i in range(n)
     )

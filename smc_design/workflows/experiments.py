@@ -508,6 +508,7 @@ def true_model(
                 fs_hz=float(fs_hz),
                 n_samples=int(n_samples),
                 units=parameter_units(linear=index == 2, input_unit="V", physical=True),
+                input_unit="V",
             )
         )
     return IdentifiedModel(tuple(axes))

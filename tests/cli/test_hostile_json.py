@@ -329,6 +329,11 @@ GAINS_CASES = {
     "dead-zone-negative": (_axis(0, "dead_zone_D", -1.0), "dead_zone_D=-1.0 must be >= 0"),
     "kp-negative": (_axis(0, "kp_before_sliding", -2.0), "kp_before_sliding=-2.0 must be >= 0"),
     "ts-zero": (_axis(0, "ts_s", 0.0), "ts_s=0.0 must be > 0"),
+    "input-unit-unknown": (
+        _axis(1, "input_unit", "mA"),
+        "axis 'axis2': input_unit='mA' must be one of V, A, N*m, N",
+    ),
+    "input-unit-number": (_axis(0, "input_unit", 5), "input_unit=5 must be one of V, A"),
     "F-inverted": (
         lambda d: d["axes"][0]["disturbance_bound"].update(F_min=1.0, F_max=-1.0),
         "F_max=-1.0 must be >= F_min=1.0",
