@@ -2,8 +2,9 @@
 zones and the hierarchy per axis, and the sign convention written for the reader.
 
 Every number carries its unit, in its column header where a column holds one quantity, and
-in a unit column where the rows differ (the inequality table). Units assume the input in V
-and, on the SCARA's prismatic axis 3, m instead of rad.
+in a unit column where the rows differ (the inequality table). Units are those of each axis'
+input (its drive's ``input_unit``: V, A, N·m or N) and, on a linear axis (the SCARA's
+axis 3), m instead of rad.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from smc_design.reporting.document import Equation, Heading, Paragraph, Table
-from smc_design.reporting.formatting import fmt, gain_units, percent
+from smc_design.reporting.formatting import axis_gain_units, fmt, percent, pretty_unit
 
 # --- gains -----------------------------------------------------------------------------------
 
@@ -58,11 +59,11 @@ def design_section(design: Any, *, linear: Sequence[bool] | None = None) -> list
             "Per axis: the gains of Eq. 13–14 by branch; then each sufficient inequality of "
             "Eq. 15 with its worst case over the J/B uncertainty box and the disturbance "
             "envelope, the chosen value and its margin (slack relative to |bound|); then the "
-            "dead zones (Eq. 16, Fig. 18) and the hierarchy. Inputs are in V."
+            f"dead zones (Eq. 16, Fig. 18) and the hierarchy. {input_units_text(design)}"
         ),
     ]
     for index, axis in enumerate(design.axes):
-        units = gain_units(index, linear=None if linear is None else linear[index])
+        units = axis_gain_units(index, axis, linear=None if linear is None else linear[index])
         blocks += [
             Heading(f"{axis.name}: c = {axis.c:g} 1/s", 3),
             _gains_table(axis, units),
@@ -84,6 +85,15 @@ def design_section(design: Any, *, linear: Sequence[bool] | None = None) -> list
             _dead_zone_table(axis, units),
         ]
     return blocks
+
+
+def input_units_text(design: Any) -> str:
+    """What the controller output u is in: one unit for every axis, or each axis' own."""
+    units = {axis.name: pretty_unit(axis.input_unit) for axis in design.axes}
+    if len(set(units.values())) == 1:
+        return f"Inputs are in {next(iter(units.values()))}."
+    listed = ", ".join(f"{name} in {unit}" for name, unit in units.items())
+    return f"Inputs: {listed}."
 
 
 def _gains_table(axis: Any, units: Mapping[str, str]) -> Table:

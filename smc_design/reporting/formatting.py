@@ -2,7 +2,8 @@
 
 Every physical number in the report carries its unit, either in its column header or in a
 unit column. Axis 3 of the SCARA is prismatic, so its lengths are m where the others' are
-rad; :func:`gain_units` gives both.
+rad, and each axis' input (the controller output u) is in its drive's unit (V, A, N·m, N);
+:func:`gain_units` gives them.
 """
 
 from __future__ import annotations
@@ -63,29 +64,52 @@ def times(value: float) -> str:
     return f"{value:.1f}×" if value >= 1 else f"{value:.2f}×"
 
 
-def gain_units(index: int, *, linear: bool | None = None) -> dict[str, str]:
-    """Units of every designed quantity of axis ``index`` (0-based) with the input in V.
+def gain_units(
+    index: int,
+    *,
+    linear: bool | None = None,
+    input_unit: str = "V",
+    per_unit_input: bool = False,
+) -> dict[str, str]:
+    """Units of every designed quantity of axis ``index`` (0-based) with the input in
+    ``input_unit`` (the drive's: V, A, N*m or N; model.json's and gains.json's
+    ``input_unit``).
 
     Keys: ``c``, ``alpha``, ``beta``, ``gamma``, ``M1`` (M1L, M1S, M1d, MH, ML and the
     centre), ``M2``, ``kp``, ``s`` (ε, the sampled band and Eq. 16's distances D, DH, DL,
-    which the design measures in units of s), ``e``, ``F``. ``linear`` says whether the
-    axis is linear (a described plant's); by default the SCARA's axis 3 is.
+    which the design measures in units of s), ``e``, ``u`` (the controller output), ``F``
+    (the disturbance: units of k·u, the input's when ``per_unit_input``, else N or N·m).
+    ``linear`` says whether the axis is linear (a described plant's); by default the
+    SCARA's axis 3 is.
     """
     if linear is None:
         linear = index == LINEAR_AXIS_INDEX
     length = "m" if linear else "rad"
+    u = pretty_unit(input_unit)
     return {
         "c": "1/s",
-        "alpha": f"V/{length}",
-        "beta": f"V·s/{length}",
-        "gamma": f"V·s²/{length}",
-        "M1": "V",
-        "M2": f"V/{length}",
-        "kp": f"V/{length}",
+        "alpha": f"{u}/{length}",
+        "beta": f"{u}·s/{length}",
+        "gamma": f"{u}·s²/{length}",
+        "M1": u,
+        "M2": f"{u}/{length}",
+        "kp": f"{u}/{length}",
         "s": f"{length}/s",
         "e": length,
-        "F": "N" if linear else "N·m",
+        "u": u,
+        "F": u if per_unit_input else ("N" if linear else "N·m"),
     }
+
+
+def axis_gain_units(index: int, axis: Any, *, linear: bool | None = None) -> dict[str, str]:
+    """:func:`gain_units` of a designed axis (an ``AxisGains``): its ``input_unit``, and
+    per unit input when ``k == 1`` (its forces then in the input's unit)."""
+    return gain_units(
+        index,
+        linear=linear,
+        input_unit=getattr(axis, "input_unit", "V"),
+        per_unit_input=float(axis.k) == 1.0,
+    )
 
 
 def error_unit(index: int) -> tuple[str, float]:

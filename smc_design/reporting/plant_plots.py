@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from smc_design.reporting.formatting import pretty_unit
+from smc_design.reporting.formatting import axis_gain_units, pretty_unit
 from smc_design.reporting.plots import PlotHandle, plot_phase_plane
 
 _COLORS = {"smc": "C0", "smc-deadzone": "C1", "smc-plain": "C2", "pd": "C3", "ct": "C4"}
@@ -73,6 +73,7 @@ def plot_axis_inputs(
     names: Sequence[str],
     *,
     window_s: tuple[float, float] | None = None,
+    units: Sequence[str] | None = None,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
     """Input u(t) of every axis (held over each sample), one line per run, optionally a zoom.
@@ -85,6 +86,8 @@ def plot_axis_inputs(
         Axis names.
     window_s : (float, float), optional
         Time window to draw, s (a zoom to show chattering).
+    units : sequence of str, optional
+        Each axis' input unit for its label (e.g. ``"A"``); no unit if None.
     ax : Axes or sequence of Axes, optional
         One per axis; a new figure if None.
     """
@@ -97,7 +100,7 @@ def plot_axis_inputs(
             u = np.asarray(run.u)[i][keep]
             lines += panel.step(t[keep], u, where="post", lw=0.8, label=label,
                                 color=_COLORS.get(label))  # fmt: skip
-        panel.set_ylabel(f"u {name}")
+        panel.set_ylabel(f"u {name}" if units is None else f"u {name} ({units[i]})")
         panel.grid(True, alpha=0.3)
     panels[0].legend(loc="upper right", fontsize="small", ncols=min(len(results), 5))
     panels[-1].set_xlabel("time (s)")
@@ -110,6 +113,7 @@ def plot_axis_disturbance(
     f_min: Sequence[float],
     f_max: Sequence[float],
     *,
+    units: Sequence[str] | None = None,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
     """The disturbance F(t) a run was driven by, with each axis' design bounds.
@@ -122,6 +126,8 @@ def plot_axis_disturbance(
         Axis names.
     f_min, f_max : sequence of float
         Each axis' bounds, force units.
+    units : sequence of str, optional
+        Each axis' force unit for its label (e.g. ``"N·m"``); no unit if None.
     ax : Axes or sequence of Axes, optional
         One per axis; a new figure if None.
     """
@@ -131,7 +137,7 @@ def plot_axis_disturbance(
         lines += panel.step(run.t_s, np.asarray(run.F)[i], where="post", lw=0.8, label="F(t)")
         for bound, label, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
             lines.append(panel.axhline(bound, color="k", ls=style, lw=0.9, label=label))
-        panel.set_ylabel(f"F {names[i]}")
+        panel.set_ylabel(f"F {names[i]}" if units is None else f"F {names[i]} ({units[i]})")
         panel.grid(True, alpha=0.3)
     panels[0].legend(loc="upper right", fontsize="small", ncols=3)
     panels[-1].set_xlabel("time (s)")
@@ -154,6 +160,8 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     """
     names = [a.name for a in report.plant.axes]
     linear = [a.linear for a in report.plant.axes]
+    units = [axis_gain_units(i, a, linear=linear[i]) for i, a in enumerate(gains.axes)]
+    u_units, f_units = [u["u"] for u in units], [u["F"] for u in units]
     groups: dict[str, dict[str, Any]] = {}
     for run, sim in zip(report.runs, report.simulations, strict=True):
         groups.setdefault(run.disturbance, {})[run.controller] = sim
@@ -163,15 +171,20 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
         first = next(iter(sims.values()))
         drawn = {
             "tracking_errors": plot_axis_errors(sims, names, linear),
-            "control_input": plot_axis_inputs(sims, names),
+            "control_input": plot_axis_inputs(sims, names, units=u_units),
             "disturbance": plot_axis_disturbance(
-                first, names, [a.F_min for a in gains.axes], [a.F_max for a in gains.axes]
+                first,
+                names,
+                [a.F_min for a in gains.axes],
+                [a.F_max for a in gains.axes],
+                units=f_units,
             ),
         }
         smc = {n: sims[n] for n in ("smc-plain", "smc-deadzone", "smc") if n in sims}
         if smc:
             t_end = float(np.asarray(first.t_s)[-1])
-            drawn["chattering"] = plot_axis_inputs(smc, names, window_s=(t_end - 0.1, t_end))
+            window = (t_end - 0.1, t_end)
+            drawn["chattering"] = plot_axis_inputs(smc, names, window_s=window, units=u_units)
             drawn["phase_plane"] = _phase_planes(smc, gains, names, linear)
         for stem, handle in drawn.items():
             handle.figure.suptitle(f"{stem.replace('_', ' ')}: {title}")

@@ -24,7 +24,7 @@ from smc_design.reporting.document import (
     Paragraph,
     Table,
 )
-from smc_design.reporting.formatting import fmt, percent
+from smc_design.reporting.formatting import fmt, percent, pretty_unit
 from smc_design.reporting.identification import identification_section
 from smc_design.reporting.plant_plots import (
     plant_validation_figures,
@@ -171,7 +171,7 @@ def plant_report_document(
     ]
     if model is not None:
         blocks += identification_section(model, compare=compare)
-    blocks += _plant_section(plant)
+    blocks += _plant_section(plant, design)
     blocks += disturbance_section(disturbance)
     blocks += design_section(design, linear=[a.linear for a in plant.axes])
     blocks += _validation_section(validation, design)
@@ -179,24 +179,34 @@ def plant_report_document(
     return Document(TITLE, tuple(blocks))
 
 
-def _plant_section(plant: Any) -> list[Any]:
-    def pair(value: Any) -> str:
-        return "–" if value is None else f"[{fmt(value[0])}, {fmt(value[1])}]"
+def _plant_section(plant: Any, design: Any) -> list[Any]:
+    """The plant table; each cell carries its unit, the axes' units differing (rad or m, the
+    drive's input unit)."""
 
-    rows = tuple(
-        (
-            a.name,
-            "linear (m)" if a.linear else "rotary (rad)",
-            f"[{fmt(a.F_min)}, {fmt(a.F_max)}] {a.force_unit or ''}".rstrip(),
-            pair(a.F_rest),
-            fmt(a.qd_max),
-            fmt(a.qdd_max),
-            fmt(a.u_max),
-            pair(a.range),
-            pair(a.J_range),
+    def with_unit(text: str, unit: str | None) -> str:
+        return text if text == "–" or not unit else f"{text} {pretty_unit(unit)}"
+
+    def pair(value: Any, unit: str | None = None) -> str:
+        text = "–" if value is None else f"[{fmt(value[0])}, {fmt(value[1])}]"
+        return with_unit(text, unit)
+
+    inputs = {axis.name: axis.input_unit for axis in design.axes}
+    rows = []
+    for a in plant.axes:
+        length = "m" if a.linear else "rad"
+        rows.append(
+            (
+                a.name,
+                "linear (m)" if a.linear else "rotary (rad)",
+                pair((a.F_min, a.F_max), a.force_unit),
+                pair(a.F_rest, a.force_unit),
+                with_unit(fmt(a.qd_max), f"{length}/s"),
+                with_unit(fmt(a.qdd_max), f"{length}/s^2"),
+                with_unit(fmt(a.u_max), inputs.get(a.name)),
+                pair(a.range, length),
+                pair(a.J_range),
+            )
         )
-        for a in plant.axes
-    )
     return [
         Heading("Plant"),
         Paragraph("The limits each axis was designed and validated for (plant.json)."),
@@ -212,7 +222,7 @@ def _plant_section(plant: Any) -> list[Any]:
                 "range",
                 "J over the load range",
             ),
-            rows,
+            tuple(rows),
         ),
     ]
 

@@ -29,6 +29,8 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator
 
 from smc_design.evaluation.metrics import end_effector_error_m
+from smc_design.plant.params import AXIS_NAMES
+from smc_design.reporting.formatting import pretty_unit
 from smc_design.reporting.style import (
     OKABE_ITO,
     controller_style,
@@ -275,9 +277,10 @@ def plot_control_input(
     axis_indices: Sequence[int] = (0, 1, 2, 3),
     window_s: tuple[float, float] | None = None,
     zoom_s: float | None = None,
+    units: Sequence[str] | None = None,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
-    """Control input u(t) in V, one panel per axis, one line per run (optionally a time zoom).
+    """Control input u(t), one panel per axis, one line per run (optionally a time zoom).
 
     A run whose input chatters (total variation over ``_CHATTER_FACTOR`` times the smoothest
     run's) is drawn beneath the others, so it does not hide them: as its min–max band over
@@ -287,7 +290,7 @@ def plot_control_input(
     Parameters
     ----------
     results : mapping of label -> SimulationResult
-        Runs to overlay (``u`` in V).
+        Runs to overlay (``u`` in each axis' input unit).
     axis_indices : sequence of int
         Which axes to draw (0-based).
     window_s : (float, float), optional
@@ -295,6 +298,9 @@ def plot_control_input(
     zoom_s : float, optional
         With a new figure: a column beside each panel showing ``zoom_s`` seconds (s) of every
         run around the largest input of the smooth runs, marked grey in the main panel.
+    units : sequence of str, optional
+        The input unit of every axis (indexed like the runs' ``u``, e.g. ``"A"``), for the
+        labels; V on every axis if None.
     ax : Axes or sequence of Axes, optional
         One per drawn axis; a new figure if None (``zoom_s`` applies only then).
     """
@@ -318,7 +324,7 @@ def plot_control_input(
             series[label] = (t[keep], np.asarray(result.u)[i][keep])
         chattering = _chattering(series)
         lines.extend(_draw_inputs(panel, series, chattering))
-        panel.set_ylabel(f"u{i + 1} (V)")
+        panel.set_ylabel(f"u{i + 1} ({'V' if units is None else units[i]})")
         panel.grid(True, alpha=0.3)
         if zoom_axes:
             _zoom(panel, zoom_axes[row], series, chattering, float(zoom_s or 0.0))
@@ -526,6 +532,7 @@ def validation_figure_makers(
         groups.setdefault((run.trajectory, run.payload_kg), {})[run.controller] = sim
     makers: dict[str, Callable[[], PlotHandle]] = {}
     tags: set[str] = set()
+    units = input_units(gains, AXIS_NAMES)
     for (trajectory, payload_kg), sims in groups.items():
         tag = _unique(f"{_slug(trajectory)}_{_payload_tag(payload_kg)}", tags)
         title = f"{trajectory}, payload {payload_kg:g} kg"
@@ -536,7 +543,8 @@ def validation_figure_makers(
             lambda s=sims: plot_end_effector_error(s, params), f"end-effector error: {title}"
         )
         makers[f"control_input_{tag}"] = _titled(
-            lambda s=sims: plot_control_input(s, zoom_s=ZOOM_S), f"control input: {title}"
+            lambda s=sims: plot_control_input(s, zoom_s=ZOOM_S, units=units),
+            f"control input: {title}",
         )
         smc_sims = {
             name: sims[name] for name in ("smc-plain", "smc-deadzone", "smc") if name in sims
@@ -545,7 +553,7 @@ def validation_figure_makers(
             continue
         t_end = float(np.asarray(next(iter(smc_sims.values())).t_s)[-1])
         makers[f"chattering_{tag}"] = _titled(
-            lambda s=smc_sims, t=t_end: plot_control_input(s, window_s=(t - 0.1, t)),
+            lambda s=smc_sims, t=t_end: plot_control_input(s, window_s=(t - 0.1, t), units=units),
             f"chattering at rest (last 0.1 s): {title}",
         )
         name = next(n for n in ("smc", "smc-deadzone", "smc-plain") if n in smc_sims)
@@ -553,6 +561,14 @@ def validation_figure_makers(
             s, gains, n, t
         )
     return makers
+
+
+def input_units(gains: Any, names: Sequence[str]) -> list[str]:
+    """The input unit of each axis in ``names`` as a label writes it (``"N*m"`` -> ``"N·m"``):
+    the designed axis' ``input_unit``, V for an axis the design does not hold (held axes of
+    the built-in SCARA, whose drives are in V)."""
+    designed = {axis.name: getattr(axis, "input_unit", "V") for axis in gains.axes}
+    return [pretty_unit(designed.get(name, "V")) for name in names]
 
 
 def validation_figures(report: Any, gains: Any, params: Any) -> dict[str, PlotHandle]:
