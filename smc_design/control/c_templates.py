@@ -80,7 +80,8 @@ HEADER = Template(
 ${rates}
  *
  * Call smcid_init() once, then smcid_step() every controller period with q in rad (m on a
- * linear axis), dq in rad/s (m/s), ddq in rad/s^2 (m/s^2); u comes out in V, unsaturated.
+ * linear axis), dq in rad/s (m/s), ddq in rad/s^2 (m/s^2); u comes out unsaturated, in
+ * ${output_unit}.
  * C99, no dynamic memory, only <math.h>. Regenerate rather than edit.
  */
 #ifndef SMCID_CONTROLLER_H
@@ -117,7 +118,7 @@ extern "C" {
 typedef struct smcid_controller {
     SMCID_REAL s[SMCID_AXES];             /* last sliding variable s = c*e + de/dt */
 #if SMCID_LOAD_ESTIMATE
-    SMCID_REAL w[SMCID_AXES];             /* load estimate / k, V, in [w_min, w_max] */
+    SMCID_REAL w[SMCID_AXES];             /* load estimate / k, ${unit}, in [w_min, w_max] */
 #endif
     unsigned char sliding[SMCID_AXES];    /* 1 once the axis has entered sliding mode (latched) */
     unsigned char branch[SMCID_AXES];     /* SMCID_BRANCH_* bits of the last step */

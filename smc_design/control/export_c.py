@@ -15,7 +15,8 @@ on hardware without fused multiply-add)::
                     SMCID_REAL u[]);
 
 called once per controller sample (the paper's DSPs ran it every 1 ms) with positions in rad
-(m on a linear axis), velocities in rad/s (m/s), accelerations in rad/s² (m/s²), u in V.
+(m on a linear axis), velocities in rad/s (m/s), accelerations in rad/s² (m/s²), u in the
+drive's input unit (gains.json's ``input_unit``: V, A, N*m or N; the comments say which).
 ``SMCID_REAL`` is ``double`` unless the header was generated with ``real="float"`` or the build
 passes ``-DSMCID_REAL=float``; literals and ``fabs``/``fabsf`` follow it.
 
@@ -169,7 +170,7 @@ def generate_c(
         gains_file=gains_file,
         gains_sha256=gains_sha256,
     )
-    source = _source_text(names, rows, variant=variant, law=law)
+    source = _source_text(names, rows, variant=variant, law=law, unit=_unit_symbol(gains))
     return CExport(
         header=header,
         source=source,
@@ -356,39 +357,39 @@ def _pointer(array: np.ndarray) -> ctypes.c_void_p:
 # (C field, comment) of the per-axis constants each variant reads, in struct order.
 _COMMON_FIELDS = (
     ("c", "switching-line slope, 1/s"),
-    ("alpha_pos", "phi_alpha when s*e > 0, V/rad"),
-    ("alpha_neg", "phi_alpha otherwise, V/rad"),
-    ("beta_pos", "phi_beta when s*dq_d > 0, V*s/rad"),
-    ("beta_neg", "phi_beta otherwise, V*s/rad"),
-    ("gamma_pos", "phi_gamma when s*ddq_d > 0, V*s^2/rad"),
-    ("gamma_neg", "phi_gamma otherwise, V*s^2/rad"),
-    ("m2_pos", "M2 when s > 0, V/rad"),
-    ("m2_neg", "M2 otherwise, V/rad"),
+    ("alpha_pos", "phi_alpha when s*e > 0, {u}/rad"),
+    ("alpha_neg", "phi_alpha otherwise, {u}/rad"),
+    ("beta_pos", "phi_beta when s*dq_d > 0, {u}*s/rad"),
+    ("beta_neg", "phi_beta otherwise, {u}*s/rad"),
+    ("gamma_pos", "phi_gamma when s*ddq_d > 0, {u}*s^2/rad"),
+    ("gamma_neg", "phi_gamma otherwise, {u}*s^2/rad"),
+    ("m2_pos", "M2 when s > 0, {u}/rad"),
+    ("m2_neg", "M2 otherwise, {u}/rad"),
     ("eps", "hierarchy threshold on |s|, rad/s"),
-    ("kp", "proportional gain before sliding, V/rad"),
-    ("s_gain", "K of the term in s, V*s/rad"),
+    ("kp", "proportional gain before sliding, {u}/rad"),
+    ("s_gain", "K of the term in s, {u}*s/rad"),
 )
 _M1_FIELDS = (
-    ("m1l_pos", "M1L when s > 0 (s*e > 0), V"),
-    ("m1l_neg", "M1L when s <= 0 (s*e > 0), V"),
-    ("m1s_pos", "M1S when s > 0 (s*e <= 0), V"),
-    ("m1s_neg", "M1S when s <= 0 (s*e <= 0), V"),
+    ("m1l_pos", "M1L when s > 0 (s*e > 0), {u}"),
+    ("m1l_neg", "M1L when s <= 0 (s*e > 0), {u}"),
+    ("m1s_pos", "M1S when s > 0 (s*e <= 0), {u}"),
+    ("m1s_neg", "M1S when s <= 0 (s*e <= 0), {u}"),
 )
 _LAYER_FIELDS = (
     ("phi", "boundary layer half-width in s, rad/s"),
-    ("slope", "slope of the disturbance term about w, V*s/rad"),
-    ("alpha_mid", "(alpha_pos + alpha_neg)/2, V/rad"),
-    ("alpha_half", "(alpha_neg - alpha_pos)/2, V/rad"),
-    ("beta_mid", "(beta_pos + beta_neg)/2, V*s/rad"),
-    ("beta_half", "(beta_neg - beta_pos)/2, V*s/rad"),
-    ("gamma_mid", "(gamma_pos + gamma_neg)/2, V*s^2/rad"),
-    ("gamma_half", "(gamma_neg - gamma_pos)/2, V*s^2/rad"),
-    ("m2_mid", "(M2 pos + M2 neg)/2, V/rad"),
-    ("m2_half", "(M2 neg - M2 pos)/2, V/rad"),
-    ("ki_ts", "integrator gain times the period, V per rad/s"),
-    ("w_min", "lower clamp of the load estimate, V"),
-    ("w_max", "upper clamp of the load estimate, V"),
-    ("w0", "start value of the load estimate, V"),
+    ("slope", "slope of the disturbance term about w, {u}*s/rad"),
+    ("alpha_mid", "(alpha_pos + alpha_neg)/2, {u}/rad"),
+    ("alpha_half", "(alpha_neg - alpha_pos)/2, {u}/rad"),
+    ("beta_mid", "(beta_pos + beta_neg)/2, {u}*s/rad"),
+    ("beta_half", "(beta_neg - beta_pos)/2, {u}*s/rad"),
+    ("gamma_mid", "(gamma_pos + gamma_neg)/2, {u}*s^2/rad"),
+    ("gamma_half", "(gamma_neg - gamma_pos)/2, {u}*s^2/rad"),
+    ("m2_mid", "(M2 pos + M2 neg)/2, {u}/rad"),
+    ("m2_half", "(M2 neg - M2 pos)/2, {u}/rad"),
+    ("ki_ts", "integrator gain times the period, {u} per rad/s"),
+    ("w_min", "lower clamp of the load estimate, {u}"),
+    ("w_max", "upper clamp of the load estimate, {u}"),
+    ("w0", "start value of the load estimate, {u}"),
     ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, rad"),
     ("count_rate", "one encoder count per sample, rad/s"),
     ("rest_band", "|e| within which a one-count velocity error is count flicker, rad"),
@@ -400,14 +401,14 @@ _VARIANT_FIELDS = {
         *_M1_FIELDS,
         ("norm", "sqrt(c^2 + 1): D = |s|/norm (Eq. 16)"),
         ("dead_zone", "dead-zone width in D"),
-        ("m1d_pos", "M1d when s > 0, V"),
-        ("m1d_neg", "M1d otherwise, V"),
+        ("m1d_pos", "M1d when s > 0, {u}"),
+        ("m1d_neg", "M1d otherwise, {u}"),
     ),
     "smc": (
         ("norm", "sqrt(c^2 + 1): D = |s|/norm (Eq. 16)"),
-        ("center", "middle of the envelope's at-rest part / k, V"),
-        ("ml", "switching magnitude ML at D <= DL, V"),
-        ("rise", "MH - ML, V"),
+        ("center", "middle of the envelope's at-rest part / k, {u}"),
+        ("ml", "switching magnitude ML at D <= DL, {u}"),
+        ("rise", "MH - ML, {u}"),
         ("dl", "DL, start of the ramp in D"),
         ("dh", "DH, end of the ramp in D"),
         ("width", "DH - DL"),
@@ -528,6 +529,8 @@ def _header_text(
         n_axes=len(names),
         load_estimate=1 if law == "smc-layer" else 0,
         bits=bits,
+        output_unit=_output_text(gains),
+        unit=_unit_symbol(gains),
     )
 
 
@@ -551,13 +554,35 @@ def _rates_line(axis: Any) -> str:
     )
 
 
+def _unit_symbol(gains: GainDesign) -> str:
+    """The unit the constants' comments write for u: the axes' one input unit, or ``U`` (each
+    axis' own, which the header lists) where the axes differ."""
+    units = {str(axis.input_unit) for axis in gains.axes}
+    return _comment_safe(units.pop()) if len(units) == 1 else "U"
+
+
+def _output_text(gains: GainDesign) -> str:
+    """What u comes out in, for the header: the one input unit, or each axis' own."""
+    unit = _unit_symbol(gains)
+    if unit != "U":
+        return unit
+    listed = ", ".join(f"{_comment_safe(a.name)} {_comment_safe(a.input_unit)}" for a in gains.axes)
+    return f"each axis' input unit U ({listed})"
+
+
 def _source_text(
-    names: tuple[str, ...], rows: list[dict[str, float]], *, variant: str, law: str
+    names: tuple[str, ...],
+    rows: list[dict[str, float]],
+    *,
+    variant: str,
+    law: str,
+    unit: str = "V",
 ) -> str:
     fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
     width = max(len(key) for key, _ in fields)
     members = "\n".join(
-        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note} */" for key, note in fields
+        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit)} */"
+        for key, note in fields
     )
     blocks = []
     for name, row in zip(names, rows, strict=True):
