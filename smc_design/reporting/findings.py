@@ -380,12 +380,13 @@ def computed_torque_comparison(
     return sentences
 
 
-def dead_zone_tradeoff(validation: Any) -> list[str]:
+def dead_zone_tradeoff(validation: Any, *, tv_unit: str = "V/s") -> list[str]:
     """What the dead zones cost in end-effector error and save in input chattering, per payload.
 
     Against plain switching (``smc-plain``): the total variation of u at rest summed over the
     axes, and the end-effector max error, for the discrete (``smc-deadzone``) and the
-    continuous (``smc``) dead zone.
+    continuous (``smc``) dead zone. ``tv_unit`` is the unit of that total variation (the
+    drives' input unit per second).
     """
     runs = _index(validation)
     sentences = []
@@ -413,7 +414,8 @@ def dead_zone_tradeoff(validation: Any) -> list[str]:
                 )
                 parts.append(
                     f"{name} ({law}) cuts the input's total variation at rest from "
-                    f"{fmt(tv_plain, 3)} to {fmt(tv, 3)} V/s ({times(ratio(tv_plain, tv))} less) "
+                    f"{fmt(tv_plain, 3)} to {fmt(tv, 3)} {tv_unit} "
+                    f"({times(ratio(tv_plain, tv))} less) "
                     f"and {cost} ({fmt(e_plain, 3)} → {fmt(run.metrics.ee_max_error_mm, 3)} mm)"
                 )
             if parts:

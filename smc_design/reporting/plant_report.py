@@ -242,6 +242,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
         for r in validation.runs
     )
     units = " / ".join("mm" if a.linear else "mrad" for a in validation.plant.axes)
+    tv_units = " / ".join(f"{pretty_unit(a.input_unit)}/s" for a in design.axes)
     blocks: list[Any] = [
         Heading("Validation in simulation"),
         Paragraph(
@@ -258,7 +259,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
                 "disturbance",
                 f"max |e| ({units})",
                 f"rms e ({units})",
-                "input TV at rest (1/s × input)",
+                f"input TV at rest ({tv_units})",
                 "sign changes /s",
                 "existence violations",
             ),
@@ -279,7 +280,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
                     "controller",
                     "disturbance",
                     f"max |e| ({units})",
-                    "input TV at rest",
+                    f"input TV at rest ({tv_units})",
                     "existence violations",
                 ),
                 tuple(

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from smc_design.evaluation.validation import comparison_checks, validate
+from smc_design.plant.params import AXIS_NAMES
 from smc_design.reporting.design_tables import design_section, sign_convention_blocks
 from smc_design.reporting.document import (
     BulletList,
@@ -61,7 +62,12 @@ from smc_design.reporting.identification import (
     CompareResult,
     identification_section,
 )
-from smc_design.reporting.plots import PlotHandle, plot_envelope_series, validation_figure_makers
+from smc_design.reporting.plots import (
+    PlotHandle,
+    input_units,
+    plot_envelope_series,
+    validation_figure_makers,
+)
 from smc_design.reporting.style import REPORT_DPI
 from smcid_common.atomic import write_bytes_atomic
 from smcid_common.figures import figure_bytes
@@ -288,7 +294,7 @@ def summary_group(
     blocks: list[Any] = [
         Heading("Summary"),
         Paragraph(verdict, "verdict"),
-        _key_figures(validation),
+        _key_figures(validation, rate_unit(design)),
         Table(
             ("sign-off check", "measured", "target", "result"),
             tuple((c.name, c.measured, c.target, "pass" if c.passed else "FAIL") for c in checks),
@@ -301,7 +307,14 @@ def summary_group(
     return Group("summary", tuple(blocks), "summary fail" if failed else "summary pass")
 
 
-def _key_figures(validation: Any) -> Table:
+def rate_unit(design: Any) -> str:
+    """The unit of the input's total variation summed over the robot's axes: the drives' one
+    input unit per second (held axes are in V), or "input units/s" where they differ."""
+    units = set(input_units(design, AXIS_NAMES))
+    return f"{units.pop()}/s" if len(units) == 1 else "input units/s"
+
+
+def _key_figures(validation: Any, tv_unit: str) -> Table:
     traj = trajectories(validation)
     headers: list[str] = ["controller"]
     columns = []
@@ -311,7 +324,7 @@ def _key_figures(validation: Any) -> Table:
             headers.append(f"EE max error, {where}{payload:g} kg (mm)")
             columns.append((trajectory, payload, "ee"))
         for payload in payloads(validation, trajectory):
-            headers.append(f"input TV at rest, {where}{payload:g} kg (V/s)")
+            headers.append(f"input TV at rest, {where}{payload:g} kg ({tv_unit})")
             columns.append((trajectory, payload, "tv"))
     by_key = {(r.trajectory, float(r.payload_kg), r.controller): r.metrics for r in validation.runs}
     rows = []
@@ -433,10 +446,10 @@ def _validation_section(
             tuple(
                 payload_effect(validation, params, names)
                 + computed_torque_comparison(validation, params, envelope, names)
-                + dead_zone_tradeoff(validation)
+                + dead_zone_tradeoff(validation, tv_unit=rate_unit(design))
             )
         ),
-        _runs_table(validation),
+        _runs_table(validation, rate_unit(design)),
         _axis_errors_table(validation, names),
     ]
     blocks += _existence_blocks(validation, names)
@@ -468,7 +481,7 @@ def _validation_section(
     return blocks
 
 
-def _runs_table(validation: Any) -> Table:
+def _runs_table(validation: Any, tv_unit: str) -> Table:
     return Table(
         (
             "controller",
@@ -476,7 +489,7 @@ def _runs_table(validation: Any) -> Table:
             "payload (kg)",
             "EE max error (mm)",
             "EE rms error (mm)",
-            "input TV at rest, sum of axes (V/s)",
+            f"input TV at rest, sum of axes ({tv_unit})",
             "sign changes at rest, max axis (1/s)",
             "50–500 Hz share at rest, max axis (%)",
         ),
