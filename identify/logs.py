@@ -85,11 +85,16 @@ class AxisColumns:
         Axis name used in the model (e.g. ``"axis1"``).
     input_col, output_col : str
         Column names of the input u and the measured output y.
+    output : OutputScale, optional
+        This axis' output unit, where the axes of one log differ (a SCARA's rotary joints in
+        deg beside its vertical axis in mm, or encoders of different resolutions); None takes
+        the ``output`` given to :func:`read_log`.
     """
 
     name: str
     input_col: str
     output_col: str
+    output: OutputScale | None = None
 
 
 @dataclass(frozen=True)
@@ -216,9 +221,10 @@ def read_log(
     time_unit : str
         ``"s"``, ``"ms"`` or ``"us"``.
     output : OutputScale, optional
-        Unit of the output columns (default rad).
+        Unit of the output columns (default rad), for the axes without their own
+        (:attr:`AxisColumns.output`).
     output_kind : str, optional
-        ``"position"`` or ``"velocity"``; must agree with the unit when given.
+        ``"position"`` or ``"velocity"``; must agree with every axis' unit when given.
     input_unit : str
         Unit label of the inputs: V, A, N*m or N.
     min_samples : int
@@ -238,9 +244,8 @@ def read_log(
         A constant input or output.
     """
     path = Path(path)
-    output = output or OutputScale()
-    factor, kind, linear = output.factor_kind_linear()
-    _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, output.unit)
+    _check_options(axes, output_kind, input_unit, time_unit, jitter_tol)
+    scales = _output_scales(axes, output or OutputScale(), output_kind)
     columns = _columns_needed(time_col, axes)
     if table_kind(path) is not None and is_stream(path):
         raise DataError(
@@ -249,7 +254,9 @@ def read_log(
     with open_input(path, max_bytes=MAX_LOG_BYTES, what="log") as source:
         data = _read_columns(path, source, columns, inputs={spec.input_col for spec in axes})
     time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
-    fs_hz, jitter, time_warnings = _check_time(path, time_col, time_s, jitter_tol)
+    fs_hz, jitter, time_warnings = _check_time(
+        path, time_col, time_s, jitter_tol, recorded=(data[time_col].values, time_unit)
+    )
     if time_s.shape[0] < min_samples:
         raise InsufficientExcitationError(
             f"{path}: {time_s.shape[0]} data rows, at least {min_samples} needed for this method"
@@ -259,15 +266,38 @@ def read_log(
             path,
             spec,
             data,
-            scale=(factor, kind, linear),
+            scale=scale,
             input_unit=input_unit,
             fs_hz=fs_hz,
             time_s=time_s,
             jitter=jitter,
             warnings=time_warnings,
         )
-        for spec in axes
+        for spec, scale in zip(axes, scales, strict=True)
     )
+
+
+def _output_scales(
+    axes: Sequence[AxisColumns], default: OutputScale, output_kind: str | None
+) -> list[tuple[float, str, bool]]:
+    """Each axis' (factor to SI, kind, linear), its own scale or ``default``; an invalid scale
+    or one that contradicts ``output_kind`` is an error (naming the axis when they differ)."""
+    own = any(spec.output is not None for spec in axes)
+    scales = []
+    for spec in axes:
+        scale = spec.output or default
+        where = f"axis {spec.name!r}: " if own else ""
+        try:
+            factor, kind, linear = scale.factor_kind_linear()
+        except DataError as exc:
+            raise DataError(f"{where}{exc}") from None
+        if output_kind is not None and output_kind != kind:
+            raise DataError(
+                f"{where}output_kind={output_kind!r} contradicts output_unit={scale.unit!r} "
+                f"({kind})"
+            )
+        scales.append((factor, kind, linear))
+    return scales
 
 
 def _axis_log(
@@ -306,7 +336,7 @@ def _axis_log(
     )
 
 
-def _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, unit) -> None:
+def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None:
     if not axes:
         raise DataError("no axis given: need at least one input/output column pair")
     names = [a.name for a in axes]
@@ -315,8 +345,6 @@ def _check_options(axes, output_kind, kind, input_unit, time_unit, jitter_tol, u
         raise DataError(f"axis name(s) {', '.join(duplicates)} given more than once")
     if output_kind is not None and output_kind not in OUTPUT_KINDS:
         raise DataError(f"output_kind={output_kind!r} must be one of {', '.join(OUTPUT_KINDS)}")
-    if output_kind is not None and output_kind != kind:
-        raise DataError(f"output_kind={output_kind!r} contradicts output_unit={unit!r} ({kind})")
     if input_unit not in INPUT_UNITS:
         raise DataError(f"input_unit={input_unit!r} must be one of {', '.join(INPUT_UNITS)}")
     if time_unit not in TIME_UNITS:
@@ -400,8 +428,18 @@ def _row(path: Path, row: int) -> str:
 
 
 def _check_time(
-    path: Path, time_col: str, time_s: np.ndarray, jitter_tol: float
+    path: Path,
+    time_col: str,
+    time_s: np.ndarray,
+    jitter_tol: float,
+    *,
+    recorded: tuple[np.ndarray, str],
 ) -> tuple[float, float, list[str]]:
+    """The sampling rate (Hz), the largest step deviation (fraction of the step) and warnings.
+
+    ``recorded`` is the time column as the file holds it and its unit: a message about single
+    time stamps quotes them so, as the user finds them in the file.
+    """
     if time_s.shape[0] < 2:
         raise InsufficientExcitationError(f"{path}: only {time_s.shape[0]} data row(s)")
     smallest, largest = _step_extremes(time_s)
@@ -409,9 +447,11 @@ def _check_time(
         dt = np.diff(time_s)
         row = int(np.flatnonzero(dt <= 0)[0]) + 1
         what = "duplicated" if dt[row - 1] == 0 else "decreasing"
+        values, unit = recorded
         raise DataError(
-            f"{path} {_row(path, row)}, column {time_col!r}: {what} time {float(time_s[row])!r} "
-            f"after {float(time_s[row - 1])!r} (time must increase strictly)"
+            f"{path} {_row(path, row)}, column {time_col!r}: {what} time "
+            f"{float(values[row])!r} {unit} after {float(values[row - 1])!r} {unit} "
+            f"(time must increase strictly)"
         )
     # The median of a strided subsample is as robust and much cheaper on long logs.
     stride = max((time_s.size - 1) // MEDIAN_SAMPLES, 1)
