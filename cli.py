@@ -1467,7 +1467,8 @@ def sweep(
         linear = [plant_description.axis(n).linear for n in result.axes]
     else:
         linear = [AXIS_NAMES.index(n) == 2 if n in AXIS_NAMES else False for n in result.axes]
-    files = write_sweep_dir(result, linear, output)
+    input_units = [gains.axis(n).input_unit for n in result.axes]
+    files = write_sweep_dir(result, linear, output, input_units=input_units)
     emit_json({**result.to_dict(), "output_dir": str(output), "files": files}, None)
 
 

@@ -34,7 +34,13 @@ FIGURE_FILE = "tradeoff.png"
 TITLE = "smcid sweep: the dead zone's chattering against tracking error"
 
 
-def write_sweep_dir(result: Any, linear: Sequence[bool], out_dir: str | Path) -> list[str]:
+def write_sweep_dir(
+    result: Any,
+    linear: Sequence[bool],
+    out_dir: str | Path,
+    *,
+    input_units: Sequence[str] | None = None,
+) -> list[str]:
     """Write sweep.json, tradeoff.png, sweep.html and sweep.md into ``out_dir``.
 
     Parameters
@@ -45,6 +51,8 @@ def write_sweep_dir(result: Any, linear: Sequence[bool], out_dir: str | Path) ->
         Per swept axis: linear (m) or rotary (rad), for the units.
     out_dir : path
         Folder, created if missing.
+    input_units : sequence of str, optional
+        Per swept axis: the unit of its drive input u (gains.json's ``input_unit``); default V.
 
     Returns
     -------
@@ -53,7 +61,7 @@ def write_sweep_dir(result: Any, linear: Sequence[bool], out_dir: str | Path) ->
     """
     out = Path(out_dir)
     png = figure_bytes(plot_sweep_tradeoff(result, linear).figure, dpi=REPORT_DPI)
-    document = sweep_document(result, linear, png)
+    document = sweep_document(result, linear, png, input_units=input_units)
     markdown = render_markdown(document, {"tradeoff": FIGURE_FILE})
     write_bytes_atomic(out / FIGURE_FILE, png)
     write_bytes_atomic(out / "sweep.md", markdown.encode("utf-8"))
@@ -62,17 +70,23 @@ def write_sweep_dir(result: Any, linear: Sequence[bool], out_dir: str | Path) ->
     return [SWEEP_FILE, FIGURE_FILE, "sweep.html", "sweep.md"]
 
 
-def sweep_document(result: Any, linear: Sequence[bool], png: bytes) -> Document:
+def sweep_document(
+    result: Any, linear: Sequence[bool], png: bytes, *, input_units: Sequence[str] | None = None
+) -> Document:
     """The report's blocks: what was swept, the table, the figure, the replay warnings."""
     units = ["mm" if flag else "mrad" for flag in linear]
     per_axis = " / ".join(f"{n} ({u})" for n, u in zip(result.axes, units, strict=True))
-    unit_of = "V" if result.param == "M1d" else "Eq. 16 distance"
+    drives = sorted(set(input_units or ["V"]))
+    # One unit for all swept axes, else each axis' in the order of the columns.
+    drive = drives[0] if len(drives) == 1 else " / ".join(input_units or ())
+    unit_of = drive if result.param == "M1d" else "Eq. 16 distance"
     value = "× the design's" if result.relative else unit_of
+    rate = f"{drive}/s" if len(drives) == 1 else f"{drive}, per s"
     headers = [
         f"{result.param} ({value})",
         f"RMS error, {per_axis}",
         f"max error, {per_axis}",
-        "input TV at rest (1/s × input)",
+        f"input TV at rest ({rate})",
         "sign changes /s",
     ]
     if result.runs_on == "scara":

@@ -95,6 +95,19 @@ def test_a_sweep_on_a_described_plant(two_axis, tmp_path):
     html = (tmp_path / "out" / "sweep.html").read_text()
     assert "RMS error, arm (mrad) / slide (mm)" in html and "<img" in html
     assert "end-effector" not in html
+    assert "input TV at rest (V/s)" in html  # gains in V unless told otherwise
+
+
+def test_the_sweep_report_names_the_drives_input_unit(two_axis, tmp_path):
+    _, plant, design = two_axis
+    result = sweep(design, "M1d", [0.5], plant=plant)
+    write_sweep_dir(result, [False, True], tmp_path / "a", input_units=["A", "A"])
+    html = (tmp_path / "a" / "sweep.html").read_text()
+    assert "M1d (A)" in html and "input TV at rest (A/s)" in html
+    assert "(V" not in html and "1/s × input" not in html
+    write_sweep_dir(result, [False, True], tmp_path / "b", input_units=["A", "V"])
+    html = (tmp_path / "b" / "sweep.html").read_text()
+    assert "M1d (A / V)" in html and "input TV at rest (A / V, per s)" in html
 
 
 def test_bad_sweeps(scara_design):
