@@ -558,10 +558,8 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         raise click.UsageError(str(exc)) from None
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
-    if len(units) == len(cpus) == len(counts_units) == 1:
-        output = OutputScale(units[0], cpus[0], counts_units[0])
-    elif len(units) == len(counts_units) == 1 and not cpus:
-        output = OutputScale(units[0], None, counts_units[0])
+    if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
+        output = OutputScale(units[0], cpus[0] if cpus else None, counts_units[0])
     else:
         output = None
         specs = _own_output_scales(specs, units, cpus, counts_units)

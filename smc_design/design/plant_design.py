@@ -164,7 +164,8 @@ def _load_range_warning(
     if plant_axis.J_range is None:
         return None
     lo, hi = plant_axis.J_range
-    spread = sigma * (axis.J_stderr or 0.0)
+    # The interval the design's box takes: with the identification's model error, if any.
+    spread = sigma * (axis.total_stderr("J") or 0.0)
     if axis.J + spread >= lo and axis.J - spread <= hi:
         return None
     return (

@@ -161,3 +161,16 @@ def _numbers(value):
     if isinstance(value, list | tuple):
         return [x for v in value for x in _numbers(v)]
     return [float("nan") if value is None else float(value)] if not isinstance(value, str) else []
+
+
+def test_the_load_range_check_takes_the_identifications_model_error(axis_model):
+    # J = 2 ± 3 x 0.1 misses [2.9, 3.0]; with a model error of 0.3 the interval the design's
+    # box takes (± 3 x 0.316) reaches it: no warning, as the design covers it anyway.
+    base = axis_model("x", 2.0, 10.0, J_stderr=0.1)
+    plant = _plant(_x(J_range=(2.9, 3.0)))
+    assert len(design_for_plant(IdentifiedModel((base,)), plant, slopes=1.0).warnings) == 1
+    widened = dataclasses.replace(
+        base, diagnostics={"sensitivity": {"model_error": {"J": 0.3, "B": 0.0}}}
+    )
+    warnings = design_for_plant(IdentifiedModel((widened,)), plant, slopes=1.0).warnings
+    assert not any("lies outside" in w for w in warnings), warnings
