@@ -18,7 +18,7 @@ from typing import Any
 
 import click
 
-from smcid_common.atomic import (
+from smcid._common.atomic import (
     Terminated,
     atomic_paths,
     check_output_folder,
@@ -26,10 +26,10 @@ from smcid_common.atomic import (
     write_bytes_atomic,
     write_text_atomic,
 )
-from smcid_common.errors import OutputPathError, SmcidError
-from smcid_common.figures import figure_bytes
-from smcid_common.jsonio import dumps_json
-from smcid_common.memory import prefer_small_pages
+from smcid._common.errors import OutputPathError, SmcidError
+from smcid._common.figures import figure_bytes
+from smcid._common.jsonio import dumps_json
+from smcid._common.memory import prefer_small_pages
 
 
 class CliError(click.ClickException):
@@ -118,7 +118,7 @@ def _declare_outputs(ctx: click.Context, transaction: Any) -> None:
 
 @contextlib.contextmanager
 def command_outputs(ctx: click.Context) -> Iterator[Any]:
-    """The outputs of one command as one unit (:mod:`smcid_common.atomic`).
+    """The outputs of one command as one unit (:mod:`smcid._common.atomic`).
 
     Output options are checked first (usage error, exit 2, nothing written); every file the
     command writes is staged and replaced together when it returns, also when it ends with
@@ -269,7 +269,7 @@ def emit_json(obj: Any, output: str | None) -> None:
 @click.version_option(package_name="smcid")
 def main() -> None:
     """smcid: identify robot axes and design sliding-mode switching gains."""
-    # Before any command imports numpy (smcid_common.memory says why).
+    # Before any command imports numpy (smcid._common.memory says why).
     prefer_small_pages()
 
 
@@ -367,7 +367,7 @@ _RECIPROCATING_OPTIONS = (
 
 def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
     """signal.csv, signal.json and the summary of a plain test signal."""
-    from sigcomp.signals import log_sweep, oatsp, signal_to_csv, signal_to_json
+    from smcid.sigcomp._signals import log_sweep, oatsp, signal_to_csv, signal_to_json
 
     for name, flag in _RECIPROCATING_OPTIONS:
         if params[name] is not None:
@@ -407,7 +407,7 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
 
 def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
     """signal.csv (time_s,u,q_ref), signal.json and the summary of the reciprocating protocol."""
-    from sigcomp.protocol import (
+    from smcid.sigcomp._protocol import (
         DEFAULT_RAMP_S,
         DEFAULT_SETTLE_S,
         protocol_to_csv,
@@ -549,8 +549,8 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
-    from identify.logs import OutputScale, axis_columns, read_log
-    from smcid_common.errors import DataError
+    from smcid._common.errors import DataError
+    from smcid.identify._logs import OutputScale, axis_columns, read_log
 
     try:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
@@ -588,13 +588,13 @@ def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list
     """The excitation signal given, else a readable sidecar beside the log (unless IDIM), and
     the notes to print once the command has succeeded (a failure stays one line).
 
-    Without either, ``sigcomp.signals`` is not even imported.
+    Without either, ``smcid.sigcomp._signals`` is not even imported.
     """
     sidecar = None if path is not None or method == "idim" else _sidecar_signal(log_path)
     if path is None and sidecar is None:
         return None, []
-    from sigcomp.protocol import load_excitation
-    from smcid_common.errors import DataError
+    from smcid._common.errors import DataError
+    from smcid.sigcomp._protocol import load_excitation
 
     if path is not None:
         return load_excitation(path), []
@@ -634,7 +634,7 @@ def _own_output_scales(
     once or once per axis in counts (in their order), applied to those axes only."""
     import dataclasses
 
-    from identify.logs import OutputScale
+    from smcid.identify._logs import OutputScale
 
     per_axis = _per_axis("--output-unit", units, len(specs))
     counted = [i for i, unit in enumerate(per_axis) if unit == "counts"]
@@ -742,8 +742,8 @@ def identify(log_path: str, **opts: Any) -> None:
     the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
     rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
     """
-    from identify.estimate import identify_logs
-    from identify.quality import quality_failures
+    from smcid.identify._estimate import identify_logs
+    from smcid.identify._quality import quality_failures
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
@@ -765,7 +765,7 @@ def identify(log_path: str, **opts: Any) -> None:
     )
     plots: tuple[Any, ...] = ()
     if targets:
-        from identify.bode import bode_plots  # matplotlib: imported only when plotting
+        from smcid.identify._bode import bode_plots  # matplotlib: imported only when plotting
 
         plots = bode_plots(logs, model, excitation=excitation)
     failures = [
@@ -811,8 +811,8 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     (--excitation, or a sidecar found as identify finds it), else an H1 estimate. A JSON
     summary (file and response source per axis) goes to stdout.
     """
-    from identify.bode import bode_plots
-    from identify.model import load_model
+    from smcid.identify._bode import bode_plots
+    from smcid.identify._model import load_model
 
     model = load_model(model_path)
     reference = load_model(opts["reference"]) if opts["reference"] else None
@@ -868,8 +868,8 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
     the residual's autocorrelation and cross-correlation with the input at lags 1..25.
     Exit 3 after writing when a residual is not white or a force fit is below --min-fit.
     """
-    from identify.compare import compare_logs, plot_compare
-    from identify.model import load_model
+    from smcid.identify._compare import compare_logs, plot_compare
+    from smcid.identify._model import load_model
 
     model = load_model(model_path)
     logs = [log for log_path in log_paths for log in _read_axis_logs(log_path, opts)]
@@ -901,8 +901,8 @@ def merge(model_paths: tuple[str, ...], output: str | None) -> None:
     The axes keep the order of the files. Two axes of the same name, or axes in different force
     units (with and without --gain, or per V beside per A), are an error.
     """
-    from identify.merge import merge_models
-    from identify.model import load_model
+    from smcid.identify._merge import merge_models
+    from smcid.identify._model import load_model
 
     merged = merge_models([(path, load_model(path)) for path in model_paths])
     emit_json(merged.to_dict(), output)
@@ -945,11 +945,11 @@ def export_c_command(
     gains_path: str, out_dir: str, variant: str, real: str, trajectories: tuple[str, ...]
 ) -> None:
     """Export the sliding-mode controller of gains.json as C99 source."""
-    from smc_design.control.export_c import export_c
-    from smc_design.design.gains_json import load_gains
-    from smc_design.design.rates import rate_exceedances
-    from smc_design.plant.params import POSITION_UNITS, load_scara_params
-    from smc_design.plant.trajectory import load_trajectory
+    from smcid.smc_design.control._export_c import export_c
+    from smcid.smc_design.design._gains_json import load_gains
+    from smcid.smc_design.design._rates import rate_exceedances
+    from smcid.smc_design.plant._params import POSITION_UNITS, load_scara_params
+    from smcid.smc_design.plant._trajectory import load_trajectory
 
     gains = load_gains(gains_path)
     params = load_scara_params() if trajectories else None
@@ -1033,12 +1033,12 @@ def validate(
     moves at its rates and range (or --trajectory CSV: time_s + one column per axis), the
     existence condition over a state grid; exit 3 when an existence check fails.
     """
-    from identify.model import load_model
-    from smc_design.design.gains_json import load_gains
-    from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
-    from smc_design.evaluation.validation import validate as run_validation
-    from smc_design.plant.params import load_scara_params
-    from smc_design.reporting.outputs import write_validation_dir
+    from smcid.identify._model import load_model
+    from smcid.smc_design.design._gains_json import load_gains
+    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
+    from smcid.smc_design.evaluation._validation import validate as run_validation
+    from smcid.smc_design.plant._params import load_scara_params
+    from smcid.smc_design.reporting._outputs import write_validation_dir
 
     gains = load_gains(gains_path)
     _law_notice(gains)
@@ -1102,9 +1102,9 @@ def _validate_plant(
     output: str,
 ) -> None:
     """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
-    from smc_design.evaluation.axis_validation import validate_plant
-    from smc_design.plant.description import load_plant
-    from smc_design.reporting.outputs import write_plant_validation_dir
+    from smcid.smc_design.evaluation._axis_validation import validate_plant
+    from smcid.smc_design.plant._description import load_plant
+    from smcid.smc_design.reporting._outputs import write_plant_validation_dir
 
     with StageProgress() as stages:
 
@@ -1232,7 +1232,7 @@ def design(model_path: str, **opts: Any) -> None:
     plant names is designed from the plant's F range, rates and drive limit; with
     --disturbance-log LOG.csv from the F range and rates measured on the log's axes.
     """
-    from identify.model import load_model
+    from smcid.identify._model import load_model
 
     model = load_model(model_path)
     chosen = None if opts["axes"] is None else tuple(a.strip() for a in opts["axes"].split(","))
@@ -1257,8 +1257,8 @@ def design(model_path: str, **opts: Any) -> None:
                 raise click.UsageError(f"{flag} applies to the built-in SCARA only, not --plant")
         _design_plant(model, chosen, opts, compare)
         return
-    from smc_design.design.scara_design import design_for_scara
-    from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
+    from smcid.smc_design.design._scara_design import design_for_scara
+    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
 
     payload_max = opts["payload_max"]
     result = design_for_scara(
@@ -1275,7 +1275,7 @@ def design(model_path: str, **opts: Any) -> None:
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
     if opts["report_path"] is not None:
-        from smc_design.reporting.report import write_design_report
+        from smcid.smc_design.reporting._report import write_design_report
 
         grid = (*(m for m in DEFAULT_PAYLOADS_KG if m < payload_max), payload_max)
         with StageProgress() as progress:
@@ -1297,9 +1297,9 @@ def _read_compare(path: str | None, model: Any) -> Any:
     """compare.json for the report: validated, and of axes the model has."""
     if path is None:
         return None
-    from smc_design.reporting.identification import read_compare
-    from smcid_common.errors import DataError
-    from smcid_common.jsonio import read_json
+    from smcid._common.errors import DataError
+    from smcid._common.jsonio import read_json
+    from smcid.smc_design.reporting._identification import read_compare
 
     compare = read_compare(read_json(path), source=path)
     unknown = [a.name for a in compare.axes if a.name not in model.names]
@@ -1314,15 +1314,15 @@ def _design_plant(
     model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any], compare: Any = None
 ) -> None:
     """``design --plant`` or ``--disturbance-log``: the model axes the plant describes."""
-    from smc_design.design.plant_design import design_for_plant
-    from smc_design.plant.description import load_plant
+    from smcid.smc_design.design._plant_design import design_for_plant
+    from smcid.smc_design.plant._description import load_plant
 
     estimates: tuple[Any, ...] = ()
     if opts["plant_path"] is not None:
         source = opts["plant_path"]
         plant = load_plant(source)
     else:
-        from smc_design.design.disturbance_log import disturbance_plant
+        from smcid.smc_design.design._disturbance_log import disturbance_plant
 
         source = opts["disturbance_log"]
         plant, estimates = disturbance_plant(
@@ -1353,8 +1353,8 @@ def _design_plant(
     if opts["plant_out"] is not None:
         emit_json(plant.to_dict(), opts["plant_out"])
     if opts["report_path"] is not None:
-        from smc_design.evaluation.axis_validation import validate_plant
-        from smc_design.reporting.plant_report import write_plant_report
+        from smcid.smc_design.evaluation._axis_validation import validate_plant
+        from smcid.smc_design.reporting._plant_report import write_plant_report
 
         with StageProgress() as progress:
             validation = validate_plant(
@@ -1425,11 +1425,11 @@ def sweep(
     sweep.json, tradeoff.png and sweep.html/.md. A value the designer would not choose (an
     M1d below the at-rest load, a narrower zone) is run for replay, with a warning.
     """
-    from smc_design.evaluation.validation import DEFAULT_PAYLOADS_KG
-    from smc_design.plant.params import AXIS_NAMES, load_scara_params
-    from smc_design.reporting.sweep_report import write_sweep_dir
-    from smc_design.workflows.sweep import load_for_replay
-    from smc_design.workflows.sweep import sweep as run_sweep
+    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
+    from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
+    from smcid.smc_design.reporting._sweep_report import write_sweep_dir
+    from smcid.smc_design.workflows._sweep import load_for_replay
+    from smcid.smc_design.workflows._sweep import sweep as run_sweep
 
     try:
         numbers = [float(v) for v in values.split(",")]
@@ -1441,7 +1441,7 @@ def sweep(
     chosen = None if axes is None else tuple(a.strip() for a in axes.split(","))
     plant_description = None
     if plant_path is not None:
-        from smc_design.plant.description import load_plant
+        from smcid.smc_design.plant._description import load_plant
 
         if payloads or trajectories:
             raise click.UsageError("--payload and --trajectory apply to the built-in SCARA")
@@ -1502,12 +1502,12 @@ def plant_scara(
     Designing with --plant on this file gives the gains of the built-in path (same model,
     same slopes).
     """
-    from identify.model import load_model
-    from smc_design.design.plant_design import scara_plant_description
-    from smc_design.plant.params import load_scara_params
-    from smc_design.plant.scara import ScaraModel
-    from smc_design.plant.trajectory import load_trajectory
-    from smc_design.workflows.experiments import true_model
+    from smcid.identify._model import load_model
+    from smcid.smc_design.design._plant_design import scara_plant_description
+    from smcid.smc_design.plant._params import load_scara_params
+    from smcid.smc_design.plant._scara import ScaraModel
+    from smcid.smc_design.plant._trajectory import load_trajectory
+    from smcid.smc_design.workflows._experiments import true_model
 
     params = load_scara_params()
     if model_path is None:
@@ -1542,7 +1542,7 @@ def demo(out_dir: str, seed: int) -> None:
     A summary table goes to stdout (summary.json holds the same figures), progress to stderr.
     Re-running into the same folder replaces its files.
     """
-    from smc_design.workflows.demo import run_demo
+    from smcid.smc_design.workflows._demo import run_demo
 
     result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
     write_text_atomic("-", result.table() + "\n")
@@ -1598,10 +1598,10 @@ def fleet_identify(
     content hash is stored; a killed run loses only its uncommitted batch. A log that fails
     is recorded in the failures table; exit 3 if any did.
     """
-    from identify.fleet.config import read_fleet_config
-    from identify.fleet.manifest import read_manifest
-    from identify.fleet.runner import dask_client, identify_fleet, plan
-    from identify.fleet.store import FleetStore
+    from smcid.identify.fleet._config import read_fleet_config
+    from smcid.identify.fleet._manifest import read_manifest
+    from smcid.identify.fleet._runner import dask_client, identify_fleet, plan
+    from smcid.identify.fleet._store import FleetStore
 
     if sum([serial, workers is not None, scheduler is not None]) > 1:
         raise click.UsageError("give at most one of --workers, --scheduler and --serial")
@@ -1658,15 +1658,15 @@ def fleet_drift(
     series below 1e-4 over 40 monitored logs (20-log baseline). --report writes the HTML
     fleet report.
     """
-    from identify.fleet.drift import analyse_drift
-    from identify.fleet.store import FleetStore
+    from smcid.identify.fleet._drift import analyse_drift
+    from smcid.identify.fleet._store import FleetStore
 
     with FleetStore(db_path, readonly=True) as store:
         rows = store.series_rows()
     report = analyse_drift(rows, baseline_logs=baseline_logs)
     result = {**report.to_dict(), "database": str(db_path)}
     if report_path is not None:
-        from identify.fleet.report import fleet_report_html
+        from smcid.identify.fleet._report import fleet_report_html
 
         write_text_atomic(report_path, fleet_report_html(report))
     if output not in (None, "-"):

@@ -22,18 +22,18 @@ import time
 
 import numpy as np
 
-from identify.model import AxisModel, IdentifiedModel
-from identify.parameters import ParameterEstimate
-from smc_design.control.export_c import compile_controller, generate_c
-from smc_design.control.smc import VARIANTS, SlidingModeController
-from smc_design.design.envelope import disturbance_envelope
-from smc_design.design.gains import GainDesign
-from smc_design.design.scara_design import PAPER_SLOPES
-from smc_design.design.synthesis import DesignOptions, design_gains
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import simulate
-from smc_design.plant.trajectory import paper_trajectory
+from smcid.identify._model import AxisModel, IdentifiedModel
+from smcid.identify._parameters import ParameterEstimate
+from smcid.smc_design.control._export_c import compile_controller, generate_c
+from smcid.smc_design.control._smc import VARIANTS, SlidingModeController
+from smcid.smc_design.design._envelope import disturbance_envelope
+from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.design._scara_design import PAPER_SLOPES
+from smcid.smc_design.design._synthesis import DesignOptions, design_gains
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import simulate
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 GOAL_NS = 1000.0
 N_RANDOM = 1024

@@ -3,7 +3,7 @@
 The logs (400 by default: 100 robots x 4 days of the synthetic fleet, encoder counts and drive
 commands as CSV, about 4 MB each) are written to a temporary folder first. Then, in the same
 run, the same manifest is identified into two fresh databases: serially in this process
-(:func:`identify.fleet.runner.run_serial`, the peer) and on a ``LocalCluster`` of 2 worker
+(:func:`smcid.identify.fleet._runner.run_serial`, the peer) and on a ``LocalCluster`` of 2 worker
 processes of one thread each. Both do the same work per log (hash, read, IDIM on four axes);
 the client writes the database in both.
 
@@ -33,10 +33,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from identify.fleet import synthetic as syn
-from identify.fleet.manifest import read_manifest
-from identify.fleet.runner import dask_client, identify_fleet, plan
-from identify.fleet.store import FleetStore
+from smcid.identify.fleet import _synthetic as syn
+from smcid.identify.fleet._manifest import read_manifest
+from smcid.identify.fleet._runner import dask_client, identify_fleet, plan
+from smcid.identify.fleet._store import FleetStore
 
 
 def _peak_rss_mb() -> float:

@@ -14,7 +14,7 @@ JSON line last: ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, 
 ``identify_csv_over_parquet`` is how many times faster that is (goal >= 4).
 
 The ``smcid`` command turns numpy's transparent-huge-page hint off where the kernel compacts
-memory synchronously for it (:mod:`smcid_common.memory`); a plain ``pandas.read_csv`` keeps
+memory synchronously for it (:mod:`smcid._common.memory`); a plain ``pandas.read_csv`` keeps
 numpy's default and pays those stalls. So read_csv runs twice: as a user would run it
 (``read_csv``, the headline's peer) and with ``NUMPY_MADVISE_HUGEPAGE=0`` like smcid
 (``read_csv_small_pages``, the like-for-like peer); both ratios are printed. This process
@@ -37,7 +37,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from smcid_common.memory import hugepage_hints_stall, prefer_small_pages
+from smcid._common.memory import hugepage_hints_stall, prefer_small_pages
 
 prefer_small_pages()  # before numpy loads, as the smcid command does
 
@@ -45,8 +45,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import signal  # noqa: E402
 
-from identify.estimate import identify_logs  # noqa: E402
-from identify.logs import AxisColumns, read_log  # noqa: E402
+from smcid.identify._estimate import identify_logs  # noqa: E402
+from smcid.identify._logs import AxisColumns, read_log  # noqa: E402
 
 FS_HZ = 1000.0
 AXES = (  # (J, B): per unit input

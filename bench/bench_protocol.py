@@ -22,13 +22,13 @@ import json
 
 import numpy as np
 
-from identify.closed_loop import identify_closed_loop
-from identify.estimate import identify_axis
-from identify.logs import AxisLog
-from identify.quality import quality_failures
-from sigcomp.protocol import reciprocating
-from sigcomp.signals import oatsp
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
+from smcid.identify._closed_loop import identify_closed_loop
+from smcid.identify._estimate import identify_axis
+from smcid.identify._logs import AxisLog
+from smcid.identify._quality import quality_failures
+from smcid.sigcomp._protocol import reciprocating
+from smcid.sigcomp._signals import oatsp
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
 
 FS = 1000.0
 STEP = 1e-5

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from sigcomp.compress import compress
-from sigcomp.signals import oatsp
+from smcid.sigcomp._compress import compress
+from smcid.sigcomp._signals import oatsp
 
 
 def _alternating_times(first, second, repeat: int) -> np.ndarray:
@@ -58,7 +58,7 @@ def main() -> None:
     ratio = float(np.median(times[:, 1] / times[:, 0]))
     print(f"log: {n * periods} samples = {periods} periods x {n} (OATSP, m = {n // 4})")
     print(f"bare numpy rfft(mean period) + irfft : {t_bare * 1e3:8.3f} ms (median)")
-    print(f"sigcomp.compress (ideal, white noise): {t_ours * 1e3:8.3f} ms (median)")
+    print(f"smcid.sigcomp._compress (ideal, white noise): {t_ours * 1e3:8.3f} ms (median)")
     print(f"ratio compress / bare FFTs           : {ratio:8.2f}  (median of pairs; goal <= 2)")
     print(
         json.dumps(

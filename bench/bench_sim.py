@@ -1,8 +1,8 @@
 """Benchmark the SCARA simulator against a peer written with scipy's solve_ivp.
 
 (a) One closed-loop 4-axis run (paper-sim move, paper PD gains, 1 ms ZOH) simulated by
-    ``smc_design.plant.simulate`` and by ``scipy.integrate.solve_ivp`` (RK45, max_step = Ts, the
-    controller held over each sample): the two trajectories must agree to 1e-6, and the ratio of
+    ``smcid.smc_design.plant._simulate`` and by ``scipy.integrate.solve_ivp`` (RK45, max_step = Ts,
+    the controller held over each sample): the two trajectories must agree to 1e-6, and the ratio of
     wall times is printed.
 (b) A batch of 1000 robots (random payloads 0–8 kg) × 2 s: robot-seconds simulated per wall
     second, with the default 4 RK4 steps per sample and with 2 (which still passes the
@@ -23,11 +23,11 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from smc_design.control.baselines import PDController, paper_pd_gains
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import DEFAULT_SUBSTEPS, simulate, simulate_batch
-from smc_design.plant.trajectory import paper_trajectory
+from smcid.smc_design.control._baselines import PDController, paper_pd_gains
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import DEFAULT_SUBSTEPS, simulate, simulate_batch
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 TS_S = 1e-3
 T_END_S = 1.5

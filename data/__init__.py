@@ -1,1 +1,1 @@
-"""Data files shipped with smcid (installed as the package ``smcid_data``)."""
+"""smcid.data: the robot parameter files and example trajectory shipped with smcid."""

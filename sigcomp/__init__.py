@@ -11,25 +11,25 @@ and frequency response (:class:`CompressionResult`), :func:`compress_sweep` for 
 The method is in ``docs/method.md`` §2-§3. Names load on first use.
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 __all__, __getattr__, __dir__ = lazy_namespace(
     __name__,
     {
-        "ExcitationSignal": "signals",
-        "oatsp": "signals",
-        "log_sweep": "signals",
-        "load_signal": "signals",
-        "signal_to_json": "signals",
-        "signal_to_csv": "signals",
-        "ReciprocatingProtocol": "protocol",
-        "reciprocating": "protocol",
-        "load_excitation": "protocol",
-        "PeriodAverage": "averaging",
-        "synchronous_average": "averaging",
-        "CompressionResult": "compress",
-        "compress": "compress",
-        "SweepCompressionResult": "sweep",
-        "compress_sweep": "sweep",
+        "ExcitationSignal": "_signals",
+        "oatsp": "_signals",
+        "log_sweep": "_signals",
+        "load_signal": "_signals",
+        "signal_to_json": "_signals",
+        "signal_to_csv": "_signals",
+        "ReciprocatingProtocol": "_protocol",
+        "reciprocating": "_protocol",
+        "load_excitation": "_protocol",
+        "PeriodAverage": "_averaging",
+        "synchronous_average": "_averaging",
+        "CompressionResult": "_compress",
+        "compress": "_compress",
+        "SweepCompressionResult": "_sweep",
+        "compress_sweep": "_sweep",
     },
 )

@@ -20,13 +20,13 @@ import matplotlib
 import numpy as np
 import pytest
 
-from identify.model import AxisModel
-from identify.parameters import ParameterEstimate
-from smc_design.design.scara_design import design_for_scara
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.trajectory import paper_trajectory
-from smc_design.workflows.experiments import true_model
+from smcid.identify._model import AxisModel
+from smcid.identify._parameters import ParameterEstimate
+from smcid.smc_design.design._scara_design import design_for_scara
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._trajectory import paper_trajectory
+from smcid.smc_design.workflows._experiments import true_model
 
 matplotlib.use("Agg")
 
@@ -242,7 +242,7 @@ WORK_TS_S, WORK_ENCODER, WORK_DURATION_S = 1e-3, 1e-5, 9.0
 
 def _work_reference(t):
     """Back-and-forth moves of 0.8 rad in 0.6 s with dwells, every 1.8 s (rad, rad/s, rad/s²)."""
-    from smc_design.plant.trajectory import TrajectorySample, quintic_profile
+    from smcid.smc_design.plant._trajectory import TrajectorySample, quintic_profile
 
     tau = np.mod(t, 1.8)
     s1, v1, a1 = quintic_profile(tau - 0.3, 0.6)
@@ -269,10 +269,10 @@ def simulate_work_log(plant):
     state, ``k u - J (v[n+1] - v[n])/Ts - B (q[n+1] - q[n])/Ts`` (friction, offset and load
     averaged over the held sample).
     """
-    from identify.logs import AxisLog
-    from smc_design.evaluation.plant_scenarios import SequenceDisturbance
-    from smc_design.plant.axes_loop import simulate_axes
-    from smc_design.plant.trajectory import Trajectory
+    from smcid.identify._logs import AxisLog
+    from smcid.smc_design.evaluation._plant_scenarios import SequenceDisturbance
+    from smcid.smc_design.plant._axes_loop import simulate_axes
+    from smcid.smc_design.plant._trajectory import Trajectory
 
     ts = WORK_TS_S
     t = np.arange(round(WORK_DURATION_S / ts) + 1) * ts
@@ -293,7 +293,7 @@ def simulate_work_log(plant):
 
 def arm_model(J_stderr=5e-4, B_stderr=5e-3):
     """The arm's identified model (its true k, J, B with the given standard errors)."""
-    from identify.model import parameter_units
+    from smcid.identify._model import parameter_units
 
     parameters = ParameterEstimate(J=ARM_J, B=ARM_B, J_stderr=J_stderr, B_stderr=B_stderr)
     return AxisModel(
@@ -328,8 +328,8 @@ def arm_model_of():
 @pytest.fixture(scope="session")
 def arm_work_log(tmp_path_factory):
     """The arm with Coulomb friction and an offset at work, written as model.json and LOG.csv."""
-    from identify.model import IdentifiedModel
-    from smc_design.plant.axis import AxisPlant
+    from smcid.identify._model import IdentifiedModel
+    from smcid.smc_design.plant._axis import AxisPlant
 
     log, true_range = simulate_work_log(AxisPlant(J=ARM_J, B=ARM_B, k=ARM_K, Fc=0.3, offset=0.1))
     folder = tmp_path_factory.mktemp("work_log")
@@ -349,9 +349,9 @@ def arm_work_log(tmp_path_factory):
 @pytest.fixture(scope="session")
 def two_axis(axis_model):
     """(model, plant, gains): a rotary arm and a linear slide, each with a load range."""
-    from identify.model import IdentifiedModel
-    from smc_design.design.plant_design import design_for_plant
-    from smc_design.plant.description import PlantAxis, PlantDescription
+    from smcid.identify._model import IdentifiedModel
+    from smcid.smc_design.design._plant_design import design_for_plant
+    from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 
     model = IdentifiedModel(
         (

@@ -1,5 +1,5 @@
-"""Imports flow one way: smcid_common <- sigcomp <- identify <- smc_design <- cli, and inside
-smc_design: plant <- design <- control <- evaluation <- reporting <- workflows."""
+"""Imports flow one way: _common <- sigcomp <- identify <- smc_design <- cli (all under smcid),
+and inside smc_design: plant <- design <- control <- evaluation <- reporting <- workflows."""
 
 import ast
 from pathlib import Path
@@ -7,14 +7,14 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("smcid_common", "sigcomp", "identify", "smc_design", "cli")
+PACKAGES = ("_common", "sigcomp", "identify", "smc_design", "cli")
 SMC_DESIGN_LAYERS = ("plant", "design", "control", "evaluation", "reporting", "workflows")
 
 
-def _imports(path: Path) -> set[str]:
-    """Absolute module names imported by ``path`` (relative imports resolved to absolute)."""
+def _absolute_imports(path: Path) -> set[str]:
+    """Module names ``path`` imports, as written (relative imports resolved, under smcid)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
+    package = ".".join(("smcid", *path.relative_to(ROOT).with_suffix("").parts[:-1]))
     names: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -28,6 +28,11 @@ def _imports(path: Path) -> set[str]:
             names.add(module)
             names.update(f"{module}.{alias.name}" for alias in node.names)
     return names
+
+
+def _imports(path: Path) -> set[str]:
+    """The smcid modules ``path`` imports, named from the repository root (``identify._idim``)."""
+    return {n.removeprefix("smcid.") for n in _absolute_imports(path) if n.startswith("smcid.")}
 
 
 def _sources(folder: str) -> list[Path]:
@@ -68,8 +73,20 @@ def test_every_smc_design_module_lives_in_a_layer():
 
 def test_relative_and_absolute_imports_are_both_resolved():
     # The checks above must see an upward import written either way.
-    probe = ROOT / "smc_design" / "plant" / "simulate.py"
+    probe = ROOT / "smc_design" / "plant" / "_simulate.py"
     names = _imports(probe)
-    assert "smc_design.plant.scara" in names
-    source = ROOT / "identify" / "idim.py"
-    assert "identify.filterbank" in _imports(source)  # written as "from .filterbank import"
+    assert "smc_design.plant._scara" in names
+    source = ROOT / "identify" / "_idim.py"
+    assert "identify._filterbank" in _imports(source)  # written as "from ._filterbank import"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_the_project_imports_itself_only_through_the_smcid_namespace(package):
+    # A bare "import identify" would load a second copy of a module (or another distribution's).
+    bare = {
+        str(path.relative_to(ROOT)): sorted(
+            n for n in _absolute_imports(path) if n.split(".")[0] in PACKAGES
+        )
+        for path in _sources(package)
+    }
+    assert {k: v for k, v in bare.items() if v} == {}

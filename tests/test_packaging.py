@@ -6,6 +6,7 @@ import subprocess
 import sys
 import sysconfig
 import tomllib
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -20,13 +21,28 @@ def _pyproject() -> dict:
 def test_every_package_folder_is_listed_in_pyproject():
     listed = set(_pyproject()["tool"]["setuptools"]["packages"])
     folders = {
-        ".".join(init.parent.relative_to(ROOT).parts)
-        for top in ("smcid_common", "sigcomp", "identify", "smc_design")
+        ".".join(("smcid", *init.parent.relative_to(ROOT).parts))
+        for top in ("_common", "data", "sigcomp", "identify", "smc_design")
         for init in (ROOT / top).rglob("__init__.py")
     }
-    assert folders <= listed
-    assert listed - folders == {"smcid_data"}
-    assert _pyproject()["tool"]["setuptools"]["package-dir"]["smcid_data"] == "data"
+    assert listed == folders | {"smcid"}
+    assert _pyproject()["tool"]["setuptools"]["package-dir"] == {"smcid": "."}
+    assert _pyproject()["project"]["scripts"] == {"smcid": "smcid.cli:main"}
+
+
+def test_the_wheel_installs_smcid_and_no_other_top_level_name(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("smcid-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = archive.namelist()
+    tops = {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")}
+    assert tops == {"smcid"}
+    assert {"smcid/__init__.py", "smcid/cli.py", "smcid/data/scara_params.json"} <= set(names)
+    assert not [name for name in names if name.startswith(("smcid/tests/", "smcid/bench/"))]
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +87,7 @@ def _clean_env() -> dict:
 @pytest.mark.slow
 def test_the_wheel_holds_the_data_and_not_the_repository(installed, tmp_path):
     probe = (
-        "import smcid_data, identify, smc_design.plant.params as p; "
+        "import smcid.data, smcid.identify as identify, smcid.smc_design.plant._params as p; "
         "print(identify.__file__); print(p.DEFAULT_PARAMS_PATH, p.DEFAULT_PARAMS_PATH.is_file())"
     )
     out = subprocess.run(
@@ -105,7 +121,7 @@ def demo_elsewhere(installed, tmp_path_factory):
 def test_the_demo_runs_from_another_folder_and_matches_the_checkout(demo_elsewhere, tmp_path):
     from click.testing import CliRunner
 
-    from cli import main
+    from smcid.cli import main
 
     elsewhere, stdout = demo_elsewhere
     here = CliRunner().invoke(main, ["demo", "-o", str(tmp_path / "here")])

@@ -1,4 +1,4 @@
-"""identify.fleet: identify thousands of logs of a fleet of robots and watch their axes drift.
+"""smcid.identify.fleet: identify thousands of logs of a fleet of robots and watch their axes drift.
 
 Inputs: :func:`read_manifest` (MANIFEST.csv, one :class:`ManifestEntry` per log) and
 :func:`read_fleet_config` (fleet.json: a :class:`FleetConfig` of :class:`ModelConfig` per robot
@@ -11,31 +11,31 @@ detector is :func:`cusum`, its limits :func:`false_alarm_probability`);
 fleet for tests and benchmarks. Names load on use.
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 __all__, __getattr__, __dir__ = lazy_namespace(
     __name__,
     {
-        "ManifestEntry": "manifest",
-        "read_manifest": "manifest",
-        "AxisConfig": "config",
-        "ModelConfig": "config",
-        "FleetConfig": "config",
-        "read_fleet_config": "config",
-        "read_model_log": "config",
-        "FleetStore": "store",
-        "LogTask": "runner",
-        "RunSummary": "runner",
-        "plan": "runner",
-        "process_log": "runner",
-        "identify_fleet": "runner",
-        "dask_client": "runner",
-        "false_alarm_probability": "cusum",
-        "analyse_drift": "drift",
-        "DriftReport": "drift",
-        "Alarm": "drift",
-        "fleet_report_html": "report",
-        "SyntheticFleet": "synthetic",
-        "Drift": "synthetic",
+        "ManifestEntry": "_manifest",
+        "read_manifest": "_manifest",
+        "AxisConfig": "_config",
+        "ModelConfig": "_config",
+        "FleetConfig": "_config",
+        "read_fleet_config": "_config",
+        "read_model_log": "_config",
+        "FleetStore": "_store",
+        "LogTask": "_runner",
+        "RunSummary": "_runner",
+        "plan": "_runner",
+        "process_log": "_runner",
+        "identify_fleet": "_runner",
+        "dask_client": "_runner",
+        "false_alarm_probability": "_cusum",
+        "analyse_drift": "_drift",
+        "DriftReport": "_drift",
+        "Alarm": "_drift",
+        "fleet_report_html": "_report",
+        "SyntheticFleet": "_synthetic",
+        "Drift": "_synthetic",
     },
 )

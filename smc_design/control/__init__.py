@@ -10,26 +10,26 @@ described plant, baselines tuned from the model (:class:`ModelPD`, :class:`Model
 for a design of some robot axes, :class:`HeldAxesController` holds the others.
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 _EXPORTS = {
-    "SlidingModeController": "smc",
-    "claimed_band": "smc",
-    "PDGains": "baselines",
-    "PDController": "baselines",
-    "paper_pd_gains": "baselines",
-    "ComputedTorqueController": "baselines",
-    "make_controller": "factory",
-    "CONTROLLER_NAMES": "factory",
-    "CExport": "export_c",
-    "export_c": "export_c",
-    "generate_c": "export_c",
-    "compile_controller": "export_c",
-    "CompiledController": "export_c",
-    "ModelPD": "axis_baselines",
-    "ModelComputedTorque": "axis_baselines",
-    "make_axis_controller": "axis_baselines",
-    "HeldAxesController": "held",
+    "SlidingModeController": "_smc",
+    "claimed_band": "_smc",
+    "PDGains": "_baselines",
+    "PDController": "_baselines",
+    "paper_pd_gains": "_baselines",
+    "ComputedTorqueController": "_baselines",
+    "make_controller": "_factory",
+    "CONTROLLER_NAMES": "_factory",
+    "CExport": "_export_c",
+    "export_c": "_export_c",
+    "generate_c": "_export_c",
+    "compile_controller": "_export_c",
+    "CompiledController": "_export_c",
+    "ModelPD": "_axis_baselines",
+    "ModelComputedTorque": "_axis_baselines",
+    "make_axis_controller": "_axis_baselines",
+    "HeldAxesController": "_held",
 }
 
 __all__, __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

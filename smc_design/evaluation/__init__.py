@@ -8,30 +8,30 @@ the existence condition over a state grid (:func:`existence_grid`). Method:
 ``docs/method.md`` §10.
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 _EXPORTS = {
-    "validate": "validation",
-    "ValidationReport": "validation",
-    "ValidationRun": "validation",
-    "MonteCarloSummary": "validation",
-    "comparison_checks": "checks",
-    "ComparisonCheck": "checks",
-    "RunMetrics": "metrics",
-    "run_metrics": "metrics",
-    "total_variation_rate": "metrics",
-    "sign_changes_per_s": "metrics",
-    "hf_energy_ratio": "metrics",
-    "reaching_time": "metrics",
-    "validate_plant": "axis_validation",
-    "PlantValidationReport": "axis_validation",
-    "PlantRun": "axis_validation",
-    "existence_grid": "existence_grid",
-    "GridCheck": "existence_grid",
-    "plant_moves": "plant_scenarios",
-    "WorstCaseDisturbance": "plant_scenarios",
-    "random_walk_disturbance": "plant_scenarios",
-    "joint_metrics": "metrics",
+    "validate": "_validation",
+    "ValidationReport": "_validation",
+    "ValidationRun": "_validation",
+    "MonteCarloSummary": "_validation",
+    "comparison_checks": "_checks",
+    "ComparisonCheck": "_checks",
+    "RunMetrics": "_metrics",
+    "run_metrics": "_metrics",
+    "total_variation_rate": "_metrics",
+    "sign_changes_per_s": "_metrics",
+    "hf_energy_ratio": "_metrics",
+    "reaching_time": "_metrics",
+    "validate_plant": "_axis_validation",
+    "PlantValidationReport": "_axis_validation",
+    "PlantRun": "_axis_validation",
+    "existence_grid": "_existence_grid",
+    "GridCheck": "_existence_grid",
+    "plant_moves": "_plant_scenarios",
+    "WorstCaseDisturbance": "_plant_scenarios",
+    "random_walk_disturbance": "_plant_scenarios",
+    "joint_metrics": "_metrics",
 }
 
 __all__, __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

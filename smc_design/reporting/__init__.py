@@ -12,32 +12,32 @@ design on a described plant: :func:`write_plant_report` (with the histogram of a
 :func:`write_sweep_dir` (:func:`plot_sweep_tradeoff`).
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 _EXPORTS = {
-    "PlotHandle": "plots",
-    "plot_tracking_errors": "plots",
-    "plot_end_effector_error": "plots",
-    "plot_control_input": "plots",
-    "plot_phase_plane": "plots",
-    "plot_envelope_series": "plots",
-    "validation_figures": "plots",
-    "validation_figure_makers": "plots",
-    "write_validation_dir": "outputs",
-    "ReportFiles": "report",
-    "write_report": "report",
-    "write_design_report": "report",
-    "AxisEvidence": "identification",
-    "TruthValue": "identification",
-    "CompareResult": "identification",
-    "read_compare": "identification",
-    "sign_off_checks": "findings",
-    "write_plant_validation_dir": "outputs",
-    "write_plant_report": "plant_report",
-    "plot_disturbance_histogram": "plant_plots",
-    "plot_sweep_tradeoff": "plant_plots",
-    "plant_validation_figures": "plant_plots",
-    "write_sweep_dir": "sweep_report",
+    "PlotHandle": "_plots",
+    "plot_tracking_errors": "_plots",
+    "plot_end_effector_error": "_plots",
+    "plot_control_input": "_plots",
+    "plot_phase_plane": "_plots",
+    "plot_envelope_series": "_plots",
+    "validation_figures": "_plots",
+    "validation_figure_makers": "_plots",
+    "write_validation_dir": "_outputs",
+    "ReportFiles": "_report",
+    "write_report": "_report",
+    "write_design_report": "_report",
+    "AxisEvidence": "_identification",
+    "TruthValue": "_identification",
+    "CompareResult": "_identification",
+    "read_compare": "_identification",
+    "sign_off_checks": "_findings",
+    "write_plant_validation_dir": "_outputs",
+    "write_plant_report": "_plant_report",
+    "plot_disturbance_histogram": "_plant_plots",
+    "plot_sweep_tradeoff": "_plant_plots",
+    "plant_validation_figures": "_plant_plots",
+    "write_sweep_dir": "_sweep_report",
 }
 
 __all__, __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

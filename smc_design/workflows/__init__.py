@@ -7,24 +7,24 @@ the term in s: :class:`TorqueAxis`, :func:`torque_axis_example`. The dead zone's
 the designer would not choose, with warnings.
 """
 
-from smcid_common.lazy import lazy_namespace
+from smcid._common.lazy import lazy_namespace
 
 _EXPORTS = {
-    "AxisExperiment": "experiments",
-    "run_axis_experiment": "experiments",
-    "write_experiment": "experiments",
-    "true_model": "experiments",
-    "protocol_for_axis": "reciprocating",
-    "run_protocol_experiment": "reciprocating",
-    "run_protocol_batch": "reciprocating",
-    "TorqueAxis": "torque_axis",
-    "torque_axis_example": "torque_axis",
-    "DemoResult": "demo",
-    "run_demo": "demo",
-    "sweep": "sweep",
-    "SweepResult": "sweep",
-    "load_for_replay": "sweep",
-    "replay_warnings": "sweep",
+    "AxisExperiment": "_experiments",
+    "run_axis_experiment": "_experiments",
+    "write_experiment": "_experiments",
+    "true_model": "_experiments",
+    "protocol_for_axis": "_reciprocating",
+    "run_protocol_experiment": "_reciprocating",
+    "run_protocol_batch": "_reciprocating",
+    "TorqueAxis": "_torque_axis",
+    "torque_axis_example": "_torque_axis",
+    "DemoResult": "_demo",
+    "run_demo": "_demo",
+    "sweep": "_sweep",
+    "SweepResult": "_sweep",
+    "load_for_replay": "_sweep",
+    "replay_warnings": "_sweep",
 }
 
 __all__, __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

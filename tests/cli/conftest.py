@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import oatsp, signal_to_json
+from smcid.cli import main
+from smcid.sigcomp._signals import oatsp, signal_to_json
 
 J_TRUE, B_TRUE, FS_HZ = 0.02, 0.2, 1000.0
 

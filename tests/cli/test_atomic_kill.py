@@ -1,7 +1,7 @@
 """SIGKILL while ``smcid`` writes: a target file is either absent or complete, never partial.
 
 Each trial starts the real command in a subprocess, watches its output folder for the first
-file in it (for ``excite`` the temp files of :func:`smcid_common.atomic.atomic_path`,
+file in it (for ``excite`` the temp files of :func:`smcid._common.atomic.atomic_path`,
 ``.<name>.<random><suffix>``, come first; for ``validate`` the folder itself is created by the
 first write), then kills it with SIGKILL after a short seeded random delay; other trials kill at
 a seeded random time of the whole run. At least one kill must hit a live process whose write
@@ -32,7 +32,7 @@ PNG_END = b"IEND\xaeB`\x82"
 
 
 def _command(*args):
-    return [sys.executable, "-c", "import cli; cli.main()", *map(str, args)]
+    return [sys.executable, "-c", "from smcid.cli import main; main()", *map(str, args)]
 
 
 def _run(args):
@@ -170,14 +170,14 @@ def test_a_failed_second_rename_keeps_the_csv_json_pair_consistent(tmp_path, mon
     """Overwriting an older pair: if the second rename fails, the old pair must survive whole."""
     from click.testing import CliRunner
 
-    import smcid_common.atomic
-    from cli import main
+    import smcid._common.atomic
+    from smcid.cli import main
 
     target = tmp_path / "signal.csv"
     old = CliRunner().invoke(main, ["excite", "-o", str(target), "--n-samples", 256])
     assert old.exit_code == 0
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    real_replace = smcid_common.atomic.os.replace
+    real_replace = smcid._common.atomic.os.replace
     calls = []
 
     def replace_then_fail(src, dst):
@@ -186,7 +186,7 @@ def test_a_failed_second_rename_keeps_the_csv_json_pair_consistent(tmp_path, mon
             raise OSError(28, "No space left on device", str(dst))
         real_replace(src, dst)
 
-    monkeypatch.setattr(smcid_common.atomic.os, "replace", replace_then_fail)
+    monkeypatch.setattr(smcid._common.atomic.os, "replace", replace_then_fail)
     result = CliRunner().invoke(main, ["excite", "-o", str(target), "--n-samples", 512])
     # Two installs, the second failing, then the rollback of the first.
     assert result.exit_code == 1 and len(calls) == 3

@@ -5,7 +5,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 
 def _compare(path, names, *, white=True):

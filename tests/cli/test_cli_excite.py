@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import load_signal, oatsp
+from smcid.cli import main
+from smcid.sigcomp._signals import load_signal, oatsp
 
 
 def run(*args):

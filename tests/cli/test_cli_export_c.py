@@ -9,10 +9,10 @@ import subprocess
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from smc_design.control.export_c import CFLAGS, HEADER_NAME, SOURCE_NAME, generate_c
-from smc_design.control.smc import VARIANTS
-from smc_design.design.gains_json import load_gains
+from smcid.cli import main
+from smcid.smc_design.control._export_c import CFLAGS, HEADER_NAME, SOURCE_NAME, generate_c
+from smcid.smc_design.control._smc import VARIANTS
+from smcid.smc_design.design._gains_json import load_gains
 
 FILES = (HEADER_NAME, SOURCE_NAME)
 

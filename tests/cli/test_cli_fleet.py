@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from identify.fleet import synthetic as syn
-from identify.fleet.store import table_rows
-from smcid_common.jsonio import dumps_json
+from smcid._common.jsonio import dumps_json
+from smcid.cli import main
+from smcid.identify.fleet import _synthetic as syn
+from smcid.identify.fleet._store import table_rows
 
 TIMESTAMPS = ("identified_at", "failed_at")
 
@@ -51,7 +51,7 @@ def _identify(folder: Path, db: Path, *extra: str):
 
 
 def test_identify_stores_every_axis_and_a_rerun_skips_them(fleet_dir, tmp_path, monkeypatch):
-    import cli
+    from smcid import cli
 
     monkeypatch.setattr(cli, "_stderr_is_terminal", lambda: True)
     db = tmp_path / "fleet.sqlite"
@@ -217,7 +217,7 @@ def _logs_in(db: Path) -> int:
 
 def test_a_run_killed_with_sigkill_resumes_to_the_uninterrupted_database(tmp_path):
     folder = _tiny_fleet(tmp_path / "fleet", robots=4, days=6)
-    command = [sys.executable, "-c", "from cli import main; main()", "fleet", "identify"]
+    command = [sys.executable, "-c", "from smcid.cli import main; main()", "fleet", "identify"]
     args = [str(folder / "manifest.csv"), "--config", str(folder / "fleet.json"), "--serial"]
     killed_db, whole_db = tmp_path / "killed.sqlite", tmp_path / "whole.sqlite"
     run = [*command, *args, "--batch-size", "2", "--db", str(killed_db)]

@@ -3,7 +3,7 @@
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 COMMANDS = sorted(main.commands)
 

@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 from scipy import signal
 
-from cli import main
+from smcid.cli import main
 
 
 def _good_rows(n=3000, seed=0):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import oatsp
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis_batch
+from smcid.cli import main
+from smcid.sigcomp._signals import oatsp
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis_batch
 
 J, B, FS = 0.02, 0.2, 1000.0
 SEEDS = 20

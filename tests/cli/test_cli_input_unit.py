@@ -6,13 +6,13 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import oatsp, signal_to_json
-from smc_design.design.gains_json import load_gains
-from smc_design.plant.params import AXIS_NAMES
-from smc_design.reporting.design_tables import design_section
-from smc_design.reporting.document import Paragraph, Table
-from smc_design.reporting.plots import input_units, plot_control_input
+from smcid.cli import main
+from smcid.sigcomp._signals import oatsp, signal_to_json
+from smcid.smc_design.design._gains_json import load_gains
+from smcid.smc_design.plant._params import AXIS_NAMES
+from smcid.smc_design.reporting._design_tables import design_section
+from smcid.smc_design.reporting._document import Paragraph, Table
+from smcid.smc_design.reporting._plots import input_units, plot_control_input
 from tests.cli.conftest import tsp_log_text
 
 COLS = ["--time-col", "time_s", "--input-col", "u", "--output-col", "q"]

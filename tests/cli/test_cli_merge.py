@@ -9,10 +9,10 @@ import pytest
 from click.testing import CliRunner
 from scipy import signal
 
-from cli import main
-from smc_design.plant.params import AXIS_NAMES, load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.workflows.experiments import (
+from smcid.cli import main
+from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.workflows._experiments import (
     biased_tsp_for_axis,
     run_axis_experiment,
     write_experiment,

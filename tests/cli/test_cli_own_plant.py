@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis
-from smc_design.plant.trajectory import quintic_profile
+from smcid.cli import main
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis
+from smcid.smc_design.plant._trajectory import quintic_profile
 
 FS_HZ = 1000.0
 #: name: (the true axis, stroke (rad, m), encoder step (rad, m), drive gain k, unit)

@@ -5,7 +5,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 
 def _run(*args):
@@ -125,7 +125,7 @@ def test_axes_missing_from_the_plant_or_the_model(
 @pytest.fixture(scope="module")
 def machine(tmp_path_factory, axis_model):
     """A two-axis machine's model.json, plant.json and gains.json (designed through the CLI)."""
-    from identify.model import IdentifiedModel
+    from smcid.identify._model import IdentifiedModel
 
     folder = tmp_path_factory.mktemp("machine")
     model = IdentifiedModel(

@@ -5,8 +5,8 @@ import inspect
 import pytest
 from click.testing import CliRunner
 
-import cli
-from cli import main
+from smcid import cli
+from smcid.cli import main
 
 
 @pytest.fixture

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.protocol import load_excitation, reciprocating
-from sigcomp.signals import oatsp, signal_to_json
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis
+from smcid.cli import main
+from smcid.sigcomp._protocol import load_excitation, reciprocating
+from smcid.sigcomp._signals import oatsp, signal_to_json
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis
 
 PLANT = AxisPlant(J=0.204, B=1.27, Fc=0.3, Fs=0.4, offset=0.05)
 LOOP = PositionLoop.for_bandwidth(PLANT, 5.0, derivative_cutoff_hz=200.0)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 
 @pytest.fixture(scope="module")
@@ -166,8 +166,8 @@ def test_design_report_is_not_written_when_the_design_fails(tmp_path, scara_file
 @pytest.fixture(scope="module")
 def fast_move_csv(tmp_path_factory, scara_params):
     """The paper-sim line run 3x faster (1/3 s), as a trajectory CSV at 1 kHz."""
-    from smc_design.plant.kinematics import Pose
-    from smc_design.plant.trajectory import cartesian_line
+    from smcid.smc_design.plant._kinematics import Pose
+    from smcid.smc_design.plant._trajectory import cartesian_line
 
     start = Pose.from_mm_deg(250.0, 100.0, 20.0, 40.0)
     end = Pose.from_mm_deg(250.0, -100.0, 200.0, -40.0)

@@ -1,6 +1,6 @@
 """Same inputs and seed give byte-identical JSON, run in separate processes .
 
-Each command runs twice as its own ``python -c "import cli; cli.main()"`` process, with
+Each command runs twice as its own ``python -c "from smcid.cli import main; main()"`` process, with
 different ``PYTHONHASHSEED`` values so that any dependence on set or dict-of-str ordering, or
 on state left in one interpreter, shows up as a difference.
 """
@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 def _smcid(*args, hash_seed, code=0):
     env = {**os.environ, "PYTHONHASHSEED": str(hash_seed)}
     done = subprocess.run(
-        [sys.executable, "-c", "import cli; cli.main()", *map(str, args)],
+        [sys.executable, "-c", "from smcid.cli import main; main()", *map(str, args)],
         cwd=REPO,
         env=env,
         capture_output=True,
@@ -85,9 +85,9 @@ def test_identify_is_byte_identical(tmp_path, open_loop_log):
 @pytest.fixture(scope="module")
 def scara_model_json(tmp_path_factory, scara_params):
     """The built-in robot's true axis values at the paper-sim start, with 2 % stderrs."""
-    from smc_design.plant.scara import ScaraModel
-    from smc_design.plant.trajectory import paper_trajectory
-    from smc_design.workflows.experiments import true_model
+    from smcid.smc_design.plant._scara import ScaraModel
+    from smcid.smc_design.plant._trajectory import paper_trajectory
+    from smcid.smc_design.workflows._experiments import true_model
 
     start = paper_trajectory("paper-sim", scara_params).start
     model = true_model(ScaraModel(scara_params), start, rel_stderr=0.02, n_samples=5000)

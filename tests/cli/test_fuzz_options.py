@@ -17,7 +17,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from cli import main
+from smcid.cli import main
 
 NUMBERS = st.one_of(
     st.sampled_from(

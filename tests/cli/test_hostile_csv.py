@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 from scipy import signal
 
-from cli import main
+from smcid.cli import main
 
 # A numpy RuntimeWarning would print before the error line: make it fail the case instead.
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
@@ -412,9 +412,9 @@ def test_a_log_beyond_the_size_bound_is_refused_before_it_is_parsed(kind, tmp_pa
 
     import pandas
 
-    import identify.logs
+    import smcid.identify._logs
 
-    monkeypatch.setattr(identify.logs, "MAX_LOG_BYTES", 50_000)
+    monkeypatch.setattr(smcid.identify._logs, "MAX_LOG_BYTES", 50_000)
     monkeypatch.setattr(pandas, "read_csv", lambda *a, **k: pytest.fail("parsed"))
     path = tmp_path / "big.csv"
     if kind == "pipe":

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import oatsp
+from smcid.cli import main
+from smcid.sigcomp._signals import oatsp
 
 #: Raw file contents no loader may choke on, each with a fragment the message must contain.
 GARBAGE = {

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from sigcomp.signals import oatsp, signal_to_json
+from smcid.cli import main
+from smcid.sigcomp._signals import oatsp, signal_to_json
 from tests.cli.conftest import tsp_log_text
 
 

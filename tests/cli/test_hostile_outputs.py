@@ -29,7 +29,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 COLS = ["--input-col", "u", "--output-col", "q"]
 FAST_VALIDATE = ["--controllers", "pd", "--payload", "0", "--trajectory", "{in}/short.csv"]
@@ -468,7 +468,7 @@ def test_every_file_option_of_every_command_is_typed_as_input_or_output():
     OutputFolder (the fleet database, updated in place by SQLite, is the one exception)."""
     import click
 
-    from cli import InputFile, OutputFile, OutputFolder
+    from smcid.cli import InputFile, OutputFile, OutputFolder
 
     untyped = []
     for name, command in _commands(main):
@@ -567,7 +567,7 @@ def _fail_on_call(monkeypatch, module, name, call, exc):
 def test_identify_failing_on_the_plot_keeps_the_old_model(
     inputs_copy, snapshot, monkeypatch, assert_hostile_failure
 ):
-    import cli
+    from smcid import cli
 
     (inputs_copy / "model_old.json").write_text("old model")
     before = snapshot(inputs_copy)
@@ -625,7 +625,7 @@ def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(si
     out = inputs_copy / "out"
     args = ["validate", str(inputs_copy / "gains.json"), "--controllers", "pd", "--payload", "0"]
     args += ["--trajectory", str(inputs_copy / "short.csv"), "-o", str(out)]
-    command = [sys.executable, "-c", "import cli; cli.main()", *args]
+    command = [sys.executable, "-c", "from smcid.cli import main; main()", *args]
     start = time.monotonic()
     subprocess.run(command, cwd=REPO, check=True, capture_output=True)
     duration_s = time.monotonic() - start

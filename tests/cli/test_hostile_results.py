@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
+from smcid.cli import main
 
 COLS = ["--input-col", "u", "--output-col", "q"]
 
@@ -105,7 +105,7 @@ def test_an_impossible_estimate_is_written_and_fails_the_check_naming_the_cause(
 
 
 def test_the_quality_check_does_not_take_abs_of_J(axis_model):
-    from identify.quality import quality_failures
+    from smcid.identify._quality import quality_failures
 
     axis = axis_model("axis1", -0.5, 10.0, J_stderr=0.001, B_stderr=0.01)
     failures = quality_failures(axis)
@@ -116,9 +116,9 @@ def test_the_quality_check_does_not_take_abs_of_J(axis_model):
     ("fc", "stderr", "fails"), [(-0.1, 0.01, True), (-0.01, 0.01, False), (-1e-9, None, True)]
 )
 def test_negative_coulomb_friction_fails_only_beyond_three_standard_errors(fc, stderr, fails):
-    from identify.model import AxisModel
-    from identify.parameters import ParameterEstimate
-    from identify.quality import physical_failures
+    from smcid.identify._model import AxisModel
+    from smcid.identify._parameters import ParameterEstimate
+    from smcid.identify._quality import physical_failures
 
     parameters = ParameterEstimate(J=0.02, B=0.2, Fc=fc, Fc_stderr=stderr)
     axis = AxisModel(
@@ -209,12 +209,12 @@ def test_an_unexpected_exception_is_one_line_not_a_traceback(
     exc, fragment, inputs_copy, monkeypatch, snapshot, assert_hostile_failure
 ):
     """The last resort: every known cause has its own check, this catches the rest."""
-    import smc_design.design.scara_design
+    import smcid.smc_design.design._scara_design
 
     def broken(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(smc_design.design.scara_design, "design_for_scara", broken)
+    monkeypatch.setattr(smcid.smc_design.design._scara_design, "design_for_scara", broken)
     before = snapshot(inputs_copy)
     args = ["design", str(inputs_copy / "model.json"), "-o", str(inputs_copy / "g.json")]
     assert_hostile_failure(CliRunner().invoke(main, args), fragment, code=1)

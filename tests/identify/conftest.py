@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from identify.logs import AxisLog
+from smcid.identify._logs import AxisLog
 
 
 def zoh_velocity(u, *, J, B, k=1.0, fs_hz=1000.0):

@@ -1,4 +1,4 @@
-"""Empirical frequency responses and the Bode plot (identify.bode)."""
+"""Empirical frequency responses and the Bode plot (smcid.identify._bode)."""
 
 import control
 import numpy as np
@@ -6,10 +6,10 @@ import pytest
 from matplotlib.figure import Figure
 from scipy import signal
 
-from identify.bode import BodePlot, bode_plots, empirical_response, model_response, plot_bode
-from identify.model import AxisModel, IdentifiedModel, parameter_units
-from identify.parameters import ParameterEstimate
-from sigcomp.signals import oatsp
+from smcid.identify._bode import BodePlot, bode_plots, empirical_response, model_response, plot_bode
+from smcid.identify._model import AxisModel, IdentifiedModel, parameter_units
+from smcid.identify._parameters import ParameterEstimate
+from smcid.sigcomp._signals import oatsp
 
 J, B, FS = 0.01, 0.1, 1000.0
 

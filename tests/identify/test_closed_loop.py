@@ -10,13 +10,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from identify.closed_loop import identify_closed_loop, measure_closed_loop
-from identify.estimate import identify_axis
-from identify.logs import AxisLog
-from identify.quality import quality_failures
-from sigcomp.protocol import off_grid_speed, reciprocating
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
-from smcid_common.errors import DataError, InsufficientExcitationError
+from smcid._common.errors import DataError, InsufficientExcitationError
+from smcid.identify._closed_loop import identify_closed_loop, measure_closed_loop
+from smcid.identify._estimate import identify_axis
+from smcid.identify._logs import AxisLog
+from smcid.identify._quality import quality_failures
+from smcid.sigcomp._protocol import off_grid_speed, reciprocating
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
 
 FS = 1000.0
 STEP = 1e-5
@@ -210,7 +210,7 @@ def test_idim_on_a_protocol_log_passes_the_rest_check(protocol, clean):
 
 def test_the_indirect_response_is_the_plant_not_the_loop(protocol, clean):
     run, _ = clean
-    from identify.fit import zoh_response
+    from smcid.identify._fit import zoh_response
 
     measured = measure_closed_loop(_log(run.u, run.q), protocol)
     f, g, std = measured.bins()

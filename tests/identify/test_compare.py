@@ -1,4 +1,4 @@
-"""Model against a fresh log: fits and residual whiteness (identify.compare)."""
+"""Model against a fresh log: fits and residual whiteness (smcid.identify._compare)."""
 
 import dataclasses
 
@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from identify.compare import MAX_LAG, compare_axis, plot_compare, simulate
-from identify.estimate import identify_axis
-from identify.model import AxisModel
-from identify.parameters import ParameterEstimate
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify._compare import MAX_LAG, compare_axis, plot_compare, simulate
+from smcid.identify._estimate import identify_axis
+from smcid.identify._model import AxisModel
+from smcid.identify._parameters import ParameterEstimate
 
 SEEDS = 20
 SECONDS = 60

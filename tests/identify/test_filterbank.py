@@ -12,7 +12,7 @@ def test_filter_bank_equals_filtfilt_then_decimating_fir(nd):
     Odd and even decimations fold the spectrum differently (the middle alias); nd = 1 takes
     the full-length inverse FFT.
     """
-    from identify.filterbank import (
+    from smcid.identify._filterbank import (
         FilterBank,
         butterworth_power,
         butterworth_tail,
@@ -43,7 +43,7 @@ def test_filter_bank_equals_filtfilt_then_decimating_fir(nd):
 
 def test_sign_column_filter_equals_the_fft_filter_bank():
     """The change-based FIR of a sign signal matches the FFT bank's decimated output."""
-    from identify.filterbank import FilterBank, lowpass_taps, piecewise_constant_fir
+    from smcid.identify._filterbank import FilterBank, lowpass_taps, piecewise_constant_fir
 
     rng = np.random.default_rng(14)
     taps = lowpass_taps(121, 0.05)
@@ -63,7 +63,7 @@ def test_sign_column_filter_equals_the_fft_filter_bank():
 
 
 def test_extension_beyond_the_ends_is_numpys_odd_reflection_or_zeros():
-    from identify.filterbank import _extended
+    from smcid.identify._filterbank import _extended
 
     rng = np.random.default_rng(12)
     for _ in range(500):
@@ -79,7 +79,7 @@ def test_extension_beyond_the_ends_is_numpys_odd_reflection_or_zeros():
 
 
 def test_butterworth_power_is_the_squared_digital_response():
-    from identify.filterbank import butterworth_power
+    from smcid.identify._filterbank import butterworth_power
 
     n_fft, cutoff = 4096, 0.07
     omega = 2 * np.pi * np.arange(n_fft // 2 + 1) / n_fft
@@ -88,7 +88,7 @@ def test_butterworth_power_is_the_squared_digital_response():
 
 
 def test_a_stride_other_than_1_or_nd_is_refused():
-    from identify.filterbank import FilterBank
+    from smcid.identify._filterbank import FilterBank
 
     bank = FilterBank.for_filters(8, overlap=100)
     with pytest.raises(ValueError, match="strides must be 1 or nd=8"):
@@ -98,7 +98,7 @@ def test_a_stride_other_than_1_or_nd_is_refused():
 def test_fast_length_is_scipys_next_fast_len_for_real_transforms():
     from scipy.fft import next_fast_len
 
-    from identify.filterbank import fast_length
+    from smcid.identify._filterbank import fast_length
 
     rng = np.random.default_rng(0)
     sizes = [*range(1, 5000), *rng.integers(5000, 10**9, 500).tolist()]

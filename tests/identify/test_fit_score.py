@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-import identify.tsp as tsp_module
-from identify.tsp import identify_tsp
-from sigcomp.signals import oatsp
+import smcid.identify._tsp as tsp_module
+from smcid.identify._tsp import identify_tsp
+from smcid.sigcomp._signals import oatsp
 
 J, B, FS = 0.01, 0.1, 1000.0
 

@@ -1,4 +1,5 @@
-""".mat (v4, v5, v7.3) and Parquet logs read like the CSV of the same data (identify.formats)."""
+""".mat (v4, v5, v7.3) and Parquet logs read like the CSV of the same data
+(smcid.identify._formats)."""
 
 import dataclasses
 
@@ -10,9 +11,9 @@ import pyarrow.parquet as pq
 import pytest
 from scipy import io, signal
 
-from identify.estimate import identify_logs
-from identify.logs import AxisColumns, read_log
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify._estimate import identify_logs
+from smcid.identify._logs import AxisColumns, read_log
 
 AXIS = [AxisColumns("axis1", "vir", "qm")]
 

@@ -13,9 +13,9 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cli import main
-from identify.logs import AxisColumns, read_log
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.cli import main
+from smcid.identify._logs import AxisColumns, read_log
 
 NAMES = ["time_s", "u", "q", "x", "", "u ", "time_s"]
 SPECIAL = ["", " ", "nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e309", "1e-320", "abc"]

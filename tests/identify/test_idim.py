@@ -1,4 +1,4 @@
-"""IDIM-LS on simulated closed-loop and open-loop logs with known truth (identify.idim)."""
+"""IDIM-LS on simulated closed-loop and open-loop logs with known truth (smcid.identify._idim)."""
 
 import dataclasses
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from identify.idim import identify_idim
-from smcid_common.errors import DataError, InsufficientExcitationError
+from smcid._common.errors import DataError, InsufficientExcitationError
+from smcid.identify._idim import identify_idim
 
 
 def _band_limited(rng, cutoff_hz, n):
@@ -91,8 +91,8 @@ def test_reversals_are_seen_without_a_zero_velocity_band(sim, closed_loop):
 def test_sign_column_is_the_parallel_filter_of_sign_whatever_its_chatter(run):
     """A velocity chattering every sample (an axis at rest) goes through the FFT bank, a slow
     one through its changes; both give the FIR of sign(q') at the rows."""
-    from identify.filterbank import FilterBank, lowpass_taps
-    from identify.idim_rows import coulomb_column
+    from smcid.identify._filterbank import FilterBank, lowpass_taps
+    from smcid.identify._idim_rows import coulomb_column
 
     rng = np.random.default_rng(15)
     taps, nd, n = lowpass_taps(121, 0.05), 8, 40_000
@@ -139,7 +139,7 @@ def test_one_sign_velocity_reports_the_constant_force_as_coulomb(sim):
 
 def test_zero_velocity_rows_match_the_window_definition():
     """Row j is near zero when |v| <= threshold anywhere in samples j nd - w .. j nd + w."""
-    from identify.idim_rows import near_zero_rows
+    from smcid.identify._idim_rows import near_zero_rows
 
     rng = np.random.default_rng(11)
     for _ in range(500):
@@ -152,7 +152,7 @@ def test_zero_velocity_rows_match_the_window_definition():
 
 
 def test_axes_identified_in_threads_equal_one_at_a_time(sim):
-    from identify.estimate import identify_axis, identify_logs
+    from smcid.identify._estimate import identify_axis, identify_logs
 
     rng = np.random.default_rng(10)
     logs = []

@@ -1,16 +1,16 @@
 """IDIM defaults on seeded simulated logs: within 1 % of the truth, or a failed quality check
-(exit 3) with the warning; the widened intervals contain the truth (identify.estimate with
-identify.bandwidth and identify.sensitivity)."""
+(exit 3) with the warning; the widened intervals contain the truth (smcid.identify._estimate with
+smcid.identify._bandwidth and smcid.identify._sensitivity)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from identify.estimate import identify_axis
-from identify.idim import identify_idim
-from identify.quality import quality_failures
-from sigcomp.signals import oatsp
+from smcid.identify._estimate import identify_axis
+from smcid.identify._idim import identify_idim
+from smcid.identify._quality import quality_failures
+from smcid.sigcomp._signals import oatsp
 
 SEEDS = 20
 J, B = 0.02, 0.2
@@ -129,7 +129,7 @@ def test_too_few_rows_of_a_sticking_axis_name_the_remedy(sim):
     u = 0.5 * TSP.waveform()
     axis = sim.FrictionAxis(J=J, B=B, Fc=0.3, offset=0.0)
     q, _ = axis.run(u)
-    from smcid_common.errors import InsufficientExcitationError
+    from smcid._common.errors import InsufficientExcitationError
 
     with pytest.raises(InsufficientExcitationError, match=r"the axis sticks: \d+ % of the log"):
         identify_idim(sim.axis_log(u, q, "position"), zero_velocity=0.05)

@@ -7,7 +7,7 @@ import pytest
 @pytest.mark.parametrize("condition", [1e2, 1e5, 1e8])
 def test_least_squares_agrees_with_lapack_at_any_conditioning(condition):
     """Normal equations (cond <= 1e6) and the QR fallback (above) both match numpy's lstsq."""
-    from identify.leastsq import least_squares
+    from smcid.identify._leastsq import least_squares
 
     rng = np.random.default_rng(13)
     n = 20_000

@@ -1,12 +1,12 @@
-"""CSV reading, units and data-quality warnings (identify.logs)."""
+"""CSV reading, units and data-quality warnings (smcid.identify._logs)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from identify.logs import AxisColumns, OutputScale, axis_columns, read_log
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify._logs import AxisColumns, OutputScale, axis_columns, read_log
 
 AXIS = [AxisColumns("axis1", "u", "y")]
 

@@ -1,4 +1,4 @@
-"""model.json round trip and validation (identify.model)."""
+"""model.json round trip and validation (smcid.identify._model)."""
 
 import dataclasses
 import json
@@ -6,15 +6,15 @@ import json
 import numpy as np
 import pytest
 
-from identify.model import (
+from smcid._common.errors import DataError
+from smcid.identify._model import (
     AxisModel,
     IdentifiedModel,
     load_model,
     model_from_dict,
     parameter_units,
 )
-from identify.parameters import ParameterEstimate
-from smcid_common.errors import DataError
+from smcid.identify._parameters import ParameterEstimate
 
 PARAMETERS = ParameterEstimate(
     J=0.05, B=0.4, Fc=0.3, offset=-0.05, J_stderr=1e-4, B_stderr=2e-3, Fc_stderr=0.01,

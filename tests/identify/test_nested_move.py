@@ -1,11 +1,11 @@
 """The standard error of the move between nested least-squares fits
-(identify.sensitivity.nested_move_stderr) against a Monte Carlo of the move itself."""
+(smcid.identify._sensitivity.nested_move_stderr) against a Monte Carlo of the move itself."""
 
 import numpy as np
 import pytest
 
-from identify.leastsq import least_squares
-from identify.sensitivity import nested_move_stderr
+from smcid.identify._leastsq import least_squares
+from smcid.identify._sensitivity import nested_move_stderr
 
 NAMES = ["J", "B", "Fc", "offset"]
 

@@ -4,9 +4,9 @@ import dataclasses
 
 import pytest
 
-from identify.parameters import ParameterEstimate
-from smcid_common.errors import DataError
-from smcid_common.jsonio import Fields
+from smcid._common.errors import DataError
+from smcid._common.jsonio import Fields
+from smcid.identify._parameters import ParameterEstimate
 
 
 def test_round_trip_through_json_fields():
@@ -47,7 +47,7 @@ def test_a_non_finite_estimate_is_refused(changes, message):
 
 
 def test_the_view_reads_the_estimate():
-    from identify.parameters import ParameterView
+    from smcid.identify._parameters import ParameterView
 
     class Holder(ParameterView):
         def __init__(self, parameters):

@@ -1,4 +1,4 @@
-"""Goodness of fit and the quality checks behind exit code 3 (identify.quality)."""
+"""Goodness of fit and the quality checks behind exit code 3 (smcid.identify._quality)."""
 
 import dataclasses
 import math
@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from identify.quality import fit_percent, quality_failures
+from smcid.identify._quality import fit_percent, quality_failures
 
 
 def test_fit_percent_matches_its_definition():

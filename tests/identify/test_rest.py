@@ -7,12 +7,12 @@ and the remedy; it never passes with B more than 5 % off.
 import numpy as np
 import pytest
 
-from identify.estimate import identify_axis
-from identify.logs import AxisLog
-from identify.quality import quality_failures
-from identify.rest import rest_share
-from sigcomp.signals import oatsp
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis
+from smcid.identify._estimate import identify_axis
+from smcid.identify._logs import AxisLog
+from smcid.identify._quality import quality_failures
+from smcid.identify._rest import rest_share
+from smcid.sigcomp._signals import oatsp
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis
 
 FS = 1000.0
 PLANT = AxisPlant(J=0.204, B=1.27, Fc=0.3, Fs=0.4, offset=0.05)
@@ -159,22 +159,22 @@ def test_the_chunked_rest_measurement_equals_the_plain_one(fs_hz, n):
 def test_the_quality_check_reuses_the_fits_rest_measurement(monkeypatch):
     """A log that reverses every few dozen samples makes the fit fall back to every row, which
     measures the rest share; the quality check takes that measurement, not a second one."""
-    import identify.idim
-    import identify.rest
+    import smcid.identify._idim
+    import smcid.identify._rest
 
     rng = np.random.default_rng(4)
     u = np.convolve(rng.standard_normal(40_000), np.ones(25) / 25, mode="same") * 5.0
     plant = AxisPlant(J=0.02, B=0.2, Fc=0.0, Fs=0.0, offset=0.0)
     run = simulate_axis(plant, u, encoder_step=1e-5, noise_std=0.0, seed=4)
     calls = []
-    real = identify.rest.rest_share
+    real = smcid.identify._rest.rest_share
 
     def counted(log):
         calls.append(log.name)
         return real(log)
 
-    monkeypatch.setattr(identify.rest, "rest_share", counted)
-    monkeypatch.setattr(identify.idim, "rest_share", counted)
+    monkeypatch.setattr(smcid.identify._rest, "rest_share", counted)
+    monkeypatch.setattr(smcid.identify._idim, "rest_share", counted)
     model = identify_axis(_log(run.u, run.q_meas), method="idim")
     assert "every row is used" in " ".join(model.warnings)  # the fallback ran
     assert calls == ["axis1"]

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from identify.bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
-from identify.estimate import identify_axis
-from identify.idim import lowest_cutoff_hz
-from identify.logs import AxisLog
-from smcid_common.errors import InsufficientExcitationError
+from smcid._common.errors import InsufficientExcitationError
+from smcid.identify._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from smcid.identify._estimate import identify_axis
+from smcid.identify._idim import lowest_cutoff_hz
+from smcid.identify._logs import AxisLog
 
 
 def _log(n: int, *, seed: int = 0, step: float = 1e-4) -> AxisLog:

@@ -9,7 +9,7 @@ import pytest
 from click.testing import CliRunner
 from scipy import signal
 
-from cli import main
+from smcid.cli import main
 
 CUTOFF_HZ = 100.0
 DECIMATION = 10

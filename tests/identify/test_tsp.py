@@ -1,4 +1,5 @@
-"""The signal-compression path on simulated TSP logs with known truth (identify.tsp, .fit)."""
+"""The signal-compression path on simulated TSP logs with known truth (smcid.identify._tsp,
+.fit)."""
 
 import dataclasses
 import math
@@ -7,11 +8,11 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from identify.estimate import identify_axis
-from identify.fit import zoh_response
-from identify.tsp import identify_tsp, match_signal
-from sigcomp.signals import oatsp
-from smcid_common.errors import DataError, InsufficientExcitationError
+from smcid._common.errors import DataError, InsufficientExcitationError
+from smcid.identify._estimate import identify_axis
+from smcid.identify._fit import zoh_response
+from smcid.identify._tsp import identify_tsp, match_signal
+from smcid.sigcomp._signals import oatsp
 
 J, B, FS = 0.01, 0.1, 1000.0
 

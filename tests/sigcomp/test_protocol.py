@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from sigcomp.protocol import (
+from smcid._common.errors import DataError
+from smcid.sigcomp._protocol import (
     MIN_STROKES,
     ReciprocatingProtocol,
     amplitude_for_speed,
@@ -16,8 +17,7 @@ from sigcomp.protocol import (
     protocol_to_json,
     reciprocating,
 )
-from sigcomp.signals import ExcitationSignal, oatsp, signal_to_json
-from smcid_common.errors import DataError
+from smcid.sigcomp._signals import ExcitationSignal, oatsp, signal_to_json
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sigcomp.averaging import synchronous_average
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.sigcomp._averaging import synchronous_average
 
 
 def test_mean_and_scatter_match_direct_formulas():

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.signal import lfilter
 
-from sigcomp.compress import compress
-from sigcomp.signals import oatsp
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.sigcomp._compress import compress
+from smcid.sigcomp._signals import oatsp
 
 FS_HZ = 1000.0
 

@@ -6,14 +6,14 @@ import re
 import numpy as np
 import pytest
 
-from sigcomp.signals import (
+from smcid._common.errors import DataError
+from smcid.sigcomp._signals import (
     ExcitationSignal,
     load_signal,
     log_sweep,
     oatsp,
     signal_to_json,
 )
-from smcid_common.errors import DataError
 
 
 @pytest.mark.parametrize("direction", ["up", "down"])

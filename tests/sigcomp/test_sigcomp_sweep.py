@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from sigcomp.signals import log_sweep, oatsp
-from sigcomp.sweep import compress_sweep
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.sigcomp._signals import log_sweep, oatsp
+from smcid.sigcomp._sweep import compress_sweep
 
 FS_HZ = 1000.0
 FILTER_B, FILTER_A = [0.2, 0.3], [1.0, -0.5]

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from identify.fleet.config import read_fleet_config
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify.fleet._config import read_fleet_config
 
 
 def _write(tmp_path, **options):
@@ -48,7 +48,7 @@ def _scara_axes():
 def test_an_axis_may_have_its_own_output_unit_and_it_reaches_the_log(tmp_path):
     import numpy as np
 
-    from identify.fleet.config import read_model_log
+    from smcid.identify.fleet._config import read_model_log
 
     path = _write(tmp_path, output_unit="counts", counts_per_unit=1e4, axes=_scara_axes())
     config = read_fleet_config(path)

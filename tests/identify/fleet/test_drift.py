@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli import main
-from identify.fleet import cusum
-from identify.fleet.drift import analyse_drift
-from identify.fleet.store import AxisRow, FleetStore, LogRecord
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.cli import main
+from smcid.identify.fleet import _cusum as cusum
+from smcid.identify.fleet._drift import analyse_drift
+from smcid.identify.fleet._store import AxisRow, FleetStore, LogRecord
 
 
 def test_cusum_limit_keeps_the_false_alarm_probability_below_target():

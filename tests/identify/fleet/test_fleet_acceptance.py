@@ -12,11 +12,11 @@ from datetime import datetime, timedelta
 
 import pytest
 
-from identify.fleet import synthetic as syn
-from identify.fleet.drift import analyse_drift
-from identify.fleet.manifest import read_manifest
-from identify.fleet.runner import dask_client, identify_fleet, plan
-from identify.fleet.store import FleetStore
+from smcid.identify.fleet import _synthetic as syn
+from smcid.identify.fleet._drift import analyse_drift
+from smcid.identify.fleet._manifest import read_manifest
+from smcid.identify.fleet._runner import dask_client, identify_fleet, plan
+from smcid.identify.fleet._store import FleetStore
 
 DAYS = 60
 MAX_DELAY_DAYS = 5

@@ -4,8 +4,8 @@ import sqlite3
 
 import pytest
 
-from identify.fleet.store import FleetStore, LogRecord
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify.fleet._store import FleetStore, LogRecord
 
 
 def _failed(path, content_hash, error="bad"):

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from identify.estimate import identify_axis
-from identify.fleet import synthetic as syn
-from identify.fleet.config import read_fleet_config, read_model_log
-from identify.fleet.manifest import parse_timestamp
-from smcid_common.errors import DataError
-from smcid_common.jsonio import dumps_json
+from smcid._common.errors import DataError
+from smcid._common.jsonio import dumps_json
+from smcid.identify._estimate import identify_axis
+from smcid.identify.fleet import _synthetic as syn
+from smcid.identify.fleet._config import read_fleet_config, read_model_log
+from smcid.identify.fleet._manifest import parse_timestamp
 
 
 @pytest.mark.parametrize("spec", syn.SCARA_AXES, ids=lambda s: s.name)

@@ -3,17 +3,17 @@
 import numpy as np
 import pytest
 
-from smc_design.control.baselines import (
+from smcid._common.errors import DataError
+from smcid.smc_design.control._baselines import (
     ComputedTorqueController,
     PDController,
     paper_pd_gains,
 )
-from smc_design.plant.kinematics import forward_kinematics
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import Controller, simulate
-from smc_design.plant.trajectory import paper_trajectory
-from smcid_common.errors import DataError
+from smcid.smc_design.plant._kinematics import forward_kinematics
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import Controller, simulate
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 
 @pytest.fixture(scope="module")

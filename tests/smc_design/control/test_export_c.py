@@ -8,7 +8,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from smc_design.control.export_c import (
+from smcid._common.errors import DataError
+from smcid.smc_design.control._export_c import (
     BRANCH_BITS,
     CFLAGS,
     HEADER_NAME,
@@ -18,14 +19,13 @@ from smc_design.control.export_c import (
     export_c,
     generate_c,
 )
-from smc_design.control.smc import VARIANTS, SlidingModeController
-from smc_design.design.gains import Branches
-from smc_design.design.gains_json import gains_from_dict
-from smc_design.evaluation.metrics import run_metrics
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import simulate, simulate_batch
-from smc_design.plant.trajectory import paper_trajectory
-from smcid_common.errors import DataError
+from smcid.smc_design.control._smc import VARIANTS, SlidingModeController
+from smcid.smc_design.design._gains import Branches
+from smcid.smc_design.design._gains_json import gains_from_dict
+from smcid.smc_design.evaluation._metrics import run_metrics
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import simulate, simulate_batch
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 #: Branch decisions closer than this to a switching surface may differ by rounding (double).
 SURFACE_BAND = 1e-9
@@ -565,8 +565,8 @@ def test_layer_law_with_an_encoder_is_bit_for_bit_on_quantized_runs(
     scara, scara_truth_model, tmp_path
 ):
     """The count-flicker handling near rest in C: quantized closed loop over 0..8 kg, paper-exp."""
-    from smc_design.design.scara_design import design_for_scara
-    from smc_design.plant.simulate import encoder_quantization
+    from smcid.smc_design.design._scara_design import design_for_scara
+    from smcid.smc_design.plant._simulate import encoder_quantization
 
     params = scara[0]
     design = design_for_scara(scara_truth_model, params=params, encoder_counts=8192).design
@@ -583,7 +583,7 @@ def test_layer_law_with_an_encoder_is_bit_for_bit_on_quantized_runs(
 
 def test_the_term_in_s_is_exported_and_matches_python(tmp_path):
     """The torque-mode axis at c = 15 with K: one axis, K > 0, the layer law and smc-plain."""
-    from smc_design.workflows.torque_axis import TorqueAxis, design_torque_axis
+    from smcid.smc_design.workflows._torque_axis import TorqueAxis, design_torque_axis
 
     design = design_torque_axis(TorqueAxis(), c=15.0, s_gain="auto")
     assert design.axes[0].s_gain > 0.5

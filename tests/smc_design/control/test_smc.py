@@ -6,21 +6,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from identify.parameters import ParameterEstimate
-from smc_design.control.baselines import ComputedTorqueController, PDController
-from smc_design.control.factory import make_controller
-from smc_design.control.smc import SlidingModeController
-from smc_design.design.envelope import AxisEnvelope
-from smc_design.design.gains import ContinuousDeadZone, GainDesign
-from smc_design.design.gains_json import gains_from_dict
-from smc_design.design.synthesis import design_axis_gains
-from smc_design.evaluation import metrics
-from smc_design.plant.kinematics import forward_kinematics
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import simulate, simulate_batch
-from smc_design.plant.trajectory import paper_trajectory
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify._parameters import ParameterEstimate
+from smcid.smc_design.control._baselines import ComputedTorqueController, PDController
+from smcid.smc_design.control._factory import make_controller
+from smcid.smc_design.control._smc import SlidingModeController
+from smcid.smc_design.design._envelope import AxisEnvelope
+from smcid.smc_design.design._gains import ContinuousDeadZone, GainDesign
+from smcid.smc_design.design._gains_json import gains_from_dict
+from smcid.smc_design.design._synthesis import design_axis_gains
+from smcid.smc_design.evaluation import _metrics as metrics
+from smcid.smc_design.plant._kinematics import forward_kinematics
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import simulate, simulate_batch
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 #: The paper's Table 2 slopes (1/s) for the closed-loop figures.
 SLOPES = (15.0, 15.0, 12.0, 20.0)

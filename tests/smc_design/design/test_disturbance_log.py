@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from identify.model import IdentifiedModel
-from smc_design.design.disturbance_log import disturbance_plant, estimate_disturbance
-from smc_design.plant.axis import AxisPlant
-from smcid_common.errors import DataError, InsufficientExcitationError
+from smcid._common.errors import DataError, InsufficientExcitationError
+from smcid.identify._model import IdentifiedModel
+from smcid.smc_design.design._disturbance_log import disturbance_plant, estimate_disturbance
+from smcid.smc_design.plant._axis import AxisPlant
 
 
 @pytest.fixture(scope="module")

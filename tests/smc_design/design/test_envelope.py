@@ -5,12 +5,16 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from identify.model import IdentifiedModel
-from smc_design.design.envelope import disturbance_envelope, payload_grid, with_friction_reversal
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.trajectory import paper_trajectory
-from smc_design.workflows.experiments import true_model
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.identify._model import IdentifiedModel
+from smcid.smc_design.design._envelope import (
+    disturbance_envelope,
+    payload_grid,
+    with_friction_reversal,
+)
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._trajectory import paper_trajectory
+from smcid.smc_design.workflows._experiments import true_model
 
 
 def _sine(amplitude=0.5, duration=1.0):

@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from smc_design.design.existence import above, below, existence_terms, relative_margin, term_bounds
+from smcid.smc_design.design._existence import (
+    above,
+    below,
+    existence_terms,
+    relative_margin,
+    term_bounds,
+)
 
 
 def test_every_inequality_row_has_the_required_margin(scara):
@@ -107,8 +113,8 @@ def test_the_layer_law_meets_the_condition_outside_its_layer_on_a_dense_grid(sca
     where the law equals Eq. 13-14."""
     from dataclasses import replace
 
-    from smc_design.control.smc import SlidingModeController
-    from smc_design.design.gains import GainDesign
+    from smcid.smc_design.control._smc import SlidingModeController
+    from smcid.smc_design.design._gains import GainDesign
 
     _, _, design = scara
     for g in design.axes:

@@ -1,12 +1,13 @@
 """gains.json: the contract keys, the round trip and every rejection of a bad file."""
 
 import json
+import re
 
 import pytest
 
-from smc_design.design.gains import GainDesign
-from smc_design.design.gains_json import gains_from_dict, load_gains
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.design._gains_json import gains_from_dict, load_gains
 
 DESIGN_KEYS = {
     "name", "c", "k", "alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "dead_zone_D",
@@ -164,7 +165,7 @@ def test_a_design_runs_one_law_on_every_axis(scara):
 
 
 def test_every_design_reads_back_with_no_existence_violation(scara):
-    from smc_design.design.gains_json import existence_violations
+    from smcid.smc_design.design._gains_json import existence_violations
 
     _, _, design = scara
     assert existence_violations(gains_from_dict(json.loads(json.dumps(design.to_dict())))) == []
@@ -202,9 +203,18 @@ def test_a_layer_whose_slope_does_not_reach_the_branches_is_refused(scara):
         d["axes"][1]["boundary_layer"]["slope"] = layer["slope"] * 0.9
 
     found = _violations(data, short)
-    assert found[0].startswith("axis 'axis2': boundary_layer slope*phi=0.13137 does not reach")
-    assert "max(w_max - P, N - w_min)=0.145966" in found[0]
-    assert "continuous_dead_zone MH=0.145966314613967 is not" in found[1]
+    reach = re.match(
+        r"axis 'axis2': boundary_layer slope\*phi=(\S+) does not reach "
+        r".*max\(w_max - P, N - w_min\)=([-+.\deE]+)",
+        found[0],
+    )
+    assert reach, found[0]
+    mh = data["axes"][1]["continuous_dead_zone"]["MH"]
+    phi = data["axes"][1]["boundary_layer"]["phi"]
+    assert float(reach[1]) == pytest.approx(0.9 * layer["slope"] * phi, rel=1e-4)
+    assert float(reach[2]) == pytest.approx(mh, rel=1e-5)
+    zone = re.match(r"axis 'axis2': continuous_dead_zone MH=(\S+) is not", found[1])
+    assert zone and float(zone[1]) == mh
     edited = json.loads(json.dumps(data))
     short(edited)
     with pytest.raises(DataError, match=r"axis 'axis2': boundary_layer slope\*phi=.* \(1 more\)"):
@@ -249,7 +259,7 @@ def test_a_fig18_zone_that_is_not_the_layer_is_refused(scara, key, factor, fragm
 
 def test_the_term_in_s_row_is_re_checked_from_the_file(scara):
     """c = 15 on a torque-mode axis holds only with its K: without it the file is refused."""
-    from smc_design.workflows.torque_axis import FAST_SLOPE, TorqueAxis, design_torque_axis
+    from smcid.smc_design.workflows._torque_axis import FAST_SLOPE, TorqueAxis, design_torque_axis
 
     data = design_torque_axis(TorqueAxis(), c=FAST_SLOPE, s_gain="auto").to_dict()
     assert gains_from_dict(json.loads(json.dumps(data))).axes[0].s_gain > 0.7

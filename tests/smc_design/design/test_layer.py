@@ -5,14 +5,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from identify.parameters import ParameterEstimate
-from smc_design.design import sampled
-from smc_design.design.envelope import AxisEnvelope
-from smc_design.design.gains import BandRates
-from smc_design.design.layer import LayerSettings, design_layer, half
-from smc_design.design.options import DesignOptions
-from smc_design.design.synthesis import design_axis_gains
-from smcid_common.errors import DesignInfeasibleError
+from smcid._common.errors import DesignInfeasibleError
+from smcid.identify._parameters import ParameterEstimate
+from smcid.smc_design.design import _sampled as sampled
+from smcid.smc_design.design._envelope import AxisEnvelope
+from smcid.smc_design.design._gains import BandRates
+from smcid.smc_design.design._layer import LayerSettings, design_layer, half
+from smcid.smc_design.design._options import DesignOptions
+from smcid.smc_design.design._synthesis import design_axis_gains
 
 MOTION = np.linspace(0.0, 1.0, 11)
 

@@ -5,16 +5,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from identify.model import IdentifiedModel
-from smc_design.design.plant_design import (
+from smcid._common.errors import DataError, DesignInfeasibleError
+from smcid.identify._model import IdentifiedModel
+from smcid.smc_design.design._plant_design import (
     DEFAULT_SLOPE_SHARE,
     design_for_plant,
     plant_envelope,
     scara_plant_description,
 )
-from smc_design.design.scara_design import PAPER_SLOPES
-from smc_design.plant.description import PlantAxis, PlantDescription
-from smcid_common.errors import DataError, DesignInfeasibleError
+from smcid.smc_design.design._scara_design import PAPER_SLOPES
+from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 
 
 def _plant(*axes):

@@ -5,9 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from smc_design.design.rates import rate_exceedances, trajectory_rates
-from smc_design.plant.kinematics import Pose
-from smc_design.plant.trajectory import cartesian_line, paper_trajectory
+from smcid.smc_design.design._rates import rate_exceedances, trajectory_rates
+from smcid.smc_design.plant._kinematics import Pose
+from smcid.smc_design.plant._trajectory import cartesian_line, paper_trajectory
 
 
 def _paper_sim_times(params, speedup):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from smc_design.design import sampled
+from smcid.smc_design.design import _sampled as sampled
 
 K, J, B, TS = 2.0, 0.5, 10.0, 1e-3
 

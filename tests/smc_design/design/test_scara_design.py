@@ -4,8 +4,8 @@ import dataclasses
 
 import pytest
 
-from smc_design.design.scara_design import design_for_scara
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.design._scara_design import design_for_scara
 
 
 def test_design_for_scara_uses_the_payload_range(scara):
@@ -53,13 +53,13 @@ def test_paper_experiment_axes_1_and_2_give_table4_asymmetric_m1(scara_params):
     loop may reverse the velocity (§8.5, the start and the end of every move), which widens
     axis 2's envelope to both sides: its M1 no longer leans, axis 1's still does.
     """
-    from smc_design.design.envelope import disturbance_envelope
-    from smc_design.design.options import DesignOptions
-    from smc_design.design.scara_design import _restricted
-    from smc_design.design.synthesis import design_gains
-    from smc_design.plant.scara import ScaraModel
-    from smc_design.plant.trajectory import hold_axes, paper_trajectory
-    from smc_design.workflows.experiments import true_model
+    from smcid.smc_design.design._envelope import disturbance_envelope
+    from smcid.smc_design.design._options import DesignOptions
+    from smcid.smc_design.design._scara_design import _restricted
+    from smcid.smc_design.design._synthesis import design_gains
+    from smcid.smc_design.plant._scara import ScaraModel
+    from smcid.smc_design.plant._trajectory import hold_axes, paper_trajectory
+    from smcid.smc_design.workflows._experiments import true_model
 
     start = paper_trajectory("paper-exp", scara_params).start
     model = true_model(ScaraModel(scara_params), start, rel_stderr=0.01)

@@ -6,21 +6,21 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from identify.model import IdentifiedModel
-from identify.parameters import ParameterEstimate
-from smc_design.design.envelope import AxisEnvelope, disturbance_envelope
-from smc_design.design.gains import GainDesign
-from smc_design.design.gains_json import gains_from_dict
-from smc_design.design.scara_design import PAPER_SLOPES, design_for_scara
-from smc_design.design.synthesis import (
+from smcid._common.errors import DataError, DesignInfeasibleError
+from smcid.identify._model import IdentifiedModel
+from smcid.identify._parameters import ParameterEstimate
+from smcid.smc_design.design._envelope import AxisEnvelope, disturbance_envelope
+from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.design._gains_json import gains_from_dict
+from smcid.smc_design.design._scara_design import PAPER_SLOPES, design_for_scara
+from smcid.smc_design.design._synthesis import (
     DesignOptions,
     RelayCoupling,
     design_axis_gains,
     design_gains,
 )
-from smc_design.design.zones import dead_zones
-from smc_design.plant.params import load_scara_params
-from smcid_common.errors import DataError, DesignInfeasibleError
+from smcid.smc_design.design._zones import dead_zones
+from smcid.smc_design.plant._params import load_scara_params
 
 #: Desired velocity and acceleration of the hand-made envelopes (rad/s, rad/s²).
 MOTION = np.linspace(0.0, 1.0, 11)

@@ -1,14 +1,14 @@
 """The design's J/B box takes the identification's total standard error (statistical and
-model error, identify.model.AxisModel.total_stderr), and says so."""
+model error, smcid.identify._model.AxisModel.total_stderr), and says so."""
 
 import dataclasses
 
 import numpy as np
 import pytest
 
-from identify.model import IdentifiedModel
-from smc_design.design.envelope import AxisEnvelope
-from smc_design.design.synthesis import design_gains
+from smcid.identify._model import IdentifiedModel
+from smcid.smc_design.design._envelope import AxisEnvelope
+from smcid.smc_design.design._synthesis import design_gains
 
 MOTION = np.linspace(0.0, 1.0, 11)
 

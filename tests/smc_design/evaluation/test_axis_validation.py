@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from smc_design.design.gains import Branches, GainDesign
-from smc_design.evaluation.axis_validation import validate_plant
-from smc_design.plant.description import PlantDescription
-from smc_design.reporting.plant_plots import plant_validation_figures
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.design._gains import Branches, GainDesign
+from smcid.smc_design.evaluation._axis_validation import validate_plant
+from smcid.smc_design.plant._description import PlantDescription
+from smcid.smc_design.reporting._plant_plots import plant_validation_figures
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from smc_design.design.gains import Branches, GainDesign
-from smc_design.evaluation.existence_grid import _one_sample, existence_grid
-from smc_design.plant.axes_loop import simulate_axes
-from smc_design.plant.axis import AxisPlant
-from smc_design.plant.trajectory import Trajectory, TrajectorySample
+from smcid.smc_design.design._gains import Branches, GainDesign
+from smcid.smc_design.evaluation._existence_grid import _one_sample, existence_grid
+from smcid.smc_design.plant._axes_loop import simulate_axes
+from smcid.smc_design.plant._axis import AxisPlant
+from smcid.smc_design.plant._trajectory import Trajectory, TrajectorySample
 
 
 def _box(design, factor):

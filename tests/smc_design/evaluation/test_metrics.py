@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from smc_design.evaluation import metrics
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.evaluation import _metrics as metrics
 
 TS = 1e-3
 
@@ -134,8 +134,8 @@ def test_inputs_are_not_modified():
 
 
 def test_end_effector_error_of_known_joint_offsets():
-    from smc_design.plant.kinematics import forward_kinematics
-    from smc_design.plant.params import load_scara_params
+    from smcid.smc_design.plant._kinematics import forward_kinematics
+    from smcid.smc_design.plant._params import load_scara_params
 
     params = load_scara_params()
     qd = np.tile(np.array([[0.3], [1.1], [0.1], [0.2]]), (1, 3))
@@ -152,7 +152,7 @@ def test_end_effector_error_of_known_joint_offsets():
 def test_run_metrics_of_a_synthetic_run(run_keys):
     from types import SimpleNamespace
 
-    from smc_design.plant.params import load_scara_params
+    from smcid.smc_design.plant._params import load_scara_params
 
     n = 2001
     t = _t(n)

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from smc_design.evaluation.plant_scenarios import (
+from smcid._common.errors import DataError
+from smcid.smc_design.evaluation._plant_scenarios import (
     STROKE_SHARE,
     WorstCaseDisturbance,
     plant_moves,
     random_walk_disturbance,
     stroke_for,
 )
-from smc_design.plant.description import PlantAxis, PlantDescription
-from smcid_common.errors import DataError
+from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 
 
 def _peaks(trajectory, index):

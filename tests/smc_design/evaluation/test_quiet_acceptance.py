@@ -11,14 +11,14 @@ encoder step in the design.
 import numpy as np
 import pytest
 
-from smc_design.control.smc import SlidingModeController, claimed_band
-from smc_design.design.scara_design import design_for_scara
-from smc_design.evaluation.checks import comparison_checks, tv_ratio
-from smc_design.evaluation.metrics import existence_violation_fraction, sign_changes_per_s
-from smc_design.evaluation.validation import validate
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import encoder_quantization, simulate_batch
-from smc_design.plant.trajectory import paper_trajectory
+from smcid.smc_design.control._smc import SlidingModeController, claimed_band
+from smcid.smc_design.design._scara_design import design_for_scara
+from smcid.smc_design.evaluation._checks import comparison_checks, tv_ratio
+from smcid.smc_design.evaluation._metrics import existence_violation_fraction, sign_changes_per_s
+from smcid.smc_design.evaluation._validation import validate
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import encoder_quantization, simulate_batch
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 MOVES = ("paper-sim", "paper-exp")
 GRID_KG = tuple(float(m) for m in range(9))

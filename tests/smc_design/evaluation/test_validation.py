@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from smc_design.design.gains_json import gains_from_dict
-from smc_design.evaluation.metrics import RunMetrics, sliding_variable
-from smc_design.evaluation.validation import (
+from smcid._common.errors import DataError
+from smcid.smc_design.design._gains_json import gains_from_dict
+from smcid.smc_design.evaluation._metrics import RunMetrics, sliding_variable
+from smcid.smc_design.evaluation._validation import (
     DEFAULT_PAYLOADS_KG,
     ValidationReport,
     ValidationRun,
@@ -19,16 +20,15 @@ from smc_design.evaluation.validation import (
     uncertainty_sigmas,
     validate,
 )
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.trajectory import paper_trajectory
-from smc_design.reporting.plots import (
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._trajectory import paper_trajectory
+from smcid.smc_design.reporting._plots import (
     plot_control_input,
     plot_envelope_series,
     plot_phase_plane,
     plot_tracking_errors,
     validation_figures,
 )
-from smcid_common.errors import DataError
 
 
 @pytest.fixture(scope="module")
@@ -328,7 +328,7 @@ def test_every_run_reports_its_joint_travel_against_the_ranges(report, scara_par
 
 
 def test_each_law_is_scored_outside_the_band_it_claims(gains, params):
-    from smc_design.control.smc import claimed_band
+    from smcid.smc_design.control._smc import claimed_band
 
     smc, plain = claimed_band(gains, "smc"), claimed_band(gains, "smc-plain")
     assert smc == tuple(a.existence_band for a in gains.axes)
@@ -338,8 +338,8 @@ def test_each_law_is_scored_outside_the_band_it_claims(gains, params):
 
 
 def test_a_3x_faster_move_is_reported_as_warnings(gains, params):
-    from smc_design.plant.kinematics import Pose
-    from smc_design.plant.trajectory import cartesian_line
+    from smcid.smc_design.plant._kinematics import Pose
+    from smcid.smc_design.plant._trajectory import cartesian_line
 
     start = Pose.from_mm_deg(250.0, 100.0, 20.0, 40.0)
     end = Pose.from_mm_deg(250.0, -100.0, 200.0, -40.0)
@@ -383,8 +383,8 @@ def test_monte_carlo_adds_the_worst_draw_checks(gains, params, scara_truth_model
 
 def test_gains_of_axes_1_and_2_run_with_the_others_held(params):
     """The paper's experiment: axes 1-2 under the law on paper-exp, axes 3-4 held by PD."""
-    from smc_design.design.scara_design import design_for_scara
-    from smc_design.workflows.experiments import true_model
+    from smcid.smc_design.design._scara_design import design_for_scara
+    from smcid.smc_design.workflows._experiments import true_model
 
     start = paper_trajectory("paper-exp", params).start
     model = true_model(ScaraModel(params), start, rel_stderr=0.01)

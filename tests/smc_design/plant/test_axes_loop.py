@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from smc_design.plant.axes_loop import simulate_axes
-from smc_design.plant.axis import AxisPlant
-from smc_design.plant.trajectory import Trajectory, TrajectorySample
-from smcid_common.errors import DataError, SimulationError
+from smcid._common.errors import DataError, SimulationError
+from smcid.smc_design.plant._axes_loop import simulate_axes
+from smcid.smc_design.plant._axis import AxisPlant
+from smcid.smc_design.plant._trajectory import Trajectory, TrajectorySample
 
 TS = 1e-3
 

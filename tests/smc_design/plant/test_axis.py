@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from smc_design.plant.axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
-from smcid_common.errors import DataError, SimulationError
+from smcid._common.errors import DataError, SimulationError
+from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis, simulate_axis_batch
 
 FS = 1000.0
 TS = 1.0 / FS

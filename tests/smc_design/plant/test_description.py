@@ -4,14 +4,14 @@ import json
 
 import pytest
 
-from smc_design.plant.description import (
+from smcid._common.errors import DataError
+from smcid.smc_design.plant._description import (
     PlantAxis,
     PlantDescription,
     check_plant_axis_units,
     load_plant,
     plant_from_dict,
 )
-from smcid_common.errors import DataError
 
 
 def _axis(**changes):

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from smc_design.plant.kinematics import (
+from smcid._common.errors import DataError
+from smcid.smc_design.plant._kinematics import (
     Pose,
     dh_transform,
     forward_kinematics,
     inverse_kinematics,
     jacobian,
 )
-from smc_design.plant.params import load_scara_params
-from smcid_common.errors import DataError
+from smcid.smc_design.plant._params import load_scara_params
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from smc_design.plant.params import DEFAULT_PARAMS_PATH, load_scara_params, table1_to_si
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.trajectory import paper_trajectory
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.plant._params import DEFAULT_PARAMS_PATH, load_scara_params, table1_to_si
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._trajectory import paper_trajectory
 
 PAPER_SLOPES = np.array([15.0, 15.0, 12.0, 20.0])  # Table 2
 

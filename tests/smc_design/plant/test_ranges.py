@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from smc_design.plant.ranges import (
+from smcid._common.errors import DataError, SimulationError
+from smcid.smc_design.plant._ranges import (
     AxisTravel,
     check_ranges,
     require_inside,
     travel_report,
 )
-from smcid_common.errors import DataError, SimulationError
 
 
 def test_travel_reports_extremes_margins_and_the_verdict():

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import simulate
-from smc_design.plant.trajectory import quintic_joint
-from smcid_common.errors import DataError
+from smcid._common.errors import DataError
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import simulate
+from smcid.smc_design.plant._trajectory import quintic_joint
 
 
 @pytest.fixture(scope="module")

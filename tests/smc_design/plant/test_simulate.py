@@ -4,12 +4,16 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from smc_design.control.baselines import ComputedTorqueController, PDController, paper_pd_gains
-from smc_design.plant.params import load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import encoder_quantization, simulate, simulate_batch
-from smc_design.plant.trajectory import paper_trajectory, quintic_joint
-from smcid_common.errors import DataError, SimulationError
+from smcid._common.errors import DataError, SimulationError
+from smcid.smc_design.control._baselines import (
+    ComputedTorqueController,
+    PDController,
+    paper_pd_gains,
+)
+from smcid.smc_design.plant._params import load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import encoder_quantization, simulate, simulate_batch
+from smcid.smc_design.plant._trajectory import paper_trajectory, quintic_joint
 
 
 @pytest.fixture(scope="module")

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from smc_design.plant.kinematics import Pose, forward_kinematics
-from smc_design.plant.params import DEFAULT_PARAMS_PATH, load_scara_params
-from smc_design.plant.trajectory import (
+from smcid._common.errors import DataError
+from smcid.smc_design.plant._kinematics import Pose, forward_kinematics
+from smcid.smc_design.plant._params import DEFAULT_PARAMS_PATH, load_scara_params
+from smcid.smc_design.plant._trajectory import (
     cartesian_line,
     load_trajectory,
     paper_trajectory,
     quintic_joint,
 )
-from smcid_common.errors import DataError
 
 
 @pytest.fixture(scope="module")

@@ -11,15 +11,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from smc_design.evaluation.validation import validate
-from smc_design.reporting.findings import (
+from smcid.smc_design.evaluation._validation import validate
+from smcid.smc_design.reporting._findings import (
     axis_contributions_mm,
     computed_torque_comparison,
     dead_zone_tradeoff,
     payload_effect,
     sign_off_checks,
 )
-from smc_design.reporting.formatting import times
+from smcid.smc_design.reporting._formatting import times
 
 NAMES = ("axis1", "axis2", "axis3", "axis4")
 G = 9.80665

@@ -3,11 +3,11 @@
 import pytest
 from matplotlib.figure import Figure
 
-from smc_design.design.disturbance_log import estimate_disturbance
-from smc_design.evaluation.axis_validation import validate_plant
-from smc_design.reporting.document import Heading, Image, Table
-from smc_design.reporting.plant_plots import plot_disturbance_histogram
-from smc_design.reporting.plant_report import plant_report_document, write_plant_report
+from smcid.smc_design.design._disturbance_log import estimate_disturbance
+from smcid.smc_design.evaluation._axis_validation import validate_plant
+from smcid.smc_design.reporting._document import Heading, Image, Table
+from smcid.smc_design.reporting._plant_plots import plot_disturbance_histogram
+from smcid.smc_design.reporting._plant_report import plant_report_document, write_plant_report
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +49,8 @@ def test_the_plant_report_holds_every_section_with_each_axis_units(two_axis, est
 
 def test_the_phase_plane_labels_the_unit_its_ticks_are_in(two_axis):
     """The ticks read in mrad and mm (SI × 1000): the labels must say so for every axis."""
-    from smc_design.reporting.plant_plots import plant_validation_figures
-    from smc_design.reporting.plots import plot_phase_plane
+    from smcid.smc_design.reporting._plant_plots import plant_validation_figures
+    from smcid.smc_design.reporting._plots import plot_phase_plane
 
     model, plant, design = two_axis
     validation = validate_plant(design, plant, controllers=["smc"], model=model)

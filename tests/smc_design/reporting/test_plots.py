@@ -12,15 +12,15 @@ from matplotlib.collections import PolyCollection
 from matplotlib.colors import to_rgb
 from matplotlib.ticker import LinearLocator
 
-from smc_design.evaluation.validation import validate
-from smc_design.reporting.plots import (
+from smcid.smc_design.evaluation._validation import validate
+from smcid.smc_design.reporting._plots import (
     plot_control_input,
     plot_envelope_series,
     plot_phase_plane,
     plot_tracking_errors,
     validation_figure_makers,
 )
-from smc_design.reporting.style import CONTROLLER_STYLES, FIGURE_WIDTH_IN, controller_style
+from smcid.smc_design.reporting._style import CONTROLLER_STYLES, FIGURE_WIDTH_IN, controller_style
 
 KINDS = ("tracking_errors", "ee_error", "control_input", "chattering", "phase_plane")
 

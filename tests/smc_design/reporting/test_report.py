@@ -15,16 +15,16 @@ from types import SimpleNamespace
 import pytest
 from matplotlib.figure import Figure
 
-from identify.model import IdentifiedModel
-from smc_design.evaluation.validation import validate
-from smc_design.reporting.identification import (
+from smcid._common.errors import DataError
+from smcid.identify._model import IdentifiedModel
+from smcid.smc_design.evaluation._validation import validate
+from smcid.smc_design.reporting._identification import (
     AxisEvidence,
     TruthValue,
     grouped_warnings,
     read_compare,
 )
-from smc_design.reporting.report import write_report
-from smcid_common.errors import DataError
+from smcid.smc_design.reporting._report import write_report
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 WARNING = "velocity keeps one sign: Coulomb friction and offset act as one constant force"
@@ -248,8 +248,8 @@ def test_markdown_twin_links_pngs_beside_it(written):
 
 def test_the_sign_convention_is_written_for_the_reader_also_under_python_OO():
     script = (
-        "from smc_design.reporting.design_tables import sign_convention_blocks\n"
-        "from smc_design.reporting.document import Document, render_markdown\n"
+        "from smcid.smc_design.reporting._design_tables import sign_convention_blocks\n"
+        "from smcid.smc_design.reporting._document import Document, render_markdown\n"
         "print(render_markdown(Document('t', tuple(sign_convention_blocks('e = q - q_d'))), {}))"
     )
     done = subprocess.run(

@@ -24,7 +24,7 @@ import pytest
 from click.testing import CliRunner
 from PIL import Image
 
-from cli import main
+from smcid.cli import main
 
 pytestmark = pytest.mark.browser
 

@@ -5,11 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from identify.model import load_model
-from sigcomp.signals import load_signal, oatsp
-from smc_design.plant.params import AXIS_NAMES, load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.workflows.experiments import (
+from smcid._common.errors import DataError
+from smcid.identify._model import load_model
+from smcid.sigcomp._signals import load_signal, oatsp
+from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.workflows._experiments import (
     LOG_COLUMNS,
     biased_tsp_for_axis,
     default_start_pose,
@@ -17,7 +18,6 @@ from smc_design.workflows.experiments import (
     true_model,
     write_experiment,
 )
-from smcid_common.errors import DataError
 
 SMALL = {"n_samples": 1024, "periods": 2, "warmup": 1}
 

@@ -7,21 +7,21 @@ others held by theirs; the log is what a drive records (quantized encoder plus n
 import numpy as np
 import pytest
 
-from identify.closed_loop import identify_closed_loop
-from identify.logs import AxisLog
-from sigcomp.protocol import COUNT_FRACTION, pd_peak_velocity_gain
-from smc_design.control.baselines import paper_pd_gains
-from smc_design.plant.params import AXIS_NAMES, load_scara_params
-from smc_design.plant.scara import ScaraModel
-from smc_design.plant.simulate import encoder_quantization
-from smc_design.workflows.experiments import decoupled_elbow_rad
-from smc_design.workflows.reciprocating import (
+from smcid._common.errors import DataError
+from smcid.identify._closed_loop import identify_closed_loop
+from smcid.identify._logs import AxisLog
+from smcid.sigcomp._protocol import COUNT_FRACTION, pd_peak_velocity_gain
+from smcid.smc_design.control._baselines import paper_pd_gains
+from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
+from smcid.smc_design.plant._scara import ScaraModel
+from smcid.smc_design.plant._simulate import encoder_quantization
+from smcid.smc_design.workflows._experiments import decoupled_elbow_rad
+from smcid.smc_design.workflows._reciprocating import (
     PLANS,
     protocol_for_axis,
     run_protocol_batch,
     run_protocol_experiment,
 )
-from smcid_common.errors import DataError
 
 SEEDS = 20
 

@@ -7,15 +7,15 @@ import json
 import numpy as np
 import pytest
 
-from smc_design.design.gains import Branches
-from smc_design.reporting.sweep_report import write_sweep_dir
-from smc_design.workflows.sweep import (
+from smcid._common.errors import DataError
+from smcid.smc_design.design._gains import Branches
+from smcid.smc_design.reporting._sweep_report import write_sweep_dir
+from smcid.smc_design.workflows._sweep import (
     load_for_replay,
     replay_warnings,
     sweep,
     with_value,
 )
-from smcid_common.errors import DataError
 
 #: M1d's half-width about axis 3's zone centre, V: the design holds gravity over 0-8 kg at
 #: about 0.39 V; below it the zone lets the axis sag.

@@ -5,11 +5,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from smc_design.control.smc import SlidingModeController, claimed_band
-from smc_design.design.existence import ROUNDING_GUARD, existence_terms
-from smc_design.design.gains import GainDesign
-from smc_design.evaluation.metrics import existence_violation_fraction
-from smc_design.workflows.torque_axis import (
+from smcid._common.errors import DesignInfeasibleError
+from smcid.smc_design.control._smc import SlidingModeController, claimed_band
+from smcid.smc_design.design._existence import ROUNDING_GUARD, existence_terms
+from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.evaluation._metrics import existence_violation_fraction
+from smcid.smc_design.workflows._torque_axis import (
     FAST_SLOPE,
     TorqueAxis,
     design_torque_axis,
@@ -17,7 +18,6 @@ from smc_design.workflows.torque_axis import (
     simulate_axis,
     torque_axis_example,
 )
-from smcid_common.errors import DesignInfeasibleError
 
 AXIS = TorqueAxis()
 

@@ -1,0 +1,20 @@
+"""smcid: system identification and sliding-mode gain design for robot axes.
+
+The subpackages are the API: :mod:`smcid.sigcomp` (test signals and Aoshima's signal
+compression), :mod:`smcid.identify` (logs to a per-axis model with error bars),
+:mod:`smcid.smc_design` (plants, the existence-condition gain design, validation and reports);
+:mod:`smcid.cli` is the ``smcid`` command. Each loads on first use.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from smcid._common.lazy import lazy_namespace
+
+try:
+    __version__ = version("smcid")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
+
+__all__, __getattr__, __dir__ = lazy_namespace(
+    __name__, {}, submodules=("sigcomp", "identify", "smc_design", "cli")
+)

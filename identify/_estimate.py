@@ -1,0 +1,397 @@
+"""One entry point per axis: choose the estimator, run it, and build the model.json entry.
+
+``method="auto"`` picks the signal-compression path when the excitation is known (a signal.json
+sidecar is given) and the log holds its warm-up and at least one full period; otherwise it falls
+back to IDIM-LS, which works on any log, open or closed loop. The choice and its reason are
+recorded in ``method_reason``. A reciprocating protocol's log (its signal.json) goes to the
+indirect closed-loop compression (:mod:`smcid.identify._closed_loop`). A fit through velocity
+reversals records how much of the log the axis spent at rest (:mod:`smcid.identify._rest`): a
+sticking axis fails the quality check.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from smcid._common.errors import DataError, InsufficientExcitationError
+
+from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
+from ._logs import AxisLog
+from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+
+if TYPE_CHECKING:
+    from smcid.sigcomp._protocol import ReciprocatingProtocol
+    from smcid.sigcomp._signals import ExcitationSignal
+
+    from ._tsp import SignalMatch, TspResult
+
+METHODS = ("auto", "sigcomp", "idim")
+
+
+def identify_axis(
+    log: AxisLog,
+    *,
+    method: str = "auto",
+    gain: float | None = None,
+    friction: bool = True,
+    excitation: ExcitationSignal | ReciprocatingProtocol | None = None,
+    cutoff_hz: float | None = None,
+    zero_velocity: float | None = None,
+    asymmetric: bool = False,
+    max_delay_samples: int = 0,
+    input_timing: str = "held",
+) -> AxisModel:
+    """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
+
+    Parameters
+    ----------
+    log : AxisLog
+        Validated log (SI units).
+    method : str
+        ``"auto"``, ``"sigcomp"`` or ``"idim"``.
+    gain : float, optional
+        Drive gain k from u to force (N·m per input unit, or N); physical parameters when given,
+        per unit input (k = 1) otherwise.
+    friction : bool
+        Fit Coulomb friction and offset (else both are 0).
+    excitation : ExcitationSignal or ReciprocatingProtocol, optional
+        The ideal test signal played (from signal.json); a reciprocating protocol's log is
+        identified by :func:`smcid.identify._closed_loop.identify_closed_loop` (unless
+        ``method="idim"``).
+    cutoff_hz : float, optional
+        IDIM Butterworth cut-off, Hz. Default: chosen from the log
+        (:func:`smcid.identify._bandwidth.choose_cutoff`), then narrowed on the decimated rows while
+        J and B still move (:func:`smcid.identify._sensitivity.choose_band`).
+    zero_velocity : float, optional
+        IDIM zero-velocity exclusion threshold, rad/s or m/s; 0 keeps every row.
+    asymmetric : bool
+        Also fit the asymmetric friction model (IDIM; reported in diagnostics).
+    max_delay_samples : int
+        IDIM: input delays tried, 0..max_delay_samples samples (see
+        :func:`smcid.identify._idim.identify_idim`).
+    input_timing : str
+        ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
+        ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
+        compression fit models the held input exactly, so it always records ``"held"``.
+
+    Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
+    a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+
+    Raises
+    ------
+    DataError
+        Invalid option or data unsuitable for the chosen method.
+    """
+    if method not in METHODS:
+        raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
+    if gain is not None and (not math.isfinite(gain) or gain == 0):
+        raise DataError(f"gain={gain} must be a finite nonzero number")
+    if gain is not None and not GAIN_RANGE[0] <= abs(gain) <= GAIN_RANGE[1]:
+        low, high = GAIN_RANGE
+        raise DataError(f"gain={gain} must be between {low:g} and {high:g} in size")
+    # Bounded whichever method runs: the compression path may still fall back to IDIM.
+    if cutoff_hz is not None and not 0 < cutoff_hz < 0.5 * log.fs_hz:
+        raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
+    if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
+        raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    k = 1.0 if gain is None else float(gain)
+    units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
+    if _is_protocol(excitation) and method != "idim":
+        _check_time_unit(log, excitation)
+        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
+    chosen, reason, match = _choose(method, log, excitation)
+    choice = None
+    if chosen == "sigcomp":
+        result, chosen, reason = _compression(
+            log,
+            excitation,
+            reason,
+            k=k,
+            friction=friction,
+            match=match,
+            cutoff_hz=cutoff_hz,
+            zero_velocity=zero_velocity,
+            input_timing=input_timing,
+        )
+        timing = input_timing if chosen == "idim" else "held"
+    else:
+        if cutoff_hz is None:
+            choice = choose_cutoff(
+                log.y,
+                log.u,
+                fs_hz=log.fs_hz,
+                output_kind=log.output_kind,
+                lowest_hz=_lowest_data_cutoff_hz(log),
+            )
+        result = identify_idim(
+            log,
+            k=k,
+            friction=friction,
+            cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
+            zero_velocity=zero_velocity,
+            asymmetric=asymmetric,
+            max_delay_samples=max_delay_samples,
+            input_timing=input_timing,
+            sensitivity=True,
+            band_search=choice is not None,
+        )
+        timing = input_timing
+    warnings = [*log.warnings, *result.warnings]
+    if choice is not None and choice.limited_by == "log length":
+        warnings.append(
+            f"the log is short for the band its noise allows: the IDIM cut-off was raised to "
+            f"{choice.cutoff_hz:g} Hz so that the filters leave rows to fit (noise-to-signal "
+            f"{choice.noise_to_signal:.2g} in the band; a longer log gives a cleaner fit)"
+        )
+    if timing != input_timing:
+        warnings.append(
+            f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
+            f"fit models the drive's held input exactly (ZOH), so the model is 'held'"
+        )
+    diagnostics = result.diagnostics()
+    if choice is not None:
+        diagnostics["cutoff_choice"] = choice.to_dict()
+    _check_finite(log.name, result)
+    warnings = tuple(warnings)
+    if chosen == "idim" or getattr(result, "velocity_reverses", False):
+        warnings, diagnostics = _with_rest_check(
+            log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
+        )
+    return AxisModel(
+        name=log.name,
+        method=chosen,
+        k=k,
+        parameters=result.parameters,
+        delay_s=result.delay_s,
+        fit_percent=result.fit_percent,
+        fs_hz=log.fs_hz,
+        n_samples=log.n_samples,
+        units=units,
+        warnings=warnings,
+        method_reason=reason,
+        diagnostics=diagnostics,
+        input_timing=timing,
+        input_unit=log.input_unit,
+    )
+
+
+def _with_rest_check(
+    log: AxisLog,
+    result: TspResult | IdimResult,
+    *,
+    k: float,
+    friction: bool,
+    warnings: tuple[str, ...],
+    diagnostics: dict[str, Any],
+) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """Add how much of the log the axis spent at rest (a sticking axis fails the quality check)."""
+    from ._rest import rest_check
+
+    fit = result if isinstance(result, IdimResult) else result.friction_fit
+    excluded = negligible = None
+    if friction and fit is not None:
+        excluded = fit.excluded_rows / max(fit.excluded_rows + fit.n_rows, 1)
+        if fit.near_zero_share is not None:
+            # Rows near zero velocity, also where every row was fitted after all.
+            excluded = max(excluded, fit.near_zero_share)
+        negligible = fit.friction_negligible
+    measured = result.rest if isinstance(result, IdimResult) else None
+    check = rest_check(
+        log, excluded_share=excluded, friction_negligible=negligible, measured=measured
+    )
+    diagnostics = {**diagnostics, "rest_check": check.to_dict()}
+    if check.failed:
+        rms_force = abs(k) * float(np.sqrt(np.mean(log.u**2)))
+        warnings = (*warnings, check.warning(friction=result.Fc, drive_force=rms_force))
+    return warnings, diagnostics
+
+
+def _is_protocol(excitation: Any) -> bool:
+    """``excitation`` is a reciprocating protocol (without importing sigcomp otherwise)."""
+    if excitation is None:
+        return False
+    from smcid.sigcomp._protocol import ReciprocatingProtocol
+
+    return isinstance(excitation, ReciprocatingProtocol)
+
+
+def _closed_loop_axis(
+    log: AxisLog,
+    protocol: ReciprocatingProtocol,
+    *,
+    k: float,
+    friction: bool,
+    units: dict[str, str],
+) -> AxisModel:
+    """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
+    from ._closed_loop import identify_closed_loop
+
+    result = identify_closed_loop(log, protocol, k=k, friction=friction)
+    _check_finite(log.name, result)
+    used = result.used_periods
+    reason = (
+        f"reciprocating protocol found at sample {result.start}: indirect closed-loop "
+        f"compression over {len(used)} of {len(result.periods)} periods in "
+        f"{len({p.stroke for p in used})} strokes, each keeping one velocity sign"
+    )
+    return AxisModel(
+        name=log.name,
+        method="sigcomp",
+        k=k,
+        parameters=result.parameters,
+        delay_s=result.delay_s,
+        fit_percent=result.fit_percent,
+        fs_hz=log.fs_hz,
+        n_samples=log.n_samples,
+        units=units,
+        warnings=(*log.warnings, *result.warnings),
+        method_reason=reason,
+        diagnostics=result.diagnostics(),
+        input_unit=log.input_unit,
+    )
+
+
+def _compression(
+    log: AxisLog, excitation: ExcitationSignal, reason: str, **options: Any
+) -> tuple[TspResult, str, str]:
+    """The signal-compression estimate, and the method and reason it amounts to.
+
+    When the velocity reverses and Coulomb friction is significant, :func:`identify_tsp`
+    answers with the joint time-domain fit: that is an IDIM regression, and is recorded so.
+    """
+    from ._tsp import identify_tsp
+
+    try:
+        result = identify_tsp(log, excitation, **options)
+    except InsufficientExcitationError as exc:
+        # The compression's own messages speak of the response; say whose it is.
+        text = str(exc)
+        if text.startswith("axis "):
+            raise
+        raise InsufficientExcitationError(f"axis {log.name!r}: {text}") from None
+    if result.estimator != "joint_time_domain":
+        return result, "sigcomp", reason
+    return (
+        result,
+        "idim",
+        reason + "; the velocity reverses and Coulomb friction is significant, so the joint "
+        "time-domain fit (IDIM regression on this log) replaced the compression fit",
+    )
+
+
+def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
+    """DataError for a non-finite estimate: model.json holds finite numbers or null only."""
+    result.parameters.check_finite(axis)
+    for key in ("delay_s", "fit_percent"):
+        value = getattr(result, key)
+        if not math.isfinite(value):
+            raise DataError(f"axis {axis!r}: the estimate {key}={value} is not finite")
+
+
+def identify_logs(
+    logs: Sequence[AxisLog], *, gains: Sequence[float | None] | None = None, **options: Any
+) -> IdentifiedModel:
+    """Identify every axis of a log with the same options (see :func:`identify_axis`).
+
+    ``gains`` gives each axis its drive gain k, in the order of ``logs`` (``gain=`` in
+    ``options`` gives all axes the same one).
+
+    The axes are independent, so they run in a thread pool of up to one thread per CPU (the
+    heavy parts, numpy's FFTs, einsum and ufunc passes, release the GIL), each with one BLAS
+    thread while it runs. The results are the same as one after the other; a failing axis
+    raises its error as it would alone (the first in axis order).
+    """
+    if gains is not None:
+        if len(gains) != len(logs):
+            raise DataError(f"{len(gains)} gain(s) for {len(logs)} axes: give one per axis")
+        if "gain" in options:
+            raise DataError("give gain= (all axes) or gains= (one per axis), not both")
+    per_axis = [None] * len(logs) if gains is None else list(gains)
+
+    def one(log: AxisLog, gain: float | None) -> AxisModel:
+        return identify_axis(log, **options, **({} if gains is None else {"gain": gain}))
+
+    workers = min(len(logs), os.cpu_count() or 1)
+    if workers <= 1:
+        return IdentifiedModel(axes=tuple(map(one, logs, per_axis)))
+    from threadpoolctl import threadpool_limits
+
+    # One BLAS thread per axis thread: OpenBLAS's own threads, spinning beside the pool's,
+    # made four axes on two cores take 0.70 s rather than 0.53 s.
+    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
+        axes = tuple(pool.map(one, logs, per_axis))
+    return IdentifiedModel(axes=axes)
+
+
+def _choose(
+    method: str, log: AxisLog, excitation: ExcitationSignal | None
+) -> tuple[str, str, SignalMatch | None]:
+    """The estimator to run, why, and where the excitation sits in the log."""
+    if method == "idim":
+        return "idim", "requested with method='idim'", None
+    if excitation is None:
+        if method == "sigcomp":
+            raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
+        return "idim", "no excitation signal (signal.json) given: inverse-model least squares", None
+    # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
+    from ._tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
+
+    _check_time_unit(log, excitation)
+    match = match_signal(log.u, excitation)
+    problem = None
+    if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
+        problem = f"log at {log.fs_hz:g} Hz, excitation at {excitation.fs_hz:g} Hz"
+    elif not match.fits:
+        problem = (
+            f"log holds {log.n_samples - match.start} samples from the signal start, "
+            f"the excitation needs {excitation.total_samples}"
+        )
+    elif match.correlation < MATCH_CORRELATION:
+        problem = f"recorded input correlates {match.correlation:.3f} with the excitation"
+    if problem is None:
+        mode = "ideal inverse filter" if match.input_error <= INPUT_TOLERANCE else "measured input"
+        why = "requested with method='sigcomp'" if method == "sigcomp" else "excitation known"
+        return "sigcomp", f"{why}: {excitation.kind} found at sample {match.start} ({mode})", match
+    if method == "sigcomp":
+        raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
+    return "idim", f"excitation given but unusable ({problem}): inverse-model least squares", None
+
+
+#: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.
+TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
+
+
+def _check_time_unit(log: AxisLog, excitation: Any) -> None:
+    """A log sampled 1000 or 10^6 times faster or slower than its excitation (a test signal
+    or a reciprocating protocol: anything with ``fs_hz``) was played has its time column in
+    another unit: refuse it rather than fit wrong parameters."""
+    ratio = log.fs_hz / excitation.fs_hz
+    if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
+        raise DataError(
+            f"axis {log.name!r}: the log's sampling rate {log.fs_hz:g} Hz is {ratio:g} times "
+            f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
+            f"than --time-unit says (s, ms or us)"
+        )
+
+
+def _lowest_data_cutoff_hz(log: AxisLog) -> float:
+    """The lowest cut-off chosen from data for ``log``, Hz: its filters' edges take at most
+    half the log; a log too short for it at the highest data-driven cut-off is refused."""
+    lowest = 2.0 * lowest_cutoff_hz(log.n_samples, log.fs_hz)
+    highest = MAX_CUTOFF_SHARE * log.fs_hz
+    if lowest > highest:
+        needed = math.ceil(2.0 * lowest_cutoff_hz(1, log.fs_hz) / highest)
+        raise InsufficientExcitationError(
+            f"axis {log.name!r}: {log.n_samples} samples are too short for IDIM: at its highest "
+            f"cut-off chosen from data, {highest:g} Hz, the filters' edges would take more than "
+            f"half the log; use a log of at least {needed} samples, or give the cut-off "
+            f"(--cutoff-hz)"
+        )
+    return lowest

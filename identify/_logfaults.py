@@ -1,0 +1,109 @@
+"""What a logger does wrong to a column: values too small to compute with, spikes, dropouts.
+
+Each is an error (:class:`~smcid._common.errors.DataError`) that says what is wrong in the
+data and where (file line and time), rather than the estimator's later complaint about too
+few usable rows:
+
+- **tiny values**: a column whose largest value is below :data:`TINY_PEAK` (subnormal
+  floats); the squares of the least squares would underflow;
+- **a spike**: an output sample beyond the column's 1-99 % percentile band by
+  :data:`SPIKE_BANDS` times the band's width; no position or velocity jumps there and back
+  in one sample, and at most one sample in a thousand may be so far out;
+- **a dropout**: at least :data:`DROPOUT_ROWS` exact zeros that the output jumps into and out
+  of by more than :data:`DROPOUT_JUMP` times its usual (90th percentile) step; a block of zeros
+  at the very start is an axis at rest at its zero and is left alone.
+
+The percentiles are taken on a strided subsample of long logs (:data:`SUBSAMPLE` values).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from smcid._common.errors import DataError
+
+TINY_PEAK = 1e-100
+SPIKE_BANDS = 3.0
+DROPOUT_ROWS = 3
+DROPOUT_JUMP = 50.0
+SUBSAMPLE = 100_000
+
+
+def check_magnitude(path: Path, col: str, peak: float, role: str) -> None:
+    """DataError when the column's largest value ``peak`` is below TINY_PEAK (its squares
+    would underflow in the least squares)."""
+    if peak < TINY_PEAK:
+        raise DataError(
+            f"{path}: {role} column {col!r}: values no larger than {peak:.3g} are too small to "
+            f"compute with (below {TINY_PEAK:g}; subnormal floats); rescale the column (its unit)"
+        )
+
+
+def check_glitches(
+    path: Path,
+    col: str,
+    y: np.ndarray,
+    time_s: np.ndarray,
+    place: Callable[[int], str],
+    extremes: tuple[float, float] | None = None,
+) -> None:
+    """A spike (one sample far outside the rest) or a dropout (a block of zeros the output
+    jumps into and out of): a logger fault, named with its rows and times. ``place(row)``
+    says where data row ``row`` (from 0) is in the file (``"line 12"``); ``extremes`` are the
+    column's (min, max) when known (the reader has them), so that a column whose extremes are
+    inside the spike limits is not scanned for spikes."""
+
+    def where(row: int) -> str:
+        return f"{place(row)} (t = {float(time_s[row]):.6g} s)"
+
+    stride = max(y.size // SUBSAMPLE, 1)
+    low, high = np.percentile(y[::stride], [1.0, 99.0])
+    band = high - low
+    smallest, largest = (float(y.min()), float(y.max())) if extremes is None else extremes
+    inside = low - SPIKE_BANDS * band <= smallest and largest <= high + SPIKE_BANDS * band
+    if band > 0 and not inside:
+        far = np.flatnonzero((y < low - SPIKE_BANDS * band) | (y > high + SPIKE_BANDS * band))
+        if far.size and far.size <= max(1, y.size // 1000):
+            row = int(far[0])
+            raise DataError(
+                f"{path} {where(row)}, output column {col!r}: {y[row]:.6g} lies "
+                f"far outside the rest of the column ([{low:.6g}, {high:.6g}]): a spike "
+                f"({far.size} such row(s)); repair or remove the row(s)"
+            )
+    dropout = _dropout(y)
+    if dropout is not None:
+        start, stop, jump = dropout
+        raise DataError(
+            f"{path} {where(start)} to {where(stop - 1)}, output "
+            f"column {col!r}: {stop - start} rows of exact zeros that the output jumps into "
+            f"and out of ({jump:.3g} times its usual step): a logger dropout; cut the log "
+            f"there or repair the rows"
+        )
+
+
+def _dropout(y: np.ndarray) -> tuple[int, int, float] | None:
+    """(start, stop, jump ratio) of the first zero block inside the log entered and left by a
+    jump far above the usual step, else None."""
+    zero = y == 0.0
+    if not zero.any():
+        return None
+    edges = np.flatnonzero(zero[1:] != zero[:-1])
+    if zero[0]:
+        edges = np.r_[-1, edges]
+    # Blocks [start, stop); one still open at the end has no stop and is dropped by zip.
+    starts, stops = edges[::2] + 1, edges[1::2] + 1
+    stride = max((y.size - 1) // SUBSAMPLE, 1)
+    usual = float(np.percentile(np.abs(y[1::stride] - y[:-1:stride]), 90.0))
+    if usual == 0.0:
+        return None
+    for start, stop in zip(starts, stops, strict=False):
+        # A block at the very start is an axis at rest at its zero, not a dropout.
+        if start == 0 or stop - start < DROPOUT_ROWS:
+            continue
+        jump = min(abs(float(y[start - 1])), abs(float(y[stop]))) / usual
+        if jump > DROPOUT_JUMP:
+            return int(start), int(stop), jump
+    return None

@@ -1,0 +1,131 @@
+"""Goodness-of-fit figures and the quality checks behind exit code 3."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from ._model import AxisModel
+
+#: Below this NRMSE fit (%) a model fails the quality check.
+MIN_FIT_PERCENT = 50.0
+#: Above this relative standard error a parameter fails the quality check.
+MAX_RELATIVE_STDERR = 0.2
+#: Below this sample rate (Hz) a log is taken for one whose time column is in another unit:
+#: servo drives log at hundreds of Hz or more, and a time column in ms read as s turns a 1 kHz
+#: log into 1 Hz, scaling J by 1e6 and B by 1e3 with an otherwise perfect fit.
+MIN_FS_HZ = 50.0
+
+
+def fit_percent(measured: np.ndarray, predicted: np.ndarray) -> float:
+    """NRMSE fit, % (as MATLAB ``compare``): ``100 (1 - |y - ŷ| / |y - mean(y)|)``.
+
+    Parameters
+    ----------
+    measured, predicted : numpy.ndarray
+        Same shape, same unit; time on the last axis (flattened).
+
+    Returns
+    -------
+    float
+        100 for a perfect fit, 0 for the mean, negative for worse than the mean.
+    """
+    y = np.ravel(np.asarray(measured, dtype=float))
+    y_hat = np.ravel(np.asarray(predicted, dtype=float))
+    if y.shape != y_hat.shape:
+        raise ValueError(f"measured has {y.size} samples, predicted {y_hat.size}")
+    spread = float(np.linalg.norm(y - y.mean()))
+    if spread == 0.0:
+        return float("nan")
+    return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / spread))
+
+
+def quality_failures(
+    axis: AxisModel,
+    *,
+    min_fit_percent: float = MIN_FIT_PERCENT,
+    max_relative_stderr: float = MAX_RELATIVE_STDERR,
+) -> list[str]:
+    """Reasons an identified axis fails the quality check; an empty list when it passes.
+
+    Checks: the estimates are physical (:func:`physical_failures`), ``fit_percent >=
+    min_fit_percent`` (%; an unknown fit fails), ``J_stderr/J``, ``B_stderr/B`` at most
+    ``max_relative_stderr`` (an unknown standard error passes), the IDIM sensitivity check
+    (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), and that the axis did not
+    stick through the log (``diagnostics["rest_check"]``, :mod:`smcid.identify._rest`), and that the
+    log's sample rate is one a servo log has (at least ``MIN_FS_HZ``).
+    """
+    failures = physical_failures(axis)
+    if axis.fs_hz < MIN_FS_HZ:
+        failures.append(
+            f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is below {MIN_FS_HZ:g} Hz, slow for "
+            "a servo log: if the time column is in ms or us, give --time-unit ms or us (read "
+            "as s, a time in ms makes J 1e6 and B 1e3 times too large)"
+        )
+    fit = axis.fit_percent
+    if fit is None or not fit >= min_fit_percent:
+        failures.append(f"axis {axis.name!r}: fit_percent={fit} below {min_fit_percent} %")
+    sensitivity = (axis.diagnostics or {}).get("sensitivity") or {}
+    if sensitivity.get("failed"):
+        moves = sensitivity.get("moved_sigmas", {})
+        worst = ", ".join(f"{k} {v:.1f}" for k, v in moves.items())
+        failures.append(
+            f"axis {axis.name!r}: sensitivity check failed ({', '.join(sensitivity['causes'])}: "
+            f"estimates moved by up to {worst} standard errors)"
+        )
+    for key in ("J", "B"):
+        value, err = getattr(axis, key), axis.parameters.stderr(key)
+        if value > 0 and err is not None and err > max_relative_stderr * value:
+            failures.append(
+                f"axis {axis.name!r}: {key}_stderr={err:.3g} exceeds "
+                f"{100 * max_relative_stderr:g} % of {key}={value:.6g}"
+            )
+    rest = (axis.diagnostics or {}).get("rest_check") or {}
+    if rest.get("failed"):
+        failures.append(
+            f"axis {axis.name!r}: the axis sticks (at rest in {100 * rest['rest_share']:.0f} % "
+            "of the log): J and B are unreliable; use the reciprocating protocol"
+        )
+    return failures
+
+
+#: Fc below minus this many standard errors cannot be friction (it would push along the motion).
+FC_SIGMAS = 3.0
+
+
+def physical_failures(axis: AxisModel) -> list[str]:
+    """What no real axis can have: J <= 0, B < 0, or Fc < 0 beyond 3 standard errors (its
+    total standard error, :meth:`~smcid.identify._model.AxisModel.total_stderr`).
+
+    Each failure names the likely cause: the input and the output with opposite signs (an
+    encoder or drive wired in reverse, or a negative ``--gain``), or an output that is not
+    what ``--output-kind`` says (a velocity read as a position).
+    """
+    p, name = axis.parameters, axis.name
+    wrong = []
+    if not p.J > 0:
+        wrong.append(f"J={p.J:.6g} <= 0")
+    if p.B < 0:
+        wrong.append(f"B={p.B:.6g} < 0")
+    # The total standard error: a Coulomb level that the estimator's own choices (band, rows
+    # near zero velocity) move across zero is not shown negative.
+    fc_bar = FC_SIGMAS * (axis.total_stderr("Fc") or 0.0)
+    if p.Fc < -fc_bar:
+        wrong.append(f"Fc={p.Fc:.6g} < 0 beyond {FC_SIGMAS:g} standard errors ({fc_bar:.3g})")
+    if not wrong:
+        return []
+    if axis.k < 0:
+        cause = f"the drive gain k={axis.k:g} is negative: check the sign of --gain"
+    elif p.J <= 0 and p.B >= 0:
+        cause = (
+            "the output is probably not what --output-kind says (a velocity read as a "
+            "position?), or the input and output have opposite signs"
+        )
+    else:
+        cause = (
+            "the input and the output have opposite signs (an encoder or drive wired in "
+            "reverse), or --output-kind or the sign of --gain is wrong"
+        )
+    return [f"axis {name!r}: {', '.join(wrong)} is not physical: {cause}"]

@@ -1,0 +1,336 @@
+"""Drift of a fleet's axes: per robot, axis and parameter, a baseline and a change detector.
+
+For every robot and axis the database holds one estimate of J, B, Fc and offset per log, with
+its standard error. Each parameter's series, ordered by ``recorded_at``, is watched as follows
+(docs/fleet.md §3):
+
+1. **Baseline**: the median mu0 of its first :data:`BASELINE_LOGS` estimates (robust to a bad
+   log). A series with no more estimates than that is reported as baseline only.
+2. **Scale**: an estimate's error is its standard error s (what the log itself says) plus the
+   day-to-day scatter tau that the standard error does not cover (temperature, the day's moves,
+   the loop): ``sigma^2 = s^2 + tau^2``. tau is the **fleet's own scatter**: pooled over all
+   robots of the model, per axis and parameter, from the baselines' residuals about their
+   medians (1.4826 x their median absolute deviation), less the median s, floored at 0. It is
+   relative to mu0 for J, B and Fc (robots differ in size, not in how much their estimates
+   scatter) and absolute for the offset (which may be near 0).
+3. **Detector**: ``z = (x - mu0) / sqrt(sigma^2 + var(mu0))`` into the two-sided CUSUM of
+   :mod:`smcid.identify.fleet._cusum` with its derived limits. An alarm names robot, axis,
+   parameter,
+   direction, the onset estimate (the first log of the change) and the size: the mean of the
+   estimates from the onset to the alarm less mu0 (and in % of mu0 for J, B and Fc).
+
+The "standardized drift" of a series, shown in the report's heat map, is the mean z of its last
+:data:`RECENT_LOGS` estimates: how many standard deviations the axis stands from its baseline
+now.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from smcid._common.errors import DataError
+
+from . import _cusum as detector
+from ._store import PARAMETERS
+
+BASELINE_LOGS = 20
+RECENT_LOGS = 5
+#: Parameters whose scatter and size are relative to the baseline (the offset's are absolute).
+RELATIVE = ("J", "B", "Fc")
+MAD_TO_SIGMA = 1.4826
+DRIFT_SCHEMA = "smcid.fleet-drift/1"
+
+
+@dataclass(frozen=True)
+class Series:
+    """One parameter of one robot's axis over time, with its detector run.
+
+    Attributes
+    ----------
+    robot, model, axis, parameter : str
+    recorded_at : tuple of str
+        ISO 8601 (UTC) time of each estimate, oldest first.
+    values, stderrs : numpy.ndarray
+        Estimates and their standard errors (0 where the log gave none), parameter's unit.
+    unit : str
+    baseline : float or None
+        mu0 (None while the series is shorter than the baseline plus one).
+    sigma : numpy.ndarray or None
+        sqrt(s^2 + tau^2) of each estimate.
+    z : numpy.ndarray or None
+        Standardized estimates after the baseline.
+    result : smcid.identify.fleet._cusum.CusumResult or None
+    """
+
+    robot: str
+    model: str
+    axis: str
+    parameter: str
+    recorded_at: tuple[str, ...]
+    values: np.ndarray
+    stderrs: np.ndarray
+    unit: str
+    baseline: float | None = None
+    sigma: np.ndarray | None = None
+    z: np.ndarray | None = None
+    result: detector.CusumResult | None = None
+
+    @property
+    def monitored(self) -> bool:
+        """True when the series is long enough for the detector."""
+        return self.result is not None
+
+    @property
+    def standardized_drift(self) -> float:
+        """Mean z of the last :data:`RECENT_LOGS` estimates (0 while baseline only)."""
+        if self.z is None or self.z.size == 0:
+            return 0.0
+        return float(np.mean(self.z[-RECENT_LOGS:]))
+
+
+@dataclass(frozen=True)
+class Alarm:
+    """A detected change of one parameter of one robot's axis."""
+
+    robot: str
+    model: str
+    axis: str
+    parameter: str
+    direction: str
+    onset: str
+    alarm_at: str
+    baseline: float
+    size: float
+    size_percent: float | None
+    unit: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe fields."""
+        return {
+            "robot": self.robot,
+            "model": self.model,
+            "axis": self.axis,
+            "parameter": self.parameter,
+            "direction": self.direction,
+            "onset": self.onset,
+            "alarm_at": self.alarm_at,
+            "baseline": self.baseline,
+            "size": self.size,
+            "size_percent": self.size_percent,
+            "unit": self.unit,
+        }
+
+
+@dataclass(frozen=True)
+class Scatter:
+    """The fleet's own day-to-day scatter of one parameter of one axis of a model."""
+
+    model: str
+    axis: str
+    parameter: str
+    tau: float
+    relative: bool
+    median_stderr: float
+    series: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe fields (tau and the median standard error relative to mu0 if relative)."""
+        return {
+            "model": self.model,
+            "axis": self.axis,
+            "parameter": self.parameter,
+            "relative": self.relative,
+            "fleet_scatter": self.tau,
+            "median_stderr": self.median_stderr,
+            "series": self.series,
+        }
+
+
+@dataclass(frozen=True)
+class DriftReport:
+    """The drift analysis of a fleet database."""
+
+    series: tuple[Series, ...]
+    scatter: tuple[Scatter, ...]
+    alarms: tuple[Alarm, ...]
+    baseline_logs: int
+
+    def robots(self) -> tuple[str, ...]:
+        """Robot names, sorted."""
+        return tuple(sorted({s.robot for s in self.series}))
+
+    def axes(self) -> tuple[str, ...]:
+        """Axis names in order of first appearance."""
+        return tuple(dict.fromkeys(s.axis for s in self.series))
+
+    def largest_drift(self) -> dict[tuple[str, str], tuple[float, str]]:
+        """Per (robot, axis): the largest |standardized drift| of its parameters and which."""
+        out: dict[tuple[str, str], tuple[float, str]] = {}
+        for s in self.series:
+            key = (s.robot, s.axis)
+            value = abs(s.standardized_drift)
+            if key not in out or value > out[key][0]:
+                out[key] = (value, s.parameter)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """The drift.json document (schema ``smcid.fleet-drift/1``)."""
+        monitored = sum(s.monitored for s in self.series)
+        return {
+            "schema": DRIFT_SCHEMA,
+            "baseline": {"logs": self.baseline_logs, "statistic": "median"},
+            "detector": {
+                "kind": "two-sided CUSUM of standardized estimates",
+                "k": detector.K,
+                "h": detector.H,
+                "z_clip": detector.Z_CLIP,
+                "false_alarm_probability_per_series": detector.false_alarm_probability(
+                    detector.MONITORED_LOGS, baseline_logs=self.baseline_logs
+                ),
+                "over_monitored_logs": detector.MONITORED_LOGS,
+            },
+            "series": {"monitored": monitored, "baseline_only": len(self.series) - monitored},
+            "scatter": [s.to_dict() for s in self.scatter],
+            "axes": [
+                {"robot": robot, "axis": axis, "largest_standardized_drift": d, "parameter": p}
+                for (robot, axis), (d, p) in sorted(self.largest_drift().items())
+            ],
+            "alarms": [a.to_dict() for a in self.alarms],
+        }
+
+
+def collect_series(rows: Sequence[dict[str, Any]]) -> list[Series]:
+    """Group database rows (:meth:`FleetStore.series_rows`) into per-parameter series."""
+    grouped: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        grouped[(row["robot"], row["model"], row["axis"])].append(row)
+    series = []
+    for (robot, model, axis), items in grouped.items():
+        items.sort(key=lambda r: (r["recorded_at_s"], r["content_hash"]))
+        times = tuple(r["recorded_at"] for r in items)
+        units = _units(items[0]["units"])
+        for p in PARAMETERS:
+            values = np.array([r[p] for r in items], dtype=float)
+            errors = np.array([r[f"{p}_stderr"] or 0.0 for r in items], dtype=float)
+            series.append(Series(robot, model, axis, p, times, values, errors, units.get(p, "")))
+    return series
+
+
+def _units(text: str) -> dict[str, str]:
+    import json
+
+    try:
+        units = json.loads(text)
+    except (TypeError, ValueError):
+        return {}
+    return units if isinstance(units, dict) else {}
+
+
+def fleet_scatter(series: Sequence[Series], baseline_logs: int) -> dict[tuple, Scatter]:
+    """The pooled day-to-day scatter tau per (model, axis, parameter) from the baselines."""
+    pooled: dict[tuple[str, str, str], tuple[list[np.ndarray], list[np.ndarray]]] = defaultdict(
+        lambda: ([], [])
+    )
+    for s in series:
+        if s.values.size <= baseline_logs:
+            continue
+        base = s.values[:baseline_logs]
+        mu0 = float(np.median(base))
+        scale = abs(mu0) if s.parameter in RELATIVE and mu0 != 0 else 1.0
+        residuals, errors = pooled[(s.model, s.axis, s.parameter)]
+        residuals.append((base - mu0) / scale)
+        errors.append(s.stderrs[:baseline_logs] / scale)
+    out = {}
+    for key, (residuals, errors) in pooled.items():
+        r = np.concatenate(residuals)
+        spread = MAD_TO_SIGMA * float(np.median(np.abs(r)))
+        median_error = float(np.median(np.concatenate(errors)))
+        tau = math.sqrt(max(spread**2 - median_error**2, 0.0))
+        out[key] = Scatter(*key, tau, key[2] in RELATIVE, median_error, len(residuals))
+    return out
+
+
+def watch(s: Series, scatter: Scatter, baseline_logs: int) -> Series:
+    """Run the detector on one series (unchanged when it is baseline only)."""
+    if s.values.size <= baseline_logs:
+        return s
+    mu0 = float(np.median(s.values[:baseline_logs]))
+    scale = abs(mu0) if scatter.relative and mu0 != 0 else 1.0
+    sigma = np.sqrt(s.stderrs**2 + (scatter.tau * scale) ** 2)
+    baseline_var = detector.baseline_variance(baseline_logs) * float(
+        np.mean(sigma[:baseline_logs] ** 2)
+    )
+    total = np.sqrt(sigma[baseline_logs:] ** 2 + baseline_var)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(total > 0, (s.values[baseline_logs:] - mu0) / total, 0.0)
+    return Series(
+        **{f: getattr(s, f) for f in ("robot", "model", "axis", "parameter", "recorded_at")},
+        values=s.values,
+        stderrs=s.stderrs,
+        unit=s.unit,
+        baseline=mu0,
+        sigma=sigma,
+        z=z,
+        result=detector.cusum(z),
+    )
+
+
+def _alarm(s: Series, baseline_logs: int) -> Alarm | None:
+    result = s.result
+    if result is None or result.alarm is None:
+        return None
+    onset = baseline_logs + result.onset
+    at = baseline_logs + result.alarm
+    size = float(np.mean(s.values[onset : at + 1]) - s.baseline)
+    relative = s.parameter in RELATIVE and s.baseline != 0
+    return Alarm(
+        robot=s.robot,
+        model=s.model,
+        axis=s.axis,
+        parameter=s.parameter,
+        direction="increase" if result.direction > 0 else "decrease",
+        onset=s.recorded_at[onset],
+        alarm_at=s.recorded_at[at],
+        baseline=s.baseline,
+        size=size,
+        size_percent=100.0 * size / abs(s.baseline) if relative else None,
+        unit=s.unit,
+    )
+
+
+def analyse_drift(
+    rows: Sequence[dict[str, Any]], *, baseline_logs: int = BASELINE_LOGS
+) -> DriftReport:
+    """Baselines, fleet scatter, detector and alarms for every series of the database rows.
+
+    Raises
+    ------
+    DataError
+        No rows, or ``baseline_logs`` below 5.
+    """
+    if baseline_logs < 5:
+        raise DataError(f"baseline_logs={baseline_logs} must be >= 5")
+    if not rows:
+        raise DataError("the fleet database holds no identified logs")
+    raw = collect_series(rows)
+    scatter = fleet_scatter(raw, baseline_logs)
+    watched = tuple(
+        watch(s, scatter[(s.model, s.axis, s.parameter)], baseline_logs)
+        if (s.model, s.axis, s.parameter) in scatter
+        else s
+        for s in raw
+    )
+    alarms = tuple(a for s in watched if (a := _alarm(s, baseline_logs)) is not None)
+    alarms = tuple(sorted(alarms, key=lambda a: (a.alarm_at, a.robot, a.axis, a.parameter)))
+    return DriftReport(
+        series=watched,
+        scatter=tuple(scatter[k] for k in sorted(scatter)),
+        alarms=alarms,
+        baseline_logs=baseline_logs,
+    )

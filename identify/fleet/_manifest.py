@@ -1,0 +1,145 @@
+"""The fleet manifest: one CSV row per log, ``path,robot,recorded_at[,notes]``.
+
+``path`` is the log file, relative to the manifest's folder unless absolute; ``robot`` names
+the robot (fleet.json maps it to a model); ``recorded_at`` is an ISO 8601 date or date and time
+(``2025-03-01``, ``2025-03-01T06:00:00+01:00``). A time without a UTC offset is taken as UTC,
+so that every log has one place on one time line. ``notes`` is free text and may be absent.
+
+The whole manifest is checked before any log is read: a bad row stops the run with one line
+that names the manifest, the line (the header is line 1), the column and the value.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+from smcid._common.errors import DataError
+from smcid._common.jsonio import short_repr
+
+REQUIRED_COLUMNS = ("path", "robot", "recorded_at")
+OPTIONAL_COLUMNS = ("notes",)
+
+
+@dataclass(frozen=True)
+class ManifestEntry:
+    """One log of the fleet.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The log file (absolute).
+    robot : str
+        Robot name.
+    recorded_at : datetime.datetime
+        When the log was recorded, timezone-aware (UTC when the manifest gave no offset).
+    notes : str
+        Free text ("" when absent).
+    line : int
+        Line of the manifest (for messages).
+    """
+
+    path: Path
+    robot: str
+    recorded_at: datetime
+    notes: str = ""
+    line: int = 0
+
+    @property
+    def recorded_at_iso(self) -> str:
+        """``recorded_at`` in UTC, ISO 8601 with seconds (``2025-03-01T06:00:00+00:00``)."""
+        return self.recorded_at.astimezone(UTC).isoformat(timespec="seconds")
+
+
+def parse_timestamp(text: str) -> datetime:
+    """An ISO 8601 date or date-time as an aware datetime (UTC when no offset is given).
+
+    Raises
+    ------
+    ValueError
+        ``text`` is not ISO 8601.
+    """
+    value = datetime.fromisoformat(text.strip())
+    return value if value.tzinfo is not None else value.replace(tzinfo=UTC)
+
+
+def read_manifest(path: str | Path) -> tuple[ManifestEntry, ...]:
+    """Read and check the manifest.
+
+    Raises
+    ------
+    DataError
+        The manifest is missing, empty, lacks a required column, or a row has an empty or
+        missing field, a timestamp that is not ISO 8601, a log file that does not exist, or a
+        path already listed on an earlier line.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"manifest {path}: no such file")
+    with path.open(newline="", encoding="utf-8-sig", errors="replace") as handle:
+        rows = list(csv.reader(handle))
+    if not rows or not any(field.strip() for field in rows[0]):
+        raise DataError(f"manifest {path}: empty; line 1 must be the header path,robot,recorded_at")
+    header = [name.strip() for name in rows[0]]
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise DataError(
+            f"manifest {path} line 1: column(s) {', '.join(missing)} missing; found "
+            f"{', '.join(header)} (needed: path,robot,recorded_at[,notes])"
+        )
+    unknown = [c for c in header if c not in (*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS)]
+    if unknown:
+        raise DataError(
+            f"manifest {path} line 1: unknown column(s) {', '.join(map(repr, unknown))} "
+            f"(columns: path,robot,recorded_at[,notes])"
+        )
+    position = {name: header.index(name) for name in header}
+    entries: list[ManifestEntry] = []
+    first_line: dict[Path, int] = {}
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(field.strip() for field in row):
+            continue
+        entry = _entry(path, line, row, position)
+        if entry.path in first_line:
+            raise DataError(
+                f"manifest {path} line {line}: duplicate path {str(entry.path)!r} "
+                f"(already on line {first_line[entry.path]})"
+            )
+        first_line[entry.path] = line
+        entries.append(entry)
+    if not entries:
+        raise DataError(f"manifest {path}: header only, no logs listed")
+    return tuple(entries)
+
+
+def _entry(path: Path, line: int, row: list[str], position: dict[str, int]) -> ManifestEntry:
+    where = f"manifest {path} line {line}"
+    if len(row) > len(position):
+        raise DataError(
+            f"{where}: {len(row)} fields but the header has {len(position)} "
+            f"(quote a notes field that contains commas)"
+        )
+    values = {name: (row[i].strip() if i < len(row) else "") for name, i in position.items()}
+    for name in REQUIRED_COLUMNS:
+        if not values[name]:
+            raise DataError(f"{where}: column {name!r} is empty")
+    try:
+        recorded_at = parse_timestamp(values["recorded_at"])
+    except ValueError:
+        raise DataError(
+            f"{where}, column 'recorded_at': {short_repr(values['recorded_at'])} is not an "
+            f"ISO 8601 date or date-time (e.g. 2025-03-01 or 2025-03-01T06:00:00+01:00)"
+        ) from None
+    log = Path(values["path"])
+    log = (log if log.is_absolute() else path.parent / log).resolve()
+    if not log.is_file():
+        raise DataError(f"{where}, column 'path': log file {str(log)!r} not found")
+    return ManifestEntry(
+        path=log,
+        robot=values["robot"],
+        recorded_at=recorded_at,
+        notes=values.get("notes", ""),
+        line=line,
+    )

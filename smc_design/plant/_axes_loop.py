@@ -1,0 +1,247 @@
+"""Independent axes under one sampled controller, with an external disturbance F(t).
+
+Each axis a of each run b is an :class:`~smcid.smc_design.plant._axis.AxisPlant`::
+
+    J q'' + B q' + f(q') + offset + F(t) = k u
+
+(``f`` its exact stick-slip friction, none when Fc = 0), integrated event-accurately by
+:func:`~smcid.smc_design.plant._axis.advance_axes` over each held sample. At every sample t_n the
+loop measures (q quantized to the encoder step when one is given, q' then the backward
+difference of the readings, as :mod:`smcid.smc_design.plant._simulate` does), asks the disturbance
+for F at t_n (it may look at the true state: a worst case that pushes against the law) and the
+controller for u, saturates u at ``u_limit`` and holds both over [t_n, t_n+1). A batch holds
+many runs (Monte-Carlo draws of J, B and of F) under one controller call per sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from smcid._common.errors import DataError, SimulationError
+from smcid.smc_design.plant._axis import AxisPlant, advance_axes, plant_vectors
+from smcid.smc_design.plant._simulate import Controller
+from smcid.smc_design.plant._trajectory import Trajectory
+
+#: ``disturbance(t_s, q, dq, qd, dqd) -> F``: arrays (n_batch, n_axes) of the true state and the
+#: reference at a sample; F in each axis' force units, held over the sample.
+Disturbance = Callable[[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+# |q| or |q'| beyond these (rad, m, rad/s, m/s) means the loop has gone unstable
+_MAX_POSITION = 1e4
+_MAX_VELOCITY = 1e5
+
+
+@dataclass(frozen=True, eq=False)
+class AxesRun:
+    """Runs of independent axes: series (n_batch, n_axes, n), reference (n_axes, n).
+
+    Attributes
+    ----------
+    t_s : (n,) sample times, s.
+    q, dq : true positions (rad, m) and velocities (rad/s, m/s) at the samples.
+    u : inputs held from each sample to the next (after saturation), input units.
+    F : the external disturbance held over each sample, force units.
+    qd, dqd, ddqd : the reference at the samples.
+    ts_s : sample period, s.  names : axis names.  trajectory : the reference's name.
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    u: np.ndarray
+    F: np.ndarray
+    qd: np.ndarray
+    dqd: np.ndarray
+    ddqd: np.ndarray
+    ts_s: float
+    names: tuple[str, ...]
+    trajectory: str
+
+    @property
+    def n_batch(self) -> int:
+        """Number of runs."""
+        return int(self.q.shape[0])
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error e = q - q_d, shaped like ``q``."""
+        return self.q - self.qd
+
+    def run(self, index: int) -> AxesRun:
+        """Run ``index`` alone: series (n_axes, n) (what the metrics and plots take)."""
+        return AxesRun(
+            t_s=self.t_s,
+            q=self.q[index],
+            dq=self.dq[index],
+            u=self.u[index],
+            F=self.F[index],
+            qd=self.qd,
+            dqd=self.dqd,
+            ddqd=self.ddqd,
+            ts_s=self.ts_s,
+            names=self.names,
+            trajectory=self.trajectory,
+        )
+
+
+def simulate_axes(
+    plants: Sequence[Sequence[AxisPlant]],
+    controller: Controller,
+    trajectory: Trajectory,
+    *,
+    names: Sequence[str],
+    disturbance: Disturbance | None = None,
+    ts_s: float = 1e-3,
+    t_end_s: float | None = None,
+    u_limit: Sequence[float | None] | None = None,
+    quantization: Sequence[float | None] | None = None,
+) -> AxesRun:
+    """Simulate ``plants[b][a]`` (run b, axis a) tracking ``trajectory`` under ``controller``.
+
+    Parameters
+    ----------
+    plants : sequence of sequence of AxisPlant
+        One row of axes per run, every row in the order of ``names``.
+    controller : Controller
+        Called once per sample with arrays (n_batch, n_axes); returns inputs of that shape.
+    trajectory : Trajectory
+        Reference with one row per axis; sampled at the sample times. Every run starts on it,
+        at rest if it does.
+    names : sequence of str
+        Axis names.
+    disturbance : callable, optional
+        F(t) per run and axis (see :data:`Disturbance`); none (0) by default.
+    ts_s : float
+        Sample period, s.
+    t_end_s : float, optional
+        Simulated time, s (default: the trajectory's duration + 0.5 s).
+    u_limit : sequence of float or None, optional
+        Input saturation per axis, input units (None: none).
+    quantization : sequence of float or None, optional
+        Encoder step per axis, rad or m (None: the true state is measured).
+
+    Raises
+    ------
+    DataError
+        Bad options or shapes.
+    SimulationError
+        A run diverged, or the controller or the disturbance returned non-finite values (names
+        the time, run and axis).
+    """
+    rows = [list(row) for row in plants]
+    n_axes = len(names)
+    if not rows or any(len(row) != n_axes for row in rows):
+        raise DataError(f"plants must be one row of {n_axes} axes ({', '.join(names)}) per run")
+    if not (math.isfinite(ts_s) and ts_s > 0):
+        raise DataError(f"ts_s={ts_s} must be a finite number > 0")
+    t_end = trajectory.duration_s + 0.5 if t_end_s is None else float(t_end_s)
+    if not (math.isfinite(t_end) and t_end >= ts_s):
+        raise DataError(f"t_end_s={t_end_s} must be >= ts_s={ts_s}")
+    t = np.arange(round(t_end / ts_s) + 1) * ts_s
+    ref = trajectory.sample(t)
+    if ref.q.shape[0] != n_axes:
+        raise DataError(f"the trajectory has {ref.q.shape[0]} axes, the plant {n_axes}")
+    loop = _Loop(
+        k=np.array([[p.k for p in row] for row in rows]),
+        offset=np.array([[p.offset for p in row] for row in rows]),
+        vectors=plant_vectors(rows),
+        limit=_per_axis(u_limit, n_axes, "u_limit"),
+        step=_per_axis(quantization, n_axes, "quantization"),
+        ts_s=float(ts_s),
+    )
+    logs = loop.run(controller, disturbance, t, ref)
+    return AxesRun(
+        t_s=t,
+        **{key: np.transpose(value, (1, 2, 0)) for key, value in logs.items()},
+        qd=ref.q,
+        dqd=ref.dq,
+        ddqd=ref.ddq,
+        ts_s=float(ts_s),
+        names=tuple(names),
+        trajectory=trajectory.name,
+    )
+
+
+def _per_axis(values: Sequence[float | None] | None, n_axes: int, name: str) -> np.ndarray:
+    """Per-axis limits (None: +inf) or encoder steps (None: 0, none), each given one > 0."""
+    values = [None] * n_axes if values is None else list(values)
+    if len(values) != n_axes:
+        raise DataError(f"{name} has {len(values)} values; give one per axis ({n_axes})")
+    for value in values:
+        if value is not None and not (value > 0 and (math.isfinite(value) or name == "u_limit")):
+            raise DataError(f"{name}={values} must be > 0 per axis (or None)")
+    absent = math.inf if name == "u_limit" else 0.0
+    return np.array([absent if v is None else float(v) for v in values])
+
+
+@dataclass(frozen=True, eq=False)
+class _Loop:
+    """The sampled loop: measure, disturbance, control, saturate, hold, integrate."""
+
+    k: np.ndarray
+    offset: np.ndarray
+    vectors: np.ndarray
+    limit: np.ndarray
+    step: np.ndarray
+    ts_s: float
+
+    def run(
+        self, controller: Controller, disturbance: Disturbance | None, t: np.ndarray, ref: Any
+    ) -> dict[str, np.ndarray]:
+        """Sample-major logs (n, n_batch, n_axes) of q, dq, u and F."""
+        nb, na = self.k.shape
+        n = t.size
+        logs = {key: np.empty((n, nb, na)) for key in ("q", "dq", "u", "F")}
+        qd, dqd, ddqd = (np.ascontiguousarray(a.T) for a in (ref.q, ref.dq, ref.ddq))
+        q = np.array(np.broadcast_to(qd[0], (nb, na)))
+        v = np.array(np.broadcast_to(dqd[0], (nb, na)))
+        controller.reset(nb)
+        encoder = self.step > 0
+        step = np.where(encoder, self.step, 1.0)
+        previous: np.ndarray | None = None
+        for i in range(n):
+            logs["q"][i], logs["dq"][i] = q, v
+            q_meas, dq_meas = q, v
+            if np.any(encoder):
+                q_meas = np.where(encoder, np.round(q / step) * step, q)
+                if previous is not None:
+                    dq_meas = np.where(encoder, (q_meas - previous) / self.ts_s, v)
+                previous = q_meas
+            F = (
+                np.zeros((nb, na))
+                if disturbance is None
+                else disturbance(t[i], q, v, qd[i], dqd[i])
+            )
+            F = np.asarray(F, dtype=float).reshape(nb, na)
+            u = np.asarray(controller(t[i], q_meas, dq_meas, qd[i], dqd[i], ddqd[i]), dtype=float)
+            u = np.clip(u.reshape(nb, na), -self.limit, self.limit)
+            _check_finite(u, "the controller's input", t[i])
+            _check_finite(F, "the disturbance", t[i])
+            logs["u"][i], logs["F"][i] = u, F
+            if i + 1 < n:
+                advance_axes(q, v, self.k * u - self.offset - F, self.vectors, self.ts_s)
+                _check_bounded(q, v, t[i + 1])
+        return logs
+
+
+def _check_bounded(q: np.ndarray, v: np.ndarray, t_s: float) -> None:
+    """SimulationError naming the time, run and axis where the state left the plausible range."""
+    # written as "not (ok)" so that NaN, which fails every comparison, counts as diverged
+    bad = ~((np.abs(q) < _MAX_POSITION) & (np.abs(v) < _MAX_VELOCITY))
+    if np.any(bad):
+        run, axis = np.argwhere(bad)[0]
+        raise SimulationError(
+            f"simulation diverged at t={t_s:.4f} s: run {run} axis {axis} "
+            f"q={q[run, axis]:.3g}, dq={v[run, axis]:.3g}"
+        )
+
+
+def _check_finite(values: np.ndarray, what: str, t_s: float) -> None:
+    if not np.all(np.isfinite(values)):
+        run, axis = np.argwhere(~np.isfinite(values))[0]
+        raise SimulationError(f"{what} is not finite at t={t_s:.4f} s (run {run}, axis {axis})")

@@ -1,0 +1,326 @@
+"""The report of a design on a described plant (``smcid design --plant/--disturbance-log
+--report``): one self-contained HTML file and its Markdown twin, as the robot's report.
+
+Sections: the summary (the validation's existence checks), the identification evidence (when
+the model is given), the plant description, the measured disturbance (when the plant came from
+a log: :func:`disturbance_section`, the histogram of F with its range and the bounds), the
+switching gains (:func:`~smcid.smc_design.reporting._design_tables.design_section`), the validation
+(runs per disturbance, the Monte Carlo, the existence grid, the figures) and the sign
+convention. Units follow each plant axis (rad or m).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from smcid._common.figures import figure_bytes
+from smcid.smc_design.reporting._design_tables import design_section, sign_convention_blocks
+from smcid.smc_design.reporting._document import (
+    Document,
+    Heading,
+    Image,
+    Paragraph,
+    Table,
+)
+from smcid.smc_design.reporting._formatting import fmt, percent, pretty_unit
+from smcid.smc_design.reporting._identification import identification_section
+from smcid.smc_design.reporting._plant_plots import (
+    plant_validation_figures,
+    plot_disturbance_histogram,
+)
+from smcid.smc_design.reporting._report import ReportFiles, write_document
+from smcid.smc_design.reporting._style import REPORT_DPI
+
+TITLE = "smcid gain-design report: described plant"
+Progress = Callable[[str, int, int], None]
+
+
+def _image(name: str, caption: str, handle: Any) -> Image:
+    return Image(name, caption, figure_bytes(handle.figure, dpi=REPORT_DPI))
+
+
+def disturbance_section(estimates: Sequence[Any]) -> list[Any]:
+    """The measured disturbance: per axis its range, the J/B widening, the margin, the
+    bounds and the histogram of F (``estimates``: DisturbanceEstimate per axis)."""
+    if not estimates:
+        return []
+    rows = tuple(
+        (
+            e.name,
+            e.force_unit or "–",
+            fmt(e.F_min_nominal),
+            fmt(e.F_max_nominal),
+            f"{fmt(e.widening[0])} / {fmt(e.widening[1])}",
+            percent(e.margin),
+            fmt(e.F_min),
+            fmt(e.F_max),
+            fmt(e.qd_max),
+            fmt(e.qdd_max),
+            str(e.F.size),
+        )
+        for e in estimates
+    )
+    blocks: list[Any] = [
+        Heading("Measured disturbance"),
+        Paragraph(
+            "F = k u − J q̈ − B q̇ on the log with the identified model, q̇ and q̈ from the "
+            "inverse model's filtered columns; widened by the J/B box and a margin of the "
+            "range on both sides. A force shorter than the filters' resolution (a breakaway "
+            "spike) is not seen in F; the margin is there for it."
+        ),
+        Table(
+            (
+                "axis",
+                "unit",
+                "F min, measured",
+                "F max, measured",
+                "J/B widening −/+",
+                "margin (%)",
+                "F_min",
+                "F_max",
+                "|q̇| max",
+                "|q̈| max",
+                "rows",
+            ),
+            rows,
+        ),
+    ]
+    for e in estimates:
+        handle = plot_disturbance_histogram(e)
+        caption = f"{e.name}: histogram of F on the log, its range and the bounds"
+        blocks.append(_image(f"disturbance_{e.name}", caption, handle))
+    return blocks
+
+
+def write_plant_report(
+    design: Any,
+    validation: Any,
+    html_path: str | os.PathLike[str],
+    *,
+    model: Any = None,
+    disturbance: Sequence[Any] = (),
+    compare: Any = None,
+    progress: Progress | None = None,
+) -> ReportFiles:
+    """Write the HTML report and its Markdown twin.
+
+    Parameters
+    ----------
+    design : GainDesign
+        The designed gains.
+    validation : PlantValidationReport
+        From :func:`smcid.smc_design.evaluation._axis_validation.validate_plant` (its plant is the
+        designed axes').
+    html_path : path
+        Where to write the HTML; the Markdown goes beside it with suffix ``.md``.
+    model : IdentifiedModel, optional
+        The identified model (its evidence section).
+    disturbance : sequence of DisturbanceEstimate
+        The measured disturbance per axis, when the plant came from a log.
+    compare : CompareResult, optional
+        ``smcid compare``'s residual test (:func:`.identification.read_compare`), shown in the
+        identification section.
+    progress : callable, optional
+        ``progress("figures", done, total)`` once the figures are drawn.
+    """
+    html_path = Path(html_path)
+    document = plant_report_document(
+        design, validation, model=model, disturbance=disturbance, compare=compare
+    )
+    if progress is not None:
+        progress("figures", 1, 1)
+    return write_document(document, html_path)
+
+
+def plant_report_document(
+    design: Any,
+    validation: Any,
+    *,
+    model: Any = None,
+    disturbance: Sequence[Any] = (),
+    compare: Any = None,
+) -> Document:
+    """The report's blocks (parameters as :func:`write_plant_report`)."""
+    plant = validation.plant
+    checks = validation.checks()
+    failed = [c for c in checks if not c.passed]
+    verdict = (
+        f"NOT READY: {len(failed)} of {len(checks)} existence checks fail."
+        if failed
+        else f"PASS: the gains meet all {len(checks)} existence checks."
+    )
+    convention = design.to_dict()["convention"]
+    blocks: list[Any] = [
+        Heading(TITLE, 1),
+        Paragraph(
+            f"Axes {', '.join(design.names)} (hierarchy in this order); required margin of "
+            f"every inequality {percent(design.margin)} %; sign convention {convention}."
+        ),
+        Heading("Summary"),
+        Paragraph(verdict, "verdict"),
+        Table(
+            ("check", "measured", "target", "result"),
+            tuple(
+                (c.description, fmt(c.measured), fmt(c.target), "pass" if c.passed else "FAIL")
+                for c in checks
+            ),
+        ),
+    ]
+    if model is not None:
+        blocks += identification_section(model, compare=compare)
+    blocks += _plant_section(plant, design)
+    blocks += disturbance_section(disturbance)
+    blocks += design_section(design, linear=[a.linear for a in plant.axes])
+    blocks += _validation_section(validation, design)
+    blocks += sign_convention_blocks(convention)
+    return Document(TITLE, tuple(blocks))
+
+
+def _plant_section(plant: Any, design: Any) -> list[Any]:
+    """The plant table; each cell carries its unit, the axes' units differing (rad or m, the
+    drive's input unit)."""
+
+    def with_unit(text: str, unit: str | None) -> str:
+        return text if text == "–" or not unit else f"{text} {pretty_unit(unit)}"
+
+    def pair(value: Any, unit: str | None = None) -> str:
+        text = "–" if value is None else f"[{fmt(value[0])}, {fmt(value[1])}]"
+        return with_unit(text, unit)
+
+    inputs = {axis.name: axis.input_unit for axis in design.axes}
+    rows = []
+    for a in plant.axes:
+        length = "m" if a.linear else "rad"
+        rows.append(
+            (
+                a.name,
+                "linear (m)" if a.linear else "rotary (rad)",
+                pair((a.F_min, a.F_max), a.force_unit),
+                pair(a.F_rest, a.force_unit),
+                with_unit(fmt(a.qd_max), f"{length}/s"),
+                with_unit(fmt(a.qdd_max), f"{length}/s^2"),
+                with_unit(fmt(a.u_max), inputs.get(a.name)),
+                pair(a.range, length),
+                pair(a.J_range),
+            )
+        )
+    return [
+        Heading("Plant"),
+        Paragraph("The limits each axis was designed and validated for (plant.json)."),
+        Table(
+            (
+                "axis",
+                "kind",
+                "F range",
+                "F at rest",
+                "|q̇_d| max",
+                "|q̈_d| max",
+                "u_max",
+                "range",
+                "J over the load range",
+            ),
+            tuple(rows),
+        ),
+    ]
+
+
+def _validation_section(validation: Any, design: Any) -> list[Any]:
+    names = design.names
+    rows = tuple(
+        (
+            r.controller,
+            r.disturbance,
+            " / ".join(fmt(1e3 * v, 3) for v in r.metrics.max_error),
+            " / ".join(fmt(1e3 * v, 3) for v in r.metrics.rms_error),
+            " / ".join(fmt(v, 3) for v in r.metrics.tv_rate),
+            " / ".join(fmt(v, 3) for v in r.metrics.sign_changes_per_s),
+            " / ".join(fmt(v, 2) for v in r.metrics.existence_violation_fraction),
+        )
+        for r in validation.runs
+    )
+    units = " / ".join("mm" if a.linear else "mrad" for a in validation.plant.axes)
+    tv_units = " / ".join(f"{pretty_unit(a.input_unit)}/s" for a in design.axes)
+    blocks: list[Any] = [
+        Heading("Validation in simulation"),
+        Paragraph(
+            f"Each axis as J q'' + B q' + F(t) = k u with the identified J, B, on "
+            f"{validation.trajectory.description}; F inside [F_min, F_max]: the worst case "
+            "(the end that pushes against s) and a random walk. PD and computed torque are "
+            "tuned from the model. Chattering over the "
+            f"{validation.hold_s:g} s at rest after the moves. Per-axis values in the order "
+            f"{', '.join(names)}."
+        ),
+        Table(
+            (
+                "controller",
+                "disturbance",
+                f"max |e| ({units})",
+                f"rms e ({units})",
+                f"input TV at rest ({tv_units})",
+                "sign changes /s",
+                "existence violations",
+            ),
+            rows,
+        ),
+    ]
+    mc = validation.monte_carlo
+    if mc is not None:
+        blocks += [
+            Heading("Monte Carlo", 3),
+            Paragraph(
+                f"{mc['n_draws']} plants (seed {mc['seed']}): J over the load range plus the "
+                "identification's error, B with its error (truncated at ±3 σ); each draw under "
+                "the worst case and under its own random walk. Largest value over the draws."
+            ),
+            Table(
+                (
+                    "controller",
+                    "disturbance",
+                    f"max |e| ({units})",
+                    f"input TV at rest ({tv_units})",
+                    "existence violations",
+                ),
+                tuple(
+                    (
+                        s.controller,
+                        s.disturbance,
+                        " / ".join(fmt(1e3 * v, 3) for v in s.distributions["max_error"].max),
+                        " / ".join(fmt(v, 3) for v in s.distributions["tv_rate"].max),
+                        " / ".join(
+                            fmt(v, 2) for v in s.distributions["existence_violation_fraction"].max
+                        ),
+                    )
+                    for s in mc["summaries"]
+                ),
+            ),
+        ]
+    blocks += [
+        Heading("The existence condition over a state grid", 3),
+        Paragraph(
+            "One held sample mapped exactly from every state of a box around the switching "
+            "line (3× the largest |e| and |s| of the sliding-mode runs), at every corner of "
+            "the J/B box, both ends of the F range and every corner of the rates: the states "
+            "outside the sampled band where |s| does not decrease."
+        ),
+        Table(
+            ("axis", "law", "e half-width", "s half-width", "band", "states", "violations"),
+            tuple(
+                (
+                    c.axis,
+                    c.variant,
+                    fmt(c.e_max, 3),
+                    fmt(c.s_max, 3),
+                    fmt(c.band, 3),
+                    str(c.n_states),
+                    str(c.n_violations),
+                )
+                for c in validation.grid
+            ),
+        ),
+    ]
+    for stem, handle in plant_validation_figures(validation, design).items():
+        blocks.append(_image(stem, stem.replace("_", " "), handle))
+    return blocks

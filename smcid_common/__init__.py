@@ -1,1 +1,0 @@
-"""smcid_common: what every smcid package shares (errors, atomic file writes, JSON reading)."""
