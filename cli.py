@@ -556,6 +556,7 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
     except DataError as exc:
         raise click.UsageError(str(exc)) from None
+    specs = _with_references(specs, columns.get("reference_cols") or ())
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
     if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
@@ -573,6 +574,33 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         input_unit=columns["input_unit"],
         jitter_tol=columns["jitter_tol"],
     )
+
+
+def _with_references(specs: tuple[Any, ...], references: tuple[str, ...]) -> tuple[Any, ...]:
+    """Each axis with its loop's reference column (--reference-col, one per axis by order)."""
+    if not references:
+        return specs
+    if len(references) != len(specs):
+        axes = "axis" if len(specs) == 1 else "axes"
+        raise click.UsageError(
+            f"--reference-col given {len(references)} times for {len(specs)} {axes}: give it "
+            f"once per axis, in the order of the column pairs"
+        )
+    import dataclasses
+
+    return tuple(
+        dataclasses.replace(spec, reference_col=col)
+        for spec, col in zip(specs, references, strict=True)
+    )
+
+
+def _controllers(texts: tuple[str, ...], n_axes: int) -> list[Any] | None:
+    """--controller once (every axis), once per axis, or not given (None)."""
+    if not texts:
+        return None
+    from smcid.identify._controller import parse_controller
+
+    return [parse_controller(text) for text in _per_axis("--controller", texts, n_axes)]
 
 
 def _sidecar_signal(log_path: str) -> Path | None:
@@ -713,6 +741,34 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
+    "--reference-col",
+    "reference_cols",
+    multiple=True,
+    help="Closed loop: the position reference the loop tracked (output's unit); once per axis.",
+)
+@click.option(
+    "--controller",
+    "controllers",
+    multiple=True,
+    help="Closed loop: controller.json or FORM:key=value,... (e.g. "
+    "cascade:kp=160,kv=243,velocity=two-tap,saturation=10); once, or once per axis.",
+)
+@click.option(
+    "--estimator",
+    type=click.Choice(["auto", "iv", "ls"]),
+    default="auto",
+    show_default=True,
+    help="IDIM: iv (instrumental variables, consistent in closed loop; needs --reference-col) "
+    "or ls (least squares); auto takes iv for a closed loop with its reference.",
+)
+@click.option(
+    "--loop",
+    type=click.Choice(["auto", "open", "closed"]),
+    default="auto",
+    show_default=True,
+    help="How the log was recorded; auto: closed with a reference, else detected.",
+)
+@click.option(
     "--max-delay-samples",
     type=click.IntRange(0, 100),
     default=0,
@@ -741,12 +797,18 @@ def identify(log_path: str, **opts: Any) -> None:
     result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
     the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
     rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
+
+    \b
+    Closed loop: with the loop's reference (--reference-col) the default estimator is IDIM-IV
+    (instrumental variables), consistent where least squares are biased by the loop; with the
+    controller (--controller) its instruments come from the model simulated in the same loop.
     """
     from smcid.identify._estimate import identify_logs
     from smcid.identify._quality import quality_failures
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
+    controllers = _controllers(opts["controllers"], len(logs))
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
@@ -762,6 +824,9 @@ def identify(log_path: str, **opts: Any) -> None:
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
+        controllers=controllers,
+        estimator=opts["estimator"],
+        loop=opts["loop"],
     )
     plots: tuple[Any, ...] = ()
     if targets:

@@ -24,15 +24,21 @@ from smcid._common.errors import DataError, InsufficientExcitationError
 from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
+from ._loop import LoopEvidence, loop_evidence
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 
 if TYPE_CHECKING:
     from smcid.sigcomp._protocol import ReciprocatingProtocol
     from smcid.sigcomp._signals import ExcitationSignal
 
+    from ._controller import Controller
+    from ._idim_iv import IvResult
     from ._tsp import SignalMatch, TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
+#: The inverse model's estimators: ``auto`` takes instrumental variables (``iv``) for a
+#: closed-loop position log with its reference, least squares (``ls``) otherwise.
+ESTIMATORS = ("auto", "iv", "ls")
 
 
 def identify_axis(
@@ -47,6 +53,9 @@ def identify_axis(
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     input_timing: str = "held",
+    estimator: str = "auto",
+    controller: Controller | None = None,
+    loop: str = "auto",
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -80,6 +89,18 @@ def identify_axis(
         ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
+    estimator : str
+        The inverse model's estimator: ``"auto"`` (instrumental variables for a closed-loop
+        position log whose reference is logged, ``log.reference``; least squares otherwise),
+        ``"iv"`` (:func:`smcid.identify._idim_iv.identify_idim_iv`; needs the reference) or
+        ``"ls"``. Recorded in the model (``estimator``).
+    controller : Controller, optional
+        The loop's controller (:mod:`smcid.identify._controller`): the IV's instruments come
+        from the model simulated in that loop; without it, from the reference itself.
+    loop : str
+        ``"auto"`` (closed with a reference or controller, else detected from the log,
+        :mod:`smcid.identify._loop`), ``"open"`` or ``"closed"``; in ``diagnostics.loop``.
+        IDIM-LS on a closed loop warns of the loop's bias and names the remedy.
 
     Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
     a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
@@ -101,13 +122,16 @@ def identify_axis(
         raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
     if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    if estimator not in ESTIMATORS:
+        raise DataError(f"estimator={estimator!r} must be one of {', '.join(ESTIMATORS)}")
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
         return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
     chosen, reason, match = _choose(method, log, excitation)
-    choice = None
+    choice = evidence = None
+    which = "ls"
     if chosen == "sigcomp":
         result, chosen, reason = _compression(
             log,
@@ -122,6 +146,10 @@ def identify_axis(
         )
         timing = input_timing if chosen == "idim" else "held"
     else:
+        evidence = loop_evidence(
+            log, loop, reference_given=log.reference is not None or controller is not None
+        )
+        which, why = _estimator(estimator, evidence, log, controller)
         if cutoff_hz is None:
             choice = choose_cutoff(
                 log.y,
@@ -130,20 +158,38 @@ def identify_axis(
                 output_kind=log.output_kind,
                 lowest_hz=_lowest_data_cutoff_hz(log),
             )
-        result = identify_idim(
-            log,
-            k=k,
-            friction=friction,
-            cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
-            zero_velocity=zero_velocity,
-            asymmetric=asymmetric,
-            max_delay_samples=max_delay_samples,
-            input_timing=input_timing,
-            sensitivity=True,
-            band_search=choice is not None,
-        )
+        cut = cutoff_hz if choice is None else choice.cutoff_hz
+        if which == "iv":
+            result = _instrumental(
+                log,
+                controller,
+                k=k,
+                friction=friction,
+                cutoff_hz=cut,
+                zero_velocity=zero_velocity,
+                input_timing=input_timing,
+                asymmetric=asymmetric,
+                max_delay_samples=max_delay_samples,
+            )
+        else:
+            result = identify_idim(
+                log,
+                k=k,
+                friction=friction,
+                cutoff_hz=cut,
+                zero_velocity=zero_velocity,
+                asymmetric=asymmetric,
+                max_delay_samples=max_delay_samples,
+                closed_loop_warning=False,
+                input_timing=input_timing,
+                sensitivity=True,
+                band_search=choice is not None,
+            )
+        reason = f"{reason}; {evidence.reason()}: {why}"
         timing = input_timing
     warnings = [*log.warnings, *result.warnings]
+    if chosen == "idim" and evidence is not None and evidence.closed and which == "ls":
+        warnings.append(_loop_bias_warning(evidence, log))
     if choice is not None and choice.limited_by == "log length":
         warnings.append(
             f"the log is short for the band its noise allows: the IDIM cut-off was raised to "
@@ -158,6 +204,8 @@ def identify_axis(
     diagnostics = result.diagnostics()
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
+    if evidence is not None:
+        diagnostics["loop"] = evidence.to_dict()
     _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
@@ -179,12 +227,84 @@ def identify_axis(
         diagnostics=diagnostics,
         input_timing=timing,
         input_unit=log.input_unit,
+        estimator=which if chosen == "idim" else None,
+    )
+
+
+def _estimator(
+    estimator: str, evidence: LoopEvidence, log: AxisLog, controller: Controller | None
+) -> tuple[str, str]:
+    """The inverse model's estimator (``"iv"`` or ``"ls"``) and why."""
+    if controller is not None and log.reference is None:
+        raise DataError(
+            f"axis {log.name!r}: a controller needs the reference it tracks: give the "
+            f"reference column (--reference-col)"
+        )
+    if estimator == "iv" and log.reference is None:
+        raise DataError(
+            f"axis {log.name!r}: estimator='iv' needs the loop's position reference: give the "
+            f"reference column (--reference-col), and the controller (--controller) for "
+            f"instruments simulated in the loop"
+        )
+    if estimator == "ls":
+        return "ls", "inverse-model least squares (IDIM-LS), requested with estimator='ls'"
+    if estimator == "auto" and not (evidence.closed and log.reference is not None):
+        return "ls", "inverse-model least squares (IDIM-LS)"
+    if controller is None:
+        return "iv", (
+            "instrumental variables (IDIM-IV), the instruments from the reference's filtered "
+            "derivatives (no controller given)"
+        )
+    return "iv", (
+        "instrumental variables (IDIM-IV), the instruments from the model simulated in the "
+        "described loop driven by the logged reference, iterated"
+    )
+
+
+def _instrumental(
+    log: AxisLog,
+    controller: Controller | None,
+    *,
+    asymmetric: bool,
+    max_delay_samples: int,
+    **options: Any,
+) -> IvResult:
+    """The IDIM-IV estimate (:mod:`smcid.identify._idim_iv`), for the options it takes."""
+    from ._idim_iv import identify_idim_iv
+
+    if asymmetric:
+        raise DataError(
+            f"axis {log.name!r}: the asymmetric friction fit is a diagnostic of least squares; "
+            f"give estimator='ls' (--estimator ls) with it"
+        )
+    if max_delay_samples:
+        raise DataError(
+            f"axis {log.name!r}: the input-delay search (max_delay_samples="
+            f"{max_delay_samples}) is for open-loop logs; in closed loop the IV estimator "
+            f"takes no delay"
+        )
+    return identify_idim_iv(log, log.reference, controller=controller, **options)
+
+
+def _loop_bias_warning(evidence: LoopEvidence, log: AxisLog) -> str:
+    """The closed-loop warning of a least-squares fit, with the remedy this log allows."""
+    if log.reference is not None:
+        remedy = "the default estimator with the reference given (--estimator auto or iv)"
+    else:
+        remedy = (
+            "the consistent estimator: give the loop's reference (--reference-col) and its "
+            "controller (--controller) for IDIM-IV"
+        )
+    return (
+        f"{evidence.reason()}: IDIM-LS regresses the force on the measured output, whose "
+        f"noise the loop feeds back into u, so its estimates carry a loop bias (small when the "
+        f"noise is small); {remedy}"
     )
 
 
 def _with_rest_check(
     log: AxisLog,
-    result: TspResult | IdimResult,
+    result: TspResult | IdimResult | IvResult,
     *,
     k: float,
     friction: bool,
@@ -194,7 +314,7 @@ def _with_rest_check(
     """Add how much of the log the axis spent at rest (a sticking axis fails the quality check)."""
     from ._rest import rest_check
 
-    fit = result if isinstance(result, IdimResult) else result.friction_fit
+    fit = getattr(result, "friction_fit", result)
     excluded = negligible = None
     if friction and fit is not None:
         excluded = fit.excluded_rows / max(fit.excluded_rows + fit.n_rows, 1)
@@ -286,7 +406,7 @@ def _compression(
     )
 
 
-def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
+def _check_finite(axis: str, result: TspResult | IdimResult | IvResult) -> None:
     """DataError for a non-finite estimate: model.json holds finite numbers or null only."""
     result.parameters.check_finite(axis)
     for key in ("delay_s", "fit_percent"):
@@ -296,12 +416,17 @@ def _check_finite(axis: str, result: TspResult | IdimResult) -> None:
 
 
 def identify_logs(
-    logs: Sequence[AxisLog], *, gains: Sequence[float | None] | None = None, **options: Any
+    logs: Sequence[AxisLog],
+    *,
+    gains: Sequence[float | None] | None = None,
+    controllers: Sequence[Controller | None] | None = None,
+    **options: Any,
 ) -> IdentifiedModel:
     """Identify every axis of a log with the same options (see :func:`identify_axis`).
 
     ``gains`` gives each axis its drive gain k, in the order of ``logs`` (``gain=`` in
-    ``options`` gives all axes the same one).
+    ``options`` gives all axes the same one); ``controllers`` each axis its loop's controller
+    likewise (``controller=`` all axes the same one).
 
     The axes are independent, so they run in a thread pool of up to one thread per CPU (the
     heavy parts, numpy's FFTs, einsum and ufunc passes, release the GIL), each with one BLAS
@@ -313,20 +438,31 @@ def identify_logs(
             raise DataError(f"{len(gains)} gain(s) for {len(logs)} axes: give one per axis")
         if "gain" in options:
             raise DataError("give gain= (all axes) or gains= (one per axis), not both")
+    if controllers is not None:
+        if len(controllers) != len(logs):
+            raise DataError(
+                f"{len(controllers)} controller(s) for {len(logs)} axes: give one per axis"
+            )
+        if "controller" in options:
+            raise DataError("give controller= (all axes) or controllers= (one per axis), not both")
     per_axis = [None] * len(logs) if gains is None else list(gains)
+    laws = [None] * len(logs) if controllers is None else list(controllers)
 
-    def one(log: AxisLog, gain: float | None) -> AxisModel:
-        return identify_axis(log, **options, **({} if gains is None else {"gain": gain}))
+    def one(log: AxisLog, gain: float | None, law: Controller | None) -> AxisModel:
+        extra: dict[str, Any] = {} if gains is None else {"gain": gain}
+        if controllers is not None:
+            extra["controller"] = law
+        return identify_axis(log, **options, **extra)
 
     workers = min(len(logs), os.cpu_count() or 1)
     if workers <= 1:
-        return IdentifiedModel(axes=tuple(map(one, logs, per_axis)))
+        return IdentifiedModel(axes=tuple(map(one, logs, per_axis, laws)))
     from threadpoolctl import threadpool_limits
 
     # One BLAS thread per axis thread: OpenBLAS's own threads, spinning beside the pool's,
     # made four axes on two cores take 0.70 s rather than 0.53 s.
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
-        axes = tuple(pool.map(one, logs, per_axis))
+        axes = tuple(pool.map(one, logs, per_axis, laws))
     return IdentifiedModel(axes=axes)
 
 
@@ -339,7 +475,7 @@ def _choose(
     if excitation is None:
         if method == "sigcomp":
             raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
-        return "idim", "no excitation signal (signal.json) given: inverse-model least squares", None
+        return "idim", "no excitation signal (signal.json) given: the inverse model (IDIM)", None
     # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
     from ._tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
 
@@ -361,7 +497,7 @@ def _choose(
         return "sigcomp", f"{why}: {excitation.kind} found at sample {match.start} ({mode})", match
     if method == "sigcomp":
         raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
-    return "idim", f"excitation given but unusable ({problem}): inverse-model least squares", None
+    return "idim", f"excitation given but unusable ({problem}): the inverse model (IDIM)", None
 
 
 #: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.

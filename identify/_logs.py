@@ -89,12 +89,16 @@ class AxisColumns:
         This axis' output unit, where the axes of one log differ (a SCARA's rotary joints in
         deg beside its vertical axis in mm, or encoders of different resolutions); None takes
         the ``output`` given to :func:`read_log`.
+    reference_col : str, optional
+        Column of the position reference the axis' loop tracked (a closed-loop log), in the
+        output's unit; read into :attr:`AxisLog.reference`.
     """
 
     name: str
     input_col: str
     output_col: str
     output: OutputScale | None = None
+    reference_col: str | None = None
 
 
 @dataclass(frozen=True)
@@ -123,6 +127,9 @@ class AxisLog:
         Data-quality warnings (clipped input, jitter within tolerance, ...).
     jitter : float
         Largest deviation of a time step from the median step, as a fraction of that step.
+    reference : numpy.ndarray or None
+        The position reference the axis' loop tracked, shape (n,), rad or m (converted like
+        the output); None when not logged.
     """
 
     name: str
@@ -135,6 +142,7 @@ class AxisLog:
     t0_s: float
     warnings: tuple[str, ...]
     jitter: float
+    reference: np.ndarray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -316,6 +324,11 @@ def _axis_log(
     :meth:`OutputScale.factor_kind_linear`), checked to vary and for a logger's glitches, with
     the clipping warnings."""
     factor, kind, linear = scale
+    if spec.reference_col is not None and kind != "position":
+        raise DataError(
+            f"axis {spec.name!r}: the reference column {spec.reference_col!r} is a position "
+            f"reference, but the output is a {kind} (--output-kind, --output-unit)"
+        )
     for col, role in ((spec.input_col, "input"), (spec.output_col, "output")):
         _check_varies(path, col, data[col], role)
         check_magnitude(path, col, max(abs(data[col].low), abs(data[col].high)), role)
@@ -333,6 +346,9 @@ def _axis_log(
         t0_s=float(time_s[0]),
         warnings=(*warnings, *_clip_warnings(spec.input_col, data[spec.input_col])),
         jitter=jitter,
+        reference=None
+        if spec.reference_col is None
+        else _scaled(data[spec.reference_col].values, factor),
     )
 
 
@@ -356,8 +372,8 @@ def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None
 def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
     columns = [time_col]
     for spec in axes:
-        for col in (spec.input_col, spec.output_col):
-            if col not in columns:
+        for col in (spec.input_col, spec.output_col, spec.reference_col):
+            if col is not None and col not in columns:
                 columns.append(col)
     return columns
 

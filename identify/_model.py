@@ -54,7 +54,17 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = (
+    "input_timing",
+    "input_unit",
+    "estimator",
+    "method_reason",
+    "diagnostics",
+)
+#: The inverse model's estimators (an ``"idim"`` axis): least squares, or instrumental
+#: variables for a closed-loop log (:mod:`smcid.identify._idim_iv`). Files without the key
+#: hold least squares or the compression.
+ESTIMATORS = ("ls", "iv")
 #: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
 #: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
 #: without the key are "held", the convention of every model written before it existed.
@@ -157,6 +167,9 @@ class AxisModel(ParameterView):
         Unit of the drive input u the model is driven by (one of
         :data:`~smcid.identify._logs.INPUT_UNITS`): the unit of the controller output a design
         from this model commands.
+    estimator : str or None
+        For an ``"idim"`` axis, ``"ls"`` (least squares) or ``"iv"`` (instrumental variables,
+        consistent in closed loop); None otherwise.
     """
 
     name: str
@@ -173,6 +186,7 @@ class AxisModel(ParameterView):
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     input_timing: str = "held"
     input_unit: str = "V"
+    estimator: str | None = None
 
     def model_error(self, name: str) -> float:
         """The choice-dependent spread of parameter ``name`` (its unit): the IDIM sensitivity
@@ -237,6 +251,8 @@ class AxisModel(ParameterView):
             "input_timing": str(self.input_timing),
             "input_unit": str(self.input_unit),
         }
+        if self.estimator is not None:
+            out["estimator"] = str(self.estimator)
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
         if self.diagnostics is not None:
@@ -327,6 +343,7 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         input_unit=fields.string(
             "input_unit", choices=INPUT_UNITS, default=default_input_unit(k, units)
         ),
+        estimator=fields.string("estimator", choices=ESTIMATORS, default=None, nullable=True),
     )
 
 

@@ -1,0 +1,576 @@
+"""The closed-loop-consistent inverse model: instrumental variables (IDIM-IV).
+
+In closed loop the measurement noise and the drive's disturbances reach the input through the
+controller, and the filtered derivatives of the measured position carry them too, so the least
+squares of IDIM-LS (:mod:`smcid.identify._idim`) regress the force on columns correlated with
+their own residual: a bias that more data do not remove. The instrumental-variable estimate
+replaces the regressor ``X`` by instruments ``Z`` in the normal equations,
+
+    theta = (Z^T X)^-1 Z^T y,
+
+which is consistent when ``Z`` is correlated with ``X`` but not with the residual (Janot,
+Vandanjon & Gautier 2014, "A generic instrumental variable approach for industrial robot
+identification", IEEE TCST 22(1)). Two kinds of instruments (docs/identification.md):
+
+- **simulation** (with the controller described, :mod:`smcid.identify._controller`): the current
+  model is simulated in the same loop, driven by the logged reference through the controller
+  (:mod:`smcid.identify._loop_sim`), and its noise-free position goes through exactly the filters
+  of the measured one, giving ``Z = [q''_s, q'_s, sign(q'_s), 1]`` at the same rows. The
+  estimate then updates the model and the simulation is repeated until it no longer moves
+  (Janot et al.'s iteration, started from the IDIM-LS estimate);
+- **reference** (only the reference logged): the filtered derivatives of the reference itself,
+  one IV step. They are weaker instruments where the loop tracks loosely.
+
+The rows, the filters and the zero-velocity exclusion are IDIM-LS's, on the measured log, so
+the two estimates are comparable row for row; the IDIM-LS estimate is reported beside the IV
+one (``diagnostics.iv.ls``). The covariance is the IV sandwich
+``sigma^2 (Z^T X)^-1 Z^T Z (X^T Z)^-1``, with the residual's autocorrelation over the rows taken
+into account (a Bartlett-weighted sum of its lags, Newey & West 1987), since the filtered
+residual is not white.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from smcid._common.errors import DataError, InsufficientExcitationError
+
+from ._controller import Controller
+from ._filterbank import butterworth_power
+from ._friction import FrictionCurve
+from ._idim import (
+    _check_range,
+    _design,
+    _Filters,
+    _grid,
+    _output_columns,
+    _rows,
+)
+from ._idim_rows import FrictionRows, check_rows, coulomb_column, friction_rows
+from ._leastsq import least_squares, norm_of, rms_of
+from ._logs import AxisLog
+from ._loop_sim import simulate_loop, tracking_rms
+from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
+
+#: The instruments' kinds.
+INSTRUMENTS = ("simulation", "reference")
+#: Iterations of the simulated instruments, at most.
+MAX_ITERATIONS = 12
+#: The iteration has converged when no parameter moves by more than this share of its
+#: standard error (nor by more than CONVERGED_RELATIVE of its value).
+CONVERGED_SIGMAS = 0.02
+CONVERGED_RELATIVE = 1e-6
+#: Above this RMS share of the logged input, the controller does not reproduce the log's
+#: input (from the logged reference and position): warned, with the figure.
+CONTROLLER_MISMATCH = 0.05
+#: Below this correlation between an instrument and its regressor column, the instrument is
+#: weak (the IV estimate's variance grows as 1/correlation^2): warned.
+WEAK_INSTRUMENT = 0.3
+#: Lags of the residual's autocorrelation in the covariance: this many parallel-FIR main-lobe
+#: widths of rows (the filtered residual is correlated over about one).
+HAC_LOBES = 2.0
+
+
+@dataclass(frozen=True)
+class IvSolution:
+    """One IV solve: estimates, covariance and the fit figures."""
+
+    names: tuple[str, ...]
+    theta: np.ndarray
+    stderr: np.ndarray
+    condition_number: float
+    relative_error_norm: float
+    fit_percent: float
+    correlation: dict[str, float]
+
+    def value(self, name: str) -> float:
+        return float(self.theta[self.names.index(name)])
+
+    def error(self, name: str) -> float:
+        return float(self.stderr[self.names.index(name)])
+
+
+@dataclass(frozen=True)
+class IvResult(ParameterView):
+    """IDIM-IV estimates of one axis (parameters in the units of k·u).
+
+    Attributes
+    ----------
+    parameters : ParameterEstimate
+        J, B, Fc and offset with their one-sigma standard errors (IV sandwich covariance).
+    instruments : str
+        ``"simulation"`` or ``"reference"`` (see the module notes).
+    iterations : int
+        Simulations run (0 for reference instruments).
+    converged : bool
+        The last iteration moved no parameter by more than :data:`CONVERGED_SIGMAS` of its
+        standard error (always True for reference instruments).
+    ls : ParameterEstimate
+        The IDIM-LS estimate on the same rows, for comparison.
+    cutoff_hz, decimation, zero_velocity, input_timing, n_rows, excluded_rows
+        As :class:`~smcid.identify._idim.IdimResult`.
+    condition_number : float
+        Condition number of the column-normalised ``Z^T X``.
+    relative_error_norm, fit_percent : float
+        Residual norm over the force's, and the force-prediction fit (%), of the IV estimate.
+    correlation : dict
+        Correlation of each instrument with its regressor column over the rows.
+    controller : dict or None
+        The controller (:meth:`Controller.to_dict`) and how well it reproduces the logged input
+        (``mismatch``: RMS share of u), and the simulated tracking error against the logged one.
+    warnings : tuple of str
+    near_zero_share, friction_negligible, rest
+        As :class:`~smcid.identify._idim.IdimResult` (for the rest check).
+    one_sign : bool
+        The velocity keeps one sign: Fc holds Coulomb friction and offset as one constant.
+    """
+
+    parameters: ParameterEstimate
+    instruments: str
+    iterations: int
+    converged: bool
+    ls: ParameterEstimate
+    cutoff_hz: float
+    decimation: int
+    zero_velocity: float
+    input_timing: str
+    n_rows: int
+    excluded_rows: int
+    condition_number: float
+    relative_error_norm: float
+    fit_percent: float
+    correlation: dict[str, float]
+    controller: dict[str, Any] | None
+    warnings: tuple[str, ...]
+    near_zero_share: float | None = None
+    friction_negligible: bool | None = None
+    rest: tuple[float, float, int] | None = None
+    one_sign: bool = False
+    delay_s: float = 0.0
+
+    def diagnostics(self) -> dict[str, Any]:
+        """JSON-safe figures for model.json ``diagnostics`` (the IV's under ``"iv"``)."""
+        iv: dict[str, Any] = {
+            "instruments": self.instruments,
+            "iterations": self.iterations,
+            "converged": self.converged,
+            "instrument_correlation": dict(self.correlation),
+            "ls": self.ls.to_dict(),
+        }
+        if self.controller is not None:
+            iv["controller"] = self.controller
+        return {
+            "fit_kind": "force_prediction",
+            "cutoff_hz": self.cutoff_hz,
+            "decimation": self.decimation,
+            "zero_velocity": self.zero_velocity,
+            "input_timing": self.input_timing,
+            "n_rows": self.n_rows,
+            "excluded_rows": self.excluded_rows,
+            "condition_number": self.condition_number,
+            "relative_error_norm": self.relative_error_norm,
+            "iv": iv,
+        }
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """The fit's rows (IDIM-LS's, on the measured log) and what builds columns at them."""
+
+    filters: _Filters
+    friction: FrictionRows | None
+    grid: np.ndarray | slice
+    indices: np.ndarray
+    n_rows: int
+    names: tuple[str, ...]
+
+    @property
+    def one_sign(self) -> bool:
+        return self.friction is not None and self.friction.one_sign
+
+    def columns(
+        self, acceleration: np.ndarray, velocity: np.ndarray, coulomb: np.ndarray | None
+    ) -> list[np.ndarray]:
+        """``[q'', q', (sign(q'),) (1)]`` at the rows, in the order of :attr:`names`."""
+        out = [acceleration[self.grid], velocity[self.grid]]
+        if self.friction is not None:
+            if not self.one_sign:
+                out.append(coulomb)
+            out.append(np.ones(self.n_rows))
+        return out
+
+    def instruments(self, log: AxisLog, position: np.ndarray) -> list[np.ndarray]:
+        """A noise-free position (simulated, or the reference) through the measured one's
+        filters, at the same rows: the instruments."""
+        noise_free = replace(log, y=np.asarray(position, dtype=float))
+        columns = _output_columns(noise_free, self.filters, friction=self.friction is not None)
+        coulomb = None
+        if self.friction is not None:
+            sign = np.sign(columns.pop())
+            f = self.filters
+            coulomb = coulomb_column(sign, f.taps, self.indices, f.decimation, f.bank)
+        return self.columns(columns[0], columns[1], coulomb)
+
+
+def _measured(
+    log: AxisLog, filters: _Filters, friction: bool, zero_velocity: float | None
+) -> tuple[_Rows, list[np.ndarray]]:
+    """The rows (with IDIM-LS's zero-velocity exclusion) and the measured regressor at them."""
+    columns = _output_columns(log, filters, friction=friction)
+    kept, keep = _rows(log.n_samples, filters, 0)
+    rows = None
+    if friction:
+        rows = friction_rows(
+            columns.pop(),
+            kept,
+            keep,
+            filters.taps,
+            filters.bank,
+            filters.main_lobe,
+            zero_velocity=zero_velocity,
+            asymmetric=False,
+        )
+        keep = rows.keep
+    names = ("J", "B", *(rows.names if rows is not None else ()))
+    n_rows = check_rows(log.name, keep, len(names), rows)
+    fit_rows = _Rows(filters, rows, _grid(keep), np.flatnonzero(keep), n_rows, names)
+    coulomb = None if rows is None else rows.coulomb
+    return fit_rows, fit_rows.columns(columns[0], columns[1], coulomb)
+
+
+def _force(log: AxisLog, filters: _Filters) -> np.ndarray:
+    """k·u through the force FIR and the output's zero-phase Butterworth, on the grid (as
+    :func:`smcid.identify._idim._best_delay` with no delay)."""
+    bank = filters.bank
+    smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
+    force_filter = smoothing * bank.fir_response(filters.force_taps, filters.half - 1)
+    (force,) = bank.filter(log.u, [(force_filter, filters.decimation)])
+    return force
+
+
+def iv_solve(
+    regressor: list[np.ndarray],
+    instruments: list[np.ndarray],
+    target: np.ndarray,
+    names: tuple[str, ...],
+    axis: str,
+    *,
+    lags: int = 0,
+) -> IvSolution:
+    """The IV estimate ``(Z^T X)^-1 Z^T y`` and its sandwich covariance.
+
+    Parameters
+    ----------
+    regressor, instruments : list of numpy.ndarray
+        The columns of X and Z (equal lengths, in the order of ``names``).
+    target : numpy.ndarray
+        y, the force at the rows.
+    names : tuple of str
+        Parameter names.
+    axis : str
+        For messages.
+    lags : int
+        Lags of the residual's autocorrelation taken into the covariance (Bartlett weights).
+
+    Raises
+    ------
+    InsufficientExcitationError
+        A zero column, or ``Z^T X`` singular (the instruments do not excite every parameter).
+    """
+    scale = np.array([norm_of(c) for c in regressor])
+    zscale = np.array([norm_of(c) for c in instruments])
+    zero = [names[j] for j in range(len(names)) if not (scale[j] > 0 and zscale[j] > 0)]
+    if zero:
+        raise InsufficientExcitationError(
+            f"axis {axis!r}: regressor or instrument column(s) {zero} are zero"
+        )
+    x = np.stack(regressor, axis=1) / scale
+    z = np.stack(instruments, axis=1) / zscale
+    a = z.T @ x
+    singular = np.linalg.svd(a, compute_uv=False)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    if not condition < 1e10:
+        raise InsufficientExcitationError(
+            f"axis {axis!r}: the instruments do not excite {', '.join(names)} independently "
+            f"(condition number of Z^T X {condition:.3g})"
+        )
+    theta_n = np.linalg.solve(a, z.T @ target)
+    residual = target - x @ theta_n
+    dof = max(target.size - len(names), 1)
+    scores = z * residual[:, None]
+    meat = scores.T @ scores
+    for lag in range(1, min(lags, target.size - 1) + 1):
+        weight = 1.0 - lag / (lags + 1.0)
+        cross = scores[lag:].T @ scores[:-lag]
+        meat += weight * (cross + cross.T)
+    meat *= target.size / dof
+    inverse = np.linalg.inv(a)
+    covariance = inverse @ meat @ inverse.T
+    theta = theta_n / scale
+    stderr = np.sqrt(np.maximum(np.diag(covariance), 0.0)) / scale
+    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(stderr))):
+        raise DataError(
+            f"axis {axis!r}: estimates {dict(zip(names, theta.tolist(), strict=True))} leave "
+            f"the float range; rescale the input or output column (its unit)"
+        )
+    correlation = {}
+    for j, name in enumerate(names):
+        xc, zc = x[:, j] - x[:, j].mean(), z[:, j] - z[:, j].mean()
+        spread = norm_of(xc) * norm_of(zc)
+        # The constant column is its own instrument.
+        correlation[name] = float(xc @ zc / spread) if spread > 0 else 1.0
+    centred = norm_of(target - target.mean())
+    return IvSolution(
+        names=tuple(names),
+        theta=theta,
+        stderr=stderr,
+        condition_number=condition,
+        relative_error_norm=norm_of(residual) / norm_of(target),
+        fit_percent=float(100.0 * (1.0 - norm_of(residual) / centred)),
+        correlation=correlation,
+    )
+
+
+def _estimate(solution: Any, rows: _Rows) -> ParameterEstimate:
+    """The estimate of a least-squares or IV solution (``value(name)``, ``error(name)``).
+
+    With one velocity sign the constant force is reported as Fc (of that sign), offset 0.
+    """
+    values = {
+        "J": solution.value("J"),
+        "B": solution.value("B"),
+        "J_stderr": solution.error("J"),
+        "B_stderr": solution.error("B"),
+    }
+    if rows.friction is None:
+        return ParameterEstimate(**values)
+    if rows.one_sign:
+        sign = float(np.sign(rows.friction.coulomb[0]))
+        return ParameterEstimate(
+            **values, Fc=sign * solution.value("constant"), Fc_stderr=solution.error("constant")
+        )
+    return ParameterEstimate(
+        **values,
+        Fc=solution.value("Fc"),
+        offset=solution.value("offset"),
+        Fc_stderr=solution.error("Fc"),
+        offset_stderr=solution.error("offset"),
+    )
+
+
+def _curve(estimate: ParameterEstimate, rows: _Rows) -> FrictionCurve:
+    """The friction curve the model is simulated with: the estimate's, its negative terms at
+    0 (a simulation of an intermediate estimate only needs to move like the axis)."""
+    B = max(estimate.B, 0.0)
+    if rows.one_sign:
+        # F = B q' + constant in the one direction the log moves in.
+        sign = float(np.sign(rows.friction.coulomb[0]))
+        return FrictionCurve.coulomb(B=B, Fc=0.0, offset=sign * estimate.Fc)
+    return FrictionCurve.coulomb(B=B, Fc=max(estimate.Fc, 0.0), offset=estimate.offset)
+
+
+def _moved_sigmas(new: ParameterEstimate, old: ParameterEstimate) -> float:
+    """The largest move of a parameter from ``old`` to ``new``, in ``new``'s standard errors."""
+    moves = [0.0]
+    for name in PARAMETER_NAMES:
+        error = new.stderr(name)
+        move = abs(getattr(new, name) - getattr(old, name))
+        if error:
+            relative = move / max(abs(getattr(new, name)), np.finfo(float).tiny)
+            moves.append(0.0 if relative <= CONVERGED_RELATIVE else move / error)
+    return max(moves)
+
+
+def hac_lags(filters: _Filters, n_rows: int) -> int:
+    """Lags of the residual's autocorrelation the covariance takes: :data:`HAC_LOBES` main
+    lobes of the parallel FIR in rows, and at least Newey-West's ``4 (n/100)^(2/9)``."""
+    lobe = math.ceil(HAC_LOBES * filters.main_lobe / filters.decimation)
+    return max(lobe, math.floor(4.0 * (n_rows / 100.0) ** (2.0 / 9.0)))
+
+
+def identify_idim_iv(
+    log: AxisLog,
+    reference: np.ndarray,
+    *,
+    controller: Controller | None = None,
+    k: float = 1.0,
+    friction: bool = True,
+    cutoff_hz: float | None = None,
+    zero_velocity: float | None = None,
+    input_timing: str = "held",
+    max_iterations: int = MAX_ITERATIONS,
+) -> IvResult:
+    """Estimate J, B, Fc and offset from a closed-loop log by instrumental variables.
+
+    Parameters
+    ----------
+    log : AxisLog
+        Validated closed-loop log; position output (rad or m).
+    reference : numpy.ndarray
+        The loop's position reference at the log's samples, rad (m), in the output's unit.
+    controller : Controller, optional
+        The loop's controller: instruments from the model simulated in the loop (iterated);
+        without it, instruments from the reference's own filtered derivatives.
+    k : float
+        Drive gain from u to force; 1 for parameters per unit input.
+    friction : bool
+        Fit Fc and offset (else both are 0).
+    cutoff_hz : float, optional
+        Butterworth cut-off on the output, Hz (default fs/10).
+    zero_velocity : float, optional
+        As :func:`smcid.identify._idim.identify_idim`.
+    input_timing : str
+        ``"held"`` or ``"sample"`` (as IDIM-LS).
+    max_iterations : int
+        Most simulations of the model in the loop.
+
+    Returns
+    -------
+    IvResult
+
+    Raises
+    ------
+    DataError
+        A velocity log, a reference of the wrong length or not finite, invalid options.
+    InsufficientExcitationError
+        Too few rows, rank-deficient columns, or an estimate with J <= 0 to simulate.
+    SimulationError
+        The model runs away in the described loop.
+    """
+    reference = _checked_reference(log, reference)
+    filters = _design(
+        log, k=k, cutoff_hz=cutoff_hz, decimation=None, delays=0, input_timing=input_timing
+    )
+    _check_range(log, filters.derivative_taps[0], filters.force_taps)
+    rows, regressor = _measured(log, filters, friction, zero_velocity)
+    force = _force(log, filters)[rows.grid]
+    ls = _estimate(least_squares(regressor, force, rows.names, log.name), rows)
+    lags = hac_lags(filters, rows.n_rows)
+    warnings: list[str] = []
+    info = None
+    if controller is None:
+        instruments = rows.instruments(log, reference)
+        solution = iv_solve(regressor, instruments, force, rows.names, log.name, lags=lags)
+        estimate, iterations, converged = _estimate(solution, rows), 0, True
+    else:
+        controller.check_rate(log.fs_hz)
+        estimate, ls_start = ls, ls
+        iterations, converged = 0, False
+        run = None
+        while iterations < max_iterations and not converged:
+            if not estimate.J > 0:
+                raise InsufficientExcitationError(
+                    f"axis {log.name!r}: the estimate J={estimate.J:.4g} (from "
+                    f"{'IDIM-LS' if estimate is ls_start else 'the last IV step'}) cannot be "
+                    f"simulated in the loop: the log does not excite the inertia"
+                )
+            run = simulate_loop(
+                estimate.J,
+                _curve(estimate, rows),
+                controller,
+                reference,
+                k=k,
+                fs_hz=log.fs_hz,
+                q0=float(log.y[0]),
+            )
+            instruments = rows.instruments(log, run.position)
+            solution = iv_solve(regressor, instruments, force, rows.names, log.name, lags=lags)
+            new = _estimate(solution, rows)
+            iterations += 1
+            converged = _moved_sigmas(new, estimate) <= CONVERGED_SIGMAS
+            estimate = new
+        logged = controller.output(reference, log.y, log.fs_hz)
+        mismatch = rms_of(log.u - logged) / max(rms_of(log.u), np.finfo(float).tiny)
+        info = {
+            **controller.to_dict(),
+            "mismatch": mismatch,
+            "tracking_rms_log": tracking_rms(reference, log.y),
+            "tracking_rms_model": tracking_rms(reference, run.position),
+        }
+        del info["schema"]
+        warnings += _controller_warnings(mismatch, converged, iterations)
+    warnings += _instrument_warnings(solution, rows.one_sign)
+    excluded = 0 if rows.friction is None else rows.friction.excluded
+    candidates = int(np.count_nonzero(_rows(log.n_samples, filters, 0)[1]))
+    return IvResult(
+        parameters=estimate,
+        instruments="reference" if controller is None else "simulation",
+        iterations=iterations,
+        converged=converged,
+        ls=ls,
+        cutoff_hz=filters.cutoff_hz,
+        decimation=filters.decimation,
+        zero_velocity=0.0 if rows.friction is None else rows.friction.threshold,
+        input_timing=input_timing,
+        n_rows=rows.n_rows,
+        excluded_rows=excluded,
+        condition_number=solution.condition_number,
+        relative_error_norm=solution.relative_error_norm,
+        fit_percent=solution.fit_percent,
+        correlation=solution.correlation,
+        controller=info,
+        warnings=tuple(warnings),
+        near_zero_share=None if rows.friction is None else excluded / max(candidates, 1),
+        one_sign=rows.one_sign,
+    )
+
+
+def _checked_reference(log: AxisLog, reference: np.ndarray) -> np.ndarray:
+    """The reference as floats; DataError for a velocity log or a reference that does not fit."""
+    reference = np.asarray(reference, dtype=float)
+    if log.output_kind != "position":
+        raise DataError(
+            f"axis {log.name!r}: the IV estimator needs a position log (the loop's reference "
+            f"is a position), got output_kind={log.output_kind!r}"
+        )
+    if reference.shape != log.y.shape:
+        raise DataError(
+            f"axis {log.name!r}: the reference has {reference.size} samples, the log "
+            f"{log.n_samples}"
+        )
+    if not np.all(np.isfinite(reference)):
+        row = int(np.flatnonzero(~np.isfinite(reference))[0])
+        raise DataError(f"axis {log.name!r}: the reference is not finite at sample {row}")
+    return reference
+
+
+def _controller_warnings(mismatch: float, converged: bool, iterations: int) -> list[str]:
+    """What the user should know about the controller and the iteration."""
+    warnings = []
+    if mismatch > CONTROLLER_MISMATCH:
+        warnings.append(
+            f"the controller reproduces the logged input only to {100 * mismatch:.3g} % RMS "
+            f"(from the logged reference and position; above {100 * CONTROLLER_MISMATCH:g} %): "
+            f"check its gains, units, velocity estimate and saturation, or whether an "
+            f"excitation is added at the drive; the IV estimate stays consistent, but with "
+            f"weaker instruments"
+        )
+    if not converged:
+        warnings.append(
+            f"the IV iteration did not settle in {iterations} simulations of the model in the "
+            f"loop: the estimates are not final"
+        )
+    return warnings
+
+
+def _instrument_warnings(solution: IvSolution, one_sign: bool) -> list[str]:
+    """Weak instruments, and the lumped constant of a one-sign log."""
+    warnings = []
+    weak = [name for name, value in solution.correlation.items() if value < WEAK_INSTRUMENT]
+    if weak:
+        listed = ", ".join(f"{name} {solution.correlation[name]:.2f}" for name in weak)
+        warnings.append(
+            f"weak instruments ({listed}: the correlation of each instrument with its column, "
+            f"below {WEAK_INSTRUMENT:g}): those estimates are noisy; a reference that moves "
+            f"the axis more, or the controller (--controller) for simulated instruments, helps"
+        )
+    if one_sign:
+        warnings.append(
+            "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
+            "reported as Fc (offset 0)"
+        )
+    return warnings
