@@ -133,6 +133,9 @@ class IdimResult(ParameterView):
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
+    #: +1 or -1 when the velocity keeps that sign at every row (Fc then holds the lumped
+    #: constant ``Fc + sign offset``, which may be negative); None when it reverses.
+    velocity_sign: int | None = None
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -151,6 +154,8 @@ class IdimResult(ParameterView):
             out["asymmetric_friction"] = dict(self.asymmetric)
         if self.sensitivity is not None:
             out["sensitivity"] = self.sensitivity
+        if self.velocity_sign is not None:
+            out["velocity_sign"] = self.velocity_sign
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -295,9 +300,12 @@ def identify_idim(
     regressor = [column[grid] for column in columns]
     full_columns = columns if sensitivity else []
     del columns  # the full columns, when ``grid`` is an index array (it copies)
-    if rows is not None:
-        if not rows.one_sign:
-            regressor.append(rows.coulomb)
+    if rows is not None and rows.one_sign:
+        # One constant force (friction and offset) that acts while the axis moves: the
+        # filtered |sign(q')|, 1 in motion, below 1 where the filter reaches a rest.
+        regressor.append(np.abs(rows.coulomb))
+    elif rows is not None:
+        regressor.append(rows.coulomb)
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
@@ -314,7 +322,13 @@ def identify_idim(
     band_ratio, notes, checked = 1.0, [], None
     negligible = None
     if sensitivity:
-        friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
+        friction_columns = (
+            []
+            if rows is None
+            else [np.abs(rows.coulomb_all)]
+            if one_sign
+            else [rows.coulomb_all, None]
+        )
         filtered = FilteredRows(
             columns=[*full_columns, *friction_columns],
             force=force,
@@ -353,7 +367,11 @@ def identify_idim(
     parameters = _parameters(fit, rows)
     warnings = (
         *notes,
-        *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
+        *_warnings(
+            fit,
+            closed_loop=closed_loop_warning,
+            one_sign=int(np.sign(rows.coulomb[0])) if one_sign else 0,
+        ),
         *(() if checked is None else checked.warnings(log.name)),
     )
     return IdimResult(
@@ -376,6 +394,7 @@ def identify_idim(
         else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
         friction_negligible=negligible,
         rest=rest,
+        velocity_sign=int(np.sign(rows.coulomb[0])) if one_sign else None,
     )
 
 
@@ -550,7 +569,7 @@ def _parameters(fit: LeastSquaresFit, rows: FrictionRows | None) -> ParameterEst
     )
 
 
-def _warnings(fit: LeastSquaresFit, *, closed_loop: bool, one_sign: bool) -> tuple[str, ...]:
+def _warnings(fit: LeastSquaresFit, *, closed_loop: bool, one_sign: int) -> tuple[str, ...]:
     """What the user should know about this fit: the loop's bias, poor excitation, one sign."""
     warnings = []
     if closed_loop:
@@ -564,11 +583,19 @@ def _warnings(fit: LeastSquaresFit, *, closed_loop: bool, one_sign: bool) -> tup
             f"the log excites the parameters poorly"
         )
     if one_sign:
-        warnings.append(
-            "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
-            "reported as Fc (offset assumed 0)"
-        )
+        warnings.append(one_sign_note(one_sign))
     return tuple(warnings)
+
+
+def one_sign_note(sign: int) -> str:
+    """What Fc means on a log whose velocity keeps the sign ``sign`` (+1 or -1)."""
+    direction, op = ("positive", "+") if sign > 0 else ("negative", "-")
+    return (
+        f"velocity keeps one sign ({direction}): Coulomb friction and the offset act as one "
+        f"constant force, reported as Fc = Fc {op} offset (offset 0); it is negative where the "
+        f"offset (gravity, a cable, the drive's offset) pushes the axis along its motion, "
+        f"which a log of one direction cannot tell from friction"
+    )
 
 
 def _stderrs(parameters: ParameterEstimate) -> dict[str, float | None]:

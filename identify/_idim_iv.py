@@ -49,6 +49,7 @@ from ._idim import (
     _grid,
     _output_columns,
     _rows,
+    one_sign_note,
 )
 from ._idim_rows import FrictionRows, check_rows, coulomb_column, friction_rows
 from ._leastsq import least_squares, norm_of, rms_of
@@ -125,8 +126,8 @@ class IvResult(ParameterView):
     warnings : tuple of str
     near_zero_share, friction_negligible, rest
         As :class:`~smcid.identify._idim.IdimResult` (for the rest check).
-    one_sign : bool
-        The velocity keeps one sign: Fc holds Coulomb friction and offset as one constant.
+    velocity_sign : int or None
+        +1 or -1 when the velocity keeps that sign (Fc holds the lumped ``Fc + sign offset``).
     """
 
     parameters: ParameterEstimate
@@ -149,7 +150,7 @@ class IvResult(ParameterView):
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
-    one_sign: bool = False
+    velocity_sign: int | None = None
     delay_s: float = 0.0
 
     def diagnostics(self) -> dict[str, Any]:
@@ -163,6 +164,7 @@ class IvResult(ParameterView):
         }
         if self.controller is not None:
             iv["controller"] = self.controller
+        sign = {} if self.velocity_sign is None else {"velocity_sign": self.velocity_sign}
         return {
             "fit_kind": "force_prediction",
             "cutoff_hz": self.cutoff_hz,
@@ -174,6 +176,7 @@ class IvResult(ParameterView):
             "condition_number": self.condition_number,
             "relative_error_norm": self.relative_error_norm,
             "iv": iv,
+            **sign,
         }
 
 
@@ -493,7 +496,10 @@ def identify_idim_iv(
         }
         del info["schema"]
         warnings += _controller_warnings(mismatch, converged, iterations)
-    warnings += _instrument_warnings(solution, rows.one_sign)
+    warnings += _instrument_warnings(solution)
+    sign = int(np.sign(rows.friction.coulomb[0])) if rows.one_sign else None
+    if sign is not None:
+        warnings.append(one_sign_note(sign))
     excluded = 0 if rows.friction is None else rows.friction.excluded
     candidates = int(np.count_nonzero(_rows(log.n_samples, filters, 0)[1]))
     return IvResult(
@@ -515,7 +521,7 @@ def identify_idim_iv(
         controller=info,
         warnings=tuple(warnings),
         near_zero_share=None if rows.friction is None else excluded / max(candidates, 1),
-        one_sign=rows.one_sign,
+        velocity_sign=sign,
     )
 
 
@@ -557,20 +563,14 @@ def _controller_warnings(mismatch: float, converged: bool, iterations: int) -> l
     return warnings
 
 
-def _instrument_warnings(solution: IvSolution, one_sign: bool) -> list[str]:
-    """Weak instruments, and the lumped constant of a one-sign log."""
-    warnings = []
+def _instrument_warnings(solution: IvSolution) -> list[str]:
+    """Weak instruments."""
     weak = [name for name, value in solution.correlation.items() if value < WEAK_INSTRUMENT]
-    if weak:
-        listed = ", ".join(f"{name} {solution.correlation[name]:.2f}" for name in weak)
-        warnings.append(
-            f"weak instruments ({listed}: the correlation of each instrument with its column, "
-            f"below {WEAK_INSTRUMENT:g}): those estimates are noisy; a reference that moves "
-            f"the axis more, or the controller (--controller) for simulated instruments, helps"
-        )
-    if one_sign:
-        warnings.append(
-            "velocity keeps one sign: Coulomb friction and offset act as one constant force, "
-            "reported as Fc (offset 0)"
-        )
-    return warnings
+    if not weak:
+        return []
+    listed = ", ".join(f"{name} {solution.correlation[name]:.2f}" for name in weak)
+    return [
+        f"weak instruments ({listed}: the correlation of each instrument with its column, "
+        f"below {WEAK_INSTRUMENT:g}): those estimates are noisy; a reference that moves the "
+        f"axis more, or the controller (--controller) for simulated instruments, helps"
+    ]

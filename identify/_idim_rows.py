@@ -99,6 +99,10 @@ def friction_rows(
     candidates = keep
     excluded = int(np.count_nonzero(keep & slow))
     fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
+    # A log that never reverses (a torque step from rest): its rows near zero velocity are the
+    # axis at rest, never part of the model, so there is nothing to fall back to.
+    one_direction = threshold > 0 and _one_direction(velocity, keep & ~slow, nd)
+    fallback = fallback and not one_direction
     near_zero_share = 0.0
     if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
         # How much of the log is near zero velocity says why rows are missing (measured
@@ -111,7 +115,12 @@ def friction_rows(
         # every row is used.
         check_slow = slow if threshold > 0 else near_zero_rows(velocity, default, main_lobe, nd)
     keep = candidates if fallback else keep & ~slow
+    at_rest = np.abs(velocity) <= threshold if one_direction else None
     sign = np.sign(velocity, out=None if asymmetric else velocity)
+    if at_rest is not None:
+        # The constant force of a log of one direction acts while the axis moves; at rest the
+        # filtered velocity is noise of either sign.
+        sign[at_rest] = 0.0
     coulomb_all = None
     if sensitivity:
         # At every candidate row (0 beyond the edges, where no refit reaches).
@@ -120,7 +129,10 @@ def friction_rows(
         coulomb = coulomb_all[keep]
     else:
         coulomb = coulomb_column(sign, taps, np.flatnonzero(keep), nd, bank)
-    one_sign = coulomb.size > 0 and bool(np.all(coulomb == coulomb[0]))
+    # One velocity sign at every row kept: the filtered sign of q' keeps one sign there (near
+    # the excluded start from rest it is below 1, the FIR's tails reaching the rest): Coulomb
+    # friction and the offset are then one constant force, not separable.
+    one_sign = coulomb.size > 0 and bool(np.all(coulomb > 0) or np.all(coulomb < 0))
     return FrictionRows(
         keep=keep,
         names=("constant",) if one_sign else ("Fc", "offset"),
@@ -135,6 +147,12 @@ def friction_rows(
         dropped=excluded,
         near_zero_share=near_zero_share,
     )
+
+
+def _one_direction(velocity: np.ndarray, rows: np.ndarray, nd: int) -> bool:
+    """The velocity has one sign (none zero) at every row of ``rows`` (decimation grid)."""
+    signs = np.sign(velocity[np.flatnonzero(rows) * nd])
+    return signs.size > 0 and bool(np.all(signs > 0) or np.all(signs < 0))
 
 
 def check_rows(axis: str, keep: np.ndarray, n_par: int, rows: FrictionRows | None) -> int:

@@ -62,6 +62,8 @@ COUNTS_UNITS = ("rad", "deg", "m", "mm")
 #: Encoder resolutions accepted, counts per unit: from a coarse scale to the finest encoders.
 COUNTS_PER_UNIT_RANGE = (1e-6, 1e12)
 INPUT_UNITS = ("V", "A", "N*m", "N")
+#: The input unit of a log read without one (and of a model file without ``input_unit``).
+DEFAULT_INPUT_UNIT = "V"
 TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
 OUTPUT_KINDS = ("position", "velocity")
 #: Share of samples at the input's extreme value (in runs) above which the input counts as clipped.
@@ -536,10 +538,29 @@ def _check_varies(path: Path, col: str, column: _Column, role: str) -> None:
         )
 
 
+#: An input whose samples between its extremes sit this often at the value of the sample
+#: before (or that has none between them) is made of steps, not clipped.
+STEP_SHARE = 0.9
+
+
+def _stepwise(u: np.ndarray, low: float, high: float) -> bool:
+    """The input is piecewise constant between its extremes too (torque steps, a staircase,
+    a PRBS): samples at an extreme are then levels of the test, not a drive's limit. A clipped
+    input varies between its flats."""
+    inside = (u > low) & (u < high)
+    count = int(np.count_nonzero(inside))
+    if count == 0:
+        return True
+    repeated = inside[1:] & inside[:-1] & (u[1:] == u[:-1])
+    return int(np.count_nonzero(repeated)) >= STEP_SHARE * count
+
+
 def _clip_warnings(col: str, column: _Column) -> list[str]:
-    """Warn when a noticeable share of samples sits at the input's extreme value in runs."""
+    """Warn when a noticeable share of samples sits at the input's extreme value in runs,
+    unless the input is made of steps (:func:`_stepwise`)."""
     u = column.values
     warnings = []
+    stepwise = None
     for label, extreme, count in (
         ("maximum", column.high, column.at_high),
         ("minimum", column.low, column.at_low),
@@ -555,7 +576,9 @@ def _clip_warnings(col: str, column: _Column) -> list[str]:
         for shift in range(1, CLIP_RUN):
             run_start &= at[shift : at.size - CLIP_RUN + 1 + shift]
         share = float(np.count_nonzero(run_start)) / u.size
-        if share >= CLIP_FRACTION:
+        if share >= CLIP_FRACTION and stepwise is None:
+            stepwise = _stepwise(u, column.low, column.high)
+        if share >= CLIP_FRACTION and not stepwise:
             warnings.append(
                 f"input column {col!r} looks clipped: {100 * share:.1f} % of samples sit at its "
                 f"{label} {extreme:.6g}; the model is fitted as if the drive followed it"
@@ -574,6 +597,37 @@ def _check_names(names: Sequence[str]) -> None:
                 f"axis name {name!r} must be 1-64 letters, digits, '_', '.', '+' or '-', not "
                 f"starting with '.', '+' or '-' (it becomes part of file names)"
             )
+
+
+def assumed_units(
+    *, input_unit: str | None, output_units: Sequence[str], output_kind: str | None
+) -> list[str]:
+    """What a log is taken to be in when its units are not given: one note per unit assumed.
+
+    Parameters
+    ----------
+    input_unit : str or None
+        The input unit given, or None (then :data:`DEFAULT_INPUT_UNIT` is assumed).
+    output_units : sequence of str
+        The output units given (none: rad, or rad/s for a velocity output).
+    output_kind : str or None
+        ``"position"``, ``"velocity"`` or None (position).
+    """
+    notes = []
+    if input_unit is None:
+        notes.append(
+            f"no --input-unit: the input is taken to be in {DEFAULT_INPUT_UNIT}, and the "
+            f"parameters and gains are per {DEFAULT_INPUT_UNIT}; give --input-unit A, N*m or "
+            f"N if the logged input is a current, a torque or a force"
+        )
+    if not output_units:
+        unit = "rad/s" if output_kind == "velocity" else "rad"
+        linear = "m/s" if output_kind == "velocity" else "m or mm"
+        notes.append(
+            f"no --output-unit: the output is taken to be in {unit}, a rotary axis; give "
+            f"--output-unit {linear} for a linear axis (or deg, counts, ...)"
+        )
+    return notes
 
 
 def axis_columns(

@@ -99,6 +99,10 @@ def physical_failures(axis: AxisModel) -> list[str]:
     """What no real axis can have: J <= 0, B < 0, or Fc < 0 beyond 3 standard errors (its
     total standard error, :meth:`~smcid.identify._model.AxisModel.total_stderr`).
 
+    On a log whose velocity keeps one sign (``diagnostics.velocity_sign``) Fc is the lumped
+    constant ``Fc + sign offset``, which an offset pushing along the motion makes negative: not
+    a failure (the model's warnings say what it holds).
+
     Each failure names the likely cause: the input and the output with opposite signs (an
     encoder or drive wired in reverse, or a negative ``--gain``), or an output that is not
     what ``--output-kind`` says (a velocity read as a position).
@@ -112,7 +116,8 @@ def physical_failures(axis: AxisModel) -> list[str]:
     # The total standard error: a Coulomb level that the estimator's own choices (band, rows
     # near zero velocity) move across zero is not shown negative.
     fc_bar = FC_SIGMAS * (axis.total_stderr("Fc") or 0.0)
-    if p.Fc < -fc_bar:
+    lumped = (axis.diagnostics or {}).get("velocity_sign") is not None
+    if p.Fc < -fc_bar and not lumped:
         wrong.append(f"Fc={p.Fc:.6g} < 0 beyond {FC_SIGMAS:g} standard errors ({fc_bar:.3g})")
     if not wrong:
         return []

@@ -266,7 +266,13 @@ def band_fit(
         force = _smoothed(force, taps)
         # The narrower filter reaches ``half`` rows further from the edges and, where rows
         # near zero velocity are dropped, its main lobe further from each (as the fit does).
-        keep = _eroded(keep, math.ceil(2.0 / corner) if excluded else half)
+        if excluded and "constant" in rows.names:
+            # A log of one direction: its dropped rows are the axis at rest, where the force,
+            # the motion and the constant's column (|sign(q')|, 0 at rest) are all zero, so
+            # the narrower filter reaching them keeps the model exact; only the ends erode.
+            keep = keep & _eroded(rows.candidates, half)
+        else:
+            keep = _eroded(keep, math.ceil(2.0 / corner) if excluded else half)
     # Rows at about the narrower band's Nyquist rate: no more than the band holds (the
     # residual stays about white, so the standard errors hold).
     index = np.flatnonzero(keep)[:: max(1, math.floor(1.0 / ratio))]
@@ -448,8 +454,9 @@ def friction_negligible(fits: list[BandFit], force_rms: float) -> bool:
     and shaken by a broadband input) turns Coulomb friction into viscous damping in the band
     fitted (the dither's describing function): Fc comes out near zero and B too high, and
     only a narrower band, where the dither's share of the velocity differs, shows the Coulomb
-    level again. Without a Coulomb column (one velocity sign) friction cannot hold an axis that
-    never reverses: negligible when the residual is.
+    level again. Without a Coulomb column (one velocity sign) the lumped constant force (friction
+    and offset) is compared with the force the same way: friction cannot hold an axis that
+    never reverses, but a constant that large is not negligible against the drive force used.
     """
     if not (force_rms > 0 and fits):
         return False
@@ -457,10 +464,11 @@ def friction_negligible(fits: list[BandFit], force_rms: float) -> bool:
     if not fits[0].fit.relative_error_norm <= NEGLIGIBLE_RESIDUAL_SHARE:
         return False
     for fit in fits:
-        if "Fc" in fit.values:
-            coulomb = abs(fit.values["Fc"]) + NEGLIGIBLE_FRICTION_SIGMAS * fit.stderr["Fc"]
-            if not coulomb <= NEGLIGIBLE_FRICTION_SHARE * force_rms:
-                return False
+        for name in ("Fc", "constant"):
+            if name in fit.values:
+                level = abs(fit.values[name]) + NEGLIGIBLE_FRICTION_SIGMAS * fit.stderr[name]
+                if not level <= NEGLIGIBLE_FRICTION_SHARE * force_rms:
+                    return False
     return True
 
 
@@ -507,7 +515,11 @@ def check_sensitivity(
     zero_velocity = rows.zero_velocity if rows.excluded else 0.0
     narrower = narrower_fits(rows, ladder, chosen, axis)
     refits = [Refit.of("band", fit.ratio / chosen.ratio, zero_velocity, fit) for fit in narrower]
-    if rows.slow is not None:
+    # On a log that never reverses (one constant for friction and offset) the rows near zero
+    # velocity are the axis at rest before it starts and after it stops, which no constant
+    # force describes: putting them back tests nothing the model claims.
+    one_direction = "constant" in rows.names and rows.excluded
+    if rows.slow is not None and not one_direction:
         fit = band_fit(rows, chosen.ratio, axis, excluded=not rows.excluded)
         if fit is not None:
             toggled = 0.0 if rows.excluded else rows.zero_velocity
