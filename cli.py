@@ -512,8 +512,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
         _once(
             "--input-unit",
             type=click.Choice(["V", "A", "N*m", "N"]),
-            default="V",
-            show_default=True,
+            help="Unit of the input columns.  [default: V, with a warning]",
         ),
         click.option(
             "--output-unit",
@@ -550,7 +549,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
     from smcid._common.errors import DataError
-    from smcid.identify._logs import OutputScale, axis_columns, read_log
+    from smcid.identify._logs import DEFAULT_INPUT_UNIT, OutputScale, axis_columns, read_log
 
     try:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
@@ -571,9 +570,23 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         time_unit=columns["time_unit"],
         output=output,
         output_kind=columns["output_kind"],
-        input_unit=columns["input_unit"],
+        input_unit=columns["input_unit"] or DEFAULT_INPUT_UNIT,
         jitter_tol=columns["jitter_tol"],
     )
+
+
+def _unit_notes(columns: dict[str, Any]) -> list[str]:
+    """The units a log was read in without being told (each named once)."""
+    from smcid.identify._logs import assumed_units
+
+    return [
+        f"Warning: {note}"
+        for note in assumed_units(
+            input_unit=columns["input_unit"],
+            output_units=columns["output_unit"],
+            output_kind=columns["output_kind"],
+        )
+    ]
 
 
 def _with_references(specs: tuple[Any, ...], references: tuple[str, ...]) -> tuple[Any, ...]:
@@ -809,10 +822,12 @@ def identify(log_path: str, **opts: Any) -> None:
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
     controllers = _controllers(opts["controllers"], len(logs))
+    notes = _unit_notes(opts)
     targets = (
         _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
     )
-    excitation, notes = _excitation(opts["excitation"], log_path, opts["method"])
+    excitation, found = _excitation(opts["excitation"], log_path, opts["method"])
+    notes += found
     model = identify_logs(
         logs,
         method=opts["method"],

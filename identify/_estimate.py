@@ -132,6 +132,11 @@ def identify_axis(
     chosen, reason, match = _choose(method, log, excitation)
     choice = evidence = None
     which = "ls"
+    missing = None
+    if method == "auto" and excitation is None:
+        missing = _missing_excitation(log)
+        if missing is not None:
+            reason = "no excitation signal (signal.json) given, though the input looks like one"
     if chosen == "sigcomp":
         result, chosen, reason = _compression(
             log,
@@ -187,7 +192,7 @@ def identify_axis(
             )
         reason = f"{reason}; {evidence.reason()}: {why}"
         timing = input_timing
-    warnings = [*log.warnings, *result.warnings]
+    warnings = [*([] if missing is None else [missing]), *log.warnings, *result.warnings]
     if chosen == "idim" and evidence is not None and evidence.closed and which == "ls":
         warnings.append(_loop_bias_warning(evidence, log))
     if choice is not None and choice.limited_by == "log length":
@@ -229,6 +234,15 @@ def identify_axis(
         input_unit=log.input_unit,
         estimator=which if chosen == "idim" else None,
     )
+
+
+def _missing_excitation(log: AxisLog) -> str | None:
+    """The warning for an input that looks like a periodic test signal given without its
+    signal.json (:mod:`smcid.identify._periodic`), else None."""
+    from ._periodic import periodic_input
+
+    found = periodic_input(log.u)
+    return None if found is None else found.warning(log.fs_hz)
 
 
 def _estimator(

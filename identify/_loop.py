@@ -43,7 +43,7 @@ LEADING_SAMPLES = 3
 #: Feedback share above which the loop is closed (see the module notes).
 CLOSED_SHARE = 0.01
 #: The test reads at most this many samples (from the log's start).
-MAX_ROWS = 200_000
+MAX_ROWS = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -168,5 +168,9 @@ def feedback_share(u: np.ndarray, y: np.ndarray) -> float:
 
 
 def _standard(x: np.ndarray) -> np.ndarray:
+    """Zero mean, unit spread; scaled by the peak first, so that values near the float range
+    do not overflow (the range check comes later, in the estimator)."""
+    peak = float(np.max(np.abs(x))) if x.size else 0.0
+    x = x / peak if peak > 0 else np.array(x, dtype=float)
     spread = float(np.std(x))
     return (x - float(np.mean(x))) / (spread if spread > 0 else 1.0)
