@@ -24,18 +24,11 @@ $(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
 
 install: $(VENV)/.compiled
 
-# The report test renders report.html in Debian's headless chromium. Installed here when it is
-# missing and we are root (as on a fresh CI machine); otherwise one line says what to install.
+# The report test renders report.html in Debian's headless chromium: installed when missing
+# and we are root (as on a fresh CI machine), waiting out a held package lock; otherwise one
+# line says what to install.
 browser:
-	@if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/null 2>&1; then \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing Debian's chromium for the report test" >&2; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else \
-	    echo "make test needs a headless chromium for the report test: install it (Debian: sudo apt-get install chromium)" >&2; \
-	    exit 1; \
-	  fi; \
-	fi
+	@scripts/install_browser.sh
 
 demo: install
 	$(BIN)/smcid demo -o $(DEMO_DIR)

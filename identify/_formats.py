@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError, one_line
+from smcid._common.extras import require
 
 #: File suffixes (lower case) read by this module, and the kind of file each is.
 SUFFIXES = {".mat": "mat", ".parquet": "parquet", ".pq": "parquet"}
@@ -105,7 +106,7 @@ def _read_mat(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
 
 
 def _read_mat_hdf5(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
-    import h5py
+    h5py = require("h5py", extra="formats", purpose=f"{path}: reading a MAT v7.3 (HDF5) file")
 
     try:
         handle = h5py.File(path, "r")
@@ -144,7 +145,8 @@ def _read_parquet(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     read and the numpy work after it took 2 to 6 times longer (page faults); and through
     ParquetFile rather than read_table, whose dataset layer imports pandas (0.2 s). One reader
     at a time swaps the default pool, and puts it back."""
-    import pyarrow as pa
+    pa = require("pyarrow", extra="formats", purpose=f"{path}: reading a Parquet log")
+    require("pyarrow.parquet", extra="formats", purpose=f"{path}: reading a Parquet log")
 
     with _POOL_SWAP:
         previous = pa.default_memory_pool()

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from smcid._common.errors import DataError, SmcidError
+from smcid._common.extras import require
 
 from ._config import FleetConfig, ModelConfig, read_model_log
 from ._manifest import ManifestEntry
@@ -356,7 +357,8 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
         Address of a running scheduler (``tcp://host:8786``); its workers must have smcid
         installed and see the log files at the manifest's paths.
     """
-    from distributed import Client, LocalCluster
+    distributed = require("distributed", extra="fleet", purpose="a fleet run on Dask workers")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler is not None:
         with Client(scheduler, set_as_default=False) as client:
