@@ -6,7 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 DEMO_DIR ?= demo_out
 
-.PHONY: install demo test test-fast test-scale browser lint bench clean
+.PHONY: install demo test test-fast test-scale browser docs lint bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -44,6 +44,17 @@ test-fast: install
 test-scale: install
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m scale
 
+# The documentation site: Sphinx with warnings as errors (every gallery example runs while it
+# builds), then the built pages are checked in headless chromium.
+$(VENV)/.docs-installed: $(VENV)/.installed
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	touch $@
+
+docs: $(VENV)/.docs-installed browser
+	rm -rf docs/_build docs/api docs/auto_examples
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	$(BIN)/python -m pytest -q -m docs tests/docs
+
 lint: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -57,4 +68,4 @@ bench: install
 	$(BIN)/python bench/bench_fleet.py
 
 clean:
-	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache build
+	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache build docs/_build docs/api docs/auto_examples

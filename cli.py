@@ -294,7 +294,9 @@ def main() -> None:
 )
 @click.option("--stretch", type=int, default=None, help="OATSP stretch m, samples [n-samples/4].")
 @click.option("--fs", "fs_hz", type=float, default=1000.0, show_default=True, help="Sampling, Hz.")
-@click.option("--amplitude", type=float, default=1.0, show_default=True, help="Peak |u - bias|.")
+@click.option(
+    "--amplitude", type=float, default=1.0, show_default=True, help="Peak of abs(u - bias)."
+)
 @click.option("--bias", type=float, default=0.0, show_default=True, help="DC level added to u.")
 @click.option(
     "--periods", type=int, default=None, help="Measured periods [4; reciprocating 16, in all]."
@@ -702,7 +704,8 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     "--zero-velocity",
     type=float,
     default=None,
-    help="IDIM: drop rows near |q'| below this, rad/s or m/s; 0 keeps every row [5 % of RMS].",
+    help="IDIM: drop rows where abs(q') is below this, rad/s or m/s; 0 keeps every row "
+    "[5 % of RMS].",
 )
 @click.option(
     "--input-timing",

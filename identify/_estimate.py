@@ -81,13 +81,21 @@ def identify_axis(
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
 
-    Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
-    a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+    Returns
+    -------
+    AxisModel
+        The identified axis: its parameters with standard errors, the method and why, the
+        fit, the warnings and the method's diagnostics (an axis of model.json).
 
     Raises
     ------
     DataError
         Invalid option or data unsuitable for the chosen method.
+
+    Notes
+    -----
+    Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")

@@ -2,7 +2,7 @@
 
 One general form covers every friction family smcid fits (docs/method.md §1):
 
-    F(v) = offset + Fv± v + sign(v) (Fc± + (Fs± - Fc±) exp(-|v / vs|^delta)),   v != 0
+    F(v) = offset + Fv± v + sign(v) (Fc± + (Fs± - Fc±) exp(-``|v / vs|``^delta)),   v != 0
 
 with the ``+`` parameters for v > 0 and the ``-`` ones for v < 0 (the Coulomb levels Fc± and
 the breakaway levels Fs± are magnitudes, >= 0). At rest the axis sticks while the applied force

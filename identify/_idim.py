@@ -229,7 +229,7 @@ def identify_idim(
         Decimation factor; default ``floor(0.8 fs / cutoff_hz)`` so that the parallel filter
         (at 0.4 fs / decimation) sits at about half the cut-off.
     zero_velocity : float, optional
-        Rows with |q'| below this (rad/s or m/s) within the filter support are excluded when
+        Rows with ``|q'|`` below this (rad/s or m/s) within the filter support are excluded when
         friction is fitted; 0 keeps every row. Default 5 % of the RMS velocity.
     asymmetric : bool
         Also fit the asymmetric model ``Fv± q' + C±`` per velocity sign (reported in
@@ -459,7 +459,7 @@ def _output_columns(log: AxisLog, filters: _Filters, *, friction: bool) -> list[
     """The acceleration and velocity columns on the decimation grid, in one pass over the
     output; with ``friction`` also the full-rate velocity, last.
 
-    The zero-phase Butterworth on the output is |H|^2 on the FFT grid, applied together with
+    The zero-phase Butterworth on the output is ``|H|``^2 on the FFT grid, applied together with
     each column's FIR; the output is extended oddly beyond its ends, as filtfilt does.
     """
     bank, nd = filters.bank, filters.decimation

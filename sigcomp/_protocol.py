@@ -481,7 +481,7 @@ def reciprocating(
     fs_hz : float
         Sample rate, Hz.
     amplitude : float
-        Peak |u| of the test signal, input units (see :func:`amplitude_for_speed`).
+        Peak ``|u|`` of the test signal, input units (see :func:`amplitude_for_speed`).
     periods : int
         Analysed periods wanted in total, over at least :data:`MIN_STROKES` strokes (an even
         number, as many as needed with as many periods per stroke as fit).

@@ -13,6 +13,8 @@ and ``arm_work_log`` (a simulated closed-loop log of an arm at work, with its tr
 """
 
 import json
+import shutil
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -368,3 +370,41 @@ def two_axis(axis_model):
         )
     )  # fmt: skip
     return model, plant, design_for_plant(model, plant).design
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.fail(
+        "chromium not found on PATH: the pages must be rendered by a real browser; "
+        "install Debian's chromium (apt-get install chromium), as .ci/run does"
+    )
+
+
+def _headless_chromium(tmp_path, *args):
+    """Run headless chromium with a private profile and no network side traffic."""
+    command = [
+        _chromium(),
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'chromium-profile'}",
+        *args,
+    ]
+    done = subprocess.run(command, capture_output=True, timeout=180)
+    assert done.returncode == 0, done.stderr.decode(errors="replace")[-2000:]
+    return done.stdout.decode("utf-8", errors="replace")
+
+
+@pytest.fixture(scope="session")
+def headless_chromium():
+    """``run(tmp_path, *args) -> stdout`` of Debian's headless chromium (a private profile in
+    ``tmp_path``, no network side traffic). A missing chromium is a failure, not a skip."""
+    return _headless_chromium

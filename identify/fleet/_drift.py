@@ -170,7 +170,7 @@ class DriftReport:
         return tuple(dict.fromkeys(s.axis for s in self.series))
 
     def largest_drift(self) -> dict[tuple[str, str], tuple[float, str]]:
-        """Per (robot, axis): the largest |standardized drift| of its parameters and which."""
+        """Per (robot, axis): the largest ``|standardized drift|`` of its parameters and which."""
         out: dict[tuple[str, str], tuple[float, str]] = {}
         for s in self.series:
             key = (s.robot, s.axis)

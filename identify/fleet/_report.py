@@ -43,7 +43,7 @@ def _figure(width: float, height: float) -> Any:
 
 
 def plot_drift_heatmap(report: DriftReport, *, ax: Any = None) -> Any:
-    """Robots (columns) x axes (rows), coloured by the largest |standardized drift|.
+    """Robots (columns) x axes (rows), coloured by the largest ``|standardized drift|``.
 
     Alarmed axes carry a cross. Returns the axes.
     """

@@ -27,7 +27,7 @@ M1S otherwise); ``K`` is the designed term in s (0 unless the design has one). V
   Without a layer (gains designed before it) ``"smc"`` is the continuous dead zone of Fig. 18,
   ``M1 = center - sign(s)*M(D)`` with M(D) rising linearly from ML at DL to MH at DH.
 
-The alpha, beta, gamma branches and M2·|e| of the relay variants are the same in all of them.
+The alpha, beta, gamma branches and M2·``|e|`` of the relay variants are the same in all of them.
 
 Hierarchy: axis 1 is highest. Axis i uses proportional control ``u = -kp_before_sliding*e``
 until every higher axis j < i is sliding and has ``|s_j| < eps_j``; from then on it stays in
@@ -120,7 +120,7 @@ def layer_constants(axis: AxisGains) -> dict[str, float]:
 
 
 def claimed_band(gains: GainDesign, variant: str) -> tuple[float, ...]:
-    """Per axis, the band of |s| outside which ``variant`` claims the discrete condition.
+    """Per axis, the band of ``|s|`` outside which ``variant`` claims the discrete condition.
 
     The boundary-layer ``smc`` claims ``existence_band`` (inside its layer it is continuous
     and claims nothing); every other variant, and ``smc`` of gains without a layer, the

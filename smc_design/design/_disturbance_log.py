@@ -20,7 +20,7 @@ The bounds the design uses, per axis:
 3. **margin**: ``margin`` times the box range's span on both sides (10 % by default, as the
    built-in envelope's tracking-error allowance: a judgement, not a bound).
 
-The log also gives the rates the design must cover (the largest |q'| and |q''| of the rows)
+The log also gives the rates the design must cover (the largest ``|q'|`` and ``|q''|`` of the rows)
 and, for a position log, the range the axis travelled. Nothing tells where the axis rests, so
 the at-rest part is the whole range (:mod:`smcid.smc_design.plant._description`).
 """
@@ -68,7 +68,7 @@ class DisturbanceEstimate:
     F_min, F_max : float
         The bounds: the box range widened by the margin.
     qd_max, qdd_max : float
-        Largest |q'| (rad/s, m/s) and |q''| (rad/s², m/s²) at the rows.
+        Largest ``|q'|`` (rad/s, m/s) and ``|q''|`` (rad/s², m/s²) at the rows.
     position_range : (float, float) or None
         Smallest and largest position of a position log (rad, m).
     sigma : float

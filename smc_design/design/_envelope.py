@@ -74,7 +74,7 @@ class AxisEnvelope:
     allowance : float
         Tracking-error allowance added on both sides.
     dF_de_max : float
-        Largest |dF/dq| of this axis along the trajectory (units of F per rad or m).
+        Largest ``|dF/dq|`` of this axis along the trajectory (units of F per rad or m).
     J_true_range : tuple of float or None
         Range (min, max) of the plant's own-axis inertia along the trajectory and over the
         payloads (units of the identified J). The design covers it together with the
@@ -97,7 +97,7 @@ class AxisEnvelope:
         (units of k·u) and the plant's own-axis inertia (units of J); what the load estimate
         starts from. Empty when unknown.
     reversal_speed : float or None
-        The |dq_d| below which Coulomb friction was taken with either sign
+        The ``|dq_d|`` below which Coulomb friction was taken with either sign
         (:func:`with_friction_reversal`), rad/s (m/s); None when not widened.
     """
 
@@ -384,7 +384,7 @@ class _PayloadSweep:
     """What the plant shows along the reference on every payload of the grid.
 
     F, F_rest and the own-axis inertia have shape (n_axes, n_payloads, n_t); ``slopes`` is the
-    largest |dF_i/dq_i| per axis; ``response`` the largest |d q''_i / d u_j| (None when the
+    largest ``|dF_i/dq_i|`` per axis; ``response`` the largest ``|d q''_i / d u_j|`` (None when the
     plant has no forward dynamics).
     """
 
@@ -482,7 +482,7 @@ def _model_factory(plant: Any) -> Callable[[float], Any]:
 def _own_position_slope(
     model: Any, qd: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray, k: np.ndarray
 ) -> np.ndarray:
-    """max_t |d(k_i u_i)/dq_i| by central differences along the trajectory, per axis."""
+    """max_t ``|d(k_i u_i)/dq_i|`` by central differences along the trajectory, per axis."""
     out = np.zeros(qd.shape[0])
     for i in range(qd.shape[0]):
         step = np.zeros_like(qd)
@@ -510,7 +510,7 @@ def _own_inertia(model: Any, q: np.ndarray, k: np.ndarray, identified: np.ndarra
 
 
 def _input_response(model: Any, qd: np.ndarray, dqd: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """max_t |d q''_i / d u_j| of the coupled plant, (n_axes, n_axes); exact (linear in u)."""
+    """max_t ``|d q''_i / d u_j|`` of the coupled plant, (n_axes, n_axes); exact (linear in u)."""
     base = np.asarray(model.forward_dynamics(qd, dqd, u), dtype=float)
     out = np.zeros((qd.shape[0], qd.shape[0]))
     for j in range(qd.shape[0]):
@@ -558,7 +558,7 @@ def with_friction_reversal(
     smoothing_velocity : sequence of float
         The plant's ``v_eps`` per axis (rad/s or m/s, > 0), as in ``tanh(dq/v_eps)``.
     reversal_speed : sequence of float
-        Per axis, the |dq_d| below which the velocity may reverse, rad/s (m/s), >= 0.
+        Per axis, the ``|dq_d|`` below which the velocity may reverse, rad/s (m/s), >= 0.
 
     Raises
     ------

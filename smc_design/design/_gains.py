@@ -189,11 +189,11 @@ class BandRates:
     Attributes
     ----------
     dqd_max : float
-        Largest |dq_d|, rad/s (m/s).
+        Largest ``|dq_d|``, rad/s (m/s).
     ddqd_max : float
-        Largest |ddq_d|, rad/s² (m/s²).
+        Largest ``|ddq_d|``, rad/s² (m/s²).
     e_max : float
-        Largest |e| the layer's slopes were sized for, rad (m).
+        Largest ``|e|`` the layer's slopes were sized for, rad (m).
     trajectories : tuple of str
         The design moves these rates come from (rate limits may raise them above the moves').
     """
@@ -270,7 +270,7 @@ class AxisGains:
         with one, the layer written as such a zone (ML = DL = 0, DH = phi/sqrt(c²+1),
         MH = slope·phi, center = w0), for programs that implement Fig. 18 only.
     eps : float
-        Hierarchy threshold on |s| (rad/s or m/s).
+        Hierarchy threshold on ``|s|`` (rad/s or m/s).
     kp_before_sliding : float
         Proportional gain used before the axis enters sliding mode, V/rad (V/m).
     F_min, F_max : float
@@ -283,7 +283,7 @@ class AxisGains:
         The range of J the inequalities hold over: the hull of ``J_range`` and the plant's
         inertia along the trajectory over the payloads (the envelope's ``J_true_range``), ±σ.
     sampled_band : float
-        Estimated sampled-data band of the relay laws' |s|, ``k·Δu·Ts/J_eff`` at the recorded
+        Estimated sampled-data band of the relay laws' ``|s|``, ``k·Δu·Ts/J_eff`` at the recorded
         rates (rad/s or m/s); the boundary-layer law claims ``existence_band``.
     ts_s : float
         Controller sampling period assumed, s.
@@ -350,7 +350,7 @@ class AxisGains:
 
     @property
     def existence_band(self) -> float:
-        """The band of |s| the recommended law claims the discrete condition outside of.
+        """The band of ``|s|`` the recommended law claims the discrete condition outside of.
 
         ``max(phi, sampled_band)`` with a boundary layer (inside it the law is continuous and
         claims nothing); ``sampled_band`` otherwise. rad/s (m/s).

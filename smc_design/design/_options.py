@@ -20,7 +20,7 @@ class DesignOptions:
         Margin of M1L, the convergence-direction constant (>= margin); None: ``3 * margin``.
     inner_margin : float or None
         Slack of the continuous dead zone's ML over the at-rest half-range, relative to the
-        largest at-rest |F| (in [0, margin]); None: ``margin / 2``.
+        largest at-rest ``|F|`` (in [0, margin]); None: ``margin / 2``.
     sigma : float
         Half-width of the J/B uncertainty box in standard errors (>= 0).
     ts_s : float

@@ -11,8 +11,8 @@ order. From the description:
   term must dominate, so no J/B widening is added (that belongs to an envelope *estimated* with
   the identified J and B, see :mod:`smcid.smc_design.design._disturbance_log`);
 * ``qd_max`` and ``qdd_max`` become the desired-rate series of the envelope: every combination
-  of ``{-qd_max, 0, qd_max}`` and ``{-qdd_max, 0, qdd_max}``, so the band (largest |dq_d|,
-  |ddq_d|) and the actuator check (Eq. 13 at e = 0 over every branch) see the worst case;
+  of ``{-qd_max, 0, qd_max}`` and ``{-qdd_max, 0, qdd_max}``, so the band (largest ``|dq_d|``,
+  ``|ddq_d|``) and the actuator check (Eq. 13 at e = 0 over every branch) see the worst case;
 * ``u_max`` is the actuator limit; ``F_rest``, ``J_range`` and ``dF_dq_max`` the at-rest part,
   the inertia over the load range and the position sensitivity (absent: the whole range, the
   identified box alone, 0).
@@ -241,7 +241,7 @@ def scara_plant_description(
 
     Per axis, the envelope of :func:`~smcid.smc_design.design._scara_design.design_for_scara` along
     ``trajectory`` over the payloads [0, ``payload_max_kg``] kg gives ``F_min``, ``F_max``, the
-    at-rest part, the inertia range and dF/dq; the trajectory's largest |dq_d|, |ddq_d| give
+    at-rest part, the inertia range and dF/dq; the trajectory's largest ``|dq_d|``, ``|ddq_d|`` give
     ``qd_max``, ``qdd_max``; the voltage limit ``u_max``, the joint range ``range``; the model's
     Fc unit ``force_unit``.
 

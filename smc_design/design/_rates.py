@@ -1,10 +1,10 @@
 """A move against the rates a design's sampled-data band was computed for (docs/method.md §9.12).
 
-The band of |s| that one sample of switching leaves, and the boundary layer's width, grow with
-|dq_d|, |ddq_d| and |e| (the feed-forward relays' jumps and the saturations' slopes scale with
-them). A design records the largest values it was sized for (:class:`BandRates`, gains.json
-``"band_rates"``); a move that exceeds any of them on any axis runs the gains outside what
-their discrete existence condition was shown for. :func:`rate_exceedances` finds those, with
+The band of ``|s|`` that one sample of switching leaves, and the boundary layer's width, grow
+with ``|dq_d|``, ``|ddq_d|`` and ``|e|`` (the feed-forward relays' jumps and the saturations'
+slopes scale with them). A design records the largest values it was sized for
+(:class:`BandRates`, gains.json ``"band_rates"``); a move that exceeds any of them on any axis
+runs the gains outside what their discrete existence condition was shown for. :func:`rate_exceedances` finds those, with
 a message naming the axis, the rate, the value and the limit.
 """
 
@@ -77,7 +77,8 @@ class RateExceedance:
 def trajectory_rates(
     trajectory: Any, n_axes: int | None, *, ts_s: float = 1e-3
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Largest |dq_d| and |ddq_d| per axis of a move, sampled every ``ts_s`` s over its duration.
+    """Largest ``|dq_d|`` and ``|ddq_d|`` per axis of a move, sampled every ``ts_s`` s over its
+    duration.
 
     The grid is the one the disturbance envelope samples a move on, so a design move replayed
     on its own gains meets its record exactly. ``n_axes``: the axes the move must have (None:
@@ -111,7 +112,7 @@ def rate_exceedances(
     position_units : sequence of str
         Position unit per axis ("rad", "m") for the messages; empty for none.
     max_error : sequence of float, optional
-        Largest |e| per axis of a closed-loop run (rad or m), checked against ``e_max``.
+        Largest ``|e|`` per axis of a closed-loop run (rad or m), checked against ``e_max``.
     source : str, optional
         What the values come from, for the messages (default: the trajectory's name).
     rows : sequence of int, optional

@@ -55,7 +55,7 @@ def held_response(k: float, J: float, B: float, ts_s: float) -> tuple[float, flo
 
 
 def relay_amplitude(k: float, j_eff: float, b_range: Sequence[float], ts_s: float) -> float:
-    """Amplitude of |s| per volt of a sampled relay ±M about the load (docs/method.md §9.3).
+    """Amplitude of ``|s|`` per volt of a sampled relay ±M about the load (docs/method.md §9.3).
 
     ``s[n+1] = a·s[n] - g·M·sign(s[n])`` settles into the cycle ±A with ``A = g·M/(1 + a)``
     (about ``k·M·Ts/(2J)``). Worst case over the B values given.
@@ -176,7 +176,7 @@ def start_transient_peak(
     gain: float,
     ki: float,
 ) -> float:
-    """Peak |e| (rad or m) per volt of start error of the load estimate, linearised at rest.
+    """Peak ``|e|`` (rad or m) per volt of start error of the load estimate, linearised at rest.
 
     Inside the layer at rest (``dq_d = ddq_d = 0``, no clamp active) the law is
     ``u - w_true = alpha·e + (w - w_true) - gain·s`` and the estimate integrates ``s``; the

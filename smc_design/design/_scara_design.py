@@ -99,8 +99,8 @@ def design_for_scara(
         The sampled band and the layer cover the moves run up to this many times faster
         (speed × h, acceleration × h²), in [1, MAX_RATE_HEADROOM].
     rate_limits : sequence of (float, float), optional
-        Per designed axis (|dq_d| max, |ddq_d| max) in rad/s, rad/s² (m/s, m/s²) the band must
-        also cover, e.g. the drive's limits.
+        Per designed axis (``|dq_d|`` max, ``|ddq_d|`` max) in rad/s, rad/s² (m/s, m/s²) the band
+        must also cover, e.g. the drive's limits.
     encoder_counts : int, optional
         Counts per motor revolution of the position encoders the law will read (velocity by
         differencing); the law then ignores the count flicker near rest (docs/method.md

@@ -17,7 +17,7 @@ The rules, each step a function below:
   ``max(|F_min|, |F_max|)/k``. ``phi_f = M1 + M2·|e|``: M1L (``s·e > 0``, the convergence
   direction) with ``convergence_margin`` (3× margin), M1S with the margin, ``M2 =
   (1 + margin)·max|dF/dq|/k`` opposite to s.
-* **Rates and the sampled-data band** (§9.1, §9.12): the largest |dq_d| and |ddq_d| of the
+* **Rates and the sampled-data band** (§9.1, §9.12): the largest ``|dq_d|`` and ``|ddq_d|`` of the
   design moves, or the rate limits of the options where larger; one sample of switching at
   those rates moves s by ``k·Δu·Ts/J_eff`` (J_eff the lightest inertia the axis shows,
   coupling included).
@@ -266,7 +266,7 @@ def _s_gain(
 
 
 def _move_rates(envelope: AxisEnvelope, options: DesignOptions) -> tuple[float, float]:
-    """Largest |dq_d| and |ddq_d| the band covers: the moves', raised to the rate limits."""
+    """Largest ``|dq_d|`` and ``|ddq_d|`` the band covers: the moves', raised to the rate limits."""
     dqd_max = max(_abs_max(np.asarray(envelope.dqd)), options.qd_max or 0.0)
     ddqd_max = max(_abs_max(np.asarray(envelope.ddqd)), options.qdd_max or 0.0)
     return float(dqd_max), float(ddqd_max)
@@ -428,7 +428,7 @@ def _jump(
 def _hierarchy(
     c: float, k: float, dead_zone: float, band: float, b_range: tuple[float, float]
 ) -> tuple[float, float]:
-    """``eps`` on |s| (rad/s or m/s) and the P gain before sliding (V/rad or V/m).
+    """``eps`` on ``|s|`` (rad/s or m/s) and the P gain before sliding (V/rad or V/m).
 
     eps sits above the dead zone and the sampled band so that a sliding axis counts as
     sliding; ``kp = c·B_min/(2k)`` puts the P loop's pole near ``-c/2``, slower than the
@@ -460,7 +460,7 @@ def _check_actuator(
 
 
 def _input_needed(linear: _LinearGains, m1: Branches, dqd: np.ndarray, ddqd: np.ndarray) -> float:
-    """Largest |u| of Eq. 13 on the trajectory (e = 0) over every branch combination."""
+    """Largest ``|u|`` of Eq. 13 on the trajectory (e = 0) over every branch combination."""
     if dqd.size == 0:
         return max(abs(m1.pos), abs(m1.neg))
     worst = 0.0

@@ -14,7 +14,7 @@ gains' sampling period, with the drive limit ``u_max`` and the moves and disturb
   each draw under the worst case and under its own random walk. One
   ``numpy.random.default_rng(seed)`` draws everything in a fixed order;
 * **the existence grid** (:mod:`smcid.smc_design.evaluation._existence_grid`) over a box of
-  ``GRID_FACTOR`` times the largest |e| and |s| any sliding-mode run reached.
+  ``GRID_FACTOR`` times the largest ``|e|`` and ``|s|`` any sliding-mode run reached.
 
 The metrics are those of the robot's validation (:func:`~smcid.smc_design.evaluation._metrics.
 joint_metrics`, chattering over the ``hold_s`` at rest after the moves); there is no end
@@ -457,7 +457,8 @@ def _sigmas(gains: GainDesign, model: IdentifiedModel | None) -> list[tuple[floa
 
 
 def _grid(plan: _Plan, sims: Sequence[AxesRun]) -> tuple[GridCheck, ...]:
-    """The existence grid over ``GRID_FACTOR`` times the sliding-mode runs' largest |e|, |s|."""
+    """The existence grid over ``GRID_FACTOR`` times the sliding-mode runs' largest ``|e|``
+    and ``|s|``."""
     n_axes = len(plan.gains.axes)
     e_max, s_max = np.zeros(n_axes), np.zeros(n_axes)
     c = [a.c for a in plan.gains.axes]

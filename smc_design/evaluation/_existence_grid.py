@@ -50,11 +50,11 @@ class GridCheck:
     e_max, s_max : float
         The grid's half-widths in e (rad, m) and s (rad/s, m/s).
     band : float
-        The band of |s| the law claims, outside which a sample must decrease |s|.
+        The band of ``|s|`` the law claims, outside which a sample must decrease ``|s|``.
     n_states : int
         Grid states outside the band (each state times every plant, F and reference corner).
     n_violations : int
-        Of those, the ones where one sample does not decrease |s|.
+        Of those, the ones where one sample does not decrease ``|s|``.
     worst : dict or None
         The violation with the largest growth ``|s[1]| / |s[0]|``: its e, s, J, B, F, q̇_d,
         q̈_d and that ratio; None without violations.

@@ -364,7 +364,7 @@ def run_metrics(
     steady_window_s : float, optional
         Length of the chattering window at the end of the run, s (default: last 30 %).
     band : sequence of float, optional
-        Per axis, the band of |s| outside which the discrete existence condition is checked
+        Per axis, the band of ``|s|`` outside which the discrete existence condition is checked
         (rad/s or m/s); default the gains' ``sampled_band``. A law claims its own band (see
         :func:`smcid.smc_design.control._smc.claimed_band`).
 
@@ -410,7 +410,7 @@ def joint_metrics(
     rows : sequence of int, optional
         The run's axis of each gains axis.
     band : sequence of float, optional
-        Per gains axis, the band of |s| outside which the discrete existence condition is
+        Per gains axis, the band of ``|s|`` outside which the discrete existence condition is
         checked (rad/s or m/s); default the gains' ``sampled_band`` (a law claims its own, see
         :func:`smcid.smc_design.control._smc.claimed_band`).
     """

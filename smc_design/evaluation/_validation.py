@@ -90,7 +90,7 @@ Progress = Callable[[int, int], None]
 class ValidationRun:
     """One controller on one trajectory with one payload, its metrics and its joint travel.
 
-    ``final_error`` is |e| per axis at the last sample of the run (rad or m; not in
+    ``final_error`` is ``|e|`` per axis at the last sample of the run (rad or m; not in
     validation.json), for the rest check.
     """
 

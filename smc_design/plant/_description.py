@@ -78,7 +78,7 @@ class PlantAxis:
     J_range : (float, float) or None
         Inertia over the load range (model inertia units); None: the identified box alone.
     dF_dq_max : float
-        Largest |dF/dq| (force units per rad or m).
+        Largest ``|dF/dq|`` (force units per rad or m).
     """
 
     name: str

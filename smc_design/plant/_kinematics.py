@@ -107,7 +107,7 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
     ------
     DataError
         ``elbow`` is not one of the valid names, or a target lies outside the reach
-        |l1 − l2| ≤ r ≤ l1 + l2 or the quill stroke 0 ≤ d3 ≤ l3 (the message names the target).
+        ``|l1 − l2|`` ≤ r ≤ l1 + l2 or the quill stroke 0 ≤ d3 ≤ l3 (the message names the target).
     """
     if elbow not in ELBOWS:
         raise DataError(f"elbow={elbow!r} must be one of {list(ELBOWS)}")

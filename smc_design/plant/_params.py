@@ -87,7 +87,7 @@ class ScaraParams:
     gear_ratio : n, motor rad per joint rad (axis 3: motor rad per metre of quill travel).
     coulomb_friction : Coulomb friction level at the joint, N m (axis 3: N).
     coulomb_smoothing_velocity : v_eps of Fc tanh(v / v_eps), rad/s (axis 3: m/s).
-    voltage_limit_v : command saturation |u| <= limit, V.
+    voltage_limit_v : command saturation ``|u|`` <= limit, V.
     gravity_m_s2 : g, m/s².
     z_top_m : tool height at d3 = 0; z = z_top - d3, m.
     joint_range : (4, 2) position limits [low, high] per joint, rad (axis 3: m).

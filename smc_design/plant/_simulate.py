@@ -118,7 +118,7 @@ class SimulationResult(_Series):
     """
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-safe summary (no series): settings and per-axis max |e| (rad / m)."""
+        """JSON-safe summary (no series): settings and per-axis max ``|e|`` (rad / m)."""
         return {
             "trajectory": self.trajectory,
             "payload_kg": self.payload_kg,
@@ -177,7 +177,7 @@ def _kernel_vector(models: Sequence[ScaraModel]) -> np.ndarray:
 
 @numba.njit(cache=True, inline="always")
 def _tanh(x):
-    """math.tanh, skipped where it is exactly ±1 in float64 (|x| > 19.1): most of the time."""
+    """math.tanh, skipped where it is exactly ±1 in float64 (``|x|`` > 19.1): most of the time."""
     if x > 20.0:
         return 1.0
     if x < -20.0:
@@ -189,8 +189,8 @@ def _tanh(x):
 def _sincos_shifted(q, s0, c0, delta):
     """(sin, cos) of q + delta from s0 = sin q, c0 = cos q.
 
-    RK4's stages shift θ2 by at most h·|θ2'| (~1e-3 rad), so the angle-addition formula with
-    Taylor series of sin δ, cos δ (error < 1e-21 for |δ| < 0.05) replaces six of every eight
+    RK4's stages shift θ2 by at most h·``|θ2'|`` (~1e-3 rad), so the angle-addition formula with
+    Taylor series of sin δ, cos δ (error < 1e-21 for ``|δ|`` < 0.05) replaces six of every eight
     trigonometric calls; larger shifts (a diverging run) fall back to math.sin/cos.
     """
     if abs(delta) >= 0.05:

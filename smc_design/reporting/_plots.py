@@ -163,7 +163,7 @@ def plot_tracking_errors(
 def plot_end_effector_error(
     results: Mapping[str, Any], params: Any, *, ax: Axes | None = None
 ) -> PlotHandle:
-    """End-effector position error |p(q) − p(q_d)| in mm against time (log scale), per run.
+    """End-effector position error ``|p(q) − p(q_d)|`` in mm against time (log scale), per run.
 
     Parameters
     ----------
@@ -343,7 +343,7 @@ def _zoom(
     chattering: set[str],
     width_s: float,
 ) -> None:
-    """Draw ``width_s`` of every run around the smooth runs' largest |u| into ``zoom``."""
+    """Draw ``width_s`` of every run around the smooth runs' largest ``|u|`` into ``zoom``."""
     smooth = [label for label in series if label not in chattering] or list(series)
     label = max(smooth, key=lambda k: float(np.max(np.abs(series[k][1]))))
     t, u = series[label]
@@ -381,7 +381,7 @@ def plot_phase_plane(
     """Error phase plane (e, de/dt) with the switching line and the dead-zone lines (Fig. 2, 13).
 
     The data stay in SI units; the ticks read in mrad and mrad/s (mm, mm/s on a linear axis). The
-    view zooms out to a boundary line (|s| = ε, the dead zone) within three times the
+    view zooms out to a boundary line (``|s|`` = ε, the dead zone) within three times the
     state's spread; the legend lists only the lines inside the view and names the others as
     off scale.
 
@@ -394,10 +394,10 @@ def plot_phase_plane(
     axis_index : int
         Which axis (0-based).
     eps : float, optional
-        Hierarchy threshold, rad/s (m/s): draws the lines |s| = ε (Fig. 2's c–c and d–d).
+        Hierarchy threshold, rad/s (m/s): draws the lines ``|s|`` = ε (Fig. 2's c–c and d–d).
     dead_zone_d : float, optional
         Dead-zone half-width D of Eq. 16 (distance to the switching line): draws the lines
-        |c·e + de/dt| / sqrt(c² + 1) = D (Fig. 2's a–a and b–b).
+        ``|c·e + de/dt|`` / sqrt(c² + 1) = D (Fig. 2's a–a and b–b).
     label : str, optional
         Legend label of the state trajectory (a controller name gets its colour).
     linear : bool, optional
@@ -578,7 +578,7 @@ def validation_figures(report: Any, gains: Any, params: Any) -> dict[str, PlotHa
     ``ee_error_*`` (end-effector error), ``control_input_*`` (u(t) with a zoom column),
     ``chattering_*`` (u(t) zoomed into the last 0.1 s of the hold for the SMC variants
     present) and ``phase_plane_*`` (s–e plane of each axis for the first SMC variant
-    present, with the switching line, |s| = ε and the dead zone).
+    present, with the switching line, ``|s|`` = ε and the dead zone).
 
     Parameters
     ----------

@@ -206,10 +206,10 @@ def _rk4(
 class TorqueAxisRow:
     """One design and law on the drawn axes (rad, s, V/s, 1/s).
 
-    ``max_error_median`` and ``max_error_max`` are the largest |e| over the run (median and
-    worst over the draws); ``end_error_max`` the worst |e| at the end of the hold;
+    ``max_error_median`` and ``max_error_max`` are the largest ``|e|`` over the run (median and
+    worst over the draws); ``end_error_max`` the worst ``|e|`` at the end of the hold;
     ``tv_rest_max`` and ``sign_changes_max`` the worst chattering over the hold;
-    ``recovery_s_median`` the median time, from a start 10 mrad off the reference, until |e|
+    ``recovery_s_median`` the median time, from a start 10 mrad off the reference, until ``|e|``
     stays below :data:`RECOVERED_RAD`.
     """
 
@@ -261,7 +261,7 @@ def evaluate(
 
 
 def _recovery_time(t_s: np.ndarray, error: np.ndarray) -> float:
-    """The first time from which |e| stays below RECOVERED_RAD; inf if it never does."""
+    """The first time from which ``|e|`` stays below RECOVERED_RAD; inf if it never does."""
     above = np.flatnonzero(error >= RECOVERED_RAD)
     if above.size == 0:
         return float(t_s[0])

@@ -15,8 +15,6 @@ to render.
 import html
 import json
 import re
-import shutil
-import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
@@ -54,37 +52,6 @@ window.addEventListener("load", function () {{
 </script>"""
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser"):
-        path = shutil.which(name)
-        if path:
-            return path
-    pytest.fail(
-        "chromium not found on PATH: the report must be rendered by a real browser; "
-        "install Debian's chromium (apt-get install chromium), as .ci/run does"
-    )
-
-
-def _browser(tmp_path, *args):
-    """Run headless chromium with a private profile and no network side traffic."""
-    command = [
-        _chromium(),
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={tmp_path / 'chromium-profile'}",
-        *args,
-    ]
-    done = subprocess.run(command, capture_output=True, timeout=180)
-    assert done.returncode == 0, done.stderr.decode(errors="replace")[-2000:]
-    return done.stdout.decode("utf-8", errors="replace")
-
-
 class _Report(HTMLParser):
     def __init__(self):
         super().__init__()
@@ -117,7 +84,7 @@ def report(tmp_path_factory, scara_files):
     return page, parsed
 
 
-def _rendered(tmp_path, html_text):
+def _rendered(browser, tmp_path, html_text):
     """Load ``html_text`` (with the check script appended) in chromium.
 
     Returns the check script's record, the page title and the rendered DOM.
@@ -125,7 +92,7 @@ def _rendered(tmp_path, html_text):
     page = tmp_path / "check.html"
     end = html_text.rindex("</body>")
     page.write_text(html_text[:end] + CHECK_SCRIPT + html_text[end:], encoding="utf-8")
-    dom = _browser(
+    dom = browser(
         tmp_path,
         "--run-all-compositor-stages-before-draw",
         "--virtual-time-budget=5000",
@@ -140,10 +107,12 @@ def _rendered(tmp_path, html_text):
     return record, (title.group(1) if title else ""), dom
 
 
-def test_report_renders_to_a_nonblank_screenshot(tmp_path, report):
+def test_report_renders_to_a_nonblank_screenshot(tmp_path, report, headless_chromium):
     page, _ = report
     shot = tmp_path / "report.png"
-    _browser(tmp_path, f"--screenshot={shot}", f"--window-size={WIDTH},{HEIGHT}", page.as_uri())
+    headless_chromium(
+        tmp_path, f"--screenshot={shot}", f"--window-size={WIDTH},{HEIGHT}", page.as_uri()
+    )
     with Image.open(shot) as image:
         assert image.size == (WIDTH, HEIGHT)
         gray = np.asarray(image.convert("L"), dtype=float)
@@ -155,9 +124,9 @@ def test_report_renders_to_a_nonblank_screenshot(tmp_path, report):
     assert rows_inked.max() - rows_inked.min() > HEIGHT // 2
 
 
-def test_every_image_decodes_and_the_title_is_there(tmp_path, report):
+def test_every_image_decodes_and_the_title_is_there(tmp_path, report, headless_chromium):
     page, parsed = report
-    record, title, _ = _rendered(tmp_path, page.read_text(encoding="utf-8"))
+    record, title, _ = _rendered(headless_chromium, tmp_path, page.read_text(encoding="utf-8"))
     states = record["images"]
     assert title == parsed.title
     assert len(states) == parsed.images
@@ -169,33 +138,35 @@ def test_every_image_decodes_and_the_title_is_there(tmp_path, report):
     assert broken == [], f"images {broken} did not decode"
 
 
-def test_the_image_check_catches_a_corrupted_image(tmp_path, report):
+def test_the_image_check_catches_a_corrupted_image(tmp_path, report, headless_chromium):
     page, parsed = report
     text = page.read_text(encoding="utf-8")
     head, marker, rest = text.partition("data:image/png;base64,")
     assert marker, "the report embeds no base64 PNG"
     corrupted = head + marker + "AAAA" + rest[rest.index('"') :]
-    states = _rendered(tmp_path, corrupted)[0]["images"]
+    states = _rendered(headless_chromium, tmp_path, corrupted)[0]["images"]
     assert len(states) == parsed.images
     assert states[0][1] == 0 and all(width > 0 for _, width, _ in states[1:])
 
 
-def test_the_design_report_shows_its_summary_first_and_no_markup(tmp_path, report):
+def test_the_design_report_shows_its_summary_first_and_no_markup(
+    tmp_path, report, headless_chromium
+):
     page, _ = report
-    record, _, _ = _rendered(tmp_path, page.read_text(encoding="utf-8"))
+    record, _, _ = _rendered(headless_chromium, tmp_path, page.read_text(encoding="utf-8"))
     assert record["summary_bottom"] is not None
     assert record["summary_bottom"] <= SCREEN_HEIGHT
     assert record["markup"] == []
 
 
 @pytest.fixture(scope="module")
-def demo_dom(tmp_path_factory, read_report):
+def demo_dom(tmp_path_factory, read_report, headless_chromium):
     """``smcid demo``'s report as chromium renders it: the check record and the DOM read."""
     folder = tmp_path_factory.mktemp("demo")
     result = CliRunner().invoke(main, ["demo", "-o", str(folder)])
     assert result.exit_code == 0, result.stderr
     text = (folder / "report.html").read_text(encoding="utf-8")
-    record, _, dom = _rendered(folder, text)
+    record, _, dom = _rendered(headless_chromium, folder, text)
     return record, read_report(dom)
 
 
