@@ -4,8 +4,9 @@ The band of ``|s|`` that one sample of switching leaves, and the boundary layer'
 with ``|dq_d|``, ``|ddq_d|`` and ``|e|`` (the feed-forward relays' jumps and the saturations'
 slopes scale with them). A design records the largest values it was sized for
 (:class:`BandRates`, gains.json ``"band_rates"``); a move that exceeds any of them on any axis
-runs the gains outside what their discrete existence condition was shown for. :func:`rate_exceedances` finds those, with
-a message naming the axis, the rate, the value and the limit.
+runs the gains outside what their discrete existence condition was shown for.
+:func:`rate_exceedances` finds those, with a message naming the axis, the rate, the value and
+the limit.
 """
 
 from __future__ import annotations
