@@ -30,6 +30,7 @@ from smcid._common.errors import OutputPathError, SmcidError
 from smcid._common.figures import figure_bytes
 from smcid._common.jsonio import dumps_json
 from smcid._common.memory import prefer_small_pages
+from smcid._common.verdict import Verdict
 
 
 class CliError(click.ClickException):
@@ -258,6 +259,12 @@ def _law_notice(gains: Any) -> None:
     """Warn on stderr when gains.json predates the boundary layer (what smc then runs)."""
     if gains.law_notice is not None:
         click.echo(f"Warning: {gains.law_notice}", err=True)
+
+
+def finish(verdict: Verdict) -> None:
+    """End a command that wrote its outputs: exit 3 with the verdict's reasons if it failed."""
+    if not verdict.ok:
+        raise QualityCheckFailed(verdict.message)
 
 
 def emit_json(obj: Any, output: str | None) -> None:
@@ -746,7 +753,7 @@ def identify(log_path: str, **opts: Any) -> None:
     rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
     """
     from smcid.identify._estimate import identify_logs
-    from smcid.identify._quality import quality_failures
+    from smcid.identify._quality import quality_verdict
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
@@ -771,11 +778,7 @@ def identify(log_path: str, **opts: Any) -> None:
         from smcid.identify._bode import bode_plots  # matplotlib: imported only when plotting
 
         plots = bode_plots(logs, model, excitation=excitation)
-    failures = [
-        failure
-        for axis in model.axes
-        for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
-    ]
+    verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
     result = model.to_dict()
     if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])
@@ -787,8 +790,7 @@ def identify(log_path: str, **opts: Any) -> None:
         for warning in axis.warnings:
             click.echo(f"Warning: {axis.name}: {warning}", err=True)
         click.echo(f"{axis.name}: method {axis.method} ({axis.method_reason})", err=True)
-    if failures:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+    finish(verdict)
 
 
 @main.command(
@@ -886,9 +888,7 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
         emit_json(result, opts["output"])
     _save_figures(tuple(plots), targets)
     emit_json(result, None)
-    failures = comparison.failures(min_fit_percent=opts["min_fit"])
-    if failures:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+    finish(comparison.verdict(min_fit_percent=opts["min_fit"]))
 
 
 @main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
@@ -1082,18 +1082,7 @@ def validate(
     emit_json(summary, None)
     for warning in report.warnings:
         click.echo(f"Warning: {warning}", err=True)
-    failed = [
-        f"{c['check']} (measured {c['measured']}, {c['trajectory']}, {c['payload_kg']:g} kg)"
-        for c in summary["checks"]
-        if not c["passed"]
-    ]
-    if report.warnings:
-        failed.append(
-            f"{len(report.warnings)} rate(s) above what the gains' sampled-data band was "
-            "computed for (see the warnings); design over this move, or with --rate-headroom"
-        )
-    if failed:
-        raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
+    finish(report.verdict())
 
 
 def _validate_plant(
@@ -1128,9 +1117,7 @@ def _validate_plant(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
-    failed = [c.description for c in report.checks() if not c.passed]
-    if failed:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failed)}")
+    finish(report.verdict())
 
 
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
@@ -1628,10 +1615,7 @@ def fleet_identify(
         )
         result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
     emit_json(result, None)
-    if summary.failed_logs:
-        raise QualityCheckFailed(
-            f"{summary.failed_logs} log(s) failed, in part or whole: see the failures table"
-        )
+    finish(summary.verdict())
 
 
 @fleet.command(

@@ -27,6 +27,7 @@ import numpy as np
 from scipy import signal as sps
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 
 from ._bandwidth import choose_cutoff
 from ._filterbank import lowpass_taps
@@ -125,6 +126,10 @@ class Comparison:
 
     def to_dict(self) -> dict[str, Any]:
         return {"schema": SCHEMA, "axes": [a.to_dict() for a in self.axes]}
+
+    def verdict(self, *, min_fit_percent: float) -> Verdict:
+        """The comparison's :class:`~smcid._common.verdict.Verdict` (its :meth:`failures`)."""
+        return Verdict(tuple(self.failures(min_fit_percent=min_fit_percent)))
 
     def failures(self, *, min_fit_percent: float) -> list[str]:
         """Reasons for exit code 3: a residual that is not white, or a force fit below the

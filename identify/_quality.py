@@ -6,8 +6,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from smcid._common.verdict import Verdict
+
 if TYPE_CHECKING:
-    from ._model import AxisModel
+    from ._model import AxisModel, IdentifiedModel
 
 #: Below this NRMSE fit (%) a model fails the quality check.
 MIN_FIT_PERCENT = 50.0
@@ -129,3 +131,27 @@ def physical_failures(axis: AxisModel) -> list[str]:
             "reverse), or --output-kind or the sign of --gain is wrong"
         )
     return [f"axis {name!r}: {', '.join(wrong)} is not physical: {cause}"]
+
+
+def quality_verdict(model: IdentifiedModel, *, min_fit_percent: float = MIN_FIT_PERCENT) -> Verdict:
+    """The verdict of an identification: every axis' :func:`quality_failures` together.
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        The identified axes.
+    min_fit_percent : float
+        Smallest accepted ``fit_percent``, %.
+
+    Returns
+    -------
+    Verdict
+        Failed when any axis fails a check (``smcid identify`` then exits 3 after writing).
+    """
+    return Verdict(
+        tuple(
+            f
+            for axis in model.axes
+            for f in quality_failures(axis, min_fit_percent=min_fit_percent)
+        )
+    )

@@ -31,6 +31,7 @@ from typing import Any
 
 from smcid._common.errors import DataError, SmcidError
 from smcid._common.extras import require
+from smcid._common.verdict import Verdict
 
 from ._config import FleetConfig, ModelConfig, read_model_log
 from ._manifest import ManifestEntry
@@ -101,6 +102,15 @@ class RunSummary:
             "executor": self.executor,
             "workers": self.workers,
         }
+
+    def verdict(self) -> Verdict:
+        """Failed when a log failed, in part or whole (``smcid fleet identify`` exits 3)."""
+        if not self.failed_logs:
+            return Verdict()
+        return Verdict(
+            (f"{self.failed_logs} log(s) failed, in part or whole: see the failures table",),
+            "Fleet run",
+        )
 
 
 def smcid_version() -> str:

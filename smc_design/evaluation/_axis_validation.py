@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 from smcid.identify._model import IdentifiedModel
 from smcid.smc_design.control._axis_baselines import (
     AXIS_CONTROLLER_NAMES,
@@ -196,6 +197,10 @@ class PlantValidationReport:
         out["existence_grid"] = [c.to_dict() for c in self.grid]
         out["checks"] = [c.to_dict() for c in self.checks()]
         return out
+
+    def verdict(self) -> Verdict:
+        """Failed when one of :meth:`checks` fails (``smcid validate --plant`` exits 3)."""
+        return Verdict(tuple(c.description for c in self.checks() if not c.passed))
 
     def summary(self) -> dict[str, Any]:
         """A digest for stdout: per run the largest error and TV rate; the checks."""

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 from smcid.identify._model import IdentifiedModel
 from smcid.smc_design.control._factory import CONTROLLER_NAMES, make_controller
 from smcid.smc_design.control._held import HeldAxesController
@@ -285,6 +286,24 @@ class ValidationReport:
                 for s in self.monte_carlo.summaries
             ]
         return out
+
+    def verdict(self) -> Verdict:
+        """Failed when a comparison check fails or a move exceeds the rates the gains'
+        sampled-data band was computed for (``smcid validate`` then exits 3)."""
+        failed = []
+        for check in comparison_checks(self):
+            c = check.to_dict()
+            if not c["passed"]:
+                failed.append(
+                    f"{c['check']} (measured {c['measured']}, {c['trajectory']}, "
+                    f"{c['payload_kg']:g} kg)"
+                )
+        if self.warnings:
+            failed.append(
+                f"{len(self.warnings)} rate(s) above what the gains' sampled-data band was "
+                "computed for (see the warnings); design over this move, or with --rate-headroom"
+            )
+        return Verdict(tuple(failed), "Validation check(s)")
 
     def simulation(
         self, controller: str, payload_kg: float, trajectory: str | None = None
