@@ -8,268 +8,38 @@ Files are written atomically, so an error never leaves partial output.
 from __future__ import annotations
 
 import contextlib
-import errno
-import math
-import os
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
+from smcid._clikit import (
+    FiniteFloat,
+    InputFile,
+    OutputFile,
+    OutputFolder,
+    SGain,
+    SmcidGroup,
+    StageProgress,
+    emit_json,
+    example,
+    finish,
+    once,
+)
 from smcid._common.atomic import (
-    Terminated,
     atomic_paths,
-    check_output_folder,
-    output_transaction,
     write_bytes_atomic,
     write_text_atomic,
 )
-from smcid._common.errors import OutputPathError, SmcidError
 from smcid._common.figures import figure_bytes
-from smcid._common.jsonio import dumps_json
 from smcid._common.memory import prefer_small_pages
-from smcid._common.verdict import Verdict
-
-
-class CliError(click.ClickException):
-    """A data, identification or design error: one line on stderr, exit code 1."""
-
-    exit_code = 1
-
-    def __init__(self, message: str):
-        super().__init__(" ".join(str(message).split()))
-
-
-class QualityCheckFailed(CliError):
-    """The result was written, but a quality check failed: exit code 3."""
-
-    exit_code = 3
-
-
-class InputFile(click.Path):
-    """An input file option: it must exist; a symlink loop or a dangling link is said so."""
-
-    def __init__(self) -> None:
-        super().__init__(exists=True, dir_okay=False)
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
-        name = os.fspath(value)
-        try:
-            os.stat(name)
-        except OSError as exc:
-            if exc.errno == errno.ELOOP:
-                self.fail(
-                    f"{name!r} is a symlink loop (its links point at each other).", param, ctx
-                )
-            if os.path.islink(name):
-                target = os.readlink(name)
-                self.fail(f"{name!r} is a symlink to {target!r}, which does not exist.", param, ctx)
-        return super().convert(value, param, ctx)
-
-
-class OutputFile(click.Path):
-    """An output file option; ``-`` is standard output where ``stdout`` allows it.
-
-    :class:`SmcidCommand` checks it with the command's inputs before any work starts.
-    """
-
-    def __init__(self, *, stdout: bool = True):
-        super().__init__(dir_okay=False)
-        self.stdout = stdout
-
-
-class OutputFolder(click.Path):
-    """An output folder option (created when its first file is written)."""
-
-    def __init__(self) -> None:
-        super().__init__(file_okay=False)
-
-
-def _param_values(ctx: click.Context, param: click.Parameter) -> list[str]:
-    value = ctx.params.get(param.name) if param.name else None
-    values = value if isinstance(value, tuple | list) else [value]
-    return [os.fspath(v) for v in values if isinstance(v, str | os.PathLike)]
-
-
-def _declare_outputs(ctx: click.Context, transaction: Any) -> None:
-    """Check every output option before the command runs; any option value naming an
-    existing file is an input no output may replace."""
-    params = ctx.command.params
-    for param in params:
-        if not isinstance(param.type, OutputFile | OutputFolder):
-            for value in _param_values(ctx, param):
-                if os.path.exists(value):
-                    transaction.add_input(value)
-    for param in params:
-        label = "/".join(param.opts)
-        for value in _param_values(ctx, param):
-            if isinstance(param.type, OutputFolder):
-                try:
-                    check_output_folder(value)
-                except OutputPathError as exc:
-                    text = str(exc).removeprefix("output folder ").removeprefix("output ")
-                    raise OutputPathError(f"{label} {text}") from None
-            elif isinstance(param.type, OutputFile):
-                if value == "-" and not param.type.stdout:
-                    raise OutputPathError(f"{label} -: this output needs a file name")
-                transaction.declare(value, label=label)
-
-
-@contextlib.contextmanager
-def command_outputs(ctx: click.Context) -> Iterator[Any]:
-    """The outputs of one command as one unit (:mod:`smcid._common.atomic`).
-
-    Output options are checked first (usage error, exit 2, nothing written); every file the
-    command writes is staged and replaced together when it returns, also when it ends with
-    :class:`QualityCheckFailed` (written, but a check failed), and discarded on any other
-    error or on SIGINT/SIGTERM.
-    """
-    try:
-        with output_transaction() as transaction:
-            _declare_outputs(ctx, transaction)
-            try:
-                yield transaction
-            except QualityCheckFailed:
-                transaction.commit()
-                raise
-    except OutputPathError as exc:
-        raise click.UsageError(str(exc), ctx) from None
-    except Terminated as exc:
-        click.echo(f"Error: {exc}", err=True)
-        raise
-
-
-class SmcidCommand(click.Command):
-    """A command whose outputs form one transaction (:func:`command_outputs`)."""
-
-    def invoke(self, ctx: click.Context) -> Any:
-        with command_outputs(ctx):
-            return super().invoke(ctx)
-
-
-class SmcidGroup(click.Group):
-    """The command group: smcid's own errors and unreadable files become :class:`CliError`.
-
-    Every command (and nested group) runs inside :meth:`invoke`, so no command handles them;
-    every command is a :class:`SmcidCommand`. An exception nothing expected still ends as
-    one line (exit 1), naming its type, rather than a traceback.
-    """
-
-    command_class = SmcidCommand
-    group_class = type
-
-    def invoke(self, ctx: click.Context) -> Any:
-        try:
-            return super().invoke(ctx)
-        except SmcidError as exc:
-            raise CliError(str(exc)) from None
-        except OSError as exc:
-            raise CliError(_os_error_line(exc)) from None
-        except (click.ClickException, click.exceptions.Exit, click.Abort):
-            raise
-        except MemoryError:
-            raise CliError("out of memory: the input or an option is too large") from None
-        except Exception as exc:  # the last resort; each known cause has its own check
-            raise CliError(
-                f"unexpected {type(exc).__name__}: {exc} (a bug in smcid: please report it "
-                f"with the command line)"
-            ) from None
-
-
-def _os_error_line(exc: OSError) -> str:
-    name = exc.filename if exc.filename is not None else ""
-    return f"{exc.strerror or exc}: {name}".rstrip(": ")
-
-
-def _example(command: str) -> str:
-    """A ``--help`` epilog showing one example invocation (kept on one line by ``\\b``)."""
-    return f"Example:\n\n\b\n  {command}"
-
-
-class FiniteFloat(click.FloatRange):
-    """A float option that must be finite (click's FloatRange lets NaN through its bounds)."""
-
-    name = "finite float"
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
-        number = click.types.FloatParamType.convert(self, value, param, ctx)
-        if not math.isfinite(number):
-            self.fail(f"{value!r} is not a finite number.", param, ctx)
-        return super().convert(number, param, ctx)
-
-
-class StageProgress:
-    """``progress(stage, done, total)``: one click progress bar per stage, on stderr.
-
-    Quiet when stderr is not a terminal (a log or a pipe gets no bar lines). A new stage
-    closes the previous stage's bar, so the bars stack one per line.
-    """
-
-    def __init__(self) -> None:
-        self._enabled = _stderr_is_terminal()
-        self._stage: str | None = None
-        self._bar: Any = None
-
-    def __enter__(self) -> StageProgress:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._close()
-
-    def _close(self) -> None:
-        if self._bar is not None:
-            self._bar.__exit__(None, None, None)
-            self._bar = None
-
-    def __call__(self, stage: str, done: int, total: int) -> None:
-        if not self._enabled:
-            return
-        if stage != self._stage:
-            self._close()
-            self._stage = stage
-            self._bar = click.progressbar(length=total, label=stage, file=sys.stderr)
-            self._bar.__enter__()
-        self._bar.update(done - self._bar.pos)
-
-
-def _stderr_is_terminal() -> bool:
-    return sys.stderr.isatty()
-
-
-class SGain(click.ParamType):
-    """``--s-gain``: ``auto`` or a finite number >= 0 (V per rad/s)."""
-
-    name = "auto|K"
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
-        if isinstance(value, float) or value == "auto":
-            return value
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not (math.isfinite(number) and number >= 0):
-            self.fail(f"{value!r} is neither 'auto' nor a finite number >= 0.", param, ctx)
-        return number
 
 
 def _law_notice(gains: Any) -> None:
     """Warn on stderr when gains.json predates the boundary layer (what smc then runs)."""
     if gains.law_notice is not None:
         click.echo(f"Warning: {gains.law_notice}", err=True)
-
-
-def finish(verdict: Verdict) -> None:
-    """End a command that wrote its outputs: exit 3 with the verdict's reasons if it failed."""
-    if not verdict.ok:
-        raise QualityCheckFailed(verdict.message)
-
-
-def emit_json(obj: Any, output: str | None) -> None:
-    """Write a JSON result to ``output`` or (None or ``-``) to stdout, with the other outputs."""
-    write_text_atomic("-" if output is None else output, dumps_json(obj))
 
 
 @click.group(cls=SmcidGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -281,7 +51,7 @@ def main() -> None:
 
 
 @main.command(
-    epilog=_example(
+    epilog=example(
         "smcid excite -o signal.csv --n-samples 4096 --amplitude 1 --bias 0.5 --periods 4"
     )
     + "\n\n\b\n  smcid excite -o signal.csv --protocol reciprocating --stroke 1.0 --speed 0.2"
@@ -478,33 +248,12 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
     return protocol_to_csv(protocol), protocol_to_json(protocol), summary
 
 
-def _once(*decls: str, default: Any = None, show_default: bool = False, **kwargs: Any) -> Any:
-    """An option that holds one value for the whole log (every axis): given twice, it is a
-    usage error rather than click's silent last-one-wins, since a repeat reads as per axis."""
-
-    def pick(ctx: click.Context, param: click.Parameter, values: tuple[Any, ...]) -> Any:
-        if len(values) > 1:
-            listed = ", ".join(repr(v) for v in values)
-            raise click.UsageError(
-                f"{param.opts[0]} given {len(values)} times ({listed}): it applies to every "
-                "axis of the log; identify axes that differ in it in separate runs and join "
-                "them with smcid merge",
-                ctx,
-            )
-        return values[0] if values else default
-
-    if show_default:  # as click shows a single option's default (a multiple's reads "(x)")
-        shown = f"[default: {default}]"
-        kwargs["help"] = f"{kwargs['help']}  {shown}" if kwargs.get("help") else shown
-    return click.option(*decls, multiple=True, callback=pick, **kwargs)
-
-
 def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The CSV column and unit options shared by ``identify``, ``bode``, ``compare`` and
     ``design --disturbance-log``."""
     options = [
-        _once("--time-col", default="time_s", show_default=True, help="Time column."),
-        _once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
+        once("--time-col", default="time_s", show_default=True, help="Time column."),
+        once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
         click.option(
             "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
         ),
@@ -517,8 +266,8 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
             multiple=True,
             help="Axis name, paired with the column pairs by order; alone, selects NAME_u/NAME_y.",
         ),
-        _once("--output-kind", type=click.Choice(["position", "velocity"])),
-        _once(
+        once("--output-kind", type=click.Choice(["position", "velocity"])),
+        once(
             "--input-unit",
             type=click.Choice(["V", "A", "N*m", "N"]),
             default="V",
@@ -544,7 +293,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
             help="The unit --counts-per-unit refers to; once, or once per axis in counts.  "
             "[default: rad]",
         ),
-        _once(
+        once(
             "--jitter-tol",
             type=float,
             default=0.05,
@@ -681,7 +430,7 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 
 
 @main.command(
-    epilog=_example(
+    epilog=example(
         "smcid identify axis2.csv --input-col u2 --output-col q2 "
         "--axis axis2 --gain 64 -o model.json"
     )
@@ -794,7 +543,7 @@ def identify(log_path: str, **opts: Any) -> None:
 
 
 @main.command(
-    epilog=_example(
+    epilog=example(
         "smcid bode model.json axis2.csv --input-col u2 --output-col q2 --axis axis2 -o bode.png"
     )
 )
@@ -845,7 +594,7 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
 
 
 @main.command(
-    epilog=_example(
+    epilog=example(
         "smcid compare model.json fresh.csv --input-col u2 --output-col q2 --axis axis2 "
         "-o compare.json --plot compare.png"
     )
@@ -891,7 +640,7 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
     finish(comparison.verdict(min_fit_percent=opts["min_fit"]))
 
 
-@main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
+@main.command(epilog=example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
 @click.argument(
     "model_paths", metavar="A.json B.json ...", nargs=-1, required=True, type=InputFile()
 )
@@ -914,7 +663,7 @@ def merge(model_paths: tuple[str, ...], output: str | None) -> None:
 
 
 @main.command(
-    "export-c", epilog=_example("smcid export-c gains.json -o c_out/ --variant smc --real float")
+    "export-c", epilog=example("smcid export-c gains.json -o c_out/ --variant smc --real float")
 )
 @click.argument("gains_path", metavar="gains.json", type=InputFile())
 @click.option(
@@ -972,7 +721,7 @@ def export_c_command(
 
 
 @main.command(
-    epilog=_example(
+    epilog=example(
         "smcid validate gains.json --payload 0 --payload 8 --controllers smc,pd,ct -o val/"
     )
 )
@@ -1120,7 +869,7 @@ def _validate_plant(
     finish(report.verdict())
 
 
-@main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
+@main.command(epilog=example("smcid design model.json -o gains.json --report report.html"))
 @click.argument("model_path", metavar="model.json", type=InputFile())
 @click.option(
     "--plant",
@@ -1368,9 +1117,7 @@ def _design_plant(
 
 
 @main.command(
-    epilog=_example(
-        "smcid sweep gains.json --param M1d --values 0.2,0.3,0.4 --axes axis3 -o sweep/"
-    )
+    epilog=example("smcid sweep gains.json --param M1d --values 0.2,0.3,0.4 --axes axis3 -o sweep/")
 )
 @click.argument("gains_path", metavar="gains.json", type=InputFile())
 @click.option("--param", type=click.Choice(["M1d", "D"]), required=True, help="Swept parameter.")
@@ -1460,7 +1207,7 @@ def sweep(
     emit_json({**result.to_dict(), "output_dir": str(output), "files": files}, None)
 
 
-@main.group(epilog=_example("smcid plant scara -o plant.json"))
+@main.group(epilog=example("smcid plant scara -o plant.json"))
 def plant() -> None:
     """Describe a plant by its limits: plant.json.
 
@@ -1468,7 +1215,7 @@ def plant() -> None:
     """
 
 
-@plant.command("scara", epilog=_example("smcid plant scara -o plant.json"))
+@plant.command("scara", epilog=example("smcid plant scara -o plant.json"))
 @click.option(
     "--model",
     "model_path",
@@ -1511,7 +1258,7 @@ def plant_scara(
     emit_json(description.to_dict(), output)
 
 
-@main.command(epilog=_example("smcid demo -o demo_out --seed 0"))
+@main.command(epilog=example("smcid demo -o demo_out --seed 0"))
 @click.option(
     "-o",
     "--output",
@@ -1542,7 +1289,7 @@ def demo(out_dir: str, seed: int) -> None:
 
 
 @main.group(
-    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite")
+    epilog=example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite")
 )
 def fleet() -> None:
     """Identify a fleet's logs into SQLite and flag axes that drift."""
@@ -1550,7 +1297,7 @@ def fleet() -> None:
 
 @fleet.command(
     "identify",
-    epilog=_example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite"),
+    epilog=example("smcid fleet identify manifest.csv --config fleet.json --db fleet.sqlite"),
 )
 @click.argument("manifest_path", metavar="MANIFEST.csv", type=InputFile())
 @click.option("--config", "config_path", required=True, type=InputFile(), help="fleet.json")
@@ -1620,7 +1367,7 @@ def fleet_identify(
 
 @fleet.command(
     "drift",
-    epilog=_example("smcid fleet drift --db fleet.sqlite --report fleet.html -o drift.json"),
+    epilog=example("smcid fleet drift --db fleet.sqlite --report fleet.html -o drift.json"),
 )
 @click.option(
     "--db", "db_path", required=True, type=click.Path(dir_okay=False), help="fleet.sqlite"

@@ -36,7 +36,11 @@ def _imports(path: Path) -> set[str]:
 
 
 def _sources(folder: str) -> list[Path]:
-    return sorted((ROOT / folder).rglob("*.py")) if folder != "cli" else [ROOT / "cli.py"]
+    return (
+        sorted((ROOT / folder).rglob("*.py"))
+        if folder != "cli"
+        else [ROOT / "cli.py", ROOT / "_clikit.py"]
+    )
 
 
 @pytest.mark.parametrize("package", PACKAGES[:-1])

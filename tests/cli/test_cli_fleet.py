@@ -51,7 +51,7 @@ def _identify(folder: Path, db: Path, *extra: str):
 
 
 def test_identify_stores_every_axis_and_a_rerun_skips_them(fleet_dir, tmp_path, monkeypatch):
-    from smcid import cli
+    from smcid import _clikit as cli
 
     monkeypatch.setattr(cli, "_stderr_is_terminal", lambda: True)
     db = tmp_path / "fleet.sqlite"

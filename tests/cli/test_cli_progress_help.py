@@ -5,7 +5,7 @@ import inspect
 import pytest
 from click.testing import CliRunner
 
-from smcid import cli
+from smcid import _clikit as cli
 from smcid.cli import main
 
 

@@ -468,7 +468,7 @@ def test_every_file_option_of_every_command_is_typed_as_input_or_output():
     OutputFolder (the fleet database, updated in place by SQLite, is the one exception)."""
     import click
 
-    from smcid.cli import InputFile, OutputFile, OutputFolder
+    from smcid._clikit import InputFile, OutputFile, OutputFolder
 
     untyped = []
     for name, command in _commands(main):
