@@ -5,7 +5,7 @@ Per axis, with the conventions the model records (input timing, cut-off):
 - **force fit**: the inverse model predicts the force ``k u`` from the filtered output (the
   zero-phase Butterworth, central differences and parallel low-pass of docs/method.md §6);
   ``force_fit_percent = 100 (1 - |f - f̂| / |f - mean(f)|)`` on the decimated rows;
-- **simulation fit**: the model is simulated from u (ZOH steps, Coulomb friction with stick) and
+- **simulation fit**: the model is simulated from u (the exact stick-slip kernel) and
   compared with the output: a velocity log directly, a position log after removing the linear
   drift of the error (an integrating axis drifts from any small force error); null with the
   reason when the simulation cannot be compared (it leaves the float range);
@@ -30,6 +30,7 @@ from smcid._common.errors import DataError
 
 from ._bandwidth import choose_cutoff
 from ._filterbank import lowpass_taps
+from ._friction import FrictionCurve
 from ._logs import AxisLog
 from ._model import AxisModel, IdentifiedModel
 
@@ -295,10 +296,12 @@ def simulate(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Position (from 0) and velocity of the model driven by the held input u.
 
-    Over each sample the friction force is held at its value for the velocity at the start
-    (Fc sign(v) + offset; a resting axis stays at rest while the drive cannot overcome Fc),
-    and the linear part is stepped exactly. A ``"sample"``-timing model takes the force k u[n]
-    half a sample early, i.e. the held input of the next sample blended in (its convention).
+    The exact stick-slip motion of :mod:`smcid.identify._stickslip` with the model's friction
+    curve (:meth:`AxisModel.friction_curve`): the force k u held over each sample, a resting
+    axis stays at rest while the force is inside the curve's holding range. A ``"sample"``-timing
+    model takes the force k u[n] half a sample early, i.e. the held input of the next sample
+    blended in (its convention). A negative Fc (the lumped constant of a one-direction log)
+    is taken as part of the offset for the direction the log moves in.
 
     Parameters
     ----------
@@ -309,32 +312,28 @@ def simulate(
         Sampling rate, Hz.
     v0 : float
         Initial velocity, rad/s or m/s.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Position (rad, m; 0 at sample 0) and velocity (rad/s, m/s) at the samples.
     """
-    ts = 1.0 / fs_hz
-    a = math.exp(-model.B * ts / model.J)
-    tau = model.J / model.B
+    from ._stickslip import kernel_vector, simulate_held
+
     force = model.k * np.asarray(u, dtype=float)
     if model.input_timing == "sample":
         force = np.concatenate([0.5 * (force[:-1] + force[1:]), force[-1:]])
-    if model.Fc == 0.0 and model.offset == 0.0:
-        return _linear(force, a, tau, model.B, ts, v0)
-    return _with_friction(force, a, tau, model.B, model.Fc, model.offset, ts, v0)
+    vec = kernel_vector(model.J, _simulation_curve(model, force, v0))
+    return simulate_held(force, vec, ts_s=1.0 / fs_hz, v0=v0)
 
 
-def _linear(force, a, tau, b, ts, v0):
-    steady = force / b
-    # v[n+1] = a v[n] + (1 - a) steady[n]
-    v = sps.lfilter([0.0, 1.0 - a], [1.0, -a], steady, zi=[a * v0])[0]
-    v[0] = v0
-    dq = steady * ts + (v - steady) * tau * (1.0 - a)
-    q = np.concatenate([[0.0], np.cumsum(dq[:-1])])
-    return q, v
-
-
-def _with_friction(force, a, tau, b, fc, offset, ts, v0):
-    from ._simulate_kernel import friction_steps
-
-    return friction_steps(force, a, tau, b, fc, offset, ts, v0)
+def _simulation_curve(model: AxisModel, force: np.ndarray, v0: float) -> FrictionCurve:
+    """The model's friction curve; a negative Fc folded into the offset for the direction of
+    ``v0`` (else of the mean force): a one-direction log's lumped constant."""
+    if model.Fc >= 0.0:
+        return model.friction_curve()
+    direction = float(np.sign(v0) or np.sign(np.mean(force) - model.offset) or 1.0)
+    return FrictionCurve.coulomb(B=model.B, Fc=0.0, offset=model.offset + direction * model.Fc)
 
 
 @dataclass(frozen=True)

@@ -12,13 +12,10 @@ with the friction force ``f``:
 * stick (q' = 0): the axis stays exactly at rest while the applied force ``|k u - offset|``
   does not exceed the breakaway level Fs; ``f`` then balances it.
 
-Integration is event-accurate, not a smoothed sign. The drive holds u over each sample (ZOH),
-so without a Stribeck velocity the slip motion between events is an exponential in closed form;
-the instant the velocity reaches zero is solved exactly (``t = tau log(1 - v/v_ss)``), the stick
-condition is tested there, and the motion continues (stuck, or breaking away either way) for the
-rest of the sample. With a Stribeck velocity the slip is integrated by RK4 substeps and the zero
-crossing is located by bisection on the RK4 step. Either way the simulated velocity is exactly 0
-while stuck.
+Integration is event-accurate, not a smoothed sign: the drive holds u over each sample (ZOH) and
+the motion is advanced by the project's one stick-slip kernel (:mod:`smcid.identify._stickslip`:
+closed-form slip between events, exact zero crossings and stick tests, RK4 substeps with
+bisection under a Stribeck velocity). The simulated velocity is exactly 0 while stuck.
 
 The loop: at every sample t_n = n Ts the encoder reads the position (quantized to its step, plus
 white noise); a PD position loop (or any user loop) computes its output from that reading, the
@@ -37,12 +34,12 @@ import numba
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid.identify._friction import FrictionCurve
+from smcid.identify._stickslip import KERNEL_SIZE, advance, kernel_vector
 from smcid.smc_design.plant._ranges import TravelReport, require_inside, travel_report
 
-#: RK4 substeps per sample for the Stribeck model.
-STRIBECK_SUBSTEPS = 10
-#: Bisection steps locating a zero crossing inside an RK4 substep (2^-50 of the substep).
-_BISECTION_STEPS = 50
+#: Index of k in a plant vector (after the stick-slip kernel's coefficients).
+_K = KERNEL_SIZE
 
 
 def _positive(name: str, value: float) -> float:
@@ -265,106 +262,6 @@ class AxisRun:
         return {"time_s": self.t_s, "u": self.u, "q": self.q_meas}
 
 
-# ---- the exact (event-accurate) integrator ----------------------------------------------------
-@numba.njit(cache=True, inline="always")
-def _slip(q, v, force, direction, J, B, Fc, h):
-    """Exact slip motion over h s under a constant applied force and friction direction*Fc."""
-    tau = J / B
-    vss = (force - direction * Fc) / B
-    e = math.exp(-h / tau)
-    return q + vss * h + (v - vss) * tau * (1.0 - e), vss + (v - vss) * e
-
-
-@numba.njit(cache=True)
-def _advance_coulomb(q, v, force, J, B, Fc, Fs, h):
-    """Advance (q, v) over h s with a constant applied force; exact stick and slip events."""
-    remaining = h
-    # A sample holds at most a stop and one breakaway (the force is constant over it).
-    for _ in range(4):
-        if v == 0.0:
-            if abs(force) <= Fs:
-                return q, 0.0
-            direction = 1.0 if force > 0.0 else -1.0
-        else:
-            direction = 1.0 if v > 0.0 else -1.0
-        vss = (force - direction * Fc) / B
-        if vss * direction >= 0.0:
-            return _slip(q, v, force, direction, J, B, Fc, remaining)
-        tau = J / B
-        # v(t) = vss + (v - vss) exp(-t/tau) reaches 0 at t = tau log(1 - v/vss)
-        t_stop = tau * math.log1p(-v / vss)
-        if t_stop >= remaining:
-            return _slip(q, v, force, direction, J, B, Fc, remaining)
-        # exp(-t_stop/tau) = -vss / (v - vss), so the position has the closed form below
-        q = q + vss * t_stop + tau * v
-        v = 0.0
-        remaining -= t_stop
-        if remaining <= 0.0:
-            break
-    return q, v
-
-
-@numba.njit(cache=True, inline="always")
-def _stribeck_accel(v, force, direction, J, B, Fc, Fs, vs):
-    x = v / vs
-    return (force - B * v - direction * (Fc + (Fs - Fc) * math.exp(-x * x))) / J
-
-
-@numba.njit(cache=True)
-def _rk4(q, v, force, direction, J, B, Fc, Fs, vs, h):
-    """One RK4 step of the slip dynamics with the friction direction held fixed."""
-    a1 = _stribeck_accel(v, force, direction, J, B, Fc, Fs, vs)
-    v2 = v + 0.5 * h * a1
-    a2 = _stribeck_accel(v2, force, direction, J, B, Fc, Fs, vs)
-    v3 = v + 0.5 * h * a2
-    a3 = _stribeck_accel(v3, force, direction, J, B, Fc, Fs, vs)
-    v4 = v + h * a3
-    a4 = _stribeck_accel(v4, force, direction, J, B, Fc, Fs, vs)
-    q_new = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-    v_new = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return q_new, v_new
-
-
-@numba.njit(cache=True)
-def _advance_stribeck(q, v, force, J, B, Fc, Fs, vs, h, nsub):
-    """Advance (q, v) over h s: RK4 substeps, zero crossings located by bisection."""
-    sub = h / nsub
-    t = 0.0
-    while t < h * (1.0 - 1e-12):
-        dt = min(sub, h - t)
-        if v == 0.0:
-            if abs(force) <= Fs:
-                return q, 0.0
-            direction = 1.0 if force > 0.0 else -1.0
-        else:
-            direction = 1.0 if v > 0.0 else -1.0
-        q_new, v_new = _rk4(q, v, force, direction, J, B, Fc, Fs, vs, dt)
-        if v_new * direction > 0.0:
-            q, v = q_new, v_new
-            t += dt
-            continue
-        lo, hi = 0.0, dt
-        for _ in range(_BISECTION_STEPS):
-            mid = 0.5 * (lo + hi)
-            _, v_mid = _rk4(q, v, force, direction, J, B, Fc, Fs, vs, mid)
-            if v_mid * direction > 0.0:
-                lo = mid
-            else:
-                hi = mid
-        q, _ = _rk4(q, v, force, direction, J, B, Fc, Fs, vs, hi)
-        v = 0.0
-        t += hi
-    return q, v
-
-
-@numba.njit(cache=True)
-def _advance(q, v, force, plant_vec, h):
-    J, B, Fc, Fs, vs = plant_vec[0], plant_vec[1], plant_vec[2], plant_vec[3], plant_vec[4]
-    if vs > 0.0:
-        return _advance_stribeck(q, v, force, J, B, Fc, Fs, vs, h, STRIBECK_SUBSTEPS)
-    return _advance_coulomb(q, v, force, J, B, Fc, Fs, h)
-
-
 @numba.njit(cache=True)
 def _measure(q, step, noise):
     if step > 0.0:
@@ -375,7 +272,12 @@ def _measure(q, step, noise):
 @numba.njit(cache=True)
 def _run_pd(q0, u_test, q_ref, dq_ref, noise, plant_vec, loop_vec, ts, out_q, out_v, out_u, out_m):
     """The sampled PD loop for every run of a batch; outputs (n_batch, n) written in place."""
-    k, offset, step, u_limit = plant_vec[5], plant_vec[6], plant_vec[7], plant_vec[8]
+    k, offset, step, u_limit = (
+        plant_vec[_K],
+        plant_vec[_K + 1],
+        plant_vec[_K + 2],
+        plant_vec[_K + 3],
+    )
     kp, kd, alpha, closed = loop_vec[0], loop_vec[1], loop_vec[2], loop_vec[3]
     n_batch, n = noise.shape
     for b in range(n_batch):
@@ -394,14 +296,24 @@ def _run_pd(q0, u_test, q_ref, dq_ref, noise, plant_vec, loop_vec, ts, out_q, ou
                 u += kp * (q0[b] + q_ref[i] - m) + kd * (dq_ref[i] - dq_f)
             u = min(max(u, -u_limit), u_limit)
             out_u[b, i] = u
-            q, v = _advance(q, v, k * u - offset, plant_vec, ts)
+            q, v = advance(q, v, k * u - offset, plant_vec, ts)
 
 
 def _plant_vector(plant: AxisPlant, encoder_step: float, u_limit: float) -> np.ndarray:
-    vs = 0.0 if plant.stribeck_velocity is None else plant.stribeck_velocity
-    return np.array(
-        [plant.J, plant.B, plant.Fc, plant.Fs, vs, plant.k, plant.offset, encoder_step, u_limit]
+    """The stick-slip kernel's coefficients (offset 0: the loops subtract it from the applied
+    force), then k, offset, encoder step and input limit."""
+    curve = FrictionCurve(
+        Fc_pos=plant.Fc,
+        Fc_neg=plant.Fc,
+        Fv_pos=plant.B,
+        Fv_neg=plant.B,
+        Fs_pos=plant.Fs,
+        Fs_neg=plant.Fs,
+        vs=plant.stribeck_velocity,
+        delta=2.0,
     )
+    extras = [plant.k, plant.offset, encoder_step, u_limit]
+    return np.concatenate([kernel_vector(plant.J, curve), extras])
 
 
 def _series(value: Any, n: int, name: str, default: float = 0.0) -> np.ndarray:
@@ -544,7 +456,7 @@ def _run_user_loop(
     reset = getattr(loop, "reset", None)
     if callable(reset):
         reset()
-    k, offset, step, limit = plant_vec[5], plant_vec[6], plant_vec[7], plant_vec[8]
+    k, offset, step, limit = plant_vec[_K], plant_vec[_K + 1], plant_vec[_K + 2], plant_vec[_K + 3]
     q, v = q0, 0.0
     for i in range(u_test.size):
         out["q"][b, i], out["v"][b, i] = q, v
@@ -555,12 +467,12 @@ def _run_user_loop(
             raise DataError(f"the user loop returned u={u!r} at sample {i}")
         u = min(max(u, -limit), limit)
         out["u"][b, i] = u
-        q, v = _advance(q, v, k * u - offset, plant_vec, ts)
+        q, v = advance(q, v, k * u - offset, plant_vec, ts)
 
 
 # ---- many independent axes at once (a controller over several axes, Monte-Carlo batches) ------
 def plant_vectors(plants: Sequence[Sequence[AxisPlant]]) -> np.ndarray:
-    """The kernel's coefficients of ``plants[b][a]`` (run b, axis a), shape (n_batch, n_axes, 9)."""
+    """The coefficients of ``plants[b][a]`` (run b, axis a), shape (n_batch, n_axes, 14)."""
     return np.array([[_plant_vector(p, 0.0, math.inf) for p in row] for row in plants])
 
 
@@ -574,4 +486,4 @@ def advance_axes(q, v, force, plant_vecs, h):
     """
     for b in range(q.shape[0]):
         for a in range(q.shape[1]):
-            q[b, a], v[b, a] = _advance(q[b, a], v[b, a], force[b, a], plant_vecs[b, a], h)
+            q[b, a], v[b, a] = advance(q[b, a], v[b, a], force[b, a], plant_vecs[b, a], h)
