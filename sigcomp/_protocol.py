@@ -500,11 +500,24 @@ def reciprocating(
     seed : int, optional
         Recorded only.
 
+    Returns
+    -------
+    ReciprocatingProtocol
+        The position reference, the test signal and where each analysed period lies; its
+        ``signal.json`` (:func:`protocol_to_json`) lets ``identify`` find the periods in a log.
+
     Raises
     ------
     DataError
         A parameter out of range, or not even one period fits in a stroke (the message says
         how long the stroke must be).
+
+    Examples
+    --------
+    >>> from smcid import sigcomp
+    >>> protocol = sigcomp.reciprocating(0.3, 0.2, n_samples=512, periods=4, amplitude=0.1)
+    >>> protocol.periods, protocol.position_unit
+    (4, 'rad')
     """
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise DataError(f"periods={periods!r} must be an integer >= 1")
@@ -623,6 +636,16 @@ def protocol_to_csv(protocol: ReciprocatingProtocol) -> str:
 
 def load_excitation(path: str | Path) -> ExcitationSignal | ReciprocatingProtocol:
     """Read a ``signal.json``: a plain test signal or a reciprocating protocol (by its schema).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (``excite`` writes it beside ``signal.csv``).
+
+    Returns
+    -------
+    ExcitationSignal or ReciprocatingProtocol
+        What the file describes.
 
     Raises
     ------

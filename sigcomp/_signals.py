@@ -560,12 +560,43 @@ def log_sweep(
 
 
 def signal_to_json(sig: ExcitationSignal) -> str:
-    """The text of ``signal.json`` for ``sig`` (stable key order, 2-space indent)."""
+    """The text of ``signal.json`` for a test signal.
+
+    Parameters
+    ----------
+    sig : ExcitationSignal
+        The signal to describe.
+
+    Returns
+    -------
+    str
+        JSON with every parameter of ``sig`` (stable key order, 2-space indent);
+        :func:`load_signal` reads it back.
+
+    Examples
+    --------
+    >>> import json
+    >>> from smcid import sigcomp
+    >>> sig = sigcomp.oatsp(256, periods=2)
+    >>> text = sigcomp.signal_to_json(sig)
+    >>> sigcomp.ExcitationSignal.from_dict(json.loads(text)) == sig
+    True
+    """
     return dumps_json(sig.to_dict())
 
 
 def load_signal(path: str | Path) -> ExcitationSignal:
     """Read a ``signal.json`` sidecar written by ``smcid excite``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    ExcitationSignal
+        The signal it describes (the same waveform, bit for bit).
 
     Raises
     ------
@@ -579,7 +610,18 @@ def load_signal(path: str | Path) -> ExcitationSignal:
 
 
 def signal_to_csv(sig: ExcitationSignal) -> str:
-    """The text of ``signal.csv``: columns ``time_s,u``, warm-up periods first, full precision."""
+    """The text of ``signal.csv`` for a test signal.
+
+    Parameters
+    ----------
+    sig : ExcitationSignal
+        The signal to write.
+
+    Returns
+    -------
+    str
+        Columns ``time_s,u`` (s, input units), warm-up periods first, full precision.
+    """
     table = np.column_stack([sig.time_s(), sig.waveform()])
     buffer = io.StringIO()
     np.savetxt(buffer, table, fmt="%.17g", delimiter=",", header="time_s,u", comments="")
