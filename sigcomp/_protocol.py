@@ -515,9 +515,9 @@ def reciprocating(
     Examples
     --------
     >>> from smcid import sigcomp
-    >>> protocol = sigcomp.reciprocating(0.3, 0.2, n_samples=512, periods=4, amplitude=0.1)
-    >>> protocol.periods, protocol.position_unit
-    (4, 'rad')
+    >>> protocol = sigcomp.reciprocating(0.3, 0.2, n_samples=512, periods=16, amplitude=0.1)
+    >>> protocol.strokes, protocol.periods_per_stroke, protocol.periods
+    (16, 1, 16)
     """
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise DataError(f"periods={periods!r} must be an integer >= 1")
