@@ -15,7 +15,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 # Bytecode for the project's own modules: where PYTHONDONTWRITEBYTECODE is set, every command
-# would otherwise compile them again (about 25 ms of each `smcid identify`).
+# would otherwise compile them again.
 PACKAGES := __init__.py cli.py _common sigcomp identify smc_design
 SOURCES := __init__.py cli.py $(shell find _common sigcomp identify smc_design -name '*.py')
 $(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
@@ -40,7 +40,7 @@ test: install browser
 test-fast: install
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not scale"
 
-# The full-scale acceptance runs (the 100-robot, 60-day fleet: about an hour on 2 cores).
+# The full-scale acceptance runs (the 100-robot, 60-day fleet; docs/fleet.md).
 test-scale: install
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m scale
 

@@ -4,10 +4,10 @@ numpy asks the kernel (``madvise(MADV_HUGEPAGE)``) to back every large array wit
 Where the kernel's huge-page defragmentation policy is ``madvise`` or ``defer+madvise`` (the
 default of many distributions), a fault in such a region compacts memory synchronously when
 no huge page is free, and on a long-running or virtual machine that stall can cost more than
-the pages save: measured on a 2-core VM, a first difference of 3.6 M samples took 125 ms with
-the hint and 15 ms without, and identifying a 3.6 M-row CSV log 2.9-3.8 s with the hint
-against 1.9-2.0 s without, most of the difference system time (numpy issue 31590 describes
-the mechanism). numpy reads its switch,
+the pages save: a first difference of millions of samples, and so an identification of a long
+log, then spends most of its time in the kernel (docs/benchmarks.md has the figures measured
+with and without the hint; numpy's issue tracker, issue 31590, describes the mechanism). numpy
+reads its switch,
 ``NUMPY_MADVISE_HUGEPAGE``, once, when it is imported; the ``smcid`` command sets it to ``0``
 before that, on such kernels, unless the user has set it (``NUMPY_MADVISE_HUGEPAGE=1`` keeps
 the hint). Library users decide for their own process.

@@ -65,7 +65,7 @@ def read_csv_columns(path: Path, source: BinaryIO, columns: Sequence[str]) -> di
     header = _read_header(path, source)
     positions = _column_positions(path, header, columns)
     used = sorted(set(positions.values()))
-    # pandas is imported here, for CSV only: it took a third of a .mat or Parquet run.
+    # pandas is imported here, for CSV only: its import is a large part of a short run.
     import pandas as pd
 
     try:

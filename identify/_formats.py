@@ -142,9 +142,9 @@ _POOL_SWAP = threading.Lock()
 
 def _read_parquet(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     """Into the system allocator, memory-mapped: into pyarrow's default pool (mimalloc) the
-    read and the numpy work after it took 2 to 6 times longer (page faults); and through
-    ParquetFile rather than read_table, whose dataset layer imports pandas (0.2 s). One reader
-    at a time swaps the default pool, and puts it back."""
+    read and the numpy work after it fault in fresh pages again and again; and through
+    ParquetFile rather than read_table, whose dataset layer imports pandas. One reader at a
+    time swaps the default pool, and puts it back (docs/benchmarks.md: the read's speed)."""
     pa = require("pyarrow", extra="formats", purpose=f"{path}: reading a Parquet log")
     require("pyarrow.parquet", extra="formats", purpose=f"{path}: reading a Parquet log")
 
