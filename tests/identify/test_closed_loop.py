@@ -1,6 +1,6 @@
 """Identification from a closed-loop log of the reciprocating protocol, on a stick-slip axis.
 
-The plant is the issue's axis (J = 0.204, B = 1.27, Coulomb 0.3 with breakaway 0.4, offset
+The plant is a light rotary axis (J = 0.204, B = 1.27, Coulomb 0.3 with breakaway 0.4, offset
 0.05) under a 5 Hz PD position loop; the encoder has a 1e-5 rad step, and the white noise is set
 for a 40 dB output SNR (1 % of the RMS of the position the test signal moves).
 """

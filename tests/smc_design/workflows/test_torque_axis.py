@@ -113,7 +113,7 @@ def test_closed_loop_on_the_drawn_axes_has_no_violation_outside_the_band(fast):
 
 
 def test_c_15_tracks_10x_better_than_the_best_slope_the_relay_law_allowed(rows):
-    """The issue's figure: against the best c < B/J design under the law it had (Eq. 13-14)."""
+    """The acceptance figure: against the best c < B/J design under the law it had (Eq. 13-14)."""
     fast, slow_relay = rows[True, "smc"], rows[False, "smc-plain"]
     assert slow_relay.c == pytest.approx(AXIS.best_slow_slope()) and slow_relay.s_gain == 0
     assert fast.max_error_median <= 0.1 * slow_relay.max_error_median
