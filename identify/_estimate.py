@@ -102,13 +102,21 @@ def identify_axis(
         :mod:`smcid.identify._loop`), ``"open"`` or ``"closed"``; in ``diagnostics.loop``.
         IDIM-LS on a closed loop warns of the loop's bias and names the remedy.
 
-    Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
-    a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+    Returns
+    -------
+    AxisModel
+        The identified axis: its parameters with standard errors, the method and why, the
+        fit, the warnings and the method's diagnostics (an axis of model.json).
 
     Raises
     ------
     DataError
         Invalid option or data unsuitable for the chosen method.
+
+    Notes
+    -----
+    Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
