@@ -52,6 +52,7 @@ from ._idim import (
     one_sign_note,
 )
 from ._idim_rows import FrictionRows, check_rows, coulomb_column, friction_rows
+from ._iv_check import IvCheck, check_iv
 from ._leastsq import least_squares, norm_of, rms_of
 from ._logs import AxisLog
 from ._loop_sim import simulate_loop, tracking_rms
@@ -128,6 +129,8 @@ class IvResult(ParameterView):
         As :class:`~smcid.identify._idim.IdimResult` (for the rest check).
     velocity_sign : int or None
         +1 or -1 when the velocity keeps that sign (Fc holds the lumped ``Fc + sign offset``).
+    sensitivity : dict or None
+        The refits of :mod:`smcid.identify._iv_check`, JSON-safe; None when not run.
     """
 
     parameters: ParameterEstimate
@@ -151,6 +154,7 @@ class IvResult(ParameterView):
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
     velocity_sign: int | None = None
+    sensitivity: dict[str, Any] | None = None
     delay_s: float = 0.0
 
     def diagnostics(self) -> dict[str, Any]:
@@ -177,6 +181,7 @@ class IvResult(ParameterView):
             "relative_error_norm": self.relative_error_norm,
             "iv": iv,
             **sign,
+            **({} if self.sensitivity is None else {"sensitivity": self.sensitivity}),
         }
 
 
@@ -406,6 +411,7 @@ def identify_idim_iv(
     zero_velocity: float | None = None,
     input_timing: str = "held",
     max_iterations: int = MAX_ITERATIONS,
+    check: bool = True,
 ) -> IvResult:
     """Estimate J, B, Fc and offset from a closed-loop log by instrumental variables.
 
@@ -430,6 +436,10 @@ def identify_idim_iv(
         ``"held"`` or ``"sample"`` (as IDIM-LS).
     max_iterations : int
         Most simulations of the model in the loop.
+    check : bool
+        Refit with a narrower band and more rows near zero velocity left out
+        (:mod:`smcid.identify._iv_check`): a significant and material move fails the check
+        (``diagnostics.sensitivity``, exit 3 in the CLI) and widens the interval.
 
     Returns
     -------
@@ -497,6 +507,14 @@ def identify_idim_iv(
         del info["schema"]
         warnings += _controller_warnings(mismatch, converged, iterations)
     warnings += _instrument_warnings(solution)
+    checked = None
+    if check:
+        source = reference if controller is None else run.position
+        checked = _check(
+            log, source, estimate, rows, k=k, friction=friction, input_timing=input_timing,
+            cutoff_hz=filters.cutoff_hz,
+        )  # fmt: skip
+        warnings += checked.warnings()
     sign = int(np.sign(rows.friction.coulomb[0])) if rows.one_sign else None
     if sign is not None:
         warnings.append(one_sign_note(sign))
@@ -522,6 +540,53 @@ def identify_idim_iv(
         warnings=tuple(warnings),
         near_zero_share=None if rows.friction is None else excluded / max(candidates, 1),
         velocity_sign=sign,
+        sensitivity=None if checked is None else checked.to_dict(estimate),
+    )
+
+
+def _check(
+    log: AxisLog,
+    source: np.ndarray,
+    estimate: ParameterEstimate,
+    rows: _Rows,
+    *,
+    k: float,
+    friction: bool,
+    input_timing: str,
+    cutoff_hz: float,
+) -> IvCheck:
+    """The IV refitted with a narrower band and more rows near zero velocity left out, with
+    the final instruments' noise-free position ``source`` (:mod:`smcid.identify._iv_check`)."""
+
+    def refit(cut: float, threshold: float) -> tuple[ParameterEstimate, int] | None:
+        try:
+            filters = _design(
+                log, k=k, cutoff_hz=cut, decimation=None, delays=0, input_timing=input_timing
+            )
+            other, regressor = _measured(log, filters, friction, threshold)
+            if other.names != rows.names:
+                return None
+            force = _force(log, filters)[other.grid]
+            solution = iv_solve(
+                regressor,
+                other.instruments(log, source),
+                force,
+                other.names,
+                log.name,
+                lags=hac_lags(filters, other.n_rows),
+            )
+        except DataError:  # too few rows, a cut-off too low for the log, singular
+            return None
+        return _estimate(solution, other), other.n_rows
+
+    fr = rows.friction
+    return check_iv(
+        estimate,
+        rows.n_rows,
+        refit,
+        cutoff_hz=cutoff_hz,
+        zero_velocity=0.0 if fr is None else fr.threshold,
+        default_zero_velocity=None if fr is None else fr.check_threshold,
     )
 
 

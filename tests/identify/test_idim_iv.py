@@ -115,7 +115,10 @@ def test_the_benchmark_axis_gives_its_published_values():
     for name, (value, sigma) in published.items():
         assert abs(getattr(fit, name) - value) < 0.5 * sigma, name
     assert fit.controller["mismatch"] < 0.01
-    assert fit.converged and not fit.warnings
+    assert fit.converged
+    # Leaving the rows near zero velocity out moves the symmetric Coulomb model (this axis'
+    # viscous friction differs by direction): the check may say so, and nothing else.
+    assert set(fit.sensitivity["causes"]) <= {"zero_velocity"}
 
 
 def test_the_model_records_the_estimator_and_the_loop(sim):
