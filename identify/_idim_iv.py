@@ -55,7 +55,7 @@ from ._idim_rows import FrictionRows, check_rows, coulomb_column, friction_rows
 from ._iv_check import IvCheck, check_iv
 from ._leastsq import least_squares, norm_of, rms_of
 from ._logs import AxisLog
-from ._loop_sim import simulate_loop, tracking_rms
+from ._loop_sim import replay_law, simulate_loop, tracking_rms
 from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
 
 #: The instruments' kinds.
@@ -203,32 +203,56 @@ class _Rows:
     def columns(
         self, acceleration: np.ndarray, velocity: np.ndarray, coulomb: np.ndarray | None
     ) -> list[np.ndarray]:
-        """``[q'', q', (sign(q'),) (1)]`` at the rows, in the order of :attr:`names`."""
+        """``[q'', q', sign(q'), 1]`` at the rows, in the order of :attr:`names`; with one
+        velocity sign ``[q'', q', |sign(q')|]``, the constant force acting while the axis
+        moves (as IDIM-LS)."""
         out = [acceleration[self.grid], velocity[self.grid]]
-        if self.friction is not None:
-            if not self.one_sign:
-                out.append(coulomb)
-            out.append(np.ones(self.n_rows))
+        if self.friction is not None and self.one_sign:
+            out.append(np.abs(coulomb))
+        elif self.friction is not None:
+            out += [coulomb, np.ones(self.n_rows)]
         return out
 
-    def instruments(self, log: AxisLog, position: np.ndarray) -> list[np.ndarray]:
+    def noise_free(self, log: AxisLog, position: np.ndarray) -> _NoiseFree:
         """A noise-free position (simulated, or the reference) through the measured one's
-        filters, at the same rows: the instruments."""
+        filters, on the whole grid: the instruments of any rows (:meth:`instruments`)."""
         noise_free = replace(log, y=np.asarray(position, dtype=float))
         columns = _output_columns(noise_free, self.filters, friction=self.friction is not None)
+        sign = np.sign(columns.pop()) if self.friction is not None else None
+        return _NoiseFree(columns[0], columns[1], sign)
+
+    def instruments(self, source: _NoiseFree) -> list[np.ndarray]:
+        """The instruments at these rows."""
         coulomb = None
         if self.friction is not None:
-            sign = np.sign(columns.pop())
             f = self.filters
-            coulomb = coulomb_column(sign, f.taps, self.indices, f.decimation, f.bank)
-        return self.columns(columns[0], columns[1], coulomb)
+            coulomb = coulomb_column(source.sign, f.taps, self.indices, f.decimation, f.bank)
+        return self.columns(source.acceleration, source.velocity, coulomb)
+
+
+@dataclass(frozen=True)
+class _NoiseFree:
+    """A noise-free position's filtered columns: acceleration and velocity on the grid, the
+    full-rate sign of its velocity (None without friction)."""
+
+    acceleration: np.ndarray
+    velocity: np.ndarray
+    sign: np.ndarray | None
 
 
 def _measured(
-    log: AxisLog, filters: _Filters, friction: bool, zero_velocity: float | None
+    log: AxisLog,
+    filters: _Filters,
+    friction: bool,
+    zero_velocity: float | None,
+    columns: list[np.ndarray] | None = None,
 ) -> tuple[_Rows, list[np.ndarray]]:
-    """The rows (with IDIM-LS's zero-velocity exclusion) and the measured regressor at them."""
-    columns = _output_columns(log, filters, friction=friction)
+    """The rows (with IDIM-LS's zero-velocity exclusion) and the measured regressor at them;
+    ``columns`` are the output's filtered columns when already computed (left unchanged)."""
+    if columns is None:
+        columns = _output_columns(log, filters, friction=friction)
+    else:
+        columns = [*columns[:2], *(np.array(c) for c in columns[2:])]  # the velocity is overwritten
     kept, keep = _rows(log.n_samples, filters, 0)
     rows = None
     if friction:
@@ -459,14 +483,16 @@ def identify_idim_iv(
         log, k=k, cutoff_hz=cutoff_hz, decimation=None, delays=0, input_timing=input_timing
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
-    rows, regressor = _measured(log, filters, friction, zero_velocity)
+    output = _output_columns(log, filters, friction=friction)
+    rows, regressor = _measured(log, filters, friction, zero_velocity, output)
     force = _force(log, filters)[rows.grid]
     ls = _estimate(least_squares(regressor, force, rows.names, log.name), rows)
     lags = hac_lags(filters, rows.n_rows)
     warnings: list[str] = []
     info = None
     if controller is None:
-        instruments = rows.instruments(log, reference)
+        source = rows.noise_free(log, reference)
+        instruments = rows.instruments(source)
         solution = iv_solve(regressor, instruments, force, rows.names, log.name, lags=lags)
         estimate, iterations, converged = _estimate(solution, rows), 0, True
     else:
@@ -490,13 +516,14 @@ def identify_idim_iv(
                 fs_hz=log.fs_hz,
                 q0=float(log.y[0]),
             )
-            instruments = rows.instruments(log, run.position)
+            source = rows.noise_free(log, run.position)
+            instruments = rows.instruments(source)
             solution = iv_solve(regressor, instruments, force, rows.names, log.name, lags=lags)
             new = _estimate(solution, rows)
             iterations += 1
             converged = _moved_sigmas(new, estimate) <= CONVERGED_SIGMAS
             estimate = new
-        logged = controller.output(reference, log.y, log.fs_hz)
+        logged = replay_law(controller, reference, log.y, fs_hz=log.fs_hz)
         mismatch = rms_of(log.u - logged) / max(rms_of(log.u), np.finfo(float).tiny)
         info = {
             **controller.to_dict(),
@@ -509,10 +536,10 @@ def identify_idim_iv(
     warnings += _instrument_warnings(solution)
     checked = None
     if check:
-        source = reference if controller is None else run.position
+        position = reference if controller is None else run.position
         checked = _check(
-            log, source, estimate, rows, k=k, friction=friction, input_timing=input_timing,
-            cutoff_hz=filters.cutoff_hz,
+            log, position, estimate, rows, k=k, friction=friction, input_timing=input_timing,
+            reuse=(output, source),
         )  # fmt: skip
         warnings += checked.warnings()
     sign = int(np.sign(rows.friction.coulomb[0])) if rows.one_sign else None
@@ -546,30 +573,38 @@ def identify_idim_iv(
 
 def _check(
     log: AxisLog,
-    source: np.ndarray,
+    position: np.ndarray,
     estimate: ParameterEstimate,
     rows: _Rows,
     *,
     k: float,
     friction: bool,
     input_timing: str,
-    cutoff_hz: float,
+    reuse: tuple[list[np.ndarray], _NoiseFree],
 ) -> IvCheck:
     """The IV refitted with a narrower band and more rows near zero velocity left out, with
-    the final instruments' noise-free position ``source`` (:mod:`smcid.identify._iv_check`)."""
+    the final instruments' noise-free ``position`` (:mod:`smcid.identify._iv_check`); at the
+    fit's own band its filtered columns (``reuse``: the output's and the instruments') serve."""
+    cutoff_hz = rows.filters.cutoff_hz
 
     def refit(cut: float, threshold: float) -> tuple[ParameterEstimate, int] | None:
         try:
-            filters = _design(
-                log, k=k, cutoff_hz=cut, decimation=None, delays=0, input_timing=input_timing
-            )
-            other, regressor = _measured(log, filters, friction, threshold)
+            if cut == cutoff_hz:
+                filters, (output, source) = rows.filters, reuse
+            else:
+                filters = _design(
+                    log, k=k, cutoff_hz=cut, decimation=None, delays=0, input_timing=input_timing
+                )
+                output, source = None, None
+            other, regressor = _measured(log, filters, friction, threshold, output)
             if other.names != rows.names:
                 return None
+            if source is None:
+                source = other.noise_free(log, position)
             force = _force(log, filters)[other.grid]
             solution = iv_solve(
                 regressor,
-                other.instruments(log, source),
+                other.instruments(source),
                 force,
                 other.names,
                 log.name,

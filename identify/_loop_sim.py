@@ -44,46 +44,88 @@ class LoopRun:
     input: np.ndarray
 
 
+@numba.njit(cache=True, inline="always")
+def _law(state, r, y, law, fs):  # pragma: no cover (compiled)
+    """The controller's output for reference ``r`` and measurement ``y`` at one sample,
+    before the delay; ``state`` (integral, y[n-1], y[n-2], r[n-1], r[n-2], low-passed dy,
+    low-passed dr) is updated."""
+    kp, ki_ts, kd, on_error, kind, a, u_min, u_max = law[:8]
+    e = r - y
+    state[0] += e
+    if kind == 0.0:
+        dy, dr = (y - state[1]) * fs, (r - state[3]) * fs
+    elif kind == 1.0:
+        dy, dr = 0.5 * (y - state[2]) * fs, 0.5 * (r - state[4]) * fs
+    else:
+        state[5] = a * state[5] + (1.0 - a) * (y - state[1]) * fs
+        state[6] = a * state[6] + (1.0 - a) * (r - state[3]) * fs
+        dy, dr = state[5], state[6]
+    state[2], state[1] = state[1], y
+    state[4], state[3] = state[3], r
+    u = kp * e + ki_ts * state[0] + kd * (on_error * dr - dy)
+    return min(max(u, u_min), u_max)
+
+
+@numba.njit(cache=True)
+def _start(y0, r0):  # pragma: no cover (compiled)
+    """The law's state before the first sample: the signals at their first value."""
+    state = np.zeros(7)
+    state[1] = state[2] = y0
+    state[3] = state[4] = r0
+    return state
+
+
 @numba.njit(cache=True)
 def _loop(reference, law, vec, k, ts, q0, v0, limit, out_q, out_u):  # pragma: no cover
     """The sample loop (compiled); returns how many samples ran before any divergence."""
-    kp, ki_ts, kd, on_error, kind, a, u_min, u_max = law[:8]
     d = int(law[8])
     fs = 1.0 / ts
     ring = np.zeros(d + 1)
+    state = _start(q0, reference[0])
     q, v = q0, v0
-    integral = 0.0
-    y1 = y2 = q0
-    r1 = r2 = reference[0]
-    vy = vr = 0.0
     first = 0.0
     for i in range(reference.size):
         y = q
-        r = reference[i]
         out_q[i] = y
-        if not abs(y - r) <= limit:
+        if not abs(y - reference[i]) <= limit:
             return i
-        e = r - y
-        integral += e
-        if kind == 0.0:
-            dy, dr = (y - y1) * fs, (r - r1) * fs
-        elif kind == 1.0:
-            dy, dr = 0.5 * (y - y2) * fs, 0.5 * (r - r2) * fs
-        else:
-            vy = a * vy + (1.0 - a) * (y - y1) * fs
-            vr = a * vr + (1.0 - a) * (r - r1) * fs
-            dy, dr = vy, vr
-        u = kp * e + ki_ts * integral + kd * (on_error * dr - dy)
-        u = min(max(u, u_min), u_max)
+        u = _law(state, reference[i], y, law, fs)
         if i == 0:
             first = u
         ring[i % (d + 1)] = u
         u = ring[(i - d) % (d + 1)] if i >= d else first
         out_u[i] = u
         q, v = advance(q, v, k * u, vec, ts)
-        y2, y1 = y1, y
-        r2, r1 = r1, r
     return reference.size
+
+
+@numba.njit(cache=True)
+def _replay(reference, position, law, ts, out_u):  # pragma: no cover (compiled)
+    """The law's output for a logged position (no simulation)."""
+    d = int(law[8])
+    fs = 1.0 / ts
+    state = _start(position[0], reference[0])
+    first = 0.0
+    for i in range(reference.size):
+        u = _law(state, reference[i], position[i], law, fs)
+        if i == 0:
+            first = u
+        out_u[i] = u
+    if d:
+        out_u[d:] = out_u[: out_u.size - d].copy()
+        out_u[:d] = first
+
+
+def replay_law(
+    controller: Controller, reference: np.ndarray, position: np.ndarray, *, fs_hz: float
+) -> np.ndarray:
+    """The controller's output for a logged ``position`` and ``reference`` (rad or m), as the
+    compiled loop computes it: :meth:`Controller.output` in one pass, no temporaries."""
+    r = np.ascontiguousarray(reference, dtype=float)
+    y = np.ascontiguousarray(position, dtype=float)
+    u = np.empty(r.size)
+    _replay(r, y, controller.kernel_vector(fs_hz), 1.0 / fs_hz, u)
+    return u
 
 
 def simulate_loop(

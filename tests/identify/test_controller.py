@@ -131,3 +131,22 @@ def test_a_lowpass_corner_above_nyquist_is_refused():
     law = Controller(kp=1.0, velocity="lowpass", velocity_hz=600.0)
     with pytest.raises(DataError, match=r"velocity_hz=600 must be below fs/2 = 500 Hz"):
         law.output(np.zeros(10), np.zeros(10), 1000.0)
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        _pd(velocity="lowpass", velocity_hz=200.0, ki=2.0),
+        _pd(velocity="two-tap", derivative="error", u_min=-1.0, u_max=1.0, delay_samples=3),
+    ],
+)
+def test_the_compiled_replay_is_the_law(law, sim):
+    """The one-pass law the IV checks the log with equals the vectorised law."""
+    from smcid.identify._loop_sim import replay_law
+
+    rng = np.random.default_rng(3)
+    ref = sim.band_noise(3000, 3.0, rms=0.5, rng=rng)
+    y = ref + 0.01 * rng.standard_normal(3000)
+    np.testing.assert_allclose(
+        replay_law(law, ref, y, fs_hz=1000.0), law.output(ref, y, 1000.0), atol=1e-9
+    )
