@@ -20,7 +20,14 @@ numpy's default and pays those stalls. So read_csv runs twice: as a user would r
 (``read_csv_small_pages``, the like-for-like peer); both ratios are printed. This process
 (the in-process split) follows smcid's policy.
 
-Usage: ``python bench/bench_identify.py [--rows N] [--repeats R]``
+A closed-loop log of the same size (the four axes in PD loops tracking band-limited
+references, quantized encoder, drive noise; columns u, q and the reference r per axis) is
+identified with its references and controllers (the default estimator is then IDIM-IV) and with
+``--estimator ls``, against ``pandas.read_csv`` of it with small pages
+(``identify_iv_vs_read_csv_small_pages``; ``--no-closed-loop`` skips it). In process, the
+Parquet log is read against the CSV (``in_process_read_log_csv_over_parquet``).
+
+Usage: ``python bench/bench_identify.py [--rows N] [--repeats R] [--no-closed-loop]``
 """
 
 from __future__ import annotations
@@ -36,11 +43,13 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from smcid._common.memory import hugepage_hints_stall, prefer_small_pages
 
 prefer_small_pages()  # before numpy loads, as the smcid command does
 
+import numba  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import signal  # noqa: E402
@@ -77,6 +86,55 @@ def _write_log(path: Path, rows: int, seed: int = 0) -> dict[str, tuple[float, f
     return truth
 
 
+#: The closed-loop log's position loops: PD, this bandwidth (zeta 0.7), backward-difference
+#: velocity; each tracks band-limited noise (this corner, rad RMS), quantized encoder, white
+#: drive noise (per unit input, RMS).
+LOOP_HZ, REFERENCE_HZ, REFERENCE_RAD, DRIVE_NOISE = 15.0, 1.0, 1.0, 0.05
+
+
+@numba.njit(cache=True)
+def _pd_loop(ref, noise, J, B, kp, kd, quantum, fs):  # pragma: no cover (compiled)
+    """u and the quantized position of J q'' + B q' = u + noise under a PD on the measurement."""
+    n = ref.size
+    a = math.exp(-B / (J * fs))
+    u = np.empty(n)
+    y = np.empty(n)
+    q = v = 0.0
+    last = 0.0
+    for i in range(n):
+        y[i] = quantum * np.round(q / quantum)
+        if i == 0:
+            last = y[0]
+        u[i] = kp * (ref[i] - y[i]) - kd * (y[i] - last) * fs
+        last = y[i]
+        vss = (u[i] + noise[i]) / B
+        q += vss / fs + (v - vss) * (J / B) * (1.0 - a)
+        v = vss + (v - vss) * a
+    return u, y
+
+
+def _write_closed_loop_log(path: Path, rows: int, seed: int = 1) -> dict[str, Any]:
+    """The four axes in PD loops (columns u_i, q_i and the reference r_i); the truth and each
+    axis' controller (as ``--controller`` takes it)."""
+    rng = np.random.default_rng(seed)
+    columns: dict[str, np.ndarray] = {"time_s": np.arange(rows) / FS_HZ}
+    sos = signal.butter(2, REFERENCE_HZ, fs=FS_HZ, output="sos")
+    out: dict[str, Any] = {"truth": {}, "controllers": []}
+    wn = 2 * math.pi * LOOP_HZ
+    for i, (J, B) in enumerate(AXES, start=1):
+        ref = signal.sosfiltfilt(sos, rng.standard_normal(rows))
+        # From rest: the loop starts at 0, the reference fades in over 2 s.
+        ref *= REFERENCE_RAD / np.std(ref) * np.minimum(np.arange(rows) / (2.0 * FS_HZ), 1.0)
+        kp, kd = J * wn**2, 2 * 0.7 * wn * J - B
+        noise = DRIVE_NOISE * rng.standard_normal(rows)
+        u, q = _pd_loop(ref, noise, J, B, kp, kd, 1.0 / COUNTS_PER_RAD, FS_HZ)
+        columns.update({f"u{i}": u, f"q{i}": q, f"r{i}": ref})
+        out["truth"][f"axis{i}"] = (J, B)
+        out["controllers"].append(f"pid:kp={kp!r},kd={kd!r},velocity=difference")
+    pd.DataFrame(columns).to_csv(path, index=False, float_format="%.9g")
+    return out
+
+
 def _run_child(args: list[str], env: dict[str, str]) -> tuple[float, int, str, float]:
     """Wall time (s), peak RSS (bytes), stdout and CPU time (user + system, s) of a child."""
     start = time.perf_counter()
@@ -107,7 +165,14 @@ def _in_process_ratio(path: Path) -> dict[str, float]:
         start = time.perf_counter()
         identify_logs(logs)
         fit_s.append(time.perf_counter() - start)
+    parquet_s = []
+    for _ in range(2):
+        start = time.perf_counter()
+        read_log(path.with_suffix(".parquet"), specs)
+        parquet_s.append(time.perf_counter() - start)
     return {
+        "in_process_read_log_csv_over_parquet": min(read_log_s) / min(parquet_s),
+        "in_process_read_log_parquet_s": min(parquet_s),
         "in_process_identify_vs_read_csv": (min(read_log_s) + min(fit_s)) / min(read_s),
         "in_process_read_log_s": min(read_log_s),
         "in_process_identify_4_axes_s": min(fit_s),
@@ -119,6 +184,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_600_000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--no-closed-loop", action="store_true", help="Skip the closed-loop (IDIM-IV) log."
+    )
     args = parser.parse_args()
     smcid = str(Path(sys.executable).with_name("smcid"))
     with tempfile.TemporaryDirectory() as tmp:
@@ -146,6 +214,23 @@ def main() -> None:
             ),
             "identify_parquet": ([smcid, "identify", str(parquet), *cols], user_env),
         }
+        loop = None
+        if not args.no_closed_loop:
+            closed = Path(tmp) / "loop.csv"
+            loop = _write_closed_loop_log(closed, args.rows)
+            iv_cols = [*cols]
+            for i, law in enumerate(loop["controllers"], start=1):
+                iv_cols += ["--reference-col", f"r{i}", "--controller", law]
+            read_closed = [sys.executable, "-c", f"import pandas; pandas.read_csv({str(closed)!r})"]
+            commands["read_csv_closed_loop_small_pages"] = (read_closed, small_pages)
+            commands["identify_closed_loop_iv"] = (
+                [smcid, "identify", str(closed), *iv_cols],
+                user_env,
+            )
+            commands["identify_closed_loop_ls"] = (
+                [smcid, "identify", str(closed), *iv_cols, "--estimator", "ls"],
+                user_env,
+            )
         # Alternate the commands and keep each one's fastest run: the machine is shared.
         runs: dict[str, list[tuple[float, int, str, float]]] = {name: [] for name in commands}
         for _ in range(args.repeats):
@@ -159,6 +244,16 @@ def main() -> None:
         rss = {name: max(r[1] for r in result) for name, result in runs.items()}
         cpu = {name: min(r[3] for r in result) for name, result in runs.items()}
         out = runs["identify"][-1][2]
+        loop_errors = {}
+        if loop is not None:
+            for key in ("identify_closed_loop_iv", "identify_closed_loop_ls"):
+                for a in json.loads(runs[key][-1][2])["axes"]:
+                    J, B = loop["truth"][a["name"]]
+                    loop_errors[f"{key[-2:]}_{a['name']}"] = {
+                        "J_error_percent": 100 * (a["J"] / J - 1),
+                        "B_error_percent": 100 * (a["B"] / B - 1),
+                        "estimator": a.get("estimator"),
+                    }
         same = json.loads(out)["axes"] == json.loads(runs["identify_parquet"][-1][2])["axes"]
         in_process = _in_process_ratio(path)
     model = json.loads(out)
@@ -170,6 +265,20 @@ def main() -> None:
         for a in model["axes"]
     }
     print(json.dumps(errors))
+    if loop_errors:
+        print(json.dumps(loop_errors))
+    closed_loop = {}
+    if loop is not None:
+        closed_loop = {
+            "identify_iv_vs_read_csv_small_pages": wall["identify_closed_loop_iv"]
+            / wall["read_csv_closed_loop_small_pages"],
+            "identify_ls_vs_read_csv_small_pages": wall["identify_closed_loop_ls"]
+            / wall["read_csv_closed_loop_small_pages"],
+            "identify_closed_loop_iv_s": wall["identify_closed_loop_iv"],
+            "identify_closed_loop_ls_s": wall["identify_closed_loop_ls"],
+            "read_csv_closed_loop_small_pages_s": wall["read_csv_closed_loop_small_pages"],
+            "identify_closed_loop_iv_cpu_s": cpu["identify_closed_loop_iv"],
+        }
     print(
         json.dumps(
             {
@@ -198,6 +307,7 @@ def main() -> None:
                 "axes": len(AXES),
                 "max_rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                 **in_process,
+                **closed_loop,
             }
         )
     )

@@ -34,7 +34,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import signal as sps
 
 from smcid._common.errors import DataError
 from smcid._common.jsonio import Fields, read_document, read_json
@@ -147,8 +146,10 @@ class Controller:
         if self.velocity == "two-tap":
             # (y[n] - y[n-2]) / 2 Ts, with y[-1] = y[-2] = y[0]
             return 0.5 * (first + np.concatenate([[0.0], first[:-1]]))
+        from scipy import signal  # about 1 s to import: only for this estimate
+
         a = math.exp(-2.0 * math.pi * float(self.velocity_hz) / fs_hz)
-        return sps.lfilter([1.0 - a], [1.0, -a], first)
+        return signal.lfilter([1.0 - a], [1.0, -a], first)
 
     def output(self, reference: np.ndarray, position: np.ndarray, fs_hz: float) -> np.ndarray:
         """The controller's output u (input unit) for a measured ``position`` and ``reference``
