@@ -6,7 +6,9 @@ Logs: :func:`read_log` reads and validates a log into :class:`AxisLog` per axis
 and return :class:`AxisModel` / :class:`IdentifiedModel` (model.json; :func:`load_model`), whose
 parameters are a :class:`ParameterEstimate` (a friction curve, in general form, is a
 :class:`FrictionCurve`); the estimators themselves are :func:`identify_tsp`,
-:func:`identify_idim` and, for a reciprocating-protocol log, :func:`identify_closed_loop`;
+:func:`identify_idim`, for a closed-loop log :func:`identify_idim_iv` (instrumental variables,
+the loop's :class:`Controller` from :func:`parse_controller`; :func:`loop_evidence` says open or
+closed) and, for a reciprocating-protocol log, :func:`identify_closed_loop`;
 :func:`rest_check` says whether an axis stuck through a log. Evidence:
 :func:`empirical_response` (the measured frequency response), :func:`plot_bode` /
 :func:`bode_plots`, :func:`quality_failures`; :func:`compare_axis` / :func:`compare_logs` (a
@@ -34,6 +36,10 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "identify_logs": "_estimate",
         "identify_tsp": "_tsp",
         "identify_idim": "_idim",
+        "identify_idim_iv": "_idim_iv",
+        "Controller": "_controller",
+        "parse_controller": "_controller",
+        "loop_evidence": "_loop",
         "identify_closed_loop": "_closed_loop",
         "rest_check": "_rest",
         "choose_cutoff": "_bandwidth",
