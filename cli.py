@@ -619,6 +619,12 @@ def identify(log_path: str, **opts: Any) -> None:
         for warning in axis.warnings:
             click.echo(f"Warning: {axis.name}: {warning}", err=True)
         click.echo(f"{axis.name}: method {axis.method} ({axis.method_reason})", err=True)
+        units = axis.units
+        click.echo(
+            f"{axis.name}: units J {units.get('J')}, B {units.get('B')}, Fc and offset "
+            f"{units.get('Fc')} (input in {axis.input_unit})",
+            err=True,
+        )
     finish(verdict)
 
 

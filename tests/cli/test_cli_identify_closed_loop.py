@@ -86,8 +86,10 @@ def test_units_not_given_are_warned_once(loop_csv):
     assert "--output-unit m or mm for a linear axis" in res.stderr
     axes = json.loads(res.stdout)["axes"]
     assert {a["input_unit"] for a in axes} == {"V"} and axes[0]["units"]["J"] == "V*s^2/rad"
+    assert "axis1: units J V*s^2/rad, B V*s/rad, Fc and offset V (input in V)" in res.stderr
     told = _identify(loop_csv, *AXES, *UNITS)
     assert "no --input-unit" not in told.stderr and "no --output-unit" not in told.stderr
+    assert "axis2: units J A*s^2/rad, B A*s/rad, Fc and offset A (input in A)" in told.stderr
     assert json.loads(told.stdout)["axes"][0]["units"]["J"] == "A*s^2/rad"
 
 
