@@ -677,7 +677,9 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         "--axis axis2 --gain 64 -o model.json"
     )
 )
-@click.argument("log_path", metavar="LOG.csv|LOG.mat|LOG.parquet", type=InputFile())
+@click.argument(
+    "log_paths", metavar="LOG.csv|LOG.mat|LOG.parquet...", nargs=-1, required=True, type=InputFile()
+)
 @_log_column_options
 @click.option(
     "--gain",
@@ -726,9 +728,15 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     show_default=True,
     help="Quality check: lowest acceptable fit_percent, %.",
 )
+@click.option(
+    "--pool",
+    is_flag=True,
+    help="LOGs are repeated runs of one test: identify each, then pool them per axis (random "
+    "effects: the interval predicts a further run).",
+)
 @click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
 @click.option("--bode", "bode_path", type=OutputFile(stdout=False), help="Bode plot .png/.svg")
-def identify(log_path: str, **opts: Any) -> None:
+def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     """Identify J, B, Fc and offset of each axis in a log.
 
     The model (model.json) goes to stdout, and to -o FILE if given.
@@ -741,7 +749,74 @@ def identify(log_path: str, **opts: Any) -> None:
     result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
     the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
     rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
+
+    With --pool and several LOGs (repeated runs of one test, same columns): each run is
+    identified alike and the runs are pooled per axis; every run's value and the between-run
+    scatter are in diagnostics.pool, and each J_stderr, B_stderr, ... is the predictive one
+    (±1.96 of it is the 95 % interval of a further run). Exit 3 also when a run fails its check.
     """
+    if opts["pool"] or len(log_paths) > 1:
+        _identify_pooled(log_paths, opts)
+        return
+    _identify_one(log_paths[0], opts)
+
+
+def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
+    """identify --pool: every run identified alike, then pooled per axis."""
+    from smcid.identify._estimate import identify_logs
+    from smcid.identify._pool import pool_models
+    from smcid.identify._quality import quality_failures
+
+    if not opts["pool"]:
+        raise click.UsageError(
+            f"{len(log_paths)} logs given: pass --pool to pool repeated runs of one test, or "
+            "identify each log on its own (smcid merge joins axes of separate logs)"
+        )
+    if len(log_paths) < 2:
+        raise click.UsageError("--pool needs at least two logs (repeated runs of one test)")
+    if opts["bode_path"]:
+        raise click.UsageError("--bode applies to one log; plot each run with smcid bode")
+    runs, failures = [], []
+    for path in log_paths:
+        logs = _read_axis_logs(path, opts)
+        excitation, _ = _excitation(opts["excitation"], path, opts["method"])
+        model = identify_logs(
+            logs,
+            method=opts["method"],
+            gains=_gains_per_axis(opts["gains"], len(logs)),
+            friction=opts["friction"],
+            excitation=excitation,
+            cutoff_hz=opts["cutoff_hz"],
+            zero_velocity=opts["zero_velocity"],
+            asymmetric=opts["asymmetric_friction"],
+            max_delay_samples=opts["max_delay_samples"],
+            input_timing=opts["input_timing"],
+        )
+        runs.append((path, model))
+        failures += [
+            f"{path}: {failure}"
+            for axis in model.axes
+            for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
+        ]
+    pooled = pool_models(runs)
+    failures += [
+        failure
+        for axis in pooled.axes
+        for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
+    ]
+    result = pooled.to_dict()
+    if opts["output"] not in (None, "-"):
+        emit_json(result, opts["output"])
+    emit_json(result, None)
+    for axis in pooled.axes:
+        for warning in axis.warnings:
+            click.echo(f"Warning: {axis.name}: {warning}", err=True)
+        click.echo(f"{axis.name}: {axis.method_reason}", err=True)
+    if failures:
+        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+
+
+def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
     from smcid.identify._estimate import identify_logs
     from smcid.identify._quality import quality_failures
 
@@ -842,11 +917,11 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
 @main.command(
     epilog=_example(
         "smcid compare model.json fresh.csv --input-col u2 --output-col q2 --axis axis2 "
-        "-o compare.json --plot compare.png"
+        "-o compare.json --plot compare.png\n"
+        "  smcid compare coulomb.json stribeck.json fresh.csv --simulate -o compare.json"
     )
 )
-@click.argument("model_path", metavar="MODEL.json", type=InputFile())
-@click.argument("log_paths", metavar="LOG...", nargs=-1, required=True, type=InputFile())
+@click.argument("paths", metavar="MODEL.json... LOG...", nargs=-1, required=True, type=InputFile())
 @_log_column_options
 @click.option("-o", "--output", type=OutputFile(), default=None, help="compare.json")
 @click.option("--plot", "plot_path", type=OutputFile(stdout=False), help="Plot .png/.svg")
@@ -857,33 +932,74 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     show_default=True,
     help="Quality check: lowest acceptable force_fit_percent, %.",
 )
-def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
-    """Check a model against logs: fits and residual whiteness.
+@click.option(
+    "--simulate",
+    is_flag=True,
+    help="Rank by the open-loop simulation error (simulation_rmse) instead of the force "
+    "residual's.",
+)
+@click.option(
+    "--init-samples",
+    type=click.IntRange(3, None),
+    default=20,
+    show_default=True,
+    help="Samples the open-loop simulation takes its initial state from (not scored).",
+)
+@click.option(
+    "--cutoff-hz",
+    type=float,
+    default=None,
+    help="Pre-filter cut-off for every model, Hz [chosen from the log].",
+)
+def compare(paths: tuple[str, ...], **opts: Any) -> None:
+    """Check models against logs: fits, open-loop simulation, residual test, ranking.
 
-    Ideally against fresh logs, not the ones the model was identified from.
+    Ideally against fresh logs, not the ones the models were identified from. The .json
+    arguments are models, the others logs.
 
     \b
-    Per axis: force_fit_percent (the inverse model predicting k*u from the filtered output,
-    with the model's input timing), simulation_fit_percent (the model simulated from u) and
-    the residual's autocorrelation and cross-correlation with the input at lags 1..25.
-    Exit 3 after writing when a residual is not white or a force fit is below --min-fit.
+    Per axis and model, on one pre-filter fixed by the log (recorded in compare.json):
+    force_fit_percent (the inverse model predicting k*u from the filtered output),
+    simulation_rmse and simulation_fit_percent (the model simulated open loop from u after
+    --init-samples samples, the state taken from them, exact stick-slip, no drift removed),
+    and the residual test (the model errors the residual carries beyond its noise: J, viscous
+    and Coulomb terms of each direction, a Stribeck rise, a delay; each failing only when
+    significant and material). Several models are ranked per axis, each difference with a
+    paired test. Exit 3 after writing when the (best-ranked) model fails the residual test or
+    its force fit is below --min-fit.
     """
-    from smcid.identify._compare import compare_logs, plot_compare
+    from smcid.identify._compare import compare_models, plot_compare
     from smcid.identify._model import load_model
 
-    model = load_model(model_path)
+    model_paths = [p for p in paths if p.lower().endswith(".json")]
+    log_paths = [p for p in paths if not p.lower().endswith(".json")]
+    if not model_paths or not log_paths:
+        raise click.UsageError(
+            f"compare needs at least one MODEL.json and one LOG; got {len(model_paths)} "
+            f"model(s) and {len(log_paths)} log(s)"
+        )
+    models = [(path, load_model(path)) for path in model_paths]
     logs = [log for log_path in log_paths for log in _read_axis_logs(log_path, opts)]
     targets: list[Path] = []
     if opts["plot_path"]:
         targets = _bode_targets(opts["plot_path"], tuple(log.name for log in logs))
-    comparison = compare_logs(model, logs)
-    plots = [plot_compare(axis) for axis in comparison.axes] if targets else []
-    result = comparison.to_dict()
+    result = compare_models(
+        models,
+        logs,
+        metric="simulation" if opts["simulate"] else "force",
+        cutoff_hz=opts["cutoff_hz"],
+        init_samples=opts["init_samples"],
+    )
+    first = result.comparisons[0]
+    plots = [plot_compare(axis) for axis in first.axes] if targets else []
+    document = result.to_dict()
     if opts["output"] not in (None, "-"):
-        emit_json(result, opts["output"])
+        emit_json(document, opts["output"])
     _save_figures(tuple(plots), targets)
-    emit_json(result, None)
-    failures = comparison.failures(min_fit_percent=opts["min_fit"])
+    emit_json(document, None)
+    for ranking in result.rankings if len(models) > 1 else ():
+        click.echo(f"{ranking.axis}: {ranking.describe()}", err=True)
+    failures = result.failures(min_fit_percent=opts["min_fit"])
     if failures:
         raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
 
@@ -893,18 +1009,28 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
     "model_paths", metavar="A.json B.json ...", nargs=-1, required=True, type=InputFile()
 )
 @click.option("-o", "--output", type=OutputFile(), default=None, help="model.json")
-def merge(model_paths: tuple[str, ...], output: str | None) -> None:
-    """Merge per-axis models into one model.json.
+@click.option(
+    "--pool",
+    is_flag=True,
+    help="The files are repeated runs: pool each axis over them (random effects) instead.",
+)
+def merge(model_paths: tuple[str, ...], output: str | None, pool: bool) -> None:
+    """Merge per-axis models into one model.json, or pool repeated runs (--pool).
 
     For axes identified from separate logs (one excitation per axis, as the demo does).
 
     The axes keep the order of the files. Two axes of the same name, or axes in different force
-    units (with and without --gain, or per V beside per A), are an error.
+    units (with and without --gain, or per V beside per A), are an error. With --pool the
+    files are runs of the same axes: each axis name must be in at least two of them, and the
+    pooled axis carries the random-effects mean, the predictive standard errors and
+    diagnostics.pool (every run's value and the between-run scatter).
     """
     from smcid.identify._merge import merge_models
     from smcid.identify._model import load_model
+    from smcid.identify._pool import pool_models
 
-    merged = merge_models([(path, load_model(path)) for path in model_paths])
+    models = [(path, load_model(path)) for path in model_paths]
+    merged = pool_models(models) if pool else merge_models(models)
     emit_json(merged.to_dict(), output)
     if output not in (None, "-"):
         click.echo(f"wrote {output}: axes {', '.join(merged.names)}", err=True)

@@ -10,10 +10,12 @@ parameters are a :class:`ParameterEstimate` (a friction curve, in general form, 
 :func:`rest_check` says whether an axis stuck through a log. Evidence:
 :func:`empirical_response` (the measured frequency response), :func:`plot_bode` /
 :func:`bode_plots`, :func:`quality_failures`; :func:`compare_axis` / :func:`compare_logs` (a
-model against a fresh log, :func:`plot_compare`). IDIM's data-driven cut-off is
-:func:`choose_cutoff`, its refits :func:`check_sensitivity`; :func:`merge_models` joins per-axis
-models. ``.mat`` and Parquet logs read like CSV. Each model gives ``transfer_function()`` (a
-``control.TransferFunction``). Names load on use.
+model against a fresh log, :func:`plot_compare`; :func:`compare_models` ranks several on one
+footing, :func:`log_prefilter`). IDIM's data-driven cut-off is :func:`choose_cutoff`, its
+refits :func:`check_sensitivity`; :func:`merge_models` joins per-axis models,
+:func:`pool_models` pools repeated runs of one axis (random effects). ``.mat`` and Parquet logs
+read like CSV. Each model gives ``transfer_function()`` (a ``control.TransferFunction``). Names
+load on use.
 """
 
 from smcid._common.lazy import lazy_namespace
@@ -40,8 +42,11 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "check_sensitivity": "_sensitivity",
         "compare_axis": "_compare",
         "compare_logs": "_compare",
+        "compare_models": "_compare",
+        "log_prefilter": "_compare",
         "plot_compare": "_compare",
         "merge_models": "_merge",
+        "pool_models": "_pool",
         "fit_percent": "_quality",
         "quality_failures": "_quality",
         "EmpiricalResponse": "_bode",

@@ -1,19 +1,24 @@
-"""How well an identified model explains a log (``smcid compare``; MATLAB's compare and resid).
+"""How well identified models explain a log (``smcid compare``; MATLAB's compare and resid).
 
-Per axis, with the conventions the model records (input timing, cut-off):
+Per axis, every model on one footing fixed by the **log**, not by the model (the pre-filter is
+chosen from the log's own noise floor, or given, and recorded):
 
 - **force fit**: the inverse model predicts the force ``k u`` from the filtered output (the
-  zero-phase Butterworth, central differences and parallel low-pass of docs/method.md §6);
+  zero-phase Butterworth, central differences and parallel low-pass of docs/method.md §6) with
+  its friction curve; where the axis rests, friction holds the applied force up to the curve's
+  breakaway levels (stiction), so the prediction there is the force itself within them.
   ``force_fit_percent = 100 (1 - |f - f̂| / |f - mean(f)|)`` on the decimated rows;
-- **simulation fit**: the model is simulated from u (the exact stick-slip kernel) and
-  compared with the output: a velocity log directly, a position log after removing the linear
-  drift of the error (an integrating axis drifts from any small force error); null with the
-  reason when the simulation cannot be compared (it leaves the float range);
-- **residual**: the force residual on rows decimated to the band used (so that a white equation
-  error stays white), its autocorrelation and its cross-correlation with the past force at lags
-  1..25, and the share of lags outside the 99 % band. A correct model leaves a white residual
-  uncorrelated with the input; an unmodelled pole or delay, or friction that ``Fc sign(q')``
-  does not describe, leaves structure in it.
+- **open-loop simulation** (the nonlinear-benchmark convention): the model is driven by the
+  logged input from sample ``init_samples`` on, the state (position, velocity) taken from the
+  first ``init_samples`` samples, with the exact stick-slip of the plant simulators
+  (:mod:`smcid.identify._stickslip`); ``simulation_rmse`` in the output's unit and
+  ``simulation_fit_percent`` over the samples after them, no drift removed;
+- **residual**: the directed test of :mod:`smcid.identify._adequacy` (model errors the residual
+  carries beyond its noise, whatever the noise colour), and, for the plot, the residual's
+  autocorrelation and cross-correlation with the past force at lags 1..25 with 99 % bands.
+
+Several models are ranked on one log by the force residual's or the simulation's RMS, each
+difference with a paired test (:mod:`smcid.identify._ranking`).
 """
 
 from __future__ import annotations
@@ -28,27 +33,111 @@ from scipy import signal as sps
 
 from smcid._common.errors import DataError
 
-from ._bandwidth import choose_cutoff
+from ._adequacy import (
+    DELAY_SAMPLES,
+    FORCE_FLOOR,
+    TOLERANCES,
+    AdequacyTest,
+    adequacy_test,
+    directions,
+)
+from ._bandwidth import choose_cutoff, quantization_step
 from ._filterbank import lowpass_taps
 from ._friction import FrictionCurve
 from ._logs import AxisLog
 from ._model import AxisModel, IdentifiedModel
+from ._ranking import AxisRanking, rank_axis
 
 SCHEMA = "smcid.compare/1"
-#: Lags of the correlation tests, in decimated rows.
+#: Lags of the correlation plots, in decimated rows.
 MAX_LAG = 25
 #: Two-sided 99 % point of the standard normal distribution.
 Z99 = 2.5758293035489
-#: A residual is white when at most this share of the lags is outside the band, each test
-#: (2 of 25: under whiteness 0.25 lags are expected outside, 3 or more happen 0.2 % of the time).
-MAX_OUTSIDE = 2 / MAX_LAG
 #: Butterworth order of the output low-pass (as identification).
 BUTTER_ORDER = 4
 #: Half-length of the parallel FIR, in periods of its cut-off (as identification).
 FIR_PERIODS = 10.0
+#: Samples the open-loop simulation takes its initial state from (the benchmark convention).
+INIT_SAMPLES = 20
+#: The axis rests where the smoothed velocity is within this many of its noise's std.
+REST_SIGMAS = 3.0
+#: Ranking metrics: the force residual's RMS, or the open-loop simulation's.
+METRICS = ("force", "simulation")
 
 
 @dataclass(frozen=True)
+class Prefilter:
+    """The footing every model of a comparison is scored on, fixed by the log.
+
+    Attributes
+    ----------
+    cutoff_hz : float
+        Cut-off of the zero-phase Butterworth on the output, Hz.
+    band_hz : float
+        Cut-off of the parallel FIR on every column and the force (half the above), Hz.
+    source : str
+        ``"log"`` (chosen from the log's noise floor) or ``"given"``.
+    """
+
+    cutoff_hz: float
+    band_hz: float
+    source: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict."""
+        return {"cutoff_hz": self.cutoff_hz, "band_hz": self.band_hz, "source": self.source}
+
+
+def log_prefilter(log: AxisLog, cutoff_hz: float | None = None) -> Prefilter:
+    """The pre-filter of a log: ``cutoff_hz`` when given, else chosen from the log.
+
+    Raises
+    ------
+    DataError
+        ``cutoff_hz`` not inside (0, fs/2).
+    """
+    if cutoff_hz is None:
+        choice = choose_cutoff(log.y, log.u, fs_hz=log.fs_hz, output_kind=log.output_kind)
+        cutoff, source = float(choice.cutoff_hz), "log"
+    else:
+        cutoff, source = float(cutoff_hz), "given"
+        if not (math.isfinite(cutoff) and 0 < cutoff < 0.5 * log.fs_hz):
+            raise DataError(
+                f"cutoff_hz={cutoff_hz!r} must be inside (0, {0.5 * log.fs_hz:g}) Hz, below "
+                f"the Nyquist frequency of axis {log.name!r}"
+            )
+    return Prefilter(cutoff_hz=cutoff, band_hz=0.5 * cutoff, source=source)
+
+
+@dataclass(frozen=True, eq=False)
+class OpenLoopSimulation:
+    """The model simulated open loop from the logged input (the benchmark's metric).
+
+    Attributes
+    ----------
+    time_s, measured, simulated : numpy.ndarray
+        The scored samples (after the initial ones): time (s), the logged and the simulated
+        output (rad, m, rad/s or m/s).
+    init_samples : int
+        Samples the initial state came from (not scored).
+    rmse : float
+        RMS of ``measured - simulated``, the output's unit.
+    fit_percent : float
+        NRMSE fit over the scored samples, %.
+    unit : str
+        Unit of the output (``rad``, ``m``, ``rad/s``, ``m/s``).
+    """
+
+    time_s: np.ndarray
+    measured: np.ndarray
+    simulated: np.ndarray
+    init_samples: int
+    rmse: float
+    fit_percent: float
+    unit: str
+
+
+@dataclass(frozen=True, eq=False)
 class AxisComparison:
     """The comparison of one axis of a model with a log.
 
@@ -58,17 +147,23 @@ class AxisComparison:
     force_fit_percent : float
         NRMSE fit of the predicted force, %.
     simulation_fit_percent : float or None
-        NRMSE fit of the simulated output, %; None when not meaningful (see the note).
+        NRMSE fit of the open-loop simulation, %; None when not meaningful (see the note).
     simulation_note : str
         What was simulated, or why nothing was.
     autocorrelation, input_crosscorrelation : numpy.ndarray
         Normalised correlations of the residual at lags 1..MAX_LAG.
     autocorrelation_band, crosscorrelation_band : float
-        Half-widths of the 99 % bands.
+        Half-widths of the 99 % bands of a white residual.
     time_s, force, predicted : numpy.ndarray
         The decimated rows: time (s), measured force k u and the model's prediction.
     force_unit : str
         Unit of the force (the model's, as its Fc: V, A, N*m or N); empty when unknown.
+    prefilter : Prefilter or None
+        The log's footing.
+    adequacy : AdequacyTest or None
+        The directed residual test.
+    simulation : OpenLoopSimulation or None
+        The open-loop simulation (None when it left the float range).
     """
 
     name: str
@@ -83,10 +178,13 @@ class AxisComparison:
     force: np.ndarray
     predicted: np.ndarray
     force_unit: str = ""
+    prefilter: Prefilter | None = None
+    adequacy: AdequacyTest | None = None
+    simulation: OpenLoopSimulation | None = None
 
     @property
     def autocorrelation_outside_99(self) -> float:
-        """Share of the lags whose autocorrelation is outside the 99 % band."""
+        """Share of the lags whose autocorrelation is outside the white 99 % band."""
         return float(np.mean(np.abs(self.autocorrelation) > self.autocorrelation_band))
 
     @property
@@ -95,27 +193,58 @@ class AxisComparison:
         return float(np.mean(np.abs(self.input_crosscorrelation) > self.crosscorrelation_band))
 
     @property
+    def force_rmse(self) -> float:
+        """RMS of the force residual on the decimated rows, the force's unit."""
+        return float(np.sqrt(np.mean((self.force - self.predicted) ** 2)))
+
+    @property
     def white(self) -> bool:
-        """Both shares at most :data:`MAX_OUTSIDE`."""
-        return (
-            self.autocorrelation_outside_99 <= MAX_OUTSIDE + 1e-12
-            and self.input_crosscorrelation_outside_99 <= MAX_OUTSIDE + 1e-12
-        )
+        """The residual carries no material model error beyond its noise (the directed test of
+        :mod:`smcid.identify._adequacy`; True where it could not run)."""
+        return True if self.adequacy is None else self.adequacy.passed
 
     def to_dict(self) -> dict[str, Any]:
         """The compare.json axis entry."""
         sim = self.simulation_fit_percent
+        run = self.simulation
+        residual: dict[str, Any] = {
+            "autocorrelation_outside_99": self.autocorrelation_outside_99,
+            "input_crosscorrelation_outside_99": self.input_crosscorrelation_outside_99,
+            "white": self.white,
+        }
+        if self.adequacy is not None:
+            residual["test"] = self.adequacy.to_dict()
         return {
             "name": self.name,
             "force_fit_percent": float(self.force_fit_percent),
             "simulation_fit_percent": None if sim is None or not math.isfinite(sim) else sim,
             "simulation_note": self.simulation_note,
-            "residual": {
-                "autocorrelation_outside_99": self.autocorrelation_outside_99,
-                "input_crosscorrelation_outside_99": self.input_crosscorrelation_outside_99,
-                "white": self.white,
-            },
+            "residual": residual,
+            "force_rmse": self.force_rmse,
+            "force_unit": self.force_unit,
+            "simulation_rmse": None if run is None else _finite(run.rmse),
+            "simulation_unit": None if run is None else run.unit,
+            "init_samples": None if run is None else run.init_samples,
+            "prefilter": None if self.prefilter is None else self.prefilter.to_dict(),
         }
+
+    def failures(self, *, min_fit_percent: float) -> list[str]:
+        """Reasons for exit code 3: model errors in the residual, a force fit below the
+        threshold (%)."""
+        out = []
+        if self.adequacy is not None and not self.adequacy.passed:
+            listed = ", ".join(
+                f"{t.name} {t.estimate:+.4g} (+-{t.stderr:.2g}, tolerance {t.tolerance:.2g})"
+                for t in self.adequacy.terms
+                if t.fails
+            )
+            out.append(f"axis {self.name!r}: the residual carries model errors: {listed}")
+        if not self.force_fit_percent >= min_fit_percent:
+            out.append(
+                f"axis {self.name!r}: force_fit_percent={self.force_fit_percent:.1f} "
+                f"below {min_fit_percent:g} %"
+            )
+        return out
 
 
 @dataclass(frozen=True)
@@ -128,51 +257,157 @@ class Comparison:
         return {"schema": SCHEMA, "axes": [a.to_dict() for a in self.axes]}
 
     def failures(self, *, min_fit_percent: float) -> list[str]:
-        """Reasons for exit code 3: a residual that is not white, or a force fit below the
-        threshold (%)."""
+        """Reasons for exit code 3 of every axis (see :meth:`AxisComparison.failures`)."""
+        return [f for a in self.axes for f in a.failures(min_fit_percent=min_fit_percent)]
+
+
+@dataclass(frozen=True)
+class ModelComparison:
+    """Several models on the same logs, ranked per axis.
+
+    Attributes
+    ----------
+    sources : tuple of str
+        The models' names (their files), in the order given.
+    comparisons : tuple of Comparison
+        One per model, same order.
+    rankings : tuple of AxisRanking
+        One per axis.
+    metric : str
+        ``"force"`` or ``"simulation"`` (:data:`METRICS`).
+    """
+
+    sources: tuple[str, ...]
+    comparisons: tuple[Comparison, ...]
+    rankings: tuple[AxisRanking, ...]
+    metric: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """compare.json: the first model's ``axes`` (as for one model), then ``metric``,
+        ``models`` (each source's axes) and ``ranking`` (per axis)."""
+        return {
+            "schema": SCHEMA,
+            "axes": [a.to_dict() for a in self.comparisons[0].axes],
+            "metric": self.metric,
+            "models": [
+                {"source": source, "axes": [a.to_dict() for a in comparison.axes]}
+                for source, comparison in zip(self.sources, self.comparisons, strict=True)
+            ],
+            "ranking": [r.to_dict() for r in self.rankings],
+        }
+
+    def failures(self, *, min_fit_percent: float) -> list[str]:
+        """Exit-3 reasons: those of each axis' best-ranked model (one model: its own)."""
         out = []
-        for axis in self.axes:
-            if not axis.white:
-                out.append(
-                    f"axis {axis.name!r}: residual not white (autocorrelation "
-                    f"{100 * axis.autocorrelation_outside_99:.0f} %, input cross-correlation "
-                    f"{100 * axis.input_crosscorrelation_outside_99:.0f} % of lags 1..{MAX_LAG} "
-                    f"outside the 99 % band)"
-                )
-            if not axis.force_fit_percent >= min_fit_percent:
-                out.append(
-                    f"axis {axis.name!r}: force_fit_percent={axis.force_fit_percent:.1f} "
-                    f"below {min_fit_percent:g} %"
-                )
+        for ranking in self.rankings:
+            best = self.sources.index(ranking.order[0])
+            for axis in self.comparisons[best].axes:
+                if axis.name == ranking.axis:
+                    prefix = "" if len(self.sources) == 1 else f"{ranking.order[0]}: "
+                    out += [prefix + f for f in axis.failures(min_fit_percent=min_fit_percent)]
         return out
 
 
-def compare_logs(model: IdentifiedModel, logs: Sequence[AxisLog]) -> Comparison:
-    """Compare each log's axis with the model axis of the same name."""
-    return Comparison(axes=tuple(compare_axis(model.axis(log.name), log) for log in logs))
+def compare_logs(
+    model: IdentifiedModel,
+    logs: Sequence[AxisLog],
+    *,
+    cutoff_hz: float | None = None,
+    init_samples: int = INIT_SAMPLES,
+) -> Comparison:
+    """Compare each log's axis with the model axis of the same name (options as
+    :func:`compare_axis`)."""
+    return Comparison(
+        axes=tuple(
+            compare_axis(
+                model.axis(log.name), log, prefilter=log_prefilter(log, cutoff_hz),
+                init_samples=init_samples,
+            )
+            for log in logs
+        )
+    )  # fmt: skip
 
 
-def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
+def compare_models(
+    models: Sequence[tuple[str, IdentifiedModel]],
+    logs: Sequence[AxisLog],
+    *,
+    metric: str = "force",
+    cutoff_hz: float | None = None,
+    init_samples: int = INIT_SAMPLES,
+) -> ModelComparison:
+    """Score several models on the same logs, on one footing per log, and rank them per axis.
+
+    Parameters
+    ----------
+    models : sequence of (str, IdentifiedModel)
+        Each model with its name (its file).
+    logs : sequence of AxisLog
+        The logs; every model needs an axis of each log's name.
+    metric : str
+        ``"force"`` (RMS of the force residual) or ``"simulation"`` (RMS of the open-loop
+        simulation error).
+    cutoff_hz : float, optional
+        The pre-filter's cut-off, Hz (default: chosen from each log).
+    init_samples : int
+        Samples the open-loop simulation takes its initial state from.
+
+    Raises
+    ------
+    DataError
+        No model, an unknown metric, a model without one of the logs' axes, bad options.
+    """
+    if not models:
+        raise DataError("compare needs at least one model")
+    if metric not in METRICS:
+        raise DataError(f"metric={metric!r} is not one of {', '.join(METRICS)}")
+    prefilters = [log_prefilter(log, cutoff_hz) for log in logs]
+    comparisons = []
+    for _, model in models:
+        axes = tuple(
+            compare_axis(model.axis(log.name), log, prefilter=pf, init_samples=init_samples)
+            for log, pf in zip(logs, prefilters, strict=True)
+        )
+        comparisons.append(Comparison(axes=axes))
+    sources = tuple(source for source, _ in models)
+    rankings = tuple(
+        rank_axis(log.name, sources, [c.axes[i] for c in comparisons], metric=metric)
+        for i, log in enumerate(logs)
+    )
+    return ModelComparison(sources, tuple(comparisons), rankings, metric)
+
+
+def compare_axis(
+    model: AxisModel,
+    log: AxisLog,
+    *,
+    prefilter: Prefilter | None = None,
+    init_samples: int = INIT_SAMPLES,
+) -> AxisComparison:
     """Compare one axis of a model with a log of it.
 
     Parameters
     ----------
     model : AxisModel
-        The identified axis (its ``input_timing`` and, when recorded, its cut-off are used).
+        The identified axis (its ``input_timing``, delay and friction curve are used).
     log : AxisLog
         A log of the axis, ideally a fresh one (not the identification log).
+    prefilter : Prefilter, optional
+        The log's footing (default :func:`log_prefilter` of the log).
+    init_samples : int
+        Samples the open-loop simulation takes its initial state from (>= 3).
 
     Raises
     ------
     DataError
-        Sampling rate too low for the cut-off, or a log too short for the filters.
+        Sampling rate too low for the cut-off, a log too short for the filters or the
+        simulation, bad ``init_samples``.
     """
     fs = log.fs_hz
-    cutoff = _cutoff(model, log)
-    band = 0.5 * cutoff
+    prefilter = log_prefilter(log) if prefilter is None else prefilter
+    cutoff, band = prefilter.cutoff_hz, prefilter.band_hz
     # Rows at the band's Nyquist rate: a white equation error stays (nearly) white.
     step = max(1, math.floor(fs / (2.0 * band)))
-    columns, force = _filtered_columns(model, log, cutoff, band)
     half = math.ceil(FIR_PERIODS * fs / band) + math.ceil(4.0 * fs / cutoff) + 2
     rows = np.arange(half, log.n_samples - half, step)
     if rows.size < 4 * MAX_LAG:
@@ -180,18 +415,37 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
             f"axis {log.name!r}: {log.n_samples} samples leave {rows.size} rows after the "
             f"filters (cut-off {cutoff:g} Hz); need {4 * MAX_LAG}: use a longer log"
         )
-    acceleration, velocity, sign = (c[rows] for c in columns)
-    measured = force[rows]
-    predicted = model.J * acceleration + model.B * velocity + model.Fc * sign + model.offset
+    motion = _motion(model, log, cutoff)
+    taps = lowpass_taps(2 * math.ceil(FIR_PERIODS * fs / band) + 1, band / fs)
+
+    def lowpass(x: np.ndarray) -> np.ndarray:
+        return sps.oaconvolve(x, taps, mode="same")[rows]
+
+    measured = lowpass(motion.force)
+    predicted = lowpass(motion.predicted)
     residual = measured - predicted
     spread = float(np.linalg.norm(measured - measured.mean()))
     fit = 100.0 * (1.0 - float(np.linalg.norm(residual)) / spread) if spread > 0 else math.nan
     auto, cross, auto_band, cross_band = _correlations(residual, measured - measured.mean())
-    sim_fit, note = _simulation_fit(model, log)
+    base, shapes = directions(
+        motion.acceleration,
+        motion.velocity,
+        motion.moving,
+        J=model.J,
+        slopes=(motion.curve.Fv_pos, motion.curve.Fv_neg),
+        fs_hz=fs,
+    )
+    adequacy = adequacy_test(
+        residual,
+        {name: lowpass(column) for name, column in base.items()},
+        {vs: (lowpass(a), lowpass(b)) for vs, (a, b) in shapes.items()},
+        _tolerances(motion, measured, fs),
+    )
+    simulation, note = _open_loop(model, log, init_samples)
     return AxisComparison(
         name=log.name,
         force_fit_percent=fit,
-        simulation_fit_percent=sim_fit,
+        simulation_fit_percent=None if simulation is None else simulation.fit_percent,
         simulation_note=note,
         autocorrelation=auto,
         input_crosscorrelation=cross,
@@ -201,26 +455,28 @@ def compare_axis(model: AxisModel, log: AxisLog) -> AxisComparison:
         force=measured,
         predicted=predicted,
         force_unit=model.units.get("Fc", ""),
+        prefilter=prefilter,
+        adequacy=adequacy,
+        simulation=simulation,
     )
 
 
-def _cutoff(model: AxisModel, log: AxisLog) -> float:
-    """The model's recorded IDIM cut-off (the one chosen from its log's noise floor, before
-    the band search narrowed it: the residual test needs the band), else one chosen from this
-    log (Hz)."""
-    diagnostics = model.diagnostics or {}
-    recorded = (diagnostics.get("cutoff_choice") or {}).get("cutoff_hz")
-    if recorded is None:
-        recorded = diagnostics.get("cutoff_hz")
-    if isinstance(recorded, int | float) and 0 < recorded < 0.5 * log.fs_hz:
-        return float(recorded)
-    return choose_cutoff(log.y, log.u, fs_hz=log.fs_hz, output_kind=log.output_kind).cutoff_hz
+@dataclass(frozen=True, eq=False)
+class _Motion:
+    """Sample-rate signals of one axis: the smoothed motion, the force and its prediction."""
+
+    acceleration: np.ndarray
+    velocity: np.ndarray
+    moving: np.ndarray
+    force: np.ndarray
+    predicted: np.ndarray
+    curve: FrictionCurve
+    J: float
 
 
-def _filtered_columns(
-    model: AxisModel, log: AxisLog, cutoff: float, band: float
-) -> tuple[list[np.ndarray], np.ndarray]:
-    """q'', q', sign(q') and the force k u, all through the same zero-phase low-pass."""
+def _motion(model: AxisModel, log: AxisLog, cutoff: float) -> _Motion:
+    """The output through the zero-phase Butterworth, differentiated; the force k u in the
+    model's timing; the model's force at each sample (friction holding the force at rest)."""
     fs, ts = log.fs_hz, log.ts_s
     sos = sps.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos")
     smooth = sps.sosfiltfilt(sos, log.y)
@@ -237,11 +493,50 @@ def _filtered_columns(
         held[0] = u[0]
         held[1:] = 0.5 * (u[1:] + u[:-1])
         u = held
-    taps = lowpass_taps(2 * math.ceil(FIR_PERIODS * fs / band) + 1, band / fs)
-    columns = [
-        sps.oaconvolve(c, taps, mode="same") for c in (acceleration, velocity, np.sign(velocity))
-    ]
-    return columns, model.k * sps.oaconvolve(u, taps, mode="same")
+    force = model.k * u
+    curve = _simulation_curve(model, force, float(np.mean(velocity)))
+    moving = np.abs(velocity) > REST_SIGMAS * _velocity_noise(log, smooth, sos, cutoff)
+    inertia = model.J * acceleration
+    low, high = curve.holding_range()
+    predicted = np.where(
+        moving,
+        inertia + curve.force(np.where(moving, velocity, 0.0)),
+        inertia + np.clip(force - inertia, low, high),
+    )
+    return _Motion(acceleration, velocity, moving, force, predicted, curve, model.J)
+
+
+def _velocity_noise(log: AxisLog, smooth: np.ndarray, sos: np.ndarray, cutoff: float) -> float:
+    """Std of the smoothed velocity's noise: the output noise (at least an encoder step's
+    ``d²/12``, else what the low-pass removed) through the low-pass and the derivative."""
+    fs = log.fs_hz
+    removed = float(np.var(log.y - smooth))
+    step = quantization_step(log.y) if log.output_kind == "position" else None
+    variance = max(removed, 0.0 if step is None else step**2 / 12.0)
+    # The noise gain: the pipeline's response to one unit sample.
+    probe = np.zeros(2 * int(20.0 * fs / cutoff) + 1)
+    probe[probe.size // 2] = 1.0
+    response = sps.sosfiltfilt(sos, probe)
+    if log.output_kind == "position":
+        response = np.gradient(response) * fs
+    return math.sqrt(variance * float(response @ response))
+
+
+def _tolerances(motion: _Motion, measured: np.ndarray, fs: float) -> dict[str, float]:
+    """Materiality of each residual term, in its unit (see :data:`TOLERANCES`)."""
+    curve = motion.curve
+    force_rms = float(np.sqrt(np.mean((measured - measured.mean()) ** 2)))
+    moving_v = motion.velocity[motion.moving]
+    speed_rms = float(np.sqrt(np.mean(moving_v**2))) if moving_v.size else 1.0
+    floor = FORCE_FLOOR * force_rms
+    level = {"pos": curve.Fc_pos, "neg": curve.Fc_neg}
+    slope = {"pos": curve.Fv_pos, "neg": curve.Fv_neg}
+    out = {"J": TOLERANCES["J"] * abs(motion.J), "delay_s": DELAY_SAMPLES / fs}
+    for side in ("pos", "neg"):
+        out[f"Fv_{side}"] = TOLERANCES["viscous"] * slope[side] + floor / max(speed_rms, 1e-300)
+        out[f"Fc_{side}"] = TOLERANCES["coulomb"] * level[side] + floor
+        out[f"stribeck_{side}"] = TOLERANCES["stribeck"] * level[side] + floor
+    return out
 
 
 def _correlations(residual: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -267,28 +562,52 @@ def _correlations(residual: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray,
     return auto, cross, auto_band, cross_band
 
 
-def _simulation_fit(model: AxisModel, log: AxisLog) -> tuple[float | None, str]:
-    """NRMSE fit of the model simulated from u, and what was simulated."""
+def _open_loop(
+    model: AxisModel, log: AxisLog, init_samples: int
+) -> tuple[OpenLoopSimulation | None, str]:
+    """The model simulated open loop from the logged input after the first ``init_samples``
+    samples, its state taken from them (a least-squares parabola through them, evaluated at
+    the first simulated sample); the output compared as it is, no drift removed."""
     from ._quality import fit_percent
 
-    q, v = simulate(model, log.u, fs_hz=log.fs_hz, v0=_initial_velocity(log))
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-        return None, "the simulation from u leaves the float range: not comparable"
-    if log.output_kind == "velocity":
-        return fit_percent(log.y, v), "velocity simulated from u (ZOH steps, Coulomb with stick)"
-    error = log.y - (q + log.y[0])
-    t = np.arange(log.n_samples, dtype=float)
-    drift = np.polyval(np.polyfit(t, error, 1), t)
-    return (
-        fit_percent(log.y, q + log.y[0] + drift),
-        "position simulated from u (ZOH steps, Coulomb with stick), linear drift removed",
+    n0 = int(init_samples)
+    delay = max(0, round(model.delay_s * log.fs_hz))
+    if n0 < 3:
+        raise DataError(f"init_samples={init_samples!r} must be >= 3 (a state needs a slope)")
+    if n0 < delay or log.n_samples < n0 + 10:
+        raise DataError(
+            f"axis {log.name!r}: init_samples={n0} leaves {log.n_samples - n0} samples of "
+            f"{log.n_samples} to simulate (need 10, and init_samples >= the model's delay of "
+            f"{delay} samples)"
+        )
+    t = np.arange(n0, dtype=float) - n0
+    coefficients = np.polyfit(t, log.y[:n0], 2)
+    start, slope = float(coefficients[2]), float(coefficients[1]) * log.fs_hz
+    u = log.u[n0 - delay : log.n_samples - delay]
+    kind = log.output_kind
+    velocity0 = start if kind == "velocity" else slope
+    with np.errstate(all="ignore"):
+        q, v = simulate(model, u, fs_hz=log.fs_hz, v0=velocity0)
+    simulated = v if kind == "velocity" else q + start
+    if not np.all(np.isfinite(simulated)):
+        return None, "the open-loop simulation from u leaves the float range: not comparable"
+    measured = log.y[n0:]
+    unit = ("m" if log.linear else "rad") + ("/s" if kind == "velocity" else "")
+    rmse = float(np.sqrt(np.mean((measured - simulated) ** 2)))
+    run = OpenLoopSimulation(
+        time_s=log.t0_s + np.arange(n0, log.n_samples) / log.fs_hz,
+        measured=measured,
+        simulated=simulated,
+        init_samples=n0,
+        rmse=rmse,
+        fit_percent=fit_percent(measured, simulated),
+        unit=unit,
     )
-
-
-def _initial_velocity(log: AxisLog) -> float:
-    if log.output_kind == "velocity":
-        return float(log.y[0])
-    return float((log.y[min(1, log.n_samples - 1)] - log.y[0]) * log.fs_hz)
+    note = (
+        f"{kind} simulated open loop from u (exact stick-slip), state from the first {n0} "
+        f"samples, scored after them; no drift removed"
+    )
+    return run, note
 
 
 def simulate(
@@ -300,8 +619,8 @@ def simulate(
     curve (:meth:`AxisModel.friction_curve`): the force k u held over each sample, a resting
     axis stays at rest while the force is inside the curve's holding range. A ``"sample"``-timing
     model takes the force k u[n] half a sample early, i.e. the held input of the next sample
-    blended in (its convention). A negative Fc (the lumped constant of a one-direction log)
-    is taken as part of the offset for the direction the log moves in.
+    blended in (its convention). A negative Fc (the lumped constant of a one-direction log,
+    docs/identification.md) is taken as part of the offset for the direction the log moves in.
 
     Parameters
     ----------
@@ -378,3 +697,7 @@ def plot_compare(comparison: AxisComparison, *, ax: Sequence[Any] | None = None)
         axis.set_title(title, fontsize="medium")
         axis.legend(loc="upper right", fontsize="small")
     return ComparePlot(figure, force_ax, auto_ax, cross_ax)
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None

@@ -60,19 +60,24 @@ def test_an_unmodelled_effect_is_flagged_in_95_percent_of_seeds(sim, models, def
 
 def test_compare_json_entry_has_the_contract_keys(sim, models):
     entry = compare_axis(models[0], _log(sim, 3)).to_dict()
-    assert list(entry) == [
+    # The first round's keys first (old readers), then the added ones.
+    assert list(entry)[:5] == [
         "name",
         "force_fit_percent",
         "simulation_fit_percent",
         "simulation_note",
         "residual",
     ]
-    assert set(entry["residual"]) == {
-        "autocorrelation_outside_99",
-        "input_crosscorrelation_outside_99",
-        "white",
-    }
-    assert "linear drift removed" in entry["simulation_note"]
+    assert set(entry) - set(list(entry)[:5]) == {
+        "force_rmse", "force_unit", "simulation_rmse", "simulation_unit", "init_samples",
+        "prefilter",
+    }  # fmt: skip
+    assert {"autocorrelation_outside_99", "input_crosscorrelation_outside_99", "white"} <= set(
+        entry["residual"]
+    )
+    assert entry["residual"]["white"] is entry["residual"]["test"]["passed"]
+    assert entry["prefilter"]["source"] == "log" and entry["init_samples"] == 20
+    assert "no drift removed" in entry["simulation_note"]
 
 
 def test_the_model_input_timing_is_used(sim, models):
