@@ -32,6 +32,7 @@ import numpy as np
 from scipy import signal as sps
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 
 from ._adequacy import (
     DELAY_SAMPLES,
@@ -256,6 +257,10 @@ class Comparison:
     def to_dict(self) -> dict[str, Any]:
         return {"schema": SCHEMA, "axes": [a.to_dict() for a in self.axes]}
 
+    def verdict(self, *, min_fit_percent: float) -> Verdict:
+        """The comparison's :class:`~smcid._common.verdict.Verdict` (its :meth:`failures`)."""
+        return Verdict(tuple(self.failures(min_fit_percent=min_fit_percent)))
+
     def failures(self, *, min_fit_percent: float) -> list[str]:
         """Reasons for exit code 3 of every axis (see :meth:`AxisComparison.failures`)."""
         return [f for a in self.axes for f in a.failures(min_fit_percent=min_fit_percent)]
@@ -295,6 +300,10 @@ class ModelComparison:
             ],
             "ranking": [r.to_dict() for r in self.rankings],
         }
+
+    def verdict(self, *, min_fit_percent: float) -> Verdict:
+        """The :class:`~smcid._common.verdict.Verdict` of the comparison (its :meth:`failures`)."""
+        return Verdict(tuple(self.failures(min_fit_percent=min_fit_percent)))
 
     def failures(self, *, min_fit_percent: float) -> list[str]:
         """Exit-3 reasons: those of each axis' best-ranked model (one model: its own)."""
