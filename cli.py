@@ -671,7 +671,12 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
 @click.argument("paths", metavar="MODEL.json... LOG...", nargs=-1, required=True, type=InputFile())
 @_log_column_options
 @click.option("-o", "--output", type=OutputFile(), default=None, help="compare.json")
-@click.option("--plot", "plot_path", type=OutputFile(stdout=False), help="Plot .png/.svg")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=OutputFile(stdout=False),
+    help="Plot .png/.svg (of the first model given).",
+)
 @click.option(
     "--min-fit",
     type=FiniteFloat(0.0, 100.0),
@@ -699,7 +704,7 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     help="Pre-filter cut-off for every model, Hz [chosen from the log].",
 )
 def compare(paths: tuple[str, ...], **opts: Any) -> None:
-    """Check models against logs: fits, open-loop simulation, residual test, ranking.
+    """Check and rank models on logs: fit, simulation, residuals.
 
     Ideally against fresh logs, not the ones the models were identified from. The .json
     arguments are models, the others logs.
@@ -760,7 +765,7 @@ def compare(paths: tuple[str, ...], **opts: Any) -> None:
     help="The files are repeated runs: pool each axis over them (random effects) instead.",
 )
 def merge(model_paths: tuple[str, ...], output: str | None, pool: bool) -> None:
-    """Merge per-axis models into one model.json, or pool repeated runs (--pool).
+    """Merge per-axis models into one model.json (or --pool runs).
 
     For axes identified from separate logs (one excitation per axis, as the demo does).
 

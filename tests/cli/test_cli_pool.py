@@ -84,3 +84,19 @@ def test_merge_pool_of_one_file_is_one_line(tmp_path, runs):
     result = CliRunner().invoke(main, ["merge", str(target), "--pool"])
     assert result.exit_code == 1 and "Traceback" not in result.output
     assert "pooling needs at least two runs, got 1" in result.stderr
+
+
+def test_pool_with_a_bode_plot_is_a_usage_error(tmp_path, runs):
+    args = [
+        "identify",
+        str(runs[0]),
+        str(runs[1]),
+        *COLS,
+        "--pool",
+        "--bode",
+        str(tmp_path / "b.png"),
+    ]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2
+    assert "--bode applies to one log; plot each run with smcid bode" in result.stderr
+    assert not (tmp_path / "b.png").exists()
