@@ -43,6 +43,9 @@ Z95 = 1.959963984540054
 #: A pooled parameter's between-run scatter is reported when it exceeds the runs' own
 #: standard error by this factor (the runs disagree beyond their intervals).
 SCATTER_WARNING = 2.0
+#: The asymmetric terms IDIM's asymmetric refit records (``diagnostics.asymmetric_friction``):
+#: the slopes and the two identifiable constants ``C_pos = Fc+ + offset``, ``C_neg = offset - Fc-``.
+ASYMMETRIC_TERMS = ("Fv_pos", "Fv_neg", "C_pos", "C_neg")
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,14 @@ def _pool_axis(name: str, runs: list[tuple[str, AxisModel]]) -> AxisModel:
                 f"{result.tau / typical:.1f}x the runs' own standard error: one run's interval "
                 f"does not predict the next; the pooled interval does"
             )
+    pool_block: dict[str, Any] = {
+        "method": "random-effects (DerSimonian-Laird)",
+        "runs": [s for s, _ in runs],
+        "parameters": {p: r.to_dict() for p, r in pooled.items()},
+    }
+    asymmetric = _pool_asymmetric(runs)
+    if asymmetric is not None:
+        pool_block["asymmetric_friction"] = asymmetric
     methods = {a.method for _, a in runs}
     return replace(
         first,
@@ -220,14 +231,29 @@ def _pool_axis(name: str, runs: list[tuple[str, AxisModel]]) -> AxisModel:
             f"pooled from {len(runs)} runs (random effects, DerSimonian-Laird): "
             + ", ".join(s for s, _ in runs)
         ),
-        diagnostics={
-            "pool": {
-                "method": "random-effects (DerSimonian-Laird)",
-                "runs": [s for s, _ in runs],
-                "parameters": {p: r.to_dict() for p, r in pooled.items()},
-            }
-        },
+        diagnostics={"pool": pool_block},
     )
+
+
+def _pool_asymmetric(runs: list[tuple[str, AxisModel]]) -> dict[str, Any] | None:
+    """The asymmetric terms pooled alike, when every run carries IDIM's asymmetric refit."""
+    fits = [((a.diagnostics or {}).get("asymmetric_friction") or {}) for _, a in runs]
+    usable = all(
+        all(isinstance(f.get(t), int | float) and f.get(f"{t}_stderr") for t in ASYMMETRIC_TERMS)
+        for f in fits
+    )
+    if not usable:
+        return None
+    return {
+        term: pool_parameter(
+            term,
+            [
+                (s, float(f[term]), float(f[f"{term}_stderr"]))
+                for (s, _), f in zip(runs, fits, strict=True)
+            ],
+        ).to_dict()
+        for term in ASYMMETRIC_TERMS
+    }
 
 
 def _mean_or_none(values: list[float | None]) -> float | None:

@@ -47,7 +47,7 @@ def test_a_parameter_that_cannot_be_pooled_is_refused(runs, message):
         pool_parameter("B", runs)
 
 
-def _run(sim, rng, seed, seconds=8.0):
+def _run(sim, rng, seed, seconds=8.0, **options):
     """One repeat: B and Fc drawn with 3 % day-to-day scatter, open loop with reversals."""
     b = B * (1 + 0.03 * rng.standard_normal())
     fc = FC * (1 + 0.03 * rng.standard_normal())
@@ -56,7 +56,7 @@ def _run(sim, rng, seed, seconds=8.0):
     run = sim.simulate_axis(
         u, J=J, B=b, Fc=fc, quantum=1e-5, drive_noise=0.01, seed=seed, substeps=4
     )
-    return identify_axis(sim.axis_log(run.u, run.q, "position"), method="idim")
+    return identify_axis(sim.axis_log(run.u, run.q, "position"), method="idim", **options)
 
 
 def _wrap(axis):
@@ -65,7 +65,7 @@ def _wrap(axis):
 
 def test_pool_models_carries_each_run_and_the_predictive_errors(sim):
     rng = np.random.default_rng(5)
-    runs = [_run(sim, rng, seed) for seed in range(3)]
+    runs = [_run(sim, rng, seed, asymmetric=True) for seed in range(3)]
     pooled = pool_models([(f"run{i}.json", _wrap(m)) for i, m in enumerate(runs)]).axes[0]
     block = pooled.diagnostics["pool"]
     assert block["runs"] == ["run0.json", "run1.json", "run2.json"]
@@ -75,6 +75,12 @@ def test_pool_models_carries_each_run_and_the_predictive_errors(sim):
     assert pooled.B_stderr == pytest.approx(block["parameters"]["B"]["prediction_stderr"])
     assert pooled.n_samples == sum(m.n_samples for m in runs)
     assert pooled.method == "idim" and pooled.method_reason.startswith("pooled from 3 runs")
+    # Runs that carry IDIM's asymmetric refit have its terms pooled alike.
+    asymmetric = block["asymmetric_friction"]
+    assert set(asymmetric) == {"Fv_pos", "Fv_neg", "C_pos", "C_neg"}
+    c_pos = [m.diagnostics["asymmetric_friction"]["C_pos"] for m in runs]
+    assert [r["value"] for r in asymmetric["C_pos"]["runs"]] == c_pos
+    assert min(c_pos) <= asymmetric["C_pos"]["mean"] <= max(c_pos)
     # The file reads back.
     from smcid.identify._model import model_from_dict
 
