@@ -100,9 +100,11 @@ def friction_rows(
     excluded = int(np.count_nonzero(keep & slow))
     fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
     # A log that never reverses (a torque step from rest): its rows near zero velocity are the
-    # axis at rest, never part of the model, so there is nothing to fall back to.
-    one_direction = threshold > 0 and _one_direction(velocity, keep & ~slow, nd)
-    fallback = fallback and not one_direction
+    # axis at rest, never part of the model, so there is nothing to fall back to while enough
+    # rows remain.
+    one_direction = threshold > 0 and _one_direction(velocity[kept], threshold)
+    enough = keep.sum() - excluded >= 4 * MIN_ROWS_PER_PARAMETER
+    fallback = fallback and not (one_direction and enough)
     near_zero_share = 0.0
     if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
         # How much of the log is near zero velocity says why rows are missing (measured
@@ -149,10 +151,13 @@ def friction_rows(
     )
 
 
-def _one_direction(velocity: np.ndarray, rows: np.ndarray, nd: int) -> bool:
-    """The velocity has one sign (none zero) at every row of ``rows`` (decimation grid)."""
-    signs = np.sign(velocity[np.flatnonzero(rows) * nd])
-    return signs.size > 0 and bool(np.all(signs > 0) or np.all(signs < 0))
+def _one_direction(velocity: np.ndarray, threshold: float) -> bool:
+    """The velocity leaves ``[-threshold, threshold]`` on one side only: the axis moves one
+    way, and rests (within the threshold's noise) otherwise."""
+    if velocity.size == 0:
+        return False
+    low, high = float(velocity.min()), float(velocity.max())
+    return (low >= -threshold and high > threshold) or (high <= threshold and low < -threshold)
 
 
 def check_rows(axis: str, keep: np.ndarray, n_par: int, rows: FrictionRows | None) -> int:
