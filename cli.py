@@ -671,6 +671,13 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         write_bytes_atomic(target, data)
 
 
+def _friction_option(family: str, no_friction: bool) -> str:
+    """--friction FAMILY, or --no-friction (the same as --friction none)."""
+    if no_friction and family not in ("auto", "none"):
+        raise click.UsageError(f"--no-friction contradicts --friction {family}: give one")
+    return "none" if no_friction else family
+
+
 @main.command(
     epilog=_example(
         "smcid identify axis2.csv --input-col u2 --output-col q2 "
@@ -694,7 +701,14 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
-@click.option("--friction/--no-friction", default=True, show_default=True)
+@click.option(
+    "--friction",
+    type=click.Choice(["auto", "coulomb", "asymmetric", "stribeck", "none"]),
+    default="auto",
+    show_default=True,
+    help="Friction family; auto: the one that predicts held-out blocks of the log best.",
+)
+@click.option("--no-friction", is_flag=True, help="Same as --friction none.")
 @click.option(
     "--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz [from the data]."
 )
@@ -755,7 +769,7 @@ def identify(log_path: str, **opts: Any) -> None:
         logs,
         method=opts["method"],
         gains=gains,
-        friction=opts["friction"],
+        friction=_friction_option(opts["friction"], opts["no_friction"]),
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],

@@ -22,6 +22,8 @@ import numpy as np
 from smcid._common.errors import DataError, InsufficientExcitationError
 
 from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from ._friction import FrictionCurve
+from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
@@ -40,7 +42,7 @@ def identify_axis(
     *,
     method: str = "auto",
     gain: float | None = None,
-    friction: bool = True,
+    friction: bool | str = "auto",
     excitation: ExcitationSignal | ReciprocatingProtocol | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
@@ -59,8 +61,12 @@ def identify_axis(
     gain : float, optional
         Drive gain k from u to force (N·m per input unit, or N); physical parameters when given,
         per unit input (k = 1) otherwise.
-    friction : bool
-        Fit Coulomb friction and offset (else both are 0).
+    friction : bool or str
+        The friction family (docs/identification.md, "Friction families"): ``"auto"`` (the
+        default: the family that predicts held-out blocks of the log best), ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"`` or ``"none"`` (Fc = offset = 0); True is
+        ``"coulomb"`` and False ``"none"``, as before the families existed. The compression
+        paths fit Coulomb friction (or none).
     excitation : ExcitationSignal or ReciprocatingProtocol, optional
         The ideal test signal played (from signal.json); a reciprocating protocol's log is
         identified by :func:`smcid.identify._closed_loop.identify_closed_loop` (unless
@@ -101,11 +107,16 @@ def identify_axis(
         raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
     if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    try:
+        family = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = family != "none"
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
+        return _closed_loop_axis(log, excitation, k=k, friction=fitted, family=family, units=units)
     chosen, reason, match = _choose(method, log, excitation)
     choice = None
     if chosen == "sigcomp":
@@ -114,7 +125,7 @@ def identify_axis(
             excitation,
             reason,
             k=k,
-            friction=friction,
+            friction=fitted,
             match=match,
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
@@ -133,7 +144,7 @@ def identify_axis(
         result = identify_idim(
             log,
             k=k,
-            friction=friction,
+            friction=family,
             cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
             zero_velocity=zero_velocity,
             asymmetric=asymmetric,
@@ -158,11 +169,19 @@ def identify_axis(
     diagnostics = result.diagnostics()
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
+    friction_block = result.friction() if isinstance(result, IdimResult) else None
+    if friction_block is None and fitted:
+        friction_block = _coulomb_block(result.parameters)
+        if family not in ("coulomb", "auto"):
+            warnings.append(
+                f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
+                f"models Coulomb friction and offset only"
+            )
     _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
-            log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
+            log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
     return AxisModel(
         name=log.name,
@@ -179,7 +198,24 @@ def identify_axis(
         diagnostics=diagnostics,
         input_timing=timing,
         input_unit=log.input_unit,
+        friction=friction_block,
     )
+
+
+def _coulomb_block(parameters: Any) -> dict[str, Any]:
+    """model.json ``friction`` of a Coulomb fit made outside IDIM's families (compression)."""
+    block: dict[str, Any] = {"family": "coulomb", "parameters": {}}
+    block.update(at_bound=[], violations=[])
+    for name in ("B", "Fc", "offset"):
+        block["parameters"][name] = float(getattr(parameters, name))
+        block["parameters"][f"{name}_stderr"] = parameters.stderr(name)
+    try:
+        block["curve"] = FrictionCurve.coulomb(
+            B=parameters.B, Fc=parameters.Fc, offset=parameters.offset
+        ).to_dict()
+    except ValueError:
+        block["curve"] = None
+    return block
 
 
 def _with_rest_check(
@@ -228,6 +264,7 @@ def _closed_loop_axis(
     *,
     k: float,
     friction: bool,
+    family: str,
     units: dict[str, str],
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
@@ -241,6 +278,13 @@ def _closed_loop_axis(
         f"compression over {len(used)} of {len(result.periods)} periods in "
         f"{len({p.stroke for p in used})} strokes, each keeping one velocity sign"
     )
+    warnings = (*log.warnings, *result.warnings)
+    if family not in ("coulomb", "auto", "none"):
+        warnings = (
+            *warnings,
+            f"friction={family!r} applies to the inverse-model fit; the reciprocating "
+            f"protocol's compression models Coulomb friction and offset only",
+        )
     return AxisModel(
         name=log.name,
         method="sigcomp",
@@ -251,10 +295,11 @@ def _closed_loop_axis(
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=(*log.warnings, *result.warnings),
+        warnings=warnings,
         method_reason=reason,
         diagnostics=result.diagnostics(),
         input_unit=log.input_unit,
+        friction=_coulomb_block(result.parameters) if friction else None,
     )
 
 

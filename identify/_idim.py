@@ -45,6 +45,10 @@ from ._filterbank import (
     butterworth_tail,
     lowpass_taps,
 )
+from ._friction_columns import FrictionColumns
+from ._friction_families import FAMILIES, FamilyFit, friction_family, physical_violations
+from ._friction_fit import fit_families
+from ._friction_selection import Selection
 from ._idim_rows import FrictionRows, check_rows, friction_rows
 from ._leastsq import LeastSquaresFit, least_squares, peak_of
 from ._logs import AxisLog
@@ -133,6 +137,25 @@ class IdimResult(ParameterView):
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
+    family: FamilyFit | None = None
+    selection: Selection | None = None
+    stribeck_search: dict[str, Any] | None = None
+
+    def friction(self) -> dict[str, Any] | None:
+        """model.json ``friction``: the family, its parameters with standard errors, the
+        curve and, with ``auto``, the selection; None without a friction fit."""
+        if self.family is None or self.family.family == "none":
+            return None
+        out = self.family.to_dict()
+        try:
+            out["curve"] = self.family.curve().to_dict()
+        except ValueError:
+            out["curve"] = None
+        if self.family.family == "stribeck" and self.stribeck_search is not None:
+            out["vs_search"] = dict(self.stribeck_search)
+        if self.selection is not None:
+            out["selection"] = self.selection.to_dict()
+        return out
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -201,7 +224,7 @@ def identify_idim(
     log: AxisLog,
     *,
     k: float = 1.0,
-    friction: bool = True,
+    friction: bool | str = True,
     cutoff_hz: float | None = None,
     decimation: int | None = None,
     zero_velocity: float | None = None,
@@ -220,8 +243,11 @@ def identify_idim(
         Validated log; position (rad or m) or velocity (rad/s or m/s) output.
     k : float
         Drive gain from u to force (N·m/V, ...); 1 for parameters per unit input.
-    friction : bool
-        Fit Fc and offset (else both are 0).
+    friction : bool or str
+        The friction family (:mod:`smcid.identify._friction_families`): ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"``, ``"none"``, or ``"auto"`` (the one that predicts
+        held-out blocks of the log best, :mod:`smcid.identify._friction_selection`); True is
+        ``"coulomb"``, False ``"none"`` (Fc = offset = 0).
     cutoff_hz : float, optional
         Butterworth cut-off on the output, Hz; at least 5x the closed-loop bandwidth.
         Default fs/10 (:func:`smcid.identify._estimate.identify_axis` chooses one from the data).
@@ -262,6 +288,11 @@ def identify_idim(
     InsufficientExcitationError
         Too few usable rows or a rank-deficient regressor.
     """
+    try:
+        mode = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = mode != "none"
     filters = _design(
         log,
         k=k,
@@ -271,12 +302,12 @@ def identify_idim(
         input_timing=input_timing,
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
-    columns = _output_columns(log, filters, friction=friction)
+    columns = _output_columns(log, filters, friction=fitted)
     kept, keep = _rows(log.n_samples, filters, max_delay_samples)
     candidates = keep
     rows = None
     rest = None
-    if friction:
+    if fitted:
         rows = friction_rows(
             columns.pop(),
             kept,
@@ -285,7 +316,7 @@ def identify_idim(
             filters.bank,
             filters.main_lobe,
             zero_velocity=zero_velocity,
-            asymmetric=asymmetric,
+            keep_velocity=asymmetric or mode in FAMILIES[1:] or mode == "auto",
             sensitivity=sensitivity,
         )
         keep = rows.keep
@@ -304,19 +335,55 @@ def identify_idim(
     delay, target, fit, force = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
     one_sign = rows is not None and rows.one_sign
     asym = None
-    if rows is not None and rows.velocity is not None and not one_sign:
+    parallel = None
+    if rows is not None and asymmetric and not one_sign:
         parallel = filters.bank.fir_response(filters.taps)
         asym = _asymmetric_fit(
             regressor[0], target, grid, rows.velocity, filters.bank, parallel, log.name
         )
     threshold = 0.0 if rows is None else rows.threshold
     excluded = 0 if rows is None else rows.excluded
+    family = FamilyFit(
+        "none" if rows is None else "coulomb",
+        fit,
+        violations=physical_violations("none" if rows is None else "coulomb", fit),
+    )
+    outcome = None
+    family_notes: list[str] = []
+    extra: list[tuple[str, np.ndarray]] = []
+    if rows is not None and mode not in ("none", "coulomb"):
+        if one_sign:
+            family_notes.append(
+                f"friction={mode!r}: the velocity keeps one sign, so no direction-dependent "
+                f"term is identifiable: the Coulomb model (one constant force) is fitted"
+            )
+        else:
+            if parallel is None:
+                parallel = filters.bank.fir_response(filters.taps)
+            outcome = fit_families(
+                mode,
+                family,
+                regressor,
+                target,
+                np.arange(grid.start, grid.stop) if isinstance(grid, slice) else grid,
+                FrictionColumns(rows.velocity, filters.bank, parallel, kept),
+                threshold=rows.threshold if rows.threshold > 0 else rows.check_threshold,
+                guard=-(-filters.taps.size // filters.decimation),
+                axis=log.name,
+            )
+            family_notes.extend(outcome.notes)
+            family, extra = outcome.fit, outcome.extras[outcome.chosen]
+            fit = family.fit
+            regressor = [*regressor, *(column[grid] for _, column in extra)]
+            names = [*names, *(name for name, _ in extra)]
+    if rows is not None:
+        rows = dataclasses.replace(rows, velocity=None)  # the families no longer need it
     band_ratio, notes, checked = 1.0, [], None
     negligible = None
     if sensitivity:
         friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
         filtered = FilteredRows(
-            columns=[*full_columns, *friction_columns],
+            columns=[*full_columns, *friction_columns, *(column for _, column in extra)],
             force=force,
             names=names,
             candidates=candidates,
@@ -350,10 +417,16 @@ def identify_idim(
         if rows is not None and rows.fallback and "sticks" in notes[-1]:
             # The rows near zero velocity could not be left out to check them: fail.
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
+    if family.family != "none":
+        family = dataclasses.replace(
+            family, fit=fit, violations=physical_violations(family.family, fit)
+        )
     parameters = _parameters(fit, rows)
     warnings = (
         *notes,
+        *family_notes,
         *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
+        *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
     )
     return IdimResult(
@@ -376,7 +449,33 @@ def identify_idim(
         else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
         friction_negligible=negligible,
         rest=rest,
+        family=None if one_sign else family,
+        selection=None if outcome is None else outcome.selection,
+        stribeck_search=None if outcome is None else outcome.search,
     )
+
+
+def _family_warnings(family: FamilyFit) -> tuple[str, ...]:
+    """What a family's fit reached: a physical limit broken, a Stribeck term at its bound."""
+    out = []
+    if family.violations:
+        out.append(
+            f"the {family.family} friction fit breaks a physical limit "
+            f"({', '.join(family.violations)}): it is not a friction curve"
+        )
+    bounds = [b for b in family.at_bound if b.startswith("Fs_")]
+    if bounds:
+        sides = " and ".join("forward" if b == "Fs_pos" else "backward" for b in bounds)
+        out.append(
+            f"the Stribeck rise reached its bound (Fs = Fc) {sides}: the data show no "
+            f"breakaway above the Coulomb level there"
+        )
+    if "vs" in family.at_bound:
+        out.append(
+            f"the Stribeck velocity vs = {family.vs:.3g} is at the edge of the speeds the log "
+            f"resolves: it is not determined by the data"
+        )
+    return tuple(out)
 
 
 def lowest_cutoff_hz(n_samples: int, fs_hz: float) -> float:

@@ -45,7 +45,7 @@ class FrictionRows:
     threshold: float
     excluded: int
     coulomb: np.ndarray
-    #: The full-rate velocity, kept only for the asymmetric fit.
+    #: The full-rate velocity, kept only for the friction families' columns.
     velocity: np.ndarray | None
     #: For the sensitivity check: the rows near zero velocity at ``check_threshold`` (the
     #: default threshold when every row is used), and the sign(q') column at every candidate
@@ -74,15 +74,15 @@ def friction_rows(
     main_lobe: int,
     *,
     zero_velocity: float | None,
-    asymmetric: bool,
+    keep_velocity: bool,
     sensitivity: bool = False,
 ) -> FrictionRows:
     """Drop the rows near zero velocity (step 4) and build the sign(q') column at the others.
 
-    ``velocity`` is the full-rate filtered velocity; unless the asymmetric fit still needs it,
-    it is overwritten by its sign (one full-length array less). ``zero_velocity = 0`` keeps
-    every row. With ``sensitivity`` (and the default threshold), a log that would lose most
-    of its rows keeps them all for a first fit (see
+    ``velocity`` is the full-rate filtered velocity; unless ``keep_velocity`` (the friction
+    families' columns need it), it is overwritten by its sign (one full-length array less).
+    ``zero_velocity = 0`` keeps every row. With ``sensitivity`` (and the default threshold), a
+    log that would lose most of its rows keeps them all for a first fit (see
     :func:`smcid.identify._sensitivity.after_fallback`).
     """
     rms = rms_of(velocity[kept])
@@ -111,7 +111,7 @@ def friction_rows(
         # every row is used.
         check_slow = slow if threshold > 0 else near_zero_rows(velocity, default, main_lobe, nd)
     keep = candidates if fallback else keep & ~slow
-    sign = np.sign(velocity, out=None if asymmetric else velocity)
+    sign = np.sign(velocity, out=None if keep_velocity else velocity)
     coulomb_all = None
     if sensitivity:
         # At every candidate row (0 beyond the edges, where no refit reaches).
@@ -127,7 +127,7 @@ def friction_rows(
         threshold=0.0 if fallback else threshold,
         excluded=0 if fallback else excluded,
         coulomb=coulomb,
-        velocity=velocity if asymmetric else None,
+        velocity=velocity if keep_velocity else None,
         check_slow=check_slow,
         check_threshold=threshold if threshold > 0 else default,
         coulomb_all=coulomb_all,

@@ -49,6 +49,9 @@ class LeastSquaresFit:
         The residual's variance per row, ``|r|^2 / (rows - n_par)``, in the target's unit
         squared: ``stderr**2 / residual_variance`` is the unscaled variance ``(X^T X)^-1`` on
         the diagonal, so fits of nested rows or columns can share one residual variance.
+    covariance : numpy.ndarray or None
+        The estimates' covariance matrix ``(X^T X)^-1 sigma^2``, shape (n_par, n_par), in the
+        units of theta squared (its diagonal is ``stderr**2``); for combinations of them.
     """
 
     names: tuple[str, ...]
@@ -58,6 +61,7 @@ class LeastSquaresFit:
     relative_error_norm: float
     fit_percent: float
     residual_variance: float
+    covariance: np.ndarray | None = None
 
     def value(self, name: str) -> float:
         """The estimate of parameter ``name``."""
@@ -128,6 +132,7 @@ def least_squares(
     cov_n = (vt.T / sv**2) @ vt * sigma2
     theta = theta_n / scale * target_scale
     stderr = np.sqrt(np.diag(cov_n)) / scale * target_scale
+    covariance = cov_n / np.outer(scale, scale) * target_scale**2
     if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(stderr))):
         raise DataError(
             f"axis {axis!r}: estimates {dict(zip(names, theta.tolist(), strict=True))} leave the "
@@ -142,6 +147,7 @@ def least_squares(
         relative_error_norm=residual_norm / math.sqrt(float(gram[n_par, n_par])),
         fit_percent=float(100.0 * (1.0 - residual_norm / centred_norm)),
         residual_variance=sigma2 * target_scale**2,
+        covariance=covariance,
     )
 
 

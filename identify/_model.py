@@ -54,7 +54,9 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "method_reason", "diagnostics", "friction")
+#: ``friction.family`` of a model.json axis (files without ``friction`` are "coulomb").
+FRICTION_FAMILIES = ("coulomb", "asymmetric", "stribeck", "none")
 #: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
 #: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
 #: without the key are "held", the convention of every model written before it existed.
@@ -157,6 +159,12 @@ class AxisModel(ParameterView):
         Unit of the drive input u the model is driven by (one of
         :data:`~smcid.identify._logs.INPUT_UNITS`): the unit of the controller output a design
         from this model commands.
+    friction : dict or None
+        model.json ``friction``: the friction family fitted (``"family"``), its parameters with
+        standard errors (``"parameters"``), the curve (``"curve"``, a
+        :meth:`~smcid.identify.FrictionCurve.to_dict`) and, when the family was chosen from
+        the data, the candidates' scores (``"selection"``); None for a model written before
+        the families existed, which is the Coulomb model ``B q' + Fc sign(q') + offset``.
     """
 
     name: str
@@ -173,6 +181,12 @@ class AxisModel(ParameterView):
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     input_timing: str = "held"
     input_unit: str = "V"
+    friction: dict[str, Any] | None = field(default=None, hash=False, compare=False)
+
+    @property
+    def friction_family(self) -> str:
+        """The friction family of the model: ``friction.family``, "coulomb" when absent."""
+        return str((self.friction or {}).get("family", "coulomb"))
 
     def model_error(self, name: str) -> float:
         """The choice-dependent spread of parameter ``name`` (its unit): the IDIM sensitivity
@@ -192,10 +206,17 @@ class AxisModel(ParameterView):
     def friction_curve(self) -> FrictionCurve:
         """The axis' friction force as a function of its velocity (the model's units).
 
-        The model ``B q' + Fc sign(q') + offset`` as a :class:`~smcid.identify.FrictionCurve`;
-        a DataError when Fc < 0 (a lumped constant of a one-direction log, not a friction
-        level) or B < 0.
+        The fitted family's curve (``friction.curve``); for a model without it (written
+        before the friction families, or a Coulomb fit) the model ``B q' + Fc sign(q') +
+        offset``. A DataError when Fc < 0 (a lumped constant of a one-direction log, not a
+        friction level) or B < 0.
         """
+        curve = (self.friction or {}).get("curve")
+        if curve is not None:
+            try:
+                return FrictionCurve.from_dict(curve)
+            except (TypeError, ValueError) as exc:
+                raise DataError(f"axis {self.name!r}: friction.curve: {exc}") from None
         for name in ("B", "Fc"):
             value = getattr(self, name)
             if value < 0:
@@ -241,6 +262,8 @@ class AxisModel(ParameterView):
             out["method_reason"] = str(self.method_reason)
         if self.diagnostics is not None:
             out["diagnostics"] = _json_safe(self.diagnostics)
+        if self.friction is not None:
+            out["friction"] = _json_safe(self.friction)
         return out
 
 
@@ -309,6 +332,8 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
     )
     diagnostics = _optional(fields, "diagnostics", dict, "an object or null")
     _check_model_error(fields, diagnostics)
+    friction = _optional(fields, "friction", dict, "an object or null")
+    _check_friction(fields, friction)
     k = fields.number("k", _GAIN)
     return AxisModel(
         name=fields.string("name"),
@@ -327,7 +352,25 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         input_unit=fields.string(
             "input_unit", choices=INPUT_UNITS, default=default_input_unit(k, units)
         ),
+        friction=friction,
     )
+
+
+def _check_friction(fields: Fields, friction: dict[str, Any] | None) -> None:
+    """``friction`` of a model.json axis: a known family, and a curve that is one."""
+    if friction is None:
+        return
+    family = friction.get("family")
+    families = ", ".join(FRICTION_FAMILIES)
+    fields.require(family in FRICTION_FAMILIES, "friction.family", family, f"one of {families}")
+    curve = friction.get("curve")
+    good = curve is None or isinstance(curve, dict)
+    fields.require(good, "friction.curve", curve, "an object or null")
+    if curve is not None:
+        try:
+            FrictionCurve.from_dict(curve)
+        except (TypeError, ValueError) as exc:
+            fields.require(False, "friction.curve", curve, str(exc))
 
 
 def _check_model_error(fields: Fields, diagnostics: dict[str, Any] | None) -> None:

@@ -362,6 +362,7 @@ def _spectral_refit(rows: FilteredRows, ratio: float) -> BandFit | None:
         # Per row of the grid, as a row fit at this band has it (on every 1/ratio-th row):
         # fits at one band then share a scale for their residual variances.
         residual_variance=ratio * residual / dof,
+        covariance=cov,
     )
     return BandFit(ratio=ratio, n_rows=n, fit=fit)
 

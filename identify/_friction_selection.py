@@ -1,0 +1,242 @@
+"""``--friction auto``: the friction family chosen by block cross-validation.
+
+In-sample, a richer family always fits at least as well, so the choice is made on how well each
+family *predicts* rows it was not fitted on (docs/identification.md, "Friction families"):
+
+1. the fit's rows, in time order, are cut into :data:`BLOCKS` contiguous blocks; each block is
+   predicted by the family fitted on the other blocks (without the rows within the filters'
+   reach of it, whose filtered columns overlap its own), and the squared errors of the
+   predicted force are summed per block (a Stribeck fit chooses its vs on the training rows);
+2. the families are taken in order of richness (coulomb, asymmetric, stribeck): a richer one
+   replaces the current choice only when it predicts **significantly** better, a one-sided
+   paired t-test over the blocks at :data:`SIGNIFICANCE` (the blocks' differences are close to
+   independent: each is many filter lengths long), **and materially** better, by at least
+   :data:`MIN_GAIN` of the current choice's prediction error, and only when its fit keeps
+   every physical limit (Fv± >= 0, Fc >= 0; a Stribeck fit whose rises both sit at their bound
+   is the asymmetric family, and is not taken);
+3. the sensitivity check then runs on the family chosen; where its rows near zero velocity
+   move the estimates (friction at low speed not described) and a richer eligible family that
+   predicts no worse passes it, that family is taken instead
+   (:func:`smcid.identify._idim.identify_idim`).
+
+The figures of every candidate are recorded in model.json ``friction.selection``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Contiguous blocks of the cross-validation.
+BLOCKS = 10
+#: One-sided significance level of the paired test.
+SIGNIFICANCE = 0.01
+#: One-sided 99 % points of Student's t distribution by degrees of freedom (BLOCKS - 1 and
+#: fewer, for logs with fewer blocks).
+T_99 = {3: 4.541, 4: 3.747, 5: 3.365, 6: 3.143, 7: 2.998, 8: 2.896, 9: 2.821}
+#: A richer family must lower the prediction error's sum of squares by at least this share.
+MIN_GAIN = 0.01
+#: Fewest rows per block and fitted parameter.
+MIN_ROWS_PER_PARAMETER = 3
+
+#: A predictor: (training rows, test rows) as boolean masks over the fit's rows -> squared
+#: errors of the test rows' prediction.
+Predictor = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One family's figures in the selection."""
+
+    family: str
+    n_parameters: int
+    fit_rms: float
+    cv_rms: float | None
+    block_sse: tuple[float, ...] = ()
+    eligible: bool = True
+    why_not: str = ""
+    at_bound: tuple[str, ...] = ()
+    compared_with: str | None = None
+    gain: float | None = None
+    t: float | None = None
+    taken: bool = False
+    sensitivity_failed: bool | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "family": self.family,
+            "n_parameters": self.n_parameters,
+            "fit_rms": self.fit_rms,
+            "cv_rms": self.cv_rms,
+            "eligible": self.eligible,
+            "why_not": self.why_not,
+            "at_bound": list(self.at_bound),
+            "compared_with": self.compared_with,
+            "gain": self.gain,
+            "t": self.t,
+            "taken": self.taken,
+            "sensitivity_failed": self.sensitivity_failed,
+        }
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The outcome of ``--friction auto``.
+
+    Attributes
+    ----------
+    chosen : str
+        The family chosen.
+    candidates : tuple of Candidate
+        Every family considered, in order of richness.
+    blocks : int
+        Blocks of the cross-validation (0 when the log was too short for it).
+    reason : str
+        Why this family, in words.
+    """
+
+    chosen: str
+    candidates: tuple[Candidate, ...]
+    blocks: int
+    reason: str
+    notes: tuple[str, ...] = field(default=())
+
+    def candidate(self, family: str) -> Candidate | None:
+        return next((c for c in self.candidates if c.family == family), None)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe: model.json ``friction.selection``."""
+        return {
+            "rule": (
+                f"block cross-validation over {self.blocks} contiguous blocks: a richer family "
+                f"is taken when it predicts the held-out force better by at least "
+                f"{100 * MIN_GAIN:g} % (sum of squares) and a one-sided paired t-test over the "
+                f"blocks is significant at {100 * SIGNIFICANCE:g} %, and its fit is physical"
+            ),
+            "blocks": self.blocks,
+            "chosen": self.chosen,
+            "reason": self.reason,
+            "candidates": [c.to_dict() for c in self.candidates],
+            "notes": list(self.notes),
+        }
+
+
+def blocks_for(n_rows: int, n_parameters: int) -> int:
+    """How many blocks a fit of ``n_rows`` rows supports (0: too few for cross-validation)."""
+    for blocks in range(BLOCKS, 3, -1):
+        if n_rows // blocks >= MIN_ROWS_PER_PARAMETER * n_parameters:
+            return blocks
+    return 0
+
+
+def block_sse(predict: Predictor, positions: np.ndarray, blocks: int, guard: int) -> np.ndarray:
+    """Sum of squared prediction errors per held-out block.
+
+    ``positions`` are the rows' places on the decimation grid (ascending); the rows within
+    ``guard`` grid rows of a held-out block are left out of its training.
+    """
+    n = positions.size
+    edges = np.linspace(0, n, blocks + 1).round().astype(int)
+    out = np.empty(blocks)
+    for b in range(blocks):
+        test = np.zeros(n, dtype=bool)
+        test[edges[b] : edges[b + 1]] = True
+        low, high = positions[edges[b]], positions[edges[b + 1] - 1]
+        train = ~test & ((positions < low - guard) | (positions > high + guard))
+        out[b] = float(np.sum(predict(train, test)))
+    return out
+
+
+class GramFolds:
+    """The normal equations of a design on every fold's training rows, from sums.
+
+    The training rows of a fold are all rows but a held-out block and its guard, so their
+    products ``X^T X``, ``X^T y`` are the totals less those of the few rows left out: a fold
+    costs a small solve, not a least squares over the rows.
+    """
+
+    def __init__(self, matrix: np.ndarray, target: np.ndarray) -> None:
+        scale = np.linalg.norm(matrix, axis=0)
+        scale[scale == 0] = 1.0
+        self.matrix = matrix / scale
+        self.target = target
+        self.gram = np.einsum("ij,ik->jk", self.matrix, self.matrix)
+        self.moment = np.einsum("ij,i->j", self.matrix, target)
+        self.energy = float(target @ target)
+
+    def training(self, train: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(X^T X, X^T y, y^T y)`` over the rows ``train`` (a boolean mask)."""
+        out = ~train
+        x, y = self.matrix[out], self.target[out]
+        gram = self.gram - np.einsum("ij,ik->jk", x, x)
+        return gram, self.moment - np.einsum("ij,i->j", x, y), self.energy - float(y @ y)
+
+    def test_errors(self, theta: np.ndarray, test: np.ndarray) -> np.ndarray:
+        """Squared errors of the prediction ``X theta`` at the rows ``test``."""
+        return (self.target[test] - self.matrix[test] @ theta) ** 2
+
+
+def linear_predictor(matrix: np.ndarray, target: np.ndarray) -> Predictor:
+    """Least squares on the training rows of ``matrix`` predicting ``target`` on the test
+    rows (columns scaled to unit norm)."""
+    folds = GramFolds(matrix, target)
+
+    def predict(train: np.ndarray, test: np.ndarray) -> np.ndarray:
+        gram, moment, _ = folds.training(train)
+        theta = np.linalg.lstsq(gram, moment, rcond=None)[0]
+        return folds.test_errors(theta, test)
+
+    return predict
+
+
+def paired_gain(simple: np.ndarray, rich: np.ndarray) -> tuple[float, float]:
+    """The relative lowering of the prediction error, ``sum(simple - rich) / sum(simple)``,
+    and the paired t statistic of the blocks' differences (inf when they all agree)."""
+    difference = simple - rich
+    total = float(np.sum(simple))
+    gain = float(np.sum(difference)) / total if total > 0 else 0.0
+    spread = float(np.std(difference, ddof=1)) if difference.size > 1 else 0.0
+    mean = float(np.mean(difference))
+    if spread == 0.0:
+        return gain, math.copysign(math.inf, mean) if mean else 0.0
+    return gain, mean / (spread / math.sqrt(difference.size))
+
+
+def select(candidates: Sequence[Candidate]) -> Selection:
+    """Apply the rule (module notes, step 2) to candidates in order of richness, the first
+    (coulomb) always eligible; returns the selection with each candidate's comparison."""
+    chosen = candidates[0]
+    out = [chosen]
+    blocks = len(chosen.block_sse)
+    reason = (
+        f"{chosen.family}: no richer family predicts the held-out blocks significantly and "
+        f"materially better"
+    )
+    for candidate in candidates[1:]:
+        if not candidate.eligible or not candidate.block_sse or not chosen.block_sse:
+            out.append(candidate)
+            continue
+        gain, t = paired_gain(np.array(chosen.block_sse), np.array(candidate.block_sse))
+        critical = T_99.get(len(candidate.block_sse) - 1, math.inf)
+        taken = gain >= MIN_GAIN and t > critical
+        judged = dataclasses.replace(
+            candidate,
+            compared_with=chosen.family,
+            gain=gain,
+            t=t if math.isfinite(t) else None,
+            taken=taken,
+        )
+        out.append(judged)
+        if taken:
+            reason = (
+                f"{judged.family}: predicts the held-out blocks {100 * gain:.1f} % better "
+                f"than {chosen.family} (paired t = {t:.2f} > {critical:g})"
+            )
+            chosen = judged
+    final = [dataclasses.replace(c, taken=c.family == chosen.family) for c in out]
+    return Selection(chosen=chosen.family, candidates=tuple(final), blocks=blocks, reason=reason)
