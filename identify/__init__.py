@@ -5,7 +5,9 @@ Logs: :func:`read_log` reads and validates a log into :class:`AxisLog` per axis
 :func:`identify_axis` / :func:`identify_logs` choose signal compression or IDIM least squares
 and return :class:`AxisModel` / :class:`IdentifiedModel` (model.json; :func:`load_model`), whose
 parameters are a :class:`ParameterEstimate` (a friction curve, in general form, is a
-:class:`FrictionCurve`); the estimators themselves are :func:`identify_tsp`,
+:class:`FrictionCurve`, drawn against a log by :func:`plot_friction`; the friction family is
+chosen from the data, and the checks' materiality is a :class:`Tolerance`); the estimators
+themselves are :func:`identify_tsp`,
 :func:`identify_idim` and, for a reciprocating-protocol log, :func:`identify_closed_loop`;
 :func:`rest_check` says whether an axis stuck through a log. Evidence:
 :func:`empirical_response` (the measured frequency response), :func:`plot_bode` /
@@ -27,6 +29,8 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "read_log": "_logs",
         "ParameterEstimate": "_parameters",
         "FrictionCurve": "_friction",
+        "plot_friction": "_friction_plot",
+        "Tolerance": "_tolerance",
         "AxisModel": "_model",
         "IdentifiedModel": "_model",
         "load_model": "_model",

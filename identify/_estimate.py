@@ -27,6 +27,7 @@ from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
     from smcid.sigcomp._protocol import ReciprocatingProtocol
@@ -49,6 +50,7 @@ def identify_axis(
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     input_timing: str = "held",
+    tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -86,6 +88,9 @@ def identify_axis(
         ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
+    tolerance : Tolerance, optional
+        IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
+        the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
 
     Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
     a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
@@ -152,6 +157,7 @@ def identify_axis(
             input_timing=input_timing,
             sensitivity=True,
             band_search=choice is not None,
+            tolerance=tolerance,
         )
         timing = input_timing
     warnings = [*log.warnings, *result.warnings]

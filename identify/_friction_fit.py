@@ -29,7 +29,7 @@ from ._friction_selection import (
     select,
 )
 from ._leastsq import least_squares
-from ._stribeck_fit import design, fit_stribeck, nonnegative_rises_gram, vs_grid
+from ._stribeck_fit import design, fit_stribeck, nonnegative_rises_gram
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,8 +127,9 @@ def fit_families(
         if chosen != mode:
             notes.append(f"the {mode} family could not be fitted: the asymmetric one is used")
         return FamilyOutcome(fits, extras, chosen, None, search, tuple(notes))
+    evaluated = (search or {}).get("evaluated", ())
     selection = _cross_validate(
-        fits, regressor, asym_regressor, target, index, columns, threshold, guard
+        fits, regressor, asym_regressor, target, index, columns, evaluated, guard
     )
     return FamilyOutcome(fits, extras, selection.chosen, selection, search, tuple(notes))
 
@@ -153,7 +154,7 @@ def _cross_validate(
     target: np.ndarray,
     index: np.ndarray,
     columns: FrictionColumns,
-    threshold: float,
+    evaluated: Sequence[float],
     guard: int,
 ) -> Selection:
     """Block cross-validation of the families fitted, and the rule's choice."""
@@ -166,7 +167,7 @@ def _cross_validate(
     }
     if "stribeck" in fits:
         predictors["stribeck"] = _stribeck_predictor(
-            asym_regressor, target, index, columns, threshold
+            asym_regressor, target, index, columns, evaluated
         )
     candidates = []
     for family in FAMILIES:
@@ -202,11 +203,13 @@ def _stribeck_predictor(
     target: np.ndarray,
     index: np.ndarray,
     columns: FrictionColumns,
-    threshold: float,
+    evaluated: Sequence[float],
 ):
-    """Per fold: vs on the grid chosen on the training rows, then the prediction."""
-    grid = vs_grid(columns, threshold)
-    folds = [GramFolds(design(asym_regressor, index, columns, vs).matrix, target) for vs in grid]
+    """Per fold: the vs, among those the search evaluated (its grid and refinements, whose
+    columns are at hand), that fits the training rows best, then the prediction."""
+    folds = [
+        GramFolds(design(asym_regressor, index, columns, vs).matrix, target) for vs in evaluated
+    ]
 
     def predict(train: np.ndarray, test: np.ndarray) -> np.ndarray:
         best, best_rss = None, math.inf

@@ -9,8 +9,8 @@ family *predicts* rows it was not fitted on (docs/identification.md, "Friction f
    predicted force are summed per block (a Stribeck fit chooses its vs on the training rows);
 2. the families are taken in order of richness (coulomb, asymmetric, stribeck): a richer one
    replaces the current choice only when it predicts **significantly** better, a one-sided
-   paired t-test over the blocks at :data:`SIGNIFICANCE` (the blocks' differences are close to
-   independent: each is many filter lengths long), **and materially** better, by at least
+   paired t-test of the blocks' log error ratios at :data:`SIGNIFICANCE` (the blocks are close
+   to independent: each is many filter lengths long), **and materially** better, by at least
    :data:`MIN_GAIN` of the current choice's prediction error, and only when its fit keeps
    every physical limit (Fv± >= 0, Fc >= 0; a Stribeck fit whose rises both sit at their bound
    is the asymmetric family, and is not taken);
@@ -33,12 +33,16 @@ from typing import Any
 import numpy as np
 
 #: Contiguous blocks of the cross-validation.
-BLOCKS = 10
+BLOCKS = 20
 #: One-sided significance level of the paired test.
 SIGNIFICANCE = 0.01
 #: One-sided 99 % points of Student's t distribution by degrees of freedom (BLOCKS - 1 and
 #: fewer, for logs with fewer blocks).
-T_99 = {3: 4.541, 4: 3.747, 5: 3.365, 6: 3.143, 7: 2.998, 8: 2.896, 9: 2.821}
+T_99 = {
+    3: 4.541, 4: 3.747, 5: 3.365, 6: 3.143, 7: 2.998, 8: 2.896, 9: 2.821, 10: 2.764,
+    11: 2.718, 12: 2.681, 13: 2.650, 14: 2.624, 15: 2.602, 16: 2.583, 17: 2.567, 18: 2.552,
+    19: 2.539,
+}  # fmt: skip
 #: A richer family must lower the prediction error's sum of squares by at least this share.
 MIN_GAIN = 0.01
 #: Fewest rows per block and fitted parameter.
@@ -195,16 +199,23 @@ def linear_predictor(matrix: np.ndarray, target: np.ndarray) -> Predictor:
 
 
 def paired_gain(simple: np.ndarray, rich: np.ndarray) -> tuple[float, float]:
-    """The relative lowering of the prediction error, ``sum(simple - rich) / sum(simple)``,
-    and the paired t statistic of the blocks' differences (inf when they all agree)."""
-    difference = simple - rich
+    """The relative lowering of the prediction error, ``1 - sum(rich) / sum(simple)``, and the
+    paired t statistic of the blocks' log ratios ``log(simple / rich)`` (inf when they all
+    agree).
+
+    The log ratio, not the difference: a friction term a family adds matters in the blocks
+    that hold its speeds (the reversals, the slow passages), so the blocks' differences spread
+    with their content, while the relative gain in each is steadier.
+    """
     total = float(np.sum(simple))
-    gain = float(np.sum(difference)) / total if total > 0 else 0.0
-    spread = float(np.std(difference, ddof=1)) if difference.size > 1 else 0.0
-    mean = float(np.mean(difference))
+    gain = 1.0 - float(np.sum(rich)) / total if total > 0 else 0.0
+    tiny = np.finfo(float).tiny
+    ratios = np.log(np.maximum(simple, tiny) / np.maximum(rich, tiny))
+    spread = float(np.std(ratios, ddof=1)) if ratios.size > 1 else 0.0
+    mean = float(np.mean(ratios))
     if spread == 0.0:
         return gain, math.copysign(math.inf, mean) if mean else 0.0
-    return gain, mean / (spread / math.sqrt(difference.size))
+    return gain, mean / (spread / math.sqrt(ratios.size))
 
 
 def select(candidates: Sequence[Candidate]) -> Selection:

@@ -49,7 +49,13 @@ from ._friction_columns import FrictionColumns
 from ._friction_families import FAMILIES, FamilyFit, friction_family, physical_violations
 from ._friction_fit import fit_families
 from ._friction_selection import Selection
-from ._idim_rows import FrictionRows, check_rows, friction_rows
+from ._idim_rows import (
+    MIN_SHARE_WARNED,
+    SHARE_RATIO_LIMIT,
+    FrictionRows,
+    check_rows,
+    friction_rows,
+)
 from ._leastsq import LeastSquaresFit, least_squares, peak_of
 from ._logs import AxisLog
 from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
@@ -63,6 +69,7 @@ from ._sensitivity import (
     choose_band,
     ladder_fits,
 )
+from ._tolerance import Tolerance
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
@@ -140,6 +147,8 @@ class IdimResult(ParameterView):
     family: FamilyFit | None = None
     selection: Selection | None = None
     stribeck_search: dict[str, Any] | None = None
+    zero_velocity_samples_share: float | None = None
+    zero_velocity_rows_share: float | None = None
 
     def friction(self) -> dict[str, Any] | None:
         """model.json ``friction``: the family, its parameters with standard errors, the
@@ -167,6 +176,8 @@ class IdimResult(ParameterView):
             "input_timing": self.input_timing,
             "n_rows": self.n_rows,
             "excluded_rows": self.excluded_rows,
+            "zero_velocity_samples_share": self.zero_velocity_samples_share,
+            "zero_velocity_rows_share": self.zero_velocity_rows_share,
             "condition_number": self.condition_number,
             "relative_error_norm": self.relative_error_norm,
         }
@@ -234,6 +245,7 @@ def identify_idim(
     input_timing: str = "held",
     sensitivity: bool = False,
     band_search: bool = False,
+    tolerance: Tolerance | None = None,
 ) -> IdimResult:
     """Estimate J, B, Fc and offset from any log by inverse-model least squares.
 
@@ -280,6 +292,10 @@ def identify_idim(
         With ``sensitivity``: also narrow the band (on the decimated rows) until J and B stop
         moving (:func:`smcid.identify._sensitivity.choose_band`); the cut-off reported is then the
         equivalent one, ``cutoff_hz`` times the share of the band kept.
+    tolerance : Tolerance, optional
+        With ``sensitivity``: moves within it neither fail the check nor narrow the band
+        (:class:`smcid.identify._tolerance.Tolerance`; default 1 % of J and B, and of the RMS
+        force for Fc and offset).
 
     Raises
     ------
@@ -390,6 +406,8 @@ def identify_idim(
             slow=None if rows is None else rows.check_slow,
             excluded=threshold > 0,
             zero_velocity=0.0 if rows is None else rows.check_threshold,
+            wider=None if rows is None else rows.check_wide,
+            stops=None if rows is None else rows.check_stops,
             band_hz=filters.band_hz,
             grid_hz=log.fs_hz / filters.decimation,
         )
@@ -404,15 +422,16 @@ def identify_idim(
                 rows.dropped,
                 rows.near_zero_share,
                 band_search=band_search,
+                tolerance=tolerance,
             )
             notes.append(note)
             if first.n_rows != n_rows:
                 filtered = dataclasses.replace(filtered, excluded=True)
                 threshold, excluded = rows.check_threshold, rows.dropped
         ladder = ladder_fits(filtered, first, log.name, LADDER_STEPS if band_search else 2)
-        chosen = choose_band(ladder) if band_search else first
+        chosen = choose_band(ladder, tolerance) if band_search else first
         fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
-        checked = check_sensitivity(filtered, ladder, chosen, log.name)
+        checked = check_sensitivity(filtered, ladder, chosen, log.name, tolerance)
         negligible = checked.friction_negligible
         if rows is not None and rows.fallback and "sticks" in notes[-1]:
             # The rows near zero velocity could not be left out to check them: fail.
@@ -422,9 +441,14 @@ def identify_idim(
             family, fit=fit, violations=physical_violations(family.family, fit)
         )
     parameters = _parameters(fit, rows)
+    samples_share = rows_share = None
+    if rows is not None and threshold > 0:
+        samples_share = rows.samples_share
+        rows_share = excluded / max(int(candidates.sum()), 1)
     warnings = (
         *notes,
         *family_notes,
+        *_exclusion_warnings(samples_share, rows_share, threshold),
         *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
         *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
@@ -452,6 +476,31 @@ def identify_idim(
         family=None if one_sign else family,
         selection=None if outcome is None else outcome.selection,
         stribeck_search=None if outcome is None else outcome.search,
+        zero_velocity_samples_share=samples_share,
+        zero_velocity_rows_share=rows_share,
+    )
+
+
+def _exclusion_warnings(
+    samples_share: float | None, rows_share: float | None, threshold: float
+) -> tuple[str, ...]:
+    """A warning when the zero-velocity exclusion dropped a share of the rows unlike the share
+    of samples near zero velocity (more than SHARE_RATIO_LIMIT times, either way), where the
+    larger share is at least MIN_SHARE_WARNED (a few rows either way do not matter)."""
+    if samples_share is None or rows_share is None:
+        return ()
+    low, high = sorted((samples_share, rows_share))
+    if high <= SHARE_RATIO_LIMIT * low or high < MIN_SHARE_WARNED:
+        return ()
+    why = (
+        "the axis stops (runs of samples near zero velocity), and a stop's force, which no "
+        "friction curve describes, reaches the rows within the parallel filter's main lobe"
+        if rows_share > samples_share
+        else "the samples near zero velocity fall in few rows' cells"
+    )
+    return (
+        f"the zero-velocity exclusion (|q'| <= {threshold:.3g}) dropped {100 * rows_share:.3g} % "
+        f"of the rows for {100 * samples_share:.3g} % of the samples near zero velocity: {why}",
     )
 
 

@@ -1,12 +1,14 @@
 """IDIM's rows near zero velocity and its friction columns (step 4 of :mod:`smcid.identify._idim`).
 
 Where the velocity is near zero the friction force is not ``Fc sign(q')``: its sign is
-uncertain, and a sticking axis's friction balances whatever force acts. A row is dropped when
-the main lobe of the parallel filter around it holds such a sample (:func:`near_zero_rows`);
-the sign(q') column is the parallel-filtered sign at the rows kept (:func:`coulomb_column`).
-A log that would lose most of its rows is fitted on all of them first, for the sensitivity
-check to judge (:func:`smcid.identify._sensitivity.after_fallback`); one with too few rows left is
-refused, saying whether the axis sticks (:func:`check_rows`).
+uncertain, and a sticking axis's friction balances whatever force acts. A row stands for the
+samples of its decimation cell (half a decimation step either side): it is dropped where the
+velocity is near zero there, and near a stop (:func:`near_zero_rows`), so that at reversals
+the share of rows dropped is about the share of samples near zero velocity. The sign(q')
+column is the parallel-filtered sign at the rows kept (:func:`coulomb_column`). A log that
+would lose most of its rows is fitted on all of them first, for the sensitivity check to judge
+(:func:`smcid.identify._sensitivity.after_fallback`); one with too few rows left is refused,
+saying whether the axis sticks (:func:`check_rows`).
 """
 
 from __future__ import annotations
@@ -31,6 +33,14 @@ STICKING_SHARE = 0.5
 #: Above this share of the rows dropped by the default zero-velocity threshold, every row is
 #: fitted first (see :func:`smcid.identify._sensitivity.after_fallback`).
 MAX_EXCLUDED_SHARE = 0.5
+#: The sensitivity check refits a fit that dropped the rows near zero velocity with this many
+#: times its threshold: estimates that then move depend on the friction at low speed.
+WIDER_THRESHOLD = 2.0
+#: Above this ratio of the share of rows dropped to the share of samples near zero velocity
+#: (or below its inverse), a warning says the exclusion removes what it does not say.
+SHARE_RATIO_LIMIT = 2.0
+#: ... where the larger of the two shares is at least this.
+MIN_SHARE_WARNED = 0.05
 
 
 @dataclass(frozen=True)
@@ -53,6 +63,14 @@ class FrictionRows:
     check_slow: np.ndarray | None = None
     check_threshold: float = 0.0
     coulomb_all: np.ndarray | None = None
+    #: The rows near zero velocity at :data:`WIDER_THRESHOLD` times the threshold, for the
+    #: sensitivity check of a fit that dropped rows; None otherwise.
+    check_wide: np.ndarray | None = None
+    #: The rows whose cell holds part of a stop (more than nd samples near zero velocity) at
+    #: the check's threshold, around which a narrower band's refit drops more rows.
+    check_stops: np.ndarray | None = None
+    #: Share of the samples (away from the edges) with ``|q'| <= threshold``.
+    samples_share: float = 0.0
     #: Every row is fitted although the default threshold would drop most (``dropped``).
     fallback: bool = False
     dropped: int = 0
@@ -91,25 +109,34 @@ def friction_rows(
     if threshold < 0 or not math.isfinite(threshold):
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     nd = bank.nd
-    # Widen by the main lobe of the parallel filter, not its full length: its tails carry
-    # little weight, and a log with many reversals would lose nearly every row.
-    slow = (
-        near_zero_rows(velocity, threshold, main_lobe, nd) if threshold > 0 else np.zeros_like(keep)
-    )
+    # A row stands for the samples of its decimation cell: it is dropped where the velocity
+    # is near zero there (not wherever the filter's support reaches such a sample), and
+    # within the main lobe of the parallel filter around a stop (see near_zero_rows).
+    cell = nd // 2
+
+    def near_zero(level: float, stops_out: list | None = None) -> np.ndarray:
+        return near_zero_rows(velocity, level, cell, nd, stop_width=main_lobe, stops_out=stops_out)
+
+    slow = near_zero(threshold) if threshold > 0 else np.zeros_like(keep)
     candidates = keep
     excluded = int(np.count_nonzero(keep & slow))
+    samples_share = 0.0
+    if threshold > 0:
+        near = np.abs(velocity[kept]) <= threshold
+        samples_share = float(np.count_nonzero(near)) / max(near.size, 1)
     fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
     near_zero_share = 0.0
     if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
-        # How much of the log is near zero velocity says why rows are missing (measured
-        # before the velocity is overwritten by its sign).
-        near = np.abs(velocity[kept]) <= threshold
-        near_zero_share = float(np.count_nonzero(near)) / max(near.size, 1)
-    check_slow = None
+        # How much of the log is near zero velocity says why rows are missing.
+        near_zero_share = samples_share
+    check_slow = check_wide = None
+    stops: list = []
     if sensitivity:
-        # The refits toggle the exclusion: they need the rows at the default threshold when
-        # every row is used.
-        check_slow = slow if threshold > 0 else near_zero_rows(velocity, default, main_lobe, nd)
+        # The refits change the exclusion: where the fit used every row they need the rows
+        # at the default threshold; where it dropped some, those at a wider threshold.
+        check_slow = near_zero(threshold if threshold > 0 else default, stops)
+        if threshold > 0 and not fallback:
+            check_wide = near_zero(WIDER_THRESHOLD * threshold)
     keep = candidates if fallback else keep & ~slow
     sign = np.sign(velocity, out=None if keep_velocity else velocity)
     coulomb_all = None
@@ -129,7 +156,10 @@ def friction_rows(
         coulomb=coulomb,
         velocity=velocity if keep_velocity else None,
         check_slow=check_slow,
+        check_wide=check_wide,
+        check_stops=stops[0] if stops else None,
         check_threshold=threshold if threshold > 0 else default,
+        samples_share=samples_share,
         coulomb_all=coulomb_all,
         fallback=fallback,
         dropped=excluded,
@@ -166,20 +196,57 @@ def check_rows(axis: str, keep: np.ndarray, n_par: int, rows: FrictionRows | Non
     return n_rows
 
 
-def near_zero_rows(velocity: np.ndarray, threshold: float, half_width: int, nd: int) -> np.ndarray:
+def near_zero_rows(
+    velocity: np.ndarray,
+    threshold: float,
+    half_width: int,
+    nd: int,
+    *,
+    stop_width: int = 0,
+    stops_out: list | None = None,
+) -> np.ndarray:
     """For each row j (sample j nd): is ``|velocity| <= threshold`` within ``half_width``
-    samples of it?
+    samples of it? With ``stop_width``, also: is a *stop* within ``stop_width`` samples of it,
+    a run of more than nd samples near zero velocity (an axis at rest, not a reversal)?
+    ``stops_out``, a list, receives the rows with a stop within ``half_width`` of them.
 
-    With ``half_width = whole nd + part``, row j's window ``[j nd - w, j nd + w]`` is made of
-    the whole blocks j-whole .. j+whole-1 (block b = samples b nd .. b nd + nd-1), the last
-    ``part`` samples of block j-whole-1 and the first part+1 samples of block j+whole. So
-    three per-block flags (a near-zero sample in the block, in its head, in its tail) and one
-    running count over blocks answer every row, without a full-rate dilated mask.
+    A stop's force is held by friction at whatever level balances it, which no friction curve
+    describes; the parallel filter carries it into the rows its main lobe reaches. A reversal
+    crosses zero in a few samples, and what it carries is small.
     """
     n_rows = -(-velocity.size // nd)
     near = np.zeros(n_rows * nd, dtype=bool)
     np.less_equal(velocity, threshold, out=near[: velocity.size])
     near[: velocity.size] &= np.greater_equal(velocity, -threshold)
+    rows = _rows_near(near, half_width, nd)
+    if stop_width:
+        edges = np.diff(near, prepend=False, append=False)
+        starts, ends = np.flatnonzero(edges)[::2], np.flatnonzero(edges)[1::2]
+        long = ends - starts > nd
+        if np.any(long):
+            marks = np.zeros(near.size + 1, dtype=np.int8)
+            np.add.at(marks, starts[long], 1)
+            np.add.at(marks, ends[long], -1)
+            resting = np.cumsum(marks[:-1], dtype=np.int64) > 0
+            rows |= _rows_near(resting, stop_width, nd)
+            if stops_out is not None:
+                stops_out.append(_rows_near(resting, half_width, nd))
+    if stops_out is not None and not stops_out:
+        stops_out.append(np.zeros(n_rows, dtype=bool))
+    return rows
+
+
+def _rows_near(near: np.ndarray, half_width: int, nd: int) -> np.ndarray:
+    """For each row j: does ``near`` (a mask of n_rows nd samples) hold a True within
+    ``half_width`` samples of sample j nd?
+
+    With ``half_width = whole nd + part``, row j's window ``[j nd - w, j nd + w]`` is made of
+    the whole blocks j-whole .. j+whole-1 (block b = samples b nd .. b nd + nd-1), the last
+    ``part`` samples of block j-whole-1 and the first part+1 samples of block j+whole. So
+    three per-block flags (a flagged sample in the block, in its head, in its tail) and one
+    running count over blocks answer every row, without a full-rate dilated mask.
+    """
+    n_rows = near.size // nd
     blocks = near.reshape(n_rows, nd)
 
     def any_of(columns: range) -> np.ndarray:

@@ -18,9 +18,11 @@ Each refit reuses the filtered columns on the decimated rows, so it costs a smal
 the fit itself (:func:`band_fit`; on every row, from the columns' spectra). The same refits on
 a ladder of narrowing bands choose the band (:func:`choose_band`). When an estimate moves by
 more than :data:`MAX_MOVE_SIGMAS` standard errors of the move and by more than
-:data:`MIN_RELATIVE_MOVE` of its value, the check fails (exit 3), names the cause, and the
-spread of the refits becomes a model-error term, reported apart from the statistical standard
-error; the interval ``estimate ± 2 sqrt(stderr² + model_error²)`` then covers the refits.
+its tolerance (:class:`smcid.identify._tolerance.Tolerance`: 1 % of J and B, of the RMS force
+for Fc and offset, by default), the check fails (exit 3) and names the cause. The significant
+moves of refits that kept enough rows become a model-error term, reported apart from the
+statistical standard error; the interval ``estimate ± 2 sqrt(stderr² + model_error²)`` then
+covers the refits. An insignificant move is the refit's noise, not evidence: it adds nothing.
 
 The standard error of a move: a zero-velocity or friction refit is the same least squares on
 nested rows or columns, so the variance of the move is the difference of the two fits'
@@ -42,20 +44,22 @@ from typing import Any
 import numpy as np
 
 from ._filterbank import fast_length, lowpass_taps
+from ._idim_rows import WIDER_THRESHOLD
 from ._leastsq import LeastSquaresFit, least_squares, rms_of
+from ._tolerance import FORCE_RELATIVE, Tolerance
 
 #: Narrower bands refitted by the check, as powers of LADDER_STEP below the band chosen (the
 #: band search has fitted them already).
 BAND_STEPS = (1, 2)
-#: An estimate moving by more than this many standard errors fails the check...
+#: An estimate moving by more than this many standard errors fails the check, if the move is
+#: also material: beyond its tolerance (:class:`smcid.identify._tolerance.Tolerance`).
 MAX_MOVE_SIGMAS = 3.0
-#: ... if the move is also above this share of its value: the discrete derivatives and the
-#: held mean shift J and B by about ``(2 pi f Ts)^2 / 12`` at a frequency f of the band (0.1 %
-#: at fs/40), so smaller moves on a clean log are the method's resolution, not a problem.
-MIN_RELATIVE_MOVE = 2e-3
-#: Parameters whose moves are checked (the offset follows Fc where friction is asymmetric; Fc
-#: only where friction is not negligible).
-CHECKED = ("J", "B", "Fc")
+#: Parameters whose moves are checked (Fc only where friction is not negligible).
+CHECKED = ("J", "B", "Fc", "offset")
+#: A refit's move counts in the model-error term only when it is significant (above
+#: MAX_MOVE_SIGMAS) and the refit kept at least this many rows per parameter: the term
+#: comes from evidence, not from the noise of a refit on few rows.
+MIN_EVIDENCE_ROWS_PER_PARAMETER = 20
 #: Coulomb friction below this share of the RMS (filtered) force is small enough to leave out.
 SIGNIFICANT_FRICTION_SHARE = 0.05
 #: Friction is negligible when the Coulomb level (plus 3 of its standard errors) stays below
@@ -149,6 +153,43 @@ class Refit:
 
 
 @dataclass(frozen=True)
+class Failure:
+    """One move that failed the check: significant and beyond its tolerance."""
+
+    kind: str
+    name: str
+    value: float
+    move: float
+    sigmas: float
+    limit: float
+    share: float
+    relative_to: str
+
+    def describe(self) -> str:
+        """``"B moved by 14.8 (7.2 % of B, 13.7 standard errors; tolerance 1 %)"``."""
+        return (
+            f"{self.name} moved by {self.move:.3g} ({100 * self.move / self.scale:.2g} % of "
+            f"{self.relative_to}, {self.sigmas:.1f} standard errors; tolerance "
+            f"{100 * self.share:g} %)"
+        )
+
+    @property
+    def scale(self) -> float:
+        """What the tolerance is a share of (|value|, or the RMS force)."""
+        return self.limit / self.share
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "name": self.name,
+            "move": self.move,
+            "sigmas": self.sigmas,
+            "limit": self.limit,
+            "relative_to": self.relative_to,
+        }
+
+
+@dataclass(frozen=True)
 class Sensitivity:
     """The refits of one IDIM fit and what they say.
 
@@ -158,11 +199,16 @@ class Sensitivity:
     moved_sigmas : dict
         Largest move of each checked parameter, in its standard errors.
     model_error : dict
-        Largest move of each parameter, in its unit: the model-error term.
+        The model-error term of each parameter, in its unit: the largest significant move of
+        a refit with enough rows (band refits extrapolated to a zero band), else 0.
     causes : tuple of str
         Kinds of refit (``"band"``, ``"zero_velocity"``) that moved an estimate too far.
     friction_negligible : bool or None
         Friction was negligible (:func:`friction_negligible`); None without friction.
+    failures : tuple of Failure
+        The moves that failed: significant and beyond their tolerance.
+    tolerance : Tolerance
+        The tolerances the moves were judged by.
     """
 
     refits: tuple[Refit, ...]
@@ -170,20 +216,26 @@ class Sensitivity:
     model_error: dict[str, float]
     causes: tuple[str, ...]
     friction_negligible: bool | None = None
+    failures: tuple[Failure, ...] = ()
+    tolerance: Tolerance = field(default_factory=Tolerance)
 
     @property
     def failed(self) -> bool:
-        """An estimate moved by more than :data:`MAX_MOVE_SIGMAS` standard errors."""
+        """An estimate moved by more than :data:`MAX_MOVE_SIGMAS` standard errors and by more
+        than its tolerance."""
         return bool(self.causes)
 
     def warnings(self, axis: str) -> list[str]:
-        """One warning per cause, with the moves."""
-        moves = ", ".join(f"{k} {v:.1f} sigma" for k, v in self.moved_sigmas.items())
-        return [
-            f"sensitivity check failed (largest moves: {moves}): {CAUSES[cause]}; the "
-            f"model-error term in diagnostics.sensitivity widens the interval"
-            for cause in self.causes
-        ]
+        """One warning per cause, naming the moves that failed with their figures."""
+        out = []
+        for cause in self.causes:
+            moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
+            why = f"sensitivity check failed ({moves})" if moves else "sensitivity check failed"
+            out.append(
+                f"{why}: {CAUSES[cause]}; the model-error term in diagnostics.sensitivity "
+                f"widens the interval"
+            )
+        return out
 
     def total_stderr(self, stderr: dict[str, float | None]) -> dict[str, float | None]:
         """``sqrt(stderr² + model_error²)`` per parameter (None where the stderr is)."""
@@ -198,6 +250,13 @@ class Sensitivity:
             "failed": self.failed,
             "causes": list(self.causes),
             "max_move_sigmas": MAX_MOVE_SIGMAS,
+            "tolerance": self.tolerance.to_dict(),
+            "model_error_rule": (
+                f"the largest move of a refit that moved by more than {MAX_MOVE_SIGMAS:g} "
+                f"standard errors and kept at least {MIN_EVIDENCE_ROWS_PER_PARAMETER} rows per "
+                f"parameter (band refits: over 1 - ratio^2, a zero band); 0 without one"
+            ),
+            "failures": [f.to_dict() for f in self.failures],
             "moved_sigmas": dict(self.moved_sigmas),
             "model_error": dict(self.model_error),
             "total_stderr": self.total_stderr(stderr),
@@ -241,22 +300,34 @@ class FilteredRows:
     zero_velocity: float
     band_hz: float
     grid_hz: float
+    #: Grid rows near zero velocity at WIDER_THRESHOLD times ``zero_velocity``, where the fit
+    #: dropped the ``slow`` rows (the refit drops these instead); None otherwise.
+    wider: np.ndarray | None = None
+    #: Grid rows holding part of a stop (see :func:`smcid.identify._idim_rows.near_zero_rows`).
+    stops: np.ndarray | None = None
     #: Spectra of the columns over the candidate rows, computed once for the refits.
     spectra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
 
 def band_fit(
-    rows: FilteredRows, ratio: float, axis: str, *, excluded: bool | None = None
+    rows: FilteredRows,
+    ratio: float,
+    axis: str,
+    *,
+    excluded: bool | None = None,
+    slow: np.ndarray | None = None,
 ) -> BandFit | None:
     """The fit after one more zero-phase low-pass of every column at ``ratio`` of the band
-    (none at ratio 1), with the zero-velocity rows dropped or not (default: as the fit did).
-    None when too few rows remain or the regressor is singular."""
+    (none at ratio 1), with the zero-velocity rows dropped or not (default: as the fit did;
+    ``slow``: other rows to drop than ``rows.slow``). None when too few rows remain or the
+    regressor is singular."""
     excluded = rows.excluded if excluded is None else excluded
-    if ratio < 1.0 and not (excluded and rows.slow is not None):
+    slow = rows.slow if slow is None else slow
+    if ratio < 1.0 and not (excluded and slow is not None):
         return _spectral_fit(rows, ratio)
     keep = rows.candidates
-    if excluded and rows.slow is not None:
-        keep = keep & ~rows.slow
+    if excluded and slow is not None:
+        keep = keep & ~slow
     columns, force = rows.columns, rows.force
     if ratio < 1.0:
         corner = ratio * rows.band_hz / rows.grid_hz
@@ -265,8 +336,11 @@ def band_fit(
         columns = [None if c is None else _smoothed(c, taps) for c in columns]
         force = _smoothed(force, taps)
         # The narrower filter reaches ``half`` rows further from the edges and, where rows
-        # near zero velocity are dropped, its main lobe further from each (as the fit does).
-        keep = _eroded(keep, math.ceil(2.0 / corner) if excluded else half)
+        # near zero velocity are dropped, its main lobe further from each stop (the rows of
+        # a mere reversal are dropped as the fit drops them).
+        keep = keep & _eroded(rows.candidates, half)
+        if excluded and rows.stops is not None and np.any(rows.stops):
+            keep &= _eroded(~rows.stops, math.ceil(2.0 / corner))
     # Rows at about the narrower band's Nyquist rate: no more than the band holds (the
     # residual stays about white, so the standard errors hold).
     index = np.flatnonzero(keep)[:: max(1, math.floor(1.0 / ratio))]
@@ -379,22 +453,26 @@ def ladder_fits(rows: FilteredRows, first: BandFit, axis: str, steps: int) -> li
     return ladder
 
 
-def choose_band(ladder: list[BandFit]) -> BandFit:
+def choose_band(ladder: list[BandFit], tolerance: Tolerance | None = None) -> BandFit:
     """The widest band of a ladder (the first fit, then narrower by LADDER_STEP) whose J and
     B agree with those of every narrower band: below it the differentiated noise no longer
-    biases them. The narrowest band when none does."""
+    biases them. Two bands agree when J and B differ by at most AGREE_SIGMAS standard errors
+    or by at most their tolerance (a difference that does not matter). The narrowest band
+    when none does."""
+    tolerance = Tolerance() if tolerance is None else tolerance
     for i, candidate in enumerate(ladder):
-        if all(_agree(candidate, other) for other in ladder[i + 1 :]):
+        if all(_agree(candidate, other, tolerance) for other in ladder[i + 1 :]):
             return candidate
     return ladder[-1]
 
 
-def _agree(a: BandFit, b: BandFit) -> bool:
-    return all(
-        abs(a.values[name] - b.values[name])
-        <= AGREE_SIGMAS * band_move_stderr(a.stderr[name], b.stderr[name])
-        for name in AGREEING
-    )
+def _agree(a: BandFit, b: BandFit, tolerance: Tolerance) -> bool:
+    for name in AGREEING:
+        difference = abs(a.values[name] - b.values[name])
+        spread = AGREE_SIGMAS * band_move_stderr(a.stderr[name], b.stderr[name])
+        if difference > spread and difference > tolerance.limit(name, a.values[name], 0.0):
+            return False
+    return True
 
 
 def band_move_stderr(stderr: float, refit_stderr: float) -> float:
@@ -484,7 +562,11 @@ def narrower_fits(
 
 
 def check_sensitivity(
-    rows: FilteredRows, ladder: list[BandFit], chosen: BandFit, axis: str
+    rows: FilteredRows,
+    ladder: list[BandFit],
+    chosen: BandFit,
+    axis: str,
+    tolerance: Tolerance | None = None,
 ) -> Sensitivity:
     """Refit ``rows`` with bands narrower than the chosen one and with the zero-velocity rows
     toggled.
@@ -504,11 +586,22 @@ def check_sensitivity(
         The fit reported (its band, as a share of the rows' band).
     axis : str
         Axis name (for messages).
+    tolerance : Tolerance, optional
+        Moves within it do not fail the check (default 1 % for every parameter).
     """
+    tolerance = Tolerance() if tolerance is None else tolerance
     zero_velocity = rows.zero_velocity if rows.excluded else 0.0
     narrower = narrower_fits(rows, ladder, chosen, axis)
     refits = [Refit.of("band", fit.ratio / chosen.ratio, zero_velocity, fit) for fit in narrower]
-    if rows.slow is not None:
+    if rows.excluded and rows.wider is not None:
+        # The rows near zero velocity at a wider threshold left out: estimates that move
+        # depend on the friction at low speed. (Putting the rows back would not test the
+        # model: an axis that sticks there obeys no friction curve at all.)
+        fit = band_fit(rows, chosen.ratio, axis, slow=rows.wider)
+        if fit is not None:
+            wider = WIDER_THRESHOLD * rows.zero_velocity
+            refits.append(Refit.of("zero_velocity", 1.0, wider, fit))
+    elif rows.slow is not None:
         fit = band_fit(rows, chosen.ratio, axis, excluded=not rows.excluded)
         if fit is not None:
             toggled = 0.0 if rows.excluded else rows.zero_velocity
@@ -533,7 +626,7 @@ def check_sensitivity(
         negligible = friction_negligible([chosen, *narrower], force_rms)
     checked = tuple(n for n in CHECKED if not (negligible and n == "Fc"))
     kinds = tuple(k for k in CAUSES if not (negligible and k == "friction"))
-    summary = _summary(tuple(refits), chosen, checked, kinds)
+    summary = _summary(tuple(refits), chosen, checked, kinds, tolerance, force_rms)
     return dataclasses.replace(summary, friction_negligible=negligible)
 
 
@@ -548,27 +641,30 @@ def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
 
 
 def _summary(
-    refits: tuple[Refit, ...], chosen: BandFit, checked: tuple[str, ...], kinds: tuple[str, ...]
+    refits: tuple[Refit, ...],
+    chosen: BandFit,
+    checked: tuple[str, ...],
+    kinds: tuple[str, ...],
+    tolerance: Tolerance,
+    force_rms: float,
 ) -> Sensitivity:
     """The moves of ``refits`` from ``chosen``: those of the parameters ``checked`` in refits
-    of the ``kinds`` judged can fail the check; every move counts in the model error."""
+    of the ``kinds`` judged fail the check when significant and beyond their tolerance; the
+    significant moves of refits with enough rows are the model error."""
     values, stderr = chosen.values, chosen.stderr
     variance = chosen.fit.residual_variance
     model_error = {name: 0.0 for name in values}
     moved: dict[str, float] = {}
     causes = []
+    failures = []
     summarised = []
+    evidence_rows = MIN_EVIDENCE_ROWS_PER_PARAMETER * len(values)
     for refit in refits:
         sigmas = {}
         for name, value in refit.values.items():
             if name not in values:
                 continue
             move = abs(value - values[name])
-            # A band refit sees part of the bias: extrapolated to a zero band for a bias that
-            # grows at least with the square of the band (the central differences' error;
-            # the differentiated noise grows faster), the move over 1 - ratio² bounds it.
-            reach = move / (1.0 - refit.band_ratio**2) if refit.kind == "band" else move
-            model_error[name] = max(model_error[name], reach)
             error = stderr.get(name)
             if not error:
                 continue
@@ -581,14 +677,46 @@ def _summary(
             if not spread > 0:
                 continue  # the same rows and columns: nothing to compare
             sigmas[name] = move / spread
+            significant = sigmas[name] > MAX_MOVE_SIGMAS
+            if significant and refit.n_rows >= evidence_rows:
+                # A band refit sees part of the bias: extrapolated to a zero band for a bias
+                # that grows at least with the square of the band (the central differences'
+                # error; the differentiated noise grows faster), the move over 1 - ratio².
+                reach = move / (1.0 - refit.band_ratio**2) if refit.kind == "band" else move
+                model_error[name] = max(model_error[name], reach)
             if name not in checked or refit.kind not in kinds:
                 continue
             moved[name] = max(moved.get(name, 0.0), sigmas[name])
-            large = move > MIN_RELATIVE_MOVE * abs(values[name])
-            if sigmas[name] > MAX_MOVE_SIGMAS and large and refit.kind not in causes:
-                causes.append(refit.kind)
+            limit = tolerance.limit(name, values[name], force_rms)
+            if significant and move > limit:
+                relative = "the RMS force" if name in FORCE_RELATIVE else name
+                failures.append(
+                    Failure(
+                        refit.kind, name, values[name], move, sigmas[name], limit,
+                        getattr(tolerance, name), relative,
+                    )
+                )  # fmt: skip
+                if refit.kind not in causes:
+                    causes.append(refit.kind)
         summarised.append(dataclasses.replace(refit, moved_sigmas=sigmas))
-    return Sensitivity(tuple(summarised), moved, model_error, tuple(causes))
+    return Sensitivity(
+        tuple(summarised),
+        moved,
+        model_error,
+        tuple(causes),
+        failures=_worst_per_parameter(failures),
+        tolerance=tolerance,
+    )
+
+
+def _worst_per_parameter(failures: list[Failure]) -> tuple[Failure, ...]:
+    """The largest failing move of each (cause, parameter)."""
+    worst: dict[tuple[str, str], Failure] = {}
+    for failure in failures:
+        key = (failure.kind, failure.name)
+        if key not in worst or failure.move > worst[key].move:
+            worst[key] = failure
+    return tuple(worst.values())
 
 
 def _eroded(keep: np.ndarray, reach: int) -> np.ndarray:
@@ -611,6 +739,7 @@ def after_fallback(
     near_zero_share: float,
     *,
     band_search: bool = False,
+    tolerance: Tolerance | None = None,
 ) -> tuple[BandFit, str]:
     """The fit to keep after fitting every row of a log that the zero-velocity threshold
     would have mostly dropped, and a note saying which and why.
@@ -637,7 +766,7 @@ def after_fallback(
         fc <= 3.0 * every.stderr.get("Fc", 0.0) or fc <= SIGNIFICANT_FRICTION_SHARE * force_rms
     )
     ladder = ladder_fits(rows, every, axis, LADDER_STEPS if band_search else len(BAND_STEPS))
-    judged = choose_band(ladder) if band_search else every
+    judged = choose_band(ladder, tolerance) if band_search else every
     if friction_negligible([judged, *narrower_fits(rows, ladder, judged, axis)], force_rms):
         return every, (
             f"the zero-velocity exclusion (|q'| <= {rows.zero_velocity:.3g}) would drop "

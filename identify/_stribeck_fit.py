@@ -31,7 +31,7 @@ GRID_POINTS = 8
 REFINE_STEPS = 3
 #: The grid spans the speeds the log holds: from the larger of this many zero-velocity
 #: thresholds and the 5th percentile of |q'| ...
-LOW_THRESHOLDS = 2.0
+LOW_THRESHOLDS = 1.0
 #: ... to this share of the 90th percentile (above it the shape is nearly flat over the data
 #: and trades with Fc and the slopes).
 HIGH_SHARE = 0.5
@@ -142,7 +142,8 @@ def fit_stribeck(
     FamilyFit or None
         None when the log's speeds do not resolve a Stribeck velocity.
     dict
-        The search: ``{"grid": [...], "profile": [...], "vs": ...}`` (JSON-safe).
+        The search: ``{"grid": [...], "profile": [...], "vs": ..., "evaluated": [...]}``
+        (the grid's residual sums of squares, the vs chosen and every vs evaluated; JSON-safe).
     """
     grid = vs_grid(columns, threshold)
     if grid is None:
@@ -180,7 +181,7 @@ def fit_stribeck(
                 # The linearised fit's errors hold for every parameter (Gauss-Newton).
                 fit = _with_errors(fit, linear)
     search = {"grid": [float(v) for v in grid], "profile": [scores[float(v)] for v in grid]}
-    search["vs"] = float(best)
+    search.update(vs=float(best), evaluated=sorted(scores))
     result = FamilyFit(
         family="stribeck",
         fit=fit,
