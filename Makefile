@@ -6,7 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 DEMO_DIR ?= demo_out
 
-.PHONY: install demo test test-fast test-scale browser lint bench clean
+.PHONY: install demo test test-fast test-scale browser docs lint bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,7 +15,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 # Bytecode for the project's own modules: where PYTHONDONTWRITEBYTECODE is set, every command
-# would otherwise compile them again (about 25 ms of each `smcid identify`).
+# would otherwise compile them again.
 PACKAGES := __init__.py cli.py _common sigcomp identify smc_design
 SOURCES := __init__.py cli.py $(shell find _common sigcomp identify smc_design -name '*.py')
 $(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
@@ -24,18 +24,11 @@ $(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
 
 install: $(VENV)/.compiled
 
-# The report test renders report.html in Debian's headless chromium. Installed here when it is
-# missing and we are root (as on a fresh CI machine); otherwise one line says what to install.
+# The report test renders report.html in Debian's headless chromium: installed when missing
+# and we are root (as on a fresh CI machine), waiting out a held package lock; otherwise one
+# line says what to install.
 browser:
-	@if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/null 2>&1; then \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing Debian's chromium for the report test" >&2; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else \
-	    echo "make test needs a headless chromium for the report test: install it (Debian: sudo apt-get install chromium)" >&2; \
-	    exit 1; \
-	  fi; \
-	fi
+	@scripts/install_browser.sh
 
 demo: install
 	$(BIN)/smcid demo -o $(DEMO_DIR)
@@ -47,9 +40,20 @@ test: install browser
 test-fast: install
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not scale"
 
-# The full-scale acceptance runs (the 100-robot, 60-day fleet: about an hour on 2 cores).
+# The full-scale acceptance runs (the 100-robot, 60-day fleet; docs/fleet.md).
 test-scale: install
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m scale
+
+# The documentation site: Sphinx with warnings as errors (every gallery example runs while it
+# builds), then the built pages are checked in headless chromium.
+$(VENV)/.docs-installed: $(VENV)/.installed
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	touch $@
+
+docs: $(VENV)/.docs-installed browser
+	rm -rf docs/_build docs/api docs/auto_examples
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	$(BIN)/python -m pytest -q -m docs tests/docs
 
 lint: install
 	$(BIN)/ruff check .
@@ -64,4 +68,4 @@ bench: install
 	$(BIN)/python bench/bench_fleet.py
 
 clean:
-	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache build
+	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache build docs/_build docs/api docs/auto_examples

@@ -92,13 +92,21 @@ def identify_axis(
         IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
         the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
 
-    Every IDIM fit is checked by refits (:func:`smcid.identify._sensitivity.check_sensitivity`):
-    a failed check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+    Returns
+    -------
+    AxisModel
+        The identified axis: its parameters with standard errors, the method and why, the
+        fit, the warnings and the method's diagnostics (an axis of model.json).
 
     Raises
     ------
     DataError
         Invalid option or data unsuitable for the chosen method.
+
+    Notes
+    -----
+    Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
