@@ -429,6 +429,19 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         write_bytes_atomic(target, data)
 
 
+def _tolerance_option(text: str | None) -> Any:
+    """--tolerance as an identify Tolerance (None: the defaults); a usage error when bad."""
+    if text is None:
+        return None
+    from smcid._common.errors import DataError
+    from smcid.identify._tolerance import Tolerance
+
+    try:
+        return Tolerance.parse(text)
+    except DataError as exc:
+        raise click.UsageError(f"--tolerance: {exc}") from None
+
+
 def _friction_option(family: str, no_friction: bool) -> str:
     """--friction FAMILY, or --no-friction (the same as --friction none)."""
     if no_friction and family not in ("auto", "none"):
@@ -486,6 +499,13 @@ def _friction_option(family: str, no_friction: bool) -> str:
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
+    "--tolerance",
+    default=None,
+    metavar="SHARE|NAME=SHARE,...",
+    help="IDIM sensitivity check: a move fails only beyond this share (J, B of their value; "
+    "Fc, offset of the RMS force), e.g. 0.02 or J=0.01,B=0.02 [0.01 each].",
+)
+@click.option(
     "--max-delay-samples",
     type=click.IntRange(0, 100),
     default=0,
@@ -510,10 +530,14 @@ def identify(log_path: str, **opts: Any) -> None:
     Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
     or idim (any log, closed loop and position-only included; the cut-off is chosen from the
     data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
-    method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
-    result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
-    the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
-    rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
+    method_reason. --friction auto (the default) fits the Coulomb, asymmetric and Stribeck
+    friction families and keeps the simplest one that no richer one predicts held-out blocks
+    of the log significantly better than (model.json friction.selection). LOG may be .csv,
+    .mat (v4-v7.3) or .parquet. Exit 3 after writing the result when a quality check fails
+    (fit below --min-fit, a J/B standard error above 20 %, the IDIM sensitivity check: an
+    estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
+    and by more than --tolerance, or a sample rate below 50 Hz: a time column in ms read as s,
+    see --time-unit).
     """
     from smcid.identify._estimate import identify_logs
     from smcid.identify._quality import quality_verdict
@@ -535,6 +559,7 @@ def identify(log_path: str, **opts: Any) -> None:
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
+        tolerance=_tolerance_option(opts["tolerance"]),
     )
     plots: tuple[Any, ...] = ()
     if targets:

@@ -116,8 +116,9 @@ class IdimResult(ParameterView):
     sensitivity : dict or None
         The sensitivity check (:mod:`smcid.identify._sensitivity`), JSON-safe; None when not run.
     near_zero_share : float or None
-        Share of the candidate rows whose filter support holds a near-zero velocity at the
-        threshold (dropped or, after the fallback to every row, kept); None without friction.
+        Share of the candidate rows whose parallel filter's main lobe holds a near-zero
+        velocity at the threshold (dropped or not): how much of the log rests or reverses,
+        for the rest check (:mod:`smcid.identify._rest`); None without friction.
     friction_negligible : bool or None
         Friction is too small to hold the axis
         (:func:`smcid.identify._sensitivity.friction_negligible`):
@@ -429,7 +430,7 @@ def identify_idim(
                 filtered = dataclasses.replace(filtered, excluded=True)
                 threshold, excluded = rows.check_threshold, rows.dropped
         ladder = ladder_fits(filtered, first, log.name, LADDER_STEPS if band_search else 2)
-        chosen = choose_band(ladder, tolerance) if band_search else first
+        chosen = choose_band(ladder) if band_search else first
         fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
         checked = check_sensitivity(filtered, ladder, chosen, log.name, tolerance)
         negligible = checked.friction_negligible
@@ -468,9 +469,7 @@ def identify_idim(
         asymmetric=asym,
         warnings=warnings,
         sensitivity=None if checked is None else checked.to_dict(_stderrs(parameters)),
-        near_zero_share=None
-        if rows is None
-        else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
+        near_zero_share=None if rows is None else rows.reach_share,
         friction_negligible=negligible,
         rest=rest,
         family=None if one_sign else family,

@@ -71,6 +71,10 @@ class FrictionRows:
     check_stops: np.ndarray | None = None
     #: Share of the samples (away from the edges) with ``|q'| <= threshold``.
     samples_share: float = 0.0
+    #: Share of the candidate rows whose parallel filter's main lobe holds such a sample (0
+    #: with the threshold 0): the rows a rest or a reversal reaches, which the rest check
+    #: reads (:mod:`smcid.identify._rest`).
+    reach_share: float = 0.0
     #: Every row is fitted although the default threshold would drop most (``dropped``).
     fallback: bool = False
     dropped: int = 0
@@ -124,6 +128,10 @@ def friction_rows(
     if threshold > 0:
         near = np.abs(velocity[kept]) <= threshold
         samples_share = float(np.count_nonzero(near)) / max(near.size, 1)
+    reach_share = 0.0
+    if threshold > 0:
+        reached = near_zero_rows(velocity, threshold, main_lobe, nd)
+        reach_share = float(np.count_nonzero(keep & reached)) / max(int(keep.sum()), 1)
     fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
     near_zero_share = 0.0
     if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
@@ -160,6 +168,7 @@ def friction_rows(
         check_stops=stops[0] if stops else None,
         check_threshold=threshold if threshold > 0 else default,
         samples_share=samples_share,
+        reach_share=reach_share,
         coulomb_all=coulomb_all,
         fallback=fallback,
         dropped=excluded,

@@ -71,11 +71,13 @@ def quality_failures(
         failures.append(f"axis {axis.name!r}: fit_percent={fit} below {min_fit_percent} %")
     sensitivity = (axis.diagnostics or {}).get("sensitivity") or {}
     if sensitivity.get("failed"):
-        moves = sensitivity.get("moved_sigmas", {})
-        worst = ", ".join(f"{k} {v:.1f}" for k, v in moves.items())
+        failures.append(f"axis {axis.name!r}: {_sensitivity_failure(sensitivity)}")
+    violations = (axis.friction or {}).get("violations") or []
+    if violations:
+        family = axis.friction_family
         failures.append(
-            f"axis {axis.name!r}: sensitivity check failed ({', '.join(sensitivity['causes'])}: "
-            f"estimates moved by up to {worst} standard errors)"
+            f"axis {axis.name!r}: the {family} friction fit is not physical "
+            f"({', '.join(violations)}): choose another --friction family"
         )
     for key in ("J", "B"):
         value, err = getattr(axis, key), axis.parameters.stderr(key)
@@ -86,11 +88,42 @@ def quality_failures(
             )
     rest = (axis.diagnostics or {}).get("rest_check") or {}
     if rest.get("failed"):
-        failures.append(
-            f"axis {axis.name!r}: the axis sticks (at rest in {100 * rest['rest_share']:.0f} % "
-            "of the log): J and B are unreliable; use the reciprocating protocol"
-        )
+        failures.append(f"axis {axis.name!r}: {_rest_failure(rest)}")
     return failures
+
+
+def _sensitivity_failure(sensitivity: dict) -> str:
+    """The sensitivity check's failure in words, with the moves that failed it."""
+    causes = ", ".join(sensitivity.get("causes", []))
+    moves = [
+        f"{f['name']} moved by {f['move']:.3g} ({100 * f['move'] / (f['limit'] / share):.2g} % "
+        f"of {f['relative_to']}, {f['sigmas']:.1f} standard errors; tolerance {100 * share:g} %)"
+        for f in sensitivity.get("failures") or []
+        if (share := (sensitivity.get("tolerance") or {}).get(f["name"])) and f["limit"] > 0
+    ]
+    if moves:
+        return f"sensitivity check failed ({causes}: {'; '.join(moves)})"
+    # A model.json written before the check's tolerance existed.
+    worst = ", ".join(f"{k} {v:.1f}" for k, v in (sensitivity.get("moved_sigmas") or {}).items())
+    return f"sensitivity check failed ({causes}: estimates moved by up to {worst} standard errors)"
+
+
+def _rest_failure(rest: dict) -> str:
+    """The rest check's failure in words, with the figure that failed it."""
+    share = 100 * float(rest.get("rest_share") or 0.0)
+    excluded = rest.get("excluded_share")
+    if excluded is not None:
+        return (
+            f"the axis sticks: at rest or reversing in {100 * excluded:.0f} % of the fit's rows "
+            f"(beyond {100 * rest.get('excluded_share_limit', 0.8):.0f} %; at rest in "
+            f"{share:.0f} % of the log): friction rather than inertia and damping shapes its "
+            "motion, so J and B are unreliable; use the reciprocating protocol"
+        )
+    return (
+        f"the axis sticks (at rest in {share:.0f} % of the log, beyond "
+        f"{100 * rest.get('rest_share_limit', 0.2):.0f} %): J and B are unreliable; use the "
+        "reciprocating protocol"
+    )
 
 
 #: Fc below minus this many standard errors cannot be friction (it would push along the motion).

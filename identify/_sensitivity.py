@@ -457,20 +457,20 @@ def choose_band(ladder: list[BandFit], tolerance: Tolerance | None = None) -> Ba
     """The widest band of a ladder (the first fit, then narrower by LADDER_STEP) whose J and
     B agree with those of every narrower band: below it the differentiated noise no longer
     biases them. Two bands agree when J and B differ by at most AGREE_SIGMAS standard errors
-    or by at most their tolerance (a difference that does not matter). The narrowest band
-    when none does."""
-    tolerance = Tolerance() if tolerance is None else tolerance
+    or, given a ``tolerance``, by at most it (a difference that does not matter). The narrowest
+    band when none does."""
     for i, candidate in enumerate(ladder):
         if all(_agree(candidate, other, tolerance) for other in ladder[i + 1 :]):
             return candidate
     return ladder[-1]
 
 
-def _agree(a: BandFit, b: BandFit, tolerance: Tolerance) -> bool:
+def _agree(a: BandFit, b: BandFit, tolerance: Tolerance | None) -> bool:
     for name in AGREEING:
         difference = abs(a.values[name] - b.values[name])
         spread = AGREE_SIGMAS * band_move_stderr(a.stderr[name], b.stderr[name])
-        if difference > spread and difference > tolerance.limit(name, a.values[name], 0.0):
+        limit = 0.0 if tolerance is None else tolerance.limit(name, a.values[name], 0.0)
+        if difference > spread and difference > limit:
             return False
     return True
 
@@ -625,7 +625,10 @@ def check_sensitivity(
     if rows.slow is not None:  # friction fitted
         negligible = friction_negligible([chosen, *narrower], force_rms)
     checked = tuple(n for n in CHECKED if not (negligible and n == "Fc"))
-    kinds = tuple(k for k in CAUSES if not (negligible and k == "friction"))
+    # Negligible friction holds nothing: the rows near zero velocity obey the model, and a
+    # refit without them selects rows on a noisy regressor (|q'|), whose move is no evidence
+    # against the friction model; it counts in the model error only.
+    kinds = tuple(k for k in CAUSES if not (negligible and k in ("friction", "zero_velocity")))
     summary = _summary(tuple(refits), chosen, checked, kinds, tolerance, force_rms)
     return dataclasses.replace(summary, friction_negligible=negligible)
 
@@ -766,7 +769,9 @@ def after_fallback(
         fc <= 3.0 * every.stderr.get("Fc", 0.0) or fc <= SIGNIFICANT_FRICTION_SHARE * force_rms
     )
     ladder = ladder_fits(rows, every, axis, LADDER_STEPS if band_search else len(BAND_STEPS))
-    judged = choose_band(ladder, tolerance) if band_search else every
+    # Judged at the band the strict search (no tolerance) chooses: where the differentiated
+    # noise no longer inflates the residual that the test reads.
+    judged = choose_band(ladder) if band_search else every
     if friction_negligible([judged, *narrower_fits(rows, ladder, judged, axis)], force_rms):
         return every, (
             f"the zero-velocity exclusion (|q'| <= {rows.zero_velocity:.3g}) would drop "

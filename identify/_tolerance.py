@@ -20,6 +20,11 @@ from smcid._common.errors import DataError
 
 #: Default tolerance of every parameter.
 DEFAULT_TOLERANCE = 0.01
+#: The relative resolution of J and B on a clean log: the discrete derivatives and the held
+#: mean shift them by about ``(2 pi f Ts)^2 / 12`` at a frequency f of the band (0.1 % at
+#: fs/40, docs/method.md §6.10); an interval narrower than this claims more than the method
+#: resolves.
+RESOLUTION = 2e-3
 #: Parameters whose tolerance is relative to the RMS force rather than to their own value.
 FORCE_RELATIVE = ("Fc", "offset")
 

@@ -157,15 +157,15 @@ def test_the_chunked_rest_measurement_equals_the_plain_one(fs_hz, n):
 
 
 def test_the_quality_check_reuses_the_fits_rest_measurement(monkeypatch):
-    """A log that reverses every few dozen samples makes the fit fall back to every row, which
-    measures the rest share; the quality check takes that measurement, not a second one."""
+    """A frictionless axis held by its loop and dithered by a test signal is near zero
+    velocity in most rows, so the fit falls back to every row, which measures the rest share;
+    the quality check takes that measurement, not a second one."""
     import smcid.identify._idim
     import smcid.identify._rest
 
-    rng = np.random.default_rng(4)
-    u = np.convolve(rng.standard_normal(40_000), np.ones(25) / 25, mode="same") * 5.0
-    plant = AxisPlant(J=0.02, B=0.2, Fc=0.0, Fs=0.0, offset=0.0)
-    run = simulate_axis(plant, u, encoder_step=1e-5, noise_std=0.0, seed=4)
+    plant = AxisPlant(J=0.204, B=1.27, Fc=0.0, Fs=0.0, offset=0.0)
+    signal = oatsp(4096, amplitude=1.0, periods=4, warmup=1)
+    run = simulate_axis(plant, signal.waveform(), loop=LOOP, encoder_step=1e-5, noise_std=1e-5)
     calls = []
     real = smcid.identify._rest.rest_share
 

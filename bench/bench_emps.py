@@ -1,0 +1,165 @@
+"""Benchmark: the EMPS positioning axis, identified on its identification run, scored on its
+validation run with the benchmark's own metric.
+
+The Electro-Mechanical Positioning System benchmark (Janot, Gautier & Brunot, Workshop on
+Nonlinear System Identification Benchmarks, 2019) gives two runs of one real axis: 1 kHz, the
+motor position ``qm`` (m) and the controller output ``vir`` (V, force = ``gtau`` vir). This
+script downloads nothing: it takes the two MATLAB files by path (``--data DIR``, holding
+``DATA_EMPS.mat`` and ``DATA_EMPS_PULSES.mat``).
+
+1. ``smcid identify DATA_EMPS.mat`` with the defaults (only the columns, the gain read from the
+   file and the units) and with each ``--friction`` family, as child processes (start-up
+   included; the fastest of ``--repeats`` runs counts, the machine being shared);
+2. each model is simulated **open loop** from the validation run's force, with the exact
+   stick-slip of :mod:`smcid.identify._stickslip` (the force held over each sample; a model
+   of ``sample`` input timing is the held one advanced by half a sample), the state started
+   from the first 20 samples (position and velocity of a quadratic through them, the
+   nonlinear-benchmark convention), and scored by the RMSE of ``qm`` over the rest, in mm
+   (no drift removed), and the NRMSE fit in %. The validation run is never fitted;
+3. the published IDIM-LS models (symmetric and asymmetric, the benchmark's reference values)
+   are scored the same way, for scale.
+
+Prints a table, then one JSON line: ``{"default": {...}, "auto_over_coulomb_time": ...}``.
+
+Usage: ``python bench/bench_emps.py [--data DIR] [--repeats R]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy import io as sio
+
+from smcid.identify import FrictionCurve, load_model
+from smcid.identify._stickslip import kernel_vector, simulate_held
+
+#: Where the benchmark's files are by default (a path of the project's CI machine).
+DEFAULT_DATA = Path("/work/shared/benchmarks/emps")
+#: Samples that set the simulation's initial state (the benchmark's convention).
+INIT_SAMPLES = 20
+#: The benchmark's published IDIM-LS models (M kg, friction in N, N s/m).
+PUBLISHED = {
+    "published IDIM-LS (4 parameters)": (
+        95.1089,
+        FrictionCurve.coulomb(B=203.5034, Fc=20.3935, offset=-3.1648),
+    ),
+    "published asymmetric IDIM-LS (5)": (
+        95.1540,
+        FrictionCurve(Fc_pos=20.1440, Fc_neg=20.6277, Fv_pos=166.7061, Fv_neg=240.4236),
+    ),
+}
+FAMILIES = (None, "coulomb", "asymmetric", "stribeck")
+
+
+def _load(path: Path) -> dict[str, np.ndarray]:
+    data = sio.loadmat(path)
+    return {key: np.asarray(value, dtype=float).ravel() for key, value in data.items()
+            if not key.startswith("__")}  # fmt: skip
+
+
+def initial_state(q: np.ndarray, fs_hz: float, samples: int = INIT_SAMPLES) -> tuple[float, float]:
+    """Position and velocity at sample ``samples - 1`` of a quadratic through the first
+    ``samples`` positions (m, m/s)."""
+    t = np.arange(samples) / fs_hz
+    coefficients = np.polyfit(t, q[:samples], 2)
+    return float(np.polyval(coefficients, t[-1])), float(
+        np.polyval(np.polyder(coefficients), t[-1])
+    )
+
+
+def simulation_score(
+    J: float, curve: FrictionCurve, force: np.ndarray, q: np.ndarray, fs_hz: float, timing: str
+) -> tuple[float, float]:
+    """Open-loop RMSE (mm) and NRMSE fit (%) of the position simulated from ``force``."""
+    start = INIT_SAMPLES - 1
+    q0, v0 = initial_state(q, fs_hz)
+    applied = force[start:]
+    if timing == "sample":  # the force passes k u[n] at t_n: held, it is the mean over a step
+        applied = np.concatenate([0.5 * (applied[:-1] + applied[1:]), applied[-1:]])
+    simulated, _ = simulate_held(applied, kernel_vector(J, curve), ts_s=1.0 / fs_hz, q0=q0, v0=v0)
+    measured = q[start:]
+    error = measured[1:] - simulated[1:]
+    rmse = float(np.sqrt(np.mean(error**2)))
+    spread = float(np.linalg.norm(measured[1:] - measured[1:].mean()))
+    return 1000.0 * rmse, 100.0 * (1.0 - float(np.linalg.norm(error)) / spread)
+
+
+def _identify(data_dir: Path, gain: float, family: str | None, out: Path, repeats: int):
+    smcid = str(Path(sys.executable).with_name("smcid"))
+    command = [
+        smcid, "identify", str(data_dir / "DATA_EMPS.mat"), "--time-col", "t",
+        "--input-col", "vir", "--output-col", "qm", "--gain", repr(gain),
+        "--output-unit", "m", "--input-unit", "V", "-o", str(out),
+    ]  # fmt: skip
+    if family is not None:
+        command += ["--friction", family]
+    best, code = float("inf"), None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        proc = subprocess.run(command, capture_output=True, text=True)
+        best = min(best, time.perf_counter() - start)
+        code = proc.returncode
+        if code not in (0, 3):
+            raise SystemExit(f"smcid identify failed ({code}): {proc.stderr.strip()}")
+    return best, code
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    for name in ("DATA_EMPS.mat", "DATA_EMPS_PULSES.mat"):
+        if not (args.data / name).is_file():
+            raise SystemExit(f"{args.data / name} not found: give --data DIR")
+    validation = _load(args.data / "DATA_EMPS_PULSES.mat")
+    gain = float(_load(args.data / "DATA_EMPS.mat")["gtau"][0])
+    fs_hz = 1.0 / float(np.median(np.diff(validation["t"])))
+    force, q = gain * validation["vir"], validation["qm"]
+    rows, summary = [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for family in FAMILIES:
+            out = Path(tmp) / f"{family or 'default'}.json"
+            seconds, code = _identify(args.data, gain, family, out, args.repeats)
+            axis = load_model(out).axes[0]
+            rmse, fit = simulation_score(
+                axis.J, axis.friction_curve(), force, q, fs_hz, axis.input_timing
+            )
+            parameters = (axis.friction or {}).get("parameters") or {}
+            n_par = 1 + sum(1 for key in parameters if not key.endswith("_stderr"))
+            label = f"identify --friction {family}" if family else "identify (defaults)"
+            rows.append((label, axis.friction_family, n_par, code, rmse, fit, seconds))
+            summary[family or "default"] = {
+                "family": axis.friction_family,
+                "parameters": n_par,
+                "exit_code": code,
+                "simulation_rmse_mm": rmse,
+                "simulation_fit_percent": fit,
+                "identify_s": seconds,
+            }
+    for label, (J, curve) in PUBLISHED.items():
+        rmse, fit = simulation_score(J, curve, force, q, fs_hz, "sample")
+        rows.append((label, "-", int(label.split("(")[1].split()[0].rstrip(")")), None, rmse,
+                     fit, None))  # fmt: skip
+    print(f"{'model':38s} {'family':11s} {'par':>3s} {'exit':>4s} {'RMSE mm':>8s} "
+          f"{'fit %':>7s} {'time s':>7s}")  # fmt: skip
+    for label, family, n_par, code, rmse, fit, seconds in rows:
+        print(
+            f"{label:38s} {family:11s} {n_par:3d} {'' if code is None else code:>4} "
+            f"{rmse:8.2f} {fit:7.2f} {'' if seconds is None else f'{seconds:.2f}':>7s}"
+        )
+    summary["auto_over_coulomb_time"] = (
+        summary["default"]["identify_s"] / summary["coulomb"]["identify_s"]
+    )
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
