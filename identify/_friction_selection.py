@@ -33,15 +33,17 @@ from typing import Any
 import numpy as np
 
 #: Contiguous blocks of the cross-validation.
-BLOCKS = 20
+BLOCKS = 40
 #: One-sided significance level of the paired test.
 SIGNIFICANCE = 0.01
 #: One-sided 99 % points of Student's t distribution by degrees of freedom (BLOCKS - 1 and
 #: fewer, for logs with fewer blocks).
 T_99 = {
-    3: 4.541, 4: 3.747, 5: 3.365, 6: 3.143, 7: 2.998, 8: 2.896, 9: 2.821, 10: 2.764,
-    11: 2.718, 12: 2.681, 13: 2.650, 14: 2.624, 15: 2.602, 16: 2.583, 17: 2.567, 18: 2.552,
-    19: 2.539,
+    3: 4.541, 4: 3.747, 5: 3.365, 6: 3.143, 7: 2.998, 8: 2.896, 9: 2.821, 10: 2.764, 11: 2.718,
+    12: 2.681, 13: 2.650, 14: 2.624, 15: 2.602, 16: 2.583, 17: 2.567, 18: 2.552, 19: 2.539,
+    20: 2.528, 21: 2.518, 22: 2.508, 23: 2.500, 24: 2.492, 25: 2.485, 26: 2.479, 27: 2.473,
+    28: 2.467, 29: 2.462, 30: 2.457, 31: 2.453, 32: 2.449, 33: 2.445, 34: 2.441, 35: 2.438,
+    36: 2.434, 37: 2.431, 38: 2.429, 39: 2.426,
 }  # fmt: skip
 #: A richer family must lower the prediction error's sum of squares by at least this share.
 MIN_GAIN = 0.01
