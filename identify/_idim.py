@@ -69,10 +69,13 @@ from ._sensitivity import (
     choose_band,
     ladder_fits,
 )
+from ._timing_check import TimingRefit, check_timing
 from ._tolerance import Tolerance
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
+#: Extra input delays (samples) the timing refits of the sensitivity check try.
+TIMING_DELAYS = 2
 #: How the force at sample n is formed from the recorded input (docs/method.md §6.6):
 #: "held" (u[n] held over [t_n, t_n+1), the force at t_n is (u[n-1] + u[n]) / 2) or
 #: "sample" (the force at t_n is k u[n], the textbook IDIM).
@@ -397,7 +400,12 @@ def identify_idim(
         rows = dataclasses.replace(rows, velocity=None)  # the families no longer need it
     band_ratio, notes, checked = 1.0, [], None
     negligible = None
+    timing: tuple[TimingRefit, ...] = ()
     if sensitivity:
+        alternatives = _timing_alternatives(log, filters, grid, delay, input_timing, k)
+        timing = check_timing(
+            regressor, names, target, fit, alternatives, log.name, tolerance or Tolerance()
+        )
         friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
         filtered = FilteredRows(
             columns=[*full_columns, *friction_columns, *(column for _, column in extra)],
@@ -437,6 +445,9 @@ def identify_idim(
         if rows is not None and rows.fallback and "sticks" in notes[-1]:
             # The rows near zero velocity could not be left out to check them: fail.
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
+        # The timing refits are evidence to show, not a verdict: in a closed loop the
+        # disturbance fed back into u makes a later force fit better too (docs/method.md §6.8).
+        checked = dataclasses.replace(checked, timing=timing)
     if family.family != "none":
         family = dataclasses.replace(
             family, fit=fit, violations=physical_violations(family.family, fit)
@@ -453,6 +464,11 @@ def identify_idim(
         *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
         *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
+        *(
+            t.describe() + ": check the drive's delay and --input-timing"
+            for t in timing
+            if t.failed
+        ),
     )
     return IdimResult(
         parameters=parameters,
@@ -595,7 +611,9 @@ def _design(
         first=first,
         derivative_taps=derivative_taps,
         force_taps=force_taps,
-        bank=FilterBank.for_filters(nd, overlap=half + 1 + delays + butterworth_tail(cutoff / fs)),
+        bank=FilterBank.for_filters(
+            nd, overlap=half + 1 + delays + TIMING_DELAYS + butterworth_tail(cutoff / fs)
+        ),
         edge=half + math.ceil(4.0 * fs / cutoff),
         main_lobe=math.ceil(2.0 * fs / parallel_hz),
         band_hz=parallel_hz,
@@ -668,6 +686,37 @@ def _best_delay(
         for d, force in enumerate(forces)
     ]
     return min(fits, key=lambda item: item[2].relative_error_norm)
+
+
+def _timing_alternatives(
+    log: AxisLog,
+    filters: _Filters,
+    grid: np.ndarray | slice,
+    delay: int,
+    input_timing: str,
+    k: float,
+) -> list[tuple[str, float, np.ndarray]]:
+    """The force at the rows with the other input timing, and with 1..TIMING_DELAYS samples
+    more delay (label, shift in samples, force), for :func:`smcid.identify._timing_check.
+    check_timing`."""
+    bank, half = filters.bank, filters.half
+    smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
+    other = "sample" if input_timing == "held" else "held"
+    other_taps = k * (np.convolve(filters.taps, [0.5, 0.5]) if other == "held" else filters.taps)
+    specs = [(f"--input-timing {other}", 0.5 if other == "sample" else -0.5, other_taps, delay)]
+    specs += [
+        (f"{d} sample{'s' if d > 1 else ''} more delay", float(d), filters.force_taps, delay + d)
+        for d in range(1, TIMING_DELAYS + 1)
+    ]
+    responses = [
+        (smoothing * bank.fir_response(taps, half - 1 - lag), filters.decimation)
+        for _, _, taps, lag in specs
+    ]
+    forces = bank.filter(log.u, responses)
+    return [
+        (label, shift, force[grid])
+        for (label, shift, _, _), force in zip(specs, forces, strict=True)
+    ]
 
 
 def _parameters(fit: LeastSquaresFit, rows: FrictionRows | None) -> ParameterEstimate:

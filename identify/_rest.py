@@ -10,8 +10,9 @@ can put B tens of % off while the fit looks good (docs/protocol.md).
 
 The check fails the result (exit 3) when
 
-* with friction fitted: the fit had to drop more than :data:`EXCLUDED_SHARE_LIMIT` of its
-  rows for near-zero velocity: the log is mostly at rest or reversing, unless the fit shows
+* with friction fitted: more than :data:`EXCLUDED_SHARE_LIMIT` of the fit's rows are reached
+  by a near-zero velocity (within the parallel filter's main lobe) and more than
+  :data:`REST_SHARE_LIMIT` of the log is at rest: the log is mostly at rest, unless the fit shows
   friction negligible (:func:`smcid.identify._sensitivity.friction_negligible`: the Coulomb level
   and the unexplained force both below 1 % of the drive force). An axis with no friction to
   hold it does not stick: a frictionless axis held by its loop "rests" only in that it moves
@@ -79,7 +80,13 @@ class RestCheck:
         """The log is mostly at rest or reversing, and friction may hold it (see the module
         notes)."""
         if self.excluded_share is not None:
-            return self.excluded_share > EXCLUDED_SHARE_LIMIT and not self.friction_negligible
+            # Reversing often is not sticking: the log must also be at rest (the figure the
+            # warning names), or a log of quick reversals would be said to stick at 0 % rest.
+            return (
+                self.excluded_share > EXCLUDED_SHARE_LIMIT
+                and self.rest_share > REST_SHARE_LIMIT
+                and not self.friction_negligible
+            )
         return self.rest_share > REST_SHARE_LIMIT
 
     def warning(self, *, friction: float | None = None, drive_force: float | None = None) -> str:

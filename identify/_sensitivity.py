@@ -60,8 +60,10 @@ CHECKED = ("J", "B", "Fc", "offset")
 #: MAX_MOVE_SIGMAS) and the refit kept at least this many rows per parameter: the term
 #: comes from evidence, not from the noise of a refit on few rows.
 MIN_EVIDENCE_ROWS_PER_PARAMETER = 20
-#: Coulomb friction below this share of the RMS (filtered) force is small enough to leave out.
+#: Coulomb friction below this share of the RMS (filtered) force is small enough to leave out...
 SIGNIFICANT_FRICTION_SHARE = 0.05
+#: ... unless it is estimated beyond this many of its standard errors (it is friction then).
+SUPPORTED_FRICTION_SIGMAS = 5.0
 #: Friction is negligible when the Coulomb level (plus 3 of its standard errors) stays below
 #: this share of the RMS (filtered) force at every band checked...
 NEGLIGIBLE_FRICTION_SHARE = 0.005
@@ -218,6 +220,7 @@ class Sensitivity:
     friction_negligible: bool | None = None
     failures: tuple[Failure, ...] = ()
     tolerance: Tolerance = field(default_factory=Tolerance)
+    timing: tuple[Any, ...] = ()
 
     @property
     def failed(self) -> bool:
@@ -257,6 +260,7 @@ class Sensitivity:
                 f"parameter (band refits: over 1 - ratio^2, a zero band); 0 without one"
             ),
             "failures": [f.to_dict() for f in self.failures],
+            "timing": [t.to_dict() for t in self.timing],
             "moved_sigmas": dict(self.moved_sigmas),
             "model_error": dict(self.model_error),
             "total_stderr": self.total_stderr(stderr),
@@ -608,9 +612,12 @@ def check_sensitivity(
             refits.append(Refit.of("zero_velocity", 1.0, toggled, fit))
     force_rms = rms_of(rows.force[rows.candidates])
     fc = abs(chosen.values.get("Fc", math.inf))
-    if fc <= SIGNIFICANT_FRICTION_SHARE * force_rms:
-        # Coulomb friction too small to matter: J and B must not depend on fitting it (a
-        # sign(q') column fitted to a velocity that dithers about zero can trade with B).
+    fc_sigmas = fc / chosen.stderr["Fc"] if chosen.stderr.get("Fc") else math.inf
+    if fc <= SIGNIFICANT_FRICTION_SHARE * force_rms and fc_sigmas <= SUPPORTED_FRICTION_SIGMAS:
+        # Coulomb friction too small to matter and barely supported by the data: J and B must
+        # not depend on fitting it (a sign(q') column fitted to a velocity that dithers about
+        # zero can trade with B). A Coulomb level the data hold beyond SUPPORTED_FRICTION_SIGMAS
+        # is friction: leaving it out would be the wrong model, not a check of this one.
         kept = [i for i, name in enumerate(rows.names) if name != "Fc"]
         without = dataclasses.replace(
             rows,

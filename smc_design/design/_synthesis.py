@@ -511,6 +511,8 @@ def design_gains(
     envelopes = [envelope.axis(ax.name) for ax in model.axes]
     # The J/B box takes the total standard error: the statistical one and the spread of the
     # identification's own choices (AxisModel.total_stderr).
+    for ax, opts in zip(model.axes, per_axis, strict=True):
+        _check_total_box(ax, opts.sigma)
     identified = [
         replace(ax.parameters, J_stderr=ax.total_stderr("J"), B_stderr=ax.total_stderr("B"))
         for ax in model.axes
@@ -542,6 +544,23 @@ def design_gains(
     )
     warnings = widened + tuple(w for ax in axes for w in ax.warnings)
     return GainDesign(axes=axes, margin=float(per_axis[0].margin), warnings=warnings)
+
+
+def _check_total_box(ax: Any, sigma: float) -> None:
+    """DataError when J or B ± sigma total standard errors reaches 0 because of the
+    identification's model error: the message names the statistical and the model-error
+    parts apart (the box's own check names the statistical one alone)."""
+    for key in ("J", "B"):
+        value, total, error = getattr(ax, key), ax.total_stderr(key), ax.parameters.stderr(key)
+        model_error = ax.model_error(key)
+        if total is None or model_error <= 0 or value - sigma * total > 0:
+            continue
+        raise DataError(
+            f"{ax.name}: {key}={value:.6g} ± {sigma:g}·total_stderr={sigma * total:.4g} "
+            f"reaches {key} <= 0: the statistical standard error is {error:.3g} and the "
+            f"identification's model error (diagnostics.sensitivity) {model_error:.3g}; the "
+            "identification is too uncertain to design on"
+        )
 
 
 def _per_axis_options(

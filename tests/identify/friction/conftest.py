@@ -23,7 +23,7 @@ from smcid.identify._logs import AxisLog
 
 
 @numba.njit(cache=False)
-def _run(ref, disturbance, noise, plant, loop, substeps):  # pragma: no cover (compiled)
+def _run(ref, drive, disturbance, noise, plant, loop, substeps):  # pragma: no cover (compiled)
     J, fv_pos, fv_neg, fc_pos, fc_neg, fs_pos, fs_neg, vs, offset, delay = plant
     kp, kd, quantum, fs_hz = loop
     n = ref.size
@@ -42,7 +42,7 @@ def _run(ref, disturbance, noise, plant, loop, substeps):  # pragma: no cover (c
             q_prev = y
         dq_f = alpha * dq_f + (1.0 - alpha) * (y - q_prev) * fs_hz
         q_prev = y
-        u[i] = kp * (ref[i] - y) - kd * dq_f
+        u[i] = kp * (ref[i] - y) - kd * dq_f + drive[i]
         force = (u[i - lag] if i >= lag else 0.0) + disturbance[i]
         for _ in range(substeps):
             if v == 0.0:
@@ -107,11 +107,13 @@ def friction_log(
     reference_rad=1.0,
     reference_hz=0.6,
     delay_samples=0,
+    open_loop_rms=None,
     seed=0,
     substeps=20,
 ):
     """Time, the logged u and position of ``truth`` (a dict of :data:`TRUTHS`' keys) in the
-    PD loop, and the truth."""
+    PD loop, and the truth. With ``open_loop_rms`` the loop is open and u is band-limited
+    noise of that RMS, its band ``reference_hz * 3`` (the reference's speeds)."""
     rng = np.random.default_rng(seed)
     n = int(seconds * fs_hz)
     sos = signal.butter(2, reference_hz, fs=fs_hz, output="sos")
@@ -120,16 +122,22 @@ def friction_log(
     J = truth["J"]
     wn = 2.0 * math.pi * bandwidth_hz
     loop = np.array([J * wn**2, 2.0 * 0.7 * wn * J, quantum, fs_hz])
+    drive = np.zeros(n)
+    if open_loop_rms is not None:
+        loop[:2] = 0.0
+        sos_u = signal.butter(2, 3.0 * reference_hz, fs=fs_hz, output="sos")
+        drive = signal.sosfiltfilt(sos_u, rng.standard_normal(n + 4000))[2000:-2000]
+        drive *= open_loop_rms / np.std(drive)
     plant = np.array([
         J, truth["Fv_pos"], truth["Fv_neg"], truth["Fc_pos"], truth["Fc_neg"],
         truth.get("Fs_pos", truth["Fc_pos"]), truth.get("Fs_neg", truth["Fc_neg"]),
         truth.get("vs", 0.0), truth["offset"], float(delay_samples),
     ])  # fmt: skip
     zeros = np.zeros(n)
-    quiet, _ = _run(ref, zeros, zeros, plant, loop, substeps)
+    quiet, _ = _run(ref, drive, zeros, zeros, plant, loop, substeps)
     sigma = float(np.std(quiet)) * 10.0 ** (-snr_db / 20.0)
     disturbance = sigma * rng.standard_normal(n)
-    u, q = _run(ref, disturbance, noise * rng.standard_normal(n), plant, loop, substeps)
+    u, q = _run(ref, drive, disturbance, noise * rng.standard_normal(n), plant, loop, substeps)
     return SimpleNamespace(time_s=np.arange(n) / fs_hz, u=u, q=q, truth=dict(truth), fs_hz=fs_hz)
 
 

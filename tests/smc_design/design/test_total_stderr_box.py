@@ -39,3 +39,14 @@ def test_a_large_model_error_widens_the_box(axis_model):
     assert any("total standard errors" in w for w in design.warnings)
     assert not any("total standard errors" in w for w in design_gains(
         _model(axis_model), _Envelope(), slopes=2.0).warnings)  # fmt: skip
+
+
+def test_a_refusal_names_the_statistical_and_the_model_error_parts(axis_model):
+    from smcid._common.errors import DataError
+
+    with pytest.raises(DataError) as info:
+        design_gains(_model(axis_model, J_error=0.5), _Envelope(), slopes=2.0)
+    text = str(info.value)
+    assert "axis1: J=0.2 ± 3·total_stderr=1.5 reaches J <= 0" in text
+    assert "the statistical standard error is 0.0001" in text
+    assert "model error (diagnostics.sensitivity) 0.5" in text
