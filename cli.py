@@ -476,8 +476,11 @@ def _friction_option(family: str, no_friction: bool) -> str:
     "--friction",
     type=click.Choice(["auto", "coulomb", "asymmetric", "stribeck", "none"]),
     default="auto",
+    is_flag=False,
+    flag_value="auto",
     show_default=True,
-    help="Friction family; auto: the one that predicts held-out blocks of the log best.",
+    help="Friction family; auto (also a bare --friction): the one that predicts held-out "
+    "blocks of the log best.",
 )
 @click.option("--no-friction", is_flag=True, help="Same as --friction none.")
 @click.option(

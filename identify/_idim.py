@@ -54,6 +54,7 @@ from ._idim_rows import (
     SHARE_RATIO_LIMIT,
     FrictionRows,
     check_rows,
+    coulomb_column,
     friction_rows,
 )
 from ._leastsq import LeastSquaresFit, least_squares, peak_of
@@ -75,7 +76,7 @@ from ._tolerance import Tolerance
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
 #: Extra input delays (samples) the timing refits of the sensitivity check try.
-TIMING_DELAYS = 2
+TIMING_DELAYS = 3
 #: How the force at sample n is formed from the recorded input (docs/method.md §6.6):
 #: "held" (u[n] held over [t_n, t_n+1), the force at t_n is (u[n-1] + u[n]) / 2) or
 #: "sample" (the force at t_n is k u[n], the textbook IDIM).
@@ -157,7 +158,7 @@ class IdimResult(ParameterView):
     def friction(self) -> dict[str, Any] | None:
         """model.json ``friction``: the family, its parameters with standard errors, the
         curve and, with ``auto``, the selection; None without a friction fit."""
-        if self.family is None or self.family.family == "none":
+        if self.family is None:
             return None
         out = self.family.to_dict()
         try:
@@ -322,11 +323,15 @@ def identify_idim(
         input_timing=input_timing,
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
-    columns = _output_columns(log, filters, friction=fitted)
+    columns = _output_columns(log, filters, friction=fitted or sensitivity)
     kept, keep = _rows(log.n_samples, filters, max_delay_samples)
     candidates = keep
     rows = None
     rest = None
+    missing = None
+    if sensitivity and not fitted:
+        # The sensitivity check asks whether a Coulomb term left out would matter.
+        missing = _coulomb_at_every_row(columns.pop(), keep, filters)
     if fitted:
         rows = friction_rows(
             columns.pop(),
@@ -419,6 +424,7 @@ def identify_idim(
             stops=None if rows is None else rows.check_stops,
             band_hz=filters.band_hz,
             grid_hz=log.fs_hz / filters.decimation,
+            missing_coulomb=missing,
         )
         first = BandFit(ratio=1.0, n_rows=n_rows, fit=fit)
         if rows is not None and rows.fallback:
@@ -445,9 +451,11 @@ def identify_idim(
         if rows is not None and rows.fallback and "sticks" in notes[-1]:
             # The rows near zero velocity could not be left out to check them: fail.
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
-        # The timing refits are evidence to show, not a verdict: in a closed loop the
-        # disturbance fed back into u makes a later force fit better too (docs/method.md §6.8).
-        checked = dataclasses.replace(checked, timing=timing)
+        checked = dataclasses.replace(
+            checked,
+            timing=timing,
+            causes=(*checked.causes, *(("timing",) if any(t.failed for t in timing) else ())),
+        )
     if family.family != "none":
         family = dataclasses.replace(
             family, fit=fit, violations=physical_violations(family.family, fit)
@@ -686,6 +694,15 @@ def _best_delay(
         for d, force in enumerate(forces)
     ]
     return min(fits, key=lambda item: item[2].relative_error_norm)
+
+
+def _coulomb_at_every_row(velocity: np.ndarray, keep: np.ndarray, filters: _Filters) -> np.ndarray:
+    """The parallel-filtered sign(q') at every grid row (0 beyond the candidates)."""
+    out = np.zeros(keep.size)
+    out[keep] = coulomb_column(
+        np.sign(velocity), filters.taps, np.flatnonzero(keep), filters.decimation, filters.bank
+    )
+    return out
 
 
 def _timing_alternatives(

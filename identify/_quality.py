@@ -72,8 +72,9 @@ def quality_failures(
     sensitivity = (axis.diagnostics or {}).get("sensitivity") or {}
     if sensitivity.get("failed"):
         failures.append(f"axis {axis.name!r}: {_sensitivity_failure(sensitivity)}")
+    # The Coulomb family's limits are physical_failures' (Fc within 3 total standard errors).
     violations = (axis.friction or {}).get("violations") or []
-    if violations:
+    if violations and axis.friction_family in ("asymmetric", "stribeck"):
         family = axis.friction_family
         failures.append(
             f"axis {axis.name!r}: the {family} friction fit is not physical "
@@ -100,6 +101,13 @@ def _sensitivity_failure(sensitivity: dict) -> str:
         f"of {f['relative_to']}, {f['sigmas']:.1f} standard errors; tolerance {100 * share:g} %)"
         for f in sensitivity.get("failures") or []
         if (share := (sensitivity.get("tolerance") or {}).get(f["name"])) and f["limit"] > 0
+    ]
+    moves += [
+        f"the force fits better with {t['label']} ({t['better_sigmas']:.1f} standard errors), "
+        "which moves "
+        + ", ".join(f"{name} by {100 * move:+.2g} %" for name, move in t["moves"].items())
+        for t in sensitivity.get("timing") or []
+        if t.get("failed")
     ]
     if moves:
         return f"sensitivity check failed ({causes}: {'; '.join(moves)})"
@@ -147,7 +155,10 @@ def physical_failures(axis: AxisModel) -> list[str]:
     # The total standard error: a Coulomb level that the estimator's own choices (band, rows
     # near zero velocity) move across zero is not shown negative.
     fc_bar = FC_SIGMAS * (axis.total_stderr("Fc") or 0.0)
-    if p.Fc < -fc_bar:
+    # Friction the fit shows negligible (below 0.5 % of the drive force, with its errors)
+    # pushes nothing along: its sign is noise, not wiring.
+    negligible = ((axis.diagnostics or {}).get("sensitivity") or {}).get("friction_negligible")
+    if p.Fc < -fc_bar and not negligible:
         wrong.append(f"Fc={p.Fc:.6g} < 0 beyond {FC_SIGMAS:g} standard errors ({fc_bar:.3g})")
     if not wrong:
         return []

@@ -93,6 +93,16 @@ CAUSES = {
         "friction model inadequate: J and B move when the (small) Coulomb term is left out, so "
         "it trades with them instead of describing friction; --no-friction may suit this axis"
     ),
+    "missing_friction": (
+        "friction is missing from the model: a Coulomb term and an offset, which the data "
+        "hold beyond 5 standard errors, move J or B beyond their tolerance; fit friction "
+        "(--friction auto)"
+    ),
+    "timing": (
+        "the input acts at another instant than the fit assumes: a drive delay "
+        "(--max-delay-samples) or the other input timing (--input-timing); J absorbs about B "
+        "times the shift"
+    ),
     "zero_velocity": (
         "friction model inadequate at low speed: the estimates depend on the rows near zero "
         "velocity (stiction or Stribeck friction is not Fc sign(q')); a velocity-biased "
@@ -232,7 +242,10 @@ class Sensitivity:
         """One warning per cause, naming the moves that failed with their figures."""
         out = []
         for cause in self.causes:
-            moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
+            if cause == "timing":
+                moves = "; ".join(t.describe() for t in self.timing if t.failed)
+            else:
+                moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
             why = f"sensitivity check failed ({moves})" if moves else "sensitivity check failed"
             out.append(
                 f"{why}: {CAUSES[cause]}; the model-error term in diagnostics.sensitivity "
@@ -309,6 +322,9 @@ class FilteredRows:
     wider: np.ndarray | None = None
     #: Grid rows holding part of a stop (see :func:`smcid.identify._idim_rows.near_zero_rows`).
     stops: np.ndarray | None = None
+    #: Without friction fitted: the sign(q') column at every grid row, for the refit that asks
+    #: whether a Coulomb term left out matters; None otherwise.
+    missing_coulomb: np.ndarray | None = None
     #: Spectra of the columns over the candidate rows, computed once for the refits.
     spectra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
@@ -628,6 +644,17 @@ def check_sensitivity(
         fit = band_fit(without, chosen.ratio, axis)
         if fit is not None:
             refits.append(Refit.of("friction", 1.0, zero_velocity, fit))
+    if rows.missing_coulomb is not None:
+        with_friction = dataclasses.replace(
+            rows,
+            columns=[*rows.columns, rows.missing_coulomb, None],
+            names=[*rows.names, "Fc", "offset"],
+            spectra={},
+        )
+        fit = band_fit(with_friction, chosen.ratio, axis)
+        if fit is not None and fit.stderr["Fc"] > 0:
+            if abs(fit.values["Fc"]) / fit.stderr["Fc"] > SUPPORTED_FRICTION_SIGMAS:
+                refits.append(Refit.of("missing_friction", 1.0, 0.0, fit))
     negligible = None
     if rows.slow is not None:  # friction fitted
         negligible = friction_negligible([chosen, *narrower], force_rms)

@@ -20,6 +20,7 @@ so the residual cannot tell a drive delay from the loop.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -59,6 +60,7 @@ class TimingRefit:
     better_sigmas: float
     moves: dict[str, float]
     failed: bool
+    residual_ratio: float = 1.0
 
     def to_dict(self) -> dict:
         return {
@@ -67,6 +69,7 @@ class TimingRefit:
             "better_sigmas": self.better_sigmas,
             "moves": dict(self.moves),
             "failed": self.failed,
+            "residual_ratio": self.residual_ratio,
         }
 
     def describe(self) -> str:
@@ -114,7 +117,9 @@ def check_timing(
             other = least_squares(regressor, force, names, axis)
         except (ValueError, ArithmeticError):
             continue
-        difference = residual**2 - _residual(regressor, force, other) ** 2
+        other_residual = _residual(regressor, force, other)
+        difference = residual**2 - other_residual**2
+        ratio = float(np.sqrt(np.sum(other_residual**2) / max(np.sum(residual**2), 1e-300)))
         spread = float(np.std(difference, ddof=1)) if difference.size > 1 else 0.0
         mean = float(np.mean(difference))
         sigmas = mean / (spread / math.sqrt(difference.size)) if spread > 0 else 0.0
@@ -127,7 +132,21 @@ def check_timing(
             abs(fit.value(name) * move) > tolerance.limit(name, fit.value(name), 0.0)
             for name, move in moves.items()
         )
-        out.append(TimingRefit(label, shift, sigmas, moves, sigmas > MAX_MOVE_SIGMAS and material))
+        failed = sigmas > MAX_MOVE_SIGMAS and material
+        out.append(TimingRefit(label, shift, sigmas, moves, failed, ratio))
+    return _with_a_minimum(out)
+
+
+def _with_a_minimum(refits: list[TimingRefit]) -> tuple[TimingRefit, ...]:
+    """Keep ``failed`` only for a refit that a later shift fits worse again: a drive delay or
+    a timing error has a best instant; a closed loop's fed-back disturbance makes every later
+    force fit a little better (docs/method.md §6.8), with no best instant among those tried."""
+    ordered = sorted(refits, key=lambda r: r.shift_samples)
+    out = []
+    for i, refit in enumerate(ordered):
+        later = [r.residual_ratio for r in ordered[i + 1 :]]
+        minimum = bool(later) and max(later) > refit.residual_ratio
+        out.append(dataclasses.replace(refit, failed=refit.failed and minimum))
     return tuple(out)
 
 

@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from smcid.cli import main
+from smcid.identify._tolerance import RESOLUTION
 from smcid.sigcomp._signals import oatsp
 from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis_batch
 
@@ -45,8 +46,12 @@ def _identify(path):
 
 
 def _total(axis, name):
+    """The total standard error, at least half the method's resolution: the model error
+    comes from significant moves only, so on a clean hold the interval can be narrower than
+    the method resolves (an error below RESOLUTION counts as within 2 sigma)."""
     model_error = axis["diagnostics"]["sensitivity"]["model_error"][name]
-    return float(np.hypot(axis[f"{name}_stderr"], model_error))
+    total = float(np.hypot(axis[f"{name}_stderr"], model_error))
+    return max(total, 0.5 * RESOLUTION * abs(axis[name]))
 
 
 def test_a_frictionless_hold_passes_with_j_and_b_in_their_intervals(tmp_path):
