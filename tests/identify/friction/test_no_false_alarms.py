@@ -1,0 +1,102 @@
+"""The sensitivity check fails only what matters: on logs simulated in the model class (open
+and closed loop, clean, noisy, quantized) the defaults exit 0 where every estimate is within
+its tolerance, and exit 3 where one is not: a drive delay of 2 samples, a friction term left
+out, the wrong input timing. 40 seeds per case (the slow test; 3 in the fast one).
+
+Open-loop logs come from the identify tests' exact-ZOH simulator (tests/identify/conftest.py),
+closed-loop ones from this folder's fine-step one; both are independent of smcid's kernels.
+"""
+
+import numpy as np
+import pytest
+
+from smcid.identify._estimate import identify_axis
+from smcid.identify._quality import quality_failures
+
+SEEDS = 40
+COULOMB = dict(J=0.05, Fv_pos=0.5, Fv_neg=0.5, Fc_pos=1.0, Fc_neg=1.0, offset=0.2)
+OPEN = dict(J=0.5, B=10.0, Fc=1.0, offset=0.0)
+
+
+def _open_log(sim, seed, truth=OPEN, **kw):
+    rng = np.random.default_rng(seed)
+    u = sim.band_noise(20_000, 2.0, rms=10.0, rng=rng)
+    run = sim.simulate_axis(u, J=truth["J"], B=truth["B"], Fc=truth["Fc"], seed=seed, **kw)
+    return sim.axis_log(run.u, run.q, "position"), truth
+
+
+def _closed_log(friction_sim, seed, **kw):
+    run = friction_sim.friction_log(COULOMB, seed=seed, seconds=20.0, reference_rad=0.5, **kw)
+    truth = dict(J=COULOMB["J"], B=COULOMB["Fv_pos"], Fc=COULOMB["Fc_pos"],
+                 offset=COULOMB["offset"])  # fmt: skip
+    return friction_sim.as_log(run), truth
+
+
+#: case -> (log maker, identify options, whether the case is a model error).
+CASES = {
+    "open-clean": (lambda s, f, seed: _open_log(s, seed), {}, False),
+    "open-noisy-quantized": (
+        lambda s, f, seed: _open_log(s, seed, quantum=1e-4, noise_rad=2e-5, drive_noise=0.3),
+        {},
+        False,
+    ),
+    "closed-clean": (
+        lambda s, f, seed: _closed_log(f, seed, snr_db=80, quantum=0, noise=0),
+        {},
+        False,
+    ),
+    "closed-noisy-quantized": (lambda s, f, seed: _closed_log(f, seed), {}, False),
+    "closed-2-sample-delay": (
+        lambda s, f, seed: _closed_log(f, seed, delay_samples=2, snr_db=60),
+        {},
+        True,
+    ),
+    "friction-left-out": (lambda s, f, seed: _closed_log(f, seed), {"friction": "none"}, True),
+    # The textbook timing on a held input: J + B Ts / 2, 2.5 % here (docs/method.md §6.6),
+    # on a frictionless axis (with stick-slip at reversals, every later force fits a little
+    # better: the timing refits then find no best instant, and the case is not flagged).
+    "wrong-input-timing": (
+        lambda s, f, seed: _open_log(s, seed, truth=dict(OPEN, J=0.2, Fc=0.0), noise_rad=1e-6),
+        {"input_timing": "sample"},
+        True,
+    ),
+}
+
+
+def _within_tolerance(model, truth, log):
+    force_rms = float(np.sqrt(np.mean(log.u**2)))
+    checks = [abs(model.J / truth["J"] - 1) <= 0.01, abs(model.B / truth["B"] - 1) <= 0.01]
+    if model.friction_family != "none":
+        checks.append(abs(model.Fc - truth["Fc"]) <= 0.01 * force_rms)
+        checks.append(abs(model.offset - truth["offset"]) <= 0.01 * force_rms)
+    return all(checks)
+
+
+def _outcomes(sim, friction_sim, case, seeds):
+    make, options, _ = CASES[case]
+    rows = []
+    for seed in range(seeds):
+        log, truth = make(sim, friction_sim, seed)
+        model = identify_axis(log, **options)
+        rows.append((_within_tolerance(model, truth, log), bool(quality_failures(model))))
+    return rows
+
+
+def _check(rows, case):
+    good = [failed for within, failed in rows if within]
+    bad = [failed for within, failed in rows if not within]
+    assert sum(not f for f in good) >= 0.95 * len(good), (case, rows)
+    assert sum(bad) >= 0.95 * len(bad), (case, rows)
+    if CASES[case][2]:  # a model error: most seeds are out of tolerance, and fail
+        assert len(bad) >= 0.9 * len(rows), (case, rows)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(CASES))
+def test_exit_3_only_where_an_estimate_is_out_of_tolerance_in_40_seeds(sim, friction_sim, case):
+    _check(_outcomes(sim, friction_sim, case, SEEDS), case)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_exit_3_only_where_an_estimate_is_out_of_tolerance(sim, friction_sim, case):
+    _check(_outcomes(sim, friction_sim, case, 3), case)
