@@ -63,6 +63,7 @@ from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
 from ._rest import rest_share
 from ._sensitivity import (
     LADDER_STEPS,
+    STICKING_LOG_SHARE,
     BandFit,
     FilteredRows,
     after_fallback,
@@ -448,8 +449,15 @@ def identify_idim(
         fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
         checked = check_sensitivity(filtered, ladder, chosen, log.name, tolerance)
         negligible = checked.friction_negligible
-        if rows is not None and rows.fallback and "sticks" in notes[-1]:
-            # The rows near zero velocity could not be left out to check them: fail.
+        if (
+            rows is not None
+            and rows.fallback
+            and "sticks" in notes[-1]
+            and rest is not None
+            and rest[0] > STICKING_LOG_SHARE
+        ):
+            # The rows near zero velocity could not be left out to check them, and the axis
+            # rests over much of the log: fail. (Brief stops at reversals alone do not.)
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
         checked = dataclasses.replace(
             checked,

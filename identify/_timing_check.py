@@ -8,14 +8,17 @@ force against the motion: J absorbs about ``B`` times the shift, and no band or 
 sees it, since the bias does not change with them.
 
 The residual does: the same regressor fitted to the force at the other input timing and at
-one and two samples more delay (:func:`check_timing`). An alternative *fits better* when the
+one to three samples more delay (:func:`check_timing`). An alternative *fits better* when the
 rows' paired differences of squared residuals favour it by more than
 :data:`MAX_MOVE_SIGMAS` standard errors of their mean (the rows of the decimated grid are close
-to independent); it *matters* when it moves J or B beyond their tolerance. Both together make a
-warning that names the alternative, and the refits are in ``diagnostics.sensitivity.timing``.
-They do not fail the check: in a closed loop a force disturbance fed back into u makes a later
-force fit better as well (measured: 1-2 samples, 7-10 standard errors, on logs without a delay),
-so the residual cannot tell a drive delay from the loop.
+to independent) and it leaves at most :data:`MAX_RESIDUAL_RATIO` of the residual; it *matters*
+when it moves J or B beyond their tolerance; and it is a *best instant* when a later shift fits
+worse again. All together fail the check (cause ``"timing"``), naming the alternative; the
+refits are in ``diagnostics.sensitivity.timing``. The last two conditions are what tell a
+timing error from a closed loop: there the force disturbance fed back into u makes every later
+force fit a little better (measured: 7-10 standard errors, but 3-8 % of the residual, growing
+with the delay, on logs without a delay). A drive delay in a noisy closed loop is therefore
+not caught: the disturbance hides it.
 """
 
 from __future__ import annotations
@@ -30,8 +33,13 @@ import numpy as np
 from ._leastsq import LeastSquaresFit, least_squares
 from ._tolerance import Tolerance
 
-#: An alternative fits better beyond this many standard errors of the mean difference.
+#: An alternative fits better beyond this many standard errors of the mean difference...
 MAX_MOVE_SIGMAS = 3.0
+#: ... and leaves at most this share of the fit's residual RMS: a timing error leaves a large
+#: residual the right instant removes (a wrong input timing on a clean log: 0.02; a 2-sample
+#: delay: 0.4-0.5), while a loop's fed-back disturbance, or a model-class log's noise, makes
+#: another instant fit only a few per cent better (measured 0.92-0.97).
+MAX_RESIDUAL_RATIO = 0.9
 #: Parameters whose moves make a better-fitting timing matter.
 JUDGED = ("J", "B")
 
@@ -132,7 +140,7 @@ def check_timing(
             abs(fit.value(name) * move) > tolerance.limit(name, fit.value(name), 0.0)
             for name, move in moves.items()
         )
-        failed = sigmas > MAX_MOVE_SIGMAS and material
+        failed = sigmas > MAX_MOVE_SIGMAS and ratio < MAX_RESIDUAL_RATIO and material
         out.append(TimingRefit(label, shift, sigmas, moves, failed, ratio))
     return _with_a_minimum(out)
 
