@@ -4,7 +4,8 @@ All run as child processes (interpreter start-up and imports included), alternat
 same file in a temporary directory; each one's fastest run counts (the machine is shared), and
 their CPU times are printed too. The headline is ``smcid identify LOG.csv`` with the column
 options only, i.e. the defaults a user gets (method auto, which picks IDIM for a log without a
-test signal, with Coulomb friction and offset fitted); ``--no-friction`` is timed as well. The
+test signal, with the friction family chosen from the data); ``--no-friction`` and
+``--friction coulomb`` are timed as well (``identify_auto_over_coulomb``: goal <= 3). The
 in-process split (read_log / identification of the four axes, after the imports) follows.
 The log is an open-loop, position-only recording of four first-order axes (exact ZOH
 simulation, encoder quantization) driven by band-limited noise, so the velocity reverses
@@ -144,6 +145,10 @@ def main() -> None:
                 [smcid, "identify", str(path), *cols, "--no-friction"],
                 user_env,
             ),
+            "identify_coulomb": (
+                [smcid, "identify", str(path), *cols, "--friction", "coulomb"],
+                user_env,
+            ),
             "identify_parquet": ([smcid, "identify", str(parquet), *cols], user_env),
         }
         # Alternate the commands and keep each one's fastest run: the machine is shared.
@@ -181,6 +186,9 @@ def main() -> None:
                 "numpy_hugepage_hints_stall": hugepage_hints_stall(),
                 "peak_rss_over_file_size": rss["identify"] / size,
                 "identify_no_friction_vs_read_csv": wall["identify_no_friction"] / wall["read_csv"],
+                # The default (--friction auto) fits and cross-validates the friction families.
+                "identify_auto_over_coulomb": wall["identify"] / wall["identify_coulomb"],
+                "identify_coulomb_s": wall["identify_coulomb"],
                 "identify_csv_over_parquet": wall["identify"] / wall["identify_parquet"],
                 "identify_parquet_s": wall["identify_parquet"],
                 "parquet_same_estimates": same,

@@ -56,7 +56,21 @@ class FrictionColumns:
         """The Stribeck columns ``e+``, ``e-`` at vs (rad/s, m/s), at every grid row."""
         key = ("stribeck", float(vs))
         if key not in self._cache:
-            pos, neg = stribeck_columns(self.velocity, vs, self.delta)
+            if self.delta == 2.0:
+                # exp(-v^2 / vs^2) from the squared velocity kept once, and the directions
+                # by their masks: a few passes over the log per vs instead of a dozen.
+                if "square" not in self._cache:
+                    self._cache["square"] = np.square(self.velocity)
+                    self._cache["forward"] = self.velocity > 0
+                    self._cache["backward"] = self.velocity < 0
+                shape = np.multiply(self._cache["square"], -1.0 / vs**2)
+                np.exp(shape, out=shape)
+                pos = np.where(self._cache["forward"], shape, 0.0)
+                np.negative(shape, out=shape)
+                shape[~self._cache["backward"]] = 0.0
+                neg = shape
+            else:
+                pos, neg = stribeck_columns(self.velocity, vs, self.delta)
             self._cache[key] = (self._filtered(pos), self._filtered(neg))
         return self._cache[key]
 

@@ -31,6 +31,10 @@ from ._friction_selection import (
 from ._leastsq import least_squares
 from ._stribeck_fit import design, fit_stribeck, nonnegative_rises_gram
 
+#: ``auto`` fits the Stribeck family only where the Coulomb level exceeds this many of its
+#: standard errors.
+SIGNIFICANT_LEVEL_SIGMAS = 3.0
+
 
 @dataclass(frozen=True, eq=False)
 class FamilyOutcome:
@@ -113,7 +117,14 @@ def fit_families(
     )
     extras["asymmetric"] = [("dB", abs_all)]
     search = None
-    if mode in ("stribeck", "auto"):
+    level, level_error = asym.value("Fc"), asym.error("Fc")
+    if mode == "auto" and not level > SIGNIFICANT_LEVEL_SIGMAS * level_error:
+        # A rise above a Coulomb level the data do not show cannot be resolved.
+        notes.append(
+            f"stribeck not fitted: the Coulomb level ({level:.3g}, standard error "
+            f"{level_error:.3g}) is not significant"
+        )
+    elif mode in ("stribeck", "auto"):
         stribeck, search = fit_stribeck(
             asym_regressor, asym_names, target, index, columns, threshold, axis
         )

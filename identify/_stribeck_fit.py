@@ -26,9 +26,9 @@ from ._friction_families import FamilyFit, physical_violations
 from ._leastsq import least_squares
 
 #: Points of the geometric grid of vs.
-GRID_POINTS = 8
+GRID_POINTS = 7
 #: Parabolic refinement steps after the grid.
-REFINE_STEPS = 3
+REFINE_STEPS = 2
 #: The grid spans the speeds the log holds: from the larger of this many zero-velocity
 #: thresholds and the 5th percentile of |q'| ...
 LOW_THRESHOLDS = 1.0
