@@ -91,6 +91,27 @@ def simulation_score(
     return 1000.0 * rmse, 100.0 * (1.0 - float(np.linalg.norm(error)) / spread)
 
 
+def plateau_forces(run: dict[str, np.ndarray], gain: float, fs_hz: float) -> dict[float, float]:
+    """Mean force (N) at each constant-velocity plateau of a run (m/s): the friction there.
+
+    The runs move at six speeds (three each way); where the acceleration of the 20 Hz
+    low-passed position is below 0.02 m/s², the drive force is the friction at that speed.
+    """
+    from scipy import signal
+
+    sos = signal.butter(4, 20.0, fs=fs_hz, output="sos")
+    q = signal.sosfiltfilt(sos, run["qm"])
+    v = np.gradient(q, 1.0 / fs_hz)
+    a = np.gradient(v, 1.0 / fs_hz)
+    force = gain * run["vir"]
+    steady = np.abs(a) < 0.02
+    out = {}
+    for speed in (-0.1247, -0.0826, -0.0421, 0.0421, 0.0826, 0.1247):
+        rows = steady & (np.abs(v - speed) < 0.01)
+        out[speed] = float(force[rows].mean())
+    return out
+
+
 def _identify(data_dir: Path, gain: float, family: str | None, out: Path, repeats: int):
     smcid = str(Path(sys.executable).with_name("smcid"))
     command = [
@@ -158,6 +179,14 @@ def main() -> None:
     summary["auto_over_coulomb_time"] = (
         summary["default"]["identify_s"] / summary["coulomb"]["identify_s"]
     )
+    # The friction at the plateaus of the two runs: what no model of the identification run
+    # can know about the validation run.
+    ident = plateau_forces(_load(args.data / "DATA_EMPS.mat"), gain, fs_hz)
+    valid = plateau_forces(validation, gain, fs_hz)
+    ratios = {f"{speed:+.4f}": valid[speed] / ident[speed] for speed in ident}
+    print("plateau force, validation over identification run: " + ", ".join(
+        f"{speed} m/s {ratio:.3f}" for speed, ratio in ratios.items()))  # fmt: skip
+    summary["plateau_force_ratio"] = ratios
     print(json.dumps(summary))
 
 
