@@ -10,12 +10,11 @@ script downloads nothing: it takes the two MATLAB files by path (``--data DIR``,
 1. ``smcid identify DATA_EMPS.mat`` with the defaults (only the columns, the gain read from the
    file and the units) and with each ``--friction`` family, as child processes (start-up
    included; the fastest of ``--repeats`` runs counts, the machine being shared);
-2. each model is simulated **open loop** from the validation run's force, with the exact
-   stick-slip of :mod:`smcid.identify._stickslip` (the force held over each sample; a model
-   of ``sample`` input timing is the held one advanced by half a sample), the state started
-   from the first 20 samples (position and velocity of a quadratic through them, the
-   nonlinear-benchmark convention), and scored by the RMSE of ``qm`` over the rest, in mm
-   (no drift removed), and the NRMSE fit in %. The validation run is never fitted;
+2. each model is scored by ``smcid compare MODEL.json DATA_EMPS_PULSES.mat --simulate``: simulated
+   **open loop** from the validation run's force with the exact stick-slip of the plant
+   simulators, the state started from the first 20 samples (the nonlinear-benchmark
+   convention), the RMSE of ``qm`` over the rest in mm (no drift removed) and the NRMSE fit in
+   %. The validation run is never fitted;
 3. the published IDIM-LS models (symmetric and asymmetric, the benchmark's reference values)
    are scored the same way, for scale.
 
@@ -27,6 +26,7 @@ Usage: ``python bench/bench_emps.py [--data DIR] [--repeats R]``
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import subprocess
 import sys
@@ -37,8 +37,7 @@ from pathlib import Path
 import numpy as np
 from scipy import io as sio
 
-from smcid.identify import FrictionCurve, load_model
-from smcid.identify._stickslip import kernel_vector, simulate_held
+from smcid.identify import FrictionCurve, IdentifiedModel, load_model
 
 #: Where the benchmark's files are by default (a path of the project's CI machine).
 DEFAULT_DATA = Path("/work/shared/benchmarks/emps")
@@ -64,31 +63,45 @@ def _load(path: Path) -> dict[str, np.ndarray]:
             if not key.startswith("__")}  # fmt: skip
 
 
-def initial_state(q: np.ndarray, fs_hz: float, samples: int = INIT_SAMPLES) -> tuple[float, float]:
-    """Position and velocity at sample ``samples - 1`` of a quadratic through the first
-    ``samples`` positions (m, m/s)."""
-    t = np.arange(samples) / fs_hz
-    coefficients = np.polyfit(t, q[:samples], 2)
-    return float(np.polyval(coefficients, t[-1])), float(
-        np.polyval(np.polyder(coefficients), t[-1])
+def simulation_score(model_path: Path, data_dir: Path) -> tuple[float, float]:
+    """``smcid compare MODEL --simulate`` on the validation run: (simulation_rmse in mm,
+    simulation_fit_percent)."""
+    smcid = str(Path(sys.executable).with_name("smcid"))
+    out = model_path.with_suffix(".compare.json")
+    command = [
+        smcid, "compare", str(model_path), str(data_dir / "DATA_EMPS_PULSES.mat"),
+        "--time-col", "t", "--input-col", "vir", "--output-col", "qm", "--output-unit", "m",
+        "--input-unit", "V", "--simulate", "--init-samples", str(INIT_SAMPLES), "-o", str(out),
+    ]  # fmt: skip
+    proc = subprocess.run(command, capture_output=True, text=True)
+    if proc.returncode not in (0, 3):
+        raise SystemExit(f"smcid compare failed ({proc.returncode}): {proc.stderr.strip()}")
+    axis = json.loads(out.read_text())["axes"][0]
+    return 1000.0 * axis["simulation_rmse"], axis["simulation_fit_percent"]
+
+
+def _published_model(template: Path, out: Path, J: float, curve: FrictionCurve) -> Path:
+    """A model.json of a published model (sample input timing, as the benchmark's IDIM-LS)."""
+    axis = load_model(template).axes[0]
+    parameters = dataclasses.replace(
+        axis.parameters,
+        J=J,
+        B=0.5 * (curve.Fv_pos + curve.Fv_neg),
+        Fc=0.5 * (curve.Fc_pos + curve.Fc_neg),
+        offset=curve.offset + 0.5 * (curve.Fc_pos - curve.Fc_neg),
     )
-
-
-def simulation_score(
-    J: float, curve: FrictionCurve, force: np.ndarray, q: np.ndarray, fs_hz: float, timing: str
-) -> tuple[float, float]:
-    """Open-loop RMSE (mm) and NRMSE fit (%) of the position simulated from ``force``."""
-    start = INIT_SAMPLES - 1
-    q0, v0 = initial_state(q, fs_hz)
-    applied = force[start:]
-    if timing == "sample":  # the force passes k u[n] at t_n: held, it is the mean over a step
-        applied = np.concatenate([0.5 * (applied[:-1] + applied[1:]), applied[-1:]])
-    simulated, _ = simulate_held(applied, kernel_vector(J, curve), ts_s=1.0 / fs_hz, q0=q0, v0=v0)
-    measured = q[start:]
-    error = measured[1:] - simulated[1:]
-    rmse = float(np.sqrt(np.mean(error**2)))
-    spread = float(np.linalg.norm(measured[1:] - measured[1:].mean()))
-    return 1000.0 * rmse, 100.0 * (1.0 - float(np.linalg.norm(error)) / spread)
+    family = "coulomb" if curve.Fv_pos == curve.Fv_neg else "asymmetric"
+    published = dataclasses.replace(
+        axis,
+        parameters=parameters,
+        method="reference",
+        delay_s=0.0,
+        input_timing="sample",
+        diagnostics=None,
+        friction={"family": family, "parameters": {}, "curve": curve.to_dict()},
+    )
+    out.write_text(json.dumps(IdentifiedModel(axes=(published,)).to_dict()))
+    return out
 
 
 def plateau_forces(run: dict[str, np.ndarray], gain: float, fs_hz: float) -> dict[float, float]:
@@ -143,16 +156,13 @@ def main() -> None:
     validation = _load(args.data / "DATA_EMPS_PULSES.mat")
     gain = float(_load(args.data / "DATA_EMPS.mat")["gtau"][0])
     fs_hz = 1.0 / float(np.median(np.diff(validation["t"])))
-    force, q = gain * validation["vir"], validation["qm"]
     rows, summary = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for family in FAMILIES:
             out = Path(tmp) / f"{family or 'default'}.json"
             seconds, code = _identify(args.data, gain, family, out, args.repeats)
             axis = load_model(out).axes[0]
-            rmse, fit = simulation_score(
-                axis.J, axis.friction_curve(), force, q, fs_hz, axis.input_timing
-            )
+            rmse, fit = simulation_score(out, args.data)
             parameters = (axis.friction or {}).get("parameters") or {}
             n_par = 1 + sum(1 for key in parameters if not key.endswith("_stderr"))
             label = f"identify --friction {family}" if family else "identify (defaults)"
@@ -165,10 +175,13 @@ def main() -> None:
                 "simulation_fit_percent": fit,
                 "identify_s": seconds,
             }
-    for label, (J, curve) in PUBLISHED.items():
-        rmse, fit = simulation_score(J, curve, force, q, fs_hz, "sample")
-        rows.append((label, "-", int(label.split("(")[1].split()[0].rstrip(")")), None, rmse,
-                     fit, None))  # fmt: skip
+        for i, (label, (J, curve)) in enumerate(PUBLISHED.items()):
+            path = _published_model(
+                Path(tmp) / "default.json", Path(tmp) / f"pub{i}.json", J, curve
+            )
+            rmse, fit = simulation_score(path, args.data)
+            n_par = int(label.split("(")[1].split()[0].rstrip(")"))
+            rows.append((label, "-", n_par, None, rmse, fit, None))
     print(f"{'model':38s} {'family':11s} {'par':>3s} {'exit':>4s} {'RMSE mm':>8s} "
           f"{'fit %':>7s} {'time s':>7s}")  # fmt: skip
     for label, family, n_par, code, rmse, fit, seconds in rows:
