@@ -132,7 +132,13 @@ def friction_rows(
     if threshold > 0:
         reached = near_zero_rows(velocity, threshold, main_lobe, nd)
         reach_share = float(np.count_nonzero(keep & reached)) / max(int(keep.sum()), 1)
-    fallback = sensitivity and zero_velocity is None and excluded > MAX_EXCLUDED_SHARE * keep.sum()
+    # Also where too few rows would remain for the richest family (8 parameters).
+    few = keep.sum() - excluded < 8 * MIN_ROWS_PER_PARAMETER
+    fallback = (
+        sensitivity
+        and zero_velocity is None
+        and (excluded > MAX_EXCLUDED_SHARE * keep.sum() or few)
+    )
     near_zero_share = 0.0
     if fallback or keep.sum() - excluded < 4 * MIN_ROWS_PER_PARAMETER:
         # How much of the log is near zero velocity says why rows are missing.

@@ -121,7 +121,10 @@ def emps_models(tmp_path_factory):
     )  # fmt: skip
     default = folder / "default.json"
     identify = ["identify", str(_emps_dir() / "DATA_EMPS.mat"), *EMPS_COLS, "--gain", str(GTAU)]
-    result = CliRunner().invoke(main, [*identify, "-o", str(default)])
+    # The Coulomb model without the rows below 0.02 m/s: B 192 N s/m, what the defaults fitted
+    # before the friction families (the defaults now choose the asymmetric family).
+    coulomb = ["--friction", "coulomb", "--zero-velocity", "0.02"]
+    result = CliRunner().invoke(main, [*identify, *coulomb, "-o", str(default)])
     assert default.is_file(), result.output
     return published, default
 
