@@ -1608,27 +1608,43 @@ def fleet_identify(
     tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
     with contextlib.ExitStack() as stack:
         store = stack.enter_context(FleetStore(db_path))
-        if retry_failed:
-            store.forget_failures()
         client = (
             None
             if serial
             else stack.enter_context(dask_client(workers=workers, scheduler=scheduler))
         )
         progress = stack.enter_context(StageProgress())
-        summary = identify_fleet(
-            tasks,
-            store,
-            client=client,
-            batch_size=batch_size,
-            progress=lambda done, total: progress("identify", done, total),
-        )
+        try:
+            summary = identify_fleet(
+                tasks,
+                store,
+                client=client,
+                batch_size=batch_size,
+                progress=lambda done, total: progress("identify", done, total),
+                retry_failed=retry_failed,
+            )
+        except KeyboardInterrupt:
+            counts = store.counts()
+            raise CliError(
+                f"interrupted: {counts['logs']} log(s) and {counts['failures']} failure row(s) "
+                f"are stored in {db_path}; run the same command again to go on"
+            ) from None
         result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
     emit_json(result, None)
+    for warning in summary.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    problems = []
     if summary.failed_logs:
-        raise QualityCheckFailed(
+        problems.append(
             f"{summary.failed_logs} log(s) failed, in part or whole: see the failures table"
         )
+    if summary.flagged_axes:
+        problems.append(
+            f"{summary.flagged_axes} axis estimate(s) stored with quality flags (what smcid "
+            f"identify exits 3 on; see the flags column of estimates): drift leaves them out"
+        )
+    if problems:
+        raise QualityCheckFailed("; ".join(problems))
 
 
 @fleet.command(
@@ -1677,6 +1693,25 @@ def fleet_drift(
             f"alarm: {alarm.robot} {alarm.axis} {alarm.parameter} {alarm.direction} "
             f"from {alarm.onset[:10]} (flagged {alarm.alarm_at[:10]})",
             err=True,
+        )
+    if report.flagged:
+        click.echo(
+            f"Warning: {report.flagged} estimate(s) stored with quality flags left out of the "
+            f"baselines, the scatter and the detector (see the flags column of estimates)",
+            err=True,
+        )
+    if report.unreadable:
+        click.echo(
+            f"Warning: {report.unreadable} estimate(s) left out: a stored value is not a finite "
+            f"number (or a standard error is negative)",
+            err=True,
+        )
+    blind = report.unmonitorable()
+    if blind:
+        listed = ", ".join(f"{s.robot} {s.axis} {s.parameter}" for s in blind[:5])
+        more = f" and {len(blind) - 5} more" if len(blind) > 5 else ""
+        raise QualityCheckFailed(
+            f"{len(blind)} series not monitorable ({listed}{more}): {blind[0].unmonitorable}"
         )
 
 

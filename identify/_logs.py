@@ -336,6 +336,25 @@ def _axis_log(
     )
 
 
+def check_shared_outputs(axes: Sequence[AxisColumns]) -> None:
+    """DataError when two axes read one output column: a measured output belongs to one axis,
+    and two axes "identified" from it are one axis counted twice (a copied column name). Axes
+    may share an input column (one drive command, two encoders)."""
+    first: dict[str, str] = {}
+    for spec in axes:
+        if spec.output_col in first:
+            same = " and input" if _input_of(axes, first[spec.output_col]) == spec.input_col else ""
+            raise DataError(
+                f"axes {first[spec.output_col]!r} and {spec.name!r} both read output{same} "
+                f"column {spec.output_col!r}: each axis needs its own output column"
+            )
+        first[spec.output_col] = spec.name
+
+
+def _input_of(axes: Sequence[AxisColumns], name: str) -> str:
+    return next(spec.input_col for spec in axes if spec.name == name)
+
+
 def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None:
     if not axes:
         raise DataError("no axis given: need at least one input/output column pair")
@@ -343,6 +362,7 @@ def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise DataError(f"axis name(s) {', '.join(duplicates)} given more than once")
+    check_shared_outputs(axes)
     if output_kind is not None and output_kind not in OUTPUT_KINDS:
         raise DataError(f"output_kind={output_kind!r} must be one of {', '.join(OUTPUT_KINDS)}")
     if input_unit not in INPUT_UNITS:

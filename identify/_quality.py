@@ -17,6 +17,10 @@ MAX_RELATIVE_STDERR = 0.2
 #: servo drives log at hundreds of Hz or more, and a time column in ms read as s turns a 1 kHz
 #: log into 1 Hz, scaling J by 1e6 and B by 1e3 with an otherwise perfect fit.
 MIN_FS_HZ = 50.0
+#: Above this sample rate (Hz) likewise: a time column in s read as ms (or ms as us) turns a
+#: 1 kHz log into 1 MHz, scaling J by 1e-6 and B by 1e-3; drives' current loops, the fastest
+#: logged, run at tens of kHz.
+MAX_FS_HZ = 200_000.0
 
 
 def fit_percent(measured: np.ndarray, predicted: np.ndarray) -> float:
@@ -55,7 +59,7 @@ def quality_failures(
     ``max_relative_stderr`` (an unknown standard error passes), the IDIM sensitivity check
     (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), and that the axis did not
     stick through the log (``diagnostics["rest_check"]``, :mod:`smcid.identify._rest`), and that the
-    log's sample rate is one a servo log has (at least ``MIN_FS_HZ``).
+    log's sample rate is one a servo log has (``MIN_FS_HZ`` to ``MAX_FS_HZ``).
     """
     failures = physical_failures(axis)
     if axis.fs_hz < MIN_FS_HZ:
@@ -63,6 +67,12 @@ def quality_failures(
             f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is below {MIN_FS_HZ:g} Hz, slow for "
             "a servo log: if the time column is in ms or us, give --time-unit ms or us (read "
             "as s, a time in ms makes J 1e6 and B 1e3 times too large)"
+        )
+    if axis.fs_hz > MAX_FS_HZ:
+        failures.append(
+            f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is above {MAX_FS_HZ:g} Hz, fast for "
+            "a servo log: if the time column is in s (or ms), give --time-unit s (or ms) (read "
+            "as ms, a time in s makes J 1e6 and B 1e3 times too small)"
         )
     fit = axis.fit_percent
     if fit is None or not fit >= min_fit_percent:

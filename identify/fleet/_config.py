@@ -57,6 +57,7 @@ from smcid.identify._logs import (
     AxisColumns,
     AxisLog,
     OutputScale,
+    check_shared_outputs,
     read_log,
 )
 
@@ -320,6 +321,10 @@ def _read_model(name: str, fields: Fields) -> ModelConfig:
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise DataError(f"{fields.where}: duplicate axis name(s) {', '.join(duplicates)}")
+    try:
+        check_shared_outputs([AxisColumns(a.name, a.input_col, a.output_col) for a in axes])
+    except DataError as exc:
+        raise DataError(f"{fields.where}: {exc}") from None
     friction = fields.data.get("friction", True)
     fields.require(isinstance(friction, bool), "friction", friction, "true or false")
     return ModelConfig(

@@ -22,10 +22,18 @@ its standard error. Each parameter's series, ordered by ``recorded_at``, is watc
 The "standardized drift" of a series, shown in the report's heat map, is the mean z of its last
 :data:`RECENT_LOGS` estimates: how many standard deviations the axis stands from its baseline
 now.
+
+What is left out, and said: an estimate stored with quality flags (``smcid identify`` would exit
+3 on it) and a stored value that is not a finite number (a database edited by hand) take no
+part in the baselines, the scatter or the detector; the report counts them. An estimate
+without a standard error takes the fleet's whole scatter as its sigma; a series whose sigma is
+zero (no standard errors, and a fleet scatter of zero: its baselines do not vary) is *not
+monitorable* and is reported so, never given z = 0.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections import defaultdict
 from collections.abc import Sequence
@@ -57,7 +65,7 @@ class Series:
     recorded_at : tuple of str
         ISO 8601 (UTC) time of each estimate, oldest first.
     values, stderrs : numpy.ndarray
-        Estimates and their standard errors (0 where the log gave none), parameter's unit.
+        Estimates and their standard errors (NaN where the log gave none), parameter's unit.
     unit : str
     baseline : float or None
         mu0 (None while the series is shorter than the baseline plus one).
@@ -66,6 +74,8 @@ class Series:
     z : numpy.ndarray or None
         Standardized estimates after the baseline.
     result : smcid.identify.fleet._cusum.CusumResult or None
+    unmonitorable : str or None
+        Why the detector cannot watch the series (its sigma is zero), else None.
     """
 
     robot: str
@@ -80,6 +90,7 @@ class Series:
     sigma: np.ndarray | None = None
     z: np.ndarray | None = None
     result: detector.CusumResult | None = None
+    unmonitorable: str | None = None
 
     @property
     def monitored(self) -> bool:
@@ -160,6 +171,12 @@ class DriftReport:
     scatter: tuple[Scatter, ...]
     alarms: tuple[Alarm, ...]
     baseline_logs: int
+    flagged: int = 0
+    unreadable: int = 0
+
+    def unmonitorable(self) -> tuple[Series, ...]:
+        """The series the detector cannot watch (their sigma is zero)."""
+        return tuple(s for s in self.series if s.unmonitorable is not None)
 
     def robots(self) -> tuple[str, ...]:
         """Robot names, sorted."""
@@ -182,6 +199,7 @@ class DriftReport:
     def to_dict(self) -> dict[str, Any]:
         """The drift.json document (schema ``smcid.fleet-drift/1``)."""
         monitored = sum(s.monitored for s in self.series)
+        blind = self.unmonitorable()
         return {
             "schema": DRIFT_SCHEMA,
             "baseline": {"logs": self.baseline_logs, "statistic": "median"},
@@ -195,7 +213,21 @@ class DriftReport:
                 ),
                 "over_monitored_logs": detector.MONITORED_LOGS,
             },
-            "series": {"monitored": monitored, "baseline_only": len(self.series) - monitored},
+            "series": {
+                "monitored": monitored,
+                "baseline_only": len(self.series) - monitored - len(blind),
+                "not_monitorable": len(blind),
+            },
+            "not_monitorable": [
+                {
+                    "robot": s.robot,
+                    "axis": s.axis,
+                    "parameter": s.parameter,
+                    "reason": s.unmonitorable,
+                }
+                for s in blind
+            ],
+            "left_out": {"flagged": self.flagged, "unreadable": self.unreadable},
             "scatter": [s.to_dict() for s in self.scatter],
             "axes": [
                 {"robot": robot, "axis": axis, "largest_standardized_drift": d, "parameter": p}
@@ -205,26 +237,68 @@ class DriftReport:
         }
 
 
+def _number(value: Any) -> float:
+    """A stored value as a float: NaN for NULL, text, or anything not a finite number."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return math.nan
+    return float(value) if math.isfinite(value) else math.nan
+
+
+def _flagged(text: Any) -> bool:
+    """The stored ``flags`` (JSON list) name a failed check; unreadable flags count as one."""
+    if text is None or text == "[]":
+        return False
+    try:
+        flags = json.loads(text)
+    except (TypeError, ValueError):
+        return True
+    return not (isinstance(flags, list) and not flags)
+
+
+def usable_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], int, int]:
+    """The rows drift may use, and how many were left out as flagged and as unreadable (an
+    estimate that is not a finite number, or a standard error that is neither NULL nor a
+    finite number >= 0)."""
+    usable, flagged, unreadable = [], 0, 0
+    for row in rows:
+        if _flagged(row.get("flags")):
+            flagged += 1
+            continue
+        values = [_number(row[p]) for p in PARAMETERS]
+        errors = [row[f"{p}_stderr"] for p in PARAMETERS]
+        if not all(math.isfinite(v) for v in values) or not all(
+            e is None or _number(e) >= 0 for e in errors
+        ):
+            unreadable += 1
+            continue
+        if not isinstance(row["recorded_at_s"], int | float) or not math.isfinite(
+            row["recorded_at_s"]
+        ):
+            unreadable += 1
+            continue
+        usable.append(row)
+    return usable, flagged, unreadable
+
+
 def collect_series(rows: Sequence[dict[str, Any]]) -> list[Series]:
-    """Group database rows (:meth:`FleetStore.series_rows`) into per-parameter series."""
+    """Group database rows (:meth:`FleetStore.series_rows`, already :func:`usable_rows`) into
+    per-parameter series."""
     grouped: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
-        grouped[(row["robot"], row["model"], row["axis"])].append(row)
+        grouped[(str(row["robot"]), str(row["model"]), str(row["axis"]))].append(row)
     series = []
     for (robot, model, axis), items in grouped.items():
-        items.sort(key=lambda r: (r["recorded_at_s"], r["content_hash"]))
-        times = tuple(r["recorded_at"] for r in items)
+        items.sort(key=lambda r: (r["recorded_at_s"], str(r["content_hash"])))
+        times = tuple(str(r["recorded_at"]) for r in items)
         units = _units(items[0]["units"])
         for p in PARAMETERS:
-            values = np.array([r[p] for r in items], dtype=float)
-            errors = np.array([r[f"{p}_stderr"] or 0.0 for r in items], dtype=float)
+            values = np.array([_number(r[p]) for r in items], dtype=float)
+            errors = np.array([_number(r[f"{p}_stderr"]) for r in items], dtype=float)
             series.append(Series(robot, model, axis, p, times, values, errors, units.get(p, "")))
     return series
 
 
 def _units(text: str) -> dict[str, str]:
-    import json
-
     try:
         units = json.loads(text)
     except (TypeError, ValueError):
@@ -250,27 +324,51 @@ def fleet_scatter(series: Sequence[Series], baseline_logs: int) -> dict[tuple, S
     for key, (residuals, errors) in pooled.items():
         r = np.concatenate(residuals)
         spread = MAD_TO_SIGMA * float(np.median(np.abs(r)))
-        median_error = float(np.median(np.concatenate(errors)))
+        known = np.concatenate(errors)
+        known = known[np.isfinite(known)]
+        median_error = float(np.median(known)) if known.size else 0.0
         tau = math.sqrt(max(spread**2 - median_error**2, 0.0))
         out[key] = Scatter(*key, tau, key[2] in RELATIVE, median_error, len(residuals))
     return out
 
 
 def watch(s: Series, scatter: Scatter, baseline_logs: int) -> Series:
-    """Run the detector on one series (unchanged when it is baseline only)."""
+    """Run the detector on one series (unchanged when it is baseline only).
+
+    An estimate without a standard error takes the fleet's whole scatter (tau and the median
+    standard error, quadratically) as its sigma. A series with a zero sigma anywhere is
+    returned not monitorable, with the reason, rather than standardized by zero.
+    """
     if s.values.size <= baseline_logs:
         return s
     mu0 = float(np.median(s.values[:baseline_logs]))
     scale = abs(mu0) if scatter.relative and mu0 != 0 else 1.0
-    sigma = np.sqrt(s.stderrs**2 + (scatter.tau * scale) ** 2)
+    whole = math.hypot(scatter.tau, scatter.median_stderr) * scale
+    own = np.where(np.isfinite(s.stderrs), s.stderrs, whole)
+    sigma = np.sqrt(own**2 + (scatter.tau * scale) ** 2)
     baseline_var = detector.baseline_variance(baseline_logs) * float(
         np.mean(sigma[:baseline_logs] ** 2)
     )
     total = np.sqrt(sigma[baseline_logs:] ** 2 + baseline_var)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(total > 0, (s.values[baseline_logs:] - mu0) / total, 0.0)
+    fields = {f: getattr(s, f) for f in ("robot", "model", "axis", "parameter", "recorded_at")}
+    if not np.all(total > 0):
+        missing = int(np.count_nonzero(~np.isfinite(s.stderrs)))
+        reason = (
+            f"sigma is zero: {missing} of {s.values.size} estimates have no standard error and "
+            f"the fleet's scatter of {s.parameter} on {s.axis} is zero (its baselines do not "
+            f"vary), so no change can be judged against them"
+        )
+        return Series(
+            **fields,
+            values=s.values,
+            stderrs=s.stderrs,
+            unit=s.unit,
+            baseline=mu0,
+            unmonitorable=reason,
+        )
+    z = (s.values[baseline_logs:] - mu0) / total
     return Series(
-        **{f: getattr(s, f) for f in ("robot", "model", "axis", "parameter", "recorded_at")},
+        **fields,
         values=s.values,
         stderrs=s.stderrs,
         unit=s.unit,
@@ -309,16 +407,24 @@ def analyse_drift(
 ) -> DriftReport:
     """Baselines, fleet scatter, detector and alarms for every series of the database rows.
 
+    Flagged and unreadable rows are left out (:func:`usable_rows`) and counted in the report.
+
     Raises
     ------
     DataError
-        No rows, or ``baseline_logs`` below 5.
+        No rows (or none usable), or ``baseline_logs`` below 5.
     """
     if baseline_logs < 5:
         raise DataError(f"baseline_logs={baseline_logs} must be >= 5")
     if not rows:
         raise DataError("the fleet database holds no identified logs")
-    raw = collect_series(rows)
+    usable, flagged, unreadable = usable_rows(rows)
+    if not usable:
+        raise DataError(
+            f"the fleet database holds no estimates drift can use: {flagged} flagged by the "
+            f"quality checks and {unreadable} not finite numbers, of {len(rows)}"
+        )
+    raw = collect_series(usable)
     scatter = fleet_scatter(raw, baseline_logs)
     watched = tuple(
         watch(s, scatter[(s.model, s.axis, s.parameter)], baseline_logs)
@@ -333,4 +439,6 @@ def analyse_drift(
         scatter=tuple(scatter[k] for k in sorted(scatter)),
         alarms=alarms,
         baseline_logs=baseline_logs,
+        flagged=flagged,
+        unreadable=unreadable,
     )

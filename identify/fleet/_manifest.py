@@ -6,21 +6,30 @@ the robot (fleet.json maps it to a model); ``recorded_at`` is an ISO 8601 date o
 so that every log has one place on one time line. ``notes`` is free text and may be absent.
 
 The whole manifest is checked before any log is read: a bad row stops the run with one line
-that names the manifest, the line (the header is line 1), the column and the value.
+that names the manifest, the line (the header is line 1), the column and the value. The
+manifest is UTF-8 text (a byte order mark is allowed). A ``path`` is taken as written, blanks
+around it dropped, unless the file of the exact field (a quoted name that ends in a blank)
+exists; when both exist they are different files and the row is refused as ambiguous. A log
+must be a regular file: the fleet reads it twice (its hash, then its data).
 """
 
 from __future__ import annotations
 
 import csv
+import io
+import stat
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from smcid._common.errors import DataError
+from smcid._common.inputs import read_input_bytes
 from smcid._common.jsonio import short_repr
 
 REQUIRED_COLUMNS = ("path", "robot", "recorded_at")
 OPTIONAL_COLUMNS = ("notes",)
+#: Largest manifest read, bytes (a million logs with long paths and notes).
+MAX_MANIFEST_BYTES = 512 * 1024**2
 
 
 @dataclass(frozen=True)
@@ -59,10 +68,16 @@ def parse_timestamp(text: str) -> datetime:
     Raises
     ------
     ValueError
-        ``text`` is not ISO 8601.
+        ``text`` is not ISO 8601, or it lies outside the years 1 to 9999 once in UTC.
     """
     value = datetime.fromisoformat(text.strip())
-    return value if value.tzinfo is not None else value.replace(tzinfo=UTC)
+    value = value if value.tzinfo is not None else value.replace(tzinfo=UTC)
+    try:
+        value.astimezone(UTC)
+        value.timestamp()
+    except (OverflowError, ValueError, OSError):
+        raise ValueError(f"{text!r} lies outside the years 1 to 9999 in UTC") from None
+    return value
 
 
 def read_manifest(path: str | Path) -> tuple[ManifestEntry, ...]:
@@ -76,10 +91,9 @@ def read_manifest(path: str | Path) -> tuple[ManifestEntry, ...]:
         path already listed on an earlier line.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise DataError(f"manifest {path}: no such file")
-    with path.open(newline="", encoding="utf-8-sig", errors="replace") as handle:
-        rows = list(csv.reader(handle))
+    rows = _rows(path, read_input_bytes(path, max_bytes=MAX_MANIFEST_BYTES, what="manifest"))
     if not rows or not any(field.strip() for field in rows[0]):
         raise DataError(f"manifest {path}: empty; line 1 must be the header path,robot,recorded_at")
     header = [name.strip() for name in rows[0]]
@@ -114,6 +128,53 @@ def read_manifest(path: str | Path) -> tuple[ManifestEntry, ...]:
     return tuple(entries)
 
 
+def _rows(path: Path, data: bytes) -> list[list[str]]:
+    """The manifest's CSV rows; DataError for text that is not UTF-8 or a field too long."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise DataError(
+            f"manifest {path} line {line}: byte 0x{data[exc.start]:02x} is not UTF-8 (the "
+            f"manifest must be UTF-8 text; save it as UTF-8, e.g. iconv -f latin1 -t utf-8)"
+        ) from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return list(reader)
+    except csv.Error as exc:
+        raise DataError(f"manifest {path} line {reader.line_num}: {exc}") from None
+
+
+def _log_path(where: str, folder: Path, field: str) -> Path:
+    """The log a ``path`` field names: the exact field if such a file exists, else the field
+    without its surrounding blanks; DataError when both exist (two different files) or when
+    it is not a regular file."""
+
+    def resolved(text: str) -> Path:
+        log = Path(text)
+        return (log if log.is_absolute() else folder / log).resolve()
+
+    stripped = resolved(field.strip())
+    exact = resolved(field) if field != field.strip() and field else stripped
+    if exact != stripped and exact.exists() and stripped.exists():
+        raise DataError(
+            f"{where}, column 'path': {field!r} names {str(exact)!r}, and without its blanks "
+            f"{str(stripped)!r}: both exist; rename one so the manifest is unambiguous"
+        )
+    log = exact if exact.exists() else stripped
+    if not log.exists():
+        raise DataError(f"{where}, column 'path': log file {str(log)!r} not found")
+    mode = log.stat().st_mode
+    if stat.S_ISDIR(mode):
+        raise DataError(f"{where}, column 'path': {str(log)!r} is a folder, not a log file")
+    if not stat.S_ISREG(mode):
+        raise DataError(
+            f"{where}, column 'path': {str(log)!r} is not a regular file (a FIFO or device): "
+            f"the fleet reads each log twice, for its hash and its data; copy it to a file"
+        )
+    return log
+
+
 def _entry(path: Path, line: int, row: list[str], position: dict[str, int]) -> ManifestEntry:
     where = f"manifest {path} line {line}"
     if len(row) > len(position):
@@ -127,15 +188,17 @@ def _entry(path: Path, line: int, row: list[str], position: dict[str, int]) -> M
             raise DataError(f"{where}: column {name!r} is empty")
     try:
         recorded_at = parse_timestamp(values["recorded_at"])
-    except ValueError:
+    except ValueError as exc:
+        beyond = "outside the years" in str(exc)
         raise DataError(
             f"{where}, column 'recorded_at': {short_repr(values['recorded_at'])} is not an "
-            f"ISO 8601 date or date-time (e.g. 2025-03-01 or 2025-03-01T06:00:00+01:00)"
+            + (
+                "instant of the years 1 to 9999 in UTC"
+                if beyond
+                else "ISO 8601 date or date-time (e.g. 2025-03-01 or 2025-03-01T06:00:00+01:00)"
+            )
         ) from None
-    log = Path(values["path"])
-    log = (log if log.is_absolute() else path.parent / log).resolve()
-    if not log.is_file():
-        raise DataError(f"{where}, column 'path': log file {str(log)!r} not found")
+    log = _log_path(where, path.parent, row[position["path"]])
     return ManifestEntry(
         path=log,
         robot=values["robot"],

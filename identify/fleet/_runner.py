@@ -10,7 +10,14 @@ Workers only compute and return :class:`~smcid.identify.fleet._store.LogRecord` 
 alone writes the database, a batch per transaction
 (:class:`~smcid.identify.fleet._store.FleetStore`).
 A log that fails (unreadable, too short, an axis that did not move, a physically impossible
-estimate) becomes a failure row with its one-line error; the run goes on.
+estimate) becomes a failure row with its one-line error; the run goes on. An axis is judged as
+``smcid identify`` judges it (:func:`smcid.identify._quality.quality_failures`): an estimate
+that command would exit 3 on is stored with its flags, which drift leaves out.
+
+What a run finds about logs already stored is said, not passed over: a path whose content
+changed replaces its rows (the old hash kept in the ``history`` table), a corrected
+``recorded_at`` is applied, and a copy of a stored log listed for another robot is a warning
+naming both.
 
 Execution: :func:`run_serial` (no Dask: debugging, and the baseline of the bench) or
 :func:`run_dask` on a ``distributed.Client``, which :func:`dask_client` opens either on a new
@@ -22,6 +29,8 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import logging
+import re
+import socket
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -29,7 +38,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from smcid._common.errors import DataError, SmcidError
+from smcid._common.errors import DataError, SmcidError, one_line
 
 from ._config import FleetConfig, ModelConfig, read_model_log
 from ._manifest import ManifestEntry
@@ -67,6 +76,14 @@ class RunSummary:
         Logs with at least one failure row (a whole log, or some of its axes).
     failed_axes : int
         Failure rows written.
+    flagged_axes : int
+        Axes stored with quality flags (``smcid identify`` would exit 3 on them).
+    replaced : int
+        Stored logs whose path now holds other content, replaced (old hash in ``history``).
+    retimed : int
+        Stored logs whose ``recorded_at`` the manifest corrected.
+    warnings : tuple of str
+        What the run noticed about the manifest and the stored logs (one line each).
     seconds : float
         Wall time of the run, s.
     compute_seconds : float
@@ -86,6 +103,10 @@ class RunSummary:
     compute_seconds: float
     executor: str
     workers: int
+    flagged_axes: int = 0
+    replaced: int = 0
+    retimed: int = 0
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe summary."""
@@ -95,6 +116,10 @@ class RunSummary:
             "skipped": self.skipped,
             "failed_logs": self.failed_logs,
             "failed_axes": self.failed_axes,
+            "flagged_axes": self.flagged_axes,
+            "replaced": self.replaced,
+            "retimed": self.retimed,
+            "warnings": list(self.warnings),
             "seconds": round(self.seconds, 3),
             "compute_seconds": round(self.compute_seconds, 3),
             "executor": self.executor,
@@ -152,6 +177,7 @@ def process_log(task: LogTask, known: frozenset[str] = frozenset()) -> LogRecord
         Content hashes already stored: such a log is returned as skipped, unread.
     """
     from smcid.identify._estimate import identify_axis
+    from smcid.identify._quality import quality_failures
 
     start = time.perf_counter()
     entry = task.entry
@@ -162,6 +188,7 @@ def process_log(task: LogTask, known: frozenset[str] = frozenset()) -> LogRecord
         "recorded_at": entry.recorded_at_iso,
         "recorded_at_s": entry.recorded_at.timestamp(),
         "notes": entry.notes,
+        "line": entry.line,
     }
     try:
         content_hash = file_hash(entry.path)
@@ -199,6 +226,7 @@ def process_log(task: LogTask, known: frozenset[str] = frozenset()) -> LogRecord
                 fit_percent=model.fit_percent,
                 units=dict(model.units),
                 warnings=tuple(model.warnings),
+                flags=tuple(quality_failures(model)),
             )
         )
     return LogRecord(
@@ -285,7 +313,26 @@ def _lost(task: LogTask, exc: BaseException) -> LogRecord:
         notes=entry.notes,
         content_hash=None,
         errors=(("", f"lost on the cluster: {_one_line(exc)}"),),
+        line=entry.line,
     )
+
+
+class _Tally:
+    """The counts of a run, and the records it left out (already stored) to look at after."""
+
+    def __init__(self) -> None:
+        self.counts = dict.fromkeys(
+            (
+                "identified",
+                "skipped",
+                "failed_logs",
+                "failed_axes",
+                "flagged_axes",
+                "compute_seconds",
+            ),
+            0.0,
+        )
+        self.left_out: list[LogRecord] = []
 
 
 def store_records(
@@ -297,17 +344,19 @@ def store_records(
     batch_size: int = BATCH_SIZE,
     flush_seconds: float = FLUSH_SECONDS,
     progress: Progress | None = None,
+    retry: frozenset[str] = frozenset(),
+    tally: _Tally | None = None,
 ) -> dict[str, float]:
     """Write records as they come, one transaction per batch; returns the run's counts.
 
     A batch is committed when it holds ``batch_size`` logs or has waited ``flush_seconds``;
     what is pending is committed also when the records stop early (an exception, Ctrl-C).
+    ``retry`` are the hashes of failed logs tried again (their rows are replaced).
     """
     if batch_size < 1:
         raise DataError(f"batch_size={batch_size} must be >= 1")
-    counts = dict.fromkeys(
-        ("identified", "skipped", "failed_logs", "failed_axes", "compute_seconds"), 0.0
-    )
+    tally = _Tally() if tally is None else tally
+    counts = tally.counts
     pending: list[LogRecord] = []
     last = time.monotonic()
     done = 0
@@ -317,31 +366,116 @@ def store_records(
             counts["compute_seconds"] += record.seconds
             if record.skipped:
                 counts["skipped"] += 1
+                tally.left_out.append(record)
             else:
                 pending.append(record)
             if len(pending) >= batch_size or time.monotonic() - last >= flush_seconds:
-                _commit(store, pending, counts, version)
+                _commit(store, pending, tally, version, retry)
                 last = time.monotonic()
             if progress is not None:
                 progress(done, total)
     finally:
-        _commit(store, pending, counts, version)
+        _commit(store, pending, tally, version, retry)
     return counts
 
 
 def _commit(
-    store: FleetStore, pending: list[LogRecord], counts: dict[str, float], version: str
+    store: FleetStore,
+    pending: list[LogRecord],
+    tally: _Tally,
+    version: str,
+    retry: frozenset[str],
 ) -> None:
     if not pending:
         return
-    written = store.write_batch(pending, version=version)
+    written = store.write_batch(pending, version=version, retry=retry)
+    counts = tally.counts
     # Left out: the same content was stored meanwhile (under another path, or twice in one run).
-    counts["skipped"] += len(pending) - len(written)
-    for record in written:
-        counts["identified"] += bool(record.axes)
-        counts["failed_logs"] += bool(record.errors)
-        counts["failed_axes"] += len(record.errors)
+    kept = {id(record) for record in written}
+    left_out = [record for record in pending if id(record) not in kept]
+    tally.left_out += left_out + store.displaced
+    counts["skipped"] += len(left_out) + len(store.displaced)
+    for record, sign in [*((r, 1) for r in written), *((r, -1) for r in store.displaced)]:
+        counts["identified"] += sign * bool(record.axes)
+        counts["failed_logs"] += sign * bool(record.errors)
+        counts["failed_axes"] += sign * len(record.errors)
+        counts["flagged_axes"] += sign * sum(bool(axis.flags) for axis in record.axes)
     pending.clear()
+
+
+def _reconcile(
+    store: FleetStore, tasks: Sequence[LogTask], left_out: Sequence[LogRecord], version: str
+) -> tuple[int, list[str]]:
+    """What the logs left out as already stored say: a corrected ``recorded_at`` of the same
+    file is applied (the old one kept in history); a copy listed for another robot is a
+    warning naming both. Returns the logs retimed and the warnings."""
+    line = {str(task.entry.path): task.entry.line for task in tasks}
+    stored = store.stored({r.content_hash for r in left_out if r.content_hash})
+    corrections, warnings = [], []
+    for record in left_out:
+        where = stored.get(record.content_hash or "")
+        if where is None:
+            continue
+        if where.path == record.path:
+            if where.recorded_at != record.recorded_at:
+                corrections.append((record.content_hash, record.recorded_at, record.recorded_at_s))
+            if where.robot != record.robot:
+                warnings.append(
+                    f"manifest line {line.get(record.path, '?')}: {record.path} is listed for "
+                    f"robot {record.robot!r} but stored for robot {where.robot!r}; kept as "
+                    f"{where.robot!r} (delete its rows to identify it again)"
+                )
+        elif where.robot != record.robot:
+            warnings.append(
+                f"manifest line {line.get(record.path, '?')}: {record.path} (robot "
+                f"{record.robot!r}) has the same content as {where.path} (robot "
+                f"{where.robot!r}), stored already: not stored again for {record.robot!r}"
+            )
+    retimed = store.correct_recorded_at(corrections, version=version) if corrections else 0
+    return retimed, warnings
+
+
+def _same_time_warnings(store: FleetStore, tasks: Sequence[LogTask]) -> list[str]:
+    """Two stored logs of one robot at one ``recorded_at`` (one of them in this manifest):
+    drift would count that time twice."""
+    listed = {str(task.entry.path) for task in tasks}
+    rows = store.connection.execute(
+        "SELECT a.robot, a.recorded_at, a.path, b.path FROM logs a JOIN logs b "
+        "ON a.robot = b.robot AND a.recorded_at_s = b.recorded_at_s AND a.path < b.path "
+        "ORDER BY a.robot, a.recorded_at_s, a.path, b.path"
+    )
+    return [
+        f"robot {robot!r} has two logs recorded at {when}: {first} and {second} (drift "
+        f"counts both; if one is a re-export of the other, list only one)"
+        for robot, when, first, second in rows
+        if first in listed or second in listed
+    ]
+
+
+#: Seconds the client waits for a scheduler given by address to answer.
+CONNECT_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
+
+
+def check_scheduler_address(address: str) -> tuple[str, int]:
+    """The host and port of a scheduler address ``[tcp://]HOST:PORT``; DataError when it is
+    not one, or when nothing answers there within :data:`CONNECT_TIMEOUT_S`."""
+    match = _ADDRESS.fullmatch(address.strip())
+    if match is None or not 0 < int(match[3]) < 65536:
+        raise DataError(
+            f"--scheduler {address!r} is not a scheduler address (tcp://HOST:PORT, e.g. "
+            f"tcp://sched-host:8786)"
+        )
+    host, port = match[2].strip("[]"), int(match[3])
+    try:
+        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise DataError(
+            f"--scheduler {address!r}: no Dask scheduler answers there "
+            f"({one_line(exc.strerror or exc)}); start one (dask scheduler --port {port}) or "
+            f"check the address"
+        ) from None
+    return host, port
 
 
 @contextlib.contextmanager
@@ -355,11 +489,25 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
     scheduler : str, optional
         Address of a running scheduler (``tcp://host:8786``); its workers must have smcid
         installed and see the log files at the manifest's paths.
+
+    Raises
+    ------
+    DataError
+        ``scheduler`` is not an address, or no scheduler answers there.
     """
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        with Client(scheduler, set_as_default=False) as client:
+        check_scheduler_address(scheduler)
+        try:
+            client = Client(
+                scheduler.strip(), set_as_default=False, timeout=f"{CONNECT_TIMEOUT_S:g}s"
+            )
+        except (OSError, ValueError, TimeoutError) as exc:
+            raise DataError(
+                f"--scheduler {scheduler!r}: cannot connect ({one_line(exc)})"
+            ) from None
+        with client:
             _warm_up(client)
             yield client
         return
@@ -409,6 +557,7 @@ def identify_fleet(
     client: Any = None,
     batch_size: int = BATCH_SIZE,
     progress: Progress | None = None,
+    retry_failed: bool = False,
 ) -> RunSummary:
     """Identify the logs of ``tasks`` not yet stored and write them to ``store``.
 
@@ -424,10 +573,16 @@ def identify_fleet(
         Logs per transaction.
     progress : callable, optional
         ``progress(done, total)`` after each log.
+    retry_failed : bool
+        Identify again the failed logs that ``tasks`` list (their failure rows, and any axes
+        stored, are replaced in the transaction that stores the new result; a failed log the
+        manifest no longer lists is kept as it is).
     """
     start = time.perf_counter()
-    known = store.known_hashes()
+    retry = store.failed_hashes(str(t.entry.path) for t in tasks) if retry_failed else frozenset()
+    known = store.known_hashes() - retry
     version = smcid_version()
+    changes_before = store.changes.copy()
     if client is None:
         records = run_serial(tasks, known)
         executor, workers = "serial", 1
@@ -435,9 +590,19 @@ def identify_fleet(
         records = run_dask(client, tasks, known)
         executor = str(client.scheduler.address)
         workers = len(client.scheduler_info().get("workers", {}))
+    tally = _Tally()
     counts = store_records(
-        records, store, total=len(tasks), version=version, batch_size=batch_size, progress=progress
+        records,
+        store,
+        total=len(tasks),
+        version=version,
+        batch_size=batch_size,
+        progress=progress,
+        retry=retry,
+        tally=tally,
     )
+    retimed, warnings = _reconcile(store, tasks, tally.left_out, version)
+    warnings += _same_time_warnings(store, tasks)
     return RunSummary(
         logs=len(tasks),
         identified=int(counts["identified"]),
@@ -448,4 +613,8 @@ def identify_fleet(
         compute_seconds=counts["compute_seconds"],
         executor=executor,
         workers=workers,
+        flagged_axes=int(counts["flagged_axes"]),
+        replaced=store.changes["replaced"] - changes_before["replaced"],
+        retimed=retimed,
+        warnings=tuple(warnings),
     )

@@ -1,5 +1,6 @@
 """`smcid fleet identify` and `smcid fleet drift` through click, and a run killed with SIGKILL."""
 
+import dataclasses
 import json
 import os
 import shutil
@@ -21,9 +22,14 @@ from smcid.identify.fleet._store import table_rows
 TIMESTAMPS = ("identified_at", "failed_at")
 
 
+#: The synthetic SCARA's axes without Coulomb friction: logs `smcid identify` passes (exit 0),
+#: so these tests see the fleet's storage and execution, not an axis' quality flags.
+SMOOTH_AXES = tuple(dataclasses.replace(axis, Fc=0.0) for axis in syn.SCARA_AXES)
+
+
 def _tiny_fleet(folder: Path, robots: int = 2, days: int = 3, seconds: float = 5.0) -> Path:
     """Logs, manifest.csv and fleet.json of a small synthetic fleet in ``folder``."""
-    fleet = syn.SyntheticFleet(robots, seed=3)
+    fleet = syn.SyntheticFleet(robots, seed=3, axes=SMOOTH_AXES)
     rows = [
         syn.write_robot_day(folder, fleet, robot, day, seconds=seconds)
         for robot in fleet.robot_names()

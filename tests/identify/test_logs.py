@@ -91,13 +91,29 @@ def test_small_jitter_is_reported_large_jitter_is_an_error(tmp_path, signals):
         read_log(tmp_path / "a.csv", AXIS, jitter_tol=0.01)
 
 
-def test_one_read_serves_several_axes_sharing_a_column(tmp_path, signals):
+def test_one_read_serves_several_axes_sharing_an_input_column(tmp_path, signals):
     t, u, y = signals
-    path = _write(tmp_path / "a.csv", t, u, y)
-    logs = read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("b", "u", "y")])
+    path = tmp_path / "a.csv"
+    rows = "".join(
+        f"{a:.9g},{b:.9g},{c:.9g},{2 * c:.9g}\n" for a, b, c in zip(t, u, y, strict=True)
+    )
+    path.write_text("time_s,u,y,y2\n" + rows)
+    logs = read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("b", "u", "y2")])
     assert [log.name for log in logs] == ["a", "b"]
+    np.testing.assert_array_equal(logs[0].u, logs[1].u)
     with pytest.raises(DataError, match=r"axis name.* a given more than once"):
-        read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("a", "u", "y")])
+        read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("a", "u", "y2")])
+
+
+def test_two_axes_of_one_output_column_are_refused(tmp_path, signals):
+    """One measured output is one axis: two axes identified from it are one counted twice."""
+    path = _write(tmp_path / "a.csv", *signals)
+    with pytest.raises(
+        DataError, match=r"axes 'a' and 'b' both read output and input column 'y': each axis"
+    ):
+        read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("b", "u", "y")])
+    with pytest.raises(DataError, match=r"axes 'a' and 'b' both read output column 'y'"):
+        read_log(path, [AxisColumns("a", "u", "y"), AxisColumns("b", "time_s", "y")])
 
 
 def test_axis_columns_pairs_by_order():

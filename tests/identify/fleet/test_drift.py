@@ -122,6 +122,7 @@ def test_drift_on_a_short_history_is_baseline_only(tmp_path):
     assert report.alarms == () and report.to_dict()["series"] == {
         "monitored": 0,
         "baseline_only": 4,
+        "not_monitorable": 0,
     }
 
 
