@@ -30,6 +30,7 @@ from smcid._common.errors import OutputPathError, SmcidError
 from smcid._common.figures import figure_bytes
 from smcid._common.jsonio import dumps_json
 from smcid._common.memory import prefer_small_pages
+from smcid._common.verdict import Verdict
 
 
 class CliError(click.ClickException):
@@ -260,6 +261,12 @@ def _law_notice(gains: Any) -> None:
         click.echo(f"Warning: {gains.law_notice}", err=True)
 
 
+def finish(verdict: Verdict) -> None:
+    """End a command that wrote its outputs: exit 3 with the verdict's reasons if it failed."""
+    if not verdict.ok:
+        raise QualityCheckFailed(verdict.message)
+
+
 def emit_json(obj: Any, output: str | None) -> None:
     """Write a JSON result to ``output`` or (None or ``-``) to stdout, with the other outputs."""
     write_text_atomic("-" if output is None else output, dumps_json(obj))
@@ -294,7 +301,9 @@ def main() -> None:
 )
 @click.option("--stretch", type=int, default=None, help="OATSP stretch m, samples [n-samples/4].")
 @click.option("--fs", "fs_hz", type=float, default=1000.0, show_default=True, help="Sampling, Hz.")
-@click.option("--amplitude", type=float, default=1.0, show_default=True, help="Peak |u - bias|.")
+@click.option(
+    "--amplitude", type=float, default=1.0, show_default=True, help="Peak of abs(u - bias)."
+)
 @click.option("--bias", type=float, default=0.0, show_default=True, help="DC level added to u.")
 @click.option(
     "--periods", type=int, default=None, help="Measured periods [4; reciprocating 16, in all]."
@@ -702,7 +711,8 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     "--zero-velocity",
     type=float,
     default=None,
-    help="IDIM: drop rows near |q'| below this, rad/s or m/s; 0 keeps every row [5 % of RMS].",
+    help="IDIM: drop rows where abs(q') is below this, rad/s or m/s; 0 keeps every row "
+    "[5 % of RMS].",
 )
 @click.option(
     "--input-timing",
@@ -743,7 +753,7 @@ def identify(log_path: str, **opts: Any) -> None:
     rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
     """
     from smcid.identify._estimate import identify_logs
-    from smcid.identify._quality import quality_failures
+    from smcid.identify._quality import quality_verdict
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
@@ -768,11 +778,7 @@ def identify(log_path: str, **opts: Any) -> None:
         from smcid.identify._bode import bode_plots  # matplotlib: imported only when plotting
 
         plots = bode_plots(logs, model, excitation=excitation)
-    failures = [
-        failure
-        for axis in model.axes
-        for failure in quality_failures(axis, min_fit_percent=opts["min_fit"])
-    ]
+    verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
     result = model.to_dict()
     if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])
@@ -784,8 +790,7 @@ def identify(log_path: str, **opts: Any) -> None:
         for warning in axis.warnings:
             click.echo(f"Warning: {axis.name}: {warning}", err=True)
         click.echo(f"{axis.name}: method {axis.method} ({axis.method_reason})", err=True)
-    if failures:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+    finish(verdict)
 
 
 @main.command(
@@ -883,9 +888,7 @@ def compare(model_path: str, log_paths: tuple[str, ...], **opts: Any) -> None:
         emit_json(result, opts["output"])
     _save_figures(tuple(plots), targets)
     emit_json(result, None)
-    failures = comparison.failures(min_fit_percent=opts["min_fit"])
-    if failures:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failures)}")
+    finish(comparison.verdict(min_fit_percent=opts["min_fit"]))
 
 
 @main.command(epilog=_example("smcid merge axis1.json axis2.json axis3.json -o model.json"))
@@ -1079,18 +1082,7 @@ def validate(
     emit_json(summary, None)
     for warning in report.warnings:
         click.echo(f"Warning: {warning}", err=True)
-    failed = [
-        f"{c['check']} (measured {c['measured']}, {c['trajectory']}, {c['payload_kg']:g} kg)"
-        for c in summary["checks"]
-        if not c["passed"]
-    ]
-    if report.warnings:
-        failed.append(
-            f"{len(report.warnings)} rate(s) above what the gains' sampled-data band was "
-            "computed for (see the warnings); design over this move, or with --rate-headroom"
-        )
-    if failed:
-        raise QualityCheckFailed(f"Validation check(s) failed: {'; '.join(failed)}")
+    finish(report.verdict())
 
 
 def _validate_plant(
@@ -1125,9 +1117,7 @@ def _validate_plant(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
-    failed = [c.description for c in report.checks() if not c.passed]
-    if failed:
-        raise QualityCheckFailed(f"Quality check failed: {'; '.join(failed)}")
+    finish(report.verdict())
 
 
 @main.command(epilog=_example("smcid design model.json -o gains.json --report report.html"))
@@ -1633,18 +1623,7 @@ def fleet_identify(
     emit_json(result, None)
     for warning in summary.warnings:
         click.echo(f"Warning: {warning}", err=True)
-    problems = []
-    if summary.failed_logs:
-        problems.append(
-            f"{summary.failed_logs} log(s) failed, in part or whole: see the failures table"
-        )
-    if summary.flagged_axes:
-        problems.append(
-            f"{summary.flagged_axes} axis estimate(s) stored with quality flags (what smcid "
-            f"identify exits 3 on; see the flags column of estimates): drift leaves them out"
-        )
-    if problems:
-        raise QualityCheckFailed("; ".join(problems))
+    finish(summary.verdict())
 
 
 @fleet.command(
@@ -1706,14 +1685,7 @@ def fleet_drift(
             f"number (or a standard error is negative)",
             err=True,
         )
-    blind = report.unmonitorable()
-    if blind:
-        listed = ", ".join(f"{s.robot} {s.axis} {s.parameter}" for s in blind[:5])
-        more = f" and {len(blind) - 5} more" if len(blind) > 5 else ""
-        raise QualityCheckFailed(
-            f"{len(blind)} series not monitorable ({listed}{more}): {blind[0].unmonitorable}"
-        )
-
+    finish(report.verdict())
 
 if __name__ == "__main__":
     main()

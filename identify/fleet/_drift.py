@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 
 from . import _cusum as detector
 from ._store import PARAMETERS
@@ -178,6 +179,19 @@ class DriftReport:
         """The series the detector cannot watch (their sigma is zero)."""
         return tuple(s for s in self.series if s.unmonitorable is not None)
 
+    def verdict(self) -> Verdict:
+        """Failed when a series is not monitorable (``smcid fleet drift`` exits 3): the
+        report cannot say whether it drifts."""
+        blind = self.unmonitorable()
+        if not blind:
+            return Verdict()
+        listed = ", ".join(f"{s.robot} {s.axis} {s.parameter}" for s in blind[:5])
+        more = f" and {len(blind) - 5} more" if len(blind) > 5 else ""
+        return Verdict(
+            (f"{len(blind)} series not monitorable ({listed}{more}): {blind[0].unmonitorable}",),
+            "Drift check",
+        )
+
     def robots(self) -> tuple[str, ...]:
         """Robot names, sorted."""
         return tuple(sorted({s.robot for s in self.series}))
@@ -187,7 +201,7 @@ class DriftReport:
         return tuple(dict.fromkeys(s.axis for s in self.series))
 
     def largest_drift(self) -> dict[tuple[str, str], tuple[float, str]]:
-        """Per (robot, axis): the largest |standardized drift| of its parameters and which."""
+        """Per (robot, axis): the largest ``|standardized drift|`` of its parameters and which."""
         out: dict[tuple[str, str], tuple[float, str]] = {}
         for s in self.series:
             key = (s.robot, s.axis)

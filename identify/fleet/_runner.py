@@ -39,6 +39,8 @@ from pathlib import Path
 from typing import Any
 
 from smcid._common.errors import DataError, SmcidError, one_line
+from smcid._common.extras import require
+from smcid._common.verdict import Verdict
 
 from ._config import FleetConfig, ModelConfig, read_model_log
 from ._manifest import ManifestEntry
@@ -125,6 +127,21 @@ class RunSummary:
             "executor": self.executor,
             "workers": self.workers,
         }
+
+    def verdict(self) -> Verdict:
+        """Failed when a log failed, in part or whole, or an axis was stored with quality
+        flags (``smcid fleet identify`` exits 3)."""
+        failures = []
+        if self.failed_logs:
+            failures.append(
+                f"{self.failed_logs} log(s) failed, in part or whole: see the failures table"
+            )
+        if self.flagged_axes:
+            failures.append(
+                f"{self.flagged_axes} axis estimate(s) stored with quality flags (what smcid "
+                f"identify exits 3 on; see the flags column of estimates): drift leaves them out"
+            )
+        return Verdict(tuple(failures), "Fleet run")
 
 
 def smcid_version() -> str:
@@ -495,7 +512,8 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
     DataError
         ``scheduler`` is not an address, or no scheduler answers there.
     """
-    from distributed import Client, LocalCluster
+    distributed = require("distributed", extra="fleet", purpose="a fleet run on Dask workers")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler is not None:
         check_scheduler_address(scheduler)
