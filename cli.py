@@ -503,7 +503,21 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The CSV column and unit options shared by ``identify``, ``bode``, ``compare`` and
     ``design --disturbance-log``."""
     options = [
-        _once("--time-col", default="time_s", show_default=True, help="Time column."),
+        _once(
+            "--time-col",
+            default="time_s",
+            show_default=True,
+            help="Time column. In a .mat log: a variable, a column of a matrix by number "
+            "from 1 as in MATLAB (data:1), or a structure's field (a Simulink export's "
+            "sig.time); the same for --input-col and --output-col (data:5, sig:2).",
+        ),
+        _once(
+            "--fs",
+            "fs_hz",
+            type=FiniteFloat(min=0.0, min_open=True),
+            default=None,
+            help="Sampling rate, Hz, of a log without a time column (row n at n/fs s).",
+        ),
         _once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
         click.option(
             "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
@@ -565,6 +579,12 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
     except DataError as exc:
         raise click.UsageError(str(exc)) from None
+    if columns["fs_hz"] is not None:
+        source = click.get_current_context().get_parameter_source("time_col")
+        if source is not None and source.name != "DEFAULT":
+            raise click.UsageError(
+                "give --time-col or --fs (a log without a time column), not both"
+            )
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
     if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
@@ -581,6 +601,7 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         output_kind=columns["output_kind"],
         input_unit=columns["input_unit"],
         jitter_tol=columns["jitter_tol"],
+        fs_hz=columns["fs_hz"],
     )
 
 
@@ -1686,6 +1707,7 @@ def fleet_drift(
             err=True,
         )
     finish(report.verdict())
+
 
 if __name__ == "__main__":
     main()

@@ -1,11 +1,12 @@
 """Logs stored as MATLAB ``.mat`` files or Parquet tables: the requested columns as float64.
 
-A ``.mat`` file's variables are the columns (``--time-col t --input-col vir --output-col qm``
-name variables): each must be a real numeric vector (n x 1 or 1 x n). Files of version 4 to 7
-are read by :func:`scipy.io.loadmat`; version 7.3 files are HDF5 and read by h5py (MATLAB
-stores them column-major, which a vector does not care about). A Parquet file's columns are
-read by pyarrow, only the requested ones; integer columns are converted to float64 and
-missing values (nulls) become NaN, which the caller reports as non-finite cells.
+A ``.mat`` file's columns are variables, columns of a matrix variable (``data:5``) or fields
+of a structure such as a Simulink export (``sig.time``, ``sig:2``): :mod:`smcid.identify._matfile`.
+A Parquet file's columns are read by pyarrow, only the requested ones; integer columns are
+converted to float64 (exactly: an integer beyond 2^53 is refused) and missing values (nulls)
+become NaN, which the caller reports as non-finite cells. Before any column is decoded, the
+file's metadata bound what it decodes to: the rows of its row groups times the requested
+columns, at 8 bytes each, at most :data:`MAX_DECODED_BYTES`.
 
 :func:`read_columns` returns the same arrays that the CSV reader would for the same data, so
 the validation of :mod:`smcid.identify._logs` (finite values, time steps, units) and therefore the
@@ -27,6 +28,11 @@ from smcid._common.extras import require
 
 #: File suffixes (lower case) read by this module, and the kind of file each is.
 SUFFIXES = {".mat": "mat", ".parquet": "parquet", ".pq": "parquet"}
+#: Largest size the requested columns may decode to, bytes (float64: about 10^8 rows of four
+#: columns, as the largest CSV log).
+MAX_DECODED_BYTES = 4 * 1024**3
+#: Integers up to this size in magnitude are exact in float64.
+EXACT_INTEGER = 2**53
 
 
 def table_kind(path: Path) -> str | None:
@@ -52,7 +58,9 @@ def read_columns(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
     """
     kind = table_kind(path)
     if kind == "mat":
-        data = _read_mat(path, columns)
+        from ._matfile import read_mat
+
+        data = read_mat(path, columns)
     elif kind == "parquet":
         data = _read_parquet(path, columns)
     else:
@@ -75,67 +83,6 @@ def _missing(path: Path, columns: Sequence[str], available: Sequence[str], what:
         )
 
 
-def _vector(path: Path, name: str, values: np.ndarray) -> np.ndarray:
-    """A real numeric n x 1 / 1 x n / n array as 1-D float64; DataError otherwise."""
-    if values.dtype.kind not in "biuf":
-        raise DataError(
-            f"{path}: variable {name!r} holds {values.dtype} values (shape {values.shape}); "
-            f"a column must be a real numeric vector"
-        )
-    if values.ndim > 2 or (values.ndim == 2 and min(values.shape) > 1):
-        raise DataError(
-            f"{path}: variable {name!r} has shape {values.shape}; a column must be a vector "
-            f"(n x 1 or 1 x n)"
-        )
-    return np.ascontiguousarray(values.reshape(-1), dtype=np.float64)
-
-
-def _read_mat(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
-    from scipy.io import loadmat, whosmat
-
-    try:
-        available = [name for name, _, _ in whosmat(path)]
-    except NotImplementedError:
-        # scipy refuses MAT v7.3 (HDF5 inside): read it with h5py.
-        return _read_mat_hdf5(path, columns)
-    except (ValueError, TypeError, OSError) as exc:
-        raise DataError(f"{path}: not a readable MAT file ({one_line(exc)})") from None
-    _missing(path, columns, available, "variable")
-    contents = loadmat(path, variable_names=list(columns), squeeze_me=False, mat_dtype=False)
-    return {name: _vector(path, name, np.asarray(contents[name])) for name in columns}
-
-
-def _read_mat_hdf5(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
-    h5py = require("h5py", extra="formats", purpose=f"{path}: reading a MAT v7.3 (HDF5) file")
-
-    try:
-        handle = h5py.File(path, "r")
-    except OSError as exc:
-        raise DataError(f"{path}: not a readable MAT v7.3 (HDF5) file ({one_line(exc)})") from None
-    with handle:
-        # MATLAB's own bookkeeping groups start with '#'.
-        available = [
-            k for k in handle if not k.startswith("#") and isinstance(handle[k], h5py.Dataset)
-        ]
-        _missing(path, columns, available, "variable")
-        out = {}
-        for name in columns:
-            dataset = handle[name]
-            matlab_class = dataset.attrs.get("MATLAB_class", b"double")
-            if isinstance(matlab_class, bytes):
-                matlab_class = matlab_class.decode("ascii", errors="replace")
-            if (
-                matlab_class in ("char", "cell", "struct", "logical")
-                or dataset.dtype.kind not in "biuf"
-            ):
-                raise DataError(
-                    f"{path}: variable {name!r} is a MATLAB {matlab_class} (shape "
-                    f"{dataset.shape}); a column must be a real numeric vector"
-                )
-            out[name] = _vector(path, name, dataset[()])
-    return out
-
-
 #: Held while a Parquet read has pyarrow's (process-wide) default memory pool swapped.
 _POOL_SWAP = threading.Lock()
 
@@ -153,37 +100,72 @@ def _read_parquet(path: Path, columns: Sequence[str]) -> dict[str, np.ndarray]:
         pa.set_memory_pool(pa.system_memory_pool())
         try:
             table = _parquet_table(path, columns)
-            return {name: _float64_values(table.column(name)) for name in columns}
+            return {name: _float64_values(path, name, table.column(name)) for name in columns}
         finally:
             pa.set_memory_pool(previous)
 
 
 def _parquet_table(path: Path, columns: Sequence[str]) -> Any:
-    """The requested numeric columns of a Parquet file, as a pyarrow Table."""
+    """The requested numeric columns of a Parquet file, as a pyarrow Table, after the bounds
+    and types its metadata give are checked."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     try:
         file = pq.ParquetFile(path, memory_map=True)
         schema = file.schema_arrow
+        rows = [file.metadata.row_group(i).num_rows for i in range(file.metadata.num_row_groups)]
     except (pa.ArrowException, OSError) as exc:
         raise DataError(f"{path}: not a readable Parquet file ({one_line(exc)})") from None
     with file:
         _missing(path, columns, schema.names, "column")
-        for name in columns:
+        wanted = list(dict.fromkeys(columns))
+        for name in wanted:
+            count = len(schema.get_all_field_indices(name))
+            if count > 1:
+                raise DataError(
+                    f"{path}: column {name!r} appears {count} times in the file; a log's "
+                    f"columns need unique names"
+                )
             field = schema.field(name)
             if not (pa.types.is_floating(field.type) or pa.types.is_integer(field.type)):
                 raise DataError(
                     f"{path}: column {name!r} has type {field.type}; a column must be numeric"
                 )
-        return file.read(columns=list(dict.fromkeys(columns)))
+        decoded = 8 * sum(rows) * len(wanted)
+        if decoded > MAX_DECODED_BYTES or any(n < 0 for n in rows):
+            raise DataError(
+                f"{path}: {sum(rows)} rows in {len(rows)} row group(s): the {len(wanted)} "
+                f"column(s) requested would decode to {decoded / 2**30:.3g} GiB, more than the "
+                f"{MAX_DECODED_BYTES / 2**30:g} GiB a log may hold"
+            )
+        try:
+            table = file.read(columns=wanted)
+        except (pa.ArrowException, OSError) as exc:
+            raise DataError(f"{path}: not a readable Parquet file ({one_line(exc)})") from None
+        if table.num_rows != sum(rows):
+            raise DataError(
+                f"{path}: {table.num_rows} rows read, {sum(rows)} in the metadata (damaged)"
+            )
+        return table
 
 
-def _float64_values(chunked: Any) -> np.ndarray:
+def _float64_values(path: Path, name: str, chunked: Any) -> np.ndarray:
     """A numeric pyarrow ChunkedArray as one float64 array; nulls become NaN (the caller
-    reports them as non-finite cells with their row)."""
+    reports them as non-finite cells with their row). An integer column is converted exactly
+    or refused: an integer beyond 2^53 has no float64 of its own."""
     import pyarrow as pa
+    import pyarrow.compute as pc
 
+    if pa.types.is_integer(chunked.type) and len(chunked):
+        low, high = pc.min_max(chunked).values()
+        extreme = max(abs(low.as_py() or 0), abs(high.as_py() or 0))
+        if extreme > EXACT_INTEGER:
+            raise DataError(
+                f"{path}: column {name!r} holds the integer {extreme}, beyond 2^53 = "
+                f"{EXACT_INTEGER}: it has no exact float64 (a time stamp in ns? store it in s, "
+                f"ms or us)"
+            )
     if chunked.type != pa.float64():
         chunked = chunked.cast(pa.float64())
     array = chunked.combine_chunks() if chunked.num_chunks != 1 else chunked.chunk(0)

@@ -206,6 +206,7 @@ def read_log(
     input_unit: str = "V",
     min_samples: int = 16,
     jitter_tol: float = 0.05,
+    fs_hz: float | None = None,
 ) -> tuple[AxisLog, ...]:
     """Read a log once and return each requested axis, validated and in SI units.
 
@@ -231,6 +232,9 @@ def read_log(
         Fewest samples accepted (the estimator sets it).
     jitter_tol : float
         Largest accepted deviation of a time step from the median step, as a fraction of it.
+    fs_hz : float, optional
+        Sampling rate, Hz, of a log without a time column: sample n is at n / fs_hz s, and
+        ``time_col`` is not read.
 
     Returns
     -------
@@ -246,16 +250,24 @@ def read_log(
     path = Path(path)
     _check_options(axes, output_kind, input_unit, time_unit, jitter_tol)
     scales = _output_scales(axes, output or OutputScale(), output_kind)
-    columns = _columns_needed(time_col, axes)
+    if fs_hz is not None and not (math.isfinite(fs_hz) and fs_hz > 0):
+        raise DataError(f"fs_hz={fs_hz} must be a finite number > 0 (the sampling rate, Hz)")
+    columns = _columns_needed(None if fs_hz is not None else time_col, axes)
     if table_kind(path) is not None and is_stream(path):
         raise DataError(
             f"{path}: a {path.suffix} log is read by seeking: give a regular file, not a pipe"
         )
     with open_input(path, max_bytes=MAX_LOG_BYTES, what="log") as source:
         data = _read_columns(path, source, columns, inputs={spec.input_col for spec in axes})
-    time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
+    if fs_hz is not None:
+        rows = next(iter(data.values())).values.shape[0]
+        time_s = np.arange(rows) / fs_hz
+        recorded, time_col = (time_s, "s"), f"(rows at {fs_hz:g} Hz)"
+    else:
+        time_s = _scaled(data[time_col].values, TIME_UNITS[time_unit])
+        recorded = (data[time_col].values, time_unit)
     fs_hz, jitter, time_warnings = _check_time(
-        path, time_col, time_s, jitter_tol, recorded=(data[time_col].values, time_unit)
+        path, time_col, time_s, jitter_tol, recorded=recorded
     )
     if time_s.shape[0] < min_samples:
         raise InsufficientExcitationError(
@@ -373,8 +385,8 @@ def _check_options(axes, output_kind, input_unit, time_unit, jitter_tol) -> None
         raise DataError(f"jitter_tol={jitter_tol} must be in (0, 0.5)")
 
 
-def _columns_needed(time_col: str, axes: Sequence[AxisColumns]) -> list[str]:
-    columns = [time_col]
+def _columns_needed(time_col: str | None, axes: Sequence[AxisColumns]) -> list[str]:
+    columns = [] if time_col is None else [time_col]
     for spec in axes:
         for col in (spec.input_col, spec.output_col):
             if col not in columns:
