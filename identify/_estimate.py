@@ -163,7 +163,7 @@ def identify_axis(
             f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
             f"fit models the drive's held input exactly (ZOH), so the model is 'held'"
         )
-    diagnostics = result.diagnostics()
+    diagnostics = {**result.diagnostics(), **_doubts(log)}
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
     _check_finite(log.name, result)
@@ -221,6 +221,12 @@ def _with_rest_check(
     return warnings, diagnostics
 
 
+def _doubts(log: AxisLog) -> dict[str, Any]:
+    """``{"log_doubts": [...]}`` when the log's figures are implausible (each fails the
+    quality check, :func:`smcid.identify._quality.quality_failures`), else nothing."""
+    return {"log_doubts": list(log.doubts)} if log.doubts else {}
+
+
 def _is_protocol(excitation: Any) -> bool:
     """``excitation`` is a reciprocating protocol (without importing sigcomp otherwise)."""
     if excitation is None:
@@ -261,7 +267,7 @@ def _closed_loop_axis(
         units=units,
         warnings=(*log.warnings, *result.warnings),
         method_reason=reason,
-        diagnostics=result.diagnostics(),
+        diagnostics={**result.diagnostics(), **_doubts(log)},
         input_unit=log.input_unit,
     )
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from smcid._common.errors import DataError, InsufficientExcitationError
 
+from ._delay import DelayCheck, check_delay, delay_warnings, search_delays
 from ._filterbank import (
     FilterBank,
     butterworth_power,
@@ -133,6 +134,7 @@ class IdimResult(ParameterView):
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
+    delay_check: DelayCheck | None = None
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -151,6 +153,8 @@ class IdimResult(ParameterView):
             out["asymmetric_friction"] = dict(self.asymmetric)
         if self.sensitivity is not None:
             out["sensitivity"] = self.sensitivity
+        if self.delay_check is not None:
+            out["delay_check"] = self.delay_check.to_dict()
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -301,7 +305,9 @@ def identify_idim(
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
-    delay, target, fit, force = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
+    delay, target, fit, force, delay_check = _best_delay(
+        log, filters, regressor, grid, names, max_delay_samples
+    )
     one_sign = rows is not None and rows.one_sign
     asym = None
     if rows is not None and rows.velocity is not None and not one_sign:
@@ -355,6 +361,7 @@ def identify_idim(
         *notes,
         *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
         *(() if checked is None else checked.warnings(log.name)),
+        *delay_warnings(delay, delay_check),
     )
     return IdimResult(
         parameters=parameters,
@@ -376,6 +383,7 @@ def identify_idim(
         else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
         friction_negligible=negligible,
         rest=rest,
+        delay_check=delay_check,
     )
 
 
@@ -474,11 +482,11 @@ def _output_columns(log: AxisLog, filters: _Filters, *, friction: bool) -> list[
 def _rows(n_samples: int, filters: _Filters, delays: int) -> tuple[slice, np.ndarray]:
     """The samples away from the filter edges, and the rows (samples 0, nd, 2 nd, ...) in them.
 
-    At the start the longest input delay tried (``delays``) is dropped too, so that no delayed
-    force reaches before the log.
+    At either end the longest input delay tried (``delays``, either way) is dropped too, so
+    that no delayed force reaches beyond the log.
     """
     nd = filters.decimation
-    kept = slice(filters.edge + delays, n_samples - filters.edge)
+    kept = slice(filters.edge + delays, n_samples - filters.edge - delays)
     keep = np.zeros(-(-n_samples // nd), dtype=bool)
     keep[-(-kept.start // nd) : -(-kept.stop // nd)] = True
     return kept, keep
@@ -500,27 +508,35 @@ def _best_delay(
     grid: np.ndarray | slice,
     names: list[str],
     delays: int,
-) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray]:
-    """The input delay (samples, 0..delays) whose force the regressor explains best, that
-    force at the rows, its least-squares fit, and that force at every grid row.
+) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray, DelayCheck | None]:
+    """The input delay (samples, -delays..delays: :func:`smcid.identify._delay.search_delays`)
+    whose force the regressor explains best, that force at the rows, its least-squares fit,
+    that force at every grid row, and (no delay searched) the check for one
+    (:func:`smcid.identify._delay.check_delay`).
 
-    Drives may apply u a few samples late; all the delayed forces come from one pass over u.
-    The force goes through the output's zero-phase Butterworth too, so that the linear model
-    holds exactly: the Butterworth bends the top of the band (0.4 % at half its cut-off),
-    enough to bias J in a closed loop whose acceleration sits there.
+    All the delayed forces come from one pass over u. The force goes through the output's
+    zero-phase Butterworth too, so that the linear model holds exactly: the Butterworth bends
+    the top of the band (0.4 % at half its cut-off), enough to bias J in a closed loop whose
+    acceleration sits there.
     """
-    bank, half = filters.bank, filters.half
+    bank, half, nd = filters.bank, filters.half, filters.decimation
     smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
+    shifts = range(-delays, delays + 1)
     force_filters = [
-        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), filters.decimation)
-        for d in range(delays + 1)
+        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), nd) for d in shifts
     ]
+    if delays == 0:
+        derivative_taps = np.convolve(filters.force_taps, filters.first)
+        force_filters.append((smoothing * bank.fir_response(derivative_taps, half), nd))
     forces = bank.filter(log.u, force_filters)
-    fits = [
-        (d, force[grid], least_squares(regressor, force[grid], names, log.name), force)
-        for d, force in enumerate(forces)
-    ]
-    return min(fits, key=lambda item: item[2].relative_error_norm)
+    derivative = forces.pop() if delays == 0 else None
+    delay, target, fit, force = search_delays(
+        log, list(zip(shifts, forces, strict=True)), regressor, grid, names
+    )
+    check = None
+    if derivative is not None:
+        check = check_delay(log, derivative[grid], regressor, target, names, fit)
+    return delay, target, fit, force, check
 
 
 def _parameters(fit: LeastSquaresFit, rows: FrictionRows | None) -> ParameterEstimate:

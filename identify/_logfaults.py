@@ -12,6 +12,11 @@ few usable rows:
 - **a dropout**: at least :data:`DROPOUT_ROWS` exact zeros that the output jumps into and out
   of by more than :data:`DROPOUT_JUMP` times its usual (90th percentile) step; a block of zeros
   at the very start is an axis at rest at its zero and is left alone.
+- **an encoder reset** (or a wrap of a position): a position output that jumps, in one row and
+  for good, by more than :data:`RESET_RANGE_SHARE` of its range and :data:`RESET_JUMP` times
+  every step within :data:`RESET_WINDOW` rows of it (and the column's usual step), and by
+  more than :data:`RESET_QUANTA` of its smallest step (an encoder count); a moving axis' steps
+  change by a fraction from one row to the next, never by such factors.
 
 The percentiles are taken on a strided subsample of long logs (:data:`SUBSAMPLE` values).
 """
@@ -30,6 +35,10 @@ SPIKE_BANDS = 3.0
 DROPOUT_ROWS = 3
 DROPOUT_JUMP = 50.0
 SUBSAMPLE = 100_000
+RESET_RANGE_SHARE = 0.02
+RESET_JUMP = 50.0
+RESET_WINDOW = 5
+RESET_QUANTA = 100.0
 
 
 def check_magnitude(path: Path, col: str, peak: float, role: str) -> None:
@@ -49,15 +58,21 @@ def check_glitches(
     time_s: np.ndarray,
     place: Callable[[int], str],
     extremes: tuple[float, float] | None = None,
+    *,
+    axis: str | None = None,
+    position: bool = False,
 ) -> None:
-    """A spike (one sample far outside the rest) or a dropout (a block of zeros the output
-    jumps into and out of): a logger fault, named with its rows and times. ``place(row)``
-    says where data row ``row`` (from 0) is in the file (``"line 12"``); ``extremes`` are the
-    column's (min, max) when known (the reader has them), so that a column whose extremes are
-    inside the spike limits is not scanned for spikes."""
+    """A spike (one sample far outside the rest), a dropout (a block of zeros the output
+    jumps into and out of) or, for a ``position`` output, an encoder reset: a logger fault,
+    named with the axis, its rows and times. ``place(row)`` says where data row ``row`` (from
+    0) is in the file (``"line 12"``); ``extremes`` are the column's (min, max) when known (the
+    reader has them), so that a column whose extremes are inside the spike limits is not
+    scanned for spikes."""
 
     def where(row: int) -> str:
         return f"{place(row)} (t = {float(time_s[row]):.6g} s)"
+
+    column = f"axis {axis!r}, output column {col!r}" if axis else f"output column {col!r}"
 
     stride = max(y.size // SUBSAMPLE, 1)
     low, high = np.percentile(y[::stride], [1.0, 99.0])
@@ -69,7 +84,7 @@ def check_glitches(
         if far.size and far.size <= max(1, y.size // 1000):
             row = int(far[0])
             raise DataError(
-                f"{path} {where(row)}, output column {col!r}: {y[row]:.6g} lies "
+                f"{path} {where(row)}, {column}: {y[row]:.6g} lies "
                 f"far outside the rest of the column ([{low:.6g}, {high:.6g}]): a spike "
                 f"({far.size} such row(s)); repair or remove the row(s)"
             )
@@ -77,10 +92,17 @@ def check_glitches(
     if dropout is not None:
         start, stop, jump = dropout
         raise DataError(
-            f"{path} {where(start)} to {where(stop - 1)}, output "
-            f"column {col!r}: {stop - start} rows of exact zeros that the output jumps into "
-            f"and out of ({jump:.3g} times its usual step): a logger dropout; cut the log "
-            f"there or repair the rows"
+            f"{path} {where(start)} to {where(stop - 1)}, {column}: {stop - start} rows of "
+            f"exact zeros that the output jumps into and out of ({jump:.3g} times its usual "
+            f"step): a logger dropout; cut the log there or repair the rows"
+        )
+    reset = _reset(y, smallest, largest) if position else None
+    if reset is not None:
+        row, jump, ratio = reset
+        raise DataError(
+            f"{path} {where(row)}, {column}: the position jumps by {jump:.6g} from the row "
+            f"before and goes on from there ({ratio:.3g} times the steps around it): an "
+            f"encoder reset or a wrap of the position; cut the log there, or unwrap it"
         )
 
 
@@ -106,4 +128,25 @@ def _dropout(y: np.ndarray) -> tuple[int, int, float] | None:
         jump = min(abs(float(y[start - 1])), abs(float(y[stop]))) / usual
         if jump > DROPOUT_JUMP:
             return int(start), int(stop), jump
+    return None
+
+
+def _reset(y: np.ndarray, smallest: float, largest: float) -> tuple[int, float, float] | None:
+    """(row after the jump, jump, ratio to the nearby steps) of the largest one-row step of a
+    position when it is a reset (see the module notes), else None."""
+    if y.size < 2 * RESET_WINDOW + 2:
+        return None
+    step = np.abs(np.diff(y))
+    at = int(np.argmax(step))
+    jump = float(step[at])
+    if not jump > RESET_RANGE_SHARE * (largest - smallest):
+        return None
+    nearby = np.r_[step[max(at - RESET_WINDOW, 0) : at], step[at + 1 : at + 1 + RESET_WINDOW]]
+    stride = max(step.size // SUBSAMPLE, 1)
+    usual = float(np.percentile(step[::stride], 90.0))
+    moving = step[step > 0]
+    quantum = float(moving.min()) if moving.size else 0.0
+    reference = max(float(nearby.max()) if nearby.size else 0.0, usual)
+    if jump > RESET_JUMP * reference and jump > RESET_QUANTA * quantum:
+        return at + 1, jump, jump / reference if reference > 0 else float("inf")
     return None

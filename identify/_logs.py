@@ -73,6 +73,13 @@ MAX_LOG_BYTES = 4 * 1024**3
 #: Sampling rates accepted, Hz: outside, the time column is in another unit than --time-unit
 #: says (or the derivatives leave the float range).
 FS_RANGE_HZ = (1e-3, 1e7)
+#: Above this jitter (largest step deviation, as a fraction of the median step) a log's
+#: input and output are resampled onto the uniform grid of its mean step, by linear
+#: interpolation in the logged times: the estimators' derivatives assume uniform steps, and
+#: steps scattering by a few percent put that scatter into q'' (an errors-in-variables bias
+#: of J). Linear interpolation, well below the Nyquist rate and before the IDIM low-pass,
+#: costs far less than it removes (docs/identification.md).
+RESAMPLE_JITTER = 5e-3
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,9 @@ class AxisLog:
         Data-quality warnings (clipped input, jitter within tolerance, ...).
     jitter : float
         Largest deviation of a time step from the median step, as a fraction of that step.
+    doubts : tuple of str
+        What makes the log's figures implausible (an input in V beyond any drive's command):
+        each fails the identification's quality check (exit 3), as a warning would not.
     """
 
     name: str
@@ -135,6 +145,7 @@ class AxisLog:
     t0_s: float
     warnings: tuple[str, ...]
     jitter: float
+    doubts: tuple[str, ...] = ()
 
     @property
     def n_samples(self) -> int:
@@ -273,6 +284,9 @@ def read_log(
         raise InsufficientExcitationError(
             f"{path}: {time_s.shape[0]} data rows, at least {min_samples} needed for this method"
         )
+    grid = None
+    if jitter > RESAMPLE_JITTER:
+        grid = time_s[0] + np.arange(time_s.shape[0]) / fs_hz
     return tuple(
         _axis_log(
             path,
@@ -284,6 +298,7 @@ def read_log(
             time_s=time_s,
             jitter=jitter,
             warnings=time_warnings,
+            grid=grid,
         )
         for spec, scale in zip(axes, scales, strict=True)
     )
@@ -323,28 +338,43 @@ def _axis_log(
     time_s: np.ndarray,
     jitter: float,
     warnings: list[str],
+    grid: np.ndarray | None = None,
 ) -> AxisLog:
     """One axis of the columns read: the output in SI (``scale`` from
     :meth:`OutputScale.factor_kind_linear`), checked to vary and for a logger's glitches, with
-    the clipping warnings."""
+    the clipping warnings; resampled onto ``grid`` (s) when given (irregular sampling)."""
     factor, kind, linear = scale
     for col, role in ((spec.input_col, "input"), (spec.output_col, "output")):
         _check_varies(path, col, data[col], role)
         check_magnitude(path, col, max(abs(data[col].low), abs(data[col].high)), role)
     place = functools.partial(_row, path)
     output = data[spec.output_col]
-    check_glitches(path, spec.output_col, output.values, time_s, place, (output.low, output.high))
+    check_glitches(
+        path,
+        spec.output_col,
+        output.values,
+        time_s,
+        place,
+        (output.low, output.high),
+        axis=spec.name,
+        position=kind == "position",
+    )
+    doubts = _input_doubts(spec.input_col, data[spec.input_col], input_unit)
+    u, y = data[spec.input_col].values, data[spec.output_col].values
+    if grid is not None:
+        u, y = np.interp(grid, time_s, u), np.interp(grid, time_s, y)
     return AxisLog(
         name=spec.name,
-        u=data[spec.input_col].values,
-        y=_scaled(data[spec.output_col].values, factor),
+        u=u,
+        y=_scaled(y, factor),
         output_kind=kind,
         linear=linear,
         input_unit=input_unit,
         fs_hz=fs_hz,
         t0_s=float(time_s[0]),
-        warnings=(*warnings, *_clip_warnings(spec.input_col, data[spec.input_col])),
+        warnings=(*warnings, *_clip_warnings(spec.input_col, data[spec.input_col]), *doubts),
         jitter=jitter,
+        doubts=tuple(doubts),
     )
 
 
@@ -511,7 +541,14 @@ def _check_time(
             f"unit --time-unit says (s, ms or us)?"
         )
     warnings = []
-    if jitter > 1e-3:
+    if jitter > RESAMPLE_JITTER:
+        warnings.append(
+            f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step: input and "
+            f"output resampled onto a uniform grid by linear interpolation in the logged times "
+            f"(if the rows were sampled uniformly and only their time stamps jitter, give --fs "
+            f"to take them so)"
+        )
+    elif jitter > 1e-3:
         warnings.append(f"sampling jitter up to {100 * jitter:.2f} % of the {step:.6g} s step")
     return float(f"{1.0 / step:.12g}"), jitter, warnings
 
@@ -550,6 +587,25 @@ def _check_varies(path: Path, col: str, column: _Column, role: str) -> None:
         raise InsufficientExcitationError(
             f"{path}: {role} column {col!r} is constant ({column.low!r}): nothing to identify"
         )
+
+
+#: Largest plausible |input| per input unit: a drive's command in V stays within a few tens of
+#: volts (an analog +-10 V command; a motor voltage below a 1000 V bus), so one above is in
+#: another unit (mV logged as V).
+MAX_INPUT = {"V": 1000.0}
+
+
+def _input_doubts(col: str, column: _Column, input_unit: str) -> list[str]:
+    """Reasons the input's magnitude is implausible for its unit (see :data:`MAX_INPUT`)."""
+    limit = MAX_INPUT.get(input_unit)
+    peak = max(abs(column.low), abs(column.high))
+    if limit is None or peak <= limit:
+        return []
+    return [
+        f"input column {col!r} reaches {peak:.6g} {input_unit}, beyond the {limit:g} "
+        f"{input_unit} of any drive's command: is it logged in m{input_unit}? Scale it (or "
+        f"give the drive gain per m{input_unit}); J, B, Fc and offset scale with it"
+    ]
 
 
 def _clip_warnings(col: str, column: _Column) -> list[str]:

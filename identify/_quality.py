@@ -94,6 +94,17 @@ def quality_failures(
                 f"axis {axis.name!r}: {key}_stderr={err:.3g} exceeds "
                 f"{100 * max_relative_stderr:g} % of {key}={value:.6g}"
             )
+    delay = (axis.diagnostics or {}).get("delay_check") or {}
+    if delay.get("failed"):
+        lag = delay["delay_samples"]
+        what = "an input delay" if lag > 0 else "the output leading the input (acausal)"
+        moved = ", ".join(f"{k} {100 * v:+.1f} %" for k, v in delay["moves"].items())
+        failures.append(
+            f"axis {axis.name!r}: the fit points to {what} of {abs(lag):.1f} samples, which "
+            f"moves {moved} (give --max-delay-samples {max(round(abs(lag)), 1)})"
+        )
+    for doubt in (axis.diagnostics or {}).get("log_doubts") or ():
+        failures.append(f"axis {axis.name!r}: {doubt}")
     rest = (axis.diagnostics or {}).get("rest_check") or {}
     if rest.get("failed"):
         failures.append(

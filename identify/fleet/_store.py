@@ -373,9 +373,9 @@ class FleetStore:
         try:
             found = self._db.execute("SELECT value FROM meta WHERE key='schema'").fetchone()
         except sqlite3.DatabaseError as exc:
-            if "no such table" not in str(exc):
+            if "locked" in str(exc) or "busy" in str(exc):
                 raise
-            found = None
+            found = None  # not an SQLite file, or one without a meta table
         if found is None or found[0] != DB_SCHEMA:
             raise DataError(
                 f"fleet database {self.path}: not a fleet database (schema "

@@ -20,6 +20,12 @@ The bounds the design uses, per axis:
 3. **margin**: ``margin`` times the box range's span on both sides (10 % by default, as the
    built-in envelope's tracking-error allowance: a judgement, not a bound).
 
+**Plausibility.** F is what the drive works against besides the modelled inertia and damping,
+so it stays of the order of the drive's own force: a range more than :data:`MAX_FORCE_RATIO`
+times the largest force the log shows the drive applying (``k·|u|``) means that the log does not
+fit the model (input and output swapped, another axis' log, a velocity read as a position, a
+wrong unit), and is refused rather than designed for.
+
 The log also gives the rates the design must cover (the largest ``|q'|`` and ``|q''|`` of the rows)
 and, for a position log, the range the axis travelled. Nothing tells where the axis rests, so
 the at-rest part is the whole range (:mod:`smcid.smc_design.plant._description`).
@@ -41,6 +47,9 @@ from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 
 #: Default margin on both sides, as a share of the widened range's span.
 DEFAULT_MARGIN = 0.1
+#: Largest |F| accepted, as a multiple of the largest drive force the log shows (k |u|): the
+#: disturbances of the built-in SCARA's work logs stay below 1.5 times it.
+MAX_FORCE_RATIO = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,6 +179,7 @@ def estimate_disturbance(
     columns = filtered_columns(log, k=axis.k, cutoff_hz=cutoff_hz, input_timing=axis.input_timing)
     acc, vel = columns.acceleration, columns.velocity
     F = columns.force - axis.J * acc - axis.B * vel
+    _check_plausible(axis, F, columns.force, acc, vel)
     spread = sigma * ((axis.J_stderr or 0.0) * np.abs(acc) + (axis.B_stderr or 0.0) * np.abs(vel))
     low, high = F - spread, F + spread
     box_lo, box_hi = float(low.min()), float(high.max())
@@ -231,6 +241,26 @@ def disturbance_plant(
         )
     plant = PlantDescription(tuple(e.plant_axis() for e in estimates))
     return plant, tuple(estimates)
+
+
+def _check_plausible(
+    axis: AxisModel, F: np.ndarray, force: np.ndarray, acc: np.ndarray, vel: np.ndarray
+) -> None:
+    """DataError when F reaches beyond :data:`MAX_FORCE_RATIO` times the drive's largest
+    logged force (module notes), naming the figures and the likely causes."""
+    drive = float(np.max(np.abs(force)))
+    peak = float(np.max(np.abs(F)))
+    if peak <= MAX_FORCE_RATIO * drive:
+        return
+    inertial = float(np.max(np.abs(axis.J * acc + axis.B * vel)))
+    unit = axis.units.get("Fc") or "force units"
+    raise DataError(
+        f"axis {axis.name!r}: the disturbance F = k u - J q'' - B q' reaches {peak:.4g} {unit}, "
+        f"{peak / drive if drive > 0 else float('inf'):.3g} times the largest drive force the "
+        f"log shows (k |u| = {drive:.4g}; the model's J q'' + B q' reaches {inertial:.4g}): the "
+        f"log does not fit the model (input and output swapped, another axis' log, a velocity "
+        f"read as a position, or a wrong unit?)"
+    )
 
 
 def _check_kind(log: AxisLog, axis: AxisModel) -> None:

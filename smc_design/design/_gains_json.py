@@ -4,8 +4,10 @@
 types and finiteness it rejects what no design can produce and the law would run as nonsense:
 branches in the wrong order (Eq. 15 puts every ``pos`` branch below its bound and the ``neg``
 one above it), ``k, c, eps, ts_s <= 0``, negative widths or gains, inverted ranges, a slope
-outside the file's own box (``c·J_max >= B_min + k·K``), and a boundary layer or load estimate
-that could not run (``phi <= 0``, a start value outside the clamp, ...). Every message names
+outside the file's own box (``c·J_max >= B_min + k·K``), a hierarchy that is not the design's
+(``eps``, ``kp_before_sliding`` against their rule from the file's own D, c, band and box),
+and a boundary layer or load estimate that could not run (``phi <= 0``, a start value outside
+the clamp, ...). Every message names
 the file, the axis and the key, and echoes the value.
 
 **Which law.** ``"smc_law": "boundary-layer"`` requires every axis to carry
@@ -179,7 +181,44 @@ def _axis_violations(axis: AxisGains, required: float) -> list[str]:
                 f"required (the dead zone would not hold the axis at rest)"
             )
     problems += _layer_problems(axis, where)
+    problems += _hierarchy_problems(axis, where)
     return problems + _recorded_margin_problems(axis, achieved, required, where)
+
+
+#: Relative difference from the design's own rule accepted in ``eps`` and ``kp_before_sliding``
+#: (the rounding of a file another program wrote).
+HIERARCHY_TOLERANCE = 1e-6
+
+
+def _hierarchy_problems(axis: AxisGains, where: str) -> list[str]:
+    """``eps`` and ``kp_before_sliding`` against the design's rule from the file's own record
+    (docs/method.md §9.8): ``eps = 1.5 max(D sqrt(c² + 1), sampled_band)`` (a file without
+    ``sampled_band`` must still reach ``1.5 D sqrt(c² + 1)``) and ``kp = c B_min / (2 k)``.
+    An eps far above it makes every axis count as sliding at once (no hierarchy); a kp far
+    above it a P loop faster than the sliding line, saturating the drive."""
+    problems = []
+    zone = 1.5 * axis.dead_zone_D * math.sqrt(axis.c * axis.c + 1.0)
+    eps = 1.5 * max(axis.dead_zone_D * math.sqrt(axis.c * axis.c + 1.0), axis.sampled_band)
+    tol = HIERARCHY_TOLERANCE
+    if axis.sampled_band > 0 and not abs(axis.eps - eps) <= tol * eps:
+        problems.append(
+            f"{where}: eps={axis.eps:.6g} is not the design's 1.5 max(D sqrt(c^2 + 1), "
+            f"sampled_band) = {eps:.6g} (D={axis.dead_zone_D:.6g}, c={axis.c:.6g}, "
+            f"sampled_band={axis.sampled_band:.6g})"
+        )
+    elif not axis.eps >= zone * (1 - tol):
+        problems.append(
+            f"{where}: eps={axis.eps:.6g} is below 1.5 D sqrt(c^2 + 1) = {zone:.6g}: an axis in "
+            f"its dead zone would not count as sliding"
+        )
+    kp = 0.5 * axis.c * axis.B_range[0] / axis.k
+    if not abs(axis.kp_before_sliding - kp) <= tol * abs(kp):
+        problems.append(
+            f"{where}: kp_before_sliding={axis.kp_before_sliding:.6g} is not the design's "
+            f"c B_min / (2 k) = {kp:.6g} (c={axis.c:.6g}, B_min={axis.B_range[0]:.6g}, "
+            f"k={axis.k:.6g})"
+        )
+    return problems
 
 
 def _layer_problems(axis: AxisGains, where: str) -> list[str]:

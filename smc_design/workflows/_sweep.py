@@ -202,7 +202,8 @@ def sweep(
     Raises
     ------
     DataError
-        An unknown parameter or axis, a value < 0 or not finite, no values.
+        An unknown parameter or axis, a value < 0 or not finite, no values, an M1d beyond the
+        drive limit (the plant's ``u_max``, the robot's voltage limit).
     """
     if param not in SWEEP_PARAMS:
         raise DataError(f"param={param!r} must be one of {', '.join(SWEEP_PARAMS)}")
@@ -219,14 +220,50 @@ def sweep(
     # a run's rows: the gains' axes, or the robot's four for gains of some of its axes
     on_robot = plant is None and len(design.axes) != len(AXIS_NAMES)
     rows = [(AXIS_NAMES if on_robot else design.names).index(n) for n in swept]
+    limits = _drive_limits(design, plant, params, swept)
+    variants = [with_value(design, param, v, axes=swept, relative=relative) for v in values]
+    for value, variant in zip(values, variants, strict=True):
+        _check_drive_limit(variant, param, value, limits)  # every value, before any run
     points = []
-    for value in values:
-        variant = with_value(design, param, value, axes=swept, relative=relative)
+    for value, variant in zip(values, variants, strict=True):
         warnings = tuple(replay_warnings(variant, reference=design))
         runs = _runs(variant, plant, trajectories, payloads_kg, params, source)
         points.append(_point(value, warnings, runs, rows))
     where = "plant" if plant is not None else "scara"
     return SweepResult(param, relative, swept, SWEEP_CONTROLLER, where, tuple(points))
+
+
+def _drive_limits(
+    design: GainDesign, plant: PlantDescription | None, params: Any, axes: Sequence[str]
+) -> dict[str, float]:
+    """The drive limit |u| of each swept axis that has one, in the gains' input unit: the
+    plant's ``u_max``, or the built-in robot's voltage limit."""
+    if plant is not None:
+        described = {a.name: a.u_max for a in plant.axes}
+        return {n: float(described[n]) for n in axes if described.get(n) is not None}
+    from smcid.smc_design.plant._params import load_scara_params
+
+    robot = load_scara_params() if params is None else params
+    return {n: float(robot.voltage_limit_v[AXIS_NAMES.index(n)]) for n in axes if n in AXIS_NAMES}
+
+
+def _check_drive_limit(
+    variant: GainDesign, param: str, value: float, limits: dict[str, float]
+) -> None:
+    """DataError when a swept M1d lies beyond the drive's limit: the drive cannot apply it, so
+    the point would validate a law that is not the one run (it saturates)."""
+    if param != "M1d":
+        return
+    for axis in variant.axes:
+        limit = limits.get(axis.name)
+        reach = max(abs(axis.M1d.pos), abs(axis.M1d.neg))
+        if limit is not None and not reach <= limit:
+            raise DataError(
+                f"value={value:g} of M1d puts axis {axis.name}'s M1d at "
+                f"[{axis.M1d.pos:.4g}, {axis.M1d.neg:.4g}], beyond its drive limit "
+                f"|u| <= {limit:g}: the drive cannot apply it; sweep values whose M1d stays "
+                f"inside the limit"
+            )
 
 
 def _runs(

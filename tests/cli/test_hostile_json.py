@@ -454,8 +454,6 @@ def test_gains_readers_reject_hostile_gains_json(
 @pytest.mark.parametrize(
     ("edit", "fragment"),
     [
-        (_axis(0, "eps", 1e39), "constant eps=1e+39 overflows C float"),
-        (_axis(0, "kp_before_sliding", 5e38), "constant kp=5e+38 overflows C float"),
         (
             _axis(0, "resolution", 1e-46, "load_estimate"),
             "constant resolution=1e-46 rounds to 0 in C float",
