@@ -748,7 +748,7 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     type=click.IntRange(0, 100),
     default=0,
     show_default=True,
-    help="IDIM: also try input delays up to this many samples (open-loop logs).",
+    help="IDIM: also try input delays of -D..D samples (negative: the output leads the input).",
 )
 @click.option(
     "--min-fit",
@@ -771,7 +771,9 @@ def identify(log_path: str, **opts: Any) -> None:
     method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
     result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
     the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
-    rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
+    rows, a sample rate below 50 Hz or above 200 kHz: a time column in another unit, see
+    --time-unit; an input in V beyond 1000 V; an input delay the fit points to, see
+    --max-delay-samples).
     """
     from smcid.identify._estimate import identify_logs
     from smcid.identify._quality import quality_verdict
@@ -1588,7 +1590,9 @@ def fleet() -> None:
     show_default=True,
     help="Logs per database transaction.",
 )
-@click.option("--retry-failed", is_flag=True, help="Try the logs in the failures table again.")
+@click.option(
+    "--retry-failed", is_flag=True, help="Try again the failed logs that MANIFEST.csv lists."
+)
 def fleet_identify(
     manifest_path: str,
     config_path: str,
@@ -1607,7 +1611,8 @@ def fleet_identify(
     Runs on a new local Dask cluster (--workers N, default one per core), on a running one
     (--scheduler tcp://HOST:8786), or in this process (--serial). Re-runs skip logs whose
     content hash is stored; a killed run loses only its uncommitted batch. A log that fails
-    is recorded in the failures table; exit 3 if any did.
+    is recorded in the failures table, an axis that smcid identify would exit 3 on is stored
+    with its flags; exit 3 if any. --db is a file name (never a URI).
     """
     from smcid.identify.fleet._config import read_fleet_config
     from smcid.identify.fleet._manifest import read_manifest
