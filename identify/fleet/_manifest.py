@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 import stat
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -151,8 +152,17 @@ def _log_path(where: str, folder: Path, field: str) -> Path:
     it is not a regular file."""
 
     def resolved(text: str) -> Path:
+        if "\0" in text:
+            raise DataError(f"{where}, column 'path': {text!r} holds a NUL character")
         log = Path(text)
-        return (log if log.is_absolute() else folder / log).resolve()
+        log = log if log.is_absolute() else folder / log
+        try:
+            return log.resolve()
+        except RuntimeError:  # Python 3.11: "Symlink loop from ..."
+            raise DataError(
+                f"{where}, column 'path': {str(log)!r} is a symlink loop (its links point at "
+                f"each other)"
+            ) from None
 
     stripped = resolved(field.strip())
     exact = resolved(field) if field != field.strip() and field else stripped
@@ -163,6 +173,12 @@ def _log_path(where: str, folder: Path, field: str) -> Path:
         )
     log = exact if exact.exists() else stripped
     if not log.exists():
+        listed = folder / field.strip()
+        if listed.is_symlink():
+            raise DataError(
+                f"{where}, column 'path': {str(listed)!r} is a symlink to "
+                f"{os.readlink(listed)!r}, which does not exist"
+            )
         raise DataError(f"{where}, column 'path': log file {str(log)!r} not found")
     mode = log.stat().st_mode
     if stat.S_ISDIR(mode):

@@ -543,3 +543,23 @@ def test_a_retried_run_gives_the_database_of_one_run(fleet, tmp_path, executor):
         assert table_rows(halves, table, ignore=TIMESTAMPS) == table_rows(
             whole, table, ignore=TIMESTAMPS
         )
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (
+            lambda d: (os.symlink("b.csv", d / "a.csv"), os.symlink("a.csv", d / "b.csv")),
+            "is a symlink loop",
+        ),
+        (lambda d: os.symlink("gone.csv", d / "a.csv"), "is a symlink to 'gone.csv', which does"),
+        (lambda d: (d / "a.csv").mkdir(), "is a folder, not a log file"),
+    ],
+)
+def test_a_path_that_is_no_log_file_is_named_as_such(fleet, tmp_path, make, message):
+    """Before: a symlink loop was a traceback (RuntimeError), a dangling link 'not found'."""
+    make(fleet)
+    rows = manifest_rows(fleet)
+    write_manifest(fleet, [*rows, ("a.csv", "r000", "2025-02-01")], "manifest.csv")
+    error = one_line_error(run(fleet, tmp_path / "f.sqlite", "--serial"))
+    assert "line 6, column 'path'" in error and message in error
