@@ -389,12 +389,13 @@ def test_a_fifo_row_is_named_as_such(fleet, tmp_path):
 
 @pytest.mark.parametrize("executor", EXECUTORS)
 def test_a_lock_held_for_a_while_is_waited_for(fleet, tmp_path, executor):
-    """Before: 'database is locked' as a traceback, with no busy timeout or retry."""
+    """Before: 'database is locked' as a traceback once a lock outlasted sqlite3's default
+    5 s; now a write waits up to 60 s (held here for 7 s)."""
     db = tmp_path / "fleet.sqlite"
     FleetStore(db).close()
     holder = sqlite3.connect(db, isolation_level=None, check_same_thread=False)
     holder.execute("BEGIN IMMEDIATE")
-    release = threading.Timer(1.5, lambda: holder.execute("ROLLBACK"))
+    release = threading.Timer(7.0, lambda: holder.execute("ROLLBACK"))
     release.start()
     try:
         result = run(fleet, db, *executor)
