@@ -133,20 +133,41 @@ def _dropout(y: np.ndarray) -> tuple[int, int, float] | None:
 
 def _reset(y: np.ndarray, smallest: float, largest: float) -> tuple[int, float, float] | None:
     """(row after the jump, jump, ratio to the nearby steps) of the largest one-row step of a
-    position when it is a reset (see the module notes), else None."""
+    position when it is a reset (see the module notes), else None. The largest step is found a
+    block at a time; only a candidate (a step beyond the range share, rare) is looked at closer."""
     if y.size < 2 * RESET_WINDOW + 2:
         return None
-    step = np.abs(np.diff(y))
-    at = int(np.argmax(step))
-    jump = float(step[at])
+    at, jump = _largest_step(y)
     if not jump > RESET_RANGE_SHARE * (largest - smallest):
         return None
-    nearby = np.r_[step[max(at - RESET_WINDOW, 0) : at], step[at + 1 : at + 1 + RESET_WINDOW]]
-    stride = max(step.size // SUBSAMPLE, 1)
-    usual = float(np.percentile(step[::stride], 90.0))
-    moving = step[step > 0]
+    lo, hi = max(at - RESET_WINDOW, 0), min(at + 2 + RESET_WINDOW, y.size)
+    around = np.abs(np.diff(y[lo:hi]))
+    nearby = np.delete(around, at - lo)
+    stride = max((y.size - 1) // SUBSAMPLE, 1)
+    sample = np.abs(y[1::stride] - y[:-1:stride])
+    usual = float(np.percentile(sample, 90.0))
+    moving = sample[sample > 0]
     quantum = float(moving.min()) if moving.size else 0.0
     reference = max(float(nearby.max()) if nearby.size else 0.0, usual)
     if jump > RESET_JUMP * reference and jump > RESET_QUANTA * quantum:
         return at + 1, jump, jump / reference if reference > 0 else float("inf")
     return None
+
+
+#: Samples per block of the largest-step pass (cache-sized temporaries).
+_BLOCK = 1 << 16
+
+
+def _largest_step(y: np.ndarray) -> tuple[int, float]:
+    """Index i and size of the largest |y[i+1] - y[i]|, a block at a time."""
+    best, where = -1.0, 0
+    steps = np.empty(min(_BLOCK, y.size - 1))
+    for start in range(0, y.size - 1, _BLOCK):
+        stop = min(start + _BLOCK, y.size - 1)
+        block = steps[: stop - start]
+        np.subtract(y[start + 1 : stop + 1], y[start:stop], out=block)
+        np.abs(block, out=block)
+        i = int(np.argmax(block))
+        if block[i] > best:
+            best, where = float(block[i]), start + i
+    return where, best
