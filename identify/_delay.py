@@ -29,14 +29,16 @@ from ._leastsq import LeastSquaresFit, least_squares
 if TYPE_CHECKING:
     from ._logs import AxisLog
 
-#: Standard errors by which the delay must differ from 0 to count.
-DELAY_SIGMAS = 4.0
+#: Standard errors by which the delay must differ from 0 to count. In a closed loop the
+#: measurement noise fed back into u leans the derivative column: on 40 clean closed-loop logs
+#: of the fleet's simulator (20 with stiction) the delay it pointed to reached 9.3 standard
+#: errors and 23 % of the residual variance, where 2- and 5-sample delays without friction
+#: reached 13 to 300 standard errors and 37 to 99 %.
+DELAY_SIGMAS = 12.0
 #: Relative move of J or B that a delay must cause to fail the check.
 DELAY_TOLERANCE = 0.01
-#: Share of the fit's residual variance the delay must explain: a real delay is the residual's
-#: main structure (a sample of delay explains a quarter to all of it on simulated logs), where
-#: a closed loop's noise feedback or stiction lean the derivative column by a few percent.
-DELAY_EXPLAINED = 0.25
+#: Share of the fit's residual variance the delay must explain (see DELAY_SIGMAS).
+DELAY_EXPLAINED = 0.3
 
 
 @dataclass(frozen=True)
