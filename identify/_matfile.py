@@ -257,17 +257,23 @@ def vector(path: Path, name: str, values: np.ndarray) -> np.ndarray:
 
 def matrix_column(path: Path, ref: Reference, values: np.ndarray) -> np.ndarray:
     """Column ``ref.column`` (from 1) of the n x k matrix ``values``, as float64."""
-    name = ".".join(ref.parts)
-    if values.dtype.kind not in "biuf":
-        raise DataError(
-            f"{path}: {ref.text!r}: {name} holds {values.dtype} values; a column must be real "
-            f"numbers"
-        )
     if values.ndim == 1:
         values = values[:, None]
-    if values.ndim != 2:
-        raise DataError(f"{path}: {ref.text!r}: {name} has shape {values.shape}, not n x k")
-    rows, cols = values.shape
+    _check_column(path, ref, values.shape, values.dtype)
+    return np.ascontiguousarray(values[:, ref.column - 1], dtype=np.float64)
+
+
+def _check_column(path: Path, ref: Reference, shape: tuple[int, ...], dtype: np.dtype) -> None:
+    """DataError unless column ``ref.column`` of a real n x k matrix of ``shape`` exists and
+    the matrix holds its signals in columns (more rows than columns)."""
+    name = ".".join(ref.parts)
+    if dtype.kind not in "biuf":
+        raise DataError(
+            f"{path}: {ref.text!r}: {name} holds {dtype} values; a column must be real numbers"
+        )
+    if len(shape) != 2:
+        raise DataError(f"{path}: {ref.text!r}: {name} has shape {shape}, not n x k")
+    rows, cols = shape
     if ref.column > cols:
         raise DataError(
             f"{path}: {ref.text!r}: {name} is {rows} x {cols}: it has no column {ref.column}"
@@ -277,7 +283,6 @@ def matrix_column(path: Path, ref: Reference, values: np.ndarray) -> np.ndarray:
             f"{path}: {ref.text!r}: {name} is {rows} x {cols}, more columns than rows: are its "
             f"signals in rows? Transpose it ({name} = {name}.') so that each column is one"
         )
-    return np.ascontiguousarray(values[:, ref.column - 1], dtype=np.float64)
 
 
 # ---- version 5: the size a variable decodes to, from its headers -------------------------------
@@ -520,27 +525,10 @@ def _hdf5_dataset(path: Path, ref: Reference, node: Any, h5py: Any) -> Any:
 def _hdf5_values(path: Path, ref: Reference, dataset: Any) -> np.ndarray:
     if ref.column is None:
         return vector(path, ref.text, dataset[()])
-    # MATLAB writes an n x k matrix column-major: h5py shows it k x n.
-    shape = dataset.shape
-    if len(shape) != 2:
-        raise DataError(f"{path}: {ref.text!r} has shape {shape[::-1]}, not n x k")
-    cols, rows = shape
-    matrix_view = _Transposed(dataset, rows, cols)
-    return matrix_column(path, ref, matrix_view.column_matrix(ref.column))
-
-
-@dataclass(frozen=True)
-class _Transposed:
-    """An HDF5 dataset holding a MATLAB n x k matrix (k x n in HDF5 order)."""
-
-    dataset: Any
-    rows: int
-    cols: int
-
-    def column_matrix(self, column: int) -> np.ndarray:
-        """An n x k stand-in with only ``column`` read: the checks see the true shape."""
-        if column > self.cols or self.cols > self.rows:
-            return np.zeros((self.rows, self.cols), dtype=np.float64)
-        out = np.zeros((self.rows, column), dtype=np.float64)
-        out[:, column - 1] = self.dataset[column - 1, :]
-        return out
+    # MATLAB writes an n x k matrix column-major: h5py shows it k x n, and reads one row of it.
+    shape = tuple(dataset.shape)
+    if len(shape) == 1:
+        shape = (1, shape[0])
+    _check_column(path, ref, shape[::-1], dataset.dtype)
+    row = dataset[ref.column - 1] if len(dataset.shape) == 2 else dataset[()]
+    return np.ascontiguousarray(row, dtype=np.float64)
