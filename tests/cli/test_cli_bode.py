@@ -101,7 +101,12 @@ def test_invalid_model_file_is_an_error(files, tmp_path):
 
 
 def test_one_file_per_axis_for_several_axes(files, tmp_path):
-    _, log, _ = files
+    _, one, _ = files
+    # Two axes need two output columns (one column is one axis): the second a copy of v.
+    lines = one.read_text().splitlines()
+    log = tmp_path / "two.csv"
+    log.write_text("\n".join(f"{line},{line.rsplit(',', 1)[1]}" for line in lines) + "\n")
+    log.write_text(log.read_text().replace("time_s,u,v,v", "time_s,u,v,v2", 1))
     res = _run(
         [
             "identify",
@@ -113,7 +118,7 @@ def test_one_file_per_axis_for_several_axes(files, tmp_path):
             "--input-col",
             "u",
             "--output-col",
-            "v",
+            "v2",
             "--axis",
             "a",
             "--axis",
@@ -126,4 +131,4 @@ def test_one_file_per_axis_for_several_axes(files, tmp_path):
         ]
     )
     assert res.exit_code == 0, res.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bode_a.svg", "bode_b.svg"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bode_a.svg", "bode_b.svg", "two.csv"]

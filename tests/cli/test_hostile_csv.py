@@ -163,12 +163,13 @@ def _bad_files():
         ),
         "one cell of 1e308": (
             with_row(500, f"{cells(500)[0]},{cells(500)[1]},1e308"),
-            r"line 502 \(t = 0.5 s\), output column 'q': 1e\+308 lies far outside the rest of "
-            r"the column \(\[-0.2253, 0.0215718\]\): a spike \(1 such row\(s\)\)",
+            r"line 502 \(t = 0.5 s\), axis 'axis1', output column 'q': 1e\+308 lies far outside "
+            r"the rest of the column \(\[-0.2253, 0.0215718\]\): a spike \(1 such row\(s\)\)",
         ),
         "a spike": (
             with_row(999, f"{cells(999)[0]},{cells(999)[1]},3.5"),
-            r"line 1001 \(t = 0.999 s\), output column 'q': 3.5 lies far outside .*a spike",
+            r"line 1001 \(t = 0.999 s\), axis 'axis1', output column 'q': 3.5 lies far outside "
+            r".*a spike",
         ),
         "a dropout (a block of zeros)": (
             _text(
@@ -179,7 +180,8 @@ def _bad_files():
                     *body[1200:],
                 ]
             ),
-            r"line 802 \(t = 0.8 s\) to line 1201 \(t = 1.199 s\), output column 'q': 400 rows "
+            r"line 802 \(t = 0.8 s\) to line 1201 \(t = 1.199 s\), axis 'axis1', output column "
+            r"'q': 400 rows "
             r"of exact zeros that the output jumps into and out of \(\d+ times its usual step\): "
             r"a logger dropout",
         ),
