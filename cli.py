@@ -15,6 +15,7 @@ from typing import Any
 import click
 
 from smcid._clikit import (
+    CliError,
     FiniteFloat,
     InputFile,
     OutputFile,
@@ -252,7 +253,21 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The CSV column and unit options shared by ``identify``, ``bode``, ``compare`` and
     ``design --disturbance-log``."""
     options = [
-        once("--time-col", default="time_s", show_default=True, help="Time column."),
+        once(
+            "--time-col",
+            default="time_s",
+            show_default=True,
+            help="Time column. In a .mat log: a variable, a column of a matrix by number "
+            "from 1 as in MATLAB (data:1), or a structure's field (a Simulink export's "
+            "sig.time); the same for --input-col and --output-col (data:5, sig:2).",
+        ),
+        once(
+            "--fs",
+            "fs_hz",
+            type=FiniteFloat(min=0.0, min_open=True),
+            default=None,
+            help="Sampling rate, Hz, of a log without a time column (row n at n/fs s).",
+        ),
         once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
         click.option(
             "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
@@ -314,6 +329,12 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
     except DataError as exc:
         raise click.UsageError(str(exc)) from None
+    if columns["fs_hz"] is not None:
+        source = click.get_current_context().get_parameter_source("time_col")
+        if source is not None and source.name != "DEFAULT":
+            raise click.UsageError(
+                "give --time-col or --fs (a log without a time column), not both"
+            )
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
     if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
@@ -330,6 +351,7 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         output_kind=columns["output_kind"],
         input_unit=columns["input_unit"],
         jitter_tol=columns["jitter_tol"],
+        fs_hz=columns["fs_hz"],
     )
 
 
@@ -515,7 +537,7 @@ def _friction_option(family: str, no_friction: bool) -> str:
     type=click.IntRange(0, 100),
     default=0,
     show_default=True,
-    help="IDIM: also try input delays up to this many samples (open-loop logs).",
+    help="IDIM: also try input delays of -D..D samples (negative: the output leads the input).",
 )
 @click.option(
     "--min-fit",
@@ -547,8 +569,9 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     .mat (v4-v7.3) or .parquet. Exit 3 after writing the result when a quality check fails
     (fit below --min-fit, a J/B standard error above 20 %, the IDIM sensitivity check: an
     estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
-    and by more than --tolerance, or a sample rate below 50 Hz: a time column in ms read as s,
-    see --time-unit).
+    and by more than --tolerance; a sample rate below 50 Hz or above 200 kHz: a time column in
+    another unit, see --time-unit; an input in V beyond 1000 V; an input delay the fit points
+    to, see --max-delay-samples).
 
     With --pool and several LOGs (repeated runs of one test, same columns): each run is
     identified alike and the runs are pooled per axis; every run's value and the between-run
@@ -1481,7 +1504,9 @@ def fleet() -> None:
     show_default=True,
     help="Logs per database transaction.",
 )
-@click.option("--retry-failed", is_flag=True, help="Try the logs in the failures table again.")
+@click.option(
+    "--retry-failed", is_flag=True, help="Try again the failed logs that MANIFEST.csv lists."
+)
 def fleet_identify(
     manifest_path: str,
     config_path: str,
@@ -1500,7 +1525,8 @@ def fleet_identify(
     Runs on a new local Dask cluster (--workers N, default one per core), on a running one
     (--scheduler tcp://HOST:8786), or in this process (--serial). Re-runs skip logs whose
     content hash is stored; a killed run loses only its uncommitted batch. A log that fails
-    is recorded in the failures table; exit 3 if any did.
+    is recorded in the failures table, an axis that smcid identify would exit 3 on is stored
+    with its flags; exit 3 if any. --db is a file name (never a URI).
     """
     from smcid.identify.fleet._config import read_fleet_config
     from smcid.identify.fleet._manifest import read_manifest
@@ -1512,23 +1538,31 @@ def fleet_identify(
     tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
     with contextlib.ExitStack() as stack:
         store = stack.enter_context(FleetStore(db_path))
-        if retry_failed:
-            store.forget_failures()
         client = (
             None
             if serial
             else stack.enter_context(dask_client(workers=workers, scheduler=scheduler))
         )
         progress = stack.enter_context(StageProgress())
-        summary = identify_fleet(
-            tasks,
-            store,
-            client=client,
-            batch_size=batch_size,
-            progress=lambda done, total: progress("identify", done, total),
-        )
+        try:
+            summary = identify_fleet(
+                tasks,
+                store,
+                client=client,
+                batch_size=batch_size,
+                progress=lambda done, total: progress("identify", done, total),
+                retry_failed=retry_failed,
+            )
+        except KeyboardInterrupt:
+            counts = store.counts()
+            raise CliError(
+                f"interrupted: {counts['logs']} log(s) and {counts['failures']} failure row(s) "
+                f"are stored in {db_path}; run the same command again to go on"
+            ) from None
         result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
     emit_json(result, None)
+    for warning in summary.warnings:
+        click.echo(f"Warning: {warning}", err=True)
     finish(summary.verdict())
 
 
@@ -1579,6 +1613,19 @@ def fleet_drift(
             f"from {alarm.onset[:10]} (flagged {alarm.alarm_at[:10]})",
             err=True,
         )
+    if report.flagged:
+        click.echo(
+            f"Warning: {report.flagged} estimate(s) stored with quality flags left out of the "
+            f"baselines, the scatter and the detector (see the flags column of estimates)",
+            err=True,
+        )
+    if report.unreadable:
+        click.echo(
+            f"Warning: {report.unreadable} estimate(s) left out: a stored value is not a finite "
+            f"number (or a standard error is negative)",
+            err=True,
+        )
+    finish(report.verdict())
 
 
 if __name__ == "__main__":

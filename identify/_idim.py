@@ -39,6 +39,7 @@ import numpy as np
 
 from smcid._common.errors import DataError, InsufficientExcitationError
 
+from ._delay import DelayCheck, check_delay, delay_warnings, search_delays
 from ._filterbank import (
     FilterBank,
     butterworth_power,
@@ -71,13 +72,10 @@ from ._sensitivity import (
     choose_band,
     ladder_fits,
 )
-from ._timing_check import TimingRefit, check_timing
 from ._tolerance import Tolerance
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
-#: Extra input delays (samples) the timing refits of the sensitivity check try.
-TIMING_DELAYS = 3
 #: How the force at sample n is formed from the recorded input (docs/method.md §6.6):
 #: "held" (u[n] held over [t_n, t_n+1), the force at t_n is (u[n-1] + u[n]) / 2) or
 #: "sample" (the force at t_n is k u[n], the textbook IDIM).
@@ -150,6 +148,7 @@ class IdimResult(ParameterView):
     near_zero_share: float | None = None
     friction_negligible: bool | None = None
     rest: tuple[float, float, int] | None = None
+    delay_check: DelayCheck | None = None
     family: FamilyFit | None = None
     selection: Selection | None = None
     stribeck_search: dict[str, Any] | None = None
@@ -191,6 +190,8 @@ class IdimResult(ParameterView):
             out["asymmetric_friction"] = dict(self.asymmetric)
         if self.sensitivity is not None:
             out["sensitivity"] = self.sensitivity
+        if self.delay_check is not None:
+            out["delay_check"] = self.delay_check.to_dict()
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -358,7 +359,9 @@ def identify_idim(
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
-    delay, target, fit, force = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
+    delay, target, fit, force, delay_check = _best_delay(
+        log, filters, regressor, grid, names, max_delay_samples
+    )
     one_sign = rows is not None and rows.one_sign
     asym = None
     parallel = None
@@ -406,12 +409,7 @@ def identify_idim(
         rows = dataclasses.replace(rows, velocity=None)  # the families no longer need it
     band_ratio, notes, checked = 1.0, [], None
     negligible = None
-    timing: tuple[TimingRefit, ...] = ()
     if sensitivity:
-        alternatives = _timing_alternatives(log, filters, grid, delay, input_timing, k)
-        timing = check_timing(
-            regressor, names, target, fit, alternatives, log.name, tolerance or Tolerance()
-        )
         friction_columns = [] if rows is None else [None] if one_sign else [rows.coulomb_all, None]
         filtered = FilteredRows(
             columns=[*full_columns, *friction_columns, *(column for _, column in extra)],
@@ -459,11 +457,6 @@ def identify_idim(
             # The rows near zero velocity could not be left out to check them, and the axis
             # rests over much of the log: fail. (Brief stops at reversals alone do not.)
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
-        checked = dataclasses.replace(
-            checked,
-            timing=timing,
-            causes=(*checked.causes, *(("timing",) if any(t.failed for t in timing) else ())),
-        )
     if family.family != "none":
         family = dataclasses.replace(
             family, fit=fit, violations=physical_violations(family.family, fit)
@@ -480,11 +473,7 @@ def identify_idim(
         *_warnings(fit, closed_loop=closed_loop_warning, one_sign=one_sign),
         *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
-        *(
-            t.describe() + ": check the drive's delay and --input-timing"
-            for t in timing
-            if t.failed
-        ),
+        *delay_warnings(delay, delay_check),
     )
     return IdimResult(
         parameters=parameters,
@@ -504,6 +493,7 @@ def identify_idim(
         near_zero_share=None if rows is None else rows.reach_share,
         friction_negligible=negligible,
         rest=rest,
+        delay_check=delay_check,
         family=None if one_sign else family,
         selection=None if outcome is None else outcome.selection,
         stribeck_search=None if outcome is None else outcome.search,
@@ -627,9 +617,7 @@ def _design(
         first=first,
         derivative_taps=derivative_taps,
         force_taps=force_taps,
-        bank=FilterBank.for_filters(
-            nd, overlap=half + 1 + delays + TIMING_DELAYS + butterworth_tail(cutoff / fs)
-        ),
+        bank=FilterBank.for_filters(nd, overlap=half + 1 + delays + butterworth_tail(cutoff / fs)),
         edge=half + math.ceil(4.0 * fs / cutoff),
         main_lobe=math.ceil(2.0 * fs / parallel_hz),
         band_hz=parallel_hz,
@@ -655,11 +643,11 @@ def _output_columns(log: AxisLog, filters: _Filters, *, friction: bool) -> list[
 def _rows(n_samples: int, filters: _Filters, delays: int) -> tuple[slice, np.ndarray]:
     """The samples away from the filter edges, and the rows (samples 0, nd, 2 nd, ...) in them.
 
-    At the start the longest input delay tried (``delays``) is dropped too, so that no delayed
-    force reaches before the log.
+    At either end the longest input delay tried (``delays``, either way) is dropped too, so
+    that no delayed force reaches beyond the log.
     """
     nd = filters.decimation
-    kept = slice(filters.edge + delays, n_samples - filters.edge)
+    kept = slice(filters.edge + delays, n_samples - filters.edge - delays)
     keep = np.zeros(-(-n_samples // nd), dtype=bool)
     keep[-(-kept.start // nd) : -(-kept.stop // nd)] = True
     return kept, keep
@@ -681,27 +669,35 @@ def _best_delay(
     grid: np.ndarray | slice,
     names: list[str],
     delays: int,
-) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray]:
-    """The input delay (samples, 0..delays) whose force the regressor explains best, that
-    force at the rows, its least-squares fit, and that force at every grid row.
+) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray, DelayCheck | None]:
+    """The input delay (samples, -delays..delays: :func:`smcid.identify._delay.search_delays`)
+    whose force the regressor explains best, that force at the rows, its least-squares fit,
+    that force at every grid row, and (no delay searched) the check for one
+    (:func:`smcid.identify._delay.check_delay`).
 
-    Drives may apply u a few samples late; all the delayed forces come from one pass over u.
-    The force goes through the output's zero-phase Butterworth too, so that the linear model
-    holds exactly: the Butterworth bends the top of the band (0.4 % at half its cut-off),
-    enough to bias J in a closed loop whose acceleration sits there.
+    All the delayed forces come from one pass over u. The force goes through the output's
+    zero-phase Butterworth too, so that the linear model holds exactly: the Butterworth bends
+    the top of the band (0.4 % at half its cut-off), enough to bias J in a closed loop whose
+    acceleration sits there.
     """
-    bank, half = filters.bank, filters.half
+    bank, half, nd = filters.bank, filters.half, filters.decimation
     smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
+    shifts = range(-delays, delays + 1)
     force_filters = [
-        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), filters.decimation)
-        for d in range(delays + 1)
+        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), nd) for d in shifts
     ]
+    if delays == 0:
+        derivative_taps = np.convolve(filters.force_taps, filters.first)
+        force_filters.append((smoothing * bank.fir_response(derivative_taps, half), nd))
     forces = bank.filter(log.u, force_filters)
-    fits = [
-        (d, force[grid], least_squares(regressor, force[grid], names, log.name), force)
-        for d, force in enumerate(forces)
-    ]
-    return min(fits, key=lambda item: item[2].relative_error_norm)
+    derivative = forces.pop() if delays == 0 else None
+    delay, target, fit, force = search_delays(
+        log, list(zip(shifts, forces, strict=True)), regressor, grid, names
+    )
+    check = None
+    if derivative is not None:
+        check = check_delay(log, derivative[grid], regressor, target, names, fit)
+    return delay, target, fit, force, check
 
 
 def _coulomb_at_every_row(velocity: np.ndarray, keep: np.ndarray, filters: _Filters) -> np.ndarray:
@@ -711,37 +707,6 @@ def _coulomb_at_every_row(velocity: np.ndarray, keep: np.ndarray, filters: _Filt
         np.sign(velocity), filters.taps, np.flatnonzero(keep), filters.decimation, filters.bank
     )
     return out
-
-
-def _timing_alternatives(
-    log: AxisLog,
-    filters: _Filters,
-    grid: np.ndarray | slice,
-    delay: int,
-    input_timing: str,
-    k: float,
-) -> list[tuple[str, float, np.ndarray]]:
-    """The force at the rows with the other input timing, and with 1..TIMING_DELAYS samples
-    more delay (label, shift in samples, force), for :func:`smcid.identify._timing_check.
-    check_timing`."""
-    bank, half = filters.bank, filters.half
-    smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
-    other = "sample" if input_timing == "held" else "held"
-    other_taps = k * (np.convolve(filters.taps, [0.5, 0.5]) if other == "held" else filters.taps)
-    specs = [(f"--input-timing {other}", 0.5 if other == "sample" else -0.5, other_taps, delay)]
-    specs += [
-        (f"{d} sample{'s' if d > 1 else ''} more delay", float(d), filters.force_taps, delay + d)
-        for d in range(1, TIMING_DELAYS + 1)
-    ]
-    responses = [
-        (smoothing * bank.fir_response(taps, half - 1 - lag), filters.decimation)
-        for _, _, taps, lag in specs
-    ]
-    forces = bank.filter(log.u, responses)
-    return [
-        (label, shift, force[grid])
-        for (label, shift, _, _), force in zip(specs, forces, strict=True)
-    ]
 
 
 def _parameters(fit: LeastSquaresFit, rows: FrictionRows | None) -> ParameterEstimate:

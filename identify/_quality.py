@@ -19,6 +19,10 @@ MAX_RELATIVE_STDERR = 0.2
 #: servo drives log at hundreds of Hz or more, and a time column in ms read as s turns a 1 kHz
 #: log into 1 Hz, scaling J by 1e6 and B by 1e3 with an otherwise perfect fit.
 MIN_FS_HZ = 50.0
+#: Above this sample rate (Hz) likewise: a time column in s read as ms (or ms as us) turns a
+#: 1 kHz log into 1 MHz, scaling J by 1e-6 and B by 1e-3; drives' current loops, the fastest
+#: logged, run at tens of kHz.
+MAX_FS_HZ = 200_000.0
 
 
 def fit_percent(measured: np.ndarray, predicted: np.ndarray) -> float:
@@ -57,7 +61,7 @@ def quality_failures(
     ``max_relative_stderr`` (an unknown standard error passes), the IDIM sensitivity check
     (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), and that the axis did not
     stick through the log (``diagnostics["rest_check"]``, :mod:`smcid.identify._rest`), and that the
-    log's sample rate is one a servo log has (at least ``MIN_FS_HZ``).
+    log's sample rate is one a servo log has (``MIN_FS_HZ`` to ``MAX_FS_HZ``).
     """
     failures = physical_failures(axis)
     if axis.fs_hz < MIN_FS_HZ:
@@ -65,6 +69,12 @@ def quality_failures(
             f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is below {MIN_FS_HZ:g} Hz, slow for "
             "a servo log: if the time column is in ms or us, give --time-unit ms or us (read "
             "as s, a time in ms makes J 1e6 and B 1e3 times too large)"
+        )
+    if axis.fs_hz > MAX_FS_HZ:
+        failures.append(
+            f"axis {axis.name!r}: fs_hz={axis.fs_hz:.3g} Hz is above {MAX_FS_HZ:g} Hz, fast for "
+            "a servo log: if the time column is in s (or ms), give --time-unit s (or ms) (read "
+            "as ms, a time in s makes J 1e6 and B 1e3 times too small)"
         )
     fit = axis.fit_percent
     if fit is None or not fit >= min_fit_percent:
@@ -87,6 +97,17 @@ def quality_failures(
                 f"axis {axis.name!r}: {key}_stderr={err:.3g} exceeds "
                 f"{100 * max_relative_stderr:g} % of {key}={value:.6g}"
             )
+    delay = (axis.diagnostics or {}).get("delay_check") or {}
+    if delay.get("failed"):
+        lag = delay["delay_samples"]
+        what = "an input delay" if lag > 0 else "the output leading the input (acausal)"
+        moved = ", ".join(f"{k} {100 * v:+.1f} %" for k, v in delay["moves"].items())
+        failures.append(
+            f"axis {axis.name!r}: the fit points to {what} of {abs(lag):.1f} samples, which "
+            f"moves {moved} (give --max-delay-samples {max(round(abs(lag)), 1)})"
+        )
+    for doubt in (axis.diagnostics or {}).get("log_doubts") or ():
+        failures.append(f"axis {axis.name!r}: {doubt}")
     rest = (axis.diagnostics or {}).get("rest_check") or {}
     if rest.get("failed"):
         failures.append(f"axis {axis.name!r}: {_rest_failure(rest)}")
@@ -101,13 +122,6 @@ def _sensitivity_failure(sensitivity: dict) -> str:
         f"of {f['relative_to']}, {f['sigmas']:.1f} standard errors; tolerance {100 * share:g} %)"
         for f in sensitivity.get("failures") or []
         if (share := (sensitivity.get("tolerance") or {}).get(f["name"])) and f["limit"] > 0
-    ]
-    moves += [
-        f"the force fits better with {t['label']} ({t['better_sigmas']:.1f} standard errors), "
-        "which moves "
-        + ", ".join(f"{name} by {100 * move:+.2g} %" for name, move in t["moves"].items())
-        for t in sensitivity.get("timing") or []
-        if t.get("failed")
     ]
     if moves:
         return f"sensitivity check failed ({causes}: {'; '.join(moves)})"

@@ -98,11 +98,6 @@ CAUSES = {
         "hold beyond 5 standard errors, move J or B beyond their tolerance; fit friction "
         "(--friction auto)"
     ),
-    "timing": (
-        "the input acts at another instant than the fit assumes: a drive delay "
-        "(--max-delay-samples) or the other input timing (--input-timing); J absorbs about B "
-        "times the shift"
-    ),
     "zero_velocity": (
         "friction model inadequate at low speed: the estimates depend on the rows near zero "
         "velocity (stiction or Stribeck friction is not Fc sign(q')); a velocity-biased "
@@ -230,7 +225,6 @@ class Sensitivity:
     friction_negligible: bool | None = None
     failures: tuple[Failure, ...] = ()
     tolerance: Tolerance = field(default_factory=Tolerance)
-    timing: tuple[Any, ...] = ()
 
     @property
     def failed(self) -> bool:
@@ -242,10 +236,7 @@ class Sensitivity:
         """One warning per cause, naming the moves that failed with their figures."""
         out = []
         for cause in self.causes:
-            if cause == "timing":
-                moves = "; ".join(t.describe() for t in self.timing if t.failed)
-            else:
-                moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
+            moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
             why = f"sensitivity check failed ({moves})" if moves else "sensitivity check failed"
             out.append(
                 f"{why}: {CAUSES[cause]}; the model-error term in diagnostics.sensitivity "
@@ -273,7 +264,6 @@ class Sensitivity:
                 f"parameter (band refits: over 1 - ratio^2, a zero band); 0 without one"
             ),
             "failures": [f.to_dict() for f in self.failures],
-            "timing": [t.to_dict() for t in self.timing],
             "moved_sigmas": dict(self.moved_sigmas),
             "model_error": dict(self.model_error),
             "total_stderr": self.total_stderr(stderr),

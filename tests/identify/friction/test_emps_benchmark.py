@@ -65,12 +65,9 @@ def test_the_textbook_conventions_land_near_the_published_values_or_name_the_fri
     moves = _sigmas(axis, SYMMETRIC)
     sensitivity = axis["diagnostics"]["sensitivity"]
     if any(abs(m) > 2.0 for m in moves.values()):
-        # For the friction model's inadequacy (the axis' friction is asymmetric), and for
-        # the timing: the held convention fits this drive's force better (B moves 1.1 %).
-        assert res.exit_code == 3 and "zero_velocity" in sensitivity["causes"], moves
-        assert set(sensitivity["causes"]) <= {"zero_velocity", "timing"}
-        best = max(sensitivity["timing"], key=lambda t: t["better_sigmas"])
-        assert "timing" not in sensitivity["causes"] or best["label"] == "--input-timing held"
+        # Only for the friction model's inadequacy (the axis' friction is asymmetric).
+        assert res.exit_code == 3 and sensitivity["causes"] == ["zero_velocity"], moves
+        assert not axis["diagnostics"]["delay_check"]["failed"]
     assert sensitivity["total_stderr"]["J"] <= 0.02 * axis["J"]
     # The exclusion drops rows where the velocity is near zero, not the rows beside them.
     diagnostics = axis["diagnostics"]
