@@ -75,12 +75,13 @@ def test_own_two_axis_machine_identified_designed_and_validated(tmp_path):
             "--axis", name, "--output-unit", unit, "--gain", plant.k, "--method", "idim",
             "-o", out,
         )  # fmt: skip
-        # Stiction (Fs > Fc) at every reversal: the zero-velocity sensitivity check says the
-        # friction model is inadequate at low speed (exit 3, model.json written); J and B,
-        # what the design needs, are still within 1 %.
-        assert result.exit_code == 3, result.output
-        assert f"axis '{name}': sensitivity check failed (zero_velocity" in result.stderr
+        # Stiction (a breakaway Fs > Fc at rest, Coulomb friction while sliding): the rows at
+        # rest are excluded, the sliding friction is Coulomb, so the defaults choose that family
+        # and the estimates are accurate: no check may flag them (exit 0).
+        assert result.exit_code == 0, result.output
         (axis,) = json.loads(out.read_text())["axes"]
+        assert axis["friction"]["family"] == "coulomb"
+        assert axis["Fc"] == pytest.approx(plant.Fc, rel=0.02)
         assert axis["J"] == pytest.approx(plant.J, rel=0.01)
         assert axis["B"] == pytest.approx(plant.B, rel=0.01)
         axes.append(axis)
