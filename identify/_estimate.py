@@ -11,6 +11,7 @@ sticking axis fails the quality check.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -22,10 +23,13 @@ import numpy as np
 from smcid._common.errors import DataError, InsufficientExcitationError
 
 from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from ._friction import FrictionCurve
+from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._loop import LoopEvidence, loop_evidence
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
     from smcid.sigcomp._protocol import ReciprocatingProtocol
@@ -46,7 +50,7 @@ def identify_axis(
     *,
     method: str = "auto",
     gain: float | None = None,
-    friction: bool = True,
+    friction: bool | str = "auto",
     excitation: ExcitationSignal | ReciprocatingProtocol | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
@@ -56,6 +60,7 @@ def identify_axis(
     estimator: str = "auto",
     controller: Controller | None = None,
     loop: str = "auto",
+    tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -68,8 +73,12 @@ def identify_axis(
     gain : float, optional
         Drive gain k from u to force (N·m per input unit, or N); physical parameters when given,
         per unit input (k = 1) otherwise.
-    friction : bool
-        Fit Coulomb friction and offset (else both are 0).
+    friction : bool or str
+        The friction family (docs/identification.md, "Friction families"): ``"auto"`` (the
+        default: the family that predicts held-out blocks of the log best), ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"`` or ``"none"`` (Fc = offset = 0); True is
+        ``"coulomb"`` and False ``"none"``, as before the families existed. The compression
+        paths fit Coulomb friction (or none).
     excitation : ExcitationSignal or ReciprocatingProtocol, optional
         The ideal test signal played (from signal.json); a reciprocating protocol's log is
         identified by :func:`smcid.identify._closed_loop.identify_closed_loop` (unless
@@ -101,6 +110,9 @@ def identify_axis(
         ``"auto"`` (closed with a reference or controller, else detected from the log,
         :mod:`smcid.identify._loop`), ``"open"`` or ``"closed"``; in ``diagnostics.loop``.
         IDIM-LS on a closed loop warns of the loop's bias and names the remedy.
+    tolerance : Tolerance, optional
+        IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
+        the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
 
     Returns
     -------
@@ -132,13 +144,18 @@ def identify_axis(
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     if estimator not in ESTIMATORS:
         raise DataError(f"estimator={estimator!r} must be one of {', '.join(ESTIMATORS)}")
+    try:
+        family = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = family != "none"
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
+        return _closed_loop_axis(log, excitation, k=k, friction=fitted, family=family, units=units)
     chosen, reason, match = _choose(method, log, excitation)
-    choice = evidence = None
+    choice = evidence = iv_fallback = None
     which = "ls"
     missing = None
     if method == "auto" and excitation is None:
@@ -151,7 +168,7 @@ def identify_axis(
             excitation,
             reason,
             k=k,
-            friction=friction,
+            friction=fitted,
             match=match,
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
@@ -172,32 +189,32 @@ def identify_axis(
                 lowest_hz=_lowest_data_cutoff_hz(log),
             )
         cut = cutoff_hz if choice is None else choice.cutoff_hz
+        ls_options = dict(
+            k=k,
+            friction=family,
+            cutoff_hz=cut,
+            zero_velocity=zero_velocity,
+            asymmetric=asymmetric,
+            max_delay_samples=max_delay_samples,
+            closed_loop_warning=False,
+            input_timing=input_timing,
+            sensitivity=True,
+            band_search=choice is not None,
+            tolerance=tolerance,
+        )
         if which == "iv":
-            result = _instrumental(
+            result, fallback = _instrumental(
                 log,
                 controller,
-                k=k,
-                friction=friction,
-                cutoff_hz=cut,
-                zero_velocity=zero_velocity,
-                input_timing=input_timing,
+                family=family,
+                ls_options=ls_options,
                 asymmetric=asymmetric,
                 max_delay_samples=max_delay_samples,
             )
+            if fallback is not None:
+                which, why, iv_fallback = "ls", fallback, fallback
         else:
-            result = identify_idim(
-                log,
-                k=k,
-                friction=friction,
-                cutoff_hz=cut,
-                zero_velocity=zero_velocity,
-                asymmetric=asymmetric,
-                max_delay_samples=max_delay_samples,
-                closed_loop_warning=False,
-                input_timing=input_timing,
-                sensitivity=True,
-                band_search=choice is not None,
-            )
+            result = identify_idim(log, **ls_options)
         reason = f"{reason}; {evidence.reason()}: {why}"
         timing = input_timing
     warnings = [*([] if missing is None else [missing]), *log.warnings, *result.warnings]
@@ -214,16 +231,26 @@ def identify_axis(
             f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
             f"fit models the drive's held input exactly (ZOH), so the model is 'held'"
         )
-    diagnostics = result.diagnostics()
+    diagnostics = {**result.diagnostics(), **_doubts(log)}
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
     if evidence is not None:
         diagnostics["loop"] = evidence.to_dict()
+    if iv_fallback is not None:
+        diagnostics["iv_fallback"] = iv_fallback
+    friction_block = result.friction() if hasattr(result, "friction") else None
+    if friction_block is None and fitted:
+        friction_block = _coulomb_block(result.parameters)
+        if family not in ("coulomb", "auto"):
+            warnings.append(
+                f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
+                f"models Coulomb friction and offset only"
+            )
     _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
-            log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
+            log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
     return AxisModel(
         name=log.name,
@@ -241,6 +268,7 @@ def identify_axis(
         input_timing=timing,
         input_unit=log.input_unit,
         estimator=which if chosen == "idim" else None,
+        friction=friction_block,
     )
 
 
@@ -283,21 +311,30 @@ def _estimator(
     )
 
 
+#: The friction families the IV estimator fits (:mod:`smcid.identify._idim_iv`); with another
+#: one (the Stribeck family's nonlinear vs search has no IV form here) least squares run, said
+#: in the warnings, ``method_reason`` and ``diagnostics.iv_fallback``.
+IV_FAMILIES = ("none", "coulomb", "asymmetric")
+
+
 def _instrumental(
     log: AxisLog,
     controller: Controller | None,
     *,
+    family: str,
+    ls_options: dict[str, Any],
     asymmetric: bool,
     max_delay_samples: int,
-    **options: Any,
-) -> IvResult:
-    """The IDIM-IV estimate (:mod:`smcid.identify._idim_iv`), for the options it takes."""
+) -> tuple[IdimResult | IvResult, str | None]:
+    """The IDIM-IV estimate (:mod:`smcid.identify._idim_iv`) with the friction family asked
+    for, or chosen (``"auto"``) by IDIM-LS's selection on the same log; IDIM-LS's estimate for
+    a family the IV does not fit, with the reason (None when the IV ran)."""
     from ._idim_iv import identify_idim_iv
 
     if asymmetric:
         raise DataError(
             f"axis {log.name!r}: the asymmetric friction fit is a diagnostic of least squares; "
-            f"give estimator='ls' (--estimator ls) with it"
+            f"give estimator='ls' (--estimator ls) with it, or --friction asymmetric"
         )
     if max_delay_samples:
         raise DataError(
@@ -305,7 +342,37 @@ def _instrumental(
             f"{max_delay_samples}) is for open-loop logs; in closed loop the IV estimator "
             f"takes no delay"
         )
-    return identify_idim_iv(log, log.reference, controller=controller, **options)
+    selection = None
+    chosen = family
+    if family == "auto":
+        # The family is chosen by the least squares' cross-validation (the loop's bias moves
+        # the levels a little, not which family predicts held-out blocks best).
+        picked = identify_idim(log, **{**ls_options, "sensitivity": False})
+        chosen = "coulomb" if picked.family is None else picked.family.family
+        selection = picked.selection
+    if chosen not in IV_FAMILIES:
+        why = (
+            f"the {chosen} friction family has no instrumental-variable fit: inverse-model "
+            f"least squares (IDIM-LS), which the loop biases"
+        )
+        result = identify_idim(log, **{**ls_options, "friction": chosen})
+        if selection is not None:
+            result = dataclasses.replace(result, selection=selection)
+        note = f"axis {log.name!r}: {why}; give --friction coulomb or asymmetric for IDIM-IV"
+        return dataclasses.replace(result, warnings=(*result.warnings, note)), why
+    result = identify_idim_iv(
+        log,
+        log.reference,
+        controller=controller,
+        k=ls_options["k"],
+        friction=chosen,
+        cutoff_hz=ls_options["cutoff_hz"],
+        zero_velocity=ls_options["zero_velocity"],
+        input_timing=ls_options["input_timing"],
+        tolerance=ls_options["tolerance"],
+        selection=selection,
+    )
+    return result, None
 
 
 def _loop_bias_warning(evidence: LoopEvidence, log: AxisLog) -> str:
@@ -322,6 +389,22 @@ def _loop_bias_warning(evidence: LoopEvidence, log: AxisLog) -> str:
         f"noise the loop feeds back into u, so its estimates carry a loop bias (small when the "
         f"noise is small); {remedy}"
     )
+
+
+def _coulomb_block(parameters: Any) -> dict[str, Any]:
+    """model.json ``friction`` of a Coulomb fit made outside IDIM's families (compression)."""
+    block: dict[str, Any] = {"family": "coulomb", "parameters": {}}
+    block.update(at_bound=[], violations=[])
+    for name in ("B", "Fc", "offset"):
+        block["parameters"][name] = float(getattr(parameters, name))
+        block["parameters"][f"{name}_stderr"] = parameters.stderr(name)
+    try:
+        block["curve"] = FrictionCurve.coulomb(
+            B=parameters.B, Fc=parameters.Fc, offset=parameters.offset
+        ).to_dict()
+    except ValueError:
+        block["curve"] = None
+    return block
 
 
 def _with_rest_check(
@@ -355,6 +438,12 @@ def _with_rest_check(
     return warnings, diagnostics
 
 
+def _doubts(log: AxisLog) -> dict[str, Any]:
+    """``{"log_doubts": [...]}`` when the log's figures are implausible (each fails the
+    quality check, :func:`smcid.identify._quality.quality_failures`), else nothing."""
+    return {"log_doubts": list(log.doubts)} if log.doubts else {}
+
+
 def _is_protocol(excitation: Any) -> bool:
     """``excitation`` is a reciprocating protocol (without importing sigcomp otherwise)."""
     if excitation is None:
@@ -370,6 +459,7 @@ def _closed_loop_axis(
     *,
     k: float,
     friction: bool,
+    family: str,
     units: dict[str, str],
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
@@ -383,6 +473,13 @@ def _closed_loop_axis(
         f"compression over {len(used)} of {len(result.periods)} periods in "
         f"{len({p.stroke for p in used})} strokes, each keeping one velocity sign"
     )
+    warnings = (*log.warnings, *result.warnings)
+    if family not in ("coulomb", "auto", "none"):
+        warnings = (
+            *warnings,
+            f"friction={family!r} applies to the inverse-model fit; the reciprocating "
+            f"protocol's compression models Coulomb friction and offset only",
+        )
     return AxisModel(
         name=log.name,
         method="sigcomp",
@@ -393,10 +490,11 @@ def _closed_loop_axis(
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=(*log.warnings, *result.warnings),
+        warnings=warnings,
         method_reason=reason,
-        diagnostics=result.diagnostics(),
+        diagnostics={**result.diagnostics(), **_doubts(log)},
         input_unit=log.input_unit,
+        friction=_coulomb_block(result.parameters) if friction else None,
     )
 
 

@@ -39,19 +39,32 @@ import numpy as np
 
 from smcid._common.errors import DataError, InsufficientExcitationError
 
+from ._delay import DelayCheck, check_delay, delay_warnings, search_delays
 from ._filterbank import (
     FilterBank,
     butterworth_power,
     butterworth_tail,
     lowpass_taps,
 )
-from ._idim_rows import FrictionRows, check_rows, friction_rows
+from ._friction_columns import FrictionColumns
+from ._friction_families import FAMILIES, FamilyFit, friction_family, physical_violations
+from ._friction_fit import fit_families
+from ._friction_selection import Selection
+from ._idim_rows import (
+    MIN_SHARE_WARNED,
+    SHARE_RATIO_LIMIT,
+    FrictionRows,
+    check_rows,
+    coulomb_column,
+    friction_rows,
+)
 from ._leastsq import LeastSquaresFit, least_squares, peak_of
 from ._logs import AxisLog
 from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
 from ._rest import rest_share
 from ._sensitivity import (
     LADDER_STEPS,
+    STICKING_LOG_SHARE,
     BandFit,
     FilteredRows,
     after_fallback,
@@ -59,6 +72,7 @@ from ._sensitivity import (
     choose_band,
     ladder_fits,
 )
+from ._tolerance import Tolerance
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
 FIR_LENGTH_PERIODS = 3.0
@@ -105,8 +119,9 @@ class IdimResult(ParameterView):
     sensitivity : dict or None
         The sensitivity check (:mod:`smcid.identify._sensitivity`), JSON-safe; None when not run.
     near_zero_share : float or None
-        Share of the candidate rows whose filter support holds a near-zero velocity at the
-        threshold (dropped or, after the fallback to every row, kept); None without friction.
+        Share of the candidate rows whose parallel filter's main lobe holds a near-zero
+        velocity at the threshold (dropped or not): how much of the log rests or reverses,
+        for the rest check (:mod:`smcid.identify._rest`); None without friction.
     friction_negligible : bool or None
         Friction is too small to hold the axis
         (:func:`smcid.identify._sensitivity.friction_negligible`):
@@ -136,6 +151,28 @@ class IdimResult(ParameterView):
     #: +1 or -1 when the velocity keeps that sign at every row (Fc then holds the lumped
     #: constant ``Fc + sign offset``, which may be negative); None when it reverses.
     velocity_sign: int | None = None
+    delay_check: DelayCheck | None = None
+    family: FamilyFit | None = None
+    selection: Selection | None = None
+    stribeck_search: dict[str, Any] | None = None
+    zero_velocity_samples_share: float | None = None
+    zero_velocity_rows_share: float | None = None
+
+    def friction(self) -> dict[str, Any] | None:
+        """model.json ``friction``: the family, its parameters with standard errors, the
+        curve and, with ``auto``, the selection; None without a friction fit."""
+        if self.family is None:
+            return None
+        out = self.family.to_dict()
+        try:
+            out["curve"] = self.family.curve().to_dict()
+        except ValueError:
+            out["curve"] = None
+        if self.family.family == "stribeck" and self.stribeck_search is not None:
+            out["vs_search"] = dict(self.stribeck_search)
+        if self.selection is not None:
+            out["selection"] = self.selection.to_dict()
+        return out
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics``."""
@@ -147,6 +184,8 @@ class IdimResult(ParameterView):
             "input_timing": self.input_timing,
             "n_rows": self.n_rows,
             "excluded_rows": self.excluded_rows,
+            "zero_velocity_samples_share": self.zero_velocity_samples_share,
+            "zero_velocity_rows_share": self.zero_velocity_rows_share,
             "condition_number": self.condition_number,
             "relative_error_norm": self.relative_error_norm,
         }
@@ -156,6 +195,8 @@ class IdimResult(ParameterView):
             out["sensitivity"] = self.sensitivity
         if self.velocity_sign is not None:
             out["velocity_sign"] = self.velocity_sign
+        if self.delay_check is not None:
+            out["delay_check"] = self.delay_check.to_dict()
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -206,7 +247,7 @@ def identify_idim(
     log: AxisLog,
     *,
     k: float = 1.0,
-    friction: bool = True,
+    friction: bool | str = True,
     cutoff_hz: float | None = None,
     decimation: int | None = None,
     zero_velocity: float | None = None,
@@ -216,6 +257,7 @@ def identify_idim(
     input_timing: str = "held",
     sensitivity: bool = False,
     band_search: bool = False,
+    tolerance: Tolerance | None = None,
 ) -> IdimResult:
     """Estimate J, B, Fc and offset from any log by inverse-model least squares.
 
@@ -225,8 +267,11 @@ def identify_idim(
         Validated log; position (rad or m) or velocity (rad/s or m/s) output.
     k : float
         Drive gain from u to force (N·m/V, ...); 1 for parameters per unit input.
-    friction : bool
-        Fit Fc and offset (else both are 0).
+    friction : bool or str
+        The friction family (:mod:`smcid.identify._friction_families`): ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"``, ``"none"``, or ``"auto"`` (the one that predicts
+        held-out blocks of the log best, :mod:`smcid.identify._friction_selection`); True is
+        ``"coulomb"``, False ``"none"`` (Fc = offset = 0).
     cutoff_hz : float, optional
         Butterworth cut-off on the output, Hz; at least 5x the closed-loop bandwidth.
         Default fs/10 (:func:`smcid.identify._estimate.identify_axis` chooses one from the data).
@@ -259,6 +304,10 @@ def identify_idim(
         With ``sensitivity``: also narrow the band (on the decimated rows) until J and B stop
         moving (:func:`smcid.identify._sensitivity.choose_band`); the cut-off reported is then the
         equivalent one, ``cutoff_hz`` times the share of the band kept.
+    tolerance : Tolerance, optional
+        With ``sensitivity``: moves within it neither fail the check nor narrow the band
+        (:class:`smcid.identify._tolerance.Tolerance`; default 1 % of J and B, and of the RMS
+        force for Fc and offset).
 
     Raises
     ------
@@ -267,6 +316,11 @@ def identify_idim(
     InsufficientExcitationError
         Too few usable rows or a rank-deficient regressor.
     """
+    try:
+        mode = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = mode != "none"
     filters = _design(
         log,
         k=k,
@@ -276,12 +330,16 @@ def identify_idim(
         input_timing=input_timing,
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
-    columns = _output_columns(log, filters, friction=friction)
+    columns = _output_columns(log, filters, friction=fitted or sensitivity)
     kept, keep = _rows(log.n_samples, filters, max_delay_samples)
     candidates = keep
     rows = None
     rest = None
-    if friction:
+    missing = None
+    if sensitivity and not fitted:
+        # The sensitivity check asks whether a Coulomb term left out would matter.
+        missing = _coulomb_at_every_row(columns.pop(), keep, filters)
+    if fitted:
         rows = friction_rows(
             columns.pop(),
             kept,
@@ -290,7 +348,7 @@ def identify_idim(
             filters.bank,
             filters.main_lobe,
             zero_velocity=zero_velocity,
-            asymmetric=asymmetric,
+            keep_velocity=asymmetric or mode in FAMILIES[1:] or mode == "auto",
             sensitivity=sensitivity,
         )
         keep = rows.keep
@@ -309,16 +367,55 @@ def identify_idim(
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
-    delay, target, fit, force = _best_delay(log, filters, regressor, grid, names, max_delay_samples)
+    delay, target, fit, force, delay_check = _best_delay(
+        log, filters, regressor, grid, names, max_delay_samples
+    )
     one_sign = rows is not None and rows.one_sign
     asym = None
-    if rows is not None and rows.velocity is not None and not one_sign:
+    parallel = None
+    if rows is not None and asymmetric and not one_sign:
         parallel = filters.bank.fir_response(filters.taps)
         asym = _asymmetric_fit(
             regressor[0], target, grid, rows.velocity, filters.bank, parallel, log.name
         )
     threshold = 0.0 if rows is None else rows.threshold
     excluded = 0 if rows is None else rows.excluded
+    family = FamilyFit(
+        "none" if rows is None else "coulomb",
+        fit,
+        violations=physical_violations("none" if rows is None else "coulomb", fit),
+    )
+    outcome = None
+    family_notes: list[str] = []
+    extra: list[tuple[str, np.ndarray]] = []
+    if rows is not None and mode not in ("none", "coulomb"):
+        if one_sign:
+            if mode != "auto":  # (with auto the one-sign note says what is fitted)
+                family_notes.append(
+                    f"friction={mode!r}: the velocity keeps one sign, so no direction-dependent"
+                    f" term is identifiable: the Coulomb model (one constant force) is fitted"
+                )
+        else:
+            if parallel is None:
+                parallel = filters.bank.fir_response(filters.taps)
+            outcome = fit_families(
+                mode,
+                family,
+                regressor,
+                target,
+                np.arange(grid.start, grid.stop) if isinstance(grid, slice) else grid,
+                FrictionColumns(rows.velocity, filters.bank, parallel, kept),
+                threshold=rows.threshold if rows.threshold > 0 else rows.check_threshold,
+                guard=-(-filters.taps.size // filters.decimation),
+                axis=log.name,
+            )
+            family_notes.extend(outcome.notes)
+            family, extra = outcome.fit, outcome.extras[outcome.chosen]
+            fit = family.fit
+            regressor = [*regressor, *(column[grid] for _, column in extra)]
+            names = [*names, *(name for name, _ in extra)]
+    if rows is not None:
+        rows = dataclasses.replace(rows, velocity=None)  # the families no longer need it
     band_ratio, notes, checked = 1.0, [], None
     negligible = None
     if sensitivity:
@@ -330,15 +427,18 @@ def identify_idim(
             else [rows.coulomb_all, None]
         )
         filtered = FilteredRows(
-            columns=[*full_columns, *friction_columns],
+            columns=[*full_columns, *friction_columns, *(column for _, column in extra)],
             force=force,
             names=names,
             candidates=candidates,
             slow=None if rows is None else rows.check_slow,
             excluded=threshold > 0,
             zero_velocity=0.0 if rows is None else rows.check_threshold,
+            wider=None if rows is None else rows.check_wide,
+            stops=None if rows is None else rows.check_stops,
             band_hz=filters.band_hz,
             grid_hz=log.fs_hz / filters.decimation,
+            missing_coulomb=missing,
         )
         first = BandFit(ratio=1.0, n_rows=n_rows, fit=fit)
         if rows is not None and rows.fallback:
@@ -351,6 +451,7 @@ def identify_idim(
                 rows.dropped,
                 rows.near_zero_share,
                 band_search=band_search,
+                tolerance=tolerance,
             )
             notes.append(note)
             if first.n_rows != n_rows:
@@ -359,20 +460,39 @@ def identify_idim(
         ladder = ladder_fits(filtered, first, log.name, LADDER_STEPS if band_search else 2)
         chosen = choose_band(ladder) if band_search else first
         fit, n_rows, band_ratio = chosen.fit, chosen.n_rows, chosen.ratio
-        checked = check_sensitivity(filtered, ladder, chosen, log.name)
+        checked = check_sensitivity(filtered, ladder, chosen, log.name, tolerance)
         negligible = checked.friction_negligible
-        if rows is not None and rows.fallback and "sticks" in notes[-1]:
-            # The rows near zero velocity could not be left out to check them: fail.
+        if (
+            rows is not None
+            and rows.fallback
+            and "sticks" in notes[-1]
+            and rest is not None
+            and rest[0] > STICKING_LOG_SHARE
+        ):
+            # The rows near zero velocity could not be left out to check them, and the axis
+            # rests over much of the log: fail. (Brief stops at reversals alone do not.)
             checked = dataclasses.replace(checked, causes=(*checked.causes, "zero_velocity"))
+    if family.family != "none":
+        family = dataclasses.replace(
+            family, fit=fit, violations=physical_violations(family.family, fit)
+        )
     parameters = _parameters(fit, rows)
+    samples_share = rows_share = None
+    if rows is not None and threshold > 0:
+        samples_share = rows.samples_share
+        rows_share = excluded / max(int(candidates.sum()), 1)
     warnings = (
         *notes,
+        *family_notes,
+        *_exclusion_warnings(samples_share, rows_share, threshold),
         *_warnings(
             fit,
             closed_loop=closed_loop_warning,
             one_sign=int(np.sign(rows.coulomb[0])) if one_sign else 0,
         ),
+        *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
+        *delay_warnings(delay, delay_check),
     )
     return IdimResult(
         parameters=parameters,
@@ -389,13 +509,63 @@ def identify_idim(
         asymmetric=asym,
         warnings=warnings,
         sensitivity=None if checked is None else checked.to_dict(_stderrs(parameters)),
-        near_zero_share=None
-        if rows is None
-        else (rows.dropped if rows.fallback else excluded) / max(int(candidates.sum()), 1),
+        near_zero_share=None if rows is None else rows.reach_share,
         friction_negligible=negligible,
         rest=rest,
         velocity_sign=int(np.sign(rows.coulomb[0])) if one_sign else None,
+        delay_check=delay_check,
+        family=None if one_sign else family,
+        selection=None if outcome is None else outcome.selection,
+        stribeck_search=None if outcome is None else outcome.search,
+        zero_velocity_samples_share=samples_share,
+        zero_velocity_rows_share=rows_share,
     )
+
+
+def _exclusion_warnings(
+    samples_share: float | None, rows_share: float | None, threshold: float
+) -> tuple[str, ...]:
+    """A warning when the zero-velocity exclusion dropped a share of the rows unlike the share
+    of samples near zero velocity (more than SHARE_RATIO_LIMIT times, either way), where the
+    larger share is at least MIN_SHARE_WARNED (a few rows either way do not matter)."""
+    if samples_share is None or rows_share is None:
+        return ()
+    low, high = sorted((samples_share, rows_share))
+    if high <= SHARE_RATIO_LIMIT * low or high < MIN_SHARE_WARNED:
+        return ()
+    why = (
+        "the axis stops (runs of samples near zero velocity), and a stop's force, which no "
+        "friction curve describes, reaches the rows within the parallel filter's main lobe"
+        if rows_share > samples_share
+        else "the samples near zero velocity fall in few rows' cells"
+    )
+    return (
+        f"the zero-velocity exclusion (|q'| <= {threshold:.3g}) dropped {100 * rows_share:.3g} % "
+        f"of the rows for {100 * samples_share:.3g} % of the samples near zero velocity: {why}",
+    )
+
+
+def _family_warnings(family: FamilyFit) -> tuple[str, ...]:
+    """What a family's fit reached: a physical limit broken, a Stribeck term at its bound."""
+    out = []
+    if family.violations:
+        out.append(
+            f"the {family.family} friction fit breaks a physical limit "
+            f"({', '.join(family.violations)}): it is not a friction curve"
+        )
+    bounds = [b for b in family.at_bound if b.startswith("Fs_")]
+    if bounds:
+        sides = " and ".join("forward" if b == "Fs_pos" else "backward" for b in bounds)
+        out.append(
+            f"the Stribeck rise reached its bound (Fs = Fc) {sides}: the data show no "
+            f"breakaway above the Coulomb level there"
+        )
+    if "vs" in family.at_bound:
+        out.append(
+            f"the Stribeck velocity vs = {family.vs:.3g} is at the edge of the speeds the log "
+            f"resolves: it is not determined by the data"
+        )
+    return tuple(out)
 
 
 def lowest_cutoff_hz(n_samples: int, fs_hz: float) -> float:
@@ -493,11 +663,11 @@ def _output_columns(log: AxisLog, filters: _Filters, *, friction: bool) -> list[
 def _rows(n_samples: int, filters: _Filters, delays: int) -> tuple[slice, np.ndarray]:
     """The samples away from the filter edges, and the rows (samples 0, nd, 2 nd, ...) in them.
 
-    At the start the longest input delay tried (``delays``) is dropped too, so that no delayed
-    force reaches before the log.
+    At either end the longest input delay tried (``delays``, either way) is dropped too, so
+    that no delayed force reaches beyond the log.
     """
     nd = filters.decimation
-    kept = slice(filters.edge + delays, n_samples - filters.edge)
+    kept = slice(filters.edge + delays, n_samples - filters.edge - delays)
     keep = np.zeros(-(-n_samples // nd), dtype=bool)
     keep[-(-kept.start // nd) : -(-kept.stop // nd)] = True
     return kept, keep
@@ -519,27 +689,44 @@ def _best_delay(
     grid: np.ndarray | slice,
     names: list[str],
     delays: int,
-) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray]:
-    """The input delay (samples, 0..delays) whose force the regressor explains best, that
-    force at the rows, its least-squares fit, and that force at every grid row.
+) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray, DelayCheck | None]:
+    """The input delay (samples, -delays..delays: :func:`smcid.identify._delay.search_delays`)
+    whose force the regressor explains best, that force at the rows, its least-squares fit,
+    that force at every grid row, and (no delay searched) the check for one
+    (:func:`smcid.identify._delay.check_delay`).
 
-    Drives may apply u a few samples late; all the delayed forces come from one pass over u.
-    The force goes through the output's zero-phase Butterworth too, so that the linear model
-    holds exactly: the Butterworth bends the top of the band (0.4 % at half its cut-off),
-    enough to bias J in a closed loop whose acceleration sits there.
+    All the delayed forces come from one pass over u. The force goes through the output's
+    zero-phase Butterworth too, so that the linear model holds exactly: the Butterworth bends
+    the top of the band (0.4 % at half its cut-off), enough to bias J in a closed loop whose
+    acceleration sits there.
     """
-    bank, half = filters.bank, filters.half
+    bank, half, nd = filters.bank, filters.half, filters.decimation
     smoothing = butterworth_power(bank.n_fft, filters.cutoff_hz / log.fs_hz)
+    shifts = range(-delays, delays + 1)
     force_filters = [
-        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), filters.decimation)
-        for d in range(delays + 1)
+        (smoothing * bank.fir_response(filters.force_taps, half - 1 - d), nd) for d in shifts
     ]
+    if delays == 0:
+        derivative_taps = np.convolve(filters.force_taps, filters.first)
+        force_filters.append((smoothing * bank.fir_response(derivative_taps, half), nd))
     forces = bank.filter(log.u, force_filters)
-    fits = [
-        (d, force[grid], least_squares(regressor, force[grid], names, log.name), force)
-        for d, force in enumerate(forces)
-    ]
-    return min(fits, key=lambda item: item[2].relative_error_norm)
+    derivative = forces.pop() if delays == 0 else None
+    delay, target, fit, force = search_delays(
+        log, list(zip(shifts, forces, strict=True)), regressor, grid, names
+    )
+    check = None
+    if derivative is not None:
+        check = check_delay(log, derivative[grid], regressor, target, names, fit)
+    return delay, target, fit, force, check
+
+
+def _coulomb_at_every_row(velocity: np.ndarray, keep: np.ndarray, filters: _Filters) -> np.ndarray:
+    """The parallel-filtered sign(q') at every grid row (0 beyond the candidates)."""
+    out = np.zeros(keep.size)
+    out[keep] = coulomb_column(
+        np.sign(velocity), filters.taps, np.flatnonzero(keep), filters.decimation, filters.bank
+    )
+    return out
 
 
 def _parameters(fit: LeastSquaresFit, rows: FrictionRows | None) -> ParameterEstimate:

@@ -42,6 +42,8 @@ from smcid._common.errors import DataError, InsufficientExcitationError
 from ._controller import Controller
 from ._filterbank import butterworth_power
 from ._friction import FrictionCurve
+from ._friction_families import FamilyFit, friction_family, physical_violations
+from ._friction_selection import Selection
 from ._idim import (
     _check_range,
     _design,
@@ -53,13 +55,17 @@ from ._idim import (
 )
 from ._idim_rows import FrictionRows, check_rows, coulomb_column, friction_rows
 from ._iv_check import IvCheck, check_iv
-from ._leastsq import least_squares, norm_of, rms_of
+from ._leastsq import LeastSquaresFit, least_squares, norm_of, rms_of
 from ._logs import AxisLog
 from ._loop_sim import replay_law, simulate_loop, tracking_rms
 from ._parameters import PARAMETER_NAMES, ParameterEstimate, ParameterView
+from ._tolerance import Tolerance
 
 #: The instruments' kinds.
 INSTRUMENTS = ("simulation", "reference")
+#: The friction families the IV fits (docs/identification.md, "Friction families"): the
+#: asymmetric one by its ``|q'|`` column, instrumented by the noise-free ``|q'|``.
+IV_FAMILIES = ("none", "coulomb", "asymmetric")
 #: Iterations of the simulated instruments, at most.
 MAX_ITERATIONS = 12
 #: The iteration has converged when no parameter moves by more than this share of its
@@ -88,12 +94,28 @@ class IvSolution:
     relative_error_norm: float
     fit_percent: float
     correlation: dict[str, float]
+    covariance: np.ndarray | None = None
+    residual_variance: float = 0.0
 
     def value(self, name: str) -> float:
         return float(self.theta[self.names.index(name)])
 
     def error(self, name: str) -> float:
         return float(self.stderr[self.names.index(name)])
+
+    def as_fit(self) -> LeastSquaresFit:
+        """The solution in the form of a least-squares fit (for the friction family's
+        parameters and curve, :class:`~smcid.identify._friction_families.FamilyFit`)."""
+        return LeastSquaresFit(
+            names=self.names,
+            theta=self.theta,
+            stderr=self.stderr,
+            condition_number=self.condition_number,
+            relative_error_norm=self.relative_error_norm,
+            fit_percent=self.fit_percent,
+            residual_variance=self.residual_variance,
+            covariance=self.covariance,
+        )
 
 
 @dataclass(frozen=True)
@@ -131,6 +153,11 @@ class IvResult(ParameterView):
         +1 or -1 when the velocity keeps that sign (Fc holds the lumped ``Fc + sign offset``).
     sensitivity : dict or None
         The refits of :mod:`smcid.identify._iv_check`, JSON-safe; None when not run.
+    family : FamilyFit or None
+        The friction family fitted by the IV (``"coulomb"``, ``"asymmetric"`` or ``"none"``);
+        None with one velocity sign (one constant force, no family).
+    selection : Selection or None
+        The family's selection (IDIM-LS's cross-validation) when it was chosen from the data.
     """
 
     parameters: ParameterEstimate
@@ -156,6 +183,22 @@ class IvResult(ParameterView):
     velocity_sign: int | None = None
     sensitivity: dict[str, Any] | None = None
     delay_s: float = 0.0
+    family: FamilyFit | None = None
+    selection: Selection | None = None
+
+    def friction(self) -> dict[str, Any] | None:
+        """model.json ``friction``: the family, its parameters with standard errors (the IV's),
+        the curve and the selection when chosen from the data; None without a family."""
+        if self.family is None:
+            return None
+        out = self.family.to_dict()
+        try:
+            out["curve"] = self.family.curve().to_dict()
+        except ValueError:
+            out["curve"] = None
+        if self.selection is not None:
+            out["selection"] = self.selection.to_dict()
+        return out
 
     def diagnostics(self) -> dict[str, Any]:
         """JSON-safe figures for model.json ``diagnostics`` (the IV's under ``"iv"``)."""
@@ -195,22 +238,41 @@ class _Rows:
     indices: np.ndarray
     n_rows: int
     names: tuple[str, ...]
+    #: The parallel FIR's response on the bank's grid, for the ``|q'|`` column of the
+    #: asymmetric family (None without it).
+    parallel: np.ndarray | None = None
 
     @property
     def one_sign(self) -> bool:
         return self.friction is not None and self.friction.one_sign
 
+    @property
+    def asymmetric(self) -> bool:
+        return self.parallel is not None
+
+    def abs_velocity(self, velocity: np.ndarray) -> np.ndarray:
+        """``|q'|`` of a full-rate velocity, parallel-filtered, at every grid row (as IDIM-LS's
+        :meth:`~smcid.identify._friction_columns.FrictionColumns.abs_velocity`)."""
+        bank = self.filters.bank
+        return bank.filter(np.abs(velocity), [(self.parallel, bank.nd)])[0]
+
     def columns(
-        self, acceleration: np.ndarray, velocity: np.ndarray, coulomb: np.ndarray | None
+        self,
+        acceleration: np.ndarray,
+        velocity: np.ndarray,
+        coulomb: np.ndarray | None,
+        abs_velocity: np.ndarray | None = None,
     ) -> list[np.ndarray]:
-        """``[q'', q', sign(q'), 1]`` at the rows, in the order of :attr:`names`; with one
-        velocity sign ``[q'', q', |sign(q')|]``, the constant force acting while the axis
-        moves (as IDIM-LS)."""
+        """``[q'', q', sign(q'), 1]`` at the rows, in the order of :attr:`names` (and ``|q'|``
+        last for the asymmetric family); with one velocity sign ``[q'', q', |sign(q')|]``, the
+        constant force acting while the axis moves (as IDIM-LS)."""
         out = [acceleration[self.grid], velocity[self.grid]]
         if self.friction is not None and self.one_sign:
             out.append(np.abs(coulomb))
         elif self.friction is not None:
             out += [coulomb, np.ones(self.n_rows)]
+            if self.asymmetric:
+                out.append(abs_velocity[self.grid])
         return out
 
     def noise_free(self, log: AxisLog, position: np.ndarray) -> _NoiseFree:
@@ -218,8 +280,10 @@ class _Rows:
         filters, on the whole grid: the instruments of any rows (:meth:`instruments`)."""
         noise_free = replace(log, y=np.asarray(position, dtype=float))
         columns = _output_columns(noise_free, self.filters, friction=self.friction is not None)
-        sign = np.sign(columns.pop()) if self.friction is not None else None
-        return _NoiseFree(columns[0], columns[1], sign)
+        full = columns.pop() if self.friction is not None else None
+        speed = self.abs_velocity(full) if self.asymmetric else None
+        sign = None if full is None else np.sign(full, out=full)
+        return _NoiseFree(columns[0], columns[1], sign, speed)
 
     def instruments(self, source: _NoiseFree) -> list[np.ndarray]:
         """The instruments at these rows."""
@@ -227,7 +291,7 @@ class _Rows:
         if self.friction is not None:
             f = self.filters
             coulomb = coulomb_column(source.sign, f.taps, self.indices, f.decimation, f.bank)
-        return self.columns(source.acceleration, source.velocity, coulomb)
+        return self.columns(source.acceleration, source.velocity, coulomb, source.abs_velocity)
 
 
 @dataclass(frozen=True)
@@ -238,17 +302,22 @@ class _NoiseFree:
     acceleration: np.ndarray
     velocity: np.ndarray
     sign: np.ndarray | None
+    #: ``|q'|`` parallel-filtered on the grid (the asymmetric family), else None.
+    abs_velocity: np.ndarray | None = None
 
 
 def _measured(
     log: AxisLog,
     filters: _Filters,
-    friction: bool,
+    family: str,
     zero_velocity: float | None,
     columns: list[np.ndarray] | None = None,
 ) -> tuple[_Rows, list[np.ndarray]]:
     """The rows (with IDIM-LS's zero-velocity exclusion) and the measured regressor at them;
-    ``columns`` are the output's filtered columns when already computed (left unchanged)."""
+    ``columns`` are the output's filtered columns when already computed (left unchanged).
+    ``family`` is one of :data:`IV_FAMILIES`; the asymmetric one falls to the Coulomb model on
+    a log of one velocity sign (no direction-dependent term is identifiable there)."""
+    friction = family != "none"
     if columns is None:
         columns = _output_columns(log, filters, friction=friction)
     else:
@@ -264,14 +333,20 @@ def _measured(
             filters.bank,
             filters.main_lobe,
             zero_velocity=zero_velocity,
-            asymmetric=False,
+            keep_velocity=family == "asymmetric",
         )
         keep = rows.keep
-    names = ("J", "B", *(rows.names if rows is not None else ()))
+    asymmetric = family == "asymmetric" and rows is not None and not rows.one_sign
+    names = ("J", "B", *(rows.names if rows is not None else ()), *(("dB",) if asymmetric else ()))
     n_rows = check_rows(log.name, keep, len(names), rows)
-    fit_rows = _Rows(filters, rows, _grid(keep), np.flatnonzero(keep), n_rows, names)
+    parallel = filters.bank.fir_response(filters.taps) if asymmetric else None
+    fit_rows = _Rows(filters, rows, _grid(keep), np.flatnonzero(keep), n_rows, names, parallel)
     coulomb = None if rows is None else rows.coulomb
-    return fit_rows, fit_rows.columns(columns[0], columns[1], coulomb)
+    speed = fit_rows.abs_velocity(rows.velocity) if asymmetric else None
+    if rows is not None and rows.velocity is not None:
+        rows = replace(rows, velocity=None)  # the |q'| column holds what the fit needs
+        fit_rows = replace(fit_rows, friction=rows)
+    return fit_rows, fit_rows.columns(columns[0], columns[1], coulomb, speed)
 
 
 def _force(log: AxisLog, filters: _Filters) -> np.ndarray:
@@ -344,6 +419,7 @@ def iv_solve(
     covariance = inverse @ meat @ inverse.T
     theta = theta_n / scale
     stderr = np.sqrt(np.maximum(np.diag(covariance), 0.0)) / scale
+    covariance = covariance / np.outer(scale, scale)
     if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(stderr))):
         raise DataError(
             f"axis {axis!r}: estimates {dict(zip(names, theta.tolist(), strict=True))} leave "
@@ -364,6 +440,8 @@ def iv_solve(
         relative_error_norm=norm_of(residual) / norm_of(target),
         fit_percent=float(100.0 * (1.0 - norm_of(residual) / centred)),
         correlation=correlation,
+        covariance=covariance,
+        residual_variance=float(residual @ residual) / dof,
     )
 
 
@@ -394,15 +472,28 @@ def _estimate(solution: Any, rows: _Rows) -> ParameterEstimate:
     )
 
 
-def _curve(estimate: ParameterEstimate, rows: _Rows) -> FrictionCurve:
-    """The friction curve the model is simulated with: the estimate's, its negative terms at
-    0 (a simulation of an intermediate estimate only needs to move like the axis)."""
+def _curve(estimate: ParameterEstimate, rows: _Rows, dB: float = 0.0) -> FrictionCurve:
+    """The friction curve the model is simulated with: the estimate's (``dB``: the asymmetric
+    family's half difference of the viscous slopes), its negative terms at 0 (a simulation of
+    an intermediate estimate only needs to move like the axis)."""
     B = max(estimate.B, 0.0)
     if rows.one_sign:
         # F = B q' + constant in the one direction the log moves in.
         sign = float(np.sign(rows.friction.coulomb[0]))
         return FrictionCurve.coulomb(B=B, Fc=0.0, offset=sign * estimate.Fc)
-    return FrictionCurve.coulomb(B=B, Fc=max(estimate.Fc, 0.0), offset=estimate.offset)
+    Fc = max(estimate.Fc, 0.0)
+    return FrictionCurve(
+        Fc_pos=Fc,
+        Fc_neg=Fc,
+        Fv_pos=max(estimate.B + dB, 0.0),
+        Fv_neg=max(estimate.B - dB, 0.0),
+        offset=estimate.offset,
+    )
+
+
+def _slope_difference(solution: Any) -> float:
+    """The asymmetric family's dB of a solution, 0 without it."""
+    return solution.value("dB") if "dB" in solution.names else 0.0
 
 
 def _moved_sigmas(new: ParameterEstimate, old: ParameterEstimate) -> float:
@@ -430,12 +521,14 @@ def identify_idim_iv(
     *,
     controller: Controller | None = None,
     k: float = 1.0,
-    friction: bool = True,
+    friction: bool | str = True,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
     input_timing: str = "held",
     max_iterations: int = MAX_ITERATIONS,
     check: bool = True,
+    tolerance: Tolerance | None = None,
+    selection: Selection | None = None,
 ) -> IvResult:
     """Estimate J, B, Fc and offset from a closed-loop log by instrumental variables.
 
@@ -450,8 +543,10 @@ def identify_idim_iv(
         without it, instruments from the reference's own filtered derivatives.
     k : float
         Drive gain from u to force; 1 for parameters per unit input.
-    friction : bool
-        Fit Fc and offset (else both are 0).
+    friction : bool or str
+        The friction family, one of :data:`IV_FAMILIES` (True: ``"coulomb"``, False:
+        ``"none"``, both 0). ``"asymmetric"`` adds the column ``|q'|`` (viscous slopes
+        ``B +- dB`` per direction); on a log of one velocity sign the Coulomb model is fitted.
     cutoff_hz : float, optional
         Butterworth cut-off on the output, Hz (default fs/10).
     zero_velocity : float, optional
@@ -464,6 +559,10 @@ def identify_idim_iv(
         Refit with a narrower band and more rows near zero velocity left out
         (:mod:`smcid.identify._iv_check`): a significant and material move fails the check
         (``diagnostics.sensitivity``, exit 3 in the CLI) and widens the interval.
+    tolerance : Tolerance, optional
+        The check's materiality (default :data:`smcid.identify._iv_check.TOLERANCE`).
+    selection : Selection, optional
+        How the family was chosen (recorded in model.json ``friction.selection``).
 
     Returns
     -------
@@ -479,14 +578,25 @@ def identify_idim_iv(
         The model runs away in the described loop.
     """
     reference = _checked_reference(log, reference)
+    try:
+        family = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    if family not in IV_FAMILIES:
+        raise DataError(
+            f"axis {log.name!r}: the IV estimator fits the friction families "
+            f"{', '.join(IV_FAMILIES)}, not {family!r}: give estimator='ls' for it"
+        )
+    fitted = family != "none"
     filters = _design(
         log, k=k, cutoff_hz=cutoff_hz, decimation=None, delays=0, input_timing=input_timing
     )
     _check_range(log, filters.derivative_taps[0], filters.force_taps)
-    output = _output_columns(log, filters, friction=friction)
-    rows, regressor = _measured(log, filters, friction, zero_velocity, output)
+    output = _output_columns(log, filters, friction=fitted)
+    rows, regressor = _measured(log, filters, family, zero_velocity, output)
     force = _force(log, filters)[rows.grid]
-    ls = _estimate(least_squares(regressor, force, rows.names, log.name), rows)
+    ls_fit = least_squares(regressor, force, rows.names, log.name)
+    ls = _estimate(ls_fit, rows)
     lags = hac_lags(filters, rows.n_rows)
     warnings: list[str] = []
     info = None
@@ -498,6 +608,7 @@ def identify_idim_iv(
     else:
         controller.check_rate(log.fs_hz)
         estimate, ls_start = ls, ls
+        slope = _slope_difference(ls_fit)
         iterations, converged = 0, False
         run = None
         while iterations < max_iterations and not converged:
@@ -509,7 +620,7 @@ def identify_idim_iv(
                 )
             run = simulate_loop(
                 estimate.J,
-                _curve(estimate, rows),
+                _curve(estimate, rows, slope),
                 controller,
                 reference,
                 k=k,
@@ -520,6 +631,7 @@ def identify_idim_iv(
             instruments = rows.instruments(source)
             solution = iv_solve(regressor, instruments, force, rows.names, log.name, lags=lags)
             new = _estimate(solution, rows)
+            slope = _slope_difference(solution)
             iterations += 1
             converged = _moved_sigmas(new, estimate) <= CONVERGED_SIGMAS
             estimate = new
@@ -538,13 +650,23 @@ def identify_idim_iv(
     if check:
         position = reference if controller is None else run.position
         checked = _check(
-            log, position, estimate, rows, k=k, friction=friction, input_timing=input_timing,
-            reuse=(output, source),
+            log, position, estimate, rows, k=k, family=family, input_timing=input_timing,
+            reuse=(output, source), tolerance=tolerance, force_rms=rms_of(force),
         )  # fmt: skip
         warnings += checked.warnings()
     sign = int(np.sign(rows.friction.coulomb[0])) if rows.one_sign else None
     if sign is not None:
         warnings.append(one_sign_note(sign))
+        if family == "asymmetric":
+            warnings.append(
+                "friction='asymmetric': the velocity keeps one sign, so no direction-dependent "
+                "term is identifiable: the Coulomb model (one constant force) is fitted"
+            )
+    fitted_family = None
+    if not rows.one_sign:
+        kind = "asymmetric" if rows.asymmetric else "coulomb" if fitted else "none"
+        as_fit = solution.as_fit()
+        fitted_family = FamilyFit(kind, as_fit, violations=physical_violations(kind, as_fit))
     excluded = 0 if rows.friction is None else rows.friction.excluded
     candidates = int(np.count_nonzero(_rows(log.n_samples, filters, 0)[1]))
     return IvResult(
@@ -568,6 +690,8 @@ def identify_idim_iv(
         near_zero_share=None if rows.friction is None else excluded / max(candidates, 1),
         velocity_sign=sign,
         sensitivity=None if checked is None else checked.to_dict(estimate),
+        family=fitted_family,
+        selection=selection,
     )
 
 
@@ -578,9 +702,11 @@ def _check(
     rows: _Rows,
     *,
     k: float,
-    friction: bool,
+    family: str,
     input_timing: str,
     reuse: tuple[list[np.ndarray], _NoiseFree],
+    tolerance: Tolerance | None,
+    force_rms: float,
 ) -> IvCheck:
     """The IV refitted with a narrower band and more rows near zero velocity left out, with
     the final instruments' noise-free ``position`` (:mod:`smcid.identify._iv_check`); at the
@@ -596,7 +722,7 @@ def _check(
                     log, k=k, cutoff_hz=cut, decimation=None, delays=0, input_timing=input_timing
                 )
                 output, source = None, None
-            other, regressor = _measured(log, filters, friction, threshold, output)
+            other, regressor = _measured(log, filters, family, threshold, output)
             if other.names != rows.names:
                 return None
             if source is None:
@@ -622,6 +748,8 @@ def _check(
         cutoff_hz=cutoff_hz,
         zero_velocity=0.0 if fr is None else fr.threshold,
         default_zero_velocity=None if fr is None else fr.check_threshold,
+        tolerance=tolerance,
+        force_rms=force_rms,
     )
 
 

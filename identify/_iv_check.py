@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ._parameters import PARAMETER_NAMES, ParameterEstimate
+from ._tolerance import Tolerance
 
 #: The band refit's cut-off, as a share of the fit's.
 BAND_RATIO = 1.0 / math.sqrt(2.0)
@@ -140,6 +141,8 @@ def check_iv(
     cutoff_hz: float,
     zero_velocity: float,
     default_zero_velocity: float | None,
+    tolerance: Tolerance | None = None,
+    force_rms: float = 0.0,
 ) -> IvCheck:
     """Refit with a narrower band and more rows near zero velocity left out, and judge.
 
@@ -158,6 +161,11 @@ def check_iv(
         The fit's zero-velocity threshold (0: every row), rad/s or m/s.
     default_zero_velocity : float or None
         The default threshold (None without friction: no zero-velocity refit).
+    tolerance : Tolerance, optional
+        The user's materiality (:class:`smcid.identify._tolerance.Tolerance`: J and B of their
+        value, Fc and offset of ``force_rms``); default :data:`TOLERANCE`.
+    force_rms : float
+        The RMS force at the fit's rows (k u's unit), for ``tolerance``.
     """
     plans = [("band", cutoff_hz * BAND_RATIO, zero_velocity)]
     if default_zero_velocity is not None:
@@ -186,7 +194,11 @@ def check_iv(
             significant = sigmas[name] > MAX_MOVE_SIGMAS
             if significant and rows >= MIN_ROWS_SHARE * n_rows:
                 model_error[name] = max(model_error[name], move)
-            if significant and move > TOLERANCE[name] * _scale(estimate, name):
+            if tolerance is None:
+                limit = TOLERANCE[name] * _scale(estimate, name)
+            else:
+                limit = tolerance.limit(name, getattr(estimate, name), force_rms)
+            if significant and move > limit:
                 if kind not in causes:
                     causes.append(kind)
         refits.append(IvRefit(kind, cut, threshold, rows, other, sigmas))
