@@ -47,6 +47,7 @@ from ._friction_selection import Selection
 from ._idim import (
     _check_range,
     _design,
+    _exclusion_warnings,
     _Filters,
     _grid,
     _output_columns,
@@ -185,6 +186,8 @@ class IvResult(ParameterView):
     delay_s: float = 0.0
     family: FamilyFit | None = None
     selection: Selection | None = None
+    zero_velocity_samples_share: float | None = None
+    zero_velocity_rows_share: float | None = None
 
     def friction(self) -> dict[str, Any] | None:
         """model.json ``friction``: the family, its parameters with standard errors (the IV's),
@@ -224,6 +227,14 @@ class IvResult(ParameterView):
             "relative_error_norm": self.relative_error_norm,
             "iv": iv,
             **sign,
+            **{
+                key: value
+                for key, value in (
+                    ("zero_velocity_samples_share", self.zero_velocity_samples_share),
+                    ("zero_velocity_rows_share", self.zero_velocity_rows_share),
+                )
+                if value is not None
+            },
             **({} if self.sensitivity is None else {"sensitivity": self.sensitivity}),
         }
 
@@ -669,6 +680,11 @@ def identify_idim_iv(
         fitted_family = FamilyFit(kind, as_fit, violations=physical_violations(kind, as_fit))
     excluded = 0 if rows.friction is None else rows.friction.excluded
     candidates = int(np.count_nonzero(_rows(log.n_samples, filters, 0)[1]))
+    samples_share = rows_share = None
+    if rows.friction is not None and rows.friction.threshold > 0:
+        samples_share = rows.friction.samples_share
+        rows_share = excluded / max(candidates, 1)
+        warnings += _exclusion_warnings(samples_share, rows_share, rows.friction.threshold)
     return IvResult(
         parameters=estimate,
         instruments="reference" if controller is None else "simulation",
@@ -687,11 +703,13 @@ def identify_idim_iv(
         correlation=solution.correlation,
         controller=info,
         warnings=tuple(warnings),
-        near_zero_share=None if rows.friction is None else excluded / max(candidates, 1),
+        near_zero_share=None if rows.friction is None else rows.friction.reach_share,
         velocity_sign=sign,
         sensitivity=None if checked is None else checked.to_dict(estimate),
         family=fitted_family,
         selection=selection,
+        zero_velocity_samples_share=samples_share,
+        zero_velocity_rows_share=rows_share,
     )
 
 

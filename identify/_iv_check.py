@@ -100,19 +100,30 @@ class IvCheck:
     moved_sigmas: dict[str, float]
     model_error: dict[str, float]
     causes: tuple[str, ...]
+    #: The moves that failed (significant and material), the largest per (kind, parameter):
+    #: ``{"kind", "name", "move", "sigmas", "limit", "relative_to"}`` as IDIM-LS's check.
+    failures: tuple[dict[str, Any], ...] = ()
+    #: The materiality shares per parameter (of ``relative_to``).
+    shares: dict[str, float] | None = None
 
     @property
     def failed(self) -> bool:
         return bool(self.causes)
 
     def warnings(self) -> list[str]:
-        """One warning per cause, with the moves."""
-        moves = ", ".join(f"{k} {v:.1f} sigma" for k, v in self.moved_sigmas.items())
-        return [
-            f"sensitivity check failed (largest moves: {moves}): {CAUSES[cause]}; the "
-            f"model-error term in diagnostics.sensitivity widens the interval"
-            for cause in self.causes
-        ]
+        """One warning per cause, naming the moves that failed with their figures."""
+        out = []
+        for cause in self.causes:
+            moves = "; ".join(
+                _describe(f, (self.shares or TOLERANCE)[f["name"]])
+                for f in self.failures
+                if f["kind"] == cause
+            )
+            out.append(
+                f"sensitivity check failed ({moves}): {CAUSES[cause]}; the model-error term "
+                f"in diagnostics.sensitivity widens the interval"
+            )
+        return out
 
     def to_dict(self, estimate: ParameterEstimate) -> dict[str, Any]:
         """JSON-safe figures, keyed as IDIM-LS's check (:mod:`smcid.identify._sensitivity`)."""
@@ -124,7 +135,8 @@ class IvCheck:
             "failed": self.failed,
             "causes": list(self.causes),
             "max_move_sigmas": MAX_MOVE_SIGMAS,
-            "tolerance": dict(TOLERANCE),
+            "tolerance": dict(self.shares or TOLERANCE),
+            "failures": [dict(f) for f in self.failures],
             "moved_sigmas": dict(self.moved_sigmas),
             "model_error": dict(self.model_error),
             "total_stderr": total,
@@ -172,6 +184,7 @@ def check_iv(
         wider = ZERO_VELOCITY_FACTOR * zero_velocity if zero_velocity > 0 else default_zero_velocity
         plans.append(("zero_velocity", cutoff_hz, wider))
     refits, causes = [], []
+    failures: dict[tuple[str, str], dict[str, Any]] = {}
     moved: dict[str, float] = {}
     model_error = {name: 0.0 for name in PARAMETER_NAMES}
     for kind, cut, threshold in plans:
@@ -196,13 +209,38 @@ def check_iv(
                 model_error[name] = max(model_error[name], move)
             if tolerance is None:
                 limit = TOLERANCE[name] * _scale(estimate, name)
+                relative_to = "|Fc| + |offset|" if name in ("Fc", "offset") else name
             else:
                 limit = tolerance.limit(name, getattr(estimate, name), force_rms)
+                relative_to = "the RMS force" if name in ("Fc", "offset") else name
             if significant and move > limit:
                 if kind not in causes:
                     causes.append(kind)
+                key = (kind, name)
+                if key not in failures or move > failures[key]["move"]:
+                    failures[key] = {
+                        "kind": kind,
+                        "name": name,
+                        "move": move,
+                        "sigmas": sigmas[name],
+                        "limit": limit,
+                        "relative_to": relative_to,
+                    }
         refits.append(IvRefit(kind, cut, threshold, rows, other, sigmas))
-    return IvCheck(tuple(refits), moved, model_error, tuple(causes))
+    shares = dict(TOLERANCE) if tolerance is None else tolerance.to_dict()
+    return IvCheck(
+        tuple(refits), moved, model_error, tuple(causes), tuple(failures.values()), shares
+    )
+
+
+def _describe(failure: dict[str, Any], share: float) -> str:
+    """``"B moved by 14.8 (7.2 % of B, 13.7 standard errors; tolerance 1 %)"``."""
+    scale = failure["limit"] / share
+    return (
+        f"{failure['name']} moved by {failure['move']:.3g} ({100 * failure['move'] / scale:.2g} "
+        f"% of {failure['relative_to']}, {failure['sigmas']:.1f} standard errors; tolerance "
+        f"{100 * share:g} %)"
+    )
 
 
 def _scale(estimate: ParameterEstimate, name: str) -> float:

@@ -61,3 +61,40 @@ def test_refits_that_cannot_run_are_skipped():
     check = _check()
     assert check.refits == () and not check.failed
     assert check.to_dict(FIT)["total_stderr"]["J"] == FIT.J_stderr
+
+
+def test_a_failure_names_its_moves_with_their_figures_and_the_tolerance():
+    """The warning and model.json name the failing move (its size, share, sigmas, tolerance),
+    not the moves that did not fail; the quality message reads the same figures."""
+    from smcid.identify._quality import _sensitivity_failure
+
+    check = _check(band=_moved(J=1.02))
+    (warning,) = check.warnings()
+    assert "J moved by 0.02 (2 % of J, 20.0 standard errors; tolerance 1 %)" in warning
+    assert "B moved" not in warning and "offset" not in warning.split("):")[0]
+    entry = check.to_dict(FIT)
+    assert entry["failures"] == [
+        {"kind": "band", "name": "J", "move": pytest.approx(0.02), "sigmas": pytest.approx(20.0),
+         "limit": pytest.approx(0.01), "relative_to": "J"}
+    ]  # fmt: skip
+    assert "J moved by 0.02 (2 % of J, 20.0 standard errors" in _sensitivity_failure(entry)
+
+
+def test_the_users_tolerance_sets_the_materiality():
+    """--tolerance J=0.05: a 2 % move of J passes; Fc and offset are measured against the RMS
+    force (2 % of a force of RMS 10: 0.2 N)."""
+    from smcid.identify._tolerance import Tolerance
+
+    def refit_with(other):
+        return lambda cut, threshold: (other, 1000)
+
+    loose = Tolerance.parse("J=0.05")
+    check = check_iv(FIT, 1000, refit_with(_moved(J=1.02)), cutoff_hz=40.0, zero_velocity=0.1,
+                     default_zero_velocity=0.1, tolerance=loose, force_rms=10.0)  # fmt: skip
+    assert not check.failed and check.to_dict(FIT)["tolerance"]["J"] == 0.05
+    moved_fc = _moved(Fc=2.3, Fc_stderr=1e-2)
+    check = check_iv(FIT, 1000, refit_with(moved_fc), cutoff_hz=40.0, zero_velocity=0.1,
+                     default_zero_velocity=0.1, tolerance=loose, force_rms=10.0)  # fmt: skip
+    (failure,) = [f for f in check.failures if f["kind"] == "band"]
+    assert failure["name"] == "Fc" and failure["relative_to"] == "the RMS force"
+    assert failure["limit"] == pytest.approx(0.01 * 10.0)
