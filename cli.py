@@ -584,8 +584,9 @@ def _friction_option(family: str, no_friction: bool) -> str:
     type=click.Choice(["auto", "iv", "ls"]),
     default="auto",
     show_default=True,
-    help="IDIM: iv (instrumental variables, consistent in closed loop; needs --reference-col) "
-    "or ls (least squares); auto takes iv for a closed loop with its reference.",
+    help="IDIM: iv (instrumental variables, consistent in closed loop; needs --reference-col; "
+    "friction none, coulomb or asymmetric, stribeck falls back to ls) or ls (least squares); "
+    "auto takes iv for a closed loop with its reference.",
 )
 @click.option(
     "--loop",
