@@ -33,6 +33,8 @@ if TYPE_CHECKING:
     from ._tsp import SignalMatch, TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
+#: Axis models (:mod:`smcid.identify._rigidity`).
+MODELS = ("auto", "rigid", "two-mass")
 
 
 def identify_axis(
@@ -47,6 +49,7 @@ def identify_axis(
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     input_timing: str = "held",
+    model: str = "auto",
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -80,6 +83,14 @@ def identify_axis(
         ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
+    model : str
+        ``"auto"`` (default), ``"rigid"`` or ``"two-mass"``: the axis model of a compressed
+        response (a TSP or reciprocating-protocol log). ``"auto"`` takes the two-mass model
+        (an anti-resonance/resonance pair) only when a likelihood-ratio test against the rigid
+        fit finds the pair significant and material (:mod:`smcid.identify._rigidity`); the
+        rigid fit's own adequacy (its chi-square, an acausal delay) is checked either way
+        (``diagnostics.rigidity``; a failure is exit 3 in the CLI). An IDIM fit is rigid:
+        ``"two-mass"`` with it is an error.
 
     Returns
     -------
@@ -109,11 +120,13 @@ def identify_axis(
         raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
     if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    if model not in MODELS:
+        raise DataError(f"model={model!r} must be one of {', '.join(MODELS)}")
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
+        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units, model=model)
     chosen, reason, match = _choose(method, log, excitation)
     choice = None
     if chosen == "sigcomp":
@@ -167,6 +180,19 @@ def identify_axis(
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
     _check_finite(log.name, result)
+    step = None
+    if chosen == "sigcomp":
+        from ._flexible import tsp_flexibility
+
+        step = tsp_flexibility(log, excitation, result, k=k, model=model)
+        diagnostics["rigidity"] = step.check.to_dict()
+        warnings += step.notes
+    elif model == "two-mass":
+        raise DataError(
+            f"axis {log.name!r}: --model two-mass needs a compressed response (a log of the "
+            f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
+            f"({reason}), whose rows carry the motor's inverse dynamics only"
+        )
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
@@ -176,9 +202,9 @@ def identify_axis(
         name=log.name,
         method=chosen,
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=result.parameters if step is None else step.parameters,
+        delay_s=result.delay_s if step is None else step.delay_s,
+        fit_percent=result.fit_percent if step is None else step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
@@ -187,6 +213,7 @@ def identify_axis(
         diagnostics=diagnostics,
         input_timing=timing,
         input_unit=log.input_unit,
+        flexible=None if step is None else step.flexible,
     )
 
 
@@ -237,12 +264,15 @@ def _closed_loop_axis(
     k: float,
     friction: bool,
     units: dict[str, str],
+    model: str,
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
     from ._closed_loop import identify_closed_loop
+    from ._flexible import closed_loop_flexibility
 
     result = identify_closed_loop(log, protocol, k=k, friction=friction)
     _check_finite(log.name, result)
+    step = closed_loop_flexibility(log, protocol, result, k=k, model=model)
     used = result.used_periods
     reason = (
         f"reciprocating protocol found at sample {result.start}: indirect closed-loop "
@@ -253,16 +283,17 @@ def _closed_loop_axis(
         name=log.name,
         method="sigcomp",
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=step.parameters,
+        delay_s=step.delay_s,
+        fit_percent=step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=(*log.warnings, *result.warnings),
+        warnings=(*log.warnings, *result.warnings, *step.notes),
         method_reason=reason,
-        diagnostics=result.diagnostics(),
+        diagnostics={**result.diagnostics(), "rigidity": step.check.to_dict()},
         input_unit=log.input_unit,
+        flexible=step.flexible,
     )
 
 

@@ -27,6 +27,7 @@ from smcid._common.jsonio import (
 from ._friction import FrictionCurve
 from ._logs import INPUT_UNITS
 from ._parameters import STDERR, ParameterEstimate, ParameterView, finite_or_none
+from ._twomass import TwoMassFit, flexible_units, two_mass_from_fields
 
 if TYPE_CHECKING:
     import control
@@ -54,7 +55,7 @@ AXIS_KEYS = (
     "warnings",
 )
 #: Optional per-axis keys that this package writes and reads back.
-OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "method_reason", "diagnostics")
+OPTIONAL_AXIS_KEYS = ("input_timing", "input_unit", "flexible", "method_reason", "diagnostics")
 #: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over
 #: [t_n, t_n+1), force (u[n-1] + u[n]) / 2 at t_n) or "sample" (force k u[n] at t_n). Files
 #: without the key are "held", the convention of every model written before it existed.
@@ -157,6 +158,10 @@ class AxisModel(ParameterView):
         Unit of the drive input u the model is driven by (one of
         :data:`~smcid.identify._logs.INPUT_UNITS`): the unit of the controller output a design
         from this model commands.
+    flexible : TwoMassFit or None
+        The two-mass model of the axis when it is not rigid (model.json's ``flexible`` block,
+        docs/method.md §12); J and B above are then its rigid J and B, so a consumer of the
+        rigid model keeps working. None for a rigid axis (and every file without the block).
     """
 
     name: str
@@ -173,6 +178,7 @@ class AxisModel(ParameterView):
     diagnostics: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     input_timing: str = "held"
     input_unit: str = "V"
+    flexible: TwoMassFit | None = field(default=None, hash=False, compare=False)
 
     def model_error(self, name: str) -> float:
         """The choice-dependent spread of parameter ``name`` (its unit): the IDIM sensitivity
@@ -237,6 +243,8 @@ class AxisModel(ParameterView):
             "input_timing": str(self.input_timing),
             "input_unit": str(self.input_unit),
         }
+        if self.flexible is not None:
+            out["flexible"] = {**self.flexible.to_dict(), "units": flexible_units(self.units)}
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
         if self.diagnostics is not None:
@@ -327,7 +335,15 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         input_unit=fields.string(
             "input_unit", choices=INPUT_UNITS, default=default_input_unit(k, units)
         ),
+        flexible=_flexible(fields, k),
     )
+
+
+def _flexible(fields: Fields, k: float) -> TwoMassFit | None:
+    """The optional ``flexible`` block (absent or null: a rigid axis)."""
+    if fields.data.get("flexible") is None:
+        return None
+    return two_mass_from_fields(fields.obj("flexible"), k=k)
 
 
 def _check_model_error(fields: Fields, diagnostics: dict[str, Any] | None) -> None:

@@ -55,7 +55,8 @@ def quality_failures(
     Checks: the estimates are physical (:func:`physical_failures`), ``fit_percent >=
     min_fit_percent`` (%; an unknown fit fails), ``J_stderr/J``, ``B_stderr/B`` at most
     ``max_relative_stderr`` (an unknown standard error passes), the IDIM sensitivity check
-    (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), and that the axis did not
+    (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), the compression fit's
+    adequacy (:func:`rigidity_failures`), and that the axis did not
     stick through the log (``diagnostics["rest_check"]``, :mod:`smcid.identify._rest`), and that the
     log's sample rate is one a servo log has (at least ``MIN_FS_HZ``).
     """
@@ -84,6 +85,7 @@ def quality_failures(
                 f"axis {axis.name!r}: {key}_stderr={err:.3g} exceeds "
                 f"{100 * max_relative_stderr:g} % of {key}={value:.6g}"
             )
+    failures += rigidity_failures(axis)
     rest = (axis.diagnostics or {}).get("rest_check") or {}
     if rest.get("failed"):
         failures.append(
@@ -91,6 +93,17 @@ def quality_failures(
             "of the log): J and B are unreliable; use the reciprocating protocol"
         )
     return failures
+
+
+def rigidity_failures(axis: AxisModel) -> list[str]:
+    """The compression fit's adequacy check (``diagnostics.rigidity``,
+    :mod:`smcid.identify._rigidity`): a rigid model that misses a resonance pair, has an
+    acausal delay or a misfit far above the noise, or a two-mass model the data do not
+    support; each reason names the likely cause."""
+    rigidity = (axis.diagnostics or {}).get("rigidity") or {}
+    if not rigidity.get("failed"):
+        return []
+    return [str(reason) for reason in rigidity.get("failures") or ()]
 
 
 #: Fc below minus this many standard errors cannot be friction (it would push along the motion).
