@@ -296,3 +296,64 @@ def sim():
         simulate_axis=simulate_axis,
         band_noise=band_noise,
     )
+
+
+# ---- two-mass axes (smcid.identify._twomass_sim) -----------------------------------------------
+def difference_noise(q_moved, snr_db):
+    """White encoder noise (rad) whose first difference stands ``snr_db`` below the RMS of the
+    first difference of ``q_moved``, the position the test signal moves: the SNR of the
+    velocity the compression works on."""
+    dq = np.diff(q_moved)
+    return float(np.std(dq) / (math.sqrt(2.0) * 10 ** (snr_db / 20)))
+
+
+def two_mass_tsp_logs(axis, excitation, *, snr_db, seeds, quantize=True):
+    """Motor-encoder logs of ``excitation`` played open loop on a two-mass axis.
+
+    White noise ``snr_db`` below the signal (:func:`difference_noise`, over the measured
+    periods) and, with ``quantize``, an encoder step of that noise's standard deviation (the
+    quantization then adds 1/12 of its variance). Returns the logs and the noise std (rad).
+    """
+    from smcid.identify._twomass_sim import simulate_two_mass
+
+    u = excitation.waveform()
+    clean = simulate_two_mass(axis, u, fs_hz=excitation.fs_hz)
+    sigma = difference_noise(clean.q_motor[0, excitation.warmup * excitation.n_samples :], snr_db)
+    runs = simulate_two_mass(
+        axis, u, fs_hz=excitation.fs_hz, noise_std=sigma,
+        encoder_step=sigma if quantize else 0.0, seeds=seeds,
+    )  # fmt: skip
+    return [axis_log(u, q, "position", fs_hz=excitation.fs_hz) for q in runs.q_meas], sigma
+
+
+def two_mass_protocol_logs(axis, protocol, *, kp, kd, snr_db, seeds, quantize=True):
+    """Motor-encoder logs of the reciprocating protocol under a PD loop on the motor encoder
+    (derivative through a 200 Hz first-order filter), with noise as
+    :func:`two_mass_tsp_logs` takes it relative to the position the test signal moves (a run
+    with the signal less one without). Returns the logs, the noise std (rad) and the clean run."""
+    from smcid.identify._twomass_sim import simulate_two_mass
+
+    q_ref, dq_ref = protocol.reference()
+    loop = dict(fs_hz=protocol.fs_hz, kp=kp, kd=kd, derivative_cutoff_hz=200.0, q_ref=q_ref,
+                dq_ref=dq_ref)  # fmt: skip
+    with_signal = simulate_two_mass(axis, protocol.waveform(), **loop)
+    without = simulate_two_mass(axis, np.zeros(protocol.total_samples), **loop)
+    moved = (with_signal.q_motor - without.q_motor)[0]
+    sigma = difference_noise(moved[protocol.in_window()], snr_db)
+    step = sigma if quantize else 0.0
+    runs = simulate_two_mass(
+        axis, protocol.waveform(), **loop, noise_std=sigma, encoder_step=step, seeds=seeds
+    )
+    pairs = zip(runs.u, runs.q_meas, strict=True)
+    logs = [axis_log(u, q, "position", fs_hz=protocol.fs_hz) for u, q in pairs]
+    return logs, sigma, with_signal
+
+
+@pytest.fixture(scope="session")
+def flex():
+    """The two-mass log makers above, as one namespace."""
+    return SimpleNamespace(
+        tsp_logs=two_mass_tsp_logs,
+        protocol_logs=two_mass_protocol_logs,
+        difference_noise=difference_noise,
+    )
