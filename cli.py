@@ -15,6 +15,7 @@ from typing import Any
 import click
 
 from smcid._clikit import (
+    CliError,
     FiniteFloat,
     InputFile,
     OutputFile,
@@ -252,7 +253,21 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The CSV column and unit options shared by ``identify``, ``bode``, ``compare`` and
     ``design --disturbance-log``."""
     options = [
-        once("--time-col", default="time_s", show_default=True, help="Time column."),
+        once(
+            "--time-col",
+            default="time_s",
+            show_default=True,
+            help="Time column. In a .mat log: a variable, a column of a matrix by number "
+            "from 1 as in MATLAB (data:1), or a structure's field (a Simulink export's "
+            "sig.time); the same for --input-col and --output-col (data:5, sig:2).",
+        ),
+        once(
+            "--fs",
+            "fs_hz",
+            type=FiniteFloat(min=0.0, min_open=True),
+            default=None,
+            help="Sampling rate, Hz, of a log without a time column (row n at n/fs s).",
+        ),
         once("--time-unit", type=click.Choice(["s", "ms", "us"]), default="s", show_default=True),
         click.option(
             "--input-col", "input_cols", multiple=True, help="Input column; repeat per axis."
@@ -314,6 +329,12 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
     except DataError as exc:
         raise click.UsageError(str(exc)) from None
+    if columns["fs_hz"] is not None:
+        source = click.get_current_context().get_parameter_source("time_col")
+        if source is not None and source.name != "DEFAULT":
+            raise click.UsageError(
+                "give --time-col or --fs (a log without a time column), not both"
+            )
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
     if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
@@ -330,6 +351,7 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
         output_kind=columns["output_kind"],
         input_unit=columns["input_unit"],
         jitter_tol=columns["jitter_tol"],
+        fs_hz=columns["fs_hz"],
     )
 
 
@@ -429,6 +451,26 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         write_bytes_atomic(target, data)
 
 
+def _tolerance_option(text: str | None) -> Any:
+    """--tolerance as an identify Tolerance (None: the defaults); a usage error when bad."""
+    if text is None:
+        return None
+    from smcid._common.errors import DataError
+    from smcid.identify._tolerance import Tolerance
+
+    try:
+        return Tolerance.parse(text)
+    except DataError as exc:
+        raise click.UsageError(f"--tolerance: {exc}") from None
+
+
+def _friction_option(family: str, no_friction: bool) -> str:
+    """--friction FAMILY, or --no-friction (the same as --friction none)."""
+    if no_friction and family not in ("auto", "none"):
+        raise click.UsageError(f"--no-friction contradicts --friction {family}: give one")
+    return "none" if no_friction else family
+
+
 @main.command(
     epilog=example(
         "smcid identify axis2.csv --input-col u2 --output-col q2 "
@@ -454,7 +496,17 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
-@click.option("--friction/--no-friction", default=True, show_default=True)
+@click.option(
+    "--friction",
+    type=click.Choice(["auto", "coulomb", "asymmetric", "stribeck", "none"]),
+    default="auto",
+    is_flag=False,
+    flag_value="auto",
+    show_default=True,
+    help="Friction family; auto (also a bare --friction): the one that predicts held-out "
+    "blocks of the log best.",
+)
+@click.option("--no-friction", is_flag=True, help="Same as --friction none.")
 @click.option(
     "--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz [from the data]."
 )
@@ -474,11 +526,18 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
+    "--tolerance",
+    default=None,
+    metavar="SHARE|NAME=SHARE,...",
+    help="IDIM sensitivity check: a move fails only beyond this share (J, B of their value; "
+    "Fc, offset of the RMS force), e.g. 0.02 or J=0.01,B=0.02 [0.01 each].",
+)
+@click.option(
     "--max-delay-samples",
     type=click.IntRange(0, 100),
     default=0,
     show_default=True,
-    help="IDIM: also try input delays up to this many samples (open-loop logs).",
+    help="IDIM: also try input delays of -D..D samples (negative: the output leads the input).",
 )
 @click.option(
     "--min-fit",
@@ -504,10 +563,15 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
     or idim (any log, closed loop and position-only included; the cut-off is chosen from the
     data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
-    method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
-    result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
-    the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
-    rows, or a sample rate below 50 Hz: a time column in ms read as s, see --time-unit).
+    method_reason. --friction auto (the default) fits the Coulomb, asymmetric and Stribeck
+    friction families and keeps the simplest one that no richer one predicts held-out blocks
+    of the log significantly better than (model.json friction.selection). LOG may be .csv,
+    .mat (v4-v7.3) or .parquet. Exit 3 after writing the result when a quality check fails
+    (fit below --min-fit, a J/B standard error above 20 %, the IDIM sensitivity check: an
+    estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
+    and by more than --tolerance; a sample rate below 50 Hz or above 200 kHz: a time column in
+    another unit, see --time-unit; an input in V beyond 1000 V; an input delay the fit points
+    to, see --max-delay-samples).
 
     With --pool and several LOGs (repeated runs of one test, same columns): each run is
     identified alike and the runs are pooled per axis; every run's value and the between-run
@@ -544,13 +608,14 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
             logs,
             method=opts["method"],
             gains=_gains_per_axis(opts["gains"], len(logs)),
-            friction=opts["friction"],
+            friction=_friction_option(opts["friction"], opts["no_friction"]),
             excitation=excitation,
             cutoff_hz=opts["cutoff_hz"],
             zero_velocity=opts["zero_velocity"],
             asymmetric=opts["asymmetric_friction"],
             max_delay_samples=opts["max_delay_samples"],
             input_timing=opts["input_timing"],
+            tolerance=_tolerance_option(opts["tolerance"]),
         )
         runs.append((path, model))
         run_verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
@@ -582,13 +647,14 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
         logs,
         method=opts["method"],
         gains=gains,
-        friction=opts["friction"],
+        friction=_friction_option(opts["friction"], opts["no_friction"]),
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
+        tolerance=_tolerance_option(opts["tolerance"]),
     )
     plots: tuple[Any, ...] = ()
     if targets:
@@ -1438,7 +1504,9 @@ def fleet() -> None:
     show_default=True,
     help="Logs per database transaction.",
 )
-@click.option("--retry-failed", is_flag=True, help="Try the logs in the failures table again.")
+@click.option(
+    "--retry-failed", is_flag=True, help="Try again the failed logs that MANIFEST.csv lists."
+)
 def fleet_identify(
     manifest_path: str,
     config_path: str,
@@ -1457,7 +1525,8 @@ def fleet_identify(
     Runs on a new local Dask cluster (--workers N, default one per core), on a running one
     (--scheduler tcp://HOST:8786), or in this process (--serial). Re-runs skip logs whose
     content hash is stored; a killed run loses only its uncommitted batch. A log that fails
-    is recorded in the failures table; exit 3 if any did.
+    is recorded in the failures table, an axis that smcid identify would exit 3 on is stored
+    with its flags; exit 3 if any. --db is a file name (never a URI).
     """
     from smcid.identify.fleet._config import read_fleet_config
     from smcid.identify.fleet._manifest import read_manifest
@@ -1469,23 +1538,31 @@ def fleet_identify(
     tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
     with contextlib.ExitStack() as stack:
         store = stack.enter_context(FleetStore(db_path))
-        if retry_failed:
-            store.forget_failures()
         client = (
             None
             if serial
             else stack.enter_context(dask_client(workers=workers, scheduler=scheduler))
         )
         progress = stack.enter_context(StageProgress())
-        summary = identify_fleet(
-            tasks,
-            store,
-            client=client,
-            batch_size=batch_size,
-            progress=lambda done, total: progress("identify", done, total),
-        )
+        try:
+            summary = identify_fleet(
+                tasks,
+                store,
+                client=client,
+                batch_size=batch_size,
+                progress=lambda done, total: progress("identify", done, total),
+                retry_failed=retry_failed,
+            )
+        except KeyboardInterrupt:
+            counts = store.counts()
+            raise CliError(
+                f"interrupted: {counts['logs']} log(s) and {counts['failures']} failure row(s) "
+                f"are stored in {db_path}; run the same command again to go on"
+            ) from None
         result = {**summary.to_dict(), "database": str(db_path), "tables": store.counts()}
     emit_json(result, None)
+    for warning in summary.warnings:
+        click.echo(f"Warning: {warning}", err=True)
     finish(summary.verdict())
 
 
@@ -1536,6 +1613,19 @@ def fleet_drift(
             f"from {alarm.onset[:10]} (flagged {alarm.alarm_at[:10]})",
             err=True,
         )
+    if report.flagged:
+        click.echo(
+            f"Warning: {report.flagged} estimate(s) stored with quality flags left out of the "
+            f"baselines, the scatter and the detector (see the flags column of estimates)",
+            err=True,
+        )
+    if report.unreadable:
+        click.echo(
+            f"Warning: {report.unreadable} estimate(s) left out: a stored value is not a finite "
+            f"number (or a standard error is negative)",
+            err=True,
+        )
+    finish(report.verdict())
 
 
 if __name__ == "__main__":

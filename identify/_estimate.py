@@ -22,9 +22,12 @@ import numpy as np
 from smcid._common.errors import DataError, InsufficientExcitationError
 
 from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from ._friction import FrictionCurve
+from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
     from smcid.sigcomp._protocol import ReciprocatingProtocol
@@ -42,7 +45,7 @@ def identify_axis(
     *,
     method: str = "auto",
     gain: float | None = None,
-    friction: bool = True,
+    friction: bool | str = "auto",
     excitation: ExcitationSignal | ReciprocatingProtocol | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
@@ -50,6 +53,7 @@ def identify_axis(
     max_delay_samples: int = 0,
     input_timing: str = "held",
     model: str = "auto",
+    tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -62,8 +66,12 @@ def identify_axis(
     gain : float, optional
         Drive gain k from u to force (N·m per input unit, or N); physical parameters when given,
         per unit input (k = 1) otherwise.
-    friction : bool
-        Fit Coulomb friction and offset (else both are 0).
+    friction : bool or str
+        The friction family (docs/identification.md, "Friction families"): ``"auto"`` (the
+        default: the family that predicts held-out blocks of the log best), ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"`` or ``"none"`` (Fc = offset = 0); True is
+        ``"coulomb"`` and False ``"none"``, as before the families existed. The compression
+        paths fit Coulomb friction (or none).
     excitation : ExcitationSignal or ReciprocatingProtocol, optional
         The ideal test signal played (from signal.json); a reciprocating protocol's log is
         identified by :func:`smcid.identify._closed_loop.identify_closed_loop` (unless
@@ -91,6 +99,9 @@ def identify_axis(
         rigid fit's own adequacy (its chi-square, an acausal delay) is checked either way
         (``diagnostics.rigidity``; a failure is exit 3 in the CLI). An IDIM fit is rigid:
         ``"two-mass"`` with it is an error.
+    tolerance : Tolerance, optional
+        IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
+        the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
 
     Returns
     -------
@@ -122,11 +133,18 @@ def identify_axis(
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     if model not in MODELS:
         raise DataError(f"model={model!r} must be one of {', '.join(MODELS)}")
+    try:
+        family = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = family != "none"
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units, model=model)
+        return _closed_loop_axis(
+            log, excitation, k=k, friction=fitted, family=family, units=units, model=model
+        )
     chosen, reason, match = _choose(method, log, excitation)
     choice = None
     if chosen == "sigcomp":
@@ -135,7 +153,7 @@ def identify_axis(
             excitation,
             reason,
             k=k,
-            friction=friction,
+            friction=fitted,
             match=match,
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
@@ -154,7 +172,7 @@ def identify_axis(
         result = identify_idim(
             log,
             k=k,
-            friction=friction,
+            friction=family,
             cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
             zero_velocity=zero_velocity,
             asymmetric=asymmetric,
@@ -162,6 +180,7 @@ def identify_axis(
             input_timing=input_timing,
             sensitivity=True,
             band_search=choice is not None,
+            tolerance=tolerance,
         )
         timing = input_timing
     warnings = [*log.warnings, *result.warnings]
@@ -176,7 +195,7 @@ def identify_axis(
             f"input_timing={input_timing!r} applies to the inverse-model fit; the compression "
             f"fit models the drive's held input exactly (ZOH), so the model is 'held'"
         )
-    diagnostics = result.diagnostics()
+    diagnostics = {**result.diagnostics(), **_doubts(log)}
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
     _check_finite(log.name, result)
@@ -193,10 +212,18 @@ def identify_axis(
             f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
             f"({reason}), whose rows carry the motor's inverse dynamics only"
         )
+    friction_block = result.friction() if isinstance(result, IdimResult) else None
+    if friction_block is None and fitted:
+        friction_block = _coulomb_block(result.parameters if step is None else step.parameters)
+        if family not in ("coulomb", "auto"):
+            warnings.append(
+                f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
+                f"models Coulomb friction and offset only"
+            )
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
-            log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
+            log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
     return AxisModel(
         name=log.name,
@@ -214,7 +241,24 @@ def identify_axis(
         input_timing=timing,
         input_unit=log.input_unit,
         flexible=None if step is None else step.flexible,
+        friction=friction_block,
     )
+
+
+def _coulomb_block(parameters: Any) -> dict[str, Any]:
+    """model.json ``friction`` of a Coulomb fit made outside IDIM's families (compression)."""
+    block: dict[str, Any] = {"family": "coulomb", "parameters": {}}
+    block.update(at_bound=[], violations=[])
+    for name in ("B", "Fc", "offset"):
+        block["parameters"][name] = float(getattr(parameters, name))
+        block["parameters"][f"{name}_stderr"] = parameters.stderr(name)
+    try:
+        block["curve"] = FrictionCurve.coulomb(
+            B=parameters.B, Fc=parameters.Fc, offset=parameters.offset
+        ).to_dict()
+    except ValueError:
+        block["curve"] = None
+    return block
 
 
 def _with_rest_check(
@@ -248,6 +292,12 @@ def _with_rest_check(
     return warnings, diagnostics
 
 
+def _doubts(log: AxisLog) -> dict[str, Any]:
+    """``{"log_doubts": [...]}`` when the log's figures are implausible (each fails the
+    quality check, :func:`smcid.identify._quality.quality_failures`), else nothing."""
+    return {"log_doubts": list(log.doubts)} if log.doubts else {}
+
+
 def _is_protocol(excitation: Any) -> bool:
     """``excitation`` is a reciprocating protocol (without importing sigcomp otherwise)."""
     if excitation is None:
@@ -263,6 +313,7 @@ def _closed_loop_axis(
     *,
     k: float,
     friction: bool,
+    family: str,
     units: dict[str, str],
     model: str,
 ) -> AxisModel:
@@ -279,6 +330,13 @@ def _closed_loop_axis(
         f"compression over {len(used)} of {len(result.periods)} periods in "
         f"{len({p.stroke for p in used})} strokes, each keeping one velocity sign"
     )
+    warnings = (*log.warnings, *result.warnings)
+    if family not in ("coulomb", "auto", "none"):
+        warnings = (
+            *warnings,
+            f"friction={family!r} applies to the inverse-model fit; the reciprocating "
+            f"protocol's compression models Coulomb friction and offset only",
+        )
     return AxisModel(
         name=log.name,
         method="sigcomp",
@@ -289,11 +347,12 @@ def _closed_loop_axis(
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=(*log.warnings, *result.warnings, *step.notes),
+        warnings=(*warnings, *step.notes),
         method_reason=reason,
-        diagnostics={**result.diagnostics(), "rigidity": step.check.to_dict()},
+        diagnostics={**result.diagnostics(), **_doubts(log), "rigidity": step.check.to_dict()},
         input_unit=log.input_unit,
         flexible=step.flexible,
+        friction=_coulomb_block(step.parameters) if friction else None,
     )
 
 
