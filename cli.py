@@ -526,6 +526,15 @@ def _friction_option(family: str, no_friction: bool) -> str:
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
+    "--model",
+    type=click.Choice(["auto", "rigid", "two-mass"]),
+    default="auto",
+    show_default=True,
+    help="Axis model of a compressed response (TSP or protocol log): auto takes two-mass "
+    "(a resonance pair) only when a likelihood-ratio test against rigid finds the pair "
+    "significant; IDIM logs are rigid.",
+)
+@click.option(
     "--tolerance",
     default=None,
     metavar="SHARE|NAME=SHARE,...",
@@ -571,7 +580,11 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
     and by more than --tolerance; a sample rate below 50 Hz or above 200 kHz: a time column in
     another unit, see --time-unit; an input in V beyond 1000 V; an input delay the fit points
-    to, see --max-delay-samples).
+    to, see --max-delay-samples; a compressed response the rigid model does not explain: a
+    resonance pair, a reduced chi-square far above 1 or an acausal delay, named with the
+    resonance's frequency; see --model). A two-mass axis carries model.json's flexible block
+    (f_ar, f_r, their damping, the physical inertias, stiffness and damping, with sigma);
+    J and B are then its rigid J and B.
 
     With --pool and several LOGs (repeated runs of one test, same columns): each run is
     identified alike and the runs are pooled per axis; every run's value and the between-run
@@ -616,6 +629,7 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
             max_delay_samples=opts["max_delay_samples"],
             input_timing=opts["input_timing"],
             tolerance=_tolerance_option(opts["tolerance"]),
+            model=opts["model"],
         )
         runs.append((path, model))
         run_verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
@@ -655,6 +669,7 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
         tolerance=_tolerance_option(opts["tolerance"]),
+        model=opts["model"],
     )
     plots: tuple[Any, ...] = ()
     if targets:

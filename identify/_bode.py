@@ -27,6 +27,7 @@ from matplotlib.figure import Figure
 from scipy import signal as sps
 
 from smcid._common.errors import DataError
+from smcid._common.jsonio import Fields
 from smcid.sigcomp._compress import compress
 from smcid.sigcomp._protocol import ReciprocatingProtocol
 from smcid.sigcomp._signals import ExcitationSignal
@@ -35,6 +36,7 @@ from ._fit import zoh_response
 from ._logs import AxisLog
 from ._model import AxisModel
 from ._tsp import ENERGY_FLOOR_DB, INPUT_TOLERANCE, match_signal, response_signal
+from ._twomass import TwoMassFit, two_mass_from_fields, two_mass_response
 
 #: Bins with a coherence below this are drawn as unreliable.
 COHERENCE_MIN = 0.9
@@ -46,6 +48,7 @@ COLORS = {
     "masked": "0.72",
     "model": "#D55E00",
     "reference": "#000000",
+    "alternative": "#009E73",
     "nyquist": "0.9",
 }
 
@@ -250,8 +253,13 @@ def model_response(
     ZOH-exact for a sampling rate ``fs_hz`` (Hz) and output ``kind``; continuous-time velocity
     response when ``fs_hz`` is None. A model of ``input_timing="sample"`` takes the force k u[n]
     at t_n, half a sample before the middle of the held interval: its response is the held
-    one advanced by Ts/2.
+    one advanced by Ts/2. A flexible axis (``model.flexible``) answers with its two-mass
+    response.
     """
+    if model.flexible is not None:
+        if fs_hz is None:
+            return model.flexible.frequency_response(frequency_hz)
+        return model.flexible.response(frequency_hz, fs_hz=fs_hz, kind=kind)
     if fs_hz is None:
         return model.frequency_response(frequency_hz)
     advance_s = 0.5 / fs_hz if model.input_timing == "sample" else 0.0
@@ -318,6 +326,7 @@ def plot_bode(
         for key, axis_model in (("model", model), ("reference", reference))
         if axis_model is not None
     }
+    alternative = None if model is None else alternative_fit(model, f, emp.fs_hz, emp.kind)
     mag_db = 20.0 * np.log10(np.maximum(np.abs(g), 1e-300))
     phase_deg = _measured_phase_deg(g, good, curves.get("model"))
     measured = COLORS["measured"]
@@ -351,11 +360,24 @@ def plot_bode(
             continue
         h = curves[key]
         text = f"{name}: {_parameters_text(axis_model)}"
+        if key == "model" and axis_model.flexible is not None:
+            text = (
+                f"two-mass fit: {_parameters_text(axis_model)}, {_pair_text(axis_model.flexible)}"
+            )
+        elif key == "model" and alternative is not None:
+            text = f"rigid fit: {_parameters_text(axis_model)}"
         color = COLORS[key]
         lines[key] = mag_ax.semilogx(
             f, 20.0 * np.log10(np.abs(h)), style, color=color, lw=1.3, label=text
         )
         phase_ax.semilogx(f, np.degrees(np.unwrap(np.angle(h))), style, color=color, lw=1.3)
+    if alternative is not None:
+        h, text = alternative
+        color = COLORS["alternative"]
+        lines["alternative"] = mag_ax.semilogx(
+            f, 20.0 * np.log10(np.abs(h)), "-.", color=color, lw=1.1, label=text
+        )
+        phase_ax.semilogx(f, np.degrees(np.unwrap(np.angle(h))), "-.", color=color, lw=1.1)
     if emp.fs_hz is not None:
         _mark_nyquist(mag_ax, phase_ax, emp.fs_hz, lines)
     if np.any(good):
@@ -393,6 +415,42 @@ def _mark_nyquist(mag_ax: Axes, phase_ax: Axes, fs_hz: float, lines: dict[str, A
         if panel is mag_ax:
             span.set_label(f"fs/4 to fs/2 ({nyquist:g} Hz): sampled-model phase, n·180° at fs/2")
             lines["nyquist"] = span
+
+
+def alternative_fit(
+    model: AxisModel, frequency_hz: np.ndarray, fs_hz: float | None, kind: str
+) -> tuple[np.ndarray, str] | None:
+    """The fit of the other axis model, from the compression fit's adequacy check
+    (``diagnostics.rigidity``, docs/method.md §12): the rigid fit beside a two-mass model, the
+    two-mass fit beside a rigid one. Returns its response at ``frequency_hz`` (Hz) and its
+    legend text, or None when the check made none (IDIM, a model written before the check).
+    """
+    rigidity = (model.diagnostics or {}).get("rigidity") or {}
+    if model.flexible is not None:
+        rigid = rigidity.get("rigid_fit") or {}
+        J, B = rigid.get("J"), rigid.get("B")
+        if J is None or B is None or fs_hz is None:
+            return None
+        delay = float(rigid.get("delay_s") or 0.0)
+        h = zoh_response(frequency_hz, J=J, B=B, fs_hz=fs_hz, k=model.k, delay_s=delay, kind=kind)
+        return h, f"rigid fit: J = {J:.4g}, B = {B:.4g}, delay {1e3 * delay:.3g} ms"
+    block = rigidity.get("two_mass_fit")
+    if not block or fs_hz is None:
+        return None
+    try:
+        fit = two_mass_from_fields(Fields(block, f"axis {model.name!r}: two_mass_fit"), k=model.k)
+    except DataError:
+        return None
+    h = two_mass_response(frequency_hz, fit.parameters, fs_hz=fs_hz, delay_s=fit.delay_s, kind=kind)
+    return h, f"two-mass fit (not chosen): {_pair_text(fit)}"
+
+
+def _pair_text(fit: TwoMassFit) -> str:
+    """``f_ar = 30 Hz (ζ 0.05), f_r = 60 Hz (ζ 0.12)``."""
+    p = fit.parameters
+    return (
+        f"f_ar = {p.f_ar_hz:.4g} Hz (ζ {p.zeta_ar:.2g}), f_r = {p.f_r_hz:.4g} Hz (ζ {p.zeta_r:.2g})"
+    )
 
 
 def _parameters_text(axis_model: AxisModel) -> str:

@@ -146,6 +146,8 @@ def identify_axis(
             log, excitation, k=k, friction=fitted, family=family, units=units, model=model
         )
     chosen, reason, match = _choose(method, log, excitation)
+    if chosen == "idim" and model == "two-mass":
+        raise _no_two_mass(log, reason)
     choice = None
     if chosen == "sigcomp":
         result, chosen, reason = _compression(
@@ -207,11 +209,7 @@ def identify_axis(
         diagnostics["rigidity"] = step.check.to_dict()
         warnings += step.notes
     elif model == "two-mass":
-        raise DataError(
-            f"axis {log.name!r}: --model two-mass needs a compressed response (a log of the "
-            f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
-            f"({reason}), whose rows carry the motor's inverse dynamics only"
-        )
+        raise _no_two_mass(log, reason)
     friction_block = result.friction() if isinstance(result, IdimResult) else None
     if friction_block is None and fitted:
         friction_block = _coulomb_block(result.parameters if step is None else step.parameters)
@@ -242,6 +240,15 @@ def identify_axis(
         input_unit=log.input_unit,
         flexible=None if step is None else step.flexible,
         friction=friction_block,
+    )
+
+
+def _no_two_mass(log: AxisLog, reason: str) -> DataError:
+    """``model="two-mass"`` for an axis IDIM identifies (docs/identification.md)."""
+    return DataError(
+        f"axis {log.name!r}: --model two-mass needs a compressed response (a log of the "
+        f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
+        f"({reason}), whose rows carry the motor's inverse dynamics only"
     )
 
 

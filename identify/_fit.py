@@ -38,6 +38,8 @@ from ._parameters import ParameterEstimate, ParameterView
 RESPONSE_KINDS = ("velocity", "position-difference")
 #: Half width (bins) of the moving average applied to the per-bin noise variance.
 VARIANCE_SMOOTHING_BINS = 16
+#: The fewest bins the initial guess of a rigid fit retries on (:func:`_initial_guess`).
+GUESS_MIN_BINS = 8
 
 
 @dataclass(frozen=True)
@@ -278,18 +280,36 @@ def _smooth(values: np.ndarray, half_width: int) -> np.ndarray:
 
 
 def _initial_guess(omega: np.ndarray, g: np.ndarray) -> tuple[float, float]:
-    """c and tau (samples) from the equation error ``G (1 + j w tau) = c`` (continuous model)."""
-    low = omega < min(0.5, 4.0 * omega[0] + 0.2)
-    a_mat = np.column_stack([np.ones(np.count_nonzero(low)), -1j * omega[low] * g[low]])
-    a_real = np.vstack([a_mat.real, a_mat.imag])
-    b_real = np.concatenate([g[low].real, g[low].imag])
-    (c0, tau0), *_ = np.linalg.lstsq(a_real, b_real, rcond=None)
+    """c and tau (samples) from the equation error ``G (1 + j w tau) = c`` (continuous model).
+
+    When the band of the guess holds a resonance pair (a flexible axis, docs/method.md §12),
+    the equation error can give a negative tau with a positive gain; the guess is then retried
+    on the lower half of the band, down to :data:`GUESS_MIN_BINS` bins: it is only a start for
+    the nonlinear fit, and the rigidity check judges the fit that follows.
+    """
+    top = min(0.5, 4.0 * omega[0] + 0.2)
+    c0, tau0 = _equation_error_guess(omega, g, top)
+    first = (c0, tau0)
+    while c0 > 0 and not tau0 > 0 and np.count_nonzero(omega < 0.5 * top) >= GUESS_MIN_BINS:
+        top *= 0.5
+        c0, tau0 = _equation_error_guess(omega, g, top)
     if not (np.isfinite(c0) and np.isfinite(tau0)) or c0 <= 0 or tau0 <= 0:
+        c0, tau0 = first
         raise InsufficientExcitationError(
             f"no decaying first-order response found (initial c={c0:.3g}, tau={tau0:.3g} "
             f"samples): {_guess_problem(c0, tau0)}"
         )
     return float(c0), max(float(tau0), 0.05)
+
+
+def _equation_error_guess(omega: np.ndarray, g: np.ndarray, top: float) -> tuple[float, float]:
+    """The equation-error c and tau (samples) over the bins below ``top`` (rad/sample)."""
+    low = omega < top
+    a_mat = np.column_stack([np.ones(np.count_nonzero(low)), -1j * omega[low] * g[low]])
+    a_real = np.vstack([a_mat.real, a_mat.imag])
+    b_real = np.concatenate([g[low].real, g[low].imag])
+    (c0, tau0), *_ = np.linalg.lstsq(a_real, b_real, rcond=None)
+    return float(c0), float(tau0)
 
 
 def _guess_problem(c0: float, tau0: float) -> str:

@@ -218,9 +218,16 @@ def _pool_axis(name: str, runs: list[tuple[str, AxisModel]]) -> AxisModel:
     asymmetric = _pool_asymmetric(runs)
     if asymmetric is not None:
         pool_block["asymmetric_friction"] = asymmetric
+    flexible = [s for s, a in runs if a.flexible is not None]
+    if flexible:
+        warnings.append(
+            f"run(s) {', '.join(flexible)} fitted a two-mass model: the pool carries the rigid "
+            f"J and B of every run, not the flexible block (identify one run for it)"
+        )
     methods = {a.method for _, a in runs}
     return replace(
         first,
+        flexible=None,
         method=first.method if len(methods) == 1 else "reference",
         parameters=estimate,
         delay_s=float(np.mean([a.delay_s for _, a in runs])),

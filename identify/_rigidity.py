@@ -84,6 +84,9 @@ class RigidityCheck:
         Why the chosen model fails the quality check (empty when it passes).
     note : str or None
         Why no two-mass fit was made, or why it was not taken.
+    rigid_J, rigid_B : float or None
+        The rigid fit's J and B (model units), which the Bode plot draws beside the two-mass
+        fit.
     """
 
     model: str
@@ -99,6 +102,8 @@ class RigidityCheck:
     pair_in_band: bool
     failures: tuple[str, ...]
     note: str | None = None
+    rigid_J: float | None = None
+    rigid_B: float | None = None
 
     @property
     def pair_significant(self) -> bool:
@@ -136,6 +141,12 @@ class RigidityCheck:
             "pair_in_band": self.pair_in_band,
             "pair_significant": self.pair_significant,
             "two_mass_pair": pair,
+            "rigid_fit": {
+                "J": _finite_or_none(self.rigid_J),
+                "B": _finite_or_none(self.rigid_B),
+                "delay_s": float(self.delay_s),
+            },
+            "two_mass_fit": None if self.two_mass is None else self.two_mass.to_dict(),
             "thresholds": {
                 "alpha": ALPHA,
                 "pair_material_db": PAIR_MATERIAL_DB,
@@ -212,6 +223,11 @@ def check_rigidity(
     misfit = _relative_misfit(g, rigid_model, sigma) if weighted else None
     two_mass, note = None, None
     try:
+        if not (rigid.J > 0 and rigid.B > 0):
+            # The quality check names the unphysical rigid fit; a two-mass model needs J, B > 0.
+            raise InsufficientExcitationError(
+                f"the rigid fit (J={rigid.J:.4g}, B={rigid.B:.4g}) is not physical"
+            )
         two_mass = fit_two_mass(
             f, g_all, fs_hz=fs_hz, variance=variance, mask=mask, k=k, kind=kind,
             smoothing_bins=smoothing_bins, rigid=rigid,
@@ -239,7 +255,8 @@ def check_rigidity(
         model="rigid", requested=model, rigid_chi2_reduced=rigid.chi2_reduced,
         rigid_misfit=misfit, delay_s=rigid.delay_s, delay_stderr_s=rigid.delay_stderr_s,
         two_mass=two_mass, lr_statistic=lr, lr_threshold=threshold, pair_effect_db=effect,
-        pair_in_band=in_band, failures=(), note=note,
+        pair_in_band=in_band, failures=(), note=note, rigid_J=float(rigid.J),
+        rigid_B=float(rigid.B),
     )  # fmt: skip
     chosen = (
         "two-mass"
@@ -254,6 +271,10 @@ def check_rigidity(
     return RigidityCheck(
         **{**check.__dict__, "model": chosen, "failures": tuple(failures), "note": note}
     )
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
 
 
 def _damping_tolerance(fit: TwoMassFit) -> float:
