@@ -239,7 +239,7 @@ def _solve(
 ) -> Any:
     """Levenberg-Marquardt on ``(ln c, ln tau, delay)`` from each delay in ``starts``
     (samples); the solution of least cost (a ``scipy.optimize.OptimizeResult``)."""
-    c0, tau0 = _initial_guess(omega, g)
+    c0, tau0 = _initial_guess(omega, g, sigma)
 
     def residual(p: np.ndarray) -> np.ndarray:
         model = _response(
@@ -279,20 +279,30 @@ def _smooth(values: np.ndarray, half_width: int) -> np.ndarray:
     return (csum[hi] - csum[lo]) / (hi - lo)
 
 
-def _initial_guess(omega: np.ndarray, g: np.ndarray) -> tuple[float, float]:
+def _initial_guess(
+    omega: np.ndarray, g: np.ndarray, sigma: np.ndarray | None = None
+) -> tuple[float, float]:
     """c and tau (samples) from the equation error ``G (1 + j w tau) = c`` (continuous model).
 
-    When the band of the guess holds a resonance pair (a flexible axis, docs/method.md §12),
-    the equation error can give a negative tau with a positive gain; the guess is then retried
-    on the lower half of the band, down to :data:`GUESS_MIN_BINS` bins: it is only a start for
-    the nonlinear fit, and the rigidity check judges the fit that follows.
+    When the band of the guess holds a resonance pair (a flexible axis, docs/method.md §12)
+    or its lowest bins are noisy, the equation error can give a negative tau or gain; the guess
+    is then retried on the lower half of the band, down to :data:`GUESS_MIN_BINS` bins, and
+    then with each bin weighted by ``1 / sigma`` (its noise): it is only a start for the
+    nonlinear fit, and the rigidity check judges the fit that follows. When no band gives a
+    decaying response, the error names the first band's figures (a reversed sign stays one).
     """
     top = min(0.5, 4.0 * omega[0] + 0.2)
     c0, tau0 = _equation_error_guess(omega, g, top)
     first = (c0, tau0)
-    while c0 > 0 and not tau0 > 0 and np.count_nonzero(omega < 0.5 * top) >= GUESS_MIN_BINS:
+    tops = [top]
+    while not (c0 > 0 and tau0 > 0) and np.count_nonzero(omega < 0.5 * top) >= GUESS_MIN_BINS:
         top *= 0.5
+        tops.append(top)
         c0, tau0 = _equation_error_guess(omega, g, top)
+    for top in tops if sigma is not None and not (c0 > 0 and tau0 > 0) else ():
+        c0, tau0 = _equation_error_guess(omega, g, top, weight=1.0 / sigma)
+        if c0 > 0 and tau0 > 0:
+            break
     if not (np.isfinite(c0) and np.isfinite(tau0)) or c0 <= 0 or tau0 <= 0:
         c0, tau0 = first
         raise InsufficientExcitationError(
@@ -302,12 +312,16 @@ def _initial_guess(omega: np.ndarray, g: np.ndarray) -> tuple[float, float]:
     return float(c0), max(float(tau0), 0.05)
 
 
-def _equation_error_guess(omega: np.ndarray, g: np.ndarray, top: float) -> tuple[float, float]:
-    """The equation-error c and tau (samples) over the bins below ``top`` (rad/sample)."""
+def _equation_error_guess(
+    omega: np.ndarray, g: np.ndarray, top: float, *, weight: np.ndarray | None = None
+) -> tuple[float, float]:
+    """The equation-error c and tau (samples) over the bins below ``top`` (rad/sample), each
+    row weighted by ``weight`` when given."""
     low = omega < top
-    a_mat = np.column_stack([np.ones(np.count_nonzero(low)), -1j * omega[low] * g[low]])
+    w = np.ones(np.count_nonzero(low)) if weight is None else weight[low]
+    a_mat = np.column_stack([w, -1j * omega[low] * g[low] * w])
     a_real = np.vstack([a_mat.real, a_mat.imag])
-    b_real = np.concatenate([g[low].real, g[low].imag])
+    b_real = np.concatenate([(g[low] * w).real, (g[low] * w).imag])
     (c0, tau0), *_ = np.linalg.lstsq(a_real, b_real, rcond=None)
     return float(c0), float(tau0)
 

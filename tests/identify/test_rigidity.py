@@ -1,6 +1,7 @@
 """The compression fit's adequacy check and the rigid-or-two-mass choice
 (smcid.identify._rigidity, through identify_axis), on simulated axes with a known truth."""
 
+import math
 import re
 
 import numpy as np
@@ -14,6 +15,7 @@ from smcid.identify._model import IdentifiedModel
 from smcid.identify._quality import quality_failures
 from smcid.identify._rigidity import CHI2_FAR
 from smcid.identify._twomass_sim import TwoMassAxis
+from smcid.sigcomp._protocol import off_grid_speed, reciprocating
 from smcid.sigcomp._signals import oatsp
 
 FS = 1000.0
@@ -144,3 +146,25 @@ def test_the_bode_plot_draws_the_data_band_the_rigid_and_the_two_mass_fit(exampl
         assert (miss < 1.0) == (model == "auto"), miss
         assert near.any()
         plot.figure.clf()
+
+
+def _protocol_logs(flex, axis, seed, *, snr_db=30.0):
+    """The reciprocating protocol under a 5 Hz PD loop on the motor encoder."""
+    protocol = reciprocating(1.0, off_grid_speed(0.25, 1e-5, FS), n_samples=1024,
+                             amplitude=0.3, periods=24)  # fmt: skip
+    wn = 2 * math.pi * 5.0
+    logs, _, _ = flex.protocol_logs(
+        axis, protocol, kp=0.02 * wn**2, kd=2 * 0.7 * wn * 0.02 - 0.1, snr_db=snr_db, seeds=[seed]
+    )
+    return logs[0], protocol
+
+
+def test_a_closed_loop_log_with_noisy_low_bins_gets_a_start_and_a_named_verdict(flex):
+    """f_ar 61 Hz, f_r 164 Hz behind a stiff loop: the unweighted start over the lowest bins
+    found a negative gain (and blamed the wiring); the weighted retry starts the fit, whose
+    verdict then names what is wrong with the log (its fit)."""
+    axis = _two_mass(60.873, 164.297, 0.028855, Fc=0.2)
+    log, protocol = _protocol_logs(flex, axis, 29)
+    model = identify_axis(log, excitation=protocol)
+    failures = quality_failures(model, min_fit_percent=50.0)
+    assert failures and not any("opposite signs" in f for f in failures)
