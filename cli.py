@@ -101,6 +101,19 @@ def main() -> None:
     help="Reciprocating: encoder resolution, rad or m (dithers speed and strokes).",
 )
 @click.option(
+    "--resolve-hz",
+    type=float,
+    default=None,
+    help="Choose the period so a resonance at this frequency is resolved (bins 1/4 of its "
+    "half-power width apart), and say so.",
+)
+@click.option(
+    "--resolve-damping",
+    type=float,
+    default=None,
+    help="Damping ratio of the resonance for --resolve-hz [0.02, the lightest expected].",
+)
+@click.option(
     "--seed",
     type=click.IntRange(min=0),
     default=None,
@@ -120,6 +133,11 @@ def excite(output: str, protocol: str, kind: str, **params: Any) -> None:
     speed (amplitude <= speed * kd / 2 for a PD loop with derivative gain kd). With
     --encoder-step the speed is moved to a fractional count per sample and the strokes start
     at sub-count offsets, so that quantization acts as noise (docs/protocol.md).
+
+    --resolve-hz F (a resonance you expect, e.g. a belt's or a gear's): the period is the
+    shortest power of two whose bins lie at most a quarter of the resonance's half-power width
+    (2 x damping x F) apart, stated on stderr and in the summary's resolution; with
+    --n-samples it is checked instead (docs/identification.md, flexible axes).
     """
     csv_path = Path(output)
     json_path = csv_path.with_suffix(".json")
@@ -153,6 +171,10 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --protocol reciprocating only")
     n_samples = 4096 if params["n_samples"] is None else params["n_samples"]
+    band = (params["f_start_hz"], params["f_stop_hz"]) if kind == "log" else None
+    resolution = _resolution(params, band)
+    if resolution is not None:
+        n_samples = resolution.n_samples
     common = {k: params[k] for k in ("fs_hz", "amplitude", "bias", "seed")}
     common["periods"] = 4 if params["periods"] is None else params["periods"]
     common["warmup"] = 1 if params["warmup"] is None else params["warmup"]
@@ -182,7 +204,29 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
         "u_max": float(signal.period.max()),
         "energy_per_period": signal.energy_per_period,
     }
+    if resolution is not None:
+        summary["resolution"] = resolution.to_dict()
     return signal_to_csv(signal), signal_to_json(signal), summary
+
+
+def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any:
+    """excite --resolve-hz: the period that resolves the resonance, stated on stderr."""
+    from smcid.sigcomp._resolution import DEFAULT_DAMPING, resolving_length
+
+    if params["resolve_hz"] is None:
+        if params["resolve_damping"] is not None:
+            raise click.UsageError("--resolve-damping applies with --resolve-hz only")
+        return None
+    damping = DEFAULT_DAMPING if params["resolve_damping"] is None else params["resolve_damping"]
+    choice = resolving_length(
+        params["resolve_hz"],
+        fs_hz=params["fs_hz"],
+        damping=damping,
+        n_samples=params["n_samples"],
+        band_hz=None if band is None or None in band else band,
+    )
+    click.echo(choice.statement(), err=True)
+    return choice
 
 
 def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
@@ -209,10 +253,12 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
     for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --kind log only")
+    resolution = _resolution(params, None)
+    n_samples = 1024 if params["n_samples"] is None else params["n_samples"]
     protocol = reciprocating(
         params["stroke"],
         params["speed"],
-        n_samples=1024 if params["n_samples"] is None else params["n_samples"],
+        n_samples=n_samples if resolution is None else resolution.n_samples,
         stretch=params["stretch"],
         fs_hz=params["fs_hz"],
         amplitude=params["amplitude"],
@@ -246,6 +292,8 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         "q_ref_min": 0.0,
         "q_ref_max": protocol.stroke + float(protocol.stroke_offsets.max()),
     }
+    if resolution is not None:
+        summary["resolution"] = resolution.to_dict()
     return protocol_to_csv(protocol), protocol_to_json(protocol), summary
 
 

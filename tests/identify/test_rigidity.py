@@ -168,3 +168,22 @@ def test_a_closed_loop_log_with_noisy_low_bins_gets_a_start_and_a_named_verdict(
     model = identify_axis(log, excitation=protocol)
     failures = quality_failures(model, min_fit_percent=50.0)
     assert failures and not any("opposite signs" in f for f in failures)
+
+
+def test_the_period_excite_chooses_resolves_a_light_pair(flex):
+    """f_ar 15 Hz, f_r 25 Hz, damping 0.02: a half-power width of 0.6 Hz. A 1024-sample
+    period (bins 0.98 Hz apart) still fits the pair, with zeta_ar a few per cent off; the
+    period chosen for it (8192, 0.12 Hz) reads it to within 0.1 %."""
+    from smcid.sigcomp._resolution import resolving_length
+
+    axis = _two_mass(15.0, 25.0, 0.02, Fc=0.2)
+    truth = axis.modal()
+    chosen = resolving_length(15.0, fs_hz=FS, damping=0.02).n_samples
+    assert chosen == 8192
+    errors = {}
+    for n in (1024, chosen):
+        sig = oatsp(n, n // 4, fs_hz=FS, amplitude=1.0, bias=2.0, periods=4, warmup=1)
+        logs, _ = flex.tsp_logs(axis, sig, snr_db=30.0, seeds=[2])
+        fit = identify_axis(logs[0], excitation=sig).flexible
+        errors[n] = abs(fit.parameters.zeta_ar / truth.zeta_ar - 1)
+    assert errors[chosen] < 0.001 < 0.01 < errors[1024] < 0.2, errors
