@@ -147,9 +147,10 @@ def friction_rows(
     stops: list = []
     if sensitivity:
         # The refits change the exclusion: where the fit used every row they need the rows
-        # at the default threshold; where it dropped some, those at a wider threshold.
+        # at the default threshold; where it dropped some, those at a wider threshold (also
+        # after a fallback to every row, which the fallback's own check may undo).
         check_slow = near_zero(threshold if threshold > 0 else default, stops)
-        if threshold > 0 and not fallback:
+        if threshold > 0:
             check_wide = near_zero(WIDER_THRESHOLD * threshold)
     keep = candidates if fallback else keep & ~slow
     sign = np.sign(velocity, out=None if keep_velocity else velocity)

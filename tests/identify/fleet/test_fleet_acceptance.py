@@ -73,18 +73,11 @@ def _check(fleet, report):
     assert len(false_clean) <= 1, false_clean
 
 
-#: identify's verdict on the synthetic fleet's logs, which the fleet now shares (docs/fleet.md §4).
-SENSITIVITY_FALSE_ALARM = pytest.mark.xfail(
-    strict=True,
-    reason="smcid identify's sensitivity check fails every axis of these closed-loop logs with "
-    "Coulomb friction (zero_velocity: B moves 5-8 % when the rows near zero velocity are kept), "
-    "although J, B and Fc are within 0.1 % of the truth: a false alarm of that check; drift "
-    "leaves flagged estimates out, so nothing is left to watch",
-)
+# The fleet stores only what identify passes (docs/fleet.md §4): a false alarm of identify's
+# checks on these logs would leave drift nothing to watch, so these tests also guard against one.
 
 
-@pytest.mark.slow  # about 5 minutes on 2 cores
-@SENSITIVITY_FALSE_ALARM
+@pytest.mark.slow
 def test_small_fleet_drifts_are_flagged_within_five_days(tmp_path):
     # 8 robots, 20-s logs (the full acceptance below has 100 robots and 60-s logs).
     fleet, report = _run_fleet(
@@ -94,7 +87,6 @@ def test_small_fleet_drifts_are_flagged_within_five_days(tmp_path):
 
 
 @pytest.mark.scale
-@SENSITIVITY_FALSE_ALARM
 def test_hundred_robots_sixty_days_drifts_flagged_with_at_most_one_false_alarm(tmp_path):
     fleet, report = _run_fleet(
         tmp_path,
