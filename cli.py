@@ -321,6 +321,13 @@ def main() -> None:
     help="Reciprocating: encoder resolution, rad or m (dithers speed and strokes).",
 )
 @click.option(
+    "--start",
+    type=float,
+    default=None,
+    help="Reciprocating: where the strokes begin, rad or m; q_ref stays in "
+    "[start, start + stroke] [0].",
+)
+@click.option(
     "--seed",
     type=click.IntRange(min=0),
     default=None,
@@ -334,7 +341,9 @@ def excite(output: str, protocol: str, kind: str, **params: Any) -> None:
 
     \b
     --protocol reciprocating: signal.csv gains q_ref (rad or m), a reference for your own
-    position loop that strokes back and forth inside [0, --stroke] at --speed; add u to the
+    position loop that strokes back and forth inside [--start, --start + --stroke] at
+    --speed (--start 0 by default: from where the axis is; give the stroke's start inside
+    the axis' range, e.g. a slide's travel, so it does not begin at an end stop); add u to the
     loop's drive output and log time, the total drive input and the position. The test
     signal's periods sit in the constant-velocity parts; keep its velocity swing below the
     speed (amplitude <= speed * kd / 2 for a PD loop with derivative gain kd). With
@@ -362,6 +371,7 @@ _RECIPROCATING_OPTIONS = (
     ("settle_s", "--settle"),
     ("position_unit", "--position-unit"),
     ("encoder_step", "--encoder-step"),
+    ("start", "--start"),
 )
 
 
@@ -442,6 +452,7 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         position_unit=params["position_unit"] or "rad",
         encoder_step=params["encoder_step"],
         seed=params["seed"],
+        start=0.0 if params["start"] is None else params["start"],
     )
     signal = protocol.signal
     summary = {
@@ -463,8 +474,9 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         "duration_s": protocol.duration_s,
         "u_min": float(signal.period.min()),
         "u_max": float(signal.period.max()),
-        "q_ref_min": 0.0,
-        "q_ref_max": protocol.stroke + float(protocol.stroke_offsets.max()),
+        "start": protocol.start,
+        "q_ref_min": protocol.start,
+        "q_ref_max": protocol.start + protocol.stroke + float(protocol.stroke_offsets.max()),
     }
     return protocol_to_csv(protocol), protocol_to_json(protocol), summary
 
@@ -1009,8 +1021,15 @@ def export_c_command(
     "plant_path",
     type=InputFile(),
     default=None,
-    help="plant.json: simulate each axis as J q'' + B q' + F(t) = k u on its limits "
-    "[the built-in SCARA].",
+    help="plant.json: simulate each axis as J q'' + B q' + f(q') + F(t) = k u on its limits, "
+    "read through its measurement and driven through its actuator [the built-in SCARA].",
+)
+@click.option(
+    "--ideal-instruments",
+    is_flag=True,
+    default=False,
+    help="--plant: read the true state and drive exactly, ignoring plant.json's measurement "
+    "and actuator (to compare).",
 )
 @click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
@@ -1022,6 +1041,7 @@ def validate(
     seed: int,
     model_path: str | None,
     plant_path: str | None,
+    ideal_instruments: bool,
     output: str,
 ) -> None:
     """Simulate the gains against PD and computed torque.
@@ -1048,10 +1068,17 @@ def validate(
             raise click.UsageError("--payload applies to the built-in SCARA, not to --plant")
         if len(trajectories) > 1:
             raise click.UsageError("--plant takes at most one --trajectory CSV")
-        options = {"controllers": controllers.split(","), "monte_carlo": monte_carlo, "seed": seed}
+        options = {
+            "controllers": controllers.split(","),
+            "monte_carlo": monte_carlo,
+            "seed": seed,
+            "instruments": not ideal_instruments,
+        }
         trajectory = trajectories[0] if trajectories else None
         _validate_plant(gains, plant_path, model, trajectory, options, output)
         return
+    if ideal_instruments:
+        raise click.UsageError("--ideal-instruments applies to --plant only")
     params = load_scara_params()
     with StageProgress() as progress:
         report = run_validation(
@@ -1125,7 +1152,11 @@ def _validate_plant(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
+    from smcid.smc_design.reporting._findings import evidence_checks
+
     failed = [c.description for c in report.checks() if not c.passed]
+    # one verdict: a model that failed its identification fails the sign-off here too
+    failed += [f"{c.name}: {c.advice}" for c in evidence_checks(model) if not c.passed]
     if failed:
         raise QualityCheckFailed(f"Quality check failed: {'; '.join(failed)}")
 
@@ -1476,6 +1507,37 @@ def plant() -> None:
 
     The file (schema smcid.plant/1) that smcid design --plant and validate --plant read.
     """
+
+
+@plant.command(
+    "init",
+    epilog=_example("smcid plant init --axes slide:linear,arm:rotary --model model.json -o p.json"),
+)
+@click.option(
+    "--axes",
+    "axes_text",
+    required=True,
+    help="Comma list of name:kind, kind linear (m) or rotary (rad), in hierarchy order.",
+)
+@click.option(
+    "--model",
+    "model_path",
+    type=InputFile(),
+    default=None,
+    help="model.json: each axis it has gets its kind, force unit, friction and J filled in.",
+)
+@click.option("-o", "--output", type=OutputFile(), default=None, help="plant.json")
+def plant_init(axes_text: str, model_path: str | None, output: str | None) -> None:
+    """Write a plant.json template to fill in: every key with a comment, unknowns null.
+
+    design --plant refuses the file, naming the key, until every null is filled in.
+    """
+    from smcid.identify._model import load_model
+    from smcid.smc_design.plant._template import parse_axes, plant_template
+
+    axes = parse_axes(axes_text)
+    model = None if model_path is None else load_model(model_path)
+    emit_json(plant_template(axes, model), output)
 
 
 @plant.command("scara", epilog=_example("smcid plant scara -o plant.json"))

@@ -146,6 +146,10 @@ class ReciprocatingProtocol:
         ``encoder_step * frac(0.382 j)`` higher (:attr:`stroke_offsets`), so that the strokes
         meet the encoder's counts at different phases and its quantization error varies from
         stroke to stroke like noise instead of repeating in every stroke.
+    start : float
+        Where the strokes begin, rad (m): q_ref moves within ``[start, start + S]``, so that a
+        slide whose loop holds it at the end of its travel can stroke inside its range (0: from
+        where the axis is, as before the key existed).
     """
 
     signal: ExcitationSignal
@@ -156,6 +160,7 @@ class ReciprocatingProtocol:
     strokes: int
     position_unit: str = "rad"
     encoder_step: float | None = None
+    start: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.signal, ExcitationSignal):
@@ -177,6 +182,10 @@ class ReciprocatingProtocol:
         if strokes < 2 or strokes % 2:
             raise DataError(f"strokes={strokes} must be an even number >= 2 (up and down alike)")
         set_(self, "strokes", strokes)
+        start = float(self.start)
+        if not math.isfinite(start):
+            raise DataError(f"start={self.start!r} must be a finite number")
+        set_(self, "start", start)
         if self.encoder_step is not None:
             set_(self, "encoder_step", _finite("encoder_step", self.encoder_step))
             if self.encoder_step >= self.stroke:
@@ -315,8 +324,8 @@ class ReciprocatingProtocol:
         Returns
         -------
         (q_ref, dq_ref) : numpy.ndarray
-            Position in [0, stroke] (rad or m), plus the strokes' sub-count offsets, and
-            velocity (rad/s or m/s).
+            Position in [start, start + stroke] (rad or m), plus the strokes' sub-count
+            offsets, and velocity (rad/s or m/s).
         """
         t = self.time_s() if t_s is None else np.asarray(t_s, dtype=float)
         t_total = self.strokes * self.stroke_s
@@ -326,7 +335,7 @@ class ReciprocatingProtocol:
         distance, speed = self._stroke_profile(local)
         up = j % 2 == 0
         offset, offset_rate = self._offset(j.astype(int), local)
-        q = np.where(up, distance, self.stroke - distance) + offset
+        q = self.start + np.where(up, distance, self.stroke - distance) + offset
         dq = np.where(up, speed, -speed) + offset_rate
         dq = np.where((t < 0.0) | (t > t_total), 0.0, dq)
         return q, dq
@@ -403,7 +412,11 @@ class ReciprocatingProtocol:
             "position_unit": self.position_unit,
             "encoder_step": self.encoder_step,
             "columns": ["time_s", "u", "q_ref"],
-            "q_ref_range": [0.0, self.stroke + float(self.stroke_offsets.max())],
+            "start": self.start,
+            "q_ref_range": [
+                self.start,
+                self.start + self.stroke + float(self.stroke_offsets.max()),
+            ],
             "stroke_offsets": [float(v) for v in self.stroke_offsets],
             "stroke_s": self.stroke_s,
             "cruise_s": self.cruise_s,
@@ -446,6 +459,7 @@ class ReciprocatingProtocol:
                 strokes=doc.integer("strokes", Bound(lambda v: v >= 2, ">= 2")),
                 position_unit=doc.string("position_unit", choices=POSITION_UNITS),
                 encoder_step=doc.number("encoder_step", POSITIVE, default=None, nullable=True),
+                start=doc.number("start", default=0.0),
             )
         except DataError as exc:
             text = str(exc)
@@ -467,6 +481,7 @@ def reciprocating(
     position_unit: str = "rad",
     encoder_step: float | None = None,
     seed: int | None = None,
+    start: float = 0.0,
 ) -> ReciprocatingProtocol:
     """A reciprocating protocol with as many OATSP periods per stroke as fit.
 
@@ -499,6 +514,8 @@ def reciprocating(
         (:attr:`ReciprocatingProtocol.stroke_offsets`), so that quantization acts as noise.
     seed : int, optional
         Recorded only.
+    start : float
+        Where the strokes begin, rad (m): q_ref stays in ``[start, start + stroke]``.
 
     Raises
     ------
@@ -525,7 +542,7 @@ def reciprocating(
     per_stroke = math.ceil(int(periods) / strokes)
     signal = ExcitationSignal(**{**_signal_kwargs(probe), "periods": per_stroke})
     return ReciprocatingProtocol(
-        signal, stroke, speed, ramp_s, settle_s, strokes, position_unit, encoder_step
+        signal, stroke, speed, ramp_s, settle_s, strokes, position_unit, encoder_step, start
     )
 
 

@@ -170,7 +170,14 @@ def generate_c(
         gains_file=gains_file,
         gains_sha256=gains_sha256,
     )
-    source = _source_text(names, rows, variant=variant, law=law, unit=_unit_symbol(gains))
+    source = _source_text(
+        names,
+        rows,
+        variant=variant,
+        law=law,
+        unit=_unit_symbol(gains),
+        length=_length_symbol(gains),
+    )
     return CExport(
         header=header,
         source=source,
@@ -357,17 +364,17 @@ def _pointer(array: np.ndarray) -> ctypes.c_void_p:
 # (C field, comment) of the per-axis constants each variant reads, in struct order.
 _COMMON_FIELDS = (
     ("c", "switching-line slope, 1/s"),
-    ("alpha_pos", "phi_alpha when s*e > 0, {u}/rad"),
-    ("alpha_neg", "phi_alpha otherwise, {u}/rad"),
-    ("beta_pos", "phi_beta when s*dq_d > 0, {u}*s/rad"),
-    ("beta_neg", "phi_beta otherwise, {u}*s/rad"),
-    ("gamma_pos", "phi_gamma when s*ddq_d > 0, {u}*s^2/rad"),
-    ("gamma_neg", "phi_gamma otherwise, {u}*s^2/rad"),
-    ("m2_pos", "M2 when s > 0, {u}/rad"),
-    ("m2_neg", "M2 otherwise, {u}/rad"),
-    ("eps", "hierarchy threshold on |s|, rad/s"),
-    ("kp", "proportional gain before sliding, {u}/rad"),
-    ("s_gain", "K of the term in s, {u}*s/rad"),
+    ("alpha_pos", "phi_alpha when s*e > 0, {u}/{q}"),
+    ("alpha_neg", "phi_alpha otherwise, {u}/{q}"),
+    ("beta_pos", "phi_beta when s*dq_d > 0, {u}*s/{q}"),
+    ("beta_neg", "phi_beta otherwise, {u}*s/{q}"),
+    ("gamma_pos", "phi_gamma when s*ddq_d > 0, {u}*s^2/{q}"),
+    ("gamma_neg", "phi_gamma otherwise, {u}*s^2/{q}"),
+    ("m2_pos", "M2 when s > 0, {u}/{q}"),
+    ("m2_neg", "M2 otherwise, {u}/{q}"),
+    ("eps", "hierarchy threshold on |s|, {q}/s"),
+    ("kp", "proportional gain before sliding, {u}/{q}"),
+    ("s_gain", "K of the term in s, {u}*s/{q}"),
 )
 _M1_FIELDS = (
     ("m1l_pos", "M1L when s > 0 (s*e > 0), {u}"),
@@ -376,23 +383,23 @@ _M1_FIELDS = (
     ("m1s_neg", "M1S when s <= 0 (s*e <= 0), {u}"),
 )
 _LAYER_FIELDS = (
-    ("phi", "boundary layer half-width in s, rad/s"),
-    ("slope", "slope of the disturbance term about w, {u}*s/rad"),
-    ("alpha_mid", "(alpha_pos + alpha_neg)/2, {u}/rad"),
-    ("alpha_half", "(alpha_neg - alpha_pos)/2, {u}/rad"),
-    ("beta_mid", "(beta_pos + beta_neg)/2, {u}*s/rad"),
-    ("beta_half", "(beta_neg - beta_pos)/2, {u}*s/rad"),
-    ("gamma_mid", "(gamma_pos + gamma_neg)/2, {u}*s^2/rad"),
-    ("gamma_half", "(gamma_neg - gamma_pos)/2, {u}*s^2/rad"),
-    ("m2_mid", "(M2 pos + M2 neg)/2, {u}/rad"),
-    ("m2_half", "(M2 neg - M2 pos)/2, {u}/rad"),
-    ("ki_ts", "integrator gain times the period, {u} per rad/s"),
+    ("phi", "boundary layer half-width in s, {q}/s"),
+    ("slope", "slope of the disturbance term about w, {u}*s/{q}"),
+    ("alpha_mid", "(alpha_pos + alpha_neg)/2, {u}/{q}"),
+    ("alpha_half", "(alpha_neg - alpha_pos)/2, {u}/{q}"),
+    ("beta_mid", "(beta_pos + beta_neg)/2, {u}*s/{q}"),
+    ("beta_half", "(beta_neg - beta_pos)/2, {u}*s/{q}"),
+    ("gamma_mid", "(gamma_pos + gamma_neg)/2, {u}*s^2/{q}"),
+    ("gamma_half", "(gamma_neg - gamma_pos)/2, {u}*s^2/{q}"),
+    ("m2_mid", "(M2 pos + M2 neg)/2, {u}/{q}"),
+    ("m2_half", "(M2 neg - M2 pos)/2, {u}/{q}"),
+    ("ki_ts", "integrator gain times the period, {u} per {q}/s"),
     ("w_min", "lower clamp of the load estimate, {u}"),
     ("w_max", "upper clamp of the load estimate, {u}"),
     ("w0", "start value of the load estimate, {u}"),
-    ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, rad"),
-    ("count_rate", "one encoder count per sample, rad/s"),
-    ("rest_band", "|e| within which a one-count velocity error is count flicker, rad"),
+    ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, {q}"),
+    ("count_rate", "one encoder count per sample, {q}/s"),
+    ("rest_band", "|e| within which a one-count velocity error is count flicker, {q}"),
 )
 _VARIANT_FIELDS = {
     "smc-layer": (*_M1_FIELDS, *_LAYER_FIELDS),
@@ -544,14 +551,45 @@ _LAW_NAMES = {
 
 
 def _rates_line(axis: Any) -> str:
-    """One header comment line: the rates the axis' sampled band was computed for."""
+    """Header comment lines: the rates the axis' sampled band was computed for, and the
+    measurement and drive its layer was sized for, where the gains record them."""
     rates = axis.band_rates
+    name = _comment_safe(axis.name)
     if rates is None:
-        return f" *                {_comment_safe(axis.name)}: not recorded (an older gains file)"
-    return (
-        f" *                {_comment_safe(axis.name)}: |dq_d| <= {rates.dqd_max:.6g}, "
-        f"|ddq_d| <= {rates.ddqd_max:.6g}, |e| <= {rates.e_max:.6g}"
+        line = f" *                {name}: not recorded (an older gains file)"
+    else:
+        line = (
+            f" *                {name}: |dq_d| <= {rates.dqd_max:.6g}, "
+            f"|ddq_d| <= {rates.ddqd_max:.6g}, |e| <= {rates.e_max:.6g}"
+        )
+    if axis.measurement is None:
+        return line
+    length = axis.position_unit or "rad"
+    m, a = axis.measurement, axis.actuator
+    read = f"encoder step {m.encoder_step:.6g} {length}" if m.encoder_step else "ideal position"
+    read += ", dq by differencing"
+    if m.velocity_filter_hz is not None:
+        read += f" through a {m.velocity_filter_hz:.6g} Hz low-pass"
+    if m.delay_samples:
+        read += f", read {m.delay_samples} sample(s) late"
+    drive = (
+        []
+        if a is None
+        else [
+            *([f"step {a.resolution:.6g} {axis.input_unit}"] if a.resolution else []),
+            *([f"current loop {a.bandwidth_hz:.6g} Hz"] if a.bandwidth_hz else []),
+            *([f"{a.delay_samples} sample(s) late"] if a.delay_samples else []),
+        ]
     )
+    text = f"{read}; drive {', '.join(drive) if drive else 'exact'}"
+    return f"{line}\n *                {name} designed for: {_comment_safe(text)}"
+
+
+def _length_symbol(gains: GainDesign) -> str:
+    """The position unit the constants' comments write: the axes' one recorded unit, else
+    ``rad`` (the header says m on a linear axis)."""
+    units = {axis.position_unit for axis in gains.axes}
+    return units.pop() if len(units) == 1 and None not in units else "rad"
 
 
 def _unit_symbol(gains: GainDesign) -> str:
@@ -577,11 +615,12 @@ def _source_text(
     variant: str,
     law: str,
     unit: str = "V",
+    length: str = "rad",
 ) -> str:
     fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
     width = max(len(key) for key, _ in fields)
     members = "\n".join(
-        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit)} */"
+        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit, q=length)} */"
         for key, note in fields
     )
     blocks = []

@@ -44,8 +44,10 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid.identify._friction import FrictionCurve
 from smcid.identify._parameters import ParameterEstimate
 from smcid.smc_design.design._existence import relative_margin, term_bounds
+from smcid.smc_design.plant._instruments import Actuator, Measurement
 
 SCHEMA = "smcid.gains/1"
 CONVENTION = "e = q - q_d, s = c*e + de/dt"
@@ -309,6 +311,13 @@ class AxisGains:
         Unit of the controller output u, the drive input of the model the gains come from
         (one of :data:`smcid.identify._logs.INPUT_UNITS`). "V" above stands for it: an axis driven
         in A has gains in A/rad, A·s/rad, ..., and k in force per A.
+    position_unit : str or None
+        ``"m"`` or ``"rad"`` when the design knows the axis' kind (a described plant); None in
+        files that do not say (the built-in robot: rad, m on axis3).
+    friction : FrictionCurve or None
+        The identified friction curve the envelope covers and the validation simulates.
+    measurement, actuator : Measurement or None, Actuator or None
+        The sensor and the drive the layer was sized for (a described plant's).
     """
 
     name: str
@@ -342,6 +351,10 @@ class AxisGains:
     load_estimate: LoadEstimate | None = None
     band_rates: BandRates | None = None
     input_unit: str = "V"
+    position_unit: str | None = None
+    friction: FrictionCurve | None = None
+    measurement: Measurement | None = None
+    actuator: Actuator | None = None
 
     @property
     def layered(self) -> bool:
@@ -424,6 +437,12 @@ class AxisGains:
         if self.band_rates is not None:
             out["band_rates"] = self.band_rates.to_dict()
         out["existence_band"] = self.existence_band
+        if self.position_unit is not None:
+            out["position_unit"] = self.position_unit
+        for key in ("friction", "measurement", "actuator"):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = value.to_dict()
         return out
 
 

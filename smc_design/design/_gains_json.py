@@ -44,6 +44,7 @@ from typing import Any
 
 from smcid._common.errors import DataError
 from smcid._common.jsonio import NONNEGATIVE, POSITIVE, Fields, read_axes, read_document, read_json
+from smcid.identify._friction import FrictionCurve
 from smcid.identify._logs import INPUT_UNITS
 from smcid.identify._parameters import ParameterEstimate
 from smcid.smc_design.design import _sampled as sampled
@@ -63,6 +64,7 @@ from smcid.smc_design.design._gains import (
     GainDesign,
     LoadEstimate,
 )
+from smcid.smc_design.plant._instruments import read_actuator, read_measurement
 
 #: Defaults of keys that older files may lack.
 DEFAULT_MARGIN = 0.1
@@ -365,7 +367,27 @@ def _axis_gains(entry: Fields, *, layered: bool) -> AxisGains:
         band_rates=_band_rates(entry),
         # Files written before the key existed were designed for a drive commanded in V.
         input_unit=entry.string("input_unit", choices=INPUT_UNITS, default="V"),
+        **_instruments(entry),
     )
+
+
+def _instruments(entry: Fields) -> dict[str, Any]:
+    """The optional ``position_unit``, ``friction``, ``measurement`` and ``actuator`` of a
+    described plant's axis (absent in files of the built-in robot and older ones)."""
+    friction = entry.obj("friction", default=None)
+    curve = None
+    if friction is not None:
+        try:
+            curve = FrictionCurve.from_dict(friction.data)
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"{friction.where}: {exc}") from None
+    out: dict[str, Any] = {
+        "position_unit": entry.string("position_unit", choices=("m", "rad"), default=None),
+        "friction": curve,
+    }
+    for key, read in (("measurement", read_measurement), ("actuator", read_actuator)):
+        out[key] = read(entry) if key in entry else None
+    return out
 
 
 def _branches(entry: Fields) -> dict[str, Branches]:

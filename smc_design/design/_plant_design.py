@@ -25,6 +25,18 @@ at the middle of the at-rest part (a plant records no start poses), and the term
 Without a slope, each axis gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max`` over its design box,
 half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3).
 
+**The real sensor and drive** (docs/method.md §9.14). The axis' ``measurement`` sets the law's
+encoder step (the count flicker near rest of §9.13, as ``--encoder-counts`` does on the built-in
+robot), and the lag of the measurement and of the actuator (delays, the velocity filter's and
+the current loop's time constants) limits the layer's share of the dead-beat gain to
+:func:`~smcid.smc_design.plant._instruments.lag_rho_limit` (real sampled poles with that lag).
+
+**The friction curve** (docs/method.md §8.5). The identified curve
+(:meth:`~smcid.identify._model.AxisModel.friction_curve`) less the model's viscous term, over the
+velocities ``[-qd_max, qd_max]`` with stiction at rest, is part of F; a range that does not
+hold it is widened to it, with a warning. gains.json records the curve, the measurement, the
+actuator and the axis' position unit, so the validation and the C export use the same ones.
+
 The built-in robot can be described the same way (:func:`scara_plant_description`, what
 ``smcid plant scara`` writes), so a design through its plant.json meets the built-in path.
 """
@@ -37,12 +49,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid.identify._friction import FrictionCurve
 from smcid.identify._model import AxisModel, IdentifiedModel
 from smcid.smc_design.design._envelope import AxisEnvelope, DisturbanceEnvelope
 from smcid.smc_design.design._gains import GainDesign
 from smcid.smc_design.design._scara_design import design_for_scara
 from smcid.smc_design.design._synthesis import DesignOptions, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription, check_plant_axis_units
+from smcid.smc_design.plant._instruments import lag_rho_limit
 from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 
 #: The default slope as a share of Eq. 15's bound B_min/J_max.
@@ -69,14 +83,42 @@ class PlantDesign:
         return self.design.warnings
 
 
-def plant_envelope(axis: PlantAxis) -> AxisEnvelope:
-    """The :class:`AxisEnvelope` of one described axis (module notes; units of the plant)."""
+def friction_range(curve: FrictionCurve, B: float, v_max: float) -> tuple[float, float]:
+    """Smallest and largest friction force beyond the model's viscous ``B·v`` and its constant
+    offset over velocities in ``[-v_max, v_max]``, rest with its whole holding range included
+    (force units; the offset is a load, which the plant's F range states)."""
+    v = np.linspace(-v_max, v_max, 401)
+    if curve.vs is not None:  # resolve the Stribeck dip however wide the range
+        fine = curve.vs * np.geomspace(1e-3, 10.0, 201)
+        v = np.concatenate([v, fine[fine <= v_max], -fine[fine <= v_max]])
+    v = v[v != 0.0]
+    values = np.concatenate([curve.force(v) - B * v, np.asarray(curve.holding_range())])
+    values = values - curve.offset
+    return float(values.min()), float(values.max())
+
+
+def load_range(f_range: tuple[float, float], friction: tuple[float, float]) -> tuple[float, float]:
+    """The part of an F range that is not friction: ``[F_min - f_lo, F_max - f_hi]``, or its
+    middle alone when the range is narrower than the friction (force units)."""
+    low, high = f_range[0] - friction[0], f_range[1] - friction[1]
+    if low > high:
+        low = high = 0.5 * (low + high)
+    return low, high
+
+
+def plant_envelope(axis: PlantAxis, friction: tuple[float, float] | None = None) -> AxisEnvelope:
+    """The :class:`AxisEnvelope` of one described axis (module notes; units of the plant); an F
+    range narrower than ``friction`` (:func:`friction_range`) is widened to hold it."""
     dqd = axis.qd_max * _CORNERS[:, 0]
     ddqd = axis.qdd_max * _CORNERS[:, 1]
+    f_min, f_max = axis.F_min, axis.F_max
+    if friction is not None:
+        low, high = load_range((f_min, f_max), friction)
+        f_min, f_max = min(f_min, low + friction[0]), max(f_max, high + friction[1])
     return AxisEnvelope.from_bounds(
         axis.name,
-        axis.F_min,
-        axis.F_max,
+        f_min,
+        f_max,
         dqd=dqd,
         ddqd=ddqd,
         F_rest=axis.F_rest,
@@ -130,14 +172,19 @@ def design_for_plant(
     """
     pairs, warnings = _matched_axes(model, plant, axes, source)
     warnings.extend(filter(None, (_load_range_warning(m, p, sigma, source) for m, p in pairs)))
-    envelopes = tuple(plant_envelope(p) for _, p in pairs)
+    curves = [m.friction_curve() for m, _ in pairs]
+    frictions = [friction_range(c, m.B, p.qd_max) for c, (m, p) in zip(curves, pairs, strict=True)]
+    warnings.extend(
+        filter(
+            None,
+            (_friction_warning(p, f, source) for (_, p), f in zip(pairs, frictions, strict=True)),
+        )
+    )
+    envelopes = tuple(plant_envelope(p, f) for (_, p), f in zip(pairs, frictions, strict=True))
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
     if slopes is None:
         slopes = [default_slope(m, p, sigma) for m, p in pairs]
-    options = [
-        DesignOptions(margin=margin, sigma=sigma, ts_s=ts_s, u_limit_v=p.u_max, s_gain=s_gain)
-        for _, p in pairs
-    ]
+    options = [_options(p, margin, sigma, ts_s, s_gain) for _, p in pairs]
     envelope = DisturbanceEnvelope(
         axes=envelopes,
         t_s=np.empty(0),
@@ -147,9 +194,48 @@ def design_for_plant(
         error_allowance=0.0,
     )
     design = design_gains(designed, envelope, slopes=slopes, options=options)
-    if warnings:
-        design = replace(design, warnings=(*warnings, *design.warnings))
+    recorded = tuple(
+        replace(
+            axis,
+            position_unit=p.length_unit,
+            friction=curve,
+            measurement=p.measurement,
+            actuator=p.actuator,
+        )
+        for axis, (_, p), curve in zip(design.axes, pairs, curves, strict=True)
+    )
+    design = replace(design, axes=recorded, warnings=(*warnings, *design.warnings))
     return PlantDesign(design, envelope, PlantDescription(tuple(p for _, p in pairs)))
+
+
+def _options(
+    axis: PlantAxis, margin: float, sigma: float, ts_s: float, s_gain: float | str
+) -> DesignOptions:
+    """The design settings of one described axis: its drive limit, its encoder step, and the
+    layer's share of the dead-beat gain within what the sensor's and drive's lag allow."""
+    lag = axis.measurement.lag_samples(ts_s) + axis.actuator.lag_samples(ts_s)
+    rho = DesignOptions().layer_rho
+    return DesignOptions(
+        margin=margin,
+        sigma=sigma,
+        ts_s=ts_s,
+        u_limit_v=axis.u_max,
+        s_gain=s_gain,
+        measurement_step=axis.measurement.encoder_step,
+        layer_rho=rho * lag_rho_limit(lag),
+    )
+
+
+def _friction_warning(axis: PlantAxis, friction: tuple[float, float], source: str) -> str | None:
+    """A warning when the described F range does not hold the identified friction."""
+    if axis.F_max - axis.F_min >= friction[1] - friction[0]:
+        return None
+    return (
+        f"axis {axis.name!r}: {source}'s F range [{axis.F_min:.6g}, {axis.F_max:.6g}] is "
+        f"narrower than the identified friction [{friction[0]:.6g}, {friction[1]:.6g}] "
+        f"(stiction at rest, |q'| up to qd_max) it must hold; the design widens it: check "
+        f"F_min/F_max"
+    )
 
 
 def _load_range_warning(

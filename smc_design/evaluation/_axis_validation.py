@@ -1,12 +1,17 @@
 """Validation of a gain design on a described plant (``smcid validate --plant plant.json``).
 
 Each designed axis is simulated as the model it was designed on,
-``J q'' + B q' + F(t) = k u`` (an :class:`~smcid.smc_design.plant._axis.AxisPlant` without friction:
-friction is part of F), in one sampled loop over all axes (:func:`simulate_axes`) at the
-gains' sampling period, with the drive limit ``u_max`` and the moves and disturbances of
-:mod:`smcid.smc_design.evaluation._plant_scenarios`:
+``J q'' + B q' + f(q') + F(t) = k u`` (an :class:`~smcid.smc_design.plant._axis.AxisPlant` whose
+friction ``f`` is the identified curve the gains record, stick-slip exact; F(t) the rest of the
+range, :func:`~smcid.smc_design.design._plant_design.load_range`), in one sampled loop over all
+axes (:func:`simulate_axes`) at the gains' sampling period, read through each axis' measurement
+and driven through its actuator (the plant's ``measurement`` and ``actuator``, by default;
+``instruments=False`` for an ideal reading and drive), with the drive limit ``u_max`` and the
+moves and disturbances of :mod:`smcid.smc_design.evaluation._plant_scenarios`:
 
-* **nominal runs**: the identified J, B; every controller under each disturbance;
+* **nominal runs**: the identified B and, over the plant's load range (``J_range``), J at 0 %,
+  50 % and 100 % of it (the identified J without one); every controller under each
+  disturbance;
 * **Monte Carlo** (``monte_carlo=N``): N plants whose J is uniform over the hull of the
   identified J and the plant's ``J_range`` (its load range) plus the identification's error,
   and whose B is the identified B plus its error, the errors ``σ·z`` with z standard normal
@@ -15,6 +20,12 @@ gains' sampling period, with the drive limit ``u_max`` and the moves and disturb
   ``numpy.random.default_rng(seed)`` draws everything in a fixed order;
 * **the existence grid** (:mod:`smcid.smc_design.evaluation._existence_grid`) over a box of
   ``GRID_FACTOR`` times the largest |e| and |s| any sliding-mode run reached.
+
+The checks (:meth:`PlantValidationReport.checks`): no existence violation outside the band each
+sliding-mode law claims (nominal, Monte Carlo, grid), and the recommended law's chattering
+targets at rest with the real measurement (:mod:`smcid.smc_design.evaluation._checks`): input TV
+at most 1/5 of plain switching's and at most 50 sign changes per second on every axis, at every
+load and under both disturbances.
 
 The metrics are those of the robot's validation (:func:`~smcid.smc_design.evaluation._metrics.
 joint_metrics`, chattering over the ``hold_s`` at rest after the moves); there is no end
@@ -42,7 +53,9 @@ from smcid.smc_design.control._axis_baselines import (
 )
 from smcid.smc_design.control._smc import VARIANTS as SMC_VARIANTS
 from smcid.smc_design.control._smc import claimed_band
-from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.design._gains import AxisGains, GainDesign
+from smcid.smc_design.design._plant_design import friction_range, load_range
+from smcid.smc_design.evaluation._checks import SIGN_CHANGES_MAX, TV_RATIO_MAX, tv_ratio
 from smcid.smc_design.evaluation._existence_grid import GridCheck, existence_grid
 from smcid.smc_design.evaluation._metrics import RunMetrics, joint_metrics, sliding_variable
 from smcid.smc_design.evaluation._plant_scenarios import (
@@ -50,11 +63,13 @@ from smcid.smc_design.evaluation._plant_scenarios import (
     WorstCaseDisturbance,
     plant_moves,
     random_walk_disturbance,
+    steady_load_disturbance,
 )
 from smcid.smc_design.evaluation._validation import SCHEMA, Distribution
 from smcid.smc_design.plant._axes_loop import AxesRun, simulate_axes
 from smcid.smc_design.plant._axis import AxisPlant
 from smcid.smc_design.plant._description import PlantDescription
+from smcid.smc_design.plant._instruments import Actuator, Measurement
 from smcid.smc_design.plant._trajectory import Trajectory, load_axes_trajectory
 
 DEFAULT_HOLD_S = 0.5
@@ -71,6 +86,8 @@ PLANT_MC_METRICS = (
     "existence_violation_fraction",
 )
 SLIDING_MODE = ("smc", "smc-deadzone", "smc-plain")
+#: Shares of the load range (J_range) the nominal runs take.
+LOAD_SHARES = (0.0, 0.5, 1.0)
 
 Progress = Callable[[int, int], None]
 
@@ -83,15 +100,18 @@ class PlantRun:
     trajectory: str
     disturbance: str
     metrics: RunMetrics
+    load_share: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """The validation.json run entry: the contract keys in order, then ``disturbance``."""
+        """The validation.json run entry: the contract keys in order, then ``disturbance`` and
+        ``load_share`` (the share of the load range, null without one)."""
         return {
             "controller": self.controller,
             "trajectory": self.trajectory,
             "payload_kg": None,
             **self.metrics.to_dict(),
             "disturbance": self.disturbance,
+            "load_share": self.load_share,
         }
 
 
@@ -175,7 +195,30 @@ class PlantValidationReport:
         checks.append(
             PlantCheck("existence violations over the state grid", violations, 0, violations == 0)
         )
-        return tuple(checks)
+        return (*checks, *self._chattering_checks())
+
+    def _chattering_checks(self) -> list[PlantCheck]:
+        """The recommended law's targets at rest, worst over loads and disturbances."""
+        by = {(r.controller, r.disturbance, r.load_share): r.metrics for r in self.runs}
+        smc = [(key, m) for key, m in by.items() if key[0] == "smc" and key[1] == "steady-load"]
+        if not smc:
+            return []
+        checks = []
+        plain = [(m, by.get(("smc-plain", *key[1:]))) for key, m in smc]
+        if all(p is not None for _, p in plain):
+            ratio = max(tv_ratio(m.tv_rate, p.tv_rate) for m, p in plain)
+            text = (
+                "steady load: input TV at rest, smc / smc-plain, worst axis and load "
+                f"(<= {TV_RATIO_MAX:g})"
+            )
+            checks.append(PlantCheck(text, ratio, TV_RATIO_MAX, ratio <= TV_RATIO_MAX))
+        changes = max(max(m.sign_changes_per_s) for _, m in smc)
+        text = (
+            "steady load: smc sign changes per s at rest, worst axis and load "
+            f"(<= {SIGN_CHANGES_MAX:g})"
+        )
+        checks.append(PlantCheck(text, changes, SIGN_CHANGES_MAX, changes <= SIGN_CHANGES_MAX))
+        return checks
 
     def to_dict(self) -> dict[str, Any]:
         """validation.json: schema, runs, then the plant, moves, Monte Carlo, grid and checks."""
@@ -226,6 +269,7 @@ def validate_plant(
     model: IdentifiedModel | None = None,
     progress: Progress | None = None,
     source: str = "plant.json",
+    instruments: bool = True,
 ) -> PlantValidationReport:
     """Validate ``gains`` on the axes of ``plant`` (module notes).
 
@@ -251,6 +295,9 @@ def validate_plant(
         ``progress(done, total)`` after each simulated batch.
     source : str
         The plant's file name for messages.
+    instruments : bool
+        Read each axis through the plant's measurement and drive it through its actuator
+        (True, the default); False: the true state and an exact, instant drive.
 
     Raises
     ------
@@ -259,7 +306,7 @@ def validate_plant(
     SimulationError
         A run diverged.
     """
-    plan = _Plan.of(gains, plant, controllers, trajectory, hold_s, source)
+    plan = _Plan.of(gains, plant, controllers, trajectory, hold_s, source, instruments)
     if isinstance(monte_carlo, bool) or int(monte_carlo) != monte_carlo or monte_carlo < 0:
         raise DataError(f"monte_carlo={monte_carlo} must be an integer >= 0")
     total = len(plan.controllers) * len(DISTURBANCES) * (2 if monte_carlo else 1)
@@ -290,6 +337,7 @@ class _Plan:
     controllers: tuple[str, ...]
     move: Trajectory
     hold_s: float
+    instruments: bool = True
 
     @classmethod
     def of(
@@ -300,6 +348,7 @@ class _Plan:
         trajectory: str | Path | None,
         hold_s: float,
         source: str,
+        instruments: bool = True,
     ) -> _Plan:
         if not (math.isfinite(hold_s) and hold_s > 0):
             raise DataError(f"hold_s={hold_s} must be a finite number > 0")
@@ -327,7 +376,7 @@ class _Plan:
                 ranges=[a.range for a in axes.axes],
             )
         )
-        return cls(gains, axes, tuple(names), move, float(hold_s))
+        return cls(gains, axes, tuple(names), move, float(hold_s), bool(instruments))
 
     @property
     def t_end_s(self) -> float:
@@ -340,6 +389,7 @@ class _Plan:
         return self.gains.axes[0].ts_s
 
     def simulate(self, name: str, plants: list[list[AxisPlant]], disturbance: Any) -> AxesRun:
+        ideal = not self.instruments
         return simulate_axes(
             plants,
             make_axis_controller(name, self.gains),
@@ -349,7 +399,35 @@ class _Plan:
             ts_s=self.ts_s,
             t_end_s=self.t_end_s,
             u_limit=[a.u_max for a in self.plant.axes],
+            measurements=[Measurement() if ideal else a.measurement for a in self.plant.axes],
+            actuators=[Actuator() if ideal else a.actuator for a in self.plant.axes],
         )
+
+    def true_axis(self, index: int, J: float, B: float) -> AxisPlant:
+        """Axis ``index`` with inertia J, damping B and the friction curve the gains record."""
+        axis = self.gains.axes[index]
+        curve = axis.friction
+        if curve is None:
+            return AxisPlant(J, B, k=axis.k)
+        if curve.Fc_pos != curve.Fc_neg or curve.static_pos != curve.static_neg:
+            raise DataError(
+                f"{axis.name}: an asymmetric friction curve is not simulated yet; "
+                "validate with a symmetric (coulomb or stribeck) model"
+            )
+        return AxisPlant(J, B, k=axis.k, Fc=curve.Fc_pos, Fs=curve.static_pos,
+                         stribeck_velocity=curve.vs)  # fmt: skip
+
+    def loads(self) -> tuple[list[float], list[float]]:
+        """Per axis the range of F(t): the F range less the friction the plant simulates."""
+        lows, highs = [], []
+        for axis, plant_axis in zip(self.gains.axes, self.plant.axes, strict=True):
+            friction = (0.0, 0.0)
+            if axis.friction is not None:
+                friction = friction_range(axis.friction, model_values(axis)[1], plant_axis.qd_max)
+            low, high = load_range((axis.F_min, axis.F_max), friction)
+            lows.append(low)
+            highs.append(high)
+        return lows, highs
 
     def metrics(self, run: AxesRun, controller: str) -> RunMetrics:
         """The run's metrics, existence outside the band ``controller`` claims."""
@@ -357,16 +435,17 @@ class _Plan:
         band = claimed_band(self.gains, variant)
         return joint_metrics(run, gains=self.gains, steady_window_s=self.hold_s, band=band)
 
-    def disturbances(self, seeds: Sequence[int]) -> dict[str, Any]:
-        """The worst case and one random walk per seed, for runs of ``len(seeds)`` plants."""
-        f_min = [a.F_min for a in self.plant.axes]
-        f_max = [a.F_max for a in self.plant.axes]
+    def disturbances(self, seeds: Sequence[int], shares: Sequence[float]) -> dict[str, Any]:
+        """The worst case, one random walk per seed and one steady load per share of the load
+        range, for runs of ``len(seeds) == len(shares)`` plants."""
+        f_min, f_max = self.loads()
         n = round(self.t_end_s / self.ts_s) + 1
         return {
             "worst-case": WorstCaseDisturbance(f_min, f_max, [a.c for a in self.gains.axes]),
             "random-walk": random_walk_disturbance(
                 f_min, f_max, n_samples=n, ts_s=self.ts_s, seeds=seeds
             ),
+            "steady-load": steady_load_disturbance(f_min, f_max, shares, ts_s=self.ts_s),
         }
 
 
@@ -383,15 +462,32 @@ class _Steps:
 
 
 def _nominal_runs(plan: _Plan, seed: int, steps: _Steps) -> tuple[list[PlantRun], list[AxesRun]]:
-    plants = [[AxisPlant(*model_values(a)[:2], k=a.k) for a in plan.gains.axes]]
+    """Every controller under each disturbance, at each load share (one batch each)."""
+    shares = LOAD_SHARES
+    plants = [
+        [plan.true_axis(i, _load_inertia(a, p, share), model_values(a)[1])
+         for i, (a, p) in enumerate(zip(plan.gains.axes, plan.plant.axes, strict=True))]
+        for share in shares
+    ]  # fmt: skip
     runs, sims = [], []
-    for kind, disturbance in plan.disturbances([seed]).items():
+    for kind, disturbance in plan.disturbances([seed] * len(shares), shares).items():
         for name in plan.controllers:
-            sim = plan.simulate(name, plants, disturbance).run(0)
-            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name)))
-            sims.append(sim)
+            batch = plan.simulate(name, plants, disturbance)
+            for b, share in enumerate(shares):
+                sim = batch.run(b)
+                runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name), share))
+                sims.append(sim)
             steps.step()
     return runs, sims
+
+
+def _load_inertia(axis: AxisGains, plant_axis: Any, share: float) -> float:
+    """J at ``share`` of the plant's load range (the identified J without one)."""
+    J = model_values(axis)[0]
+    if plant_axis.J_range is None:
+        return J
+    low, high = plant_axis.J_range
+    return low + share * (high - low)
 
 
 def _monte_carlo(
@@ -403,18 +499,19 @@ def _monte_carlo(
     z = np.clip(rng.standard_normal((n_draws, 2, len(sigmas))), -TRUNCATION_SIGMA, TRUNCATION_SIGMA)
     share = rng.uniform(0.0, 1.0, (n_draws, len(sigmas)))
     walk_seeds = [int(v) for v in rng.integers(0, 2**31, n_draws)]
+    steady_shares = rng.uniform(0.0, 1.0, n_draws)
     plants = []
     for d in range(n_draws):
         row = []
         for i, (axis, plant_axis) in enumerate(zip(plan.gains.axes, plan.plant.axes, strict=True)):
-            J, B, k = model_values(axis)
+            J, B, _k = model_values(axis)
             lo, hi = (J, J) if plant_axis.J_range is None else plant_axis.J_range
             lo, hi = min(lo, J), max(hi, J)
             j_draw = lo + share[d, i] * (hi - lo) + sigmas[i][0] * z[d, 0, i]
-            row.append(AxisPlant(j_draw, B + sigmas[i][1] * z[d, 1, i], k=k))
+            row.append(plan.true_axis(i, j_draw, B + sigmas[i][1] * z[d, 1, i]))
         plants.append(row)
     summaries, sliding = [], []
-    for kind, disturbance in plan.disturbances(walk_seeds).items():
+    for kind, disturbance in plan.disturbances(walk_seeds, steady_shares).items():
         for name in plan.controllers:
             batch = plan.simulate(name, plants, disturbance)
             metrics = [plan.metrics(batch.run(i), name) for i in range(n_draws)]

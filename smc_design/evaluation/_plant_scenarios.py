@@ -13,7 +13,12 @@ description); without one it starts at 0.
   ``F_min`` while ``s > 0`` and ``F_max`` while ``s <= 0`` (Eq. 15's ``s·(k·phi_f - F)`` is
   closest to zero there), switching with s: the largest margin loss the envelope allows;
 * ``random-walk`` (:func:`random_walk_disturbance`): a seeded Gaussian walk folded into the
-  range (it reflects at both ends), crossing the range in about ``WALK_CROSSING_S``.
+  range (it reflects at both ends), crossing the range in about ``WALK_CROSSING_S``;
+* ``steady-load`` (:func:`steady_load_disturbance`): one constant F per run (a payload, a
+  process force, gravity), at a given share of the range: what an axis holds at rest. The
+  chattering targets are judged under it: the worst case switches with s itself and the walk
+  has content far above the 10 Hz the sign-change count keeps, so an input that rejects either
+  moves that fast whatever the law (docs/method.md §10.3).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from smcid._common.errors import DataError
 from smcid.smc_design.plant._description import PlantDescription
 from smcid.smc_design.plant._trajectory import Trajectory, TrajectorySample, quintic_profile
 
-DISTURBANCES = ("worst-case", "random-walk")
+DISTURBANCES = ("worst-case", "random-walk", "steady-load")
 #: A quintic over D in T s peaks at these multiples of D/T (velocity) and D/T² (acceleration).
 QUINTIC_PEAK_VELOCITY = 1.875
 QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
@@ -171,6 +176,24 @@ def random_walk_disturbance(
         path = start + np.cumsum(step * rng.standard_normal((low.size, n_samples)), axis=1)
         walks.append(low[:, None] + _fold(path, span))
     return SequenceDisturbance(np.array(walks), ts_s, "random-walk")
+
+
+def steady_load_disturbance(
+    f_min: Sequence[float], f_max: Sequence[float], shares: Sequence[float], *, ts_s: float
+) -> SequenceDisturbance:
+    """A constant F per run: ``f_min + share·(f_max - f_min)`` on every axis, one run per share.
+
+    Returns
+    -------
+    SequenceDisturbance
+        Values of shape (len(shares), n_axes, 1).
+    """
+    low, high = np.asarray(f_min, float), np.asarray(f_max, float)
+    share = np.asarray(shares, float)
+    if share.ndim != 1 or np.any((share < 0) | (share > 1)):
+        raise DataError(f"shares={share.tolist()} must be shares in [0, 1], one per run")
+    values = low[None, :] + share[:, None] * (high - low)[None, :]
+    return SequenceDisturbance(values[:, :, None], ts_s, "steady-load")
 
 
 def _fold(x: np.ndarray, span: np.ndarray) -> np.ndarray:

@@ -6,11 +6,16 @@ Each axis a of each run b is an :class:`~smcid.smc_design.plant._axis.AxisPlant`
 
 (``f`` its exact stick-slip friction, none when Fc = 0), integrated event-accurately by
 :func:`~smcid.smc_design.plant._axis.advance_axes` over each held sample. At every sample t_n the
-loop measures (q quantized to the encoder step when one is given, q' then the backward
-difference of the readings, as :mod:`smcid.smc_design.plant._simulate` does), asks the disturbance
-for F at t_n (it may look at the true state: a worst case that pushes against the law) and the
-controller for u, saturates u at ``u_limit`` and holds both over [t_n, t_n+1). A batch holds
-many runs (Monte-Carlo draws of J, B and of F) under one controller call per sample.
+loop measures each axis through its :class:`~smcid.smc_design.plant._instruments.Measurement`
+(q quantized to the encoder step when one is given, q' then the backward difference of the
+readings, as :mod:`smcid.smc_design.plant._simulate` does, through the velocity filter, both
+delayed), asks the disturbance for F at t_n (it may look at the true state: a worst case that
+pushes against the law) and the controller for u, saturates u at ``u_limit``, and passes it
+through the axis' :class:`~smcid.smc_design.plant._instruments.Actuator` (rounded to its
+resolution, delayed, through the current loop's first-order lag, whose mean over the sample is
+the force held over [t_n, t_n+1)). A batch holds many runs (Monte-Carlo draws of J, B and of F)
+under one controller call per sample. ``u`` is logged as the law commands it (after
+saturation), the force as applied.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import numpy as np
 
 from smcid._common.errors import DataError, SimulationError
 from smcid.smc_design.plant._axis import AxisPlant, advance_axes, plant_vectors
+from smcid.smc_design.plant._instruments import Actuator, Measurement
 from smcid.smc_design.plant._simulate import Controller
 from smcid.smc_design.plant._trajectory import Trajectory
 
@@ -100,6 +106,8 @@ def simulate_axes(
     t_end_s: float | None = None,
     u_limit: Sequence[float | None] | None = None,
     quantization: Sequence[float | None] | None = None,
+    measurements: Sequence[Measurement] | None = None,
+    actuators: Sequence[Actuator] | None = None,
 ) -> AxesRun:
     """Simulate ``plants[b][a]`` (run b, axis a) tracking ``trajectory`` under ``controller``.
 
@@ -123,7 +131,12 @@ def simulate_axes(
     u_limit : sequence of float or None, optional
         Input saturation per axis, input units (None: none).
     quantization : sequence of float or None, optional
-        Encoder step per axis, rad or m (None: the true state is measured).
+        Encoder step per axis, rad or m (None: the true state is measured); the same as
+        ``measurements`` of those steps alone (give one of the two).
+    measurements, actuators : sequence, optional
+        Per axis, the :class:`~smcid.smc_design.plant._instruments.Measurement` the controller
+        reads and the :class:`~smcid.smc_design.plant._instruments.Actuator` its command goes
+        through (default: ideal).
 
     Raises
     ------
@@ -146,12 +159,20 @@ def simulate_axes(
     ref = trajectory.sample(t)
     if ref.q.shape[0] != n_axes:
         raise DataError(f"the trajectory has {ref.q.shape[0]} axes, the plant {n_axes}")
+    steps = _per_axis(quantization, n_axes, "quantization")
+    if measurements is None:
+        measurements = [Measurement(encoder_step=float(step)) for step in steps]
+    elif quantization is not None:
+        raise DataError("give quantization or measurements, not both")
+    actuators = [Actuator()] * n_axes if actuators is None else list(actuators)
+    if len(measurements) != n_axes or len(actuators) != n_axes:
+        raise DataError(f"measurements and actuators need one entry per axis ({n_axes})")
     loop = _Loop(
         k=np.array([[p.k for p in row] for row in rows]),
         offset=np.array([[p.offset for p in row] for row in rows]),
         vectors=plant_vectors(rows),
         limit=_per_axis(u_limit, n_axes, "u_limit"),
-        step=_per_axis(quantization, n_axes, "quantization"),
+        sensing=_Sensing.of(measurements, actuators, float(ts_s)),
         ts_s=float(ts_s),
     )
     logs = loop.run(controller, disturbance, t, ref)
@@ -180,14 +201,81 @@ def _per_axis(values: Sequence[float | None] | None, n_axes: int, name: str) -> 
 
 
 @dataclass(frozen=True, eq=False)
+class _Sensing:
+    """The per-axis measurement and actuator coefficients of the loop (arrays over the axes)."""
+
+    step: np.ndarray
+    velocity_alpha: np.ndarray
+    measurement_delay: int
+    resolution: np.ndarray
+    lag_decay: np.ndarray
+    lag_mean: np.ndarray
+    actuator_delay: int
+    measured_delays: np.ndarray
+    actuated_delays: np.ndarray
+
+    @classmethod
+    def of(cls, measurements: Sequence[Measurement], actuators: Sequence[Actuator], ts_s: float):
+        """Filter and lag coefficients at the sampling period ``ts_s`` (s)."""
+
+        def decay(hz: float | None) -> float:
+            return 0.0 if hz is None else math.exp(-2.0 * math.pi * hz * ts_s)
+
+        alpha = np.array([decay(m.velocity_filter_hz) for m in measurements])
+        lag = np.array([decay(a.bandwidth_hz) for a in actuators])
+        # the mean of y(t) = u + (y0 - u) exp(-t/tau) over one sample is u + (y0 - u)*mean
+        tau = np.array([0.0 if a.bandwidth_hz is None else 1 / (2 * math.pi * a.bandwidth_hz)
+                        for a in actuators])  # fmt: skip
+        mean = np.where(tau > 0, tau / ts_s * (1.0 - lag), 0.0)
+        m_delays = np.array([m.delay_samples for m in measurements], dtype=int)
+        a_delays = np.array([a.delay_samples for a in actuators], dtype=int)
+        return cls(
+            step=np.array([m.encoder_step for m in measurements]),
+            velocity_alpha=alpha,
+            measurement_delay=int(m_delays.max(initial=0)),
+            resolution=np.array([a.resolution for a in actuators]),
+            lag_decay=lag,
+            lag_mean=mean,
+            actuator_delay=int(a_delays.max(initial=0)),
+            measured_delays=m_delays,
+            actuated_delays=a_delays,
+        )
+
+
+class _Delay:
+    """A per-axis delay line of (n_batch, n_axes) arrays: ``push(x)`` returns x of ``delays``
+    samples ago per axis; before the line has filled, the first value pushed (a reading: the
+    axis was there) or zero (``zero_first``: a command not yet arrived)."""
+
+    def __init__(self, delays: np.ndarray, longest: int, *, zero_first: bool = False):
+        self.delays, self.history = delays, []
+        self.longest, self.zero_first = longest, zero_first
+
+    def push(self, value: np.ndarray) -> np.ndarray:
+        if self.longest == 0:
+            return value
+        if not self.history:
+            first = np.zeros_like(value) if self.zero_first else np.array(value)
+            self.history = [first] * self.longest
+        self.history.append(np.array(value))
+        if len(self.history) > self.longest + 1:
+            self.history.pop(0)
+        out = np.empty_like(value)
+        for axis, delay in enumerate(self.delays):
+            index = max(len(self.history) - 1 - int(delay), 0)
+            out[:, axis] = self.history[index][:, axis]
+        return out
+
+
+@dataclass(frozen=True, eq=False)
 class _Loop:
-    """The sampled loop: measure, disturbance, control, saturate, hold, integrate."""
+    """The sampled loop: measure, disturbance, control, saturate, actuate, hold, integrate."""
 
     k: np.ndarray
     offset: np.ndarray
     vectors: np.ndarray
     limit: np.ndarray
-    step: np.ndarray
+    sensing: _Sensing
     ts_s: float
 
     def run(
@@ -201,17 +289,11 @@ class _Loop:
         q = np.array(np.broadcast_to(qd[0], (nb, na)))
         v = np.array(np.broadcast_to(dqd[0], (nb, na)))
         controller.reset(nb)
-        encoder = self.step > 0
-        step = np.where(encoder, self.step, 1.0)
-        previous: np.ndarray | None = None
+        read = _Reader(self.sensing, self.ts_s, v)
+        drive = _Drive(self.sensing, nb, na)
         for i in range(n):
             logs["q"][i], logs["dq"][i] = q, v
-            q_meas, dq_meas = q, v
-            if np.any(encoder):
-                q_meas = np.where(encoder, np.round(q / step) * step, q)
-                if previous is not None:
-                    dq_meas = np.where(encoder, (q_meas - previous) / self.ts_s, v)
-                previous = q_meas
+            q_meas, dq_meas = read(q, v)
             F = (
                 np.zeros((nb, na))
                 if disturbance is None
@@ -224,9 +306,62 @@ class _Loop:
             _check_finite(F, "the disturbance", t[i])
             logs["u"][i], logs["F"][i] = u, F
             if i + 1 < n:
-                advance_axes(q, v, self.k * u - self.offset - F, self.vectors, self.ts_s)
+                applied = drive(u)
+                advance_axes(q, v, self.k * applied - self.offset - F, self.vectors, self.ts_s)
                 _check_bounded(q, v, t[i + 1])
         return logs
+
+
+class _Reader:
+    """What the controller reads at each sample: encoder, differenced velocity, filter, delay."""
+
+    def __init__(self, sensing: _Sensing, ts_s: float, v0: np.ndarray):
+        self.sensing, self.ts_s = sensing, ts_s
+        self.encoder = sensing.step > 0
+        self.unit = np.where(self.encoder, sensing.step, 1.0)
+        self.filtered = bool(np.any(sensing.velocity_alpha > 0))
+        self.previous: np.ndarray | None = None
+        self.velocity = np.array(v0)
+        self.delays = tuple(
+            _Delay(sensing.measured_delays, sensing.measurement_delay) for _ in range(2)
+        )
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q_meas, dq_meas = q, v
+        if np.any(self.encoder):
+            q_meas = np.where(self.encoder, np.round(q / self.unit) * self.unit, q)
+            if self.previous is not None:
+                dq_meas = np.where(self.encoder, (q_meas - self.previous) / self.ts_s, v)
+            self.previous = q_meas
+        if self.filtered:
+            alpha = self.sensing.velocity_alpha
+            self.velocity = alpha * self.velocity + (1.0 - alpha) * dq_meas
+            dq_meas = self.velocity
+        if self.sensing.measurement_delay:
+            q_meas, dq_meas = self.delays[0].push(q_meas), self.delays[1].push(dq_meas)
+        return q_meas, dq_meas
+
+
+class _Drive:
+    """The force a command becomes: resolution, delay, the current loop's mean over a sample."""
+
+    def __init__(self, sensing: _Sensing, nb: int, na: int):
+        self.sensing = sensing
+        self.quantized = sensing.resolution > 0
+        self.unit = np.where(self.quantized, sensing.resolution, 1.0)
+        self.lagged = bool(np.any(sensing.lag_decay > 0))
+        self.state = np.zeros((nb, na))
+        self.delay = _Delay(sensing.actuated_delays, sensing.actuator_delay, zero_first=True)
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        if np.any(self.quantized):
+            u = np.where(self.quantized, np.round(u / self.unit) * self.unit, u)
+        u = self.delay.push(u)
+        if not self.lagged:
+            return u
+        mean = u + (self.state - u) * self.sensing.lag_mean
+        self.state = u + (self.state - u) * self.sensing.lag_decay
+        return mean
 
 
 def _check_bounded(q: np.ndarray, v: np.ndarray, t_s: float) -> None:

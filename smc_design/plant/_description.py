@@ -24,14 +24,21 @@ reads and writes:
 * ``J_range``: ``[lo, hi]`` > 0, the inertia the axis shows over its load range, in the
   model's inertia units; the design covers it together with the identified J's box;
 * ``dF_dq_max`` >= 0: the largest growth of F with the axis' own position (a spring, gravity on
-  an arm), covered by the gain M2.
+  an arm), covered by the gain M2;
+* ``measurement`` and ``actuator``: the encoder, velocity filter and delays the law reads the
+  axis through, and the command's resolution, current-loop bandwidth and delay
+  (:mod:`smcid.smc_design.plant._instruments`; absent: ideal). The design sizes the layer for
+  them and the validation simulates with them.
 
-Every message names the file, the axis and the key, and echoes the value.
+Every message names the file, the axis and the key, and echoes the value; a key the schema does
+not have (a misspelt ``"u_mx"``) is an error, not ignored, and so is a ``null`` where a number
+belongs (delete an optional key instead). A ``"comment"`` string may stand at the top, in an axis
+and in its measurement and actuator (``smcid plant init`` writes them).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -46,10 +53,30 @@ from smcid._common.jsonio import (
     read_json,
     short_repr,
 )
+from smcid.smc_design.plant._instruments import (
+    Actuator,
+    Measurement,
+    known_keys,
+    read_actuator,
+    read_measurement,
+)
 
 SCHEMA = "smcid.plant/1"
 #: The keys of the contract, in file order (``u_max`` and ``range`` optional).
 REQUIRED_KEYS = ("name", "linear", "F_min", "F_max", "qd_max", "qdd_max")
+#: Every key an axis entry may hold.
+AXIS_KEYS = (
+    *REQUIRED_KEYS,
+    "comment",
+    "u_max",
+    "range",
+    "force_unit",
+    "F_rest",
+    "J_range",
+    "dF_dq_max",
+    "measurement",
+    "actuator",
+)
 
 
 @dataclass(frozen=True)
@@ -79,6 +106,10 @@ class PlantAxis:
         Inertia over the load range (model inertia units); None: the identified box alone.
     dF_dq_max : float
         Largest |dF/dq| (force units per rad or m).
+    measurement : Measurement
+        The encoder, velocity filter and delay the law reads the axis through.
+    actuator : Actuator
+        The command's resolution, current-loop bandwidth and delay.
     """
 
     name: str
@@ -93,6 +124,8 @@ class PlantAxis:
     F_rest: tuple[float, float] | None = None
     J_range: tuple[float, float] | None = None
     dF_dq_max: float = 0.0
+    measurement: Measurement = field(default_factory=Measurement)
+    actuator: Actuator = field(default_factory=Actuator)
 
     def __post_init__(self) -> None:
         # The same rules as the reader, for descriptions built in Python.
@@ -123,6 +156,10 @@ class PlantAxis:
             out["force_unit"] = self.force_unit
         if self.dF_dq_max:
             out["dF_dq_max"] = float(self.dF_dq_max)
+        if not self.measurement.ideal:
+            out["measurement"] = self.measurement.to_dict()
+        if not self.actuator.ideal:
+            out["actuator"] = self.actuator.to_dict()
         return out
 
 
@@ -168,6 +205,7 @@ def load_plant(path: str | Path) -> PlantDescription:
 def plant_from_dict(data: Any, *, source: str = "plant") -> PlantDescription:
     """Build a :class:`PlantDescription` from parsed plant.json (``source`` names it in errors)."""
     doc = read_document(data, schema=SCHEMA, source=source)
+    known_keys(doc, ("schema", "comment", "axes"))
     return PlantDescription(axes=read_axes(doc, _axis))
 
 
@@ -177,6 +215,7 @@ def _axis(entry: Fields) -> PlantAxis:
 
 def _read_axis(entry: Fields) -> dict[str, Any]:
     """The validated values of one axis entry, by :class:`PlantAxis` field."""
+    known_keys(entry, AXIS_KEYS)
     entry.missing(*REQUIRED_KEYS)
     linear = entry.data["linear"]
     entry.require(isinstance(linear, bool), "linear", linear, "true or false")
@@ -189,6 +228,14 @@ def _read_axis(entry: Fields) -> dict[str, Any]:
     j_range = _pair(entry, "J_range", ordered="<=")
     if j_range is not None:
         entry.require(j_range[0] > 0, "J_range", list(j_range), "> 0 at both ends")
+    span = _pair(entry, "range", ordered="<")
+    measurement = _instrument(entry, read_measurement)
+    if span is not None and measurement.encoder_step > 0:
+        # an encoder coarser than a tenth of the travel cannot hold a position inside it
+        step = measurement.encoder_step
+        fine = step <= 0.1 * (span[1] - span[0])
+        entry.require(fine, "measurement", entry.data["measurement"],
+                      f"an encoder step <= a tenth of the range {list(span)}")  # fmt: skip
     return {
         "name": entry.string("name"),
         "linear": linear,
@@ -197,12 +244,26 @@ def _read_axis(entry: Fields) -> dict[str, Any]:
         "qd_max": entry.number("qd_max", POSITIVE),
         "qdd_max": entry.number("qdd_max", POSITIVE),
         "u_max": entry.number("u_max", POSITIVE, default=None),
-        "range": _pair(entry, "range", ordered="<"),
+        "range": span,
         "force_unit": entry.string("force_unit", default=None),
         "F_rest": rest,
         "J_range": j_range,
         "dF_dq_max": entry.number("dF_dq_max", NONNEGATIVE, default=0.0),
+        "measurement": measurement,
+        "actuator": _instrument(entry, read_actuator),
     }
+
+
+def _instrument(entry: Fields, read: Any) -> Any:
+    """``read(entry)``, its value errors named by the file, the axis and the object."""
+    try:
+        return read(entry)
+    except DataError as exc:
+        message = str(exc)
+        if message.startswith(entry.where):
+            raise
+        key = "measurement" if read is read_measurement else "actuator"
+        raise DataError(f"{entry.where}: {key}: {message}") from None
 
 
 def _pair(entry: Fields, key: str, *, ordered: str) -> tuple[float, float] | None:

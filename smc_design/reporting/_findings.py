@@ -105,9 +105,17 @@ def sign_off_checks(
     compare : CompareResult, optional
         ``smcid compare``'s residual test: every axis' residuals white.
     """
-    checks = [_margin_check(design), *_simulation_checks(design, validation, params)]
+    checks = [margin_check(design), *_simulation_checks(design, validation, params)]
     if validation.monte_carlo is not None:
         checks += _monte_carlo_checks(validation.monte_carlo)
+    return (*checks, *evidence_checks(model, compare))
+
+
+def evidence_checks(model: Any = None, compare: Any = None) -> tuple[Check, ...]:
+    """The sign-off checks of the identification behind a design, for every plant: each axis
+    passes identification's quality check (exit 3 of ``smcid identify`` fails it, with the
+    cause), and ``smcid compare``'s residuals are white on every axis."""
+    checks = []
     if model is not None:
         failures = [f for axis in model.axes for f in quality_failures(axis)]
         fits = [a.fit_percent for a in model.axes if a.fit_percent is not None]
@@ -135,7 +143,7 @@ def sign_off_checks(
     return tuple(checks)
 
 
-def _margin_check(design: Any) -> Check:
+def margin_check(design: Any) -> Check:
     rows = [r for r in design.inequalities() if r.margin is not None]
     worst = min(rows, key=lambda r: r.margin, default=None)
     short = [r for r in rows if r.margin < design.margin * (1.0 - 1e-9)]

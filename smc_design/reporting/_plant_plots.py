@@ -147,7 +147,8 @@ def plot_axis_disturbance(
 def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     """The standard figures of a validation on a described plant, keyed by a file-name stem.
 
-    Per disturbance: ``tracking_errors_*``, ``control_input_*``, ``chattering_*`` (the last
+    Per disturbance, at the full load (100 % of the load range): ``tracking_errors_*``,
+    ``control_input_*``, ``chattering_*`` (the last
     0.1 s of the hold, sliding-mode laws), ``disturbance_*`` (F(t) of the first run) and
     ``phase_plane_*`` (each axis under the first sliding-mode law present).
 
@@ -164,10 +165,11 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     u_units, f_units = [u["u"] for u in units], [u["F"] for u in units]
     groups: dict[str, dict[str, Any]] = {}
     for run, sim in zip(report.runs, report.simulations, strict=True):
-        groups.setdefault(run.disturbance, {})[run.controller] = sim
+        if run.load_share in (None, 1.0):  # the figures show the heaviest load
+            groups.setdefault(run.disturbance, {})[run.controller] = sim
     figures: dict[str, PlotHandle] = {}
     for kind, sims in groups.items():
-        title = f"{report.trajectory.name}, disturbance {kind}"
+        title = f"{report.trajectory.name}, disturbance {kind}, full load"
         first = next(iter(sims.values()))
         drawn = {
             "tracking_errors": plot_axis_errors(sims, names, linear),

@@ -19,12 +19,14 @@ from typing import Any
 from smcid._common.figures import figure_bytes
 from smcid.smc_design.reporting._design_tables import design_section, sign_convention_blocks
 from smcid.smc_design.reporting._document import (
+    BulletList,
     Document,
     Heading,
     Image,
     Paragraph,
     Table,
 )
+from smcid.smc_design.reporting._findings import Check, evidence_checks, margin_check
 from smcid.smc_design.reporting._formatting import fmt, percent, pretty_unit
 from smcid.smc_design.reporting._identification import identification_section
 from smcid.smc_design.reporting._plant_plots import (
@@ -145,13 +147,7 @@ def plant_report_document(
 ) -> Document:
     """The report's blocks (parameters as :func:`write_plant_report`)."""
     plant = validation.plant
-    checks = validation.checks()
-    failed = [c for c in checks if not c.passed]
-    verdict = (
-        f"NOT READY: {len(failed)} of {len(checks)} existence checks fail."
-        if failed
-        else f"PASS: the gains meet all {len(checks)} existence checks."
-    )
+    checks = plant_sign_off_checks(design, validation, model=model, compare=compare)
     convention = design.to_dict()["convention"]
     blocks: list[Any] = [
         Heading(TITLE, 1),
@@ -159,15 +155,7 @@ def plant_report_document(
             f"Axes {', '.join(design.names)} (hierarchy in this order); required margin of "
             f"every inequality {percent(design.margin)} %; sign convention {convention}."
         ),
-        Heading("Summary"),
-        Paragraph(verdict, "verdict"),
-        Table(
-            ("check", "measured", "target", "result"),
-            tuple(
-                (c.description, fmt(c.measured), fmt(c.target), "pass" if c.passed else "FAIL")
-                for c in checks
-            ),
-        ),
+        *_summary(checks, design),
     ]
     if model is not None:
         blocks += identification_section(model, compare=compare)
@@ -177,6 +165,59 @@ def plant_report_document(
     blocks += _validation_section(validation, design)
     blocks += sign_convention_blocks(convention)
     return Document(TITLE, tuple(blocks))
+
+
+def plant_sign_off_checks(
+    design: Any, validation: Any, *, model: Any = None, compare: Any = None
+) -> tuple[Check, ...]:
+    """Every sign-off check of a design on a described plant: Eq. 15's margins, the validation's
+    existence and chattering checks, the identification's quality and compare's residual test
+    (a failed identification or compare fails the sign-off, with its cause)."""
+    advice = {
+        "existence": "the switching does not shrink |s| everywhere: lower the slope c or raise "
+        "--margin, then validate again",
+        "steady load": "the recommended law chatters at rest with this measurement: a finer "
+        "encoder, a velocity filter in plant.json's measurement, or a steeper slope with "
+        "--s-gain auto; then design and validate again",
+    }
+    checks = [margin_check(design)]
+    for c in validation.checks():
+        kind = "steady load" if c.description.startswith("steady load") else "existence"
+        checks.append(Check(c.description, fmt(c.measured), fmt(c.target), c.passed, advice[kind]))
+    return (*checks, *evidence_checks(model, compare))
+
+
+def _summary(checks: Sequence[Check], design: Any) -> list[Any]:
+    """The verdict (with the cause of every failed check), the checks and what to do next."""
+    failed = [c for c in checks if not c.passed]
+    if failed:
+        verdict = (
+            f"FAIL: {len(failed)} of {len(checks)} sign-off checks fail: "
+            + "; ".join(f"{c.name} ({c.measured})" for c in failed)
+            + "."
+        )
+        steps = [*dict.fromkeys(c.advice for c in failed if c.advice)]
+        steps.append("Then run smcid design and smcid validate --plant again.")
+    else:
+        verdict = f"PASS: the gains meet all {len(checks)} sign-off checks."
+        steps = [
+            "Check the model on a log it was not fitted to: smcid compare model.json LOG.csv.",
+            "Export the law: smcid export-c gains.json -o DIR (it states the measurement and "
+            "drive it was designed for); first run at reduced speed, logging u and q.",
+        ]
+    blocks: list[Any] = [
+        Heading("Summary"),
+        Paragraph(verdict, "verdict"),
+        Table(
+            ("sign-off check", "measured", "target", "result"),
+            tuple((c.name, c.measured, c.target, "pass" if c.passed else "FAIL") for c in checks),
+        ),
+        Paragraph("What to do next:"),
+        BulletList(tuple(steps)),
+    ]
+    if design.warnings:
+        blocks += [Paragraph("Design warnings:"), BulletList(tuple(dict.fromkeys(design.warnings)))]
+    return blocks
 
 
 def _plant_section(plant: Any, design: Any) -> list[Any]:
@@ -205,6 +246,7 @@ def _plant_section(plant: Any, design: Any) -> list[Any]:
                 with_unit(fmt(a.u_max), inputs.get(a.name)),
                 pair(a.range, length),
                 pair(a.J_range),
+                instruments_text(a.measurement, a.actuator, length, inputs.get(a.name)),
             )
         )
     return [
@@ -221,10 +263,37 @@ def _plant_section(plant: Any, design: Any) -> list[Any]:
                 "u_max",
                 "range",
                 "J over the load range",
+                "measurement, drive",
             ),
             tuple(rows),
         ),
     ]
+
+
+def instruments_text(measurement: Any, actuator: Any, length: str, input_unit: Any) -> str:
+    """The sensor and drive of an axis in words, e.g. "encoder 1e-05 m, velocity by
+    differencing; drive exact" (units of the axis and its input)."""
+    parts = [
+        f"encoder {fmt(measurement.encoder_step)} {length}"
+        if measurement.encoder_step
+        else "ideal position",
+        "velocity by differencing"
+        + (
+            f" through {fmt(measurement.velocity_filter_hz)} Hz"
+            if measurement.velocity_filter_hz
+            else ""
+        ),
+    ]
+    if measurement.delay_samples:
+        parts.append(f"read {measurement.delay_samples} sample(s) late")
+    drive = []
+    if actuator.resolution:
+        drive.append(f"step {fmt(actuator.resolution)} {pretty_unit(input_unit or 'V')}")
+    if actuator.bandwidth_hz:
+        drive.append(f"current loop {fmt(actuator.bandwidth_hz)} Hz")
+    if actuator.delay_samples:
+        drive.append(f"{actuator.delay_samples} sample(s) late")
+    return ", ".join(parts) + "; drive " + (", ".join(drive) if drive else "exact")
 
 
 def _validation_section(validation: Any, design: Any) -> list[Any]:
@@ -233,6 +302,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
         (
             r.controller,
             r.disturbance,
+            "–" if r.load_share is None else f"{percent(r.load_share)} %",
             " / ".join(fmt(1e3 * v, 3) for v in r.metrics.max_error),
             " / ".join(fmt(1e3 * v, 3) for v in r.metrics.rms_error),
             " / ".join(fmt(v, 3) for v in r.metrics.tv_rate),
@@ -246,9 +316,12 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
     blocks: list[Any] = [
         Heading("Validation in simulation"),
         Paragraph(
-            f"Each axis as J q'' + B q' + F(t) = k u with the identified J, B, on "
-            f"{validation.trajectory.description}; F inside [F_min, F_max]: the worst case "
-            "(the end that pushes against s) and a random walk. PD and computed torque are "
+            f"Each axis as J q'' + B q' + f(q') + F(t) = k u with the identified B, J at 0, 50 "
+            "and 100 % of the load range, and the identified friction curve f (stick-slip "
+            f"exact), on {validation.trajectory.description}; read through each axis' "
+            "measurement and driven through its actuator (the plant table above); F the rest "
+            "of [F_min, F_max]: the worst case (the end that pushes against s), a random walk, "
+            "and a steady load (at the load's share of the range). PD and computed torque are "
             "tuned from the model. Chattering over the "
             f"{validation.hold_s:g} s at rest after the moves. Per-axis values in the order "
             f"{', '.join(names)}."
@@ -257,6 +330,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
             (
                 "controller",
                 "disturbance",
+                "load",
                 f"max |e| ({units})",
                 f"rms e ({units})",
                 f"input TV at rest ({tv_units})",

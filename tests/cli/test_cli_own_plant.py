@@ -103,7 +103,7 @@ def test_own_two_axis_machine_identified_designed_and_validated(tmp_path):
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     report = json.loads((out / "validation.json").read_text())
-    assert [c["passed"] for c in report["checks"]] == [True, True, True]
+    assert [c["passed"] for c in report["checks"]] == [True] * 5  # existence and chattering
     assert all(g["n_violations"] == 0 and g["n_states"] > 0 for g in report["existence_grid"])
     by = {(r["controller"], r["disturbance"]): r for r in report["runs"]}
     for kind in ("worst-case", "random-walk"):

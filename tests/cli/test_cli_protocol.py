@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from smcid.cli import main
-from smcid.sigcomp._protocol import load_excitation, reciprocating
+from smcid.sigcomp._protocol import ReciprocatingProtocol, load_excitation, reciprocating
 from smcid.sigcomp._signals import oatsp, signal_to_json
 from smcid.smc_design.plant._axis import AxisPlant, PositionLoop, simulate_axis
 
@@ -146,3 +146,25 @@ def test_a_stroke_too_short_is_a_data_error_with_the_sizes(tmp_path, assert_clea
                     "--stroke", "0.2", "--speed", "0.25")  # fmt: skip
     assert_clean_failure(result, "cannot hold settle_s = 0.5 s", "lengthen the stroke to >=")
     assert not (tmp_path / "s.csv").exists()
+
+
+def test_excite_start_moves_the_strokes_inside_the_range(tmp_path):
+    """--start puts the strokes at [start, start + stroke] (a slide's travel), not at 0."""
+    out = tmp_path / "signal.csv"
+    result = CliRunner().invoke(main, [
+        "excite", "-o", str(out), "--protocol", "reciprocating", "--stroke", "0.2",
+        "--speed", "0.1", "--position-unit", "m", "--n-samples", "256", "--start", "0.15",
+    ])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["start"] == 0.15
+    assert (summary["q_ref_min"], summary["q_ref_max"]) == pytest.approx((0.15, 0.35))
+    q_ref = np.loadtxt(out, delimiter=",", skiprows=1)[:, 2]
+    assert q_ref.min() == pytest.approx(0.15, abs=1e-12) and q_ref.max() <= 0.35 + 1e-12
+    sidecar = json.loads(out.with_suffix(".json").read_text())
+    assert sidecar["start"] == 0.15 and sidecar["q_ref_range"] == pytest.approx([0.15, 0.35])
+    # an old sidecar without the key reads as starting at 0
+    del sidecar["start"]
+    assert ReciprocatingProtocol.from_dict(sidecar).start == 0.0
+    bad = CliRunner().invoke(main, ["excite", "-o", str(out), "--start", "0.1"])
+    assert bad.exit_code == 2 and "--start applies to --protocol reciprocating only" in bad.output

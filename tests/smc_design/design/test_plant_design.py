@@ -140,6 +140,11 @@ def test_the_scara_through_its_plant_description_gives_the_built_in_gains(
     # middle of the at-rest part instead of the minimax over the moves' starts
     for mine, theirs in zip(through.axes, built_in.axes, strict=True):
         a, b = mine.to_dict(), theirs.to_dict()
+        # a described axis records its kind, its friction curve and its (ideal) instruments
+        assert a.pop("position_unit") == ("m" if mine.name == "axis3" else "rad")
+        assert a.pop("measurement") == {"encoder_step": 0.0, "delay_samples": 0}
+        assert a.pop("actuator") == {"resolution": 0.0, "delay_samples": 0}
+        assert a.pop("friction")["Fc_pos"] == pytest.approx(mine.friction.Fc_pos)
         assert a.keys() == b.keys()
         rest = 0.5 * (mine.F_rest_min + mine.F_rest_max) / mine.k
         assert a["load_estimate"]["w0"] == pytest.approx(rest, abs=1e-15)

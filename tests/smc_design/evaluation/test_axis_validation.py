@@ -28,16 +28,19 @@ def test_runs_follow_the_validation_contract_then_name_their_disturbance(report,
     assert out["schema"] == "smcid.validation/1"
     combos = [(r["controller"], r["disturbance"]) for r in out["runs"]]
     controllers = ("smc", "smc-deadzone", "smc-plain", "pd", "ct")
-    assert combos == [(c, d) for d in ("worst-case", "random-walk") for c in controllers]
+    kinds = ("worst-case", "random-walk", "steady-load")
+    assert combos == [(c, d) for d in kinds for c in controllers for _ in range(3)]
+    # every controller and disturbance at 0 %, 50 % and 100 % of the load range
+    assert [r["load_share"] for r in out["runs"]] == [0.0, 0.5, 1.0] * 15
     for run in out["runs"]:
-        assert list(run) == [*run_keys, "disturbance"]
+        assert list(run) == [*run_keys, "disturbance", "load_share"]
         assert run["payload_kg"] is None and run["ee_max_error_mm"] is None
         assert run["trajectory"] == "plant-moves"
         assert all(len(run[key]) == 2 for key in run_keys[5:])
     mc = out["monte_carlo"]
     assert mc["n_draws"] == 4 and mc["uncertainty_source"] == "model"
     assert mc["J_stderr"] == [5e-4, 0.04]
-    assert len(mc["summaries"]) == 10
+    assert len(mc["summaries"]) == 15
     json.dumps(out, allow_nan=False)
 
 
@@ -47,8 +50,11 @@ def test_no_existence_violation_outside_the_band_anywhere(report):
         "largest existence-violation share, sliding-mode runs",
         "largest existence-violation share, Monte Carlo",
         "existence violations over the state grid",
+        "steady load: input TV at rest, smc / smc-plain, worst axis and load (<= 0.2)",
+        "steady load: smc sign changes per s at rest, worst axis and load (<= 50)",
     ]
-    assert all(c.passed and c.measured == 0 for c in checks)
+    assert all(c.passed and c.measured == 0 for c in checks[:3])
+    assert all(c.passed for c in checks)
     assert {c.variant for c in report.grid} == {"smc-plain", "smc"}
     assert all(c.n_states > 0 and c.e_max > 0 for c in report.grid)
 
@@ -100,7 +106,8 @@ def test_a_design_that_does_not_dominate_the_load_fails_the_checks(two_axis):
 def test_figures_per_disturbance(report, two_axis):
     figures = plant_validation_figures(report, two_axis[2])
     stems = ("tracking_errors", "control_input", "disturbance", "chattering", "phase_plane")
-    assert list(figures) == [f"{s}_{d}" for d in ("worst-case", "random-walk") for s in stems]
+    kinds = ("worst-case", "random-walk", "steady-load")
+    assert list(figures) == [f"{s}_{d}" for d in kinds for s in stems]
     for handle in figures.values():
         assert isinstance(handle.figure, Figure) and handle.lines
     labels = [panel.get_ylabel() for panel in figures["tracking_errors_worst-case"].axes]

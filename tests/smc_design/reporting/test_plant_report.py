@@ -1,11 +1,14 @@
 """The report of a design on a described plant: sections, units per axis, the F histogram."""
 
+import dataclasses
+
 import pytest
 from matplotlib.figure import Figure
 
+from smcid.identify._quality import quality_failures
 from smcid.smc_design.design._disturbance_log import estimate_disturbance
 from smcid.smc_design.evaluation._axis_validation import validate_plant
-from smcid.smc_design.reporting._document import Heading, Image, Table
+from smcid.smc_design.reporting._document import BulletList, Heading, Image, Table
 from smcid.smc_design.reporting._plant_plots import plot_disturbance_histogram
 from smcid.smc_design.reporting._plant_report import plant_report_document, write_plant_report
 
@@ -43,7 +46,9 @@ def test_the_plant_report_holds_every_section_with_each_axis_units(two_axis, est
     assert "disturbance_arm" in images and "tracking_errors_worst-case" in images
     files = write_plant_report(design, validation, tmp_path / "r.html", model=model)
     assert files.html_path.read_text().count("<img") == len(files.image_paths)
-    assert "PASS: the gains meet all 2 existence checks." in files.markdown_path.read_text()
+    text = files.markdown_path.read_text()
+    # Eq. 15's margins, the two existence checks, the sign changes at rest, the identification
+    assert "PASS: the gains meet all 5 sign-off checks." in text
     assert all(isinstance(b, Image) for b in document.images())
 
 
@@ -66,3 +71,20 @@ def test_the_phase_plane_labels_the_unit_its_ticks_are_in(two_axis):
     handle = plot_phase_plane(validation.simulations[0], c=slide.c, axis_index=1,
                               eps=1e3 * slide.eps, linear=True)  # fmt: skip
     assert "mm/s" in handle.axes[0].get_legend().get_title().get_text()
+
+
+def test_a_model_whose_identification_failed_fails_the_sign_off_with_the_cause(two_axis):
+    """identify exits 3 on a relative J standard error above 20 %: the report says FAIL."""
+    model, plant, design = two_axis
+    arm = model.axes[0]
+    loose = dataclasses.replace(
+        arm, parameters=dataclasses.replace(arm.parameters, J_stderr=0.3 * arm.J)
+    )
+    failed = dataclasses.replace(model, axes=(loose, *model.axes[1:]))
+    assert quality_failures(loose)  # what made identify exit 3
+    validation = validate_plant(design, plant, controllers=["smc"], model=failed)
+    document = plant_report_document(design, validation, model=failed)
+    verdict = next(b.text for b in document.blocks if getattr(b, "css_class", None) == "verdict")
+    assert verdict.startswith("FAIL: 1 of 5 sign-off checks fail: identification quality")
+    steps = next(b for b in document.blocks if isinstance(b, BulletList))
+    assert any(step.startswith("re-identify: axis 'arm'") for step in steps.items)
