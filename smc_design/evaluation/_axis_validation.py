@@ -19,7 +19,7 @@ moves and disturbances of :mod:`smcid.smc_design.evaluation._plant_scenarios`:
   each draw under the worst case and under its own random walk. One
   ``numpy.random.default_rng(seed)`` draws everything in a fixed order;
 * **the existence grid** (:mod:`smcid.smc_design.evaluation._existence_grid`) over a box of
-  ``GRID_FACTOR`` times the largest |e| and |s| any sliding-mode run reached.
+  ``GRID_FACTOR`` times the largest ``|e|`` and ``|s|`` any sliding-mode run reached.
 
 The checks (:meth:`PlantValidationReport.checks`): no existence violation outside the band each
 sliding-mode law claims (nominal, Monte Carlo, grid), and the recommended law's chattering
@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from smcid._common.errors import DataError
+from smcid._common.verdict import Verdict
 from smcid.identify._model import IdentifiedModel
 from smcid.smc_design.control._axis_baselines import (
     AXIS_CONTROLLER_NAMES,
@@ -239,6 +240,10 @@ class PlantValidationReport:
         out["existence_grid"] = [c.to_dict() for c in self.grid]
         out["checks"] = [c.to_dict() for c in self.checks()]
         return out
+
+    def verdict(self) -> Verdict:
+        """Failed when one of :meth:`checks` fails (``smcid validate --plant`` exits 3)."""
+        return Verdict(tuple(c.description for c in self.checks() if not c.passed))
 
     def summary(self) -> dict[str, Any]:
         """A digest for stdout: per run the largest error and TV rate; the checks."""
@@ -554,7 +559,8 @@ def _sigmas(gains: GainDesign, model: IdentifiedModel | None) -> list[tuple[floa
 
 
 def _grid(plan: _Plan, sims: Sequence[AxesRun]) -> tuple[GridCheck, ...]:
-    """The existence grid over ``GRID_FACTOR`` times the sliding-mode runs' largest |e|, |s|."""
+    """The existence grid over ``GRID_FACTOR`` times the sliding-mode runs' largest ``|e|``
+    and ``|s|``."""
     n_axes = len(plan.gains.axes)
     e_max, s_max = np.zeros(n_axes), np.zeros(n_axes)
     c = [a.c for a in plan.gains.axes]

@@ -105,7 +105,7 @@ class PlantAxis:
     J_range : (float, float) or None
         Inertia over the load range (model inertia units); None: the identified box alone.
     dF_dq_max : float
-        Largest |dF/dq| (force units per rad or m).
+        Largest ``|dF/dq|`` (force units per rad or m).
     measurement : Measurement
         The encoder, velocity filter and delay the law reads the axis through.
     actuator : Actuator
