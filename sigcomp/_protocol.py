@@ -517,11 +517,24 @@ def reciprocating(
     start : float
         Where the strokes begin, rad (m): q_ref stays in ``[start, start + stroke]``.
 
+    Returns
+    -------
+    ReciprocatingProtocol
+        The position reference, the test signal and where each analysed period lies; its
+        ``signal.json`` (:func:`protocol_to_json`) lets ``identify`` find the periods in a log.
+
     Raises
     ------
     DataError
         A parameter out of range, or not even one period fits in a stroke (the message says
         how long the stroke must be).
+
+    Examples
+    --------
+    >>> from smcid import sigcomp
+    >>> protocol = sigcomp.reciprocating(0.3, 0.2, n_samples=512, periods=16, amplitude=0.1)
+    >>> protocol.strokes, protocol.periods_per_stroke, protocol.periods
+    (16, 1, 16)
     """
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise DataError(f"periods={periods!r} must be an integer >= 1")
@@ -640,6 +653,16 @@ def protocol_to_csv(protocol: ReciprocatingProtocol) -> str:
 
 def load_excitation(path: str | Path) -> ExcitationSignal | ReciprocatingProtocol:
     """Read a ``signal.json``: a plain test signal or a reciprocating protocol (by its schema).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (``excite`` writes it beside ``signal.csv``).
+
+    Returns
+    -------
+    ExcitationSignal or ReciprocatingProtocol
+        What the file describes.
 
     Raises
     ------
