@@ -38,7 +38,7 @@ test: install browser
 
 # Everything but the slow tests and the browser tests.
 test-fast: install
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not scale"
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not scale and not docs"
 
 # The full-scale acceptance runs (the 100-robot, 60-day fleet; docs/fleet.md).
 test-scale: install

@@ -423,13 +423,14 @@ class _Plan:
                          stribeck_velocity=curve.vs)  # fmt: skip
 
     def loads(self) -> tuple[list[float], list[float]]:
-        """Per axis the range of F(t): the F range less the friction the plant simulates."""
+        """Per axis the range of F(t): the plant's F range (not the gains': gains checked on a
+        harsher plant must meet its forces) less the friction the plant simulates."""
         lows, highs = [], []
         for axis, plant_axis in zip(self.gains.axes, self.plant.axes, strict=True):
             friction = (0.0, 0.0)
             if axis.friction is not None:
                 friction = friction_range(axis.friction, model_values(axis)[1], plant_axis.qd_max)
-            low, high = load_range((axis.F_min, axis.F_max), friction)
+            low, high = load_range((plant_axis.F_min, plant_axis.F_max), friction)
             lows.append(low)
             highs.append(high)
         return lows, highs

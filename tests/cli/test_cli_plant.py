@@ -159,10 +159,14 @@ def test_validate_on_the_plant_writes_json_and_figures(machine, tmp_path, run_ke
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
-    assert [c["passed"] for c in summary["checks"]] == [True, True, True]
+    checks = {c["check"]: c["passed"] for c in summary["checks"]}
+    # existence (nominal, Monte Carlo, grid) and, with smc run, its sign changes at rest
+    assert len(checks) == 4 and all(checks.values()), checks
+    assert any(name.startswith("steady load: smc sign changes") for name in checks)
     assert summary["files"][0] == "validation.json"
     data = json.loads((out / "validation.json").read_text())
-    assert [list(r) for r in data["runs"]] == [[*run_keys, "disturbance"]] * 4
+    # two controllers, three disturbances, three loads (0, 50, 100 % of the load range)
+    assert [list(r) for r in data["runs"]] == [[*run_keys, "disturbance", "load_share"]] * 18
     assert sorted(p.name for p in out.glob("*.png")) == sorted(summary["files"][1:])
 
 
