@@ -107,6 +107,9 @@ ${rates}
 #define SMCID_AXES ${n_axes}
 /* 1 when the law keeps a load estimate w[] in the struct (the boundary-layer smc). */
 #define SMCID_LOAD_ESTIMATE ${load_estimate}
+/* 1 when the law estimates q and dq from q with a velocity observer (a quantized encoder);
+   dq[] is then read only on the first step, which starts the estimate there. */
+#define SMCID_OBSERVER ${observer}
 
 /* Bits of smcid_controller.branch[i]: the switching decisions of the last step. */
 ${bits}
@@ -119,6 +122,13 @@ typedef struct smcid_controller {
     SMCID_REAL s[SMCID_AXES];             /* last sliding variable s = c*e + de/dt */
 #if SMCID_LOAD_ESTIMATE
     SMCID_REAL w[SMCID_AXES];             /* load estimate / k, ${unit}, in [w_min, w_max] */
+#endif
+#if SMCID_OBSERVER
+    SMCID_REAL qh[SMCID_AXES];            /* observer: position estimate */
+    SMCID_REAL vh[SMCID_AXES];            /* observer: velocity estimate */
+    SMCID_REAL dh[SMCID_AXES];            /* observer: the force the model misses / k, ${unit} */
+    SMCID_REAL u_prev[SMCID_AXES];        /* the last output, clipped to the drive limit */
+    unsigned char started;                /* 0 until the first step */
 #endif
     unsigned char sliding[SMCID_AXES];    /* 1 once the axis has entered sliding mode (latched) */
     unsigned char branch[SMCID_AXES];     /* SMCID_BRANCH_* bits of the last step */
@@ -175,9 +185,18 @@ void smcid_init(smcid_controller *c)
 #if SMCID_LOAD_ESTIMATE
         c->w[i] = smcid_gains[i].w0;
 #endif
+#if SMCID_OBSERVER
+        c->qh[i] = SMCID_LIT(0.0);
+        c->vh[i] = SMCID_LIT(0.0);
+        c->dh[i] = smcid_gains[i].w0;
+        c->u_prev[i] = SMCID_LIT(0.0);
+#endif
         c->sliding[i] = 0u;
         c->branch[i] = 0u;
     }
+#if SMCID_OBSERVER
+    c->started = 0u;
+#endif
 }
 
 void smcid_step(smcid_controller *c, const SMCID_REAL q[], const SMCID_REAL dq[],
@@ -190,8 +209,9 @@ void smcid_step(smcid_controller *c, const SMCID_REAL q[], const SMCID_REAL dq[]
     int i;
     for (i = 0; i < SMCID_AXES; ++i) {
         const smcid_axis_gains *g = &smcid_gains[i];
-        const SMCID_REAL e = q[i] - qd[i];
-        const SMCID_REAL de = dq[i] - dqd[i];
+        SMCID_REAL qr = q[i], vr = dq[i];
+${reading}        const SMCID_REAL e = qr - qd[i];
+        const SMCID_REAL de = vr - dqd[i];
         const SMCID_REAL s = g->c * e + de;
         const int pos = s > SMCID_LIT(0.0);
         const int converging = s * e > SMCID_LIT(0.0);
@@ -214,8 +234,8 @@ ${update_code}\
         c->s[i] = s;
         c->branch[i] = (unsigned char)bits;
         u[i] = c->sliding[i] ? u_smc : -g->kp * e;
-    }
-}
+${store}    }
+${finish}}
 """
 )
 
@@ -273,9 +293,10 @@ LAW_CODE = {
 """
     + _RELAY_TERMS,
     "smc-layer": """\
-        /* Near rest a velocity error within one encoder count per sample is count flicker. */
+        /* Near rest a velocity error within one encoder count per sample is count flicker
+           (not when the velocity is the observer's). */
         s_law = s;
-        if (SMCID_FABS(s) < g->phi && SMCID_FABS(e) <= g->rest_band) {
+        if (SMCID_FABS(s) < g->phi && SMCID_FABS(e) <= g->rest_band$not_observed) {
             stepped = de > g->count_rate ? g->count_rate : de;
             stepped = de < -g->count_rate ? -g->count_rate : stepped;
             s_law = g->c * e + (de - stepped);
@@ -321,3 +342,39 @@ UPDATE_CODE = {
         }
 """,
 }
+
+
+#: Where the rest rule's condition of the layer law takes the observer's exemption.
+NOT_OBSERVED = "$not_observed"
+NOT_OBSERVED_CODE = " && g->observed == SMCID_LIT(0.0)"
+
+#: The observer's step at the head of an axis' step (docs/method.md §9.15).
+OBSERVER_READING = """\
+        if (g->observed != SMCID_LIT(0.0)) {
+            if (c->started) {
+                const SMCID_REAL drive = c->u_prev[i] - c->dh[i];
+                const SMCID_REAL q_pred = c->qh[i] + g->obs_tp * c->vh[i] + g->obs_ei * drive;
+                const SMCID_REAL v_pred = g->obs_a * c->vh[i] + g->obs_g * drive;
+                const SMCID_REAL innovation = q[i] - q_pred;
+                c->qh[i] = q_pred + g->obs_lq * innovation;
+                c->vh[i] = v_pred + g->obs_lv * innovation;
+                c->dh[i] = c->dh[i] + g->obs_ld * innovation;
+            } else {
+                c->qh[i] = q[i];
+                c->vh[i] = dq[i];
+            }
+            qr = c->qh[i];
+            vr = c->vh[i];
+        }
+"""
+
+#: After an axis' output: the observer's input for the next step, clipped to the drive limit.
+OBSERVER_STORE = """\
+        c->u_prev[i] = u[i];
+        if (g->obs_limited != SMCID_LIT(0.0)) {
+            c->u_prev[i] = u[i] > g->obs_u_limit ? g->obs_u_limit : u[i];
+            c->u_prev[i] = u[i] < -g->obs_u_limit ? -g->obs_u_limit : c->u_prev[i];
+        }
+"""
+
+OBSERVER_FINISH = "    c->started = 1u;\n"

@@ -158,7 +158,8 @@ def generate_c(
     if real not in REALS:
         raise DataError(f"real={real!r} must be one of {', '.join(REALS)}")
     law = "smc-layer" if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER else variant
-    rows = [_axis_constants(axis, law) for axis in gains.axes]
+    observed = law == "smc-layer" and any(a.velocity_observer is not None for a in gains.axes)
+    rows = [_axis_constants(axis, law, observed) for axis in gains.axes]
     names = gains.names
     if real == "float":
         _check_float_range(names, rows)
@@ -169,12 +170,14 @@ def generate_c(
         real=real,
         gains_file=gains_file,
         gains_sha256=gains_sha256,
+        observed=observed,
     )
     source = _source_text(
         names,
         rows,
         variant=variant,
         law=law,
+        observed=observed,
         unit=_unit_symbol(gains),
         length=_length_symbol(gains),
     )
@@ -401,6 +404,18 @@ _LAYER_FIELDS = (
     ("count_rate", "one encoder count per sample, {q}/s"),
     ("rest_band", "|e| within which a one-count velocity error is count flicker, {q}"),
 )
+_OBSERVER_FIELDS = (
+    ("observed", "1 when the axis reads its q and dq from the velocity observer"),
+    ("obs_tp", "observer: (J/B)(1 - a), s"),
+    ("obs_ei", "observer: (k/B)(Ts - tp), {q} per {u}"),
+    ("obs_a", "observer: exp(-B Ts/J)"),
+    ("obs_g", "observer: (k/B)(1 - a), {q}/s per {u}"),
+    ("obs_lq", "observer: correction of q per {q} of innovation"),
+    ("obs_lv", "observer: correction of dq per {q} of innovation, 1/s"),
+    ("obs_ld", "observer: correction of the missing force / k, {u}/{q}"),
+    ("obs_limited", "1 when the observer clips its input to obs_u_limit"),
+    ("obs_u_limit", "the drive limit, {u}"),
+)
 _VARIANT_FIELDS = {
     "smc-layer": (*_M1_FIELDS, *_LAYER_FIELDS),
     "smc-plain": _M1_FIELDS,
@@ -441,7 +456,12 @@ def _check_float_range(names: tuple[str, ...], rows: list[dict[str, float]]) -> 
                 )
 
 
-def _axis_constants(axis: Any, law: str) -> dict[str, float]:
+def _fields(law: str, observed: bool) -> tuple[tuple[str, str], ...]:
+    """The struct's (field, comment) pairs of ``law``, with the observer's when it runs one."""
+    return (*_COMMON_FIELDS, *_VARIANT_FIELDS[law], *(_OBSERVER_FIELDS if observed else ()))
+
+
+def _axis_constants(axis: Any, law: str, observed: bool = False) -> dict[str, float]:
     cdz = axis.continuous_dead_zone
     # Derived constants are formed here in double exactly as the Python controller forms them.
     values = {
@@ -474,7 +494,7 @@ def _axis_constants(axis: Any, law: str) -> dict[str, float]:
     }
     if law == "smc-layer":
         values |= layer_constants(axis)
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
+    fields = _fields(law, observed)
     out = {}
     for key, _ in fields:
         value = float(values[key])
@@ -515,6 +535,7 @@ def _header_text(
     real: str,
     gains_file: str | None,
     gains_sha256: str | None,
+    observed: bool = False,
 ) -> str:
     names = gains.names
     bits = "\n".join(
@@ -535,6 +556,7 @@ def _header_text(
         rates="\n".join(_rates_line(axis) for axis in gains.axes),
         n_axes=len(names),
         load_estimate=1 if law == "smc-layer" else 0,
+        observer=1 if observed else 0,
         bits=bits,
         output_unit=_output_text(gains),
         unit=_unit_symbol(gains),
@@ -567,7 +589,11 @@ def _rates_line(axis: Any) -> str:
     length = axis.position_unit or "rad"
     m, a = axis.measurement, axis.actuator
     read = f"encoder step {m.encoder_step:.6g} {length}" if m.encoder_step else "ideal position"
-    read += ", dq by differencing"
+    observer = axis.velocity_observer
+    if observer is not None:
+        read += f", q and dq from a velocity observer at {observer.bandwidth_hz:.4g} Hz"
+    else:
+        read += ", dq by differencing"
     if m.velocity_filter_hz is not None:
         read += f" through a {m.velocity_filter_hz:.6g} Hz low-pass"
     if m.delay_samples:
@@ -616,8 +642,9 @@ def _source_text(
     law: str,
     unit: str = "V",
     length: str = "rad",
+    observed: bool = False,
 ) -> str:
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
+    fields = _fields(law, observed)
     width = max(len(key) for key, _ in fields)
     members = "\n".join(
         f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit, q=length)} */"
@@ -635,6 +662,11 @@ def _source_text(
         members=members,
         table="\n".join(blocks),
         locals=c_templates.LOCALS[law],
-        law_code=c_templates.LAW_CODE[law],
+        law_code=c_templates.LAW_CODE[law].replace(
+            c_templates.NOT_OBSERVED, c_templates.NOT_OBSERVED_CODE if observed else ""
+        ),
         update_code=c_templates.UPDATE_CODE[law],
+        reading=c_templates.OBSERVER_READING if observed else "",
+        store=c_templates.OBSERVER_STORE if observed else "",
+        finish=c_templates.OBSERVER_FINISH if observed else "",
     )

@@ -79,6 +79,16 @@ class _LayerColumns:
     resolution: np.ndarray
     count_rate: np.ndarray
     rest_band: np.ndarray
+    obs_tp: np.ndarray
+    obs_ei: np.ndarray
+    obs_a: np.ndarray
+    obs_g: np.ndarray
+    obs_lq: np.ndarray
+    obs_lv: np.ndarray
+    obs_ld: np.ndarray
+    observed: np.ndarray
+    obs_limited: np.ndarray
+    obs_u_limit: np.ndarray
 
     @classmethod
     def of(cls, gains: GainDesign) -> _LayerColumns:
@@ -116,19 +126,43 @@ def layer_constants(axis: AxisGains) -> dict[str, float]:
         "resolution": estimate.resolution,
         "count_rate": estimate.resolution / axis.ts_s,
         "rest_band": REST_COUNTS * estimate.resolution,
+        **observer_constants(axis),
     }
 
 
-def claimed_band(gains: GainDesign, variant: str) -> tuple[float, ...]:
+def observer_constants(axis: AxisGains) -> dict[str, float]:
+    """The velocity observer's constants of one axis (zeros and ``observed = 0`` without one);
+    the C export's ``obs_*`` fields."""
+    obs = axis.velocity_observer
+    keys = ("tp", "ei", "a", "g", "lq", "lv", "ld")
+    out = {f"obs_{key}": 0.0 if obs is None else float(getattr(obs, key)) for key in keys}
+    limited = obs is not None and obs.u_limit is not None
+    out["observed"] = 0.0 if obs is None else 1.0
+    out["obs_limited"] = 1.0 if limited else 0.0
+    out["obs_u_limit"] = float(obs.u_limit) if limited else 0.0
+    return out
+
+
+def claimed_band(gains: GainDesign, variant: str, *, measured: bool = False) -> tuple[float, ...]:
     """Per axis, the band of ``|s|`` outside which ``variant`` claims the discrete condition.
 
     The boundary-layer ``smc`` claims ``existence_band`` (inside its layer it is continuous
-    and claims nothing); every other variant, and ``smc`` of gains without a layer, the
-    sampled band of the relay (docs/method.md §9.2, §9.9). rad/s (m/s).
+    and claims nothing; with a velocity observer the band holds the bound of its error);
+    every other variant, and ``smc`` of gains without a layer, the sampled band of the relay
+    (docs/method.md §9.2, §9.9, §9.15). ``measured``: the law reads a described axis'
+    quantized encoder, and a variant that differences it claims its band widened by what
+    the reading can be off in s, ``(1/Ts + c/2)·δ``. rad/s (m/s).
     """
     if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER:
         return tuple(a.existence_band for a in gains.axes)
-    return tuple(float(a.sampled_band) for a in gains.axes)
+    bands = []
+    for axis in gains.axes:
+        band = float(axis.sampled_band)
+        step = axis.measurement.encoder_step if axis.measurement is not None else 0.0
+        if measured:
+            band += (1.0 / axis.ts_s + 0.5 * axis.c) * step
+        bands.append(band)
+    return tuple(bands)
 
 
 class SlidingModeController:
@@ -181,10 +215,21 @@ class SlidingModeController:
         self._kp = col(lambda a: a.kp_before_sliding)
         self._s_gain = col(lambda a: a.s_gain)
         self.layered = variant == "smc" and gains.law == LAW_BOUNDARY_LAYER
+        self._observer: dict[str, np.ndarray] | None = None
         if self.layered:
             self._layer = _LayerColumns.of(gains)
+            if any(a.velocity_observer is not None for a in axes):
+                lay = self._layer
+                self._observer = {
+                    **{key: getattr(lay, f"obs_{key}") for key in ("tp", "ei", "a", "g")},
+                    **{key: getattr(lay, f"obs_{key}") for key in ("lq", "lv", "ld")},
+                    "u_limit": np.where(lay.obs_limited > 0, lay.obs_u_limit, np.inf),
+                    "has": lay.observed > 0,
+                }
         self._sliding: np.ndarray | None = None
         self._w: np.ndarray | None = None
+        self._estimate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._u_prev: np.ndarray | None = None
 
     @property
     def n_axes(self) -> int:
@@ -208,6 +253,8 @@ class SlidingModeController:
         self._sliding = np.zeros(shape, dtype=bool)
         if self.layered:
             self._w = np.broadcast_to(self._layer.w0, shape).copy()
+        self._estimate = None
+        self._u_prev = None
 
     def sliding_variable(self, q: Any, dq: Any, qd: Any, dqd: Any) -> np.ndarray:
         """``s = c*(q - q_d) + (dq - dq_d)`` (rad/s or m/s), same shape as q."""
@@ -226,6 +273,8 @@ class SlidingModeController:
             )
         if self._sliding is None or self._sliding.shape != q.shape:
             self.reset(None if q.ndim == 1 else q.shape[0])
+        if self._observer is not None:
+            q, dq = self._observe(q, dq)
         e = q - qd
         de = dq - dqd
         s = self._c * e + de
@@ -238,9 +287,33 @@ class SlidingModeController:
             self._update_hierarchy(s)
         if self.layered:
             self._update_estimate(e, de, s, s_law)
-        if not self.hierarchy:
-            return u_smc
-        return np.where(self._sliding, u_smc, -self._kp * e)
+        u = u_smc if not self.hierarchy else np.where(self._sliding, u_smc, -self._kp * e)
+        if self._observer is not None:
+            limit = self._observer["u_limit"]
+            self._u_prev = np.clip(u, -limit, limit)
+        return u
+
+    def _observe(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The observer's position and velocity from the reading q and the last input
+        (docs/method.md §9.15); axes without an observer keep their readings (q, dq)."""
+        obs = self._observer
+        if self._estimate is None:
+            d0 = np.broadcast_to(self._layer.w0, q.shape)
+            self._estimate = (np.array(q), np.array(dq), np.array(d0))
+        else:
+            qh, vh, dh = self._estimate
+            drive = self._u_prev - dh
+            q_pred = qh + obs["tp"] * vh + obs["ei"] * drive
+            v_pred = obs["a"] * vh + obs["g"] * drive
+            innovation = q - q_pred
+            self._estimate = (
+                q_pred + obs["lq"] * innovation,
+                v_pred + obs["lv"] * innovation,
+                dh + obs["ld"] * innovation,
+            )
+        qh, vh, _ = self._estimate
+        has = obs["has"]
+        return np.where(has, qh, q), np.where(has, vh, dq)
 
     def _layer_input(
         self, e: np.ndarray, s: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray
@@ -264,6 +337,8 @@ class SlidingModeController:
         per sample are not measured (docs/method.md §9.13); de itself everywhere else."""
         lay = self._layer
         near = (np.abs(s) < lay.phi) & (np.abs(e) <= lay.rest_band)
+        if self._observer is not None:  # an observed velocity is no count flicker
+            near = near & ~self._observer["has"]
         return np.where(near, de - np.clip(de, -lay.count_rate, lay.count_rate), de)
 
     def _update_estimate(

@@ -47,6 +47,7 @@ from smcid._common.errors import DataError
 from smcid.identify._friction import FrictionCurve
 from smcid.identify._parameters import ParameterEstimate
 from smcid.smc_design.design._existence import relative_margin, term_bounds
+from smcid.smc_design.design._observer import VelocityObserver
 from smcid.smc_design.plant._instruments import Actuator, Measurement
 
 SCHEMA = "smcid.gains/1"
@@ -318,6 +319,9 @@ class AxisGains:
         The identified friction curve the envelope covers and the validation simulates.
     measurement, actuator : Measurement or None, Actuator or None
         The sensor and the drive the layer was sized for (a described plant's).
+    velocity_observer : VelocityObserver or None
+        The layer law's velocity estimate on a quantized measurement (docs/method.md §9.15);
+        None: the law differences the readings.
     """
 
     name: str
@@ -355,6 +359,7 @@ class AxisGains:
     friction: FrictionCurve | None = None
     measurement: Measurement | None = None
     actuator: Actuator | None = None
+    velocity_observer: VelocityObserver | None = None
 
     @property
     def layered(self) -> bool:
@@ -366,11 +371,15 @@ class AxisGains:
         """The band of ``|s|`` the recommended law claims the discrete condition outside of.
 
         ``max(phi, sampled_band)`` with a boundary layer (inside it the law is continuous and
-        claims nothing); ``sampled_band`` otherwise. rad/s (m/s).
+        claims nothing), plus the bound of its velocity observer's error in s when it has one
+        (docs/method.md §9.15); ``sampled_band`` otherwise. rad/s (m/s).
         """
         if self.boundary_layer is None:
             return float(self.sampled_band)
-        return float(max(self.boundary_layer.phi, self.sampled_band))
+        band = max(self.boundary_layer.phi, self.sampled_band)
+        if self.velocity_observer is not None:
+            band += self.velocity_observer.s_error
+        return float(band)
 
     def inequalities(self) -> tuple[InequalityRow, ...]:
         """Every sufficient inequality of Eq. 15 with its worst-case bound over (J, B)."""
@@ -439,7 +448,7 @@ class AxisGains:
         out["existence_band"] = self.existence_band
         if self.position_unit is not None:
             out["position_unit"] = self.position_unit
-        for key in ("friction", "measurement", "actuator"):
+        for key in ("friction", "measurement", "actuator", "velocity_observer"):
             value = getattr(self, key)
             if value is not None:
                 out[key] = value.to_dict()

@@ -64,7 +64,8 @@ from smcid.smc_design.design._gains import (
     GainDesign,
     LoadEstimate,
 )
-from smcid.smc_design.plant._instruments import read_actuator, read_measurement
+from smcid.smc_design.design._observer import VelocityObserver
+from smcid.smc_design.plant._instruments import known_keys, read_actuator, read_measurement
 
 #: Defaults of keys that older files may lack.
 DEFAULT_MARGIN = 0.1
@@ -387,7 +388,24 @@ def _instruments(entry: Fields) -> dict[str, Any]:
     }
     for key, read in (("measurement", read_measurement), ("actuator", read_actuator)):
         out[key] = read(entry) if key in entry else None
+    out["velocity_observer"] = _velocity_observer(entry)
     return out
+
+
+def _velocity_observer(entry: Fields) -> VelocityObserver | None:
+    """The optional ``velocity_observer`` (docs/method.md §9.15): every key of
+    :class:`VelocityObserver`, ``bandwidth_hz``, ``J``, ``B`` and ``s_error`` > 0 (the error
+    bound widens the band the law claims, so a file cannot shrink it to 0)."""
+    sub = entry.obj("velocity_observer", default=None)
+    if sub is None:
+        return None
+    known_keys(sub, (*VelocityObserver.KEYS, "u_limit"))
+    positive = ("bandwidth_hz", "J", "B", "s_error")
+    values = {
+        key: sub.number(key, POSITIVE if key in positive else None) for key in VelocityObserver.KEYS
+    }
+    values["u_limit"] = sub.number("u_limit", POSITIVE, nullable=True)
+    return VelocityObserver(**values)
 
 
 def _branches(entry: Fields) -> dict[str, Branches]:

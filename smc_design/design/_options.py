@@ -43,6 +43,12 @@ class DesignOptions:
     measurement_step : float
         The position measurement's step (an encoder count), rad (m), >= 0; 0 for an ideal
         measurement. The law uses it near rest (docs/method.md §9.13).
+    velocity_observer : bool
+        With a quantized measurement, the layer law reads its velocity from an observer
+        (docs/method.md §9.15) instead of the differenced position (§9.13).
+    holding_friction : float
+        The axis' smallest Coulomb friction level, force units, >= 0: the observer's count
+        rule (0: none).
     qd_max, qdd_max : float or None
         Rate limits the sampled band and the layer must also cover, rad/s and rad/s² (m/s,
         m/s²); None: the design moves' own rates.
@@ -65,6 +71,8 @@ class DesignOptions:
     layer_rho: float = 0.8
     estimate_damping: float = 0.5
     measurement_step: float = 0.0
+    velocity_observer: bool = False
+    holding_friction: float = 0.0
     qd_max: float | None = None
     qdd_max: float | None = None
 
@@ -72,7 +80,7 @@ class DesignOptions:
         if isinstance(self.s_gain, str) and self.s_gain != "auto":
             raise DataError(f"s_gain={self.s_gain!r} must be 'auto' or a number >= 0")
         finite = ["margin", "sigma", "ts_s", "layer_gain", "layer_rho", "estimate_damping"]
-        finite += ["measurement_step"]
+        finite += ["measurement_step", "holding_friction"]
         finite += [k for k in ("qd_max", "qdd_max") if getattr(self, k) is not None]
         finite += [] if isinstance(self.s_gain, str) else ["s_gain"]
         for key in finite:
@@ -89,6 +97,7 @@ class DesignOptions:
             ("layer_rho", 0 < self.layer_rho < 1, "in (0, 1)"),
             ("estimate_damping", 0 < self.estimate_damping <= 1, "in (0, 1]"),
             ("measurement_step", self.measurement_step >= 0, ">= 0"),
+            ("holding_friction", self.holding_friction >= 0, ">= 0"),
             ("qd_max", self.qd_max is None or self.qd_max >= 0, ">= 0"),
             ("qdd_max", self.qdd_max is None or self.qdd_max >= 0, ">= 0"),
         )

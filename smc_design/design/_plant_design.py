@@ -184,7 +184,10 @@ def design_for_plant(
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
     if slopes is None:
         slopes = [default_slope(m, p, sigma) for m, p in pairs]
-    options = [_options(p, margin, sigma, ts_s, s_gain) for _, p in pairs]
+    options = [
+        _options(p, margin, sigma, ts_s, s_gain, min(c.Fc_pos, c.Fc_neg))
+        for (_, p), c in zip(pairs, curves, strict=True)
+    ]
     envelope = DisturbanceEnvelope(
         axes=envelopes,
         t_s=np.empty(0),
@@ -209,10 +212,16 @@ def design_for_plant(
 
 
 def _options(
-    axis: PlantAxis, margin: float, sigma: float, ts_s: float, s_gain: float | str
+    axis: PlantAxis,
+    margin: float,
+    sigma: float,
+    ts_s: float,
+    s_gain: float | str,
+    friction: float,
 ) -> DesignOptions:
-    """The design settings of one described axis: its drive limit, its encoder step, and the
-    layer's share of the dead-beat gain within what the sensor's and drive's lag allow."""
+    """The design settings of one described axis: its drive limit, its encoder step (read
+    through a velocity observer, whose count rule takes the Coulomb level ``friction``), and
+    the layer's share of the dead-beat gain within what the sensor's and drive's lag allow."""
     lag = axis.measurement.lag_samples(ts_s) + axis.actuator.lag_samples(ts_s)
     rho = DesignOptions().layer_rho
     return DesignOptions(
@@ -222,6 +231,8 @@ def _options(
         u_limit_v=axis.u_max,
         s_gain=s_gain,
         measurement_step=axis.measurement.encoder_step,
+        velocity_observer=True,
+        holding_friction=max(float(friction), 0.0),
         layer_rho=rho * lag_rho_limit(lag),
     )
 

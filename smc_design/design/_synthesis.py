@@ -60,7 +60,8 @@ from smcid.smc_design.design._gains import (
     ContinuousDeadZone,
     GainDesign,
 )
-from smcid.smc_design.design._layer import LayerSettings, design_layer
+from smcid.smc_design.design._layer import LayerSettings, design_layer, middle
+from smcid.smc_design.design._observer import design_observer
 from smcid.smc_design.design._options import DesignOptions
 from smcid.smc_design.design._zones import (
     RelayCoupling,
@@ -203,6 +204,24 @@ def _with_layer(
         start_states=envelope.start_states,
     )
     layer, estimate = design_layer(gains, settings)
+    observer = None
+    if options.velocity_observer and options.measurement_step > 0:
+        observer = design_observer(
+            name=gains.name,
+            k=gains.k,
+            j_range=gains.J_design_range,
+            b_range=gains.B_range,
+            B=gains.identified.B if gains.identified is not None else middle(gains.B_range),
+            ts_s=gains.ts_s,
+            c=gains.c,
+            gain=layer.slope + gains.s_gain,
+            alpha=middle(gains.alpha),
+            ki=estimate.ki,
+            f_span=gains.F_max - gains.F_min,
+            step=options.measurement_step,
+            friction=options.holding_friction,
+            u_limit=options.u_limit_v,
+        )
     zone = ContinuousDeadZone(
         MH=layer.slope * layer.phi,
         ML=0.0,
@@ -210,7 +229,13 @@ def _with_layer(
         DL=0.0,
         center=estimate.w0,
     )
-    return replace(gains, boundary_layer=layer, load_estimate=estimate, continuous_dead_zone=zone)
+    return replace(
+        gains,
+        boundary_layer=layer,
+        load_estimate=estimate,
+        continuous_dead_zone=zone,
+        velocity_observer=observer,
+    )
 
 
 def _effective_inertia(k: float, box: _Box, envelope: AxisEnvelope) -> float:

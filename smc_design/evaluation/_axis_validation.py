@@ -438,7 +438,7 @@ class _Plan:
     def metrics(self, run: AxesRun, controller: str) -> RunMetrics:
         """The run's metrics, existence outside the band ``controller`` claims."""
         variant = controller if controller in SMC_VARIANTS else "smc-plain"
-        band = claimed_band(self.gains, variant)
+        band = claimed_band(self.gains, variant, measured=self.instruments)
         return joint_metrics(run, gains=self.gains, steady_window_s=self.hold_s, band=band)
 
     def disturbances(self, seeds: Sequence[int], shares: Sequence[float]) -> dict[str, Any]:

@@ -176,9 +176,9 @@ def plant_sign_off_checks(
     advice = {
         "existence": "the switching does not shrink |s| everywhere: lower the slope c or raise "
         "--margin, then validate again",
-        "steady load": "the recommended law chatters at rest with this measurement: a finer "
-        "encoder, a velocity filter in plant.json's measurement, or a steeper slope with "
-        "--s-gain auto; then design and validate again",
+        "steady load": "the recommended law chatters at rest with this measurement: a steeper "
+        "slope with --s-gain auto (a slow line leaves the axis creeping to rest count by count "
+        "after a move) or a finer encoder; then design and validate again",
     }
     checks = [margin_check(design)]
     for c in validation.checks():
