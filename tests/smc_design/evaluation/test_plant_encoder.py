@@ -4,12 +4,15 @@ the differenced reading, and the exported C law agrees with the validation's law
 """
 
 import dataclasses
+import math
 import shutil
 
 import pytest
 
+from smcid.identify._model import model_from_dict
 from smcid.smc_design.control._axis_baselines import model_values
 from smcid.smc_design.control._export_c import compile_controller, generate_c
+from smcid.smc_design.design._plant_design import design_for_plant
 from smcid.smc_design.evaluation._axis_validation import (
     LOAD_SHARES,
     _load_inertia,
@@ -17,6 +20,7 @@ from smcid.smc_design.evaluation._axis_validation import (
     validate_plant,
 )
 from smcid.smc_design.plant._axes_loop import simulate_axes
+from smcid.smc_design.plant._description import plant_from_dict
 from tests.smc_design.slide import slide_design
 
 
@@ -80,3 +84,34 @@ def test_the_exported_c_law_on_the_true_plant_agrees_with_validate(encoder_desig
             a, c = getattr(ours, key)[0], getattr(theirs, key)[0]
             assert c == pytest.approx(a, rel=0.10, abs=1e-9), (key, LOAD_SHARES[b])
     assert (python.u == c_run.u).all()  # a double build is the Python law bit for bit
+
+
+ARM_MODEL = {"schema": "smcid.model/1", "axes": [{
+    "name": "arm", "method": "idim", "k": 0.5, "J": 0.02, "J_stderr": 1e-4, "B": 0.05,
+    "B_stderr": 2.5e-4, "Fc": 0.1, "Fc_stderr": 0.001, "offset": 0.0, "offset_stderr": 0.001,
+    "delay_s": 0.0, "fit_percent": 98.0, "fs_hz": 1000.0, "n_samples": 30000,
+    "units": {"J": "kg*m^2", "B": "N*m*s/rad", "Fc": "N*m", "offset": "N*m"}, "warnings": [],
+    "input_timing": "held", "input_unit": "A"}]}  # fmt: skip
+ARM = {"name": "arm", "linear": False, "F_min": -0.3, "F_max": 0.3, "qd_max": 3.0,
+       "qdd_max": 30.0, "u_max": 4.0, "range": [-2.0, 2.0], "force_unit": "N*m",
+       "J_range": [0.02, 0.035],
+       "measurement": {"counts_per_unit": 65536 / (2 * math.pi)}}  # fmt: skip
+
+
+def _arm():
+    model = model_from_dict(ARM_MODEL)
+    plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [ARM]})
+    return model, plant, design_for_plant(model, plant, slopes=20.0, s_gain="auto").design
+
+
+@pytest.mark.parametrize("case", ["slide, 2e-5 m", "slide, 5e-6 m", "rotary arm, 65536 counts"])
+def test_other_encoders_and_a_rotary_axis_meet_the_targets(case):
+    """The design rule is not the slide's: two other encoder steps and a rotary arm (J
+    0.02-0.035 kg m^2, B/J 2.5 1/s, Coulomb 0.1 N m) with their encoders in the loop."""
+    if case.startswith("slide"):
+        _, plant, design = slide_design(step=float(case.split(", ")[1].split()[0]))
+    else:
+        _, plant, design = _arm()
+    report = validate_plant(design, plant, controllers=["smc", "smc-plain"])
+    checks = _targets(report)
+    assert all(c.passed for c in checks.values()), {d: c.measured for d, c in checks.items()}
