@@ -783,6 +783,13 @@ def export_c_command(
     help="--plant: read the true state and drive exactly, ignoring plant.json's measurement "
     "and actuator (to compare).",
 )
+@click.option(
+    "--plots/--no-plots",
+    default=True,
+    show_default=True,
+    help="Write the PNG figures beside validation.json (--no-plots: the JSON and the checks "
+    "alone, for quick iterations).",
+)
 @click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
     gains_path: str,
@@ -794,6 +801,7 @@ def validate(
     model_path: str | None,
     plant_path: str | None,
     ideal_instruments: bool,
+    plots: bool,
     output: str,
 ) -> None:
     """Simulate the gains against PD and computed torque.
@@ -827,7 +835,7 @@ def validate(
             "instruments": not ideal_instruments,
         }
         trajectory = trajectories[0] if trajectories else None
-        _validate_plant(gains, plant_path, model, trajectory, options, output)
+        _validate_plant(gains, plant_path, model, trajectory, options, output, plots)
         return
     if ideal_instruments:
         raise click.UsageError("--ideal-instruments applies to --plant only")
@@ -851,6 +859,7 @@ def validate(
             params,
             output,
             progress=lambda done, total: progress("figures", done, total),
+            figures=plots,
         )
     summary = report.summary()
     summary["output_dir"] = str(output)
@@ -868,6 +877,7 @@ def _validate_plant(
     trajectory: str | None,
     options: dict[str, Any],
     output: str,
+    plots: bool = True,
 ) -> None:
     """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
     from smcid.smc_design.evaluation._axis_validation import validate_plant
@@ -888,7 +898,7 @@ def _validate_plant(
             source=plant_path,
             **options,
         )
-    files = write_plant_validation_dir(report, gains, output)
+    files = write_plant_validation_dir(report, gains, output, figures=plots)
     summary = report.summary()
     summary["output_dir"] = str(output)
     summary["files"] = files
@@ -1304,7 +1314,7 @@ def plant_scara(
     same slopes).
     """
     from smcid.identify._model import load_model
-    from smcid.smc_design.design._plant_design import scara_plant_description
+    from smcid.smc_design.design._scara_design import scara_plant_description
     from smcid.smc_design.plant._params import load_scara_params
     from smcid.smc_design.plant._scara import ScaraModel
     from smcid.smc_design.plant._trajectory import load_trajectory

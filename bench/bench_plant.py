@@ -6,8 +6,10 @@ drive limits); each command runs as a user runs it, in a fresh interpreter
 (``python -m smcid.cli``), so import time counts. The peer is the same commands from another
 checkout of the package, given as ``--peer DIR`` (a folder whose ``smcid`` entry is that
 checkout: ``mkdir P && ln -s /path/to/checkout P/smcid``), run through ``PYTHONPATH``. Runs
-alternate between the two and the medians are compared. Prints human-readable lines, then one
-JSON line.
+alternate between the two and the medians are compared, of the wall time and of the CPU time
+(user + system) of each command: on a machine shared with other work the wall time measures the
+load as much as the program, the CPU time what a free machine would take. Prints
+human-readable lines, then one JSON line.
 
 Run: ``.venv/bin/python bench/bench_plant.py --peer P [--repeat 3]``
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -57,13 +60,17 @@ PLANT = {
 }  # fmt: skip
 
 
-def _time(args: list[str], env: dict[str, str]) -> float:
+def _time(args: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Wall time and CPU time (user + system of the child), s."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(args, env=env, capture_output=True, text=True, check=False)
     elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 3):
         raise SystemExit(f"{' '.join(args)} failed ({done.returncode}): {done.stderr[-400:]}")
-    return elapsed
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return elapsed, cpu
 
 
 def main() -> None:
@@ -77,7 +84,9 @@ def main() -> None:
     ours = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     peer = {**ours, "PYTHONPATH": str(Path(opts.peer).resolve())}
     cli = [sys.executable, "-m", "smcid.cli"]
-    times: dict[str, dict[str, list[float]]] = {"design": {}, "validate": {}}
+    times: dict[str, dict[str, list[tuple[float, float]]]] = {
+        "design": {}, "validate": {}, "validate --no-plots": {},
+    }  # fmt: skip
     for _ in range(opts.repeat):
         for who, env in (("smcid", ours), ("peer", peer)):
             gains = str(work / f"gains_{who}.json")
@@ -87,14 +96,22 @@ def main() -> None:
             validate = [*cli, "validate", gains, "--plant", str(work / "plant.json"), "-o",
                         str(work / f"val_{who}")]  # fmt: skip
             times["validate"].setdefault(who, []).append(_time(validate, env))
+            # the peer writes its figures whatever: its figure-less time is its full time
+            quick = validate + (["--no-plots"] if who == "smcid" else [])
+            times["validate --no-plots"].setdefault(who, []).append(_time(quick, env))
     result = {}
     for command, by in times.items():
-        ours_s, peer_s = statistics.median(by["smcid"]), statistics.median(by["peer"])
-        result[command] = {"smcid_s": ours_s, "peer_s": peer_s, "speedup": peer_s / ours_s,
-                           "goal_s": GOALS_S[command]}  # fmt: skip
+        ours_s, peer_s = (statistics.median(w for w, _ in by[who]) for who in ("smcid", "peer"))
+        ours_cpu, peer_cpu = (statistics.median(c for _, c in by[who]) for who in ("smcid", "peer"))
+        result[command] = {
+            "smcid_s": ours_s, "peer_s": peer_s, "speedup": peer_s / ours_s,
+            "smcid_cpu_s": ours_cpu, "peer_cpu_s": peer_cpu, "cpu_speedup": peer_cpu / ours_cpu,
+            "goal_s": GOALS_S[command.split()[0]],
+        }  # fmt: skip
         print(
-            f"{command} --plant (2 axes): smcid {ours_s:.2f} s, peer {peer_s:.2f} s, "
-            f"speed-up {peer_s / ours_s:.2f}x (goal <= {GOALS_S[command]:g} s and >= 3x)"
+            f"{command} (--plant, 2 axes): smcid {ours_s:.2f} s, peer {peer_s:.2f} s, "
+            f"speed-up {peer_s / ours_s:.2f}x; CPU {ours_cpu:.2f} s vs {peer_cpu:.2f} s, "
+            f"{peer_cpu / ours_cpu:.2f}x (goal <= {GOALS_S[command.split()[0]]:g} s and >= 3x)"
         )
     print(json.dumps(result))
 

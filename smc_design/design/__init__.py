@@ -46,7 +46,7 @@ _EXPORTS = {
     "PlantDesign": "_plant_design",
     "design_for_plant": "_plant_design",
     "plant_envelope": "_plant_design",
-    "scara_plant_description": "_plant_design",
+    "scara_plant_description": "_scara_design",
     "estimate_disturbance": "_disturbance_log",
     "disturbance_plant": "_disturbance_log",
     "DisturbanceEstimate": "_disturbance_log",

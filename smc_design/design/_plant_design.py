@@ -37,8 +37,9 @@ velocities ``[-qd_max, qd_max]`` with stiction at rest, is part of F; a range th
 hold it is widened to it, with a warning. gains.json records the curve, the measurement, the
 actuator and the axis' position unit, so the validation and the C export use the same ones.
 
-The built-in robot can be described the same way (:func:`scara_plant_description`, what
-``smcid plant scara`` writes), so a design through its plant.json meets the built-in path.
+The built-in robot can be described the same way
+(:func:`~smcid.smc_design.design._scara_design.scara_plant_description`, what ``smcid plant
+scara`` writes), so a design through its plant.json meets the built-in path.
 """
 
 from __future__ import annotations
@@ -53,11 +54,9 @@ from smcid.identify._friction import FrictionCurve
 from smcid.identify._model import AxisModel, IdentifiedModel
 from smcid.smc_design.design._envelope import AxisEnvelope, DisturbanceEnvelope
 from smcid.smc_design.design._gains import GainDesign
-from smcid.smc_design.design._scara_design import design_for_scara
 from smcid.smc_design.design._synthesis import DesignOptions, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription, check_plant_axis_units
 from smcid.smc_design.plant._instruments import lag_rho_limit
-from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 
 #: The default slope as a share of Eq. 15's bound B_min/J_max.
 DEFAULT_SLOPE_SHARE = 0.5
@@ -325,57 +324,3 @@ def _matched_axes(
         check_plant_axis_units(axis, model.axis(name).units, where=f"{source}: axis {name!r}")
         pairs.append((model.axis(name), axis))
     return pairs, warnings
-
-
-def scara_plant_description(
-    model: IdentifiedModel,
-    *,
-    trajectory: str = "paper-sim",
-    payload_max_kg: float = 8.0,
-    params: ScaraParams | None = None,
-) -> PlantDescription:
-    """The built-in robot as a plant description, from its disturbance envelope.
-
-    Per axis, the envelope of :func:`~smcid.smc_design.design._scara_design.design_for_scara` along
-    ``trajectory`` over the payloads [0, ``payload_max_kg``] kg gives ``F_min``, ``F_max``, the
-    at-rest part, the inertia range and dF/dq; the trajectory's largest ``|dq_d|``, ``|ddq_d|`` give
-    ``qd_max``, ``qdd_max``; the voltage limit ``u_max``, the joint range ``range``; the model's
-    Fc unit ``force_unit``.
-
-    Parameters
-    ----------
-    model : IdentifiedModel
-        Four axes of the robot (the envelope is in its force units and widened by its J/B
-        uncertainty, so a design with this model through the description meets the built-in
-        path).
-    trajectory, payload_max_kg, params
-        As :func:`~smcid.smc_design.design._scara_design.design_for_scara`.
-    """
-    params = load_scara_params() if params is None else params
-    if len(model.axes) != len(AXIS_NAMES):
-        raise DataError(
-            f"the model has {len(model.axes)} axes; describing the robot needs all "
-            f"{len(AXIS_NAMES)} ({', '.join(AXIS_NAMES)})"
-        )
-    result = design_for_scara(
-        model, trajectory=trajectory, payload_max_kg=payload_max_kg, params=params
-    )
-    axes = []
-    for index, env in enumerate(result.envelope.axes):
-        axes.append(
-            PlantAxis(
-                name=env.name,
-                linear=index == AXIS_NAMES.index("axis3"),
-                F_min=env.F_min,
-                F_max=env.F_max,
-                qd_max=float(np.max(np.abs(env.dqd))),
-                qdd_max=float(np.max(np.abs(env.ddqd))),
-                u_max=float(params.voltage_limit_v[index]),
-                range=(float(params.joint_range[index][0]), float(params.joint_range[index][1])),
-                force_unit=model.axis(env.name).units.get("Fc") or None,
-                F_rest=(env.F_rest_min, env.F_rest_max),
-                J_range=env.J_true_range,
-                dF_dq_max=env.dF_de_max,
-            )
-        )
-    return PlantDescription(tuple(axes))

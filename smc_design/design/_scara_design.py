@@ -8,6 +8,9 @@ and the envelope of the designed axes holds what the held ones exert on them. Co
 is then taken with either sign wherever the closed loop may reverse the velocity
 (docs/method.md §8.5): that speed depends on the band the design leaves, so envelope and design
 are repeated until the speed the envelope was widened for covers the one the design needs.
+
+:func:`scara_plant_description` writes the robot as a plant description (``smcid plant
+scara``), so a design through its plant.json meets this path.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from smcid.smc_design.design._envelope import (
 from smcid.smc_design.design._gains import GainDesign
 from smcid.smc_design.design._options import DesignOptions
 from smcid.smc_design.design._synthesis import design_gains
+from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 from smcid.smc_design.plant._scara import ScaraModel
 from smcid.smc_design.plant._simulate import encoder_quantization
@@ -297,3 +301,57 @@ def _restricted(envelope: DisturbanceEnvelope, names: Sequence[str]) -> Disturba
         return replace(axis, input_coupling=None if row is None else tuple(row[i] for i in index))
 
     return replace(envelope, axes=tuple(cut(envelope.axis(n)) for n in names))
+
+
+def scara_plant_description(
+    model: IdentifiedModel,
+    *,
+    trajectory: str = "paper-sim",
+    payload_max_kg: float = 8.0,
+    params: ScaraParams | None = None,
+) -> PlantDescription:
+    """The built-in robot as a plant description, from its disturbance envelope.
+
+    Per axis, the envelope of :func:`design_for_scara` along
+    ``trajectory`` over the payloads [0, ``payload_max_kg``] kg gives ``F_min``, ``F_max``, the
+    at-rest part, the inertia range and dF/dq; the trajectory's largest ``|dq_d|``, ``|ddq_d|`` give
+    ``qd_max``, ``qdd_max``; the voltage limit ``u_max``, the joint range ``range``; the model's
+    Fc unit ``force_unit``.
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        Four axes of the robot (the envelope is in its force units and widened by its J/B
+        uncertainty, so a design with this model through the description meets the built-in
+        path).
+    trajectory, payload_max_kg, params
+        As :func:`design_for_scara`.
+    """
+    params = load_scara_params() if params is None else params
+    if len(model.axes) != len(AXIS_NAMES):
+        raise DataError(
+            f"the model has {len(model.axes)} axes; describing the robot needs all "
+            f"{len(AXIS_NAMES)} ({', '.join(AXIS_NAMES)})"
+        )
+    result = design_for_scara(
+        model, trajectory=trajectory, payload_max_kg=payload_max_kg, params=params
+    )
+    axes = []
+    for index, env in enumerate(result.envelope.axes):
+        axes.append(
+            PlantAxis(
+                name=env.name,
+                linear=index == AXIS_NAMES.index("axis3"),
+                F_min=env.F_min,
+                F_max=env.F_max,
+                qd_max=float(np.max(np.abs(env.dqd))),
+                qdd_max=float(np.max(np.abs(env.ddqd))),
+                u_max=float(params.voltage_limit_v[index]),
+                range=(float(params.joint_range[index][0]), float(params.joint_range[index][1])),
+                force_unit=model.axis(env.name).units.get("Fc") or None,
+                F_rest=(env.F_rest_min, env.F_rest_max),
+                J_range=env.J_true_range,
+                dF_dq_max=env.dF_de_max,
+            )
+        )
+    return PlantDescription(tuple(axes))

@@ -65,7 +65,9 @@ from smcid.smc_design.evaluation._plant_scenarios import (
     plant_moves,
     random_walk_disturbance,
     steady_load_disturbance,
+    tiled,
 )
+from smcid.smc_design.evaluation._stacking import StackedController, StackedDisturbance
 from smcid.smc_design.evaluation._validation import SCHEMA, Distribution
 from smcid.smc_design.plant._axes_loop import AxesRun, simulate_axes
 from smcid.smc_design.plant._axis import AxisPlant
@@ -87,6 +89,8 @@ PLANT_MC_METRICS = (
     "existence_violation_fraction",
 )
 SLIDING_MODE = ("smc", "smc-deadzone", "smc-plain")
+#: Rows of one simulated batch at most (memory: four logs of rows x axes x samples).
+MAX_BATCH_ROWS = 240
 #: Shares of the load range (J_range) the nominal runs take.
 LOAD_SHARES = (0.0, 0.5, 1.0)
 
@@ -393,11 +397,45 @@ class _Plan:
         """The gains' sampling period (the first axis'; a design has one), s."""
         return self.gains.axes[0].ts_s
 
-    def simulate(self, name: str, plants: list[list[AxisPlant]], disturbance: Any) -> AxesRun:
+    def simulate_cases(
+        self, plants: list[list[AxisPlant]], disturbances: dict[str, Any], steps: _Steps
+    ) -> dict[tuple[str, str], list[AxesRun]]:
+        """Every controller under every disturbance on ``plants`` (one run per plant), as rows
+        of few batches (:mod:`smcid.smc_design.evaluation._stacking`): at most
+        ``MAX_BATCH_ROWS`` rows each; ``{(disturbance, controller): runs}``."""
+        cases = [(kind, name) for kind in disturbances for name in self.controllers]
+        per_batch = max(1, MAX_BATCH_ROWS // len(plants))
+        out: dict[tuple[str, str], list[AxesRun]] = {}
+        for start in range(0, len(cases), per_batch):
+            chunk = cases[start : start + per_batch]
+            rows = {case: np.arange(i * len(plants), (i + 1) * len(plants))
+                    for i, case in enumerate(chunk)}  # fmt: skip
+            names = list(dict.fromkeys(name for _, name in chunk))
+            controller = StackedController(
+                [(make_axis_controller(name, self.gains),
+                  np.concatenate([r for (_, n), r in rows.items() if n == name]))
+                 for name in names]
+            )  # fmt: skip
+            kinds = list(dict.fromkeys(kind for kind, _ in chunk))
+            disturbance = StackedDisturbance(
+                [(tiled(disturbances[kind], sum(k == kind for k, _ in chunk)),
+                  np.concatenate([r for (k, _), r in rows.items() if k == kind]))
+                 for kind in kinds]
+            )  # fmt: skip
+            batch = self.simulate(controller, plants * len(chunk), disturbance)
+            for case, indices in rows.items():
+                out[case] = [batch.run(int(i)) for i in indices]
+                steps.step()
+        return out
+
+    def simulate(self, controller: Any, plants: list[list[AxisPlant]], disturbance: Any) -> AxesRun:
+        """One batch: ``controller`` (a name or a controller) on ``plants``."""
+        if isinstance(controller, str):
+            controller = make_axis_controller(controller, self.gains)
         ideal = not self.instruments
         return simulate_axes(
             plants,
-            make_axis_controller(name, self.gains),
+            controller,
             self.move,
             names=self.gains.names,
             disturbance=disturbance,
@@ -476,14 +514,11 @@ def _nominal_runs(plan: _Plan, seed: int, steps: _Steps) -> tuple[list[PlantRun]
         for share in shares
     ]  # fmt: skip
     runs, sims = [], []
-    for kind, disturbance in plan.disturbances([seed] * len(shares), shares).items():
-        for name in plan.controllers:
-            batch = plan.simulate(name, plants, disturbance)
-            for b, share in enumerate(shares):
-                sim = batch.run(b)
-                runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name), share))
-                sims.append(sim)
-            steps.step()
+    cases = plan.simulate_cases(plants, plan.disturbances([seed] * len(shares), shares), steps)
+    for (kind, name), batch in cases.items():
+        for sim, share in zip(batch, shares, strict=True):
+            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name), share))
+            sims.append(sim)
     return runs, sims
 
 
@@ -517,24 +552,19 @@ def _monte_carlo(
             row.append(plan.true_axis(i, j_draw, B + sigmas[i][1] * z[d, 1, i]))
         plants.append(row)
     summaries, sliding = [], []
-    for kind, disturbance in plan.disturbances(walk_seeds, steady_shares).items():
-        for name in plan.controllers:
-            batch = plan.simulate(name, plants, disturbance)
-            metrics = [plan.metrics(batch.run(i), name) for i in range(n_draws)]
-            summaries.append(
-                PlantSpread(
-                    name,
-                    kind,
-                    n_draws,
-                    {
-                        k: Distribution.of([getattr(m, k) for m in metrics])
-                        for k in PLANT_MC_METRICS
-                    },
-                )
+    cases = plan.simulate_cases(plants, plan.disturbances(walk_seeds, steady_shares), steps)
+    for (kind, name), batch in cases.items():
+        metrics = [plan.metrics(run, name) for run in batch]
+        summaries.append(
+            PlantSpread(
+                name,
+                kind,
+                n_draws,
+                {k: Distribution.of([getattr(m, k) for m in metrics]) for k in PLANT_MC_METRICS},
             )
-            if name in SLIDING_MODE:
-                sliding.extend(batch.run(i) for i in range(n_draws))
-            steps.step()
+        )
+        if name in SLIDING_MODE:
+            sliding.extend(batch)
     summary = {
         "n_draws": n_draws,
         "seed": seed,

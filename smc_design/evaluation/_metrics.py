@@ -30,10 +30,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from smcid._common.errors import DataError
 from smcid.smc_design.design._gains import GainDesign
+from smcid.smc_design.evaluation._lowpass import hann_periodic, zero_phase_lowpass
 from smcid.smc_design.plant._kinematics import forward_kinematics
 from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 
@@ -122,9 +122,9 @@ def sign_changes_per_s(
         highpass_hz = _positive(highpass_hz, "highpass_hz")
         if highpass_hz >= fs_hz / 2:
             raise DataError(f"highpass_hz={highpass_hz} must be < fs/2 = {fs_hz / 2}")
-        sos = signal.butter(2, highpass_hz, fs=fs_hz, output="sos")
-        padlen = min(u.shape[-1] - 1, 3 * (2 * len(sos) + 1))
-        x = u - signal.sosfiltfilt(sos, u, axis=-1, padlen=padlen)
+        # scipy's sosfiltfilt pads 3·(2·sections + 1) samples: 9 for the one section
+        padlen = min(u.shape[-1] - 1, 9)
+        x = u - zero_phase_lowpass(u, highpass_hz, fs_hz, padlen)
     duration = (u.shape[-1] - 1) * ts_s
     counts = np.empty(x.shape[0])
     for row, xi in enumerate(x):
@@ -161,7 +161,7 @@ def hf_energy_ratio(
     if not (0.0 <= low < high):
         raise DataError(f"band_hz={band_hz} must satisfy 0 <= low < high")
     n = u.shape[-1]
-    window = signal.get_window("hann", n)
+    window = hann_periodic(n)
     spectrum = np.fft.rfft((u - u.mean(axis=-1, keepdims=True)) * window, axis=-1)
     power = np.abs(spectrum[:, 1:]) ** 2
     freq = np.fft.rfftfreq(n, d=1.0 / fs_hz)[1:]

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -147,6 +148,15 @@ class SequenceDisturbance:
         """F (n_batch, n_axes) at sample ``round(t_s / ts_s)``."""
         index = min(round(t_s / self.ts_s), self.values.shape[-1] - 1)
         return self.values[:, :, index]
+
+
+def tiled(disturbance: Any, times: int) -> Any:
+    """``disturbance`` for ``times`` copies of its runs, one after the other (a precomputed
+    sequence is repeated; one that looks only at the state serves any number of runs)."""
+    if isinstance(disturbance, SequenceDisturbance):
+        values = np.tile(disturbance.values, (int(times), 1, 1))
+        return SequenceDisturbance(values, disturbance.ts_s, disturbance.name)
+    return disturbance
 
 
 def random_walk_disturbance(

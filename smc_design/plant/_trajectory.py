@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from smcid._common.errors import DataError
 from smcid._common.inputs import read_input_bytes
@@ -339,6 +338,8 @@ def _file_trajectory(
     """The spline trajectory through the rows of a CSV file with ``columns``, kept inside
     ``limits`` (per joint column: label, unit, range or None)."""
     t, q = _read_trajectory_csv(path, tuple(columns))
+    from scipy.interpolate import CubicSpline  # scipy.interpolate is slow to import
+
     spline = CubicSpline(t, q, axis=1, bc_type="not-a-knot")
     velocity, accel = spline.derivative(1), spline.derivative(2)
     duration = float(t[-1])

@@ -14,7 +14,6 @@ from typing import Any
 from smcid._common.atomic import write_bytes_atomic, write_text_atomic
 from smcid._common.figures import figure_bytes
 from smcid._common.jsonio import dumps_json
-from smcid.smc_design.reporting._plots import validation_figure_makers
 
 VALIDATION_FILE = "validation.json"
 
@@ -26,6 +25,7 @@ def write_validation_dir(
     out_dir: str | Path,
     *,
     progress: Callable[[int, int], None] | None = None,
+    figures: bool = True,
 ) -> list[str]:
     """Write ``validation.json`` and the validation figures (PNG) into ``out_dir``.
 
@@ -42,6 +42,8 @@ def write_validation_dir(
         Folder, created if missing; existing files of the same names are replaced.
     progress : callable, optional
         ``progress(done, total)`` after each figure is rendered.
+    figures : bool
+        False writes ``validation.json`` alone (matplotlib is then not even imported).
 
     Returns
     -------
@@ -50,8 +52,12 @@ def write_validation_dir(
     """
     out = Path(out_dir)
     text = dumps_json(report.to_dict())
-    makers = validation_figure_makers(report, gains, params)
     images = {}
+    makers = {}
+    if figures:
+        from smcid.smc_design.reporting._plots import validation_figure_makers
+
+        makers = validation_figure_makers(report, gains, params)
     for stem, make in makers.items():  # one figure in memory at a time
         images[f"{stem}.png"] = figure_bytes(make().figure)
         if progress is not None:
@@ -62,7 +68,9 @@ def write_validation_dir(
     return [VALIDATION_FILE, *images]
 
 
-def write_plant_validation_dir(report: Any, gains: Any, out_dir: str | Path) -> list[str]:
+def write_plant_validation_dir(
+    report: Any, gains: Any, out_dir: str | Path, *, figures: bool = True
+) -> list[str]:
     """Write ``validation.json`` and the figures of a validation on a described plant.
 
     Parameters
@@ -73,20 +81,24 @@ def write_plant_validation_dir(report: Any, gains: Any, out_dir: str | Path) -> 
         The design validated.
     out_dir : path
         Folder, created if missing; files of the same names are replaced.
+    figures : bool
+        False writes ``validation.json`` alone.
 
     Returns
     -------
     list of str
         The names of the files written, ``validation.json`` first.
     """
-    from smcid.smc_design.reporting._plant_plots import plant_validation_figures
-
     out = Path(out_dir)
     text = dumps_json(report.to_dict())
-    images = {
-        f"{stem}.png": figure_bytes(handle.figure)
-        for stem, handle in plant_validation_figures(report, gains).items()
-    }
+    images = {}
+    if figures:
+        from smcid.smc_design.reporting._plant_plots import plant_validation_figures
+
+        images = {
+            f"{stem}.png": figure_bytes(handle.figure)
+            for stem, handle in plant_validation_figures(report, gains).items()
+        }
     for name, data in images.items():
         write_bytes_atomic(out / name, data)
     write_text_atomic(out / VALIDATION_FILE, text)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from smcid.smc_design.reporting._formatting import axis_gain_units, pretty_unit
 from smcid.smc_design.reporting._plots import PlotHandle, plot_phase_plane
@@ -108,7 +109,7 @@ def plot_axis_inputs(
 
 
 def plot_axis_disturbance(
-    run: Any,
+    runs: Mapping[str, Any],
     names: Sequence[str],
     f_min: Sequence[float],
     f_max: Sequence[float],
@@ -116,12 +117,13 @@ def plot_axis_disturbance(
     units: Sequence[str] | None = None,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
-    """The disturbance F(t) a run was driven by, with each axis' design bounds.
+    """The disturbances F(t) runs were driven by, one line per run, with each axis' bounds.
 
     Parameters
     ----------
-    run : run
-        ``t_s`` (s) and ``F`` of shape (n_axes, n) in force units.
+    runs : mapping of label -> run
+        ``t_s`` (s) and ``F`` of shape (n_axes, n) in force units (e.g. one run per kind of
+        disturbance).
     names : sequence of str
         Axis names.
     f_min, f_max : sequence of float
@@ -134,23 +136,42 @@ def plot_axis_disturbance(
     panels = _panels(ax, len(names))
     lines: list[Any] = []
     for i, panel in enumerate(panels):
-        lines += panel.step(run.t_s, np.asarray(run.F)[i], where="post", lw=0.8, label="F(t)")
+        for label, run in runs.items():
+            lines += panel.step(run.t_s, np.asarray(run.F)[i], where="post", lw=0.8, label=label)
         for bound, label, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
             lines.append(panel.axhline(bound, color="k", ls=style, lw=0.9, label=label))
         panel.set_ylabel(f"F {names[i]}" if units is None else f"F {names[i]} ({units[i]})")
         panel.grid(True, alpha=0.3)
-    panels[0].legend(loc="upper right", fontsize="small", ncols=3)
+    panels[0].legend(loc="upper right", fontsize="small", ncols=len(runs) + 2)
     panels[-1].set_xlabel("time (s)")
     return _handle(panels, lines)
+
+
+#: The order the laws are drawn in: the switching ones first, so the quiet law stays visible.
+_DRAW_ORDER = ("smc-plain", "smc-deadzone", "pd", "ct", "smc")
+
+
+def _grid(n_rows: int, n_cols: int, *, width: float, height: float, shared: bool) -> np.ndarray:
+    """A figure of ``n_rows`` x ``n_cols`` panels with fixed margins (no layout engine: its
+    passes cost more than drawing the lines); ``shared``: one time axis per column."""
+    figure = Figure(figsize=(width * n_cols, height * n_rows + 1.0))
+    panels = figure.subplots(n_rows, n_cols, squeeze=False, sharex="col" if shared else False)
+    top = 1.0 - 0.75 / (height * n_rows + 1.0)
+    bottom = 0.5 / (height * n_rows + 1.0)
+    figure.subplots_adjust(left=0.09 / n_cols**0.5, right=0.98, top=top, bottom=bottom,
+                           hspace=0.12 if shared else 0.35, wspace=0.28)  # fmt: skip
+    return panels
 
 
 def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     """The standard figures of a validation on a described plant, keyed by a file-name stem.
 
-    Per disturbance, at the full load (100 % of the load range): ``tracking_errors_*``,
-    ``control_input_*``, ``chattering_*`` (the last
-    0.1 s of the hold, sliding-mode laws), ``disturbance_*`` (F(t) of the first run) and
-    ``phase_plane_*`` (each axis under the first sliding-mode law present).
+    One figure each, a row per axis, at the full load (100 % of the load range):
+    ``tracking_errors`` and ``control_input`` with a column per disturbance (the switching
+    laws drawn first so the quiet one stays on top), ``chattering`` (the last 0.1 s of the
+    hold under the steady load, where the chattering targets are judged; sliding-mode laws),
+    ``disturbance`` (F(t) of every disturbance) and ``phase_plane`` (each axis under the
+    worst case and the first sliding-mode law present).
 
     Parameters
     ----------
@@ -167,41 +188,85 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     for run, sim in zip(report.runs, report.simulations, strict=True):
         if run.load_share in (None, 1.0):  # the figures show the heaviest load
             groups.setdefault(run.disturbance, {})[run.controller] = sim
-    figures: dict[str, PlotHandle] = {}
-    for kind, sims in groups.items():
-        title = f"{report.trajectory.name}, disturbance {kind}, full load"
-        first = next(iter(sims.values()))
-        drawn = {
-            "tracking_errors": plot_axis_errors(sims, names, linear),
-            "control_input": plot_axis_inputs(sims, names, units=u_units),
-            "disturbance": plot_axis_disturbance(
-                first,
-                names,
-                [a.F_min for a in gains.axes],
-                [a.F_max for a in gains.axes],
-                units=f_units,
-            ),
-        }
-        smc = {n: sims[n] for n in ("smc-plain", "smc-deadzone", "smc") if n in sims}
-        if smc:
-            t_end = float(np.asarray(first.t_s)[-1])
-            window = (t_end - 0.1, t_end)
-            drawn["chattering"] = plot_axis_inputs(smc, names, window_s=window, units=u_units)
-            drawn["phase_plane"] = _phase_planes(smc, gains, names, linear)
-        for stem, handle in drawn.items():
-            handle.figure.suptitle(f"{stem.replace('_', ' ')}: {title}")
-            figures[f"{stem}_{kind}"] = handle
-    return figures
+    groups = {k: {n: sims[n] for n in sorted(sims, key=_draw_rank)} for k, sims in groups.items()}
+    smc = {k: {n: s for n, s in sims.items() if n in SLIDING} for k, sims in groups.items()}
+    smc = {k: sims for k, sims in smc.items() if sims}
+    f_min, f_max = [a.F_min for a in gains.axes], [a.F_max for a in gains.axes]
+
+    def errors(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
+        return plot_axis_errors(groups[kind], names, linear, ax=column)
+
+    def inputs(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
+        return plot_axis_inputs(groups[kind], names, units=u_units, ax=column)
+
+    def chattering(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
+        t_end = float(np.asarray(report.simulations[0].t_s)[-1])
+        return plot_axis_inputs(smc[kind], names, window_s=(t_end - 0.1, t_end),
+                                units=u_units, ax=column)  # fmt: skip
+
+    def disturbance(_: str, column: tuple[Axes, ...]) -> PlotHandle:
+        runs = {kind: next(iter(sims.values())) for kind, sims in groups.items()}
+        return plot_axis_disturbance(runs, names, f_min, f_max, units=f_units, ax=column)
+
+    def phase(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
+        return _phase_planes(smc[kind], gains, names, linear, column)
+
+    plan = {
+        "tracking_errors": (errors, list(groups)),
+        "control_input": (inputs, list(groups)),
+        "disturbance": (disturbance, ["all"]),
+    }
+    if smc:
+        plan["chattering"] = (chattering, ["steady-load"] if "steady-load" in smc else list(smc))
+        plan["phase_plane"] = (phase, ["worst-case"] if "worst-case" in smc else list(smc)[:1])
+    title = f"{report.trajectory.name}, full load"
+    return {
+        stem: _figure(stem, draw, kinds, len(names), title) for stem, (draw, kinds) in plan.items()
+    }
+
+
+def _figure(stem: str, draw: Any, kinds: Sequence[str], n_axes: int, title: str) -> PlotHandle:
+    """One figure: a row per axis, a column per disturbance, each column drawn by ``draw``."""
+    phase = stem == "phase_plane"
+    grid = _grid(n_axes, len(kinds), width=4.6 if phase else 5.0,
+                 height=3.0 if phase else 1.9, shared=not phase)  # fmt: skip
+    figure = grid[0, 0].get_figure()
+    lines: list[Any] = []
+    for col, kind in enumerate(kinds):
+        column = tuple(grid[:, col])
+        lines += draw(kind, column).lines
+        if col and column[0].get_legend() is not None:
+            column[0].get_legend().remove()  # the first column's legend names the laws
+        if kind != "all":
+            # a figure text, not set_title: a title's placement measures every tick label
+            box = column[0].get_position()
+            figure.text(0.5 * (box.x0 + box.x1), box.y1 + 0.01, f"disturbance {kind}",
+                        ha="center", va="bottom", fontsize="medium")  # fmt: skip
+    for panel in grid.ravel():
+        # few ticks: matplotlib builds every tick of a panel as artists, most of a figure's cost
+        panel.xaxis.set_major_locator(MaxNLocator(5))
+        panel.yaxis.set_major_locator(MaxNLocator(4))
+    figure.suptitle(f"{stem.replace('_', ' ')}: {title}")
+    return PlotHandle(figure, tuple(grid.T.ravel()), tuple(lines))
+
+
+#: The sliding-mode laws, in the order the phase plane picks the one it draws.
+SLIDING = ("smc", "smc-deadzone", "smc-plain")
+
+
+def _draw_rank(name: str) -> int:
+    return _DRAW_ORDER.index(name) if name in _DRAW_ORDER else len(_DRAW_ORDER)
 
 
 def _phase_planes(
-    smc: Mapping[str, Any], gains: Any, names: Sequence[str], linear: Sequence[bool]
+    smc: Mapping[str, Any],
+    gains: Any,
+    names: Sequence[str],
+    linear: Sequence[bool],
+    panels: Sequence[Axes],
 ) -> PlotHandle:
-    name = next(n for n in ("smc", "smc-deadzone", "smc-plain") if n in smc)
-    columns = min(len(names), 2)
-    rows = -(-len(names) // columns)
-    figure = Figure(figsize=(4.5 * columns, 3.5 * rows), layout="constrained")
-    panels = tuple(figure.subplots(rows, columns, squeeze=False).ravel()[: len(names)])
+    """Each axis' phase plane under the first sliding-mode law present, one panel per axis."""
+    name = next(n for n in SLIDING if n in smc)
     lines: list[Any] = []
     for i, (panel, axis) in enumerate(zip(panels, gains.axes, strict=True)):
         handle = plot_phase_plane(
@@ -213,7 +278,7 @@ def _phase_planes(
         panel.set_xlabel(f"e {names[i]} ({unit})")
         panel.set_ylabel(f"de/dt {names[i]} ({unit}/s)")
         lines += handle.lines
-    return PlotHandle(figure, panels, tuple(lines))
+    return PlotHandle(panels[0].get_figure(), tuple(panels), tuple(lines))
 
 
 def plot_disturbance_histogram(

@@ -270,3 +270,14 @@ def test_sweep_usage_errors(scara_files, machine, tmp_path, assert_clean_failure
     plant = ("--plant", machine["plant"], "--payload", 8)
     result = _run("sweep", machine["gains"], "--param", "D", "--values", "1", *plant, "-o", out)
     assert_clean_failure(result, "--payload and --trajectory apply to the built-in SCARA", code=2)
+
+
+def test_validate_without_plots_writes_the_json_and_the_same_checks(machine, tmp_path):
+    out = tmp_path / "quick"
+    result = _run("validate", machine["gains"], "--plant", machine["plant"], "--controllers",
+                  "smc,smc-plain", "--no-plots", "-o", out)  # fmt: skip
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["files"] == ["validation.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["validation.json"]
+    assert summary["checks"] and all(c["passed"] for c in summary["checks"])

@@ -11,9 +11,8 @@ from smcid.smc_design.design._plant_design import (
     DEFAULT_SLOPE_SHARE,
     design_for_plant,
     plant_envelope,
-    scara_plant_description,
 )
-from smcid.smc_design.design._scara_design import PAPER_SLOPES
+from smcid.smc_design.design._scara_design import PAPER_SLOPES, scara_plant_description
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 
 

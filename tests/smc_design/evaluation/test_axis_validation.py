@@ -103,15 +103,24 @@ def test_a_design_that_does_not_dominate_the_load_fails_the_checks(two_axis):
     ]
 
 
-def test_figures_per_disturbance(report, two_axis):
+def test_figures_show_every_disturbance_and_the_quiet_law_on_top(report, two_axis):
     figures = plant_validation_figures(report, two_axis[2])
     stems = ("tracking_errors", "control_input", "disturbance", "chattering", "phase_plane")
-    kinds = ("worst-case", "random-walk", "steady-load")
-    assert list(figures) == [f"{s}_{d}" for d in kinds for s in stems]
+    assert list(figures) == list(stems)
     for handle in figures.values():
         assert isinstance(handle.figure, Figure) and handle.lines
-    labels = [panel.get_ylabel() for panel in figures["tracking_errors_worst-case"].axes]
-    assert labels == ["e arm (mrad)", "e slide (mm)"]
+    # a column per disturbance, a row per axis (panels column by column)
+    errors = figures["tracking_errors"].axes
+    assert len(errors) == 2 * 3
+    assert [panel.get_ylabel() for panel in errors[:2]] == ["e arm (mrad)", "e slide (mm)"]
+    texts = [t.get_text() for t in figures["control_input"].figure.texts]
+    texts = [t for t in texts if t.startswith("disturbance ")]  # the column heads
+    assert texts == [f"disturbance {k}" for k in ("worst-case", "random-walk", "steady-load")]
+    # the switching laws are drawn first, so the recommended one is not hidden under them
+    labels = [line.get_label() for line in figures["control_input"].axes[0].get_lines()]
+    assert labels[-1] == "smc" and labels.index("smc-plain") < labels.index("smc")
+    # chattering is judged under the steady load: that column alone
+    assert len(figures["chattering"].axes) == 2
 
 
 def test_a_trajectory_file_replaces_the_moves(two_axis, tmp_path):

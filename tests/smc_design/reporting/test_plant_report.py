@@ -43,7 +43,7 @@ def test_the_plant_report_holds_every_section_with_each_axis_units(two_axis, est
     gains_headers = [t.headers for t in tables if t.headers[0] == "branch"]
     assert "φα (V/rad)" in gains_headers[0] and "φα (V/m)" in gains_headers[1]  # arm, slide
     images = [b.name for b in document.images()]
-    assert "disturbance_arm" in images and "tracking_errors_worst-case" in images
+    assert "disturbance_arm" in images and "tracking_errors" in images
     files = write_plant_report(design, validation, tmp_path / "r.html", model=model)
     assert files.html_path.read_text().count("<img") == len(files.image_paths)
     text = files.markdown_path.read_text()
@@ -60,7 +60,7 @@ def test_the_phase_plane_labels_the_unit_its_ticks_are_in(two_axis):
     model, plant, design = two_axis
     validation = validate_plant(design, plant, controllers=["smc"], model=model)
     figures = plant_validation_figures(validation, design)
-    panels = figures["phase_plane_worst-case"].axes
+    panels = figures["phase_plane"].axes
     for panel, unit, name in zip(panels, ("mrad", "mm"), ("arm", "slide"), strict=True):
         assert panel.get_xlabel() == f"e {name} ({unit})"
         assert panel.get_ylabel() == f"de/dt {name} ({unit}/s)"
