@@ -273,9 +273,12 @@ def _load_range_warning(
 
 
 def default_slope(axis: AxisModel, plant_axis: PlantAxis, sigma: float) -> float:
-    """``DEFAULT_SLOPE_SHARE · B_min / J_max`` over the ±sigma box and the plant's J range, 1/s."""
-    j_err = sigma * (axis.J_stderr or 0.0)
-    b_err = sigma * (axis.B_stderr or 0.0)
+    """``DEFAULT_SLOPE_SHARE · B_min / J_max`` over the ±sigma box and the plant's J range, 1/s.
+
+    The box is the design's: the total standard errors (the statistical ones and the
+    identification's model error, :meth:`~smcid.identify._model.AxisModel.total_stderr`)."""
+    j_err = sigma * (axis.total_stderr("J") or 0.0)
+    b_err = sigma * (axis.total_stderr("B") or 0.0)
     j_max = axis.J + j_err
     if plant_axis.J_range is not None:
         j_max = max(j_max, plant_axis.J_range[1] + j_err)

@@ -39,3 +39,20 @@ def test_a_large_model_error_widens_the_box(axis_model):
     assert any("total standard errors" in w for w in design.warnings)
     assert not any("total standard errors" in w for w in design_gains(
         _model(axis_model), _Envelope(), slopes=2.0).warnings)  # fmt: skip
+
+
+def test_the_plant_default_slope_takes_the_same_box(axis_model):
+    """design --plant's default slope is half of B_min/J_max over the box the design uses."""
+    from smcid.smc_design.design._plant_design import DEFAULT_SLOPE_SHARE, default_slope
+    from smcid.smc_design.plant._description import PlantAxis
+
+    plant_axis = PlantAxis("axis1", linear=False, F_min=-0.1, F_max=0.1, qd_max=1.0, qdd_max=1.0)
+    wide = _model(axis_model, J_error=0.01, B_error=0.05).axes[0]
+    sigma = 3.0
+    j_max = wide.J + sigma * wide.total_stderr("J")
+    b_min = wide.B - sigma * wide.total_stderr("B")
+    expected = DEFAULT_SLOPE_SHARE * b_min / j_max
+    assert default_slope(wide, plant_axis, sigma) == pytest.approx(expected, rel=1e-12)
+    # the statistical errors alone would give a steeper slope than the box allows
+    plain = _model(axis_model).axes[0]
+    assert default_slope(plain, plant_axis, sigma) > 1.05 * expected
