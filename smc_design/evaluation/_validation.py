@@ -53,6 +53,12 @@ from smcid.smc_design.evaluation._checks import (
     monte_carlo_checks,
 )
 from smcid.smc_design.evaluation._metrics import RunMetrics, run_metrics
+from smcid.smc_design.evaluation._robot_draws import (
+    BOX_SIGMA,
+    Uncertainty,
+    draw_robots,
+    uncertainty_sigmas,
+)
 from smcid.smc_design.plant._params import (
     AXIS_NAMES,
     POSITION_UNITS,
@@ -69,8 +75,6 @@ MAX_MONTE_CARLO = 10_000
 SCHEMA = "smcid.validation/1"
 DEFAULT_PAYLOADS_KG = (0.0, 2.0, 4.0, 6.0, 8.0)
 DEFAULT_HOLD_S = 0.5
-#: Half-width of the gains' J/B box in standard errors (the design's default).
-BOX_SIGMA = 3.0
 #: Monte-Carlo robots simulated per batch call (bounds memory; one progress step each).
 MC_CHUNK = 25
 #: Monte-Carlo summary: these metrics, as median / 95th percentile / max over the draws.
@@ -570,111 +574,6 @@ def _nominal_runs(
                 if progress is not None:
                     progress(len(runs), total)
     return tuple(runs), tuple(sims)
-
-
-@dataclass(frozen=True)
-class Uncertainty:
-    """Relative one-sigma spread of each axis' J and B for the Monte Carlo, and its source.
-
-    ``source`` is ``"model"`` (identified standard errors), ``"gains_identified"`` (the same
-    standard errors as carried in gains.json) or ``"gains_box"`` (the design's J/B box read
-    as ±3σ; the J box also holds the inertia's change with pose and payload, so it overstates
-    σ_J: a conservative fallback for gains that carry no standard errors).
-    """
-
-    j_sigma_rel: tuple[float, ...]
-    b_sigma_rel: tuple[float, ...]
-    source: str
-
-
-def uncertainty_sigmas(gains: GainDesign, model: IdentifiedModel | None = None) -> Uncertainty:
-    """Relative spreads of J and B per axis: ``model``'s stderrs, else the gains', else their box.
-
-    Parameters
-    ----------
-    gains : GainDesign
-        Supplies the J/B box (``J_range``, ``B_range``) when ``model`` is None.
-    model : IdentifiedModel, optional
-        Identified J, B with standard errors, one axis per gains axis (matched by name).
-
-    Returns
-    -------
-    Uncertainty
-        0 where a standard error is None or the gains carry no finite box. The gains'
-        identified standard errors are used only when every axis carries them.
-
-    Raises
-    ------
-    DataError
-        ``model`` lacks an axis of the gains.
-    """
-    if model is not None:
-        axes = [model.axis(a.name) for a in gains.axes]
-        return Uncertainty(
-            tuple(float(a.J_stderr or 0.0) / a.J for a in axes),
-            tuple(float(a.B_stderr or 0.0) / a.B for a in axes),
-            "model",
-        )
-    identified = [a.identified for a in gains.axes]
-    if all(v is not None for v in identified):
-        return Uncertainty(
-            tuple(float(v.J_stderr or 0.0) / v.J for v in identified),
-            tuple(float(v.B_stderr or 0.0) / v.B for v in identified),
-            "gains_identified",
-        )
-
-    def rel(box: tuple[float, float]) -> float:
-        low, high = box
-        if not (math.isfinite(low) and math.isfinite(high)) or high + low <= 0:
-            return 0.0
-        return (high - low) / (high + low) / BOX_SIGMA
-
-    return Uncertainty(
-        tuple(rel(a.J_range) for a in gains.axes),
-        tuple(rel(a.B_range) for a in gains.axes),
-        "gains_box",
-    )
-
-
-def perturbed_params(params: ScaraParams, j_scale: np.ndarray, b_scale: np.ndarray) -> ScaraParams:
-    """The robot with axis i's inertia parameters times ``j_scale[i]``, damping ``b_scale[i]``.
-
-    Inertial: link mass, link inertia, rotor inertia. Damping: link viscosity, rotor damping and
-    the back-EMF constant (so every term of the axis' total viscous damping scales alike; the
-    input gain k is unchanged).
-    """
-    return params.replace(
-        link_mass_kg=params.link_mass_kg * j_scale,
-        link_inertia_kgm2=params.link_inertia_kgm2 * j_scale,
-        motor_inertia_kgm2=params.motor_inertia_kgm2 * j_scale,
-        link_viscosity=params.link_viscosity * b_scale,
-        motor_damping=params.motor_damping * b_scale,
-        emf_constant=params.emf_constant * b_scale,
-    )
-
-
-def draw_robots(
-    params: ScaraParams,
-    uncertainty: Uncertainty,
-    *,
-    n_draws: int,
-    payload_range_kg: tuple[float, float],
-    seed: int,
-) -> list[ScaraModel]:
-    """``n_draws`` perturbed robots with random payloads (see the module docstring)."""
-    rng = np.random.default_rng(seed)
-    j_sigma = np.array(uncertainty.j_sigma_rel)
-    b_sigma = np.array(uncertainty.b_sigma_rel)
-    n_axes = len(j_sigma)
-    z = np.clip(rng.standard_normal((n_draws, 2, n_axes)), -BOX_SIGMA, BOX_SIGMA)
-    payloads = rng.uniform(payload_range_kg[0], payload_range_kg[1], n_draws)
-    return [
-        ScaraModel(
-            perturbed_params(params, 1.0 + j_sigma * z[i, 0], 1.0 + b_sigma * z[i, 1]),
-            payload_kg=float(payloads[i]),
-        )
-        for i in range(n_draws)
-    ]
 
 
 def _monte_carlo(

@@ -10,14 +10,16 @@ from matplotlib.figure import Figure
 from smcid._common.errors import DataError
 from smcid.smc_design.design._gains_json import gains_from_dict
 from smcid.smc_design.evaluation._metrics import RunMetrics, sliding_variable
+from smcid.smc_design.evaluation._robot_draws import (
+    draw_robots,
+    perturbed_params,
+    uncertainty_sigmas,
+)
 from smcid.smc_design.evaluation._validation import (
     DEFAULT_PAYLOADS_KG,
     ValidationReport,
     ValidationRun,
     comparison_checks,
-    draw_robots,
-    perturbed_params,
-    uncertainty_sigmas,
     validate,
 )
 from smcid.smc_design.plant._scara import ScaraModel
