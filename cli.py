@@ -463,6 +463,26 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
         write_bytes_atomic(target, data)
 
 
+def _tolerance_option(text: str | None) -> Any:
+    """--tolerance as an identify Tolerance (None: the defaults); a usage error when bad."""
+    if text is None:
+        return None
+    from smcid._common.errors import DataError
+    from smcid.identify._tolerance import Tolerance
+
+    try:
+        return Tolerance.parse(text)
+    except DataError as exc:
+        raise click.UsageError(f"--tolerance: {exc}") from None
+
+
+def _friction_option(family: str, no_friction: bool) -> str:
+    """--friction FAMILY, or --no-friction (the same as --friction none)."""
+    if no_friction and family not in ("auto", "none"):
+        raise click.UsageError(f"--no-friction contradicts --friction {family}: give one")
+    return "none" if no_friction else family
+
+
 @main.command(
     epilog=example(
         "smcid identify axis2.csv --input-col u2 --output-col q2 "
@@ -488,7 +508,17 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     type=InputFile(),
     help="signal.json (default: LOG.signal.json or signal.json beside the log, if any).",
 )
-@click.option("--friction/--no-friction", default=True, show_default=True)
+@click.option(
+    "--friction",
+    type=click.Choice(["auto", "coulomb", "asymmetric", "stribeck", "none"]),
+    default="auto",
+    is_flag=False,
+    flag_value="auto",
+    show_default=True,
+    help="Friction family; auto (also a bare --friction): the one that predicts held-out "
+    "blocks of the log best.",
+)
+@click.option("--no-friction", is_flag=True, help="Same as --friction none.")
 @click.option(
     "--cutoff-hz", type=float, default=None, help="IDIM low-pass cut-off, Hz [from the data]."
 )
@@ -507,6 +537,13 @@ def _save_figures(plots: tuple[Any, ...], targets: list[Path]) -> None:
     help="IDIM force at sample n: held = (u[n-1]+u[n])/2 (a drive holds u), sample = u[n].",
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
+@click.option(
+    "--tolerance",
+    default=None,
+    metavar="SHARE|NAME=SHARE,...",
+    help="IDIM sensitivity check: a move fails only beyond this share (J, B of their value; "
+    "Fc, offset of the RMS force), e.g. 0.02 or J=0.01,B=0.02 [0.01 each].",
+)
 @click.option(
     "--max-delay-samples",
     type=click.IntRange(0, 100),
@@ -538,12 +575,15 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     Methods: sigcomp (a log of the known test signal, --excitation or a sidecar signal.json)
     or idim (any log, closed loop and position-only included; the cut-off is chosen from the
     data unless --cutoff-hz is given). auto picks sigcomp when it can and says why in
-    method_reason. LOG may be .csv, .mat (v4-v7.3) or .parquet. Exit 3 after writing the
-    result when a quality check fails (fit below --min-fit, a J/B standard error above 20 %,
-    the IDIM sensitivity check: an estimate that moves with the band or the zero-velocity
-    rows, a sample rate below 50 Hz or above 200 kHz: a time column in another unit, see
-    --time-unit; an input in V beyond 1000 V; an input delay the fit points to, see
-    --max-delay-samples).
+    method_reason. --friction auto (the default) fits the Coulomb, asymmetric and Stribeck
+    friction families and keeps the simplest one that no richer one predicts held-out blocks
+    of the log significantly better than (model.json friction.selection). LOG may be .csv,
+    .mat (v4-v7.3) or .parquet. Exit 3 after writing the result when a quality check fails
+    (fit below --min-fit, a J/B standard error above 20 %, the IDIM sensitivity check: an
+    estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
+    and by more than --tolerance; a sample rate below 50 Hz or above 200 kHz: a time column in
+    another unit, see --time-unit; an input in V beyond 1000 V; an input delay the fit points
+    to, see --max-delay-samples).
 
     With --pool and several LOGs (repeated runs of one test, same columns): each run is
     identified alike and the runs are pooled per axis; every run's value and the between-run
@@ -580,13 +620,14 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
             logs,
             method=opts["method"],
             gains=_gains_per_axis(opts["gains"], len(logs)),
-            friction=opts["friction"],
+            friction=_friction_option(opts["friction"], opts["no_friction"]),
             excitation=excitation,
             cutoff_hz=opts["cutoff_hz"],
             zero_velocity=opts["zero_velocity"],
             asymmetric=opts["asymmetric_friction"],
             max_delay_samples=opts["max_delay_samples"],
             input_timing=opts["input_timing"],
+            tolerance=_tolerance_option(opts["tolerance"]),
         )
         runs.append((path, model))
         run_verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
@@ -618,13 +659,14 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
         logs,
         method=opts["method"],
         gains=gains,
-        friction=opts["friction"],
+        friction=_friction_option(opts["friction"], opts["no_friction"]),
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
         asymmetric=opts["asymmetric_friction"],
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
+        tolerance=_tolerance_option(opts["tolerance"]),
     )
     plots: tuple[Any, ...] = ()
     if targets:

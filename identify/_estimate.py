@@ -22,9 +22,12 @@ import numpy as np
 from smcid._common.errors import DataError, InsufficientExcitationError
 
 from ._bandwidth import MAX_CUTOFF_SHARE, choose_cutoff
+from ._friction import FrictionCurve
+from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
     from smcid.sigcomp._protocol import ReciprocatingProtocol
@@ -40,13 +43,14 @@ def identify_axis(
     *,
     method: str = "auto",
     gain: float | None = None,
-    friction: bool = True,
+    friction: bool | str = "auto",
     excitation: ExcitationSignal | ReciprocatingProtocol | None = None,
     cutoff_hz: float | None = None,
     zero_velocity: float | None = None,
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     input_timing: str = "held",
+    tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
 
@@ -59,8 +63,12 @@ def identify_axis(
     gain : float, optional
         Drive gain k from u to force (N·m per input unit, or N); physical parameters when given,
         per unit input (k = 1) otherwise.
-    friction : bool
-        Fit Coulomb friction and offset (else both are 0).
+    friction : bool or str
+        The friction family (docs/identification.md, "Friction families"): ``"auto"`` (the
+        default: the family that predicts held-out blocks of the log best), ``"coulomb"``,
+        ``"asymmetric"``, ``"stribeck"`` or ``"none"`` (Fc = offset = 0); True is
+        ``"coulomb"`` and False ``"none"``, as before the families existed. The compression
+        paths fit Coulomb friction (or none).
     excitation : ExcitationSignal or ReciprocatingProtocol, optional
         The ideal test signal played (from signal.json); a reciprocating protocol's log is
         identified by :func:`smcid.identify._closed_loop.identify_closed_loop` (unless
@@ -80,6 +88,9 @@ def identify_axis(
         ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
+    tolerance : Tolerance, optional
+        IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
+        the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
 
     Returns
     -------
@@ -109,11 +120,16 @@ def identify_axis(
         raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
     if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    try:
+        family = friction_family(friction)
+    except ValueError as exc:
+        raise DataError(str(exc)) from None
+    fitted = family != "none"
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=friction, units=units)
+        return _closed_loop_axis(log, excitation, k=k, friction=fitted, family=family, units=units)
     chosen, reason, match = _choose(method, log, excitation)
     choice = None
     if chosen == "sigcomp":
@@ -122,7 +138,7 @@ def identify_axis(
             excitation,
             reason,
             k=k,
-            friction=friction,
+            friction=fitted,
             match=match,
             cutoff_hz=cutoff_hz,
             zero_velocity=zero_velocity,
@@ -141,7 +157,7 @@ def identify_axis(
         result = identify_idim(
             log,
             k=k,
-            friction=friction,
+            friction=family,
             cutoff_hz=cutoff_hz if choice is None else choice.cutoff_hz,
             zero_velocity=zero_velocity,
             asymmetric=asymmetric,
@@ -149,6 +165,7 @@ def identify_axis(
             input_timing=input_timing,
             sensitivity=True,
             band_search=choice is not None,
+            tolerance=tolerance,
         )
         timing = input_timing
     warnings = [*log.warnings, *result.warnings]
@@ -166,11 +183,19 @@ def identify_axis(
     diagnostics = {**result.diagnostics(), **_doubts(log)}
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
+    friction_block = result.friction() if isinstance(result, IdimResult) else None
+    if friction_block is None and fitted:
+        friction_block = _coulomb_block(result.parameters)
+        if family not in ("coulomb", "auto"):
+            warnings.append(
+                f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
+                f"models Coulomb friction and offset only"
+            )
     _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
-            log, result, k=k, friction=friction, warnings=warnings, diagnostics=diagnostics
+            log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
     return AxisModel(
         name=log.name,
@@ -187,7 +212,24 @@ def identify_axis(
         diagnostics=diagnostics,
         input_timing=timing,
         input_unit=log.input_unit,
+        friction=friction_block,
     )
+
+
+def _coulomb_block(parameters: Any) -> dict[str, Any]:
+    """model.json ``friction`` of a Coulomb fit made outside IDIM's families (compression)."""
+    block: dict[str, Any] = {"family": "coulomb", "parameters": {}}
+    block.update(at_bound=[], violations=[])
+    for name in ("B", "Fc", "offset"):
+        block["parameters"][name] = float(getattr(parameters, name))
+        block["parameters"][f"{name}_stderr"] = parameters.stderr(name)
+    try:
+        block["curve"] = FrictionCurve.coulomb(
+            B=parameters.B, Fc=parameters.Fc, offset=parameters.offset
+        ).to_dict()
+    except ValueError:
+        block["curve"] = None
+    return block
 
 
 def _with_rest_check(
@@ -242,6 +284,7 @@ def _closed_loop_axis(
     *,
     k: float,
     friction: bool,
+    family: str,
     units: dict[str, str],
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
@@ -255,6 +298,13 @@ def _closed_loop_axis(
         f"compression over {len(used)} of {len(result.periods)} periods in "
         f"{len({p.stroke for p in used})} strokes, each keeping one velocity sign"
     )
+    warnings = (*log.warnings, *result.warnings)
+    if family not in ("coulomb", "auto", "none"):
+        warnings = (
+            *warnings,
+            f"friction={family!r} applies to the inverse-model fit; the reciprocating "
+            f"protocol's compression models Coulomb friction and offset only",
+        )
     return AxisModel(
         name=log.name,
         method="sigcomp",
@@ -265,10 +315,11 @@ def _closed_loop_axis(
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=(*log.warnings, *result.warnings),
+        warnings=warnings,
         method_reason=reason,
         diagnostics={**result.diagnostics(), **_doubts(log)},
         input_unit=log.input_unit,
+        friction=_coulomb_block(result.parameters) if friction else None,
     )
 
 

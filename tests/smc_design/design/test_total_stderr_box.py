@@ -56,3 +56,14 @@ def test_the_plant_default_slope_takes_the_same_box(axis_model):
     # the statistical errors alone would give a steeper slope than the box allows
     plain = _model(axis_model).axes[0]
     assert default_slope(plain, plant_axis, sigma) > 1.05 * expected
+
+
+def test_a_refusal_names_the_statistical_and_the_model_error_parts(axis_model):
+    from smcid._common.errors import DataError
+
+    with pytest.raises(DataError) as info:
+        design_gains(_model(axis_model, J_error=0.5), _Envelope(), slopes=2.0)
+    text = str(info.value)
+    assert "axis1: J=0.2 ± 3·total_stderr=1.5 reaches J <= 0" in text
+    assert "the statistical standard error is 0.0001" in text
+    assert "model error (diagnostics.sensitivity) 0.5" in text
