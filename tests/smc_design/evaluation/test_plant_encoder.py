@@ -19,9 +19,10 @@ from smcid.smc_design.evaluation._axis_validation import (
     _Plan,
     validate_plant,
 )
+from smcid.smc_design.evaluation._checks import tv_ratio
 from smcid.smc_design.plant._axes_loop import simulate_axes
 from smcid.smc_design.plant._description import plant_from_dict
-from tests.smc_design.slide import slide_design
+from tests.smc_design.slide import MODEL, slide_design, slide_plant
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +47,19 @@ def test_with_the_encoder_in_the_loop_every_target_is_met(encoder_design):
     assert changes.measured <= 50 and ratio.measured <= 0.2
     # loads 0, 50 and 100 % of the range under every disturbance, the encoder in the loop
     assert {r.load_share for r in report.runs} == set(LOAD_SHARES)
+    _assert_every_load_meets_the_targets(report)
+
+
+def _assert_every_load_meets_the_targets(report):
+    """Per load share: the quiet-law targets under the steady load, and no sliding-mode run
+    (every disturbance) with a discrete existence violation outside the claimed band."""
+    runs = {(r.controller, r.disturbance, r.load_share): r.metrics for r in report.runs}
+    for share in LOAD_SHARES:
+        smc, plain = runs["smc", "steady-load", share], runs["smc-plain", "steady-load", share]
+        assert max(smc.sign_changes_per_s) <= 50, (share, smc.sign_changes_per_s)
+        assert tv_ratio(smc.tv_rate, plain.tv_rate) <= 0.2, share
+    for (controller, disturbance, share), m in runs.items():
+        assert max(m.existence_violation_fraction) == 0.0, (controller, disturbance, share)
 
 
 def test_the_differenced_reading_hunts_where_the_observer_is_quiet(encoder_design):
@@ -112,6 +126,27 @@ def test_other_encoders_and_a_rotary_axis_meet_the_targets(case):
         _, plant, design = slide_design(step=float(case.split(", ")[1].split()[0]))
     else:
         _, plant, design = _arm()
+    report = validate_plant(design, plant, controllers=["smc", "smc-plain"])
+    checks = _targets(report)
+    assert all(c.passed for c in checks.values()), {d: c.measured for d, c in checks.items()}
+    _assert_every_load_meets_the_targets(report)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="with the default slope (half of B_min/J_max: 1.39 1/s on the slide, 0.70 1/s on the "
+    "arm) the hold creeps count by count: 58 (slide) and 56 (arm) sign changes/s at 0 % load, "
+    "above 50; TV ratio 0.016 / 0.023 and 0 violations pass (docs/quiet_law.md)",
+)
+@pytest.mark.parametrize("case", ["slide, 1e-5 m", "rotary arm, 65536 counts"])
+def test_the_default_slope_meets_the_targets_with_the_encoder(case):
+    if case.startswith("slide"):
+        model = model_from_dict(MODEL)
+        plant = slide_plant(measurement={"encoder_step": 1e-5})
+    else:
+        model = model_from_dict(ARM_MODEL)
+        plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [ARM]})
+    design = design_for_plant(model, plant).design
     report = validate_plant(design, plant, controllers=["smc", "smc-plain"])
     checks = _targets(report)
     assert all(c.passed for c in checks.values()), {d: c.measured for d, c in checks.items()}
