@@ -114,6 +114,13 @@ def main() -> None:
     help="Damping ratio of the resonance for --resolve-hz [0.02, the lightest expected].",
 )
 @click.option(
+    "--start",
+    type=float,
+    default=None,
+    help="Reciprocating: where the strokes begin, rad or m; q_ref stays in "
+    "[start, start + stroke] [0].",
+)
+@click.option(
     "--seed",
     type=click.IntRange(min=0),
     default=None,
@@ -127,7 +134,9 @@ def excite(output: str, protocol: str, kind: str, **params: Any) -> None:
 
     \b
     --protocol reciprocating: signal.csv gains q_ref (rad or m), a reference for your own
-    position loop that strokes back and forth inside [0, --stroke] at --speed; add u to the
+    position loop that strokes back and forth inside [--start, --start + --stroke] at
+    --speed (--start 0 by default: from where the axis is; give the stroke's start inside
+    the axis' range, e.g. a slide's travel, so it does not begin at an end stop); add u to the
     loop's drive output and log time, the total drive input and the position. The test
     signal's periods sit in the constant-velocity parts; keep its velocity swing below the
     speed (amplitude <= speed * kd / 2 for a PD loop with derivative gain kd). With
@@ -160,6 +169,7 @@ _RECIPROCATING_OPTIONS = (
     ("settle_s", "--settle"),
     ("position_unit", "--position-unit"),
     ("encoder_step", "--encoder-step"),
+    ("start", "--start"),
 )
 
 
@@ -268,6 +278,7 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         position_unit=params["position_unit"] or "rad",
         encoder_step=params["encoder_step"],
         seed=params["seed"],
+        start=0.0 if params["start"] is None else params["start"],
     )
     signal = protocol.signal
     summary = {
@@ -289,8 +300,9 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         "duration_s": protocol.duration_s,
         "u_min": float(signal.period.min()),
         "u_max": float(signal.period.max()),
-        "q_ref_min": 0.0,
-        "q_ref_max": protocol.stroke + float(protocol.stroke_offsets.max()),
+        "start": protocol.start,
+        "q_ref_min": protocol.start,
+        "q_ref_max": protocol.start + protocol.stroke + float(protocol.stroke_offsets.max()),
     }
     if resolution is not None:
         summary["resolution"] = resolution.to_dict()
@@ -1014,8 +1026,22 @@ def export_c_command(
     "plant_path",
     type=InputFile(),
     default=None,
-    help="plant.json: simulate each axis as J q'' + B q' + F(t) = k u on its limits "
-    "[the built-in SCARA].",
+    help="plant.json: simulate each axis as J q'' + B q' + f(q') + F(t) = k u on its limits, "
+    "read through its measurement and driven through its actuator [the built-in SCARA].",
+)
+@click.option(
+    "--ideal-instruments",
+    is_flag=True,
+    default=False,
+    help="--plant: read the true state and drive exactly, ignoring plant.json's measurement "
+    "and actuator (to compare).",
+)
+@click.option(
+    "--plots/--no-plots",
+    default=True,
+    show_default=True,
+    help="Write the PNG figures beside validation.json (--no-plots: the JSON and the checks "
+    "alone, for quick iterations).",
 )
 @click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
@@ -1027,6 +1053,8 @@ def validate(
     seed: int,
     model_path: str | None,
     plant_path: str | None,
+    ideal_instruments: bool,
+    plots: bool,
     output: str,
 ) -> None:
     """Simulate the gains against PD and computed torque.
@@ -1053,10 +1081,17 @@ def validate(
             raise click.UsageError("--payload applies to the built-in SCARA, not to --plant")
         if len(trajectories) > 1:
             raise click.UsageError("--plant takes at most one --trajectory CSV")
-        options = {"controllers": controllers.split(","), "monte_carlo": monte_carlo, "seed": seed}
+        options = {
+            "controllers": controllers.split(","),
+            "monte_carlo": monte_carlo,
+            "seed": seed,
+            "instruments": not ideal_instruments,
+        }
         trajectory = trajectories[0] if trajectories else None
-        _validate_plant(gains, plant_path, model, trajectory, options, output)
+        _validate_plant(gains, plant_path, model, trajectory, options, output, plots)
         return
+    if ideal_instruments:
+        raise click.UsageError("--ideal-instruments applies to --plant only")
     params = load_scara_params()
     with StageProgress() as progress:
         report = run_validation(
@@ -1077,6 +1112,7 @@ def validate(
             params,
             output,
             progress=lambda done, total: progress("figures", done, total),
+            figures=plots,
         )
     summary = report.summary()
     summary["output_dir"] = str(output)
@@ -1094,6 +1130,7 @@ def _validate_plant(
     trajectory: str | None,
     options: dict[str, Any],
     output: str,
+    plots: bool = True,
 ) -> None:
     """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
     from smcid.smc_design.evaluation._axis_validation import validate_plant
@@ -1114,12 +1151,18 @@ def _validate_plant(
             source=plant_path,
             **options,
         )
-    files = write_plant_validation_dir(report, gains, output)
+    files = write_plant_validation_dir(report, gains, output, figures=plots)
     summary = report.summary()
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
-    finish(report.verdict())
+    verdict = report.verdict()
+    if model is not None:
+        from smcid.identify._quality import quality_verdict
+
+        # one verdict: a model that failed its identification fails the sign-off here too
+        verdict = verdict + quality_verdict(model)
+    finish(verdict)
 
 
 @main.command(epilog=example("smcid design model.json -o gains.json --report report.html"))
@@ -1468,6 +1511,37 @@ def plant() -> None:
     """
 
 
+@plant.command(
+    "init",
+    epilog=example("smcid plant init --axes slide:linear,arm:rotary --model model.json -o p.json"),
+)
+@click.option(
+    "--axes",
+    "axes_text",
+    required=True,
+    help="Comma list of name:kind, kind linear (m) or rotary (rad), in hierarchy order.",
+)
+@click.option(
+    "--model",
+    "model_path",
+    type=InputFile(),
+    default=None,
+    help="model.json: each axis it has gets its kind, force unit, friction and J filled in.",
+)
+@click.option("-o", "--output", type=OutputFile(), default=None, help="plant.json")
+def plant_init(axes_text: str, model_path: str | None, output: str | None) -> None:
+    """Write a plant.json template to fill in: every key with a comment, unknowns null.
+
+    design --plant refuses the file, naming the key, until every null is filled in.
+    """
+    from smcid.identify._model import load_model
+    from smcid.smc_design.plant._template import parse_axes, plant_template
+
+    axes = parse_axes(axes_text)
+    model = None if model_path is None else load_model(model_path)
+    emit_json(plant_template(axes, model), output)
+
+
 @plant.command("scara", epilog=example("smcid plant scara -o plant.json"))
 @click.option(
     "--model",
@@ -1493,7 +1567,7 @@ def plant_scara(
     same slopes).
     """
     from smcid.identify._model import load_model
-    from smcid.smc_design.design._plant_design import scara_plant_description
+    from smcid.smc_design.design._scara_design import scara_plant_description
     from smcid.smc_design.plant._params import load_scara_params
     from smcid.smc_design.plant._scara import ScaraModel
     from smcid.smc_design.plant._trajectory import load_trajectory
