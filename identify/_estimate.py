@@ -43,6 +43,8 @@ METHODS = ("auto", "sigcomp", "idim")
 #: The inverse model's estimators: ``auto`` takes instrumental variables (``iv``) for a
 #: closed-loop position log with its reference, least squares (``ls``) otherwise.
 ESTIMATORS = ("auto", "iv", "ls")
+#: Axis models (:mod:`smcid.identify._rigidity`).
+MODELS = ("auto", "rigid", "two-mass")
 
 
 def identify_axis(
@@ -60,6 +62,7 @@ def identify_axis(
     estimator: str = "auto",
     controller: Controller | None = None,
     loop: str = "auto",
+    model: str = "auto",
     tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
@@ -110,6 +113,14 @@ def identify_axis(
         ``"auto"`` (closed with a reference or controller, else detected from the log,
         :mod:`smcid.identify._loop`), ``"open"`` or ``"closed"``; in ``diagnostics.loop``.
         IDIM-LS on a closed loop warns of the loop's bias and names the remedy.
+    model : str
+        ``"auto"`` (default), ``"rigid"`` or ``"two-mass"``: the axis model of a compressed
+        response (a TSP or reciprocating-protocol log). ``"auto"`` takes the two-mass model
+        (an anti-resonance/resonance pair) only when a likelihood-ratio test against the rigid
+        fit finds the pair significant and material (:mod:`smcid.identify._rigidity`); the
+        rigid fit's own adequacy (its chi-square, an acausal delay) is checked either way
+        (``diagnostics.rigidity``; a failure is exit 3 in the CLI). An IDIM fit is rigid:
+        ``"two-mass"`` with it is an error.
     tolerance : Tolerance, optional
         IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
         the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
@@ -144,6 +155,8 @@ def identify_axis(
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
     if estimator not in ESTIMATORS:
         raise DataError(f"estimator={estimator!r} must be one of {', '.join(ESTIMATORS)}")
+    if model not in MODELS:
+        raise DataError(f"model={model!r} must be one of {', '.join(MODELS)}")
     try:
         family = friction_family(friction)
     except ValueError as exc:
@@ -153,8 +166,12 @@ def identify_axis(
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=fitted, family=family, units=units)
+        return _closed_loop_axis(
+            log, excitation, k=k, friction=fitted, family=family, units=units, model=model
+        )
     chosen, reason, match = _choose(method, log, excitation)
+    if chosen == "idim" and model == "two-mass":
+        raise _no_two_mass(log, reason)
     choice = evidence = iv_fallback = None
     which = "ls"
     missing = None
@@ -238,15 +255,24 @@ def identify_axis(
         diagnostics["loop"] = evidence.to_dict()
     if iv_fallback is not None:
         diagnostics["iv_fallback"] = iv_fallback
+    _check_finite(log.name, result)
+    step = None
+    if chosen == "sigcomp":
+        from ._flexible import tsp_flexibility
+
+        step = tsp_flexibility(log, excitation, result, k=k, model=model)
+        diagnostics["rigidity"] = step.check.to_dict()
+        warnings += step.notes
+    elif model == "two-mass":
+        raise _no_two_mass(log, reason)
     friction_block = result.friction() if hasattr(result, "friction") else None
     if friction_block is None and fitted:
-        friction_block = _coulomb_block(result.parameters)
+        friction_block = _coulomb_block(result.parameters if step is None else step.parameters)
         if family not in ("coulomb", "auto"):
             warnings.append(
                 f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
                 f"models Coulomb friction and offset only"
             )
-    _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
@@ -256,9 +282,9 @@ def identify_axis(
         name=log.name,
         method=chosen,
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=result.parameters if step is None else step.parameters,
+        delay_s=result.delay_s if step is None else step.delay_s,
+        fit_percent=result.fit_percent if step is None else step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
@@ -268,6 +294,7 @@ def identify_axis(
         input_timing=timing,
         input_unit=log.input_unit,
         estimator=which if chosen == "idim" else None,
+        flexible=None if step is None else step.flexible,
         friction=friction_block,
     )
 
@@ -391,6 +418,15 @@ def _loop_bias_warning(evidence: LoopEvidence, log: AxisLog) -> str:
     )
 
 
+def _no_two_mass(log: AxisLog, reason: str) -> DataError:
+    """``model="two-mass"`` for an axis IDIM identifies (docs/identification.md)."""
+    return DataError(
+        f"axis {log.name!r}: --model two-mass needs a compressed response (a log of the "
+        f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
+        f"({reason}), whose rows carry the motor's inverse dynamics only"
+    )
+
+
 def _coulomb_block(parameters: Any) -> dict[str, Any]:
     """model.json ``friction`` of a Coulomb fit made outside IDIM's families (compression)."""
     block: dict[str, Any] = {"family": "coulomb", "parameters": {}}
@@ -461,12 +497,15 @@ def _closed_loop_axis(
     friction: bool,
     family: str,
     units: dict[str, str],
+    model: str,
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
     from ._closed_loop import identify_closed_loop
+    from ._flexible import closed_loop_flexibility
 
     result = identify_closed_loop(log, protocol, k=k, friction=friction)
     _check_finite(log.name, result)
+    step = closed_loop_flexibility(log, protocol, result, k=k, model=model)
     used = result.used_periods
     reason = (
         f"reciprocating protocol found at sample {result.start}: indirect closed-loop "
@@ -484,17 +523,18 @@ def _closed_loop_axis(
         name=log.name,
         method="sigcomp",
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=step.parameters,
+        delay_s=step.delay_s,
+        fit_percent=step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=warnings,
+        warnings=(*warnings, *step.notes),
         method_reason=reason,
-        diagnostics={**result.diagnostics(), **_doubts(log)},
+        diagnostics={**result.diagnostics(), **_doubts(log), "rigidity": step.check.to_dict()},
         input_unit=log.input_unit,
-        friction=_coulomb_block(result.parameters) if friction else None,
+        flexible=step.flexible,
+        friction=_coulomb_block(step.parameters) if friction else None,
     )
 
 

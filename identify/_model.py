@@ -27,6 +27,7 @@ from smcid._common.jsonio import (
 from ._friction import FrictionCurve
 from ._logs import INPUT_UNITS
 from ._parameters import STDERR, ParameterEstimate, ParameterView, finite_or_none
+from ._twomass import TwoMassFit, flexible_units, two_mass_from_fields
 
 if TYPE_CHECKING:
     import control
@@ -58,6 +59,7 @@ OPTIONAL_AXIS_KEYS = (
     "input_timing",
     "input_unit",
     "estimator",
+    "flexible",
     "method_reason",
     "diagnostics",
     "friction",
@@ -173,6 +175,10 @@ class AxisModel(ParameterView):
     estimator : str or None
         For an ``"idim"`` axis, ``"ls"`` (least squares) or ``"iv"`` (instrumental variables,
         consistent in closed loop); None otherwise.
+    flexible : TwoMassFit or None
+        The two-mass model of the axis when it is not rigid (model.json's ``flexible`` block,
+        docs/method.md §12); J and B above are then its rigid J and B, so a consumer of the
+        rigid model keeps working. None for a rigid axis (and every file without the block).
     friction : dict or None
         model.json ``friction``: the friction family fitted (``"family"``), its parameters with
         standard errors (``"parameters"``), the curve (``"curve"``, a
@@ -196,6 +202,7 @@ class AxisModel(ParameterView):
     input_timing: str = "held"
     input_unit: str = "V"
     estimator: str | None = None
+    flexible: TwoMassFit | None = field(default=None, hash=False, compare=False)
     friction: dict[str, Any] | None = field(default=None, hash=False, compare=False)
 
     @property
@@ -275,6 +282,8 @@ class AxisModel(ParameterView):
         }
         if self.estimator is not None:
             out["estimator"] = str(self.estimator)
+        if self.flexible is not None:
+            out["flexible"] = {**self.flexible.to_dict(), "units": flexible_units(self.units)}
         if self.method_reason is not None:
             out["method_reason"] = str(self.method_reason)
         if self.diagnostics is not None:
@@ -371,6 +380,7 @@ def _axis_from_fields(fields: Fields) -> AxisModel:
         ),
         estimator=fields.string("estimator", choices=ESTIMATORS, default=None, nullable=True),
         friction=friction,
+        flexible=_flexible(fields, k),
     )
 
 
@@ -389,6 +399,13 @@ def _check_friction(fields: Fields, friction: dict[str, Any] | None) -> None:
             FrictionCurve.from_dict(curve)
         except (TypeError, ValueError) as exc:
             fields.require(False, "friction.curve", curve, str(exc))
+
+
+def _flexible(fields: Fields, k: float) -> TwoMassFit | None:
+    """The optional ``flexible`` block (absent or null: a rigid axis)."""
+    if fields.data.get("flexible") is None:
+        return None
+    return two_mass_from_fields(fields.obj("flexible"), k=k)
 
 
 def _check_model_error(fields: Fields, diagnostics: dict[str, Any] | None) -> None:

@@ -159,10 +159,14 @@ def test_validate_on_the_plant_writes_json_and_figures(machine, tmp_path, run_ke
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
-    assert [c["passed"] for c in summary["checks"]] == [True, True, True]
+    checks = {c["check"]: c["passed"] for c in summary["checks"]}
+    # existence (nominal, Monte Carlo, grid) and, with smc run, its sign changes at rest
+    assert len(checks) == 4 and all(checks.values()), checks
+    assert any(name.startswith("steady load: smc sign changes") for name in checks)
     assert summary["files"][0] == "validation.json"
     data = json.loads((out / "validation.json").read_text())
-    assert [list(r) for r in data["runs"]] == [[*run_keys, "disturbance"]] * 4
+    # two controllers, three disturbances, three loads (0, 50, 100 % of the load range)
+    assert [list(r) for r in data["runs"]] == [[*run_keys, "disturbance", "load_share"]] * 18
     assert sorted(p.name for p in out.glob("*.png")) == sorted(summary["files"][1:])
 
 
@@ -266,3 +270,14 @@ def test_sweep_usage_errors(scara_files, machine, tmp_path, assert_clean_failure
     plant = ("--plant", machine["plant"], "--payload", 8)
     result = _run("sweep", machine["gains"], "--param", "D", "--values", "1", *plant, "-o", out)
     assert_clean_failure(result, "--payload and --trajectory apply to the built-in SCARA", code=2)
+
+
+def test_validate_without_plots_writes_the_json_and_the_same_checks(machine, tmp_path):
+    out = tmp_path / "quick"
+    result = _run("validate", machine["gains"], "--plant", machine["plant"], "--controllers",
+                  "smc,smc-plain", "--no-plots", "-o", out)  # fmt: skip
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["files"] == ["validation.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["validation.json"]
+    assert summary["checks"] and all(c["passed"] for c in summary["checks"])
