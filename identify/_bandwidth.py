@@ -177,6 +177,13 @@ def choose_cutoff(
         ``"position"`` or ``"velocity"``.
     lowest_hz : float
         Lowest cut-off the log allows, Hz: a lower one is raised to it (``"log length"``).
+
+    Returns
+    -------
+    CutoffChoice
+        The cut-off chosen (Hz) with the figures it was chosen from: the output's noise floor
+        and its source, the quantization step, the input's band (Hz), the noise-to-signal
+        ratio, and what limited the cut-off.
     """
     # Values near the float range overflow here; the estimator's range check reports them.
     with np.errstate(all="ignore"):

@@ -147,6 +147,13 @@ def empirical_response(
     segment_samples : int, optional
         Welch segment length for the H1 estimate (default: about 1/8 of the log, a power of 2,
         at most 8192).
+
+    Returns
+    -------
+    EmpiricalResponse
+        Frequencies (Hz), complex response (velocity or position difference per unit input),
+        its standard deviation and coherence where known, the mask of reliable bins, and the
+        source (``"compression"`` when the excitation was found in the log, else ``"h1"``).
     """
     if not 0.0 <= coherence_min <= 1.0:
         raise DataError(f"coherence_min={coherence_min} must be in [0, 1]")
@@ -465,6 +472,12 @@ def bode_plots(
         The periodic excitation of the logs, if any.
     reference_label : str
         Legend name of the reference model.
+
+    Returns
+    -------
+    tuple of BodePlot
+        One plot per log, in the order of ``logs``: the measured response (compressed, or H1
+        when the log holds no excitation) against the model's axis of the log's name.
     """
     plots = []
     for log in logs:

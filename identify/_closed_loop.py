@@ -493,6 +493,13 @@ def identify_closed_loop(
     fit_delay : bool
         Fit a delay.
 
+    Returns
+    -------
+    ClosedLoopResult
+        J, B, Fc and offset with their standard errors (in the units of k·u), the delay (s),
+        the fit (%), the first-order fit, the measured response bins, the periods used, the
+        force per direction and the warnings.
+
     Raises
     ------
     DataError

@@ -92,6 +92,19 @@ class Prefilter:
 def log_prefilter(log: AxisLog, cutoff_hz: float | None = None) -> Prefilter:
     """The pre-filter of a log: ``cutoff_hz`` when given, else chosen from the log.
 
+    Parameters
+    ----------
+    log : AxisLog
+        The validated log.
+    cutoff_hz : float, optional
+        The cut-off, Hz (default: :func:`choose_cutoff` of the log's output and input).
+
+    Returns
+    -------
+    Prefilter
+        The cut-off (Hz), the band every model is scored on (half the cut-off, Hz) and where
+        the cut-off came from (``"given"`` or ``"log"``).
+
     Raises
     ------
     DataError
@@ -325,7 +338,25 @@ def compare_logs(
     init_samples: int = INIT_SAMPLES,
 ) -> Comparison:
     """Compare each log's axis with the model axis of the same name (options as
-    :func:`compare_axis`)."""
+    :func:`compare_axis`).
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        The model; it needs an axis of each log's name.
+    logs : sequence of AxisLog
+        The logs to compare with, each scored on its own pre-filter.
+    cutoff_hz : float, optional
+        The pre-filter's cut-off, Hz (default: chosen from each log, :func:`log_prefilter`).
+    init_samples : int
+        Samples the open-loop simulation takes its initial state from (>= 3).
+
+    Returns
+    -------
+    Comparison
+        One :class:`AxisComparison` per log, in the order of ``logs``; ``to_dict()`` is
+        compare.json.
+    """
     return Comparison(
         axes=tuple(
             compare_axis(
@@ -360,6 +391,12 @@ def compare_models(
         The pre-filter's cut-off, Hz (default: chosen from each log).
     init_samples : int
         Samples the open-loop simulation takes its initial state from.
+
+    Returns
+    -------
+    ModelComparison
+        The models' names, one :class:`Comparison` per model (in the order of ``models``), the
+        ranking of the models on each log's axis, and the metric ranked by.
 
     Raises
     ------
@@ -405,6 +442,14 @@ def compare_axis(
         The log's footing (default :func:`log_prefilter` of the log).
     init_samples : int
         Samples the open-loop simulation takes its initial state from (>= 3).
+
+    Returns
+    -------
+    AxisComparison
+        The force fit (%) and the open-loop simulation fit (% or None, with its note), the
+        residual's autocorrelation and its cross-correlation with the past input with their 99 %
+        bands, the measured and predicted force on the filtered rows (time in s, force in the
+        model's unit of Fc), the pre-filter and the adequacy test.
 
     Raises
     ------
@@ -678,6 +723,19 @@ def plot_compare(comparison: AxisComparison, *, ax: Sequence[Any] | None = None)
     """Measured against predicted force, and the two correlations with their 99 % bands.
 
     ``ax``: three axes to draw on (a new figure with them when None).
+
+    Parameters
+    ----------
+    comparison : AxisComparison
+        One compared axis (:func:`compare_axis`).
+    ax : sequence of matplotlib.axes.Axes, optional
+        Three axes to draw on (force, residual autocorrelation, residual against past input);
+        a new figure with them when None.
+
+    Returns
+    -------
+    ComparePlot
+        The figure and its three axes.
     """
     from matplotlib.figure import Figure
 

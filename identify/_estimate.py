@@ -372,6 +372,21 @@ def identify_logs(
     heavy parts, numpy's FFTs, einsum and ufunc passes, release the GIL), each with one BLAS
     thread while it runs. The results are the same as one after the other; a failing axis
     raises its error as it would alone (the first in axis order).
+
+    Parameters
+    ----------
+    logs : sequence of AxisLog
+        Validated logs, one per axis.
+    gains : sequence of float or None, optional
+        Drive gain k of each axis (N·m or N per input unit), in the order of ``logs``; None for
+        an axis identified per unit input. Not with ``gain=`` in ``options``.
+    **options
+        Keyword options of :func:`identify_axis`, the same for every axis.
+
+    Returns
+    -------
+    IdentifiedModel
+        One :class:`AxisModel` per log, in the order of ``logs``; ``to_dict()`` is model.json.
     """
     if gains is not None:
         if len(gains) != len(logs):

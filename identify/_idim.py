@@ -304,6 +304,14 @@ def identify_idim(
         (:class:`smcid.identify._tolerance.Tolerance`; default 1 % of J and B, and of the RMS
         force for Fc and offset).
 
+    Returns
+    -------
+    IdimResult
+        The estimates with their standard errors (in the units of k·u), the delay (s), the
+        cut-off (Hz), decimation and zero-velocity threshold used, the rows used and excluded,
+        the condition number, the fit (%), the friction family fitted, with ``sensitivity``
+        the sensitivity check, and warnings where an estimate may be biased.
+
     Raises
     ------
     DataError

@@ -37,6 +37,11 @@ def merge_models(models: Sequence[tuple[str, IdentifiedModel]]) -> IdentifiedMod
     models : sequence of (source, IdentifiedModel)
         Each model with the name used in messages (its file path).
 
+    Returns
+    -------
+    IdentifiedModel
+        The axes of every model, in the order given.
+
     Raises
     ------
     DataError

@@ -294,6 +294,17 @@ class IdentifiedModel:
 def load_model(path: str | Path) -> IdentifiedModel:
     """Read and validate a model.json file.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The model.json file (schema ``smcid.model/1``).
+
+    Returns
+    -------
+    IdentifiedModel
+        Its axes, in file order; keys written before they existed take their defaults
+        (``input_timing`` ``"held"``).
+
     Raises
     ------
     DataError
@@ -301,6 +312,20 @@ def load_model(path: str | Path) -> IdentifiedModel:
         the message names the file, axis, key and value.
     OSError
         The file cannot be opened.
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile
+    >>> from smcid.identify import load_model
+    >>> axis = {"name": "x", "method": "reference", "k": 1.0, "J": 0.02, "J_stderr": None,
+    ...         "B": 0.1, "B_stderr": None, "Fc": 0.3, "Fc_stderr": None, "offset": 0.0,
+    ...         "offset_stderr": None, "delay_s": 0.0, "fit_percent": None, "fs_hz": 1000.0,
+    ...         "n_samples": 0, "units": {}, "warnings": []}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "model.json"
+    >>> _ = path.write_text(json.dumps({"schema": "smcid.model/1", "axes": [axis]}))
+    >>> model = load_model(path)
+    >>> [a.name for a in model.axes], model.axis("x").J, model.axis("x").input_timing
+    (['x'], 0.02, 'held')
     """
     path = Path(path)
     return model_from_dict(read_json(path), source=str(path))

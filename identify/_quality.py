@@ -62,6 +62,20 @@ def quality_failures(
     (``diagnostics.sensitivity``, :mod:`smcid.identify._sensitivity`), and that the axis did not
     stick through the log (``diagnostics["rest_check"]``, :mod:`smcid.identify._rest`), and that the
     log's sample rate is one a servo log has (``MIN_FS_HZ`` to ``MAX_FS_HZ``).
+
+    Parameters
+    ----------
+    axis : AxisModel
+        The identified axis (with its ``diagnostics``).
+    min_fit_percent : float
+        Lowest ``fit_percent`` that passes, %.
+    max_relative_stderr : float
+        Largest ``J_stderr/J`` and ``B_stderr/B`` that pass (a share, not %).
+
+    Returns
+    -------
+    list of str
+        One message per failed check, naming the axis; empty when the axis passes.
     """
     failures = physical_failures(axis)
     if axis.fs_hz < MIN_FS_HZ:

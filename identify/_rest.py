@@ -204,6 +204,12 @@ def rest_check(
         The fit shows friction negligible (:func:`smcid.identify._sensitivity.friction_negligible`).
     measured : tuple, optional
         :func:`rest_share` of ``log`` when the fit measured it already.
+
+    Returns
+    -------
+    RestCheck
+        The share of the log at rest, the share of rows excluded, the position resolution and
+        window it was measured with; its ``failed`` gives the verdict.
     """
     share, resolution, window = rest_share(log) if measured is None else measured
     return RestCheck(share, excluded_share, resolution, window, friction_negligible)

@@ -598,6 +598,13 @@ def check_sensitivity(
         Axis name (for messages).
     tolerance : Tolerance, optional
         Moves within it do not fail the check (default 1 % for every parameter).
+
+    Returns
+    -------
+    Sensitivity
+        The refits made, the largest move of each checked parameter (in standard errors), the
+        model-error terms, the failing moves and their causes, and whether friction was
+        negligible.
     """
     tolerance = Tolerance() if tolerance is None else tolerance
     zero_velocity = rows.zero_velocity if rows.excluded else 0.0

@@ -230,6 +230,14 @@ def identify_tsp(
         ``"held"`` or ``"sample"``, for the joint time-domain fit only: the compression fit
         models the drive's held input exactly (ZOH).
 
+    Returns
+    -------
+    TspResult
+        J, B, Fc and offset with their standard errors (in the units of k·u), the delay (s), the
+        fit (%) and its kind (``"simulation"``, or ``"force_prediction"`` when the joint
+        time-domain fit replaced the compression estimate), the compressed response, the signal
+        match and the warnings.
+
     Raises
     ------
     DataError
