@@ -255,6 +255,17 @@ class FleetConfig:
 def read_fleet_config(path: str | Path) -> FleetConfig:
     """Read and validate ``fleet.json``.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The fleet.json file (schema ``smcid.fleet/1``).
+
+    Returns
+    -------
+    FleetConfig
+        The robot models by name, the robots mapped to them, the ``default_model`` (or None)
+        and the file's name.
+
     Raises
     ------
     DataError
@@ -378,6 +389,21 @@ def read_model_log(
     """Read one log of a robot of ``model``: its axes (all by default), validated, in SI units.
 
     The fleet's only call of :func:`smcid.identify._logs.read_log`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log file (a format :func:`smcid.identify._logs.read_log` reads).
+    model : ModelConfig
+        The robot model: time column and unit, output kind, input unit, jitter tolerance and
+        axes' columns.
+    axes : sequence of AxisConfig, optional
+        The axes to read (default every axis of ``model``).
+
+    Returns
+    -------
+    tuple of AxisLog
+        One validated log per axis, in the order of ``axes``, in SI units.
     """
     return read_log(
         path,

@@ -186,6 +186,22 @@ def false_alarm_probability(
     """Probability of at least one false alarm in ``n`` estimates of an unchanged series.
 
     ``baseline_logs`` sets the baseline's variance (median of that many logs).
+
+    Parameters
+    ----------
+    n : int
+        Monitored estimates of the series (after its baseline).
+    baseline_logs : int
+        Logs whose median is the baseline (it sets the baseline's error variance).
+    **options : float
+        The detector's ``k``, ``h`` and ``z_clip`` (in standard deviations), as
+        :func:`alarm_probability`; default the detector's own.
+
+    Returns
+    -------
+    float
+        The probability (0..1) that the two-sided CUSUM alarms at least once by the ``n``-th
+        estimate when the true value never moves.
     """
     variance = baseline_variance(baseline_logs)
     return float(alarm_probability(np.zeros(n), baseline_variance=variance, **options)[-1])

@@ -423,6 +423,22 @@ def analyse_drift(
 
     Flagged and unreadable rows are left out (:func:`usable_rows`) and counted in the report.
 
+    Parameters
+    ----------
+    rows : sequence of dict
+        The database's estimate rows (:meth:`FleetStore.series_rows`): robot, model, axis,
+        ``recorded_at`` (and ``recorded_at_s``, s), ``content_hash``, J, B, Fc, offset and their
+        ``_stderr``, units and the quality ``flags``.
+    baseline_logs : int
+        Logs of each series (the first, in time) whose median is its baseline; >= 5.
+
+    Returns
+    -------
+    DriftReport
+        Every series with its detector run, the fleet scatter per (model, axis, parameter), the
+        alarms sorted by time, robot, axis and parameter, and the counts of flagged and
+        unreadable rows left out.
+
     Raises
     ------
     DataError

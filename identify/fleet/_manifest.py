@@ -84,12 +84,35 @@ def parse_timestamp(text: str) -> datetime:
 def read_manifest(path: str | Path) -> tuple[ManifestEntry, ...]:
     """Read and check the manifest.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The manifest CSV: columns ``path,robot,recorded_at`` and optional ``notes``.
+
+    Returns
+    -------
+    tuple of ManifestEntry
+        One entry per listed log, in file order (blank lines skipped), with the log's absolute
+        path and its timezone-aware time (UTC when the row gives no offset).
+
     Raises
     ------
     DataError
         The manifest is missing, empty, lacks a required column, or a row has an empty or
         missing field, a timestamp that is not ISO 8601, a log file that does not exist, or a
         path already listed on an earlier line.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from smcid.identify.fleet import read_manifest
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (root / "a.csv").write_text("time_s,axis1_u,axis1_y\\n")
+    >>> _ = (root / "manifest.csv").write_text(
+    ...     "path,robot,recorded_at\\na.csv,cell3-left,2025-03-01T06:00:00\\n")
+    >>> (entry,) = read_manifest(root / "manifest.csv")
+    >>> entry.robot, entry.recorded_at_iso, entry.path.name, entry.line
+    ('cell3-left', '2025-03-01T06:00:00+00:00', 'a.csv', 2)
     """
     path = Path(path)
     if not path.exists():

@@ -171,7 +171,21 @@ def _alarms_table(report: DriftReport) -> str:
 
 
 def fleet_report_html(report: DriftReport, *, title: str = "Fleet drift") -> str:
-    """The whole report as one HTML page."""
+    """The whole report as one HTML page.
+
+    Parameters
+    ----------
+    report : DriftReport
+        The drift analysis (:func:`analyse_drift`).
+    title : str
+        The page's title and heading.
+
+    Returns
+    -------
+    str
+        A self-contained HTML page: the detector's settings, the fleet heat map and the small
+        multiples of flagged series as embedded PNG images, and the alarms table.
+    """
     doc = report.to_dict()
     det = doc["detector"]
     flagged = _flagged(report)

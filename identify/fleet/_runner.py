@@ -155,10 +155,40 @@ def smcid_version() -> str:
 def plan(entries: Sequence[ManifestEntry], config: FleetConfig) -> tuple[LogTask, ...]:
     """Pair every manifest entry with its robot's model.
 
+    Parameters
+    ----------
+    entries : sequence of ManifestEntry
+        The manifest's logs (:func:`read_manifest`).
+    config : FleetConfig
+        The fleet's models (:func:`read_fleet_config`).
+
+    Returns
+    -------
+    tuple of LogTask
+        One task per entry, in manifest order: the entry and its robot's model (its own, or
+        ``default_model``).
+
     Raises
     ------
     DataError
         A robot has no model in fleet.json (names the manifest line).
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile
+    >>> from smcid.identify.fleet import plan, read_fleet_config, read_manifest
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> axis = {"name": "axis1", "input_col": "axis1_u", "output_col": "axis1_y", "gain": 10.0}
+    >>> model = {"time_col": "time_s", "input_unit": "V", "axes": [axis]}
+    >>> fleet = {"schema": "smcid.fleet/1", "models": {"scara-s4": model},
+    ...          "default_model": "scara-s4"}
+    >>> _ = (root / "fleet.json").write_text(json.dumps(fleet))
+    >>> _ = (root / "a.csv").write_text("time_s,axis1_u,axis1_y\\n")
+    >>> _ = (root / "manifest.csv").write_text(
+    ...     "path,robot,recorded_at\\na.csv,cell3-left,2025-03-01T06:00:00\\n")
+    >>> tasks = plan(read_manifest(root / "manifest.csv"), read_fleet_config(root / "fleet.json"))
+    >>> [(t.entry.robot, t.model.name) for t in tasks]
+    [('cell3-left', 'scara-s4')]
     """
     tasks = []
     for entry in entries:
@@ -192,6 +222,13 @@ def process_log(task: LogTask, known: frozenset[str] = frozenset()) -> LogRecord
     task : LogTask
     known : frozenset of str
         Content hashes already stored: such a log is returned as skipped, unread.
+
+    Returns
+    -------
+    LogRecord
+        The log's identity (path, robot, model, time), its content hash, and per axis the
+        estimates with their quality flags or the one-line error; ``skipped`` when its hash is
+        in ``known``.
     """
     from smcid.identify._estimate import identify_axis
     from smcid.identify._quality import quality_failures
@@ -507,6 +544,12 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None) -> 
         Address of a running scheduler (``tcp://host:8786``); its workers must have smcid
         installed and see the log files at the manifest's paths.
 
+    Yields
+    ------
+    distributed.Client
+        A client of the scheduler (closed on exit), or of a new local cluster (shut down on
+        exit).
+
     Raises
     ------
     DataError
@@ -595,6 +638,13 @@ def identify_fleet(
         Identify again the failed logs that ``tasks`` list (their failure rows, and any axes
         stored, are replaced in the transaction that stores the new result; a failed log the
         manifest no longer lists is kept as it is).
+
+    Returns
+    -------
+    RunSummary
+        The counts of logs listed, identified, skipped (already stored), failed and flagged, the
+        wall and compute time (s), the executor and its workers, the rows replaced or retimed,
+        and warnings.
     """
     start = time.perf_counter()
     retry = store.failed_hashes(str(t.entry.path) for t in tasks) if retry_failed else frozenset()
