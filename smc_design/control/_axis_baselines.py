@@ -118,6 +118,19 @@ class ModelComputedTorque:
 def make_axis_controller(name: str, gains: GainDesign) -> Controller:
     """A fresh controller ``name`` (one of :data:`AXIS_CONTROLLER_NAMES`) for ``gains``' axes.
 
+    Parameters
+    ----------
+    name : str
+        ``"smc"``, ``"smc-deadzone"``, ``"smc-plain"`` (sliding mode), ``"pd"`` or ``"ct"``
+        (computed torque), the last two from the gains' model values.
+    gains : GainDesign
+        The designed gains of the axes.
+
+    Returns
+    -------
+    Controller
+        A new controller, not shared with any other call.
+
     Raises
     ------
     DataError

@@ -66,6 +66,12 @@ def paper_pd_gains(ts_s: float = 1e-3) -> PDGains:
     ----------
     ts_s : float
         Sample period the per-sample derivative refers to, s (default 1 ms, the paper's).
+
+    Returns
+    -------
+    PDGains
+        ``kp`` (V/rad, V/m on axis 3) and ``kd`` (V·s/rad, V·s/m) of the four axes, with a note
+        of where they come from.
     """
     per_deg = 180.0 / math.pi
     kp = np.array([2.0 * per_deg, 2.0 * per_deg, 200.0, 20.0])

@@ -186,6 +186,20 @@ def generate_c(
 def export_c(gains_path: str | Path, *, variant: str = "smc", real: str = "double") -> CExport:
     """Read a gains.json file and generate the C controller (see :func:`generate_c`).
 
+    Parameters
+    ----------
+    gains_path : str or pathlib.Path
+        The gains.json file; its base name and SHA-256 are recorded in the header.
+    variant : str
+        ``"smc"``, ``"smc-deadzone"`` or ``"smc-plain"`` (see :func:`generate_c`).
+    real : str
+        Default ``SMCID_REAL``, ``"double"`` or ``"float"``.
+
+    Returns
+    -------
+    CExport
+        The header and source text, with the variant, the law and the gains file's provenance.
+
     Raises
     ------
     DataError
@@ -317,6 +331,11 @@ def compile_controller(
         C compiler command; flags are :data:`CFLAGS` plus ``-shared`` and ``-lm``.
     extra_sources : dict or None
         More C files (name -> text) compiled into the same library, e.g. a benchmark loop.
+
+    Returns
+    -------
+    CompiledController
+        The loaded shared library, called by the simulator as any Python controller.
 
     Raises
     ------

@@ -29,6 +29,12 @@ def make_controller(name: str, gains: GainDesign | None, nominal_model: ScaraMod
     nominal_model : ScaraModel
         The model computed torque believes in (e.g. without the payload); unused otherwise.
 
+    Returns
+    -------
+    Controller
+        A new controller: the paper's PD, critically damped computed torque on
+        ``nominal_model``, or a sliding-mode variant of ``gains``.
+
     Raises
     ------
     DataError

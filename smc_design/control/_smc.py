@@ -125,6 +125,18 @@ def claimed_band(gains: GainDesign, variant: str) -> tuple[float, ...]:
     The boundary-layer ``smc`` claims ``existence_band`` (inside its layer it is continuous
     and claims nothing); every other variant, and ``smc`` of gains without a layer, the
     sampled band of the relay (docs/method.md §9.2, §9.9). rad/s (m/s).
+
+    Parameters
+    ----------
+    gains : GainDesign
+        The designed gains (axes in hierarchy order).
+    variant : str
+        The law run: ``"smc"``, ``"smc-deadzone"`` or ``"smc-plain"``.
+
+    Returns
+    -------
+    tuple of float
+        The band of each axis, rad/s (m/s), in the order of ``gains.axes``.
     """
     if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER:
         return tuple(a.existence_band for a in gains.axes)

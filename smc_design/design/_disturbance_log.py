@@ -167,6 +167,13 @@ def estimate_disturbance(
         Butterworth cut-off on the output, Hz (default IDIM's, fs/10); at least 5x the
         closed-loop bandwidth.
 
+    Returns
+    -------
+    DisturbanceEstimate
+        F(t) of the log (units of k·u) with its nominal bounds, the widening for the J/B box and
+        the margin, the resulting ``F_min``, ``F_max``, and the log's rates (``qd_max``,
+        ``qdd_max``) and position range.
+
     Raises
     ------
     DataError
@@ -221,6 +228,29 @@ def disturbance_plant(
     source: str = "the log",
 ) -> tuple[PlantDescription, tuple[DisturbanceEstimate, ...]]:
     """The plant description of every logged axis (matched to the model by name).
+
+    Parameters
+    ----------
+    logs : sequence of AxisLog
+        Logs of the axes doing their work (see :func:`estimate_disturbance`).
+    model : IdentifiedModel
+        The identified model; it needs an axis of each log's name.
+    sigma : float
+        Half-width of the J/B box in standard errors.
+    margin : float
+        Margin on both sides of each bound, as a share of its span (>= 0).
+    cutoff_hz : float, optional
+        Butterworth cut-off on the output, Hz (default IDIM's, fs/10).
+    source : str
+        Name of the logs in messages.
+
+    Returns
+    -------
+    plant : PlantDescription
+        One plant axis per log, in the order of ``logs`` (F bounds from the log, J/B range from
+        the model).
+    estimates : tuple of DisturbanceEstimate
+        The estimated F(t) of each axis with the bounds taken from it.
 
     Raises
     ------

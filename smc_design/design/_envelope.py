@@ -560,6 +560,11 @@ def with_friction_reversal(
     reversal_speed : sequence of float
         Per axis, the ``|dq_d|`` below which the velocity may reverse, rad/s (m/s), >= 0.
 
+    Returns
+    -------
+    DisturbanceEnvelope
+        The envelope with each axis' F range widened where the velocity may reverse.
+
     Raises
     ------
     DataError

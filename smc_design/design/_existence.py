@@ -75,6 +75,12 @@ def term_bounds(
         (min, max) of the inertia (kg·m² or kg) and the damping (N·m·s/rad or N·s/m).
     s_gain : float
         K of the term ``-K·s``, V per rad/s (m/s); it adds ``k·K`` to the damping of the s² term.
+
+    Returns
+    -------
+    TermBounds
+        The worst-case bounds of the c, alpha, beta and gamma inequalities over the box, in the
+        units of the gains.
     """
     (j_min, j_max), (b_min, b_max) = J_range, B_range
     return TermBounds(
@@ -158,6 +164,12 @@ def existence_terms(
     M1 : array_like, optional
         Overrides the Eq. 14 constant (e.g. to test M1d); by default M1L when ``s·e > 0`` and
         M1S otherwise. All arguments broadcast together.
+
+    Returns
+    -------
+    ExistenceTerms
+        The terms ``c``, ``alpha``, ``f``, ``beta`` and ``gamma`` of ``J·s·ṡ``, broadcast
+        together; each negative is sufficient for the existence condition.
     """
     J, B = np.asarray(J, dtype=float), np.asarray(B, dtype=float)
     e, de = np.asarray(e, dtype=float), np.asarray(de, dtype=float)

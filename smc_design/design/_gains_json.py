@@ -78,6 +78,19 @@ MARGIN_TOLERANCE = 1e-9
 def load_gains(path: str | Path, *, replay: bool = False) -> GainDesign:
     """Read and validate a gains.json file, Eq. 15 re-checked (see :func:`gains_from_dict`).
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The gains.json file.
+    replay : bool
+        Load gains that violate Eq. 15 as they are, each violation a warning of the design
+        (:func:`smcid.smc_design.workflows._sweep.load_for_replay`), instead of refusing them.
+
+    Returns
+    -------
+    GainDesign
+        The switching gains of every axis, in hierarchy order.
+
     Raises
     ------
     DataError
@@ -103,6 +116,12 @@ def gains_from_dict(data: Any, *, source: str = "gains", replay: bool = False) -
         The gains are replayed against the existence condition on purpose (a sweep of M1d or
         of the dead zone): each violation becomes a warning of the returned design
         (``"replayed against Eq. 15: ..."``) instead of an error.
+
+    Returns
+    -------
+    GainDesign
+        The gains of every axis in file (hierarchy) order; with ``replay``, each violated
+        inequality added to its ``warnings``.
 
     Raises
     ------

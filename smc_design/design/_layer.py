@@ -89,6 +89,14 @@ def design_layer(axis: AxisGains, settings: LayerSettings) -> tuple[BoundaryLaye
     settings : LayerSettings
         Inertia, rates and the layer's settings.
 
+    Returns
+    -------
+    layer : BoundaryLayer
+        The layer: width ``phi`` (rad/s or m/s), slope and ``rho``.
+    estimate : LoadEstimate
+        The at-rest load integrator: gain ``ki``, clamp ``[w_min, w_max]``, start value ``w0``
+        and resolution.
+
     Raises
     ------
     DesignInfeasibleError

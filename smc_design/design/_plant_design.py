@@ -70,7 +70,20 @@ class PlantDesign:
 
 
 def plant_envelope(axis: PlantAxis) -> AxisEnvelope:
-    """The :class:`AxisEnvelope` of one described axis (module notes; units of the plant)."""
+    """The :class:`AxisEnvelope` of one described axis (module notes; units of the plant).
+
+    Parameters
+    ----------
+    axis : PlantAxis
+        One described axis: F bounds (units of k·u), rate limits ``qd_max`` (rad/s, m/s) and
+        ``qdd_max`` (rad/s², m/s²), ``F_rest``, ``dF_dq_max`` and the J range.
+
+    Returns
+    -------
+    AxisEnvelope
+        The envelope from the axis' F bounds at the corners of its velocity and acceleration
+        limits.
+    """
     dqd = axis.qd_max * _CORNERS[:, 0]
     ddqd = axis.qdd_max * _CORNERS[:, 1]
     return AxisEnvelope.from_bounds(
@@ -120,6 +133,12 @@ def design_for_plant(
         K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10).
     source : str
         The plant's file name for messages.
+
+    Returns
+    -------
+    PlantDesign
+        The gains (``design``), the envelope they were designed over and the plant axes
+        designed, in the plant's order.
 
     Raises
     ------
@@ -253,6 +272,11 @@ def scara_plant_description(
         path).
     trajectory, payload_max_kg, params
         As :func:`~smcid.smc_design.design._scara_design.design_for_scara`.
+
+    Returns
+    -------
+    PlantDescription
+        The four axes of the robot, in hierarchy order.
     """
     params = load_scara_params() if params is None else params
     if len(model.axes) != len(AXIS_NAMES):

@@ -106,6 +106,12 @@ def design_for_scara(
         differencing); the law then ignores the count flicker near rest (docs/method.md
         §9.13), in [1, MAX_ENCODER_COUNTS]. None: an ideal measurement.
 
+    Returns
+    -------
+    ScaraDesign
+        The gains of the designed axes (``design``) and the disturbance envelope they were
+        designed over.
+
     Raises
     ------
     DataError

@@ -498,6 +498,12 @@ def design_gains(
         One for every axis, or one per axis (e.g. per-axis actuator limits); all must require
         the same margin, the design's one.
 
+    Returns
+    -------
+    GainDesign
+        The gains of every axis in hierarchy order (first axis highest), the margin required,
+        and the design's warnings.
+
     Raises
     ------
     DesignInfeasibleError

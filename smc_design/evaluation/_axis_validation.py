@@ -257,6 +257,12 @@ def validate_plant(
     source : str
         The plant's file name for messages.
 
+    Returns
+    -------
+    PlantValidationReport
+        The plant, the trajectory, every nominal run with its simulation, the Monte-Carlo
+        spreads (when run), the existence grid and the hold time (s).
+
     Raises
     ------
     DataError

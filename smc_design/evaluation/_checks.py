@@ -61,7 +61,20 @@ class ComparisonCheck:
 
 
 def comparison_checks(report: Any) -> tuple[ComparisonCheck, ...]:
-    """Every check of the module docstring the report's runs allow, in trajectory order."""
+    """Every check of the module docstring the report's runs allow, in trajectory order.
+
+    Parameters
+    ----------
+    report : ValidationReport
+        The validation: its ``runs`` (trajectory, payload in kg, controller) and, when it ran,
+        its ``monte_carlo`` summary.
+
+    Returns
+    -------
+    tuple of ComparisonCheck
+        The paper's and the chattering checks of each trajectory (payloads in increasing order),
+        then the Monte-Carlo checks; a check whose runs are missing is left out.
+    """
     by_key = {(r.trajectory, r.payload_kg, r.controller): r for r in report.runs}
     checks: list[ComparisonCheck] = []
     for traj in dict.fromkeys(r.trajectory for r in report.runs):

@@ -413,6 +413,14 @@ def joint_metrics(
         Per gains axis, the band of ``|s|`` outside which the discrete existence condition is
         checked (rad/s or m/s); default the gains' ``sampled_band`` (a law claims its own, see
         :func:`smcid.smc_design.control._smc.claimed_band`).
+
+    Returns
+    -------
+    RunMetrics
+        Per axis the largest and RMS error (rad or m), the TV rate, sign changes per s, the
+        high-frequency energy ratio, the share of samples violating the existence condition
+        and the reaching time (s); the end-effector largest and RMS error in mm (None without
+        ``ee_error_m``).
     """
     t = np.asarray(result.t_s, dtype=float)
     q, qd = _rows(result.q, "q"), _rows(result.qd, "qd")

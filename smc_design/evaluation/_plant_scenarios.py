@@ -75,6 +75,11 @@ def stroke_for(qd_max: float, qdd_max: float, span: float | None) -> Stroke:
 def plant_moves(plant: PlantDescription) -> Trajectory:
     """Out-and-back moves on every axis at the plant's rates, inside its ranges (module notes).
 
+    Parameters
+    ----------
+    plant : PlantDescription
+        The plant: each axis' velocity and acceleration limits and, where given, its range.
+
     Returns
     -------
     Trajectory
@@ -153,6 +158,17 @@ def random_walk_disturbance(
     seeds: Sequence[int],
 ) -> SequenceDisturbance:
     """Seeded random walks folded into each axis' range, one run per seed (module notes).
+
+    Parameters
+    ----------
+    f_min, f_max : sequence of float
+        Each axis' range of F (units of k·u), min <= max.
+    n_samples : int
+        Samples per run.
+    ts_s : float
+        Sample period, s.
+    seeds : sequence of int
+        One run per seed.
 
     Returns
     -------

@@ -125,6 +125,12 @@ def simulate_axes(
     quantization : sequence of float or None, optional
         Encoder step per axis, rad or m (None: the true state is measured).
 
+    Returns
+    -------
+    AxesRun
+        Time (s), series of shape (n_batch, n_axes, n) (``q``, ``dq``, ``u``, ``F``) and the
+        reference (n_axes, n) (``qd``, ``dqd``, ``ddqd``), with the sample period and axis names.
+
     Raises
     ------
     DataError

@@ -429,7 +429,25 @@ def simulate_axis_batch(
 
 
 def simulate_axis(plant: AxisPlant, u_test: Any, *, seed: int = 0, **options: Any) -> AxisRun:
-    """One run of :func:`simulate_axis_batch` (same options); series of shape (n,)."""
+    """One run of :func:`simulate_axis_batch` (same options); series of shape (n,).
+
+    Parameters
+    ----------
+    plant : AxisPlant
+        The simulated axis.
+    u_test : array_like
+        Test signal added to the loop's output, input units, shape (n,).
+    seed : int
+        Seed of the encoder noise.
+    **options
+        Keyword options of :func:`simulate_axis_batch` (``fs_hz``, ``loop``, ``q_ref``,
+        ``q0``, ``encoder_step``, ...), except ``seeds``.
+
+    Returns
+    -------
+    AxisRun
+        The run; series of shape (n,).
+    """
     return simulate_axis_batch(plant, u_test, seeds=(seed,), **options).run(0)
 
 

@@ -153,6 +153,16 @@ class PlantDescription:
 def load_plant(path: str | Path) -> PlantDescription:
     """Read and validate a plant.json file.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The plant.json file.
+
+    Returns
+    -------
+    PlantDescription
+        Every axis of the plant, in file order (hierarchy order, first axis highest).
+
     Raises
     ------
     DataError
@@ -166,7 +176,20 @@ def load_plant(path: str | Path) -> PlantDescription:
 
 
 def plant_from_dict(data: Any, *, source: str = "plant") -> PlantDescription:
-    """Build a :class:`PlantDescription` from parsed plant.json (``source`` names it in errors)."""
+    """Build a :class:`PlantDescription` from parsed plant.json (``source`` names it in errors).
+
+    Parameters
+    ----------
+    data : dict
+        Parsed plant.json (schema ``smcid.plant/1``).
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    PlantDescription
+        Every axis of the plant, in the order given.
+    """
     doc = read_document(data, schema=SCHEMA, source=source)
     return PlantDescription(axes=read_axes(doc, _axis))
 

@@ -54,7 +54,21 @@ class Pose:
 
 
 def forward_kinematics(params: ScaraParams, q: np.ndarray) -> Pose:
-    """Tool pose of joint positions ``q`` (rad, rad, m, rad), shape (4,) or (4, n)."""
+    """Tool pose of joint positions ``q`` (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Parameters
+    ----------
+    params : ScaraParams
+        The robot's geometry (link lengths, m; ``z_top_m``, m).
+    q : array_like
+        Joint positions (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Returns
+    -------
+    Pose
+        ``x_m``, ``y_m``, ``z_m`` (m) and ``phi_rad`` (rad): floats for q of shape (4,), arrays of
+        shape (n,) for (4, n).
+    """
     q = np.asarray(q, dtype=float)
     if q.shape[:1] != (4,):
         raise DataError(f"q shape {q.shape} must be (4,) or (4, n)")
@@ -103,6 +117,12 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
     elbow : {"right", "left"}
         "right": θ2 > 0 (the elbow lies to the right of the base-to-tool line seen from above).
 
+    Returns
+    -------
+    numpy.ndarray
+        Joint positions (rad, rad, m, rad), shape (4,) for a pose of floats or (4, n) for
+        arrays of n.
+
     Raises
     ------
     DataError
@@ -138,7 +158,21 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
 
 
 def jacobian(params: ScaraParams, q: np.ndarray) -> np.ndarray:
-    """d[x, y, z, φ]/dq at ``q`` (4,) or (4, n): shape (4, 4) or (4, 4, n)."""
+    """d[x, y, z, φ]/dq at ``q`` (4,) or (4, n): shape (4, 4) or (4, 4, n).
+
+    Parameters
+    ----------
+    params : ScaraParams
+        The robot's geometry (link lengths, m).
+    q : array_like
+        Joint positions (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (4, 4) or (4, 4, n): rows x, y, z (m per rad or m per m) and φ (rad per rad),
+        columns the joints.
+    """
     q = np.asarray(q, dtype=float)
     l1, l2 = params.link_length_m[:2]
     q12 = q[0] + q[1]

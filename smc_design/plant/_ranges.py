@@ -135,6 +135,12 @@ def travel_report(q: Any, ranges: Any, names: Sequence[str]) -> TravelReport:
         Limits, shape (n_axes, 2), same units.
     names : sequence of str
         Axis names, one per row.
+
+    Returns
+    -------
+    TravelReport
+        Per axis (:class:`AxisTravel`), the lowest and highest position of the run (rad, m)
+        with the joint's limits; ``inside`` tells whether every joint stayed in its range.
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
     limits = check_ranges(ranges, len(names))

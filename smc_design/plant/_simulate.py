@@ -312,7 +312,20 @@ _PARALLEL_MIN_BATCH = 64
 
 
 def encoder_quantization(model: ScaraModel, counts_per_motor_rev: int = 8192) -> np.ndarray:
-    """Joint-side encoder step (rad / m) of a motor encoder with ``counts_per_motor_rev`` counts."""
+    """Joint-side encoder step (rad / m) of a motor encoder with ``counts_per_motor_rev`` counts.
+
+    Parameters
+    ----------
+    model : ScaraModel
+        The robot (its ``params.gear_ratio``: motor rad per joint rad, per m on axis 3).
+    counts_per_motor_rev : int
+        Encoder counts per motor revolution (>= 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (4,): the joint-side step of each axis, rad (m on axis 3).
+    """
     if counts_per_motor_rev < 1:
         raise DataError(f"counts_per_motor_rev={counts_per_motor_rev} must be >= 1")
     return 2.0 * np.pi / (counts_per_motor_rev * model.params.gear_ratio)
@@ -401,6 +414,18 @@ def simulate_batch(
     Same options as :func:`simulate`; the controller is called once per sample with arrays of
     shape (n_batch, 4) and must return voltages of that shape. ``q0``/``dq0`` may be (4,) or
     (n_batch, 4). The voltage limit defaults to the first model's.
+
+    Parameters
+    ----------
+    models : sequence of ScaraModel
+        The robots, one per run.
+    controller : Controller
+        Called with arrays of shape (n_batch, 4); returns voltages, V, of that shape.
+    trajectory : Trajectory
+        The reference, the same for every robot.
+    **options
+        :class:`SimulationOptions` (``ts_s``, ``substeps``, ``t_end_s``, ``q0``, ``dq0``,
+        ``quantization``, ``u_limit_v``).
 
     Returns
     -------

@@ -148,6 +148,13 @@ def quintic_joint(
         Start and end joints, rad / m.
     duration_s : float
         Move time, s.
+    name : str
+        Name of the trajectory.
+
+    Returns
+    -------
+    Trajectory
+        The move, named ``name``, held at ``q1`` after ``duration_s``.
     """
     q0 = _joint_vector(q0, "q0")
     q1 = _joint_vector(q1, "q1")
@@ -181,6 +188,14 @@ def cartesian_line(
         Move time, s.
     elbow : {"right", "left"}
         Arm configuration kept along the line.
+    name : str
+        Name of the trajectory.
+
+    Returns
+    -------
+    Trajectory
+        Joint positions (rad, m) reaching the line at each instant, named ``name``, held at p1
+        after ``duration_s``.
 
     Raises
     ------
@@ -233,6 +248,11 @@ def paper_trajectory(name: str, params: ScaraParams | None = None) -> Trajectory
     name : {"paper-sim", "paper-exp"}
     params : ScaraParams, optional
         Robot parameters (default: the project's parameter file).
+
+    Returns
+    -------
+    Trajectory
+        The move in joint space (rad, m), named ``name``.
     """
     if name not in PAPER_TRAJECTORIES:
         raise DataError(f"trajectory name={name!r} must be one of {list(PAPER_TRAJECTORIES)}")
@@ -263,6 +283,19 @@ def paper_trajectory(name: str, params: ScaraParams | None = None) -> Trajectory
 
 def load_trajectory(name_or_path: str | Path, params: ScaraParams | None = None) -> Trajectory:
     """A built-in move by name (``paper-sim``, ``paper-exp``) or a trajectory CSV file.
+
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        A built-in move (``"paper-sim"``, ``"paper-exp"``) or a trajectory CSV file.
+    params : ScaraParams, optional
+        The robot whose joint ranges a file's move must stay within (default: the project's
+        parameter file).
+
+    Returns
+    -------
+    Trajectory
+        The desired joint positions (rad, m), velocities and accelerations for all t >= 0.
 
     Raises
     ------
@@ -454,6 +487,19 @@ def hold_axes(trajectory: Trajectory, held: Sequence[int]) -> Trajectory:
     The move of an experiment that drives some axes only (the paper's §4 drives axes 1 and 2):
     the held joints' reference is their position at t = 0 with zero velocity and acceleration.
     The name is kept, so runs on the held move report the move they came from.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The move.
+    held : sequence of int
+        Joint indices 0..3 to hold (empty: ``trajectory`` itself).
+
+    Returns
+    -------
+    Trajectory
+        The same name and duration (s), the held joints at their start position (rad, m) with
+        zero velocity and acceleration; the description names the held axes.
 
     Raises
     ------

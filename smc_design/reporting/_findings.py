@@ -104,6 +104,12 @@ def sign_off_checks(
         Each axis must pass identification's quality check (fit, relative standard errors).
     compare : CompareResult, optional
         ``smcid compare``'s residual test: every axis' residuals white.
+
+    Returns
+    -------
+    tuple of Check
+        Each check with its measured value, target, whether it passed and advice when it did
+        not.
     """
     checks = [_margin_check(design), *_simulation_checks(design, validation, params)]
     if validation.monte_carlo is not None:

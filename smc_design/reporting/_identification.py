@@ -120,6 +120,19 @@ class CompareResult:
 def read_compare(data: Any, *, source: str = "compare.json") -> CompareResult:
     """Validate a parsed compare.json (schema ``smcid.compare/1``) into a CompareResult.
 
+    Parameters
+    ----------
+    data : dict
+        Parsed compare.json.
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    CompareResult
+        Per axis, the force and simulation fits (%) and the residual test (the share of lags
+        outside the 99 % bands, and whether the residual is white).
+
     Raises
     ------
     DataError

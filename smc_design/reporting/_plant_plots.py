@@ -157,6 +157,11 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
         Runs and their simulations.
     gains : GainDesign
         Slopes, ε and dead zones per axis.
+
+    Returns
+    -------
+    dict of str to PlotHandle
+        The drawn figures by file-name stem.
     """
     names = [a.name for a in report.plant.axes]
     linear = [a.linear for a in report.plant.axes]
@@ -272,6 +277,11 @@ def plot_sweep_tradeoff(
         Per swept axis: linear (error drawn in mm) or rotary (mrad).
     ax : sequence of two Axes, optional
         A new figure if None.
+
+    Returns
+    -------
+    PlotHandle
+        The figure, its axes and the lines drawn (in drawing order).
     """
     if ax is None:
         figure = Figure(figsize=(10.0, 4.2), layout="constrained")

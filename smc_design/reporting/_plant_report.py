@@ -125,6 +125,11 @@ def write_plant_report(
         identification section.
     progress : callable, optional
         ``progress("figures", done, total)`` once the figures are drawn.
+
+    Returns
+    -------
+    ReportFiles
+        Paths of the HTML, its Markdown twin and the PNGs.
     """
     html_path = Path(html_path)
     document = plant_report_document(

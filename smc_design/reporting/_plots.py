@@ -173,6 +173,11 @@ def plot_end_effector_error(
         Robot parameters for the forward kinematics.
     ax : Axes, optional
         A new figure if None.
+
+    Returns
+    -------
+    PlotHandle
+        The figure, its axes and the lines drawn (in drawing order).
     """
     if ax is None:
         panel = new_figure(3.2).subplots()
@@ -303,6 +308,11 @@ def plot_control_input(
         labels; V on every axis if None.
     ax : Axes or sequence of Axes, optional
         One per drawn axis; a new figure if None (``zoom_s`` applies only then).
+
+    Returns
+    -------
+    PlotHandle
+        The figure, its axes and the lines drawn (in drawing order).
     """
     zoom_axes: tuple[Axes, ...] = ()
     if ax is None and zoom_s:
@@ -405,6 +415,11 @@ def plot_phase_plane(
         layout, where only axis 3 (``axis_index`` 2) is linear.
     ax : Axes, optional
         A new figure if None.
+
+    Returns
+    -------
+    PlotHandle
+        The figure, its axes and the lines drawn (in drawing order).
     """
     if ax is None:
         panel = new_figure(4.2).subplots()
@@ -495,6 +510,11 @@ def plot_envelope_series(
         Axis-label units per axis.
     ax : sequence of Axes, optional
         One per axis; a new figure if None.
+
+    Returns
+    -------
+    PlotHandle
+        The figure, its axes and the lines drawn (in drawing order).
     """
     n_axes = len(f_min)
     axes = _axes(ax, n_axes)
@@ -526,6 +546,22 @@ def validation_figure_makers(
 
     Drawing one figure at a time keeps one figure in memory, and lets a caller report
     progress. See :func:`validation_figures` for what the figures are.
+
+    Parameters
+    ----------
+    report : ValidationReport
+        The validation (its runs and simulations).
+    gains : GainDesign
+        The designed gains (input units, phase-plane slopes).
+    params : ScaraParams
+        Robot geometry for the end-effector error.
+
+    Returns
+    -------
+    dict of str to callable
+        By file-name stem (``tracking_errors_<tag>``, ``ee_error_<tag>``, ``control_input_<tag>``
+        and, where an SMC variant ran, ``chattering_<tag>`` and ``phase_plane_<tag>``), a
+        function of no argument that draws the figure and returns its :class:`PlotHandle`.
     """
     groups: dict[tuple[str, float], dict[str, Any]] = {}
     for run, sim in zip(report.runs, report.simulations, strict=True):

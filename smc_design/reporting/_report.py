@@ -214,6 +214,32 @@ def write_design_report(
     ``payloads_kg`` (kg) on ``trajectory`` (a built-in name or a trajectory file), without
     Monte Carlo, and passes everything to :func:`write_report`; ``progress`` also hears
     ``("simulations", done, total)`` after each run. Other parameters as there.
+
+    Parameters
+    ----------
+    design : GainDesign
+        The designed gains.
+    envelope : DisturbanceEnvelope
+        The disturbance envelope the design used.
+    html_path : path
+        Where to write the HTML; the Markdown twin and the PNGs go beside it.
+    model : IdentifiedModel, optional
+        The identified model behind the gains (the report's identification evidence).
+    trajectory : str
+        A built-in move or a trajectory file.
+    payloads_kg : sequence of float
+        Payloads validated, kg.
+    params : ScaraParams, optional
+        Robot geometry (default: the project's parameter file).
+    compare : CompareResult, optional
+        The residual test of ``smcid compare``.
+    progress : callable, optional
+        ``progress(stage, done, total)``, stage ``"simulations"`` or ``"figures"``.
+
+    Returns
+    -------
+    ReportFiles
+        Paths of the HTML, its Markdown twin and the PNGs.
     """
     validation = validate(
         design,

@@ -437,6 +437,11 @@ def write_experiment(
     signal_path : path, optional
         Also write the played signal (or protocol) as a ``signal.json`` (what ``smcid identify
         --excitation`` reads).
+
+    Returns
+    -------
+    ExperimentFiles
+        The paths written: the log, the sidecar and, with ``signal_path``, the signal.
     """
     csv_path = Path(csv_path)
     json_path = csv_path.with_suffix(".json") if json_path is None else Path(json_path)
@@ -484,6 +489,12 @@ def true_model(
         Sampling rate recorded in the model, Hz.
     n_samples : int
         Number of samples recorded in the model.
+
+    Returns
+    -------
+    IdentifiedModel
+        The four axes (``method="reference"``) in physical units, with the input in V (k the
+        drive gain, N·m/V or N/V), fit 100 %.
     """
     if not (math.isfinite(rel_stderr) and rel_stderr >= 0.0):
         raise DataError(f"rel_stderr={rel_stderr} must be a finite number >= 0")

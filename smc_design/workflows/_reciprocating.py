@@ -101,6 +101,29 @@ def protocol_for_axis(
     ``periods`` replaces the plan's number of test-signal periods (a shorter or longer run of
     the same strokes, speed and amplitude).
 
+    Parameters
+    ----------
+    model : ScaraModel
+        The simulated robot.
+    axis : str
+        ``"axis1"`` .. ``"axis4"``.
+    counts_per_motor_rev : int or None
+        Motor encoder counts per revolution; the speed is moved off the encoder grid. None for
+        an ideal encoder.
+    gains : PDGains, optional
+        PD gains of the loop (default :func:`paper_pd_gains` at ``fs_hz``).
+    fs_hz : float
+        Sample rate, Hz.
+    periods : int, optional
+        Test-signal periods (default the plan's).
+
+    Returns
+    -------
+    protocol : ReciprocatingProtocol
+        The strokes, speed and test signal (amplitude in V) of the axis.
+    q0 : numpy.ndarray
+        Start pose, shape (4,), rad / m: the axis at the bottom of its stroke.
+
     Raises
     ------
     DataError
@@ -245,6 +268,27 @@ def run_protocol_batch(
     """:func:`run_protocol_experiment` once per seed, simulated as one batch.
 
     Each seed draws its own start within an encoder count and its own measurement noise.
+
+    Parameters
+    ----------
+    model : ScaraModel
+        The "true" plant.
+    protocol : ReciprocatingProtocol
+        The protocol (:func:`protocol_for_axis`).
+    axis : str
+        ``"axis1"`` .. ``"axis4"``.
+    q0 : array (4,)
+        Start pose, rad / m (each seed moves the excited axis by a random part of one encoder
+        count).
+    seeds : sequence of int
+        One run per seed (at least one).
+    gains, position_noise, velocity_noise, counts_per_motor_rev, substeps
+        As :func:`run_protocol_experiment`.
+
+    Returns
+    -------
+    tuple of AxisExperiment
+        One experiment per seed, in the order of ``seeds``.
     """
     if axis not in AXIS_NAMES:
         raise DataError(f"axis={axis!r} must be one of {list(AXIS_NAMES)}")

@@ -112,6 +112,16 @@ def load_for_replay(path: str | Path) -> GainDesign:
     The explicit entry point for gains that are run on purpose although the designer would
     not choose them (the paper's own tables, a hand-tuned M1d): validation and sweeps of such
     a file go through here.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The gains.json file.
+
+    Returns
+    -------
+    GainDesign
+        The gains as written; each violated inequality is one of its ``warnings``.
     """
     return load_gains(path, replay=True)
 
@@ -122,6 +132,20 @@ def replay_warnings(design: GainDesign, reference: GainDesign | None = None) -> 
     Every Eq. 15 inequality and M1d's at-rest rows must keep the design's required margin;
     against a ``reference`` design (the one a sweep started from) a dead zone D narrower than
     its own no longer holds the zone relay's excursion.
+
+    Parameters
+    ----------
+    design : GainDesign
+        The gains to be run.
+    reference : GainDesign, optional
+        The design ``design`` was derived from (a sweep's start), whose dead zones D it is
+        checked against.
+
+    Returns
+    -------
+    list of str
+        One line per margin below the design's required one and per narrowed dead zone;
+        empty when the designer would choose these gains.
     """
     found = []
     for axis in design.axes:
@@ -198,6 +222,12 @@ def sweep(
         The robot's runs (as :func:`~smcid.smc_design.evaluation._validation.validate`).
     source : str
         The plant's file name for messages.
+
+    Returns
+    -------
+    SweepResult
+        The parameter swept, whether relative, the axes swept, the controller run, where it ran
+        (the robot or the plant) and one point per value.
 
     Raises
     ------

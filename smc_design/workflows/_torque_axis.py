@@ -273,7 +273,24 @@ def _recovery_time(t_s: np.ndarray, error: np.ndarray) -> float:
 def torque_axis_example(
     axis: TorqueAxis = TorqueAxis(), *, n_draws: int = 20, seed: int = 16
 ) -> tuple[TorqueAxisRow, ...]:
-    """Both designs (best slope without the term in s; c = 15 with it) under both laws."""
+    """Both designs (best slope without the term in s; c = 15 with it) under both laws.
+
+    Parameters
+    ----------
+    axis : TorqueAxis
+        The example axis (SI units, rad).
+    n_draws : int
+        Seeded draws of J, B and the load the designs are run on.
+    seed : int
+        Seed of the draws.
+
+    Returns
+    -------
+    tuple of TorqueAxisRow
+        Four rows: each design (the best slope without the term in s, and c = 15 with it)
+        under ``"smc-plain"`` then ``"smc"``, with their errors (rad), chattering and recovery
+        time (s) over the draws.
+    """
     draws = draw_axes(axis, n_draws, seed)
     slow = design_torque_axis(axis, c=axis.best_slow_slope(), s_gain=0.0)
     fast = design_torque_axis(axis, c=FAST_SLOPE, s_gain="auto")
