@@ -146,6 +146,33 @@ def design_for_plant(
         An axis missing from the model or the plant, units that disagree, bad options.
     DesignInfeasibleError
         An inequality cannot hold on some axis.
+
+    Examples
+    --------
+    A linear axis of 5.5 kg and 60 N·s/m (±3σ: 5.2..5.8 kg, 57..63 N·s/m), 20 N/V, on the
+    plant of docs/commands.md; the default slope is half of B_min/J_max, J_max the plant's
+    J range widened by the box's half-width: 0.5 · 57 / (7.0 + 0.3) ≈ 3.904 1/s.
+
+    >>> import json, pathlib, tempfile
+    >>> from smcid.identify import load_model
+    >>> from smcid.smc_design import design_for_plant, plant_from_dict
+    >>> axis = {"name": "slide", "method": "reference", "k": 20.0, "J": 5.5, "J_stderr": 0.1,
+    ...         "B": 60.0, "B_stderr": 1.0, "Fc": 3.0, "Fc_stderr": None, "offset": 0.0,
+    ...         "offset_stderr": None, "delay_s": 0.0, "fit_percent": None, "fs_hz": 1000.0,
+    ...         "n_samples": 0, "units": {"J": "kg", "B": "N*s/m", "Fc": "N", "offset": "N"},
+    ...         "warnings": []}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "model.json"
+    >>> _ = path.write_text(json.dumps({"schema": "smcid.model/1", "axes": [axis]}))
+    >>> plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [
+    ...     {"name": "slide", "linear": True, "F_min": -9.0, "F_max": 9.0, "qd_max": 0.4,
+    ...      "qdd_max": 2.0, "u_max": 10.0, "range": [0.0, 0.5], "force_unit": "N",
+    ...      "J_range": [4.0, 7.0]}]})
+    >>> result = design_for_plant(load_model(path), plant)
+    >>> gains = result.design.axes[0]
+    >>> gains.name, round(gains.c, 3), result.design.warnings
+    ('slide', 3.904, ())
+    >>> all(r.margin >= result.design.margin for r in gains.inequalities() if r.margin is not None)
+    True
     """
     pairs, warnings = _matched_axes(model, plant, axes, source)
     warnings.extend(filter(None, (_load_range_warning(m, p, sigma, source) for m, p in pairs)))

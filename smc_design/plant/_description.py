@@ -189,6 +189,15 @@ def plant_from_dict(data: Any, *, source: str = "plant") -> PlantDescription:
     -------
     PlantDescription
         Every axis of the plant, in the order given.
+
+    Examples
+    --------
+    >>> from smcid.smc_design import plant_from_dict
+    >>> plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [
+    ...     {"name": "slide", "linear": True, "F_min": -9.0, "F_max": 9.0, "qd_max": 0.4,
+    ...      "qdd_max": 2.0, "u_max": 10.0, "range": [0.0, 0.5], "force_unit": "N"}]})
+    >>> [(a.name, a.F_min, a.F_max) for a in plant.axes]
+    [('slide', -9.0, 9.0)]
     """
     doc = read_document(data, schema=SCHEMA, source=source)
     return PlantDescription(axes=read_axes(doc, _axis))
