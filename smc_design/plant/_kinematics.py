@@ -128,6 +128,20 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
     DataError
         ``elbow`` is not one of the valid names, or a target lies outside the reach
         ``|l1 − l2|`` ≤ r ≤ l1 + l2 or the quill stroke 0 ≤ d3 ≤ l3 (the message names the target).
+
+    Examples
+    --------
+    The joints of a pose reached with the elbow right (θ2 > 0) come back:
+
+    >>> import numpy as np
+    >>> from smcid.smc_design import forward_kinematics, inverse_kinematics, load_scara_params
+    >>> params = load_scara_params()
+    >>> q = np.array([0.3, 0.8, 0.05, 0.2])
+    >>> pose = forward_kinematics(params, q)
+    >>> round(float(pose.z_m), 6), round(float(pose.phi_rad), 6)
+    (0.35, 0.9)
+    >>> bool(np.allclose(inverse_kinematics(params, pose), q))
+    True
     """
     if elbow not in ELBOWS:
         raise DataError(f"elbow={elbow!r} must be one of {list(ELBOWS)}")
