@@ -269,7 +269,13 @@ class AxisModel(ParameterView):
 
 @dataclass(frozen=True)
 class IdentifiedModel:
-    """All identified axes of one robot; ``to_dict()`` is model.json."""
+    """All identified axes of one robot; ``to_dict()`` is model.json.
+
+    Attributes
+    ----------
+    axes : tuple of AxisModel
+        The identified axes, in file order (names unique); :meth:`axis` finds one by name.
+    """
 
     axes: tuple[AxisModel, ...]
 
