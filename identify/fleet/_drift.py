@@ -108,7 +108,29 @@ class Series:
 
 @dataclass(frozen=True)
 class Alarm:
-    """A detected change of one parameter of one robot's axis."""
+    """A detected change of one parameter of one robot's axis.
+
+    Attributes
+    ----------
+    robot, model, axis : str
+        The robot, its robot model and the axis.
+    parameter : str
+        ``"J"``, ``"B"``, ``"Fc"`` or ``"offset"``.
+    direction : str
+        ``"increase"`` or ``"decrease"``.
+    onset, alarm_at : str
+        ``recorded_at`` (ISO 8601, UTC) of the log where the change is estimated to start and of
+        the log that raised the alarm.
+    baseline : float
+        The series' baseline (median of its first logs), in ``unit``.
+    size : float
+        Mean of the estimates from the onset to the alarm minus the baseline, in ``unit``.
+    size_percent : float or None
+        ``size`` in % of ``|baseline|`` for J, B and Fc (None for the offset, or a zero
+        baseline).
+    unit : str
+        The parameter's unit.
+    """
 
     robot: str
     model: str
@@ -166,7 +188,21 @@ class Scatter:
 
 @dataclass(frozen=True)
 class DriftReport:
-    """The drift analysis of a fleet database."""
+    """The drift analysis of a fleet database.
+
+    Attributes
+    ----------
+    series : tuple of Series
+        Every (robot, axis, parameter) series with its baseline and detector run.
+    scatter : tuple of Scatter
+        The fleet scatter per (model, axis, parameter).
+    alarms : tuple of Alarm
+        The alarms, by alarm time, robot, axis and parameter.
+    baseline_logs : int
+        Logs of each series whose median is its baseline.
+    flagged, unreadable : int
+        Database rows left out: flagged by the quality checks, and not finite numbers.
+    """
 
     series: tuple[Series, ...]
     scatter: tuple[Scatter, ...]

@@ -56,7 +56,15 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class LogTask:
-    """One log to identify: where it is, whose it is, and how its model is identified."""
+    """One log to identify: where it is, whose it is, and how its model is identified.
+
+    Attributes
+    ----------
+    entry : ManifestEntry
+        The manifest's line: path, robot, time, notes.
+    model : ModelConfig
+        The robot's model in fleet.json: columns, units and identification options.
+    """
 
     entry: ManifestEntry
     model: ModelConfig

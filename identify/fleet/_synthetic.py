@@ -86,6 +86,21 @@ class Drift:
 
     ``kind="ramp"`` grows linearly from 0 at ``start_day`` to ``size`` at ``end_day`` (and
     stays); ``kind="step"`` jumps to ``size`` at ``start_day``.
+
+    Attributes
+    ----------
+    robot, axis : str
+        The robot and the axis that drifts.
+    parameter : str
+        The parameter that changes: ``"J"``, ``"B"``, ``"Fc"`` or ``"offset"``.
+    kind : str
+        ``"ramp"`` or ``"step"``.
+    start_day : float
+        Day the change starts (ramp) or happens (step).
+    size : float
+        Final change as a fraction of the nominal value (0.1: +10 %).
+    end_day : float or None
+        Day a ramp reaches ``size`` (None for a step).
     """
 
     robot: str
