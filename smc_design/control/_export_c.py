@@ -245,6 +245,19 @@ class CompiledController:
 
     Use :func:`compile_controller` to build one. ``library`` is the loaded ``ctypes.CDLL``
     (extra sources compiled alongside are reachable through it).
+
+    Attributes
+    ----------
+    library : ctypes.CDLL
+        The loaded shared library.
+    path : pathlib.Path
+        Its file.
+    n_axes : int
+        Axes of the controller.
+    real : str
+        ``"double"`` or ``"float"``: the ``SMCID_REAL`` it was built with.
+    dtype : numpy.dtype
+        The NumPy type of ``real``.
     """
 
     def __init__(self, library: ctypes.CDLL, path: Path) -> None:

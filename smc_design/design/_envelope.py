@@ -194,6 +194,23 @@ class DisturbanceEnvelope:
 
     ``t_s`` runs through the moves one after the other (each next move starts one step after
     the previous one ends); ``trajectory_name`` joins their names with "+", ``moves`` lists them.
+
+    Attributes
+    ----------
+    axes : tuple of AxisEnvelope
+        The envelope of each axis (units of k·u).
+    t_s : numpy.ndarray
+        The time grid of the F series, s.
+    payloads_kg : tuple of float
+        The payload grid, kg.
+    trajectory_name : str
+        The moves' names joined with "+".
+    sigma : float
+        Half-width of the J/B box in standard errors.
+    error_allowance : float
+        Tracking-error allowance as a share of each envelope's span.
+    moves : tuple of str
+        The moves covered.
     """
 
     axes: tuple[AxisEnvelope, ...]

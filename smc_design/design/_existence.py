@@ -118,6 +118,12 @@ class ExistenceTerms:
 
     Units of k·u times those of s (N·m·rad/s, or V·rad/s per unit input). Arrays broadcast
     from the arguments of :func:`existence_terms`.
+
+    Attributes
+    ----------
+    c, alpha, f, beta, gamma : numpy.ndarray
+        The s² term, and the terms of the gains phi_alpha (in e), phi_f (the disturbance),
+        phi_beta (in dq_d) and phi_gamma (in ddq_d).
     """
 
     c: np.ndarray

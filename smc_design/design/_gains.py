@@ -78,6 +78,11 @@ class Branches:
     ``pos`` is used when the switching product (``s·e``, ``s·dq_d``, ``s·ddq_d`` or ``s``) is
     positive, ``neg`` when it is negative. Units are those of the gain (V per unit of the
     signal it multiplies).
+
+    Attributes
+    ----------
+    pos, neg : float
+        The gain where the switching product is positive and where it is negative.
     """
 
     pos: float
@@ -95,6 +100,15 @@ class ContinuousDeadZone:
     ``phi_f = center - sign(s)·M(D) + M2·|e|`` with ``M(D) = ML`` for ``D <= DL``, ``MH`` for
     ``D >= DH`` and linear in between (continuous, monotone). ``center`` (V) is the middle of the
     envelope's at-rest part divided by k; MH, ML in V; DH, DL in the units of Eq. 16's D.
+
+    Attributes
+    ----------
+    MH, ML : float
+        Largest and smallest switching magnitude, V.
+    DH, DL : float
+        Distances D of Eq. 16 above which M is MH and below which it is ML.
+    center : float
+        Middle of the envelope's at-rest part divided by k, V.
     """
 
     MH: float
@@ -215,7 +229,25 @@ class BandRates:
 
 @dataclass(frozen=True)
 class InequalityRow:
-    """One sufficient inequality of Eq. 15, its worst-case bound, the chosen value and margin."""
+    """One sufficient inequality of Eq. 15, its worst-case bound, the chosen value and margin.
+
+    Attributes
+    ----------
+    axis : str
+        Axis name.
+    term : str
+        The gain: ``"c"``, ``"alpha"``, ``"beta"``, ``"gamma"``, ``"M1L"``, ``"M1S"`` or ``"MH"``.
+    branch : str
+        The branch of the switching function (``"se_pos"``, ``"s_neg"``, ..., ``"all"`` for c).
+    inequality : str
+        The inequality as text (``"phi_beta < B/k"``).
+    bound : float
+        Its worst-case bound over the J/B box, in the gain's unit.
+    value : float
+        The designed value.
+    margin : float or None
+        Slack over ``|bound|`` (negative when violated); None where the bound is 0.
+    """
 
     axis: str
     term: str
@@ -438,6 +470,15 @@ class GainDesign:
     """The switching gains of every axis, in hierarchy order (first axis highest).
 
     ``to_dict()`` is gains.json (schema ``smcid.gains/1``).
+
+    Attributes
+    ----------
+    axes : tuple of AxisGains
+        The gains of each axis, in hierarchy order.
+    margin : float
+        The relative margin every inequality of Eq. 15 was designed with.
+    warnings : tuple of str
+        What the design could not do as asked, or gains replayed against Eq. 15.
     """
 
     axes: tuple[AxisGains, ...]

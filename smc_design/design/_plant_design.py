@@ -57,6 +57,15 @@ class PlantDesign:
 
     ``plant`` holds the designed axes only, in hierarchy order; ``warnings`` repeats the
     design's (axes of the model the plant does not name come first).
+
+    Attributes
+    ----------
+    design : GainDesign
+        The gains of the designed axes.
+    envelope : DisturbanceEnvelope
+        The envelope they were designed over.
+    plant : PlantDescription
+        The designed axes of the plant.
     """
 
     design: GainDesign

@@ -48,7 +48,15 @@ MAX_REVERSAL_PASSES = 6
 
 @dataclass(frozen=True, eq=False)
 class ScaraDesign:
-    """A gain design on the built-in SCARA plant with the envelope it was made from."""
+    """A gain design on the built-in SCARA plant with the envelope it was made from.
+
+    Attributes
+    ----------
+    design : GainDesign
+        The gains of the designed axes.
+    envelope : DisturbanceEnvelope
+        The envelope they were designed over.
+    """
 
     design: GainDesign
     envelope: DisturbanceEnvelope

@@ -30,6 +30,13 @@ class RelayCoupling:
 
     ``inner``: from their continuous dead zones' inner relays (magnitude ML); DL holds it.
     ``zone``: from their discrete dead zones' relays (half their M1d jump); D holds it.
+
+    Attributes
+    ----------
+    inner : float
+        Amplitude of s the inner relays excite, rad/s (m/s).
+    zone : float
+        Amplitude of s the discrete dead zones' relays excite, rad/s (m/s).
     """
 
     inner: float = 0.0

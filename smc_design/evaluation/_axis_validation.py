@@ -78,7 +78,19 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class PlantRun:
-    """One controller under one disturbance on the nominal plant, and its metrics."""
+    """One controller under one disturbance on the nominal plant, and its metrics.
+
+    Attributes
+    ----------
+    controller : str
+        The controller run.
+    trajectory : str
+        The move's name.
+    disturbance : str
+        The disturbance applied.
+    metrics : RunMetrics
+        What the run measured.
+    """
 
     controller: str
     trajectory: str
@@ -141,6 +153,23 @@ class PlantValidationReport:
     """Every nominal run, the Monte-Carlo spreads, the existence grid and the checks.
 
     ``simulations[i]`` is the run behind ``runs[i]`` (for plots; not in ``to_dict``).
+
+    Attributes
+    ----------
+    plant : PlantDescription
+        The plant validated on.
+    trajectory : Trajectory
+        The moves run.
+    runs : tuple of PlantRun
+        Every nominal run.
+    simulations : tuple of AxesRun
+        The run behind each of ``runs``.
+    monte_carlo : dict or None
+        The Monte-Carlo spreads (None without Monte Carlo).
+    grid : tuple of GridCheck
+        The discrete existence condition per axis and law over the grid.
+    hold_s : float
+        Time at rest after the moves (the chattering window), s.
     """
 
     plant: PlantDescription

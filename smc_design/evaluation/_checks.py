@@ -39,6 +39,19 @@ class ComparisonCheck:
     """One comparison figure measured against its target.
 
     ``measured`` and ``target`` are in the unit the description names (mm, 1/s, or a ratio).
+
+    Attributes
+    ----------
+    trajectory : str
+        The move the runs compared followed.
+    payload_kg : float
+        Their payload, kg.
+    description : str
+        What is compared, naming the unit.
+    measured, target : float
+        The figure and its target.
+    passed : bool
+        The figure meets its target.
     """
 
     trajectory: str

@@ -289,6 +289,25 @@ class RunMetrics:
     Per-axis tuples are in axis order; errors in rad (m for a linear axis), TV rate in V/s,
     rates in 1/s, times in s. The end-effector figures are None for a plant without
     kinematics.
+
+    Attributes
+    ----------
+    ee_max_error_mm, ee_rms_error_mm : float or None
+        Largest and RMS end-effector error, mm.
+    max_error, rms_error : tuple of float
+        Largest and RMS ``|e|`` per axis, rad (m).
+    tv_rate : tuple of float
+        Total variation rate of the input per axis over the steady window, V/s.
+    sign_changes_per_s : tuple of float
+        Sign changes per s of the input minus its low-passed value, over the steady window.
+    hf_energy_ratio : tuple of float
+        Share of the input's power in 50-500 Hz, over the steady window.
+    existence_violation_fraction : tuple of float or None
+        Among the samples outside the band the law claims, the share where the discrete
+        existence condition fails.
+    reaching_time_s : tuple of float or None
+        Time from which ``|s| <= eps`` holds for the rest of the run, s (None: outside at the
+        end).
     """
 
     ee_max_error_mm: float | None

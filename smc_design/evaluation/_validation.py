@@ -93,6 +93,19 @@ class ValidationRun:
 
     ``final_error`` is ``|e|`` per axis at the last sample of the run (rad or m; not in
     validation.json), for the rest check.
+
+    Attributes
+    ----------
+    controller, trajectory : str
+        The controller and the move.
+    payload_kg : float
+        The payload, kg.
+    metrics : RunMetrics
+        What the run measured.
+    travel : TravelReport or None
+        The joints' travel against their ranges.
+    final_error : tuple of float
+        ``|e|`` per axis at the last sample, rad (m).
     """
 
     controller: str
@@ -226,6 +239,23 @@ class ValidationReport:
     ``simulations[i]`` is the run behind ``runs[i]`` (kept for plots; not in ``to_dict``).
     ``axis_names`` and ``rest_loaded`` (the axes whose design carries a load at rest) serve the
     rest check; ``warnings`` are the moves' and runs' rate exceedances (messages).
+
+    Attributes
+    ----------
+    runs : tuple of ValidationRun
+        Every nominal run.
+    monte_carlo : MonteCarloSummary or None
+        The Monte-Carlo summary (None without Monte Carlo).
+    simulations : tuple of SimulationResult
+        The run behind each of ``runs``.
+    hold_s : float
+        Time at rest after the moves, s.
+    axis_names : tuple of str
+        Axis names.
+    rest_loaded : tuple of bool
+        Per axis, whether its design carries a load at rest.
+    warnings : tuple of str
+        Rate exceedances of the moves and runs.
     """
 
     runs: tuple[ValidationRun, ...]

@@ -129,7 +129,13 @@ class PlantAxis:
 @dataclass(frozen=True)
 class PlantDescription:
     """Every axis of a plant, in hierarchy order (the first axis highest); ``to_dict()`` is
-    plant.json."""
+    plant.json.
+
+    Attributes
+    ----------
+    axes : tuple of PlantAxis
+        The axes, in hierarchy order.
+    """
 
     axes: tuple[PlantAxis, ...]
 

@@ -27,7 +27,15 @@ ELBOWS = ("right", "left")
 
 @dataclass(frozen=True)
 class Pose:
-    """Tool pose: position in m, angle φ in rad; floats or arrays (time on the last axis)."""
+    """Tool pose: position in m, angle φ in rad; floats or arrays (time on the last axis).
+
+    Attributes
+    ----------
+    x_m, y_m, z_m : float or numpy.ndarray
+        Tool position, m.
+    phi_rad : float or numpy.ndarray
+        Tool angle φ, rad.
+    """
 
     x_m: np.ndarray | float
     y_m: np.ndarray | float

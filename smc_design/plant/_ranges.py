@@ -78,7 +78,13 @@ class AxisTravel:
 
 @dataclass(frozen=True)
 class TravelReport:
-    """The travel of every joint of a run against its range."""
+    """The travel of every joint of a run against its range.
+
+    Attributes
+    ----------
+    axes : tuple of AxisTravel
+        Each joint's extremes and range.
+    """
 
     axes: tuple[AxisTravel, ...]
 

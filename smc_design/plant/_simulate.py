@@ -135,6 +135,20 @@ class BatchSimulationResult(_Series):
     """Runs of many robots on one reference: series (n_batch, 4, n); reference (4, n).
 
     ``payload_kg`` is an array (n_batch,); the other attributes as :class:`SimulationResult`.
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        (n,) sample times, s.
+    q, dq, u : numpy.ndarray
+        (n_batch, 4, n) joint positions (rad / m), velocities (rad/s / m/s) and held command
+        voltages (V).
+    qd, dqd, ddqd : numpy.ndarray
+        (4, n) reference at the samples.
+    payload_kg : numpy.ndarray
+        (n_batch,) payload of each robot, kg.
+    ts_s, substeps, u_limit_v, trajectory, joint_range
+        As :class:`SimulationResult`.
     """
 
     @property

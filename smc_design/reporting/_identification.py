@@ -49,6 +49,17 @@ class TruthValue:
 
     ``stderr`` is the estimate's one-sigma standard error (None: unknown); both values are
     in ``unit``.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter's name.
+    estimate, truth : float
+        The estimate and the true value, in ``unit``.
+    stderr : float or None
+        The estimate's standard error.
+    unit : str
+        The parameter's unit.
     """
 
     parameter: str
@@ -108,7 +119,13 @@ class AxisCompare:
 
 @dataclass(frozen=True)
 class CompareResult:
-    """The residual test of ``smcid compare`` (compare.json)."""
+    """The residual test of ``smcid compare`` (compare.json).
+
+    Attributes
+    ----------
+    axes : tuple of AxisCompare
+        Per axis, the force and simulation fits (%) and the residual test.
+    """
 
     axes: tuple[AxisCompare, ...]
 

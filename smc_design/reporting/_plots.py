@@ -58,7 +58,17 @@ ZOOM_S = 0.02
 
 @dataclass(frozen=True)
 class PlotHandle:
-    """What a plot function drew: the figure, its axes and the lines (in drawing order)."""
+    """What a plot function drew: the figure, its axes and the lines (in drawing order).
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure drawn on.
+    axes : tuple of matplotlib.axes.Axes
+        Its axes.
+    lines : tuple of matplotlib.lines.Line2D
+        The lines, in drawing order.
+    """
 
     figure: Figure
     axes: tuple[Axes, ...]

@@ -90,7 +90,15 @@ _FIGURE_CAPTIONS = {
 
 @dataclass(frozen=True)
 class ReportFiles:
-    """Paths the report wrote: the HTML, the Markdown twin and the PNGs beside it."""
+    """Paths the report wrote: the HTML, the Markdown twin and the PNGs beside it.
+
+    Attributes
+    ----------
+    html_path, markdown_path : pathlib.Path
+        The HTML report and its Markdown twin.
+    image_paths : tuple of pathlib.Path
+        The PNGs beside them.
+    """
 
     html_path: Path
     markdown_path: Path

@@ -114,7 +114,22 @@ class AxisScore(ParameterView):
 
 @dataclass(frozen=True)
 class DemoResult:
-    """What the demo did and measured; ``files`` are relative to ``out_dir``."""
+    """What the demo did and measured; ``files`` are relative to ``out_dir``.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        Where the demo wrote its files.
+    scores : tuple of AxisScore
+        Each identified axis against the virtual robot's truth.
+    validation : dict
+        The demo's trajectory, payloads (kg) and the end-effector max error (mm) per
+        controller and payload.
+    comparison : Comparison
+        The identified model against fresh logs of its axes (not those it was fitted to).
+    files : tuple of str
+        The files written, relative to ``out_dir``.
+    """
 
     out_dir: Path
     scores: tuple[AxisScore, ...]

@@ -81,6 +81,21 @@ class SweepResult:
     """Every point of a sweep, with what was swept and where it ran.
 
     ``to_dict()`` is sweep.json (schema ``smcid.sweep/1``).
+
+    Attributes
+    ----------
+    param : str
+        ``"M1d"`` or ``"D"``.
+    relative : bool
+        The values are multiples of the design's own.
+    axes : tuple of str
+        The axes swept.
+    controller : str
+        The law run.
+    runs_on : str
+        ``"scara"`` (the built-in robot) or ``"plant"`` (a described plant).
+    points : tuple of SweepPoint
+        One point per value.
     """
 
     param: str
