@@ -466,10 +466,12 @@ def bode_plots(
     ----------
     logs : tuple of AxisLog
         Validated logs; each axis name must be in ``model`` (and in ``reference`` if given).
-    model, reference : IdentifiedModel
-        Identified and reference models (reference optional).
+    model : IdentifiedModel
+        The identified model.
     excitation : ExcitationSignal, optional
         The periodic excitation of the logs, if any.
+    reference : IdentifiedModel, optional
+        A reference model drawn beside it (e.g. the simulation's truth).
     reference_label : str
         Legend name of the reference model.
 
