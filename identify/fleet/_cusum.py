@@ -202,6 +202,17 @@ def false_alarm_probability(
     float
         The probability (0..1) that the two-sided CUSUM alarms at least once by the ``n``-th
         estimate when the true value never moves.
+
+    Examples
+    --------
+    The detector's own settings (h = 5) meet the target of docs/fleet.md, at most 1e-4 per series
+    over the 40 logs monitored after a 20-log baseline; h = 4 would not:
+
+    >>> from smcid.identify.fleet import false_alarm_probability
+    >>> 5e-5 < false_alarm_probability(40) < 1e-4
+    True
+    >>> false_alarm_probability(40, h=4.0) > 1e-4
+    True
     """
     variance = baseline_variance(baseline_logs)
     return float(alarm_probability(np.zeros(n), baseline_variance=variance, **options)[-1])
