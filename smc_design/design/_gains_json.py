@@ -129,6 +129,37 @@ def gains_from_dict(data: Any, *, source: str = "gains", replay: bool = False) -
         Wrong schema or convention, a missing key or a value out of range (names ``source``,
         the axis and the key); without ``replay``, the first violated inequality with its
         numbers.
+
+    Examples
+    --------
+    A design's own gains.json reads back; a gain moved past its Eq. 15 bound is refused, or
+    with ``replay`` kept with the violation as a warning:
+
+    >>> import copy, json, pathlib, tempfile
+    >>> from smcid.identify import load_model
+    >>> from smcid.smc_design import design_for_plant, gains_from_dict, plant_from_dict
+    >>> axis = {"name": "slide", "method": "reference", "k": 20.0, "J": 5.5, "J_stderr": 0.1,
+    ...         "B": 60.0, "B_stderr": 1.0, "Fc": 3.0, "Fc_stderr": None, "offset": 0.0,
+    ...         "offset_stderr": None, "delay_s": 0.0, "fit_percent": None, "fs_hz": 1000.0,
+    ...         "n_samples": 0, "units": {"J": "kg", "B": "N*s/m", "Fc": "N", "offset": "N"},
+    ...         "warnings": []}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "model.json"
+    >>> _ = path.write_text(json.dumps({"schema": "smcid.model/1", "axes": [axis]}))
+    >>> plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [
+    ...     {"name": "slide", "linear": True, "F_min": -9.0, "F_max": 9.0, "qd_max": 0.4,
+    ...      "qdd_max": 2.0, "u_max": 10.0, "range": [0.0, 0.5], "force_unit": "N"}]})
+    >>> data = design_for_plant(load_model(path), plant).design.to_dict()
+    >>> gains_from_dict(data).axes[0].name
+    'slide'
+    >>> bad = copy.deepcopy(data)
+    >>> bad["axes"][0]["beta"]["s_dqd_pos"] = 3.0  # past phi_beta < B_min/k = 57 / 20 = 2.85
+    >>> try:
+    ...     gains_from_dict(bad)
+    ... except ValueError as exc:
+    ...     print(exc)
+    gains: axis 'slide': Eq. 15 phi_beta < B/k (beta_s_dqd_pos) fails over the file's J/B box ...
+    >>> gains_from_dict(bad, replay=True).warnings[0].startswith("replayed against Eq. 15")
+    True
     """
     doc = read_document(data, schema=SCHEMA, source=source)
     convention = doc.data.get("convention")

@@ -155,6 +155,16 @@ def read_compare(data: Any, *, source: str = "compare.json") -> CompareResult:
     DataError
         Wrong schema, a missing key or a value of the wrong type; the message names the file,
         the axis and the key.
+
+    Examples
+    --------
+    >>> from smcid.smc_design import read_compare
+    >>> result = read_compare({"schema": "smcid.compare/1", "axes": [
+    ...     {"name": "axis1", "force_fit_percent": 97.2, "simulation_fit_percent": None,
+    ...      "residual": {"white": True, "autocorrelation_outside_99": 0.0,
+    ...                   "input_crosscorrelation_outside_99": 0.05}}]})
+    >>> [(a.name, a.force_fit_percent, a.white) for a in result.axes]
+    [('axis1', 97.2, True)]
     """
     doc = read_document(data, schema=COMPARE_SCHEMA, source=source)
 
