@@ -308,7 +308,7 @@ def load_model(path: str | Path) -> IdentifiedModel:
     Returns
     -------
     IdentifiedModel
-        Its axes, in file order; keys written before they existed take their defaults
+        Its axes, in file order; an optional key an older file lacks takes its default
         (``input_timing`` ``"held"``).
 
     Raises

@@ -247,8 +247,9 @@ def disturbance_plant(
     Returns
     -------
     plant : PlantDescription
-        One plant axis per log, in the order of ``logs`` (F bounds from the log, J/B range from
-        the model).
+        One plant axis per log, in the order of ``logs``: the F bounds of the log (widened
+        for the model's J/B box and the margin), its largest rates and the range it
+        travelled.
     estimates : tuple of DisturbanceEstimate
         The estimated F(t) of each axis with the bounds taken from it.
 

@@ -478,7 +478,8 @@ class GainDesign:
     margin : float
         The relative margin every inequality of Eq. 15 was designed with.
     warnings : tuple of str
-        What the design could not do as asked, or gains replayed against Eq. 15.
+        What a user must read before running the gains (e.g. a slope within the margin of
+        its bound; for gains replayed against Eq. 15, every violated inequality).
     """
 
     axes: tuple[AxisGains, ...]
