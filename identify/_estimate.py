@@ -36,6 +36,8 @@ if TYPE_CHECKING:
     from ._tsp import SignalMatch, TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
+#: Axis models (:mod:`smcid.identify._rigidity`).
+MODELS = ("auto", "rigid", "two-mass")
 
 
 def identify_axis(
@@ -50,6 +52,7 @@ def identify_axis(
     asymmetric: bool = False,
     max_delay_samples: int = 0,
     input_timing: str = "held",
+    model: str = "auto",
     tolerance: Tolerance | None = None,
 ) -> AxisModel:
     """Identify ``J q'' + B q' + Fc sign(q') + offset = k u`` for one axis.
@@ -88,6 +91,14 @@ def identify_axis(
         ``"held"`` (u[n] held over the sample: force (u[n-1] + u[n]) / 2 at t_n) or
         ``"sample"`` (force k u[n] at t_n, textbook IDIM); recorded in the model. The
         compression fit models the held input exactly, so it always records ``"held"``.
+    model : str
+        ``"auto"`` (default), ``"rigid"`` or ``"two-mass"``: the axis model of a compressed
+        response (a TSP or reciprocating-protocol log). ``"auto"`` takes the two-mass model
+        (an anti-resonance/resonance pair) only when a likelihood-ratio test against the rigid
+        fit finds the pair significant and material (:mod:`smcid.identify._rigidity`); the
+        rigid fit's own adequacy (its chi-square, an acausal delay) is checked either way
+        (``diagnostics.rigidity``; a failure is exit 3 in the CLI). An IDIM fit is rigid:
+        ``"two-mass"`` with it is an error.
     tolerance : Tolerance, optional
         IDIM's sensitivity check: moves within it do not fail (default 1 % of J and B, and of
         the RMS force for Fc and offset; :class:`smcid.identify._tolerance.Tolerance`).
@@ -120,6 +131,8 @@ def identify_axis(
         raise DataError(f"cutoff_hz={cutoff_hz} must be in (0, fs/2 = {0.5 * log.fs_hz:g}) Hz")
     if zero_velocity is not None and not 0 <= zero_velocity < math.inf:
         raise DataError(f"zero_velocity={zero_velocity} must be a finite number >= 0")
+    if model not in MODELS:
+        raise DataError(f"model={model!r} must be one of {', '.join(MODELS)}")
     try:
         family = friction_family(friction)
     except ValueError as exc:
@@ -129,8 +142,12 @@ def identify_axis(
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         _check_time_unit(log, excitation)
-        return _closed_loop_axis(log, excitation, k=k, friction=fitted, family=family, units=units)
+        return _closed_loop_axis(
+            log, excitation, k=k, friction=fitted, family=family, units=units, model=model
+        )
     chosen, reason, match = _choose(method, log, excitation)
+    if chosen == "idim" and model == "two-mass":
+        raise _no_two_mass(log, reason)
     choice = None
     if chosen == "sigcomp":
         result, chosen, reason = _compression(
@@ -183,15 +200,24 @@ def identify_axis(
     diagnostics = {**result.diagnostics(), **_doubts(log)}
     if choice is not None:
         diagnostics["cutoff_choice"] = choice.to_dict()
+    _check_finite(log.name, result)
+    step = None
+    if chosen == "sigcomp":
+        from ._flexible import tsp_flexibility
+
+        step = tsp_flexibility(log, excitation, result, k=k, model=model)
+        diagnostics["rigidity"] = step.check.to_dict()
+        warnings += step.notes
+    elif model == "two-mass":
+        raise _no_two_mass(log, reason)
     friction_block = result.friction() if isinstance(result, IdimResult) else None
     if friction_block is None and fitted:
-        friction_block = _coulomb_block(result.parameters)
+        friction_block = _coulomb_block(result.parameters if step is None else step.parameters)
         if family not in ("coulomb", "auto"):
             warnings.append(
                 f"friction={family!r} applies to the inverse-model fit; the {chosen} fit "
                 f"models Coulomb friction and offset only"
             )
-    _check_finite(log.name, result)
     warnings = tuple(warnings)
     if chosen == "idim" or getattr(result, "velocity_reverses", False):
         warnings, diagnostics = _with_rest_check(
@@ -201,9 +227,9 @@ def identify_axis(
         name=log.name,
         method=chosen,
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=result.parameters if step is None else step.parameters,
+        delay_s=result.delay_s if step is None else step.delay_s,
+        fit_percent=result.fit_percent if step is None else step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
@@ -212,7 +238,17 @@ def identify_axis(
         diagnostics=diagnostics,
         input_timing=timing,
         input_unit=log.input_unit,
+        flexible=None if step is None else step.flexible,
         friction=friction_block,
+    )
+
+
+def _no_two_mass(log: AxisLog, reason: str) -> DataError:
+    """``model="two-mass"`` for an axis IDIM identifies (docs/identification.md)."""
+    return DataError(
+        f"axis {log.name!r}: --model two-mass needs a compressed response (a log of the "
+        f"test signal or of the reciprocating protocol); this axis was identified by IDIM "
+        f"({reason}), whose rows carry the motor's inverse dynamics only"
     )
 
 
@@ -286,12 +322,15 @@ def _closed_loop_axis(
     friction: bool,
     family: str,
     units: dict[str, str],
+    model: str,
 ) -> AxisModel:
     """The model of a reciprocating-protocol log (:mod:`smcid.identify._closed_loop`)."""
     from ._closed_loop import identify_closed_loop
+    from ._flexible import closed_loop_flexibility
 
     result = identify_closed_loop(log, protocol, k=k, friction=friction)
     _check_finite(log.name, result)
+    step = closed_loop_flexibility(log, protocol, result, k=k, model=model)
     used = result.used_periods
     reason = (
         f"reciprocating protocol found at sample {result.start}: indirect closed-loop "
@@ -309,17 +348,18 @@ def _closed_loop_axis(
         name=log.name,
         method="sigcomp",
         k=k,
-        parameters=result.parameters,
-        delay_s=result.delay_s,
-        fit_percent=result.fit_percent,
+        parameters=step.parameters,
+        delay_s=step.delay_s,
+        fit_percent=step.fit_percent,
         fs_hz=log.fs_hz,
         n_samples=log.n_samples,
         units=units,
-        warnings=warnings,
+        warnings=(*warnings, *step.notes),
         method_reason=reason,
-        diagnostics={**result.diagnostics(), **_doubts(log)},
+        diagnostics={**result.diagnostics(), **_doubts(log), "rigidity": step.check.to_dict()},
         input_unit=log.input_unit,
-        friction=_coulomb_block(result.parameters) if friction else None,
+        flexible=step.flexible,
+        friction=_coulomb_block(step.parameters) if friction else None,
     )
 
 
