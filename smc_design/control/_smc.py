@@ -152,6 +152,21 @@ def claimed_band(gains: GainDesign, variant: str, *, measured: bool = False) -> 
     (docs/method.md §9.2, §9.9, §9.15). ``measured``: the law reads a described axis'
     quantized encoder, and a variant that differences it claims its band widened by what
     the reading can be off in s, ``(1/Ts + c/2)·δ``. rad/s (m/s).
+
+    Parameters
+    ----------
+    gains : GainDesign
+        The designed gains (axes in hierarchy order).
+    variant : str
+        The law run: ``"smc"``, ``"smc-deadzone"`` or ``"smc-plain"``.
+    measured : bool
+        The law reads a quantized encoder (each axis' ``measurement.encoder_step``): a
+        differencing variant's band is widened by ``(1/Ts + c/2)·δ``.
+
+    Returns
+    -------
+    tuple of float
+        The band of each axis, rad/s (m/s), in the order of ``gains.axes``.
     """
     if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER:
         return tuple(a.existence_band for a in gains.axes)

@@ -194,6 +194,23 @@ class DisturbanceEnvelope:
 
     ``t_s`` runs through the moves one after the other (each next move starts one step after
     the previous one ends); ``trajectory_name`` joins their names with "+", ``moves`` lists them.
+
+    Attributes
+    ----------
+    axes : tuple of AxisEnvelope
+        The envelope of each axis (units of k·u).
+    t_s : numpy.ndarray
+        The time grid of the F series, s.
+    payloads_kg : tuple of float
+        The payload grid, kg.
+    trajectory_name : str
+        The moves' names joined with "+".
+    sigma : float
+        Half-width of the J/B box in standard errors.
+    error_allowance : float
+        Tracking-error allowance as a share of each envelope's span.
+    moves : tuple of str
+        The moves covered.
     """
 
     axes: tuple[AxisEnvelope, ...]
@@ -559,6 +576,11 @@ def with_friction_reversal(
         The plant's ``v_eps`` per axis (rad/s or m/s, > 0), as in ``tanh(dq/v_eps)``.
     reversal_speed : sequence of float
         Per axis, the ``|dq_d|`` below which the velocity may reverse, rad/s (m/s), >= 0.
+
+    Returns
+    -------
+    DisturbanceEnvelope
+        The envelope with each axis' F range widened where the velocity may reverse.
 
     Raises
     ------

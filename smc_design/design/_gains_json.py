@@ -81,6 +81,19 @@ MARGIN_TOLERANCE = 1e-9
 def load_gains(path: str | Path, *, replay: bool = False) -> GainDesign:
     """Read and validate a gains.json file, Eq. 15 re-checked (see :func:`gains_from_dict`).
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The gains.json file.
+    replay : bool
+        Load gains that violate Eq. 15 as they are, each violation a warning of the design
+        (:func:`smcid.smc_design.workflows._sweep.load_for_replay`), instead of refusing them.
+
+    Returns
+    -------
+    GainDesign
+        The switching gains of every axis, in hierarchy order.
+
     Raises
     ------
     DataError
@@ -107,12 +120,49 @@ def gains_from_dict(data: Any, *, source: str = "gains", replay: bool = False) -
         of the dead zone): each violation becomes a warning of the returned design
         (``"replayed against Eq. 15: ..."``) instead of an error.
 
+    Returns
+    -------
+    GainDesign
+        The gains of every axis in file (hierarchy) order; with ``replay``, each violated
+        inequality added to its ``warnings``.
+
     Raises
     ------
     DataError
         Wrong schema or convention, a missing key or a value out of range (names ``source``,
         the axis and the key); without ``replay``, the first violated inequality with its
         numbers.
+
+    Examples
+    --------
+    A design's own gains.json reads back; a gain moved past its Eq. 15 bound is refused, or
+    with ``replay`` kept with the violation as a warning:
+
+    >>> import copy, json, pathlib, tempfile
+    >>> from smcid.identify import load_model
+    >>> from smcid.smc_design import design_for_plant, gains_from_dict, plant_from_dict
+    >>> axis = {"name": "slide", "method": "reference", "k": 20.0, "J": 5.5, "J_stderr": 0.1,
+    ...         "B": 60.0, "B_stderr": 1.0, "Fc": 3.0, "Fc_stderr": None, "offset": 0.0,
+    ...         "offset_stderr": None, "delay_s": 0.0, "fit_percent": None, "fs_hz": 1000.0,
+    ...         "n_samples": 0, "units": {"J": "kg", "B": "N*s/m", "Fc": "N", "offset": "N"},
+    ...         "warnings": []}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "model.json"
+    >>> _ = path.write_text(json.dumps({"schema": "smcid.model/1", "axes": [axis]}))
+    >>> plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [
+    ...     {"name": "slide", "linear": True, "F_min": -9.0, "F_max": 9.0, "qd_max": 0.4,
+    ...      "qdd_max": 2.0, "u_max": 10.0, "range": [0.0, 0.5], "force_unit": "N"}]})
+    >>> data = design_for_plant(load_model(path), plant).design.to_dict()
+    >>> gains_from_dict(data).axes[0].name
+    'slide'
+    >>> bad = copy.deepcopy(data)
+    >>> bad["axes"][0]["beta"]["s_dqd_pos"] = 3.0  # past phi_beta < B_min/k = 57 / 20 = 2.85
+    >>> try:
+    ...     gains_from_dict(bad)
+    ... except ValueError as exc:
+    ...     print(exc)
+    gains: axis 'slide': Eq. 15 phi_beta < B/k (beta_s_dqd_pos) fails over the file's J/B box ...
+    >>> gains_from_dict(bad, replay=True).warnings[0].startswith("replayed against Eq. 15")
+    True
     """
     doc = read_document(data, schema=SCHEMA, source=source)
     convention = doc.data.get("convention")

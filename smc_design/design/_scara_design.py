@@ -52,7 +52,15 @@ MAX_REVERSAL_PASSES = 6
 
 @dataclass(frozen=True, eq=False)
 class ScaraDesign:
-    """A gain design on the built-in SCARA plant with the envelope it was made from."""
+    """A gain design on the built-in SCARA plant with the envelope it was made from.
+
+    Attributes
+    ----------
+    design : GainDesign
+        The gains of the designed axes.
+    envelope : DisturbanceEnvelope
+        The envelope they were designed over.
+    """
 
     design: GainDesign
     envelope: DisturbanceEnvelope
@@ -109,6 +117,12 @@ def design_for_scara(
         Counts per motor revolution of the position encoders the law will read (velocity by
         differencing); the law then ignores the count flicker near rest (docs/method.md
         §9.13), in [1, MAX_ENCODER_COUNTS]. None: an ideal measurement.
+
+    Returns
+    -------
+    ScaraDesign
+        The gains of the designed axes (``design``) and the disturbance envelope they were
+        designed over.
 
     Raises
     ------
@@ -326,6 +340,11 @@ def scara_plant_description(
         path).
     trajectory, payload_max_kg, params
         As :func:`design_for_scara`.
+
+    Returns
+    -------
+    PlantDescription
+        The four axes of the robot, in hierarchy order.
     """
     params = load_scara_params() if params is None else params
     if len(model.axes) != len(AXIS_NAMES):

@@ -39,6 +39,19 @@ class ComparisonCheck:
     """One comparison figure measured against its target.
 
     ``measured`` and ``target`` are in the unit the description names (mm, 1/s, or a ratio).
+
+    Attributes
+    ----------
+    trajectory : str
+        The move the runs compared followed.
+    payload_kg : float
+        Their payload, kg.
+    description : str
+        What is compared, naming the unit.
+    measured, target : float
+        The figure and its target.
+    passed : bool
+        The figure meets its target.
     """
 
     trajectory: str
@@ -61,7 +74,20 @@ class ComparisonCheck:
 
 
 def comparison_checks(report: Any) -> tuple[ComparisonCheck, ...]:
-    """Every check of the module docstring the report's runs allow, in trajectory order."""
+    """Every check of the module docstring the report's runs allow, in trajectory order.
+
+    Parameters
+    ----------
+    report : ValidationReport
+        The validation: its ``runs`` (trajectory, payload in kg, controller) and, when it ran,
+        its ``monte_carlo`` summary.
+
+    Returns
+    -------
+    tuple of ComparisonCheck
+        The paper's and the chattering checks of each trajectory (payloads in increasing order),
+        then the Monte-Carlo checks; a check whose runs are missing is left out.
+    """
     by_key = {(r.trajectory, r.payload_kg, r.controller): r for r in report.runs}
     checks: list[ComparisonCheck] = []
     for traj in dict.fromkeys(r.trajectory for r in report.runs):

@@ -138,6 +138,12 @@ def simulate_axes(
         reads and the :class:`~smcid.smc_design.plant._instruments.Actuator` its command goes
         through (default: ideal).
 
+    Returns
+    -------
+    AxesRun
+        Time (s), series of shape (n_batch, n_axes, n) (``q``, ``dq``, ``u``, ``F``) and the
+        reference (n_axes, n) (``qd``, ``dqd``, ``ddqd``), with the sample period and axis names.
+
     Raises
     ------
     DataError

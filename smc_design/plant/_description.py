@@ -166,7 +166,13 @@ class PlantAxis:
 @dataclass(frozen=True)
 class PlantDescription:
     """Every axis of a plant, in hierarchy order (the first axis highest); ``to_dict()`` is
-    plant.json."""
+    plant.json.
+
+    Attributes
+    ----------
+    axes : tuple of PlantAxis
+        The axes, in hierarchy order.
+    """
 
     axes: tuple[PlantAxis, ...]
 
@@ -190,6 +196,16 @@ class PlantDescription:
 def load_plant(path: str | Path) -> PlantDescription:
     """Read and validate a plant.json file.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The plant.json file.
+
+    Returns
+    -------
+    PlantDescription
+        Every axis of the plant, in file order (hierarchy order, first axis highest).
+
     Raises
     ------
     DataError
@@ -203,7 +219,29 @@ def load_plant(path: str | Path) -> PlantDescription:
 
 
 def plant_from_dict(data: Any, *, source: str = "plant") -> PlantDescription:
-    """Build a :class:`PlantDescription` from parsed plant.json (``source`` names it in errors)."""
+    """Build a :class:`PlantDescription` from parsed plant.json (``source`` names it in errors).
+
+    Parameters
+    ----------
+    data : dict
+        Parsed plant.json (schema ``smcid.plant/1``).
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    PlantDescription
+        Every axis of the plant, in the order given.
+
+    Examples
+    --------
+    >>> from smcid.smc_design import plant_from_dict
+    >>> plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [
+    ...     {"name": "slide", "linear": True, "F_min": -9.0, "F_max": 9.0, "qd_max": 0.4,
+    ...      "qdd_max": 2.0, "u_max": 10.0, "range": [0.0, 0.5], "force_unit": "N"}]})
+    >>> [(a.name, a.F_min, a.F_max) for a in plant.axes]
+    [('slide', -9.0, 9.0)]
+    """
     doc = read_document(data, schema=SCHEMA, source=source)
     known_keys(doc, ("schema", "comment", "axes"))
     return PlantDescription(axes=read_axes(doc, _axis))

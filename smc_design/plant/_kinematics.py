@@ -27,7 +27,15 @@ ELBOWS = ("right", "left")
 
 @dataclass(frozen=True)
 class Pose:
-    """Tool pose: position in m, angle φ in rad; floats or arrays (time on the last axis)."""
+    """Tool pose: position in m, angle φ in rad; floats or arrays (time on the last axis).
+
+    Attributes
+    ----------
+    x_m, y_m, z_m : float or numpy.ndarray
+        Tool position, m.
+    phi_rad : float or numpy.ndarray
+        Tool angle φ, rad.
+    """
 
     x_m: np.ndarray | float
     y_m: np.ndarray | float
@@ -54,7 +62,21 @@ class Pose:
 
 
 def forward_kinematics(params: ScaraParams, q: np.ndarray) -> Pose:
-    """Tool pose of joint positions ``q`` (rad, rad, m, rad), shape (4,) or (4, n)."""
+    """Tool pose of joint positions ``q`` (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Parameters
+    ----------
+    params : ScaraParams
+        The robot's geometry (link lengths, m; ``z_top_m``, m).
+    q : array_like
+        Joint positions (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Returns
+    -------
+    Pose
+        ``x_m``, ``y_m``, ``z_m`` (m) and ``phi_rad`` (rad): floats for q of shape (4,), arrays of
+        shape (n,) for (4, n).
+    """
     q = np.asarray(q, dtype=float)
     if q.shape[:1] != (4,):
         raise DataError(f"q shape {q.shape} must be (4,) or (4, n)")
@@ -103,11 +125,31 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
     elbow : {"right", "left"}
         "right": θ2 > 0 (the elbow lies to the right of the base-to-tool line seen from above).
 
+    Returns
+    -------
+    numpy.ndarray
+        Joint positions (rad, rad, m, rad), shape (4,) for a pose of floats or (4, n) for
+        arrays of n.
+
     Raises
     ------
     DataError
         ``elbow`` is not one of the valid names, or a target lies outside the reach
         ``|l1 − l2|`` ≤ r ≤ l1 + l2 or the quill stroke 0 ≤ d3 ≤ l3 (the message names the target).
+
+    Examples
+    --------
+    The joints of a pose reached with the elbow right (θ2 > 0) come back:
+
+    >>> import numpy as np
+    >>> from smcid.smc_design import forward_kinematics, inverse_kinematics, load_scara_params
+    >>> params = load_scara_params()
+    >>> q = np.array([0.3, 0.8, 0.05, 0.2])
+    >>> pose = forward_kinematics(params, q)
+    >>> round(float(pose.z_m), 6), round(float(pose.phi_rad), 6)
+    (0.35, 0.9)
+    >>> bool(np.allclose(inverse_kinematics(params, pose), q))
+    True
     """
     if elbow not in ELBOWS:
         raise DataError(f"elbow={elbow!r} must be one of {list(ELBOWS)}")
@@ -138,7 +180,21 @@ def inverse_kinematics(params: ScaraParams, pose: Pose, *, elbow: str = "right")
 
 
 def jacobian(params: ScaraParams, q: np.ndarray) -> np.ndarray:
-    """d[x, y, z, φ]/dq at ``q`` (4,) or (4, n): shape (4, 4) or (4, 4, n)."""
+    """d[x, y, z, φ]/dq at ``q`` (4,) or (4, n): shape (4, 4) or (4, 4, n).
+
+    Parameters
+    ----------
+    params : ScaraParams
+        The robot's geometry (link lengths, m).
+    q : array_like
+        Joint positions (rad, rad, m, rad), shape (4,) or (4, n).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (4, 4) or (4, 4, n): rows x, y, z (m per rad or m per m) and φ (rad per rad),
+        columns the joints.
+    """
     q = np.asarray(q, dtype=float)
     l1, l2 = params.link_length_m[:2]
     q12 = q[0] + q[1]

@@ -78,7 +78,13 @@ class AxisTravel:
 
 @dataclass(frozen=True)
 class TravelReport:
-    """The travel of every joint of a run against its range."""
+    """The travel of every joint of a run against its range.
+
+    Attributes
+    ----------
+    axes : tuple of AxisTravel
+        Each joint's extremes and range.
+    """
 
     axes: tuple[AxisTravel, ...]
 
@@ -135,6 +141,12 @@ def travel_report(q: Any, ranges: Any, names: Sequence[str]) -> TravelReport:
         Limits, shape (n_axes, 2), same units.
     names : sequence of str
         Axis names, one per row.
+
+    Returns
+    -------
+    TravelReport
+        Per axis (:class:`AxisTravel`), the lowest and highest position of the run (rad, m)
+        with the joint's limits; ``inside`` tells whether every joint stayed in its range.
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
     limits = check_ranges(ranges, len(names))

@@ -49,6 +49,17 @@ class TruthValue:
 
     ``stderr`` is the estimate's one-sigma standard error (None: unknown); both values are
     in ``unit``.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter's name.
+    estimate, truth : float
+        The estimate and the true value, in ``unit``.
+    stderr : float or None
+        The estimate's standard error.
+    unit : str
+        The parameter's unit.
     """
 
     parameter: str
@@ -108,7 +119,13 @@ class AxisCompare:
 
 @dataclass(frozen=True)
 class CompareResult:
-    """The residual test of ``smcid compare`` (compare.json)."""
+    """The residual test of ``smcid compare`` (compare.json).
+
+    Attributes
+    ----------
+    axes : tuple of AxisCompare
+        Per axis, the force and simulation fits (%) and the residual test.
+    """
 
     axes: tuple[AxisCompare, ...]
 
@@ -120,11 +137,34 @@ class CompareResult:
 def read_compare(data: Any, *, source: str = "compare.json") -> CompareResult:
     """Validate a parsed compare.json (schema ``smcid.compare/1``) into a CompareResult.
 
+    Parameters
+    ----------
+    data : dict
+        Parsed compare.json.
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    CompareResult
+        Per axis, the force and simulation fits (%) and the residual test (the share of lags
+        outside the 99 % bands, and whether the residual is white).
+
     Raises
     ------
     DataError
         Wrong schema, a missing key or a value of the wrong type; the message names the file,
         the axis and the key.
+
+    Examples
+    --------
+    >>> from smcid.smc_design import read_compare
+    >>> result = read_compare({"schema": "smcid.compare/1", "axes": [
+    ...     {"name": "axis1", "force_fit_percent": 97.2, "simulation_fit_percent": None,
+    ...      "residual": {"white": True, "autocorrelation_outside_99": 0.0,
+    ...                   "input_crosscorrelation_outside_99": 0.05}}]})
+    >>> [(a.name, a.force_fit_percent, a.white) for a in result.axes]
+    [('axis1', 97.2, True)]
     """
     doc = read_document(data, schema=COMPARE_SCHEMA, source=source)
 

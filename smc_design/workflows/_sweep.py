@@ -81,6 +81,21 @@ class SweepResult:
     """Every point of a sweep, with what was swept and where it ran.
 
     ``to_dict()`` is sweep.json (schema ``smcid.sweep/1``).
+
+    Attributes
+    ----------
+    param : str
+        ``"M1d"`` or ``"D"``.
+    relative : bool
+        The values are multiples of the design's own.
+    axes : tuple of str
+        The axes swept.
+    controller : str
+        The law run.
+    runs_on : str
+        ``"scara"`` (the built-in robot) or ``"plant"`` (a described plant).
+    points : tuple of SweepPoint
+        One point per value.
     """
 
     param: str
@@ -112,6 +127,16 @@ def load_for_replay(path: str | Path) -> GainDesign:
     The explicit entry point for gains that are run on purpose although the designer would
     not choose them (the paper's own tables, a hand-tuned M1d): validation and sweeps of such
     a file go through here.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The gains.json file.
+
+    Returns
+    -------
+    GainDesign
+        The gains as written; each violated inequality is one of its ``warnings``.
     """
     return load_gains(path, replay=True)
 
@@ -122,6 +147,20 @@ def replay_warnings(design: GainDesign, reference: GainDesign | None = None) -> 
     Every Eq. 15 inequality and M1d's at-rest rows must keep the design's required margin;
     against a ``reference`` design (the one a sweep started from) a dead zone D narrower than
     its own no longer holds the zone relay's excursion.
+
+    Parameters
+    ----------
+    design : GainDesign
+        The gains to be run.
+    reference : GainDesign, optional
+        The design ``design`` was derived from (a sweep's start), whose dead zones D it is
+        checked against.
+
+    Returns
+    -------
+    list of str
+        One line per margin below the design's required one and per narrowed dead zone;
+        empty when the designer would choose these gains.
     """
     found = []
     for axis in design.axes:
@@ -198,6 +237,12 @@ def sweep(
         The robot's runs (as :func:`~smcid.smc_design.evaluation._validation.validate`).
     source : str
         The plant's file name for messages.
+
+    Returns
+    -------
+    SweepResult
+        The parameter swept, whether relative, the axes swept, the controller run, where it ran
+        (the robot or the plant) and one point per value.
 
     Raises
     ------
