@@ -175,7 +175,7 @@ _RECIPROCATING_OPTIONS = (
 
 def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
     """signal.csv, signal.json and the summary of a plain test signal."""
-    from smcid.sigcomp._signals import log_sweep, oatsp, signal_to_csv, signal_to_json
+    from smcid.sigcomp import log_sweep, oatsp, signal_to_csv, signal_to_json
 
     for name, flag in _RECIPROCATING_OPTIONS:
         if params[name] is not None:
@@ -221,13 +221,13 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
 
 def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any:
     """excite --resolve-hz: the period that resolves the resonance, stated on stderr."""
-    from smcid.sigcomp._resolution import DEFAULT_DAMPING, resolving_length
+    from smcid.sigcomp import RESOLUTION_DAMPING, resolving_length
 
     if params["resolve_hz"] is None:
         if params["resolve_damping"] is not None:
             raise click.UsageError("--resolve-damping applies with --resolve-hz only")
         return None
-    damping = DEFAULT_DAMPING if params["resolve_damping"] is None else params["resolve_damping"]
+    damping = RESOLUTION_DAMPING if params["resolve_damping"] is None else params["resolve_damping"]
     choice = resolving_length(
         params["resolve_hz"],
         fs_hz=params["fs_hz"],
@@ -241,7 +241,7 @@ def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any
 
 def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
     """signal.csv (time_s,u,q_ref), signal.json and the summary of the reciprocating protocol."""
-    from smcid.sigcomp._protocol import (
+    from smcid.sigcomp import (
         DEFAULT_RAMP_S,
         DEFAULT_SETTLE_S,
         protocol_to_csv,
@@ -382,7 +382,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
     from smcid._common.errors import DataError
-    from smcid.identify._logs import DEFAULT_INPUT_UNIT, OutputScale, axis_columns, read_log
+    from smcid.identify import DEFAULT_INPUT_UNIT, OutputScale, axis_columns, read_log
 
     try:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
@@ -417,7 +417,7 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
 
 def _unit_notes(columns: dict[str, Any]) -> list[str]:
     """The units a log was read in without being told (each named once)."""
-    from smcid.identify._logs import assumed_units
+    from smcid.identify import assumed_units
 
     return [
         f"Warning: {note}"
@@ -451,7 +451,7 @@ def _controllers(texts: tuple[str, ...], n_axes: int) -> list[Any] | None:
     """--controller once (every axis), once per axis, or not given (None)."""
     if not texts:
         return None
-    from smcid.identify._controller import parse_controller
+    from smcid.identify import parse_controller
 
     return [parse_controller(text) for text in _per_axis("--controller", texts, n_axes)]
 
@@ -475,7 +475,7 @@ def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list
     if path is None and sidecar is None:
         return None, []
     from smcid._common.errors import DataError
-    from smcid.sigcomp._protocol import load_excitation
+    from smcid.sigcomp import load_excitation
 
     if path is not None:
         return load_excitation(path), []
@@ -515,7 +515,7 @@ def _own_output_scales(
     once or once per axis in counts (in their order), applied to those axes only."""
     import dataclasses
 
-    from smcid.identify._logs import OutputScale
+    from smcid.identify import OutputScale
 
     per_axis = _per_axis("--output-unit", units, len(specs))
     counted = [i for i, unit in enumerate(per_axis) if unit == "counts"]
@@ -557,7 +557,7 @@ def _tolerance_option(text: str | None) -> Any:
     if text is None:
         return None
     from smcid._common.errors import DataError
-    from smcid.identify._tolerance import Tolerance
+    from smcid.identify import Tolerance
 
     try:
         return Tolerance.parse(text)
@@ -735,9 +735,7 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
 def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     """identify --pool: every run identified alike, then pooled per axis."""
     from smcid._common.verdict import Verdict
-    from smcid.identify._estimate import identify_logs
-    from smcid.identify._pool import pool_models
-    from smcid.identify._quality import quality_verdict
+    from smcid.identify import identify_logs, pool_models, quality_verdict
 
     if not opts["pool"]:
         raise click.UsageError(
@@ -788,8 +786,7 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
 
 
 def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
-    from smcid.identify._estimate import identify_logs
-    from smcid.identify._quality import quality_verdict
+    from smcid.identify import identify_logs, quality_verdict
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
@@ -819,7 +816,7 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
     )
     plots: tuple[Any, ...] = ()
     if targets:
-        from smcid.identify._bode import bode_plots  # matplotlib: imported only when plotting
+        from smcid.identify import bode_plots  # matplotlib: imported only when plotting
 
         plots = bode_plots(logs, model, excitation=excitation)
     verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
@@ -866,8 +863,7 @@ def bode(model_path: str, log_path: str, **opts: Any) -> None:
     (--excitation, or a sidecar found as identify finds it), else an H1 estimate. A JSON
     summary (file and response source per axis) goes to stdout.
     """
-    from smcid.identify._bode import bode_plots
-    from smcid.identify._model import load_model
+    from smcid.identify import bode_plots, load_model
 
     model = load_model(model_path)
     reference = load_model(opts["reference"]) if opts["reference"] else None
@@ -953,8 +949,7 @@ def compare(paths: tuple[str, ...], **opts: Any) -> None:
     paired test. Exit 3 after writing when the (best-ranked) model fails the residual test or
     its force fit is below --min-fit.
     """
-    from smcid.identify._compare import compare_models, plot_compare
-    from smcid.identify._model import load_model
+    from smcid.identify import compare_models, load_model, plot_compare
 
     model_paths = [p for p in paths if p.lower().endswith(".json")]
     log_paths = [p for p in paths if not p.lower().endswith(".json")]
@@ -1008,9 +1003,7 @@ def merge(model_paths: tuple[str, ...], output: str | None, pool: bool) -> None:
     pooled axis carries the random-effects mean, the predictive standard errors and
     diagnostics.pool (every run's value and the between-run scatter).
     """
-    from smcid.identify._merge import merge_models
-    from smcid.identify._model import load_model
-    from smcid.identify._pool import pool_models
+    from smcid.identify import load_model, merge_models, pool_models
 
     models = [(path, load_model(path)) for path in model_paths]
     merged = pool_models(models) if pool else merge_models(models)
@@ -1054,11 +1047,14 @@ def export_c_command(
     gains_path: str, out_dir: str, variant: str, real: str, trajectories: tuple[str, ...]
 ) -> None:
     """Export the sliding-mode controller of gains.json as C99 source."""
-    from smcid.smc_design.control._export_c import export_c
-    from smcid.smc_design.design._gains_json import load_gains
-    from smcid.smc_design.design._rates import rate_exceedances
-    from smcid.smc_design.plant._params import POSITION_UNITS, load_scara_params
-    from smcid.smc_design.plant._trajectory import load_trajectory
+    from smcid.smc_design import (
+        POSITION_UNITS,
+        export_c,
+        load_gains,
+        load_scara_params,
+        load_trajectory,
+        rate_exceedances,
+    )
 
     gains = load_gains(gains_path)
     params = load_scara_params() if trajectories else None
@@ -1158,12 +1154,14 @@ def validate(
     moves at its rates and range (or --trajectory CSV: time_s + one column per axis), the
     existence condition over a state grid; exit 3 when an existence check fails.
     """
-    from smcid.identify._model import load_model
-    from smcid.smc_design.design._gains_json import load_gains
-    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
-    from smcid.smc_design.evaluation._validation import validate as run_validation
-    from smcid.smc_design.plant._params import load_scara_params
-    from smcid.smc_design.reporting._outputs import write_validation_dir
+    from smcid.identify import load_model
+    from smcid.smc_design import (
+        DEFAULT_PAYLOADS_KG,
+        load_gains,
+        load_scara_params,
+        write_validation_dir,
+    )
+    from smcid.smc_design import validate as run_validation
 
     gains = load_gains(gains_path)
     _law_notice(gains)
@@ -1225,9 +1223,7 @@ def _validate_plant(
     plots: bool = True,
 ) -> None:
     """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
-    from smcid.smc_design.evaluation._axis_validation import validate_plant
-    from smcid.smc_design.plant._description import load_plant
-    from smcid.smc_design.reporting._outputs import write_plant_validation_dir
+    from smcid.smc_design import load_plant, validate_plant, write_plant_validation_dir
 
     with StageProgress() as stages:
 
@@ -1250,7 +1246,7 @@ def _validate_plant(
     emit_json(summary, None)
     verdict = report.verdict()
     if model is not None:
-        from smcid.identify._quality import quality_verdict
+        from smcid.identify import quality_verdict
 
         # one verdict: a model that failed its identification fails the sign-off here too
         verdict = verdict + quality_verdict(model)
@@ -1359,7 +1355,7 @@ def design(model_path: str, **opts: Any) -> None:
     plant names is designed from the plant's F range, rates and drive limit; with
     --disturbance-log LOG.csv from the F range and rates measured on the log's axes.
     """
-    from smcid.identify._model import load_model
+    from smcid.identify import load_model
 
     model = load_model(model_path)
     chosen = None if opts["axes"] is None else tuple(a.strip() for a in opts["axes"].split(","))
@@ -1384,8 +1380,7 @@ def design(model_path: str, **opts: Any) -> None:
                 raise click.UsageError(f"{flag} applies to the built-in SCARA only, not --plant")
         _design_plant(model, chosen, opts, compare)
         return
-    from smcid.smc_design.design._scara_design import design_for_scara
-    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
+    from smcid.smc_design import DEFAULT_PAYLOADS_KG, design_for_scara
 
     payload_max = opts["payload_max"]
     result = design_for_scara(
@@ -1402,7 +1397,7 @@ def design(model_path: str, **opts: Any) -> None:
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
     if opts["report_path"] is not None:
-        from smcid.smc_design.reporting._report import write_design_report
+        from smcid.smc_design import write_design_report
 
         grid = (*(m for m in DEFAULT_PAYLOADS_KG if m < payload_max), payload_max)
         with StageProgress() as progress:
@@ -1426,7 +1421,7 @@ def _read_compare(path: str | None, model: Any) -> Any:
         return None
     from smcid._common.errors import DataError
     from smcid._common.jsonio import read_json
-    from smcid.smc_design.reporting._identification import read_compare
+    from smcid.smc_design import read_compare
 
     compare = read_compare(read_json(path), source=path)
     unknown = [a.name for a in compare.axes if a.name not in model.names]
@@ -1441,15 +1436,14 @@ def _design_plant(
     model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any], compare: Any = None
 ) -> None:
     """``design --plant`` or ``--disturbance-log``: the model axes the plant describes."""
-    from smcid.smc_design.design._plant_design import design_for_plant
-    from smcid.smc_design.plant._description import load_plant
+    from smcid.smc_design import design_for_plant, load_plant
 
     estimates: tuple[Any, ...] = ()
     if opts["plant_path"] is not None:
         source = opts["plant_path"]
         plant = load_plant(source)
     else:
-        from smcid.smc_design.design._disturbance_log import disturbance_plant
+        from smcid.smc_design import disturbance_plant
 
         source = opts["disturbance_log"]
         plant, estimates = disturbance_plant(
@@ -1480,8 +1474,7 @@ def _design_plant(
     if opts["plant_out"] is not None:
         emit_json(plant.to_dict(), opts["plant_out"])
     if opts["report_path"] is not None:
-        from smcid.smc_design.evaluation._axis_validation import validate_plant
-        from smcid.smc_design.reporting._plant_report import write_plant_report
+        from smcid.smc_design import validate_plant, write_plant_report
 
         with StageProgress() as progress:
             validation = validate_plant(
@@ -1550,11 +1543,14 @@ def sweep(
     sweep.json, tradeoff.png and sweep.html/.md. A value the designer would not choose (an
     M1d below the at-rest load, a narrower zone) is run for replay, with a warning.
     """
-    from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG
-    from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
-    from smcid.smc_design.reporting._sweep_report import write_sweep_dir
-    from smcid.smc_design.workflows._sweep import load_for_replay
-    from smcid.smc_design.workflows._sweep import sweep as run_sweep
+    from smcid.smc_design import (
+        AXIS_NAMES,
+        DEFAULT_PAYLOADS_KG,
+        load_for_replay,
+        load_scara_params,
+        write_sweep_dir,
+    )
+    from smcid.smc_design import sweep as run_sweep
 
     try:
         numbers = [float(v) for v in values.split(",")]
@@ -1566,7 +1562,7 @@ def sweep(
     chosen = None if axes is None else tuple(a.strip() for a in axes.split(","))
     plant_description = None
     if plant_path is not None:
-        from smcid.smc_design.plant._description import load_plant
+        from smcid.smc_design import load_plant
 
         if payloads or trajectories:
             raise click.UsageError("--payload and --trajectory apply to the built-in SCARA")
@@ -1626,8 +1622,8 @@ def plant_init(axes_text: str, model_path: str | None, output: str | None) -> No
 
     design --plant refuses the file, naming the key, until every null is filled in.
     """
-    from smcid.identify._model import load_model
-    from smcid.smc_design.plant._template import parse_axes, plant_template
+    from smcid.identify import load_model
+    from smcid.smc_design import parse_axes, plant_template
 
     axes = parse_axes(axes_text)
     model = None if model_path is None else load_model(model_path)
@@ -1658,12 +1654,14 @@ def plant_scara(
     Designing with --plant on this file gives the gains of the built-in path (same model,
     same slopes).
     """
-    from smcid.identify._model import load_model
-    from smcid.smc_design.design._scara_design import scara_plant_description
-    from smcid.smc_design.plant._params import load_scara_params
-    from smcid.smc_design.plant._scara import ScaraModel
-    from smcid.smc_design.plant._trajectory import load_trajectory
-    from smcid.smc_design.workflows._experiments import true_model
+    from smcid.identify import load_model
+    from smcid.smc_design import (
+        ScaraModel,
+        load_scara_params,
+        load_trajectory,
+        scara_plant_description,
+        true_model,
+    )
 
     params = load_scara_params()
     if model_path is None:
@@ -1698,7 +1696,7 @@ def demo(out_dir: str, seed: int) -> None:
     A summary table goes to stdout (summary.json holds the same figures), progress to stderr.
     Re-running into the same folder replaces its files.
     """
-    from smcid.smc_design.workflows._demo import run_demo
+    from smcid.smc_design import run_demo
 
     result = run_demo(out_dir, seed=seed, progress=lambda message: click.echo(message, err=True))
     write_text_atomic("-", result.table() + "\n")
@@ -1757,10 +1755,14 @@ def fleet_identify(
     is recorded in the failures table, an axis that smcid identify would exit 3 on is stored
     with its flags; exit 3 if any. --db is a file name (never a URI).
     """
-    from smcid.identify.fleet._config import read_fleet_config
-    from smcid.identify.fleet._manifest import read_manifest
-    from smcid.identify.fleet._runner import dask_client, identify_fleet, plan
-    from smcid.identify.fleet._store import FleetStore
+    from smcid.identify.fleet import (
+        FleetStore,
+        dask_client,
+        identify_fleet,
+        plan,
+        read_fleet_config,
+        read_manifest,
+    )
 
     if sum([serial, workers is not None, scheduler is not None]) > 1:
         raise click.UsageError("give at most one of --workers, --scheduler and --serial")
@@ -1822,15 +1824,14 @@ def fleet_drift(
     series below 1e-4 over 40 monitored logs (20-log baseline). --report writes the HTML
     fleet report.
     """
-    from smcid.identify.fleet._drift import analyse_drift
-    from smcid.identify.fleet._store import FleetStore
+    from smcid.identify.fleet import FleetStore, analyse_drift
 
     with FleetStore(db_path, readonly=True) as store:
         rows = store.series_rows()
     report = analyse_drift(rows, baseline_logs=baseline_logs)
     result = {**report.to_dict(), "database": str(db_path)}
     if report_path is not None:
-        from smcid.identify.fleet._report import fleet_report_html
+        from smcid.identify.fleet import fleet_report_html
 
         write_text_atomic(report_path, fleet_report_html(report))
     if output not in (None, "-"):

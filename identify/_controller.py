@@ -245,6 +245,16 @@ def parse_controller(text: str) -> Controller:
     ``u_min``, ``u_max`` or ``saturation`` (``u`` within +/- it) and ``delay_samples``.
     Example: ``cascade:kp=160.18,kv=243.45,velocity=two-tap,saturation=10``.
 
+    Parameters
+    ----------
+    text : str
+        A path to a controller JSON file, or the inline description above.
+
+    Returns
+    -------
+    Controller
+        The controller: its form, gains, velocity estimate, saturation and delay.
+
     Raises
     ------
     DataError

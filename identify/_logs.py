@@ -700,6 +700,11 @@ def assumed_units(
         The output units given (none: rad, or rad/s for a velocity output).
     output_kind : str or None
         ``"position"``, ``"velocity"`` or None (position).
+
+    Returns
+    -------
+    list of str
+        One warning text per unit assumed (empty when every unit was given).
     """
     notes = []
     if input_unit is None:
@@ -725,6 +730,18 @@ def axis_columns(
 
     With column pairs given, ``names`` names them in order (default ``axis1``, ``axis2``, ...).
     With no columns, each name ``NAME`` selects the columns ``NAME_u`` and ``NAME_y``.
+
+    Parameters
+    ----------
+    input_cols, output_cols : sequence of str
+        Input and output column names (or ``.mat`` references), paired by position.
+    names : sequence of str
+        Axis names, one per pair (or, without columns, the axes to read).
+
+    Returns
+    -------
+    tuple of AxisColumns
+        One per axis: its name and its input and output columns.
 
     Raises
     ------

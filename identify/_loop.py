@@ -104,6 +104,21 @@ def loop_evidence(
 ) -> LoopEvidence:
     """Decide the loop of ``log``: as given, closed with a reference, else detected.
 
+    Parameters
+    ----------
+    log : AxisLog
+        The axis log (its input u and output y are read for the detection).
+    loop : {"auto", "open", "closed"}
+        The loop as the user gave it; ``"auto"`` detects it.
+    reference_given : bool
+        Whether a reference column (or a controller) was given: the loop is then closed.
+
+    Returns
+    -------
+    LoopEvidence
+        The loop, how it was decided (``"given"``, ``"reference"`` or ``"detected"``) and,
+        when detected, the share of the input explained by output feedback.
+
     Raises
     ------
     DataError

@@ -638,12 +638,35 @@ def off_grid_speed(speed: float, encoder_step: float, fs_hz: float) -> float:
 
 
 def protocol_to_json(protocol: ReciprocatingProtocol) -> str:
-    """The text of ``signal.json`` for ``protocol``."""
+    """The text of ``signal.json`` for ``protocol``.
+
+    Parameters
+    ----------
+    protocol : ReciprocatingProtocol
+        The protocol to describe (its strokes, ramps, dwells and embedded test signal).
+
+    Returns
+    -------
+    str
+        JSON text (schema ``smcid.protocol/1``), which :func:`load_excitation` reads back.
+    """
     return dumps_json(protocol.to_dict())
 
 
 def protocol_to_csv(protocol: ReciprocatingProtocol) -> str:
-    """The text of ``signal.csv``: columns ``time_s,u,q_ref`` at full precision."""
+    """The text of ``signal.csv``: columns ``time_s,u,q_ref`` at full precision.
+
+    Parameters
+    ----------
+    protocol : ReciprocatingProtocol
+        The protocol to tabulate.
+
+    Returns
+    -------
+    str
+        CSV text with a header: time (s), the test signal added at the drive (its input
+        unit) and the position reference (rad or m), one row per sample.
+    """
     q_ref, _ = protocol.reference()
     table = np.column_stack([protocol.time_s(), protocol.waveform(), q_ref])
     buffer = io.StringIO()

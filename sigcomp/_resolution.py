@@ -19,7 +19,7 @@ from smcid._common.errors import DataError
 #: The bin spacing as a share of the half-power width: four bins across the peak.
 RESOLUTION_FRACTION = 0.25
 #: The damping ratio assumed when none is given: the lightest in docs/identification.md's range.
-DEFAULT_DAMPING = 0.02
+RESOLUTION_DAMPING = 0.02
 #: The longest period chosen, samples (2^22: 70 min at 1 kHz).
 MAX_SAMPLES = 2**22
 
@@ -77,7 +77,7 @@ def resolving_length(
     resolve_hz: float,
     *,
     fs_hz: float,
-    damping: float = DEFAULT_DAMPING,
+    damping: float = RESOLUTION_DAMPING,
     n_samples: int | None = None,
     fraction: float = RESOLUTION_FRACTION,
     band_hz: tuple[float, float] | None = None,

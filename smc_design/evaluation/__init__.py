@@ -12,6 +12,7 @@ from smcid._common.lazy import lazy_namespace
 
 _EXPORTS = {
     "validate": "_validation",
+    "DEFAULT_PAYLOADS_KG": "_validation",
     "ValidationReport": "_validation",
     "ValidationRun": "_validation",
     "MonteCarloSummary": "_validation",

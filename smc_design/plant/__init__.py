@@ -18,6 +18,8 @@ from smcid._common.lazy import lazy_namespace
 _EXPORTS = {
     "ScaraParams": "_params",
     "load_scara_params": "_params",
+    "AXIS_NAMES": "_params",
+    "POSITION_UNITS": "_params",
     "table1_to_si": "_params",
     "ScaraModel": "_scara",
     "AxisTruth": "_scara",
@@ -35,6 +37,8 @@ _EXPORTS = {
     "PlantDescription": "_description",
     "load_plant": "_description",
     "plant_from_dict": "_description",
+    "plant_template": "_template",
+    "parse_axes": "_template",
     "Controller": "_simulate",
     "SimulationOptions": "_simulate",
     "SimulationResult": "_simulate",

@@ -23,6 +23,16 @@ AXIS_KINDS = ("linear", "rotary")
 def parse_axes(text: str) -> list[tuple[str, bool]]:
     """``"slide:linear,arm:rotary"`` as ``[("slide", True), ("arm", False)]``.
 
+    Parameters
+    ----------
+    text : str
+        Comma list of ``name:kind`` entries, kind ``linear`` or ``rotary``.
+
+    Returns
+    -------
+    list of (str, bool)
+        Each axis' name and whether it is linear, in the order given.
+
     Raises
     ------
     DataError
@@ -42,8 +52,22 @@ def parse_axes(text: str) -> list[tuple[str, bool]]:
 
 
 def plant_template(axes: Sequence[tuple[str, bool]], model: Any = None) -> dict[str, Any]:
-    """The template document: ``axes`` as (name, linear), filled from ``model`` where it has the
-    axis (an :class:`~smcid.identify._model.IdentifiedModel`; its kind then wins)."""
+    """The plant.json template for ``axes``, filled from ``model`` where it has the axis.
+
+    Parameters
+    ----------
+    axes : sequence of (str, bool)
+        Axis names and whether each is linear (as :func:`parse_axes` returns them).
+    model : IdentifiedModel, optional
+        An identified model (:func:`smcid.identify.load_model`); an axis it has takes its
+        kind and identified values from it.
+
+    Returns
+    -------
+    dict
+        The plant.json document (schema ``smcid.plant/1``), with null for every value the
+        user must fill in.
+    """
     out: dict[str, Any] = {
         "schema": SCHEMA,
         "comment": "Fill in every null (see README 'Your own machine'); forces in the model's "
