@@ -52,7 +52,7 @@ class Tolerance:
 
     def limit(self, name: str, value: float, force_rms: float) -> float:
         """The largest immaterial move of parameter ``name`` (its unit): the tolerance times
-        |value| (J, B) or times the RMS force (Fc, offset); inf for another parameter."""
+        ``abs(value)`` (J, B) or times the RMS force (Fc, offset); inf for another parameter."""
         if name not in self.__dataclass_fields__:
             return math.inf
         share = getattr(self, name)
