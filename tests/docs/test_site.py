@@ -93,6 +93,7 @@ def test_every_example_page_shows_its_figures(headless_chromium, tmp_path, name)
         ("api/generated/smcid.identify.identify_axis.html", ["Parameters", "Returns"]),
         ("api/generated/smcid.sigcomp.compress.html", ["Parameters", "Returns"]),
         ("cli.html", ["smcid identify", "smcid design", "--input-col"]),
+        ("formats.html", ["model.json", "total_stderr", "Fc_pos", "F_min", "existence_band"]),
     ],
 )
 def test_reference_pages_render_without_markup(headless_chromium, tmp_path, name, expected):
