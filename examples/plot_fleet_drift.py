@@ -101,6 +101,8 @@ with tempfile.TemporaryDirectory() as folder:
 print(f"{len(tasks)} logs identified, {sum(r['flags'] != '[]' for r in rows)} flagged")
 
 report = fleet.analyse_drift(rows, baseline_logs=6)
+# An alarm's size is the mean change from its onset to the alarm, in % of the baseline
+# (docs/fleet.md §3): the ramp had reached a few % of its 30 % when the detector flagged it.
 for alarm in report.alarms:
     print(
         f"ALARM {alarm.robot} {alarm.axis} {alarm.parameter} {alarm.direction}: onset"
