@@ -101,6 +101,26 @@ def main() -> None:
     help="Reciprocating: encoder resolution, rad or m (dithers speed and strokes).",
 )
 @click.option(
+    "--resolve-hz",
+    type=float,
+    default=None,
+    help="Choose the period so a resonance at this frequency is resolved (bins 1/4 of its "
+    "half-power width apart), and say so.",
+)
+@click.option(
+    "--resolve-damping",
+    type=float,
+    default=None,
+    help="Damping ratio of the resonance for --resolve-hz [0.02, the lightest expected].",
+)
+@click.option(
+    "--start",
+    type=float,
+    default=None,
+    help="Reciprocating: where the strokes begin, rad or m; q_ref stays in "
+    "[start, start + stroke] [0].",
+)
+@click.option(
     "--seed",
     type=click.IntRange(min=0),
     default=None,
@@ -114,12 +134,19 @@ def excite(output: str, protocol: str, kind: str, **params: Any) -> None:
 
     \b
     --protocol reciprocating: signal.csv gains q_ref (rad or m), a reference for your own
-    position loop that strokes back and forth inside [0, --stroke] at --speed; add u to the
+    position loop that strokes back and forth inside [--start, --start + --stroke] at
+    --speed (--start 0 by default: from where the axis is; give the stroke's start inside
+    the axis' range, e.g. a slide's travel, so it does not begin at an end stop); add u to the
     loop's drive output and log time, the total drive input and the position. The test
     signal's periods sit in the constant-velocity parts; keep its velocity swing below the
     speed (amplitude <= speed * kd / 2 for a PD loop with derivative gain kd). With
     --encoder-step the speed is moved to a fractional count per sample and the strokes start
     at sub-count offsets, so that quantization acts as noise (docs/protocol.md).
+
+    --resolve-hz F (a resonance you expect, e.g. a belt's or a gear's): the period is the
+    shortest power of two whose bins lie at most a quarter of the resonance's half-power width
+    (2 x damping x F) apart, stated on stderr and in the summary's resolution; with
+    --n-samples it is checked instead (docs/identification.md, flexible axes).
     """
     csv_path = Path(output)
     json_path = csv_path.with_suffix(".json")
@@ -142,6 +169,7 @@ _RECIPROCATING_OPTIONS = (
     ("settle_s", "--settle"),
     ("position_unit", "--position-unit"),
     ("encoder_step", "--encoder-step"),
+    ("start", "--start"),
 )
 
 
@@ -153,6 +181,10 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --protocol reciprocating only")
     n_samples = 4096 if params["n_samples"] is None else params["n_samples"]
+    band = (params["f_start_hz"], params["f_stop_hz"]) if kind == "log" else None
+    resolution = _resolution(params, band)
+    if resolution is not None:
+        n_samples = resolution.n_samples
     common = {k: params[k] for k in ("fs_hz", "amplitude", "bias", "seed")}
     common["periods"] = 4 if params["periods"] is None else params["periods"]
     common["warmup"] = 1 if params["warmup"] is None else params["warmup"]
@@ -182,7 +214,29 @@ def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, A
         "u_max": float(signal.period.max()),
         "energy_per_period": signal.energy_per_period,
     }
+    if resolution is not None:
+        summary["resolution"] = resolution.to_dict()
     return signal_to_csv(signal), signal_to_json(signal), summary
+
+
+def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any:
+    """excite --resolve-hz: the period that resolves the resonance, stated on stderr."""
+    from smcid.sigcomp._resolution import DEFAULT_DAMPING, resolving_length
+
+    if params["resolve_hz"] is None:
+        if params["resolve_damping"] is not None:
+            raise click.UsageError("--resolve-damping applies with --resolve-hz only")
+        return None
+    damping = DEFAULT_DAMPING if params["resolve_damping"] is None else params["resolve_damping"]
+    choice = resolving_length(
+        params["resolve_hz"],
+        fs_hz=params["fs_hz"],
+        damping=damping,
+        n_samples=params["n_samples"],
+        band_hz=None if band is None or None in band else band,
+    )
+    click.echo(choice.statement(), err=True)
+    return choice
 
 
 def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
@@ -209,10 +263,12 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
     for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --kind log only")
+    resolution = _resolution(params, None)
+    n_samples = 1024 if params["n_samples"] is None else params["n_samples"]
     protocol = reciprocating(
         params["stroke"],
         params["speed"],
-        n_samples=1024 if params["n_samples"] is None else params["n_samples"],
+        n_samples=n_samples if resolution is None else resolution.n_samples,
         stretch=params["stretch"],
         fs_hz=params["fs_hz"],
         amplitude=params["amplitude"],
@@ -222,6 +278,7 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         position_unit=params["position_unit"] or "rad",
         encoder_step=params["encoder_step"],
         seed=params["seed"],
+        start=0.0 if params["start"] is None else params["start"],
     )
     signal = protocol.signal
     summary = {
@@ -243,9 +300,12 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         "duration_s": protocol.duration_s,
         "u_min": float(signal.period.min()),
         "u_max": float(signal.period.max()),
-        "q_ref_min": 0.0,
-        "q_ref_max": protocol.stroke + float(protocol.stroke_offsets.max()),
+        "start": protocol.start,
+        "q_ref_min": protocol.start,
+        "q_ref_max": protocol.start + protocol.stroke + float(protocol.stroke_offsets.max()),
     }
+    if resolution is not None:
+        summary["resolution"] = resolution.to_dict()
     return protocol_to_csv(protocol), protocol_to_json(protocol), summary
 
 
@@ -526,6 +586,15 @@ def _friction_option(family: str, no_friction: bool) -> str:
 )
 @click.option("--asymmetric-friction", is_flag=True, help="Also fit Fv+/-, Fc+/- (IDIM).")
 @click.option(
+    "--model",
+    type=click.Choice(["auto", "rigid", "two-mass"]),
+    default="auto",
+    show_default=True,
+    help="Axis model of a compressed response (TSP or protocol log): auto takes two-mass "
+    "(a resonance pair) only when a likelihood-ratio test against rigid finds the pair "
+    "significant; IDIM logs are rigid.",
+)
+@click.option(
     "--tolerance",
     default=None,
     metavar="SHARE|NAME=SHARE,...",
@@ -571,7 +640,11 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
     estimate that moves with the band or the zero-velocity rows by more than 3 standard errors
     and by more than --tolerance; a sample rate below 50 Hz or above 200 kHz: a time column in
     another unit, see --time-unit; an input in V beyond 1000 V; an input delay the fit points
-    to, see --max-delay-samples).
+    to, see --max-delay-samples; a compressed response the rigid model does not explain: a
+    resonance pair, a reduced chi-square far above 1 or an acausal delay, named with the
+    resonance's frequency; see --model). A two-mass axis carries model.json's flexible block
+    (f_ar, f_r, their damping, the physical inertias, stiffness and damping, with sigma);
+    J and B are then its rigid J and B.
 
     With --pool and several LOGs (repeated runs of one test, same columns): each run is
     identified alike and the runs are pooled per axis; every run's value and the between-run
@@ -616,6 +689,7 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
             max_delay_samples=opts["max_delay_samples"],
             input_timing=opts["input_timing"],
             tolerance=_tolerance_option(opts["tolerance"]),
+            model=opts["model"],
         )
         runs.append((path, model))
         run_verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
@@ -655,6 +729,7 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
         max_delay_samples=opts["max_delay_samples"],
         input_timing=opts["input_timing"],
         tolerance=_tolerance_option(opts["tolerance"]),
+        model=opts["model"],
     )
     plots: tuple[Any, ...] = ()
     if targets:
@@ -951,8 +1026,22 @@ def export_c_command(
     "plant_path",
     type=InputFile(),
     default=None,
-    help="plant.json: simulate each axis as J q'' + B q' + F(t) = k u on its limits "
-    "[the built-in SCARA].",
+    help="plant.json: simulate each axis as J q'' + B q' + f(q') + F(t) = k u on its limits, "
+    "read through its measurement and driven through its actuator [the built-in SCARA].",
+)
+@click.option(
+    "--ideal-instruments",
+    is_flag=True,
+    default=False,
+    help="--plant: read the true state and drive exactly, ignoring plant.json's measurement "
+    "and actuator (to compare).",
+)
+@click.option(
+    "--plots/--no-plots",
+    default=True,
+    show_default=True,
+    help="Write the PNG figures beside validation.json (--no-plots: the JSON and the checks "
+    "alone, for quick iterations).",
 )
 @click.option("-o", "--output", required=True, type=OutputFolder(), help="DIR")
 def validate(
@@ -964,6 +1053,8 @@ def validate(
     seed: int,
     model_path: str | None,
     plant_path: str | None,
+    ideal_instruments: bool,
+    plots: bool,
     output: str,
 ) -> None:
     """Simulate the gains against PD and computed torque.
@@ -990,10 +1081,17 @@ def validate(
             raise click.UsageError("--payload applies to the built-in SCARA, not to --plant")
         if len(trajectories) > 1:
             raise click.UsageError("--plant takes at most one --trajectory CSV")
-        options = {"controllers": controllers.split(","), "monte_carlo": monte_carlo, "seed": seed}
+        options = {
+            "controllers": controllers.split(","),
+            "monte_carlo": monte_carlo,
+            "seed": seed,
+            "instruments": not ideal_instruments,
+        }
         trajectory = trajectories[0] if trajectories else None
-        _validate_plant(gains, plant_path, model, trajectory, options, output)
+        _validate_plant(gains, plant_path, model, trajectory, options, output, plots)
         return
+    if ideal_instruments:
+        raise click.UsageError("--ideal-instruments applies to --plant only")
     params = load_scara_params()
     with StageProgress() as progress:
         report = run_validation(
@@ -1014,6 +1112,7 @@ def validate(
             params,
             output,
             progress=lambda done, total: progress("figures", done, total),
+            figures=plots,
         )
     summary = report.summary()
     summary["output_dir"] = str(output)
@@ -1031,6 +1130,7 @@ def _validate_plant(
     trajectory: str | None,
     options: dict[str, Any],
     output: str,
+    plots: bool = True,
 ) -> None:
     """``validate --plant``: the design on the described axes; exit 3 when a check fails."""
     from smcid.smc_design.evaluation._axis_validation import validate_plant
@@ -1051,12 +1151,18 @@ def _validate_plant(
             source=plant_path,
             **options,
         )
-    files = write_plant_validation_dir(report, gains, output)
+    files = write_plant_validation_dir(report, gains, output, figures=plots)
     summary = report.summary()
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
-    finish(report.verdict())
+    verdict = report.verdict()
+    if model is not None:
+        from smcid.identify._quality import quality_verdict
+
+        # one verdict: a model that failed its identification fails the sign-off here too
+        verdict = verdict + quality_verdict(model)
+    finish(verdict)
 
 
 @main.command(epilog=example("smcid design model.json -o gains.json --report report.html"))
@@ -1405,6 +1511,37 @@ def plant() -> None:
     """
 
 
+@plant.command(
+    "init",
+    epilog=example("smcid plant init --axes slide:linear,arm:rotary --model model.json -o p.json"),
+)
+@click.option(
+    "--axes",
+    "axes_text",
+    required=True,
+    help="Comma list of name:kind, kind linear (m) or rotary (rad), in hierarchy order.",
+)
+@click.option(
+    "--model",
+    "model_path",
+    type=InputFile(),
+    default=None,
+    help="model.json: each axis it has gets its kind, force unit, friction and J filled in.",
+)
+@click.option("-o", "--output", type=OutputFile(), default=None, help="plant.json")
+def plant_init(axes_text: str, model_path: str | None, output: str | None) -> None:
+    """Write a plant.json template to fill in: every key with a comment, unknowns null.
+
+    design --plant refuses the file, naming the key, until every null is filled in.
+    """
+    from smcid.identify._model import load_model
+    from smcid.smc_design.plant._template import parse_axes, plant_template
+
+    axes = parse_axes(axes_text)
+    model = None if model_path is None else load_model(model_path)
+    emit_json(plant_template(axes, model), output)
+
+
 @plant.command("scara", epilog=example("smcid plant scara -o plant.json"))
 @click.option(
     "--model",
@@ -1430,7 +1567,7 @@ def plant_scara(
     same slopes).
     """
     from smcid.identify._model import load_model
-    from smcid.smc_design.design._plant_design import scara_plant_description
+    from smcid.smc_design.design._scara_design import scara_plant_description
     from smcid.smc_design.plant._params import load_scara_params
     from smcid.smc_design.plant._scara import ScaraModel
     from smcid.smc_design.plant._trajectory import load_trajectory

@@ -158,7 +158,8 @@ def generate_c(
     if real not in REALS:
         raise DataError(f"real={real!r} must be one of {', '.join(REALS)}")
     law = "smc-layer" if variant == "smc" and gains.law == LAW_BOUNDARY_LAYER else variant
-    rows = [_axis_constants(axis, law) for axis in gains.axes]
+    observed = law == "smc-layer" and any(a.velocity_observer is not None for a in gains.axes)
+    rows = [_axis_constants(axis, law, observed) for axis in gains.axes]
     names = gains.names
     if real == "float":
         _check_float_range(names, rows)
@@ -169,8 +170,17 @@ def generate_c(
         real=real,
         gains_file=gains_file,
         gains_sha256=gains_sha256,
+        observed=observed,
     )
-    source = _source_text(names, rows, variant=variant, law=law, unit=_unit_symbol(gains))
+    source = _source_text(
+        names,
+        rows,
+        variant=variant,
+        law=law,
+        observed=observed,
+        unit=_unit_symbol(gains),
+        length=_length_symbol(gains),
+    )
     return CExport(
         header=header,
         source=source,
@@ -357,17 +367,17 @@ def _pointer(array: np.ndarray) -> ctypes.c_void_p:
 # (C field, comment) of the per-axis constants each variant reads, in struct order.
 _COMMON_FIELDS = (
     ("c", "switching-line slope, 1/s"),
-    ("alpha_pos", "phi_alpha when s*e > 0, {u}/rad"),
-    ("alpha_neg", "phi_alpha otherwise, {u}/rad"),
-    ("beta_pos", "phi_beta when s*dq_d > 0, {u}*s/rad"),
-    ("beta_neg", "phi_beta otherwise, {u}*s/rad"),
-    ("gamma_pos", "phi_gamma when s*ddq_d > 0, {u}*s^2/rad"),
-    ("gamma_neg", "phi_gamma otherwise, {u}*s^2/rad"),
-    ("m2_pos", "M2 when s > 0, {u}/rad"),
-    ("m2_neg", "M2 otherwise, {u}/rad"),
-    ("eps", "hierarchy threshold on |s|, rad/s"),
-    ("kp", "proportional gain before sliding, {u}/rad"),
-    ("s_gain", "K of the term in s, {u}*s/rad"),
+    ("alpha_pos", "phi_alpha when s*e > 0, {u}/{q}"),
+    ("alpha_neg", "phi_alpha otherwise, {u}/{q}"),
+    ("beta_pos", "phi_beta when s*dq_d > 0, {u}*s/{q}"),
+    ("beta_neg", "phi_beta otherwise, {u}*s/{q}"),
+    ("gamma_pos", "phi_gamma when s*ddq_d > 0, {u}*s^2/{q}"),
+    ("gamma_neg", "phi_gamma otherwise, {u}*s^2/{q}"),
+    ("m2_pos", "M2 when s > 0, {u}/{q}"),
+    ("m2_neg", "M2 otherwise, {u}/{q}"),
+    ("eps", "hierarchy threshold on |s|, {q}/s"),
+    ("kp", "proportional gain before sliding, {u}/{q}"),
+    ("s_gain", "K of the term in s, {u}*s/{q}"),
 )
 _M1_FIELDS = (
     ("m1l_pos", "M1L when s > 0 (s*e > 0), {u}"),
@@ -376,23 +386,35 @@ _M1_FIELDS = (
     ("m1s_neg", "M1S when s <= 0 (s*e <= 0), {u}"),
 )
 _LAYER_FIELDS = (
-    ("phi", "boundary layer half-width in s, rad/s"),
-    ("slope", "slope of the disturbance term about w, {u}*s/rad"),
-    ("alpha_mid", "(alpha_pos + alpha_neg)/2, {u}/rad"),
-    ("alpha_half", "(alpha_neg - alpha_pos)/2, {u}/rad"),
-    ("beta_mid", "(beta_pos + beta_neg)/2, {u}*s/rad"),
-    ("beta_half", "(beta_neg - beta_pos)/2, {u}*s/rad"),
-    ("gamma_mid", "(gamma_pos + gamma_neg)/2, {u}*s^2/rad"),
-    ("gamma_half", "(gamma_neg - gamma_pos)/2, {u}*s^2/rad"),
-    ("m2_mid", "(M2 pos + M2 neg)/2, {u}/rad"),
-    ("m2_half", "(M2 neg - M2 pos)/2, {u}/rad"),
-    ("ki_ts", "integrator gain times the period, {u} per rad/s"),
+    ("phi", "boundary layer half-width in s, {q}/s"),
+    ("slope", "slope of the disturbance term about w, {u}*s/{q}"),
+    ("alpha_mid", "(alpha_pos + alpha_neg)/2, {u}/{q}"),
+    ("alpha_half", "(alpha_neg - alpha_pos)/2, {u}/{q}"),
+    ("beta_mid", "(beta_pos + beta_neg)/2, {u}*s/{q}"),
+    ("beta_half", "(beta_neg - beta_pos)/2, {u}*s/{q}"),
+    ("gamma_mid", "(gamma_pos + gamma_neg)/2, {u}*s^2/{q}"),
+    ("gamma_half", "(gamma_neg - gamma_pos)/2, {u}*s^2/{q}"),
+    ("m2_mid", "(M2 pos + M2 neg)/2, {u}/{q}"),
+    ("m2_half", "(M2 neg - M2 pos)/2, {u}/{q}"),
+    ("ki_ts", "integrator gain times the period, {u} per {q}/s"),
     ("w_min", "lower clamp of the load estimate, {u}"),
     ("w_max", "upper clamp of the load estimate, {u}"),
     ("w0", "start value of the load estimate, {u}"),
-    ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, rad"),
-    ("count_rate", "one encoder count per sample, rad/s"),
-    ("rest_band", "|e| within which a one-count velocity error is count flicker, rad"),
+    ("resolution", "encoder step: w freezes while |e| <= it and |de| <= count_rate, {q}"),
+    ("count_rate", "one encoder count per sample, {q}/s"),
+    ("rest_band", "|e| within which a one-count velocity error is count flicker, {q}"),
+)
+_OBSERVER_FIELDS = (
+    ("observed", "1 when the axis reads its q and dq from the velocity observer"),
+    ("obs_tp", "observer: (J/B)(1 - a), s"),
+    ("obs_ei", "observer: (k/B)(Ts - tp), {q} per {u}"),
+    ("obs_a", "observer: exp(-B Ts/J)"),
+    ("obs_g", "observer: (k/B)(1 - a), {q}/s per {u}"),
+    ("obs_lq", "observer: correction of q per {q} of innovation"),
+    ("obs_lv", "observer: correction of dq per {q} of innovation, 1/s"),
+    ("obs_ld", "observer: correction of the missing force / k, {u}/{q}"),
+    ("obs_limited", "1 when the observer clips its input to obs_u_limit"),
+    ("obs_u_limit", "the drive limit, {u}"),
 )
 _VARIANT_FIELDS = {
     "smc-layer": (*_M1_FIELDS, *_LAYER_FIELDS),
@@ -434,7 +456,12 @@ def _check_float_range(names: tuple[str, ...], rows: list[dict[str, float]]) -> 
                 )
 
 
-def _axis_constants(axis: Any, law: str) -> dict[str, float]:
+def _fields(law: str, observed: bool) -> tuple[tuple[str, str], ...]:
+    """The struct's (field, comment) pairs of ``law``, with the observer's when it runs one."""
+    return (*_COMMON_FIELDS, *_VARIANT_FIELDS[law], *(_OBSERVER_FIELDS if observed else ()))
+
+
+def _axis_constants(axis: Any, law: str, observed: bool = False) -> dict[str, float]:
     cdz = axis.continuous_dead_zone
     # Derived constants are formed here in double exactly as the Python controller forms them.
     values = {
@@ -467,7 +494,7 @@ def _axis_constants(axis: Any, law: str) -> dict[str, float]:
     }
     if law == "smc-layer":
         values |= layer_constants(axis)
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
+    fields = _fields(law, observed)
     out = {}
     for key, _ in fields:
         value = float(values[key])
@@ -508,6 +535,7 @@ def _header_text(
     real: str,
     gains_file: str | None,
     gains_sha256: str | None,
+    observed: bool = False,
 ) -> str:
     names = gains.names
     bits = "\n".join(
@@ -528,6 +556,7 @@ def _header_text(
         rates="\n".join(_rates_line(axis) for axis in gains.axes),
         n_axes=len(names),
         load_estimate=1 if law == "smc-layer" else 0,
+        observer=1 if observed else 0,
         bits=bits,
         output_unit=_output_text(gains),
         unit=_unit_symbol(gains),
@@ -544,14 +573,49 @@ _LAW_NAMES = {
 
 
 def _rates_line(axis: Any) -> str:
-    """One header comment line: the rates the axis' sampled band was computed for."""
+    """Header comment lines: the rates the axis' sampled band was computed for, and the
+    measurement and drive its layer was sized for, where the gains record them."""
     rates = axis.band_rates
+    name = _comment_safe(axis.name)
     if rates is None:
-        return f" *                {_comment_safe(axis.name)}: not recorded (an older gains file)"
-    return (
-        f" *                {_comment_safe(axis.name)}: |dq_d| <= {rates.dqd_max:.6g}, "
-        f"|ddq_d| <= {rates.ddqd_max:.6g}, |e| <= {rates.e_max:.6g}"
+        line = f" *                {name}: not recorded (an older gains file)"
+    else:
+        line = (
+            f" *                {name}: |dq_d| <= {rates.dqd_max:.6g}, "
+            f"|ddq_d| <= {rates.ddqd_max:.6g}, |e| <= {rates.e_max:.6g}"
+        )
+    if axis.measurement is None:
+        return line
+    length = axis.position_unit or "rad"
+    m, a = axis.measurement, axis.actuator
+    read = f"encoder step {m.encoder_step:.6g} {length}" if m.encoder_step else "ideal position"
+    observer = axis.velocity_observer
+    if observer is not None:
+        read += f", q and dq from a velocity observer at {observer.bandwidth_hz:.4g} Hz"
+    else:
+        read += ", dq by differencing"
+    if m.velocity_filter_hz is not None:
+        read += f" through a {m.velocity_filter_hz:.6g} Hz low-pass"
+    if m.delay_samples:
+        read += f", read {m.delay_samples} sample(s) late"
+    drive = (
+        []
+        if a is None
+        else [
+            *([f"step {a.resolution:.6g} {axis.input_unit}"] if a.resolution else []),
+            *([f"current loop {a.bandwidth_hz:.6g} Hz"] if a.bandwidth_hz else []),
+            *([f"{a.delay_samples} sample(s) late"] if a.delay_samples else []),
+        ]
     )
+    text = f"{read}; drive {', '.join(drive) if drive else 'exact'}"
+    return f"{line}\n *                {name} designed for: {_comment_safe(text)}"
+
+
+def _length_symbol(gains: GainDesign) -> str:
+    """The position unit the constants' comments write: the axes' one recorded unit, else
+    ``rad`` (the header says m on a linear axis)."""
+    units = {axis.position_unit for axis in gains.axes}
+    return units.pop() if len(units) == 1 and None not in units else "rad"
 
 
 def _unit_symbol(gains: GainDesign) -> str:
@@ -577,11 +641,13 @@ def _source_text(
     variant: str,
     law: str,
     unit: str = "V",
+    length: str = "rad",
+    observed: bool = False,
 ) -> str:
-    fields = (*_COMMON_FIELDS, *_VARIANT_FIELDS[law])
+    fields = _fields(law, observed)
     width = max(len(key) for key, _ in fields)
     members = "\n".join(
-        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit)} */"
+        f"    SMCID_REAL {key + ';':<{width + 1}} /* {note.format(u=unit, q=length)} */"
         for key, note in fields
     )
     blocks = []
@@ -596,6 +662,11 @@ def _source_text(
         members=members,
         table="\n".join(blocks),
         locals=c_templates.LOCALS[law],
-        law_code=c_templates.LAW_CODE[law],
+        law_code=c_templates.LAW_CODE[law].replace(
+            c_templates.NOT_OBSERVED, c_templates.NOT_OBSERVED_CODE if observed else ""
+        ),
         update_code=c_templates.UPDATE_CODE[law],
+        reading=c_templates.OBSERVER_READING if observed else "",
+        store=c_templates.OBSERVER_STORE if observed else "",
+        finish=c_templates.OBSERVER_FINISH if observed else "",
     )

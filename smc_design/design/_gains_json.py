@@ -46,6 +46,7 @@ from typing import Any
 
 from smcid._common.errors import DataError
 from smcid._common.jsonio import NONNEGATIVE, POSITIVE, Fields, read_axes, read_document, read_json
+from smcid.identify._friction import FrictionCurve
 from smcid.identify._logs import INPUT_UNITS
 from smcid.identify._parameters import ParameterEstimate
 from smcid.smc_design.design import _sampled as sampled
@@ -65,6 +66,8 @@ from smcid.smc_design.design._gains import (
     GainDesign,
     LoadEstimate,
 )
+from smcid.smc_design.design._observer import VelocityObserver
+from smcid.smc_design.plant._instruments import known_keys, read_actuator, read_measurement
 
 #: Defaults of keys that older files may lack.
 DEFAULT_MARGIN = 0.1
@@ -404,7 +407,44 @@ def _axis_gains(entry: Fields, *, layered: bool) -> AxisGains:
         band_rates=_band_rates(entry),
         # Files written before the key existed were designed for a drive commanded in V.
         input_unit=entry.string("input_unit", choices=INPUT_UNITS, default="V"),
+        **_instruments(entry),
     )
+
+
+def _instruments(entry: Fields) -> dict[str, Any]:
+    """The optional ``position_unit``, ``friction``, ``measurement`` and ``actuator`` of a
+    described plant's axis (absent in files of the built-in robot and older ones)."""
+    friction = entry.obj("friction", default=None)
+    curve = None
+    if friction is not None:
+        try:
+            curve = FrictionCurve.from_dict(friction.data)
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"{friction.where}: {exc}") from None
+    out: dict[str, Any] = {
+        "position_unit": entry.string("position_unit", choices=("m", "rad"), default=None),
+        "friction": curve,
+    }
+    for key, read in (("measurement", read_measurement), ("actuator", read_actuator)):
+        out[key] = read(entry) if key in entry else None
+    out["velocity_observer"] = _velocity_observer(entry)
+    return out
+
+
+def _velocity_observer(entry: Fields) -> VelocityObserver | None:
+    """The optional ``velocity_observer`` (docs/method.md §9.15): every key of
+    :class:`VelocityObserver`, ``bandwidth_hz``, ``J``, ``B`` and ``s_error`` > 0 (the error
+    bound widens the band the law claims, so a file cannot shrink it to 0)."""
+    sub = entry.obj("velocity_observer", default=None)
+    if sub is None:
+        return None
+    known_keys(sub, (*VelocityObserver.KEYS, "u_limit"))
+    positive = ("bandwidth_hz", "J", "B", "s_error")
+    values = {
+        key: sub.number(key, POSITIVE if key in positive else None) for key in VelocityObserver.KEYS
+    }
+    values["u_limit"] = sub.number("u_limit", POSITIVE, nullable=True)
+    return VelocityObserver(**values)
 
 
 def _branches(entry: Fields) -> dict[str, Branches]:
