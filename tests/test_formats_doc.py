@@ -17,7 +17,7 @@ from smcid.cli import main
 from smcid.identify.fleet import SyntheticFleet, _config
 from smcid.identify.fleet._synthetic import SCARA_AXES, fleet_config, manifest_text, write_robot_day
 from smcid.smc_design import plant
-from smcid.smc_design.plant import _description
+from smcid.smc_design.plant import _description, _instruments
 
 FORMATS = Path(__file__).resolve().parents[1] / "docs" / "formats.md"
 FS_HZ = 1000.0
@@ -73,7 +73,9 @@ PLANT = {
     "axes": [
         {"name": "x", "linear": False, "F_min": -0.5, "F_max": 0.5, "qd_max": 1.0,
          "qdd_max": 5.0, "u_max": 10.0, "range": [-1.5, 1.5], "force_unit": "N*m",
-         "F_rest": [-0.4, 0.4], "J_range": [0.049, 0.051], "dF_dq_max": 0.0}
+         "F_rest": [-0.4, 0.4], "J_range": [0.049, 0.051], "dF_dq_max": 0.0,
+         "measurement": {"encoder_step": 1e-5, "delay_samples": 0},
+         "actuator": {"resolution": 0.001, "bandwidth_hz": 800.0, "delay_samples": 0}}
     ],
 }  # fmt: skip
 
@@ -169,7 +171,9 @@ def test_compare_json_keys_are_documented(written):
 def test_plant_json_keys_are_documented(written):
     for document in (PLANT, written["scara plant.json"]):
         assert _missing("plant.json", {*document, *_axes_keys(document)}) == []
-    assert _missing("plant.json", _description.REQUIRED_KEYS) == []
+    # Every key the strict reader accepts, the sensor's and the drive's included.
+    accepted = {*_description.AXIS_KEYS, *_instruments.MEASUREMENT_KEYS}
+    assert _missing("plant.json", accepted | {*_instruments.ACTUATOR_KEYS}) == []
 
 
 def test_gains_json_keys_are_documented(written):
