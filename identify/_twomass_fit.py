@@ -296,7 +296,16 @@ def _to_two_mass_fit(
     sol: Any, *, k: float, fs_hz: float, fit_delay: bool, weighted: bool
 ) -> TwoMassFit:
     x = sol.x_full
-    c, tau, wa, za, wr, zr = np.exp(x[:6])
+    values = np.exp(x[:6])
+    if not np.all(np.isfinite(values) & (values > 0.0)):
+        # A log-parameter run off to -inf or +inf (a damping fitted to 0 on a rigid axis, say):
+        # the search found no pair, which the rigidity check reads as "no two-mass fit".
+        names = ("k/B", "J/B", "w_ar", "zeta_ar", "w_r", "zeta_r")
+        bad = [n for n, v in zip(names, values, strict=True) if not (np.isfinite(v) and v > 0)]
+        raise InsufficientExcitationError(
+            f"the two-mass fit diverged ({', '.join(bad)} left the finite positive range)"
+        )
+    c, tau, wa, za, wr, zr = values
     B = k / c
     parameters = TwoMassParameters(
         J=B * tau / fs_hz, B=B, f_ar_hz=wa * fs_hz / (2.0 * math.pi), zeta_ar=za,

@@ -492,11 +492,13 @@ def test_sigint_is_one_line_and_the_run_resumes(tmp_path):
 
     folder = tmp_path / "fleet"
     folder.mkdir()
+    # Enough logs that the run is still identifying when the first is seen stored (a run
+    # that has finished them all exits 0 whatever arrives then).
     big = smooth_fleet(3, seed=5)
     rows = [
         syn.write_robot_day(folder, big, robot, day, seconds=5.0)
         for robot in big.robot_names()
-        for day in range(3)
+        for day in range(8)
     ]
     write_manifest(folder, rows, "manifest.csv")
     (folder / "fleet.json").write_text(dumps_json(syn.fleet_config(big).to_dict()))
@@ -520,7 +522,7 @@ def test_sigint_is_one_line_and_the_run_resumes(tmp_path):
     assert len(lines) == 1 and re.match(r"Error: interrupted: \d+ log\(s\)", lines[0]), stderr
     assert "run the same command again" in lines[0]
     subprocess.run([*command, *args, "--db", str(db)], check=True, capture_output=True)
-    assert _stored_logs(db) == 9
+    assert _stored_logs(db) == len(rows)
 
 
 def _stored_logs(db: Path) -> int:

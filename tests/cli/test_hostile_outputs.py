@@ -647,18 +647,25 @@ def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(si
         assert _stray(inputs_copy) == []
         assert sorted(p.name for p in out.iterdir()) == names
         assert {n: (out / n).read_bytes() for n in reference} == reference
-    # The seeded times may all miss the transaction on a loaded machine: one more run gets the
-    # signal once a staged file exists, i.e. certainly inside it.
-    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    while not _stray(inputs_copy) and proc.poll() is None:
-        time.sleep(0.001)
-    assert proc.poll() is None, "the command ended before a staged file was seen"
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == inside, (proc.returncode, err.decode(), codes)
-    assert b"Traceback" not in err and _stray(inputs_copy) == []
-    assert sorted(p.name for p in out.iterdir()) == names
-    assert {n: (out / n).read_bytes() for n in reference} == reference
+    # The seeded times may all miss the transaction on a loaded machine: further runs get the
+    # signal once a staged file exists. A signal sent then can still land after the commit on
+    # a loaded machine (exit 0, the new files whole), so up to 5 runs are tried and one of
+    # them must be stopped inside the transaction; every one leaves the folder whole.
+    for _ in range(5):
+        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        while not _stray(inputs_copy) and proc.poll() is None:
+            time.sleep(0.001)
+        assert proc.poll() is None, "the command ended before a staged file was seen"
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+        codes.append(proc.returncode)
+        assert proc.returncode in (0, inside), (proc.returncode, err.decode(), codes)
+        assert b"Traceback" not in err and _stray(inputs_copy) == []
+        assert sorted(p.name for p in out.iterdir()) == names
+        assert {n: (out / n).read_bytes() for n in reference} == reference
+        if proc.returncode == inside:
+            break
+    assert codes[-1] == inside, codes
 
 
 def test_sigterm_inside_a_transaction_discards_it_with_one_line(inputs_copy, monkeypatch):
