@@ -382,7 +382,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
     from smcid._common.errors import DataError
-    from smcid.identify import DEFAULT_INPUT_UNIT, OutputScale, axis_columns, read_log
+    from smcid.identify import DEFAULT_INPUT_UNIT, axis_columns, output_scales, read_log
 
     try:
         specs = axis_columns(columns["input_cols"], columns["output_cols"], columns["axis_names"])
@@ -396,12 +396,12 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
             )
     specs = _with_references(specs, columns.get("reference_cols") or ())
     units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
-    cpus, counts_units = columns["counts_per_unit"], columns["counts_unit"] or ("rad",)
-    if len(units) == len(counts_units) == 1 and len(cpus) <= 1:
-        output = OutputScale(units[0], cpus[0] if cpus else None, counts_units[0])
-    else:
-        output = None
-        specs = _own_output_scales(specs, units, cpus, counts_units)
+    try:
+        output, specs = output_scales(
+            specs, units, columns["counts_per_unit"], columns["counts_unit"]
+        )
+    except DataError as exc:
+        raise click.UsageError(str(exc)) from None
     return read_log(
         log_path,
         specs,
@@ -456,84 +456,28 @@ def _controllers(texts: tuple[str, ...], n_axes: int) -> list[Any] | None:
     return [parse_controller(text) for text in _per_axis("--controller", texts, n_axes)]
 
 
-def _sidecar_signal(log_path: str) -> Path | None:
-    """``LOG.signal.json`` or ``signal.json`` beside the log, if one exists."""
-    log = Path(log_path)
-    for candidate in (log.with_suffix(".signal.json"), log.with_name("signal.json")):
-        if candidate.is_file():
-            return candidate
-    return None
-
-
 def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list[str]]:
-    """The excitation signal given, else a readable sidecar beside the log (unless IDIM), and
-    the notes to print once the command has succeeded (a failure stays one line).
+    """The log's test signal (given or a sidecar) and the notes to print once it succeeded."""
+    from smcid.identify import excitation_for_log
 
-    Without either, ``smcid.sigcomp._signals`` is not even imported.
-    """
-    sidecar = None if path is not None or method == "idim" else _sidecar_signal(log_path)
-    if path is None and sidecar is None:
-        return None, []
+    excitation, notes = excitation_for_log(log_path, excitation=path, method=method)
+    return excitation, list(notes)
+
+
+def _per_axis(option: str, values: tuple[Any, ...], n_axes: int) -> list:
+    """An option once (every axis) or once per axis; otherwise a usage error."""
     from smcid._common.errors import DataError
-    from smcid.sigcomp import load_excitation
+    from smcid.identify import per_axis
 
-    if path is not None:
-        return load_excitation(path), []
-    # A sidecar found by name is a guess: an unreadable one must not stop the run.
     try:
-        excitation = load_excitation(sidecar)
+        return per_axis(option, values, n_axes)
     except DataError as exc:
-        return None, [f"Warning: ignoring the sidecar {sidecar}: {exc}"]
-    return excitation, [f"using the excitation sidecar {sidecar}"]
-
-
-def _per_axis(option: str, values: tuple[Any, ...], n_axes: int, which: str = "") -> list:
-    """An option given once (every axis), once per axis (by order of the column pairs), or not
-    (None for each); ``which`` qualifies the axes counted (" in counts")."""
-    if not values:
-        return [None] * n_axes
-    if len(values) == 1:
-        return [values[0]] * n_axes
-    if len(values) != n_axes:
-        axes = "axis" if n_axes == 1 else "axes"
-        raise click.UsageError(
-            f"{option} given {len(values)} times for {n_axes} {axes}{which}: give it once (all of "
-            f"them) or once per axis, in the order of the column pairs"
-        )
-    return list(values)
+        raise click.UsageError(str(exc)) from None
 
 
 def _gains_per_axis(gains: tuple[float, ...], n_axes: int) -> list[float | None]:
     """--gain given once (all axes), once per axis (by order of the column pairs), or not."""
     return _per_axis("--gain", gains, n_axes)
-
-
-def _own_output_scales(
-    specs: tuple[Any, ...], units: tuple[str, ...], cpus: tuple[float, ...], counts_units: tuple
-) -> tuple[Any, ...]:
-    """Each axis with its own output scale: --output-unit once or per axis; the counts options
-    once or once per axis in counts (in their order), applied to those axes only."""
-    import dataclasses
-
-    from smcid.identify import OutputScale
-
-    per_axis = _per_axis("--output-unit", units, len(specs))
-    counted = [i for i, unit in enumerate(per_axis) if unit == "counts"]
-    if not counted:  # the counts options then make each axis' error, as for one axis
-        counted = list(range(len(specs)))
-    which = " in counts" if len(counted) < len(specs) else ""
-    per_cpu = dict(
-        zip(counted, _per_axis("--counts-per-unit", cpus, len(counted), which), strict=True)
-    )
-    per_unit = dict(
-        zip(counted, _per_axis("--counts-unit", counts_units, len(counted), which), strict=True)
-    )
-    return tuple(
-        dataclasses.replace(
-            spec, output=OutputScale(unit, per_cpu.get(i), per_unit.get(i) or "rad")
-        )
-        for i, (spec, unit) in enumerate(zip(specs, per_axis, strict=True))
-    )
 
 
 def _bode_targets(path: str, names: tuple[str, ...]) -> list[Path]:
