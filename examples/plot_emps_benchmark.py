@@ -44,7 +44,7 @@ columns = [identify.AxisColumns("emps", "vir", "qm")]
 
 
 def read(name):
-    """One run as an axis log: time ``t`` (s), input ``vir`` (V), position ``qm`` (m)."""
+    """One run as an axis log: time t (s), input vir (V), position qm (m)."""
     return identify.read_log(
         DATA / name,
         columns,

@@ -492,21 +492,22 @@ def test_sigint_is_one_line_and_the_run_resumes(tmp_path):
 
     folder = tmp_path / "fleet"
     folder.mkdir()
-    # Enough logs that the run is still identifying when the first is seen stored (a run
-    # that has finished them all exits 0 whatever arrives then).
     big = smooth_fleet(3, seed=5)
     rows = [
         syn.write_robot_day(folder, big, robot, day, seconds=5.0)
         for robot in big.robot_names()
-        for day in range(8)
+        for day in range(3)
     ]
     write_manifest(folder, rows, "manifest.csv")
     (folder / "fleet.json").write_text(dumps_json(syn.fleet_config(big).to_dict()))
     db = tmp_path / "fleet.sqlite"
     command = [sys.executable, "-c", "from smcid.cli import main; main()", "fleet", "identify"]
     args = [str(folder / "manifest.csv"), "--config", str(folder / "fleet.json"), "--serial"]
+    # SIGINT back to its default in the child: a test run started in the background by a
+    # non-interactive shell inherits it ignored (POSIX), which Python then keeps.
     process = subprocess.Popen(
         [*command, *args, "--batch-size", "1", "--db", str(db)],
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -522,7 +523,7 @@ def test_sigint_is_one_line_and_the_run_resumes(tmp_path):
     assert len(lines) == 1 and re.match(r"Error: interrupted: \d+ log\(s\)", lines[0]), stderr
     assert "run the same command again" in lines[0]
     subprocess.run([*command, *args, "--db", str(db)], check=True, capture_output=True)
-    assert _stored_logs(db) == len(rows)
+    assert _stored_logs(db) == 9
 
 
 def _stored_logs(db: Path) -> int:

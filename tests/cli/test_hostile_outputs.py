@@ -618,6 +618,12 @@ def _stray(folder):
     return sorted(str(p.relative_to(folder)) for p in folder.rglob(".*"))
 
 
+def _default_signals():
+    """In the child: SIGINT back to its default. A test run started in the background by a
+    non-interactive shell inherits SIGINT ignored (POSIX), which Python then keeps."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(signum, inputs_copy):
@@ -636,7 +642,8 @@ def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(si
     inside = 128 + signum if signum == signal.SIGTERM else 1
     codes = []
     for fraction in (0.5, 0.7, 0.8, 0.9, 0.95, 1.2):
-        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                preexec_fn=_default_signals)  # fmt: skip
         time.sleep(fraction * duration_s)
         proc.send_signal(signum)
         _, err = proc.communicate(timeout=120)
@@ -647,25 +654,19 @@ def test_a_signal_while_writing_leaves_old_files_or_new_ones_and_no_temporary(si
         assert _stray(inputs_copy) == []
         assert sorted(p.name for p in out.iterdir()) == names
         assert {n: (out / n).read_bytes() for n in reference} == reference
-    # The seeded times may all miss the transaction on a loaded machine: further runs get the
-    # signal once a staged file exists. A signal sent then can still land after the commit on
-    # a loaded machine (exit 0, the new files whole), so up to 5 runs are tried and one of
-    # them must be stopped inside the transaction; every one leaves the folder whole.
-    for _ in range(5):
-        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        while not _stray(inputs_copy) and proc.poll() is None:
-            time.sleep(0.001)
-        assert proc.poll() is None, "the command ended before a staged file was seen"
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=120)
-        codes.append(proc.returncode)
-        assert proc.returncode in (0, inside), (proc.returncode, err.decode(), codes)
-        assert b"Traceback" not in err and _stray(inputs_copy) == []
-        assert sorted(p.name for p in out.iterdir()) == names
-        assert {n: (out / n).read_bytes() for n in reference} == reference
-        if proc.returncode == inside:
-            break
-    assert codes[-1] == inside, codes
+    # The seeded times may all miss the transaction on a loaded machine: one more run gets the
+    # signal once a staged file exists, i.e. certainly inside it.
+    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_default_signals)  # fmt: skip
+    while not _stray(inputs_copy) and proc.poll() is None:
+        time.sleep(0.001)
+    assert proc.poll() is None, "the command ended before a staged file was seen"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == inside, (proc.returncode, err.decode(), codes)
+    assert b"Traceback" not in err and _stray(inputs_copy) == []
+    assert sorted(p.name for p in out.iterdir()) == names
+    assert {n: (out / n).read_bytes() for n in reference} == reference
 
 
 def test_sigterm_inside_a_transaction_discards_it_with_one_line(inputs_copy, monkeypatch):
