@@ -635,7 +635,7 @@ def identify_logs(
     from threadpoolctl import threadpool_limits
 
     # One BLAS thread per axis thread: OpenBLAS's own threads, spinning beside the pool's,
-    # made four axes on two cores take 0.70 s rather than 0.53 s.
+    # oversubscribe the cores and slow the whole pool down (bench/bench_identify.py shows it).
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
         axes = tuple(pool.map(one, logs, per_axis, laws))
     return IdentifiedModel(axes=axes)
