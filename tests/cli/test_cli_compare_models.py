@@ -18,7 +18,7 @@ def _emps_dir() -> Path:
     the repository (or beside the folder holding its worktrees). Never skipped: CI has them."""
     if os.environ.get("SMCID_EMPS_DIR"):
         return Path(os.environ["SMCID_EMPS_DIR"])
-    for base in ROOT.parents:
+    for base in (*ROOT.parents, Path("/work")):  # /work: the other EMPS tests' default
         candidate = base / "shared" / "benchmarks" / "emps"
         if candidate.is_dir():
             return candidate
