@@ -408,3 +408,39 @@ def headless_chromium():
     """``run(tmp_path, *args) -> stdout`` of Debian's headless chromium (a private profile in
     ``tmp_path``, no network side traffic). A missing chromium is a failure, not a skip."""
     return _headless_chromium
+
+
+@dataclass(frozen=True)
+class DemoRun:
+    """One ``smcid demo`` run of the checkout: its folder (read-only) and what it printed."""
+
+    folder: Path
+    exit_code: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture(scope="session")
+def demo_run(tmp_path_factory):
+    """``smcid demo -o FOLDER`` run once for the whole test run, shared by every xdist worker
+    (the first to ask runs it under a lock, the others read its result). Tests read the
+    folder and never write it; one that needs to change it copies it."""
+    import fcntl
+    import os
+
+    from click.testing import CliRunner
+
+    from smcid.cli import main
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # shared by the workers of one run
+    folder, record = root / "shared_demo", root / "shared_demo.json"
+    with open(root / "shared_demo.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not record.exists():
+            result = CliRunner().invoke(main, ["demo", "-o", str(folder)])
+            printed = {"exit_code": result.exit_code, "stdout": result.stdout,
+                       "stderr": result.stderr}  # fmt: skip
+            record.write_text(json.dumps(printed))
+    return DemoRun(folder=folder, **json.loads(record.read_text()))

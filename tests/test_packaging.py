@@ -118,19 +118,14 @@ def demo_elsewhere(installed, tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_the_demo_runs_from_another_folder_and_matches_the_checkout(demo_elsewhere, tmp_path):
-    from click.testing import CliRunner
-
-    from smcid.cli import main
-
+def test_the_demo_runs_from_another_folder_and_matches_the_checkout(demo_elsewhere, demo_run):
     elsewhere, stdout = demo_elsewhere
-    here = CliRunner().invoke(main, ["demo", "-o", str(tmp_path / "here")])
-    assert here.exit_code == 0, here.output
+    assert demo_run.exit_code == 0, demo_run.stderr
     table = [line for line in stdout.splitlines() if not line.startswith("Files in")]
-    local = [line for line in here.stdout.splitlines() if not line.startswith("Files in")]
+    local = [line for line in demo_run.stdout.splitlines() if not line.startswith("Files in")]
     assert table == local
     summary = json.loads((elsewhere / "demo_out" / "summary.json").read_text())
-    reference = json.loads((tmp_path / "here" / "summary.json").read_text())
+    reference = json.loads((demo_run.folder / "summary.json").read_text())
     assert summary["identification"] == reference["identification"]
     assert summary["validation"] == reference["validation"]
 

@@ -1,6 +1,7 @@
 """`smcid demo`: the whole chain on the built-in SCARA, scored against the virtual robot's truth."""
 
 import json
+import shutil
 
 import pytest
 from click.testing import CliRunner
@@ -13,15 +14,14 @@ STABLE_FILES = ("model.json", "gains.json", "validation/validation.json", "summa
 
 
 @pytest.fixture(scope="module")
-def demo_runs(tmp_path_factory):
-    """The demo run twice into the same folder; the bytes of its JSON files after each run."""
-    out = tmp_path_factory.mktemp("demo")
-    runner = CliRunner()
-    runs = []
-    for _ in range(2):
-        result = runner.invoke(main, ["demo", "-o", str(out)])
-        snapshot = {name: (out / name).read_bytes() for name in STABLE_FILES}
-        runs.append((result, snapshot))
+def demo_runs(tmp_path_factory, demo_run):
+    """The demo run twice into the same folder (the session's run, then again into a copy of
+    its folder); the bytes of its JSON files after each run."""
+    out = tmp_path_factory.mktemp("demo") / "out"
+    shutil.copytree(demo_run.folder, out)
+    runs = [(demo_run, {name: (out / name).read_bytes() for name in STABLE_FILES})]
+    result = CliRunner().invoke(main, ["demo", "-o", str(out)])
+    runs.append((result, {name: (out / name).read_bytes() for name in STABLE_FILES}))
     return out, runs
 
 
@@ -107,10 +107,11 @@ def test_demo_checks_the_model_on_fresh_runs_and_the_report_shows_it(demo_runs):
 
 
 def test_demo_rerun_into_same_folder_is_safe_and_byte_identical(demo_runs):
-    _, runs = demo_runs
+    out, runs = demo_runs
     (first, before), (second, after) = runs
     assert second.exit_code == 0, second.stderr
-    assert second.stdout == first.stdout
+    # The same table; the list of files names the folder, the copy's for the rerun.
+    assert second.stdout == first.stdout.replace(str(first.folder), str(out))
     assert before == after
 
 

@@ -160,11 +160,10 @@ def test_the_design_report_shows_its_summary_first_and_no_markup(
 
 
 @pytest.fixture(scope="module")
-def demo_dom(tmp_path_factory, read_report, headless_chromium):
+def demo_dom(demo_run, read_report, headless_chromium):
     """``smcid demo``'s report as chromium renders it: the check record and the DOM read."""
-    folder = tmp_path_factory.mktemp("demo")
-    result = CliRunner().invoke(main, ["demo", "-o", str(folder)])
-    assert result.exit_code == 0, result.stderr
+    assert demo_run.exit_code == 0, demo_run.stderr
+    folder = demo_run.folder
     text = (folder / "report.html").read_text(encoding="utf-8")
     record, _, dom = _rendered(headless_chromium, folder, text)
     return record, read_report(dom)
