@@ -146,3 +146,18 @@ def test_a_missing_modal_value_is_named():
     del block["zeta_r"]
     with pytest.raises(DataError, match=r"flexible is missing key\(s\) zeta_r"):
         two_mass_from_fields(Fields(block, "model.json: axis 'a': flexible"), k=1.0)
+
+
+def test_a_fit_whose_damping_runs_to_zero_is_no_two_mass_fit():
+    # A rigid axis' log: the search drives ln(zeta_ar) towards -inf, exp underflows to 0. That
+    # is "no pair found" (which the rigidity check reads as no two-mass fit), not an invalid
+    # parameter error that would stop identify.
+    from types import SimpleNamespace
+
+    from smcid._common.errors import InsufficientExcitationError
+    from smcid.identify._twomass_fit import _to_two_mass_fit
+
+    x = np.array([0.0, 2.0, -1.0, -800.0, -0.5, -3.0, 0.0])
+    sol = SimpleNamespace(x_full=x, fun=np.zeros(40), cost=0.0, jac=np.eye(40, 7))
+    with pytest.raises(InsufficientExcitationError, match=r"diverged \(zeta_ar left"):
+        _to_two_mass_fit(sol, k=1.0, fs_hz=1000.0, fit_delay=True, weighted=True)
