@@ -76,9 +76,10 @@ def check_glitches(
 
     stride = max(y.size // SUBSAMPLE, 1)
     low, high = np.percentile(y[::stride], [1.0, 99.0])
-    band = high - low
-    smallest, largest = (float(y.min()), float(y.max())) if extremes is None else extremes
-    inside = low - SPIKE_BANDS * band <= smallest and largest <= high + SPIKE_BANDS * band
+    with np.errstate(over="ignore"):  # values near the float limit: an infinite band holds all
+        band = high - low
+        smallest, largest = (float(y.min()), float(y.max())) if extremes is None else extremes
+        inside = low - SPIKE_BANDS * band <= smallest and largest <= high + SPIKE_BANDS * band
     if band > 0 and not inside:
         far = np.flatnonzero((y < low - SPIKE_BANDS * band) | (y > high + SPIKE_BANDS * band))
         if far.size and far.size <= max(1, y.size // 1000):
