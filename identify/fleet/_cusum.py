@@ -46,9 +46,11 @@ K = 1.5
 H = 5.0
 #: z is clipped to +-Z_CLIP before it enters the sums.
 Z_CLIP = 5.0
+#: Logs whose median and scatter form a series' baseline.
+BASELINE_LOGS = 20
 #: Largest acceptable probability of a false alarm per series (both directions) ...
 FALSE_ALARM_TARGET = 1e-4
-#: ... over this many monitored estimates (60 daily logs less a 20-log baseline).
+#: ... over this many monitored estimates (60 daily logs less the baseline's).
 MONITORED_LOGS = 40
 
 
@@ -181,7 +183,7 @@ def alarm_probability(
 
 
 def false_alarm_probability(
-    n: int = MONITORED_LOGS, *, baseline_logs: int = 20, **options: float
+    n: int = MONITORED_LOGS, *, baseline_logs: int = BASELINE_LOGS, **options: float
 ) -> float:
     """Probability of at least one false alarm in ``n`` estimates of an unchanged series.
 
@@ -224,7 +226,11 @@ def baseline_variance(n: int) -> float:
 
 
 def detection_delay(
-    shifts: Sequence[float], *, baseline_logs: int = 20, probability: float = 0.5, **options: float
+    shifts: Sequence[float],
+    *,
+    baseline_logs: int = BASELINE_LOGS,
+    probability: float = 0.5,
+    **options: float,
 ) -> int | None:
     """Estimates after the change until the alarm has ``probability`` (the median delay).
 

@@ -46,9 +46,9 @@ from smcid._common.errors import DataError
 from smcid._common.verdict import Verdict
 
 from . import _cusum as detector
+from ._cusum import BASELINE_LOGS
 from ._store import PARAMETERS
 
-BASELINE_LOGS = 20
 RECENT_LOGS = 5
 #: Parameters whose scatter and size are relative to the baseline (the offset's are absolute).
 RELATIVE = ("J", "B", "Fc")
