@@ -34,15 +34,15 @@ demo: install
 	$(BIN)/smcid demo -o $(DEMO_DIR)
 
 test: install browser
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 # Everything but the slow tests and the browser tests.
 test-fast: install
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow and not browser and not scale and not docs"
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder -m "not slow and not browser and not scale and not docs"
 
 # The full-scale acceptance runs (the 100-robot, 60-day fleet; docs/fleet.md).
 test-scale: install
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m scale
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder -m scale
 
 # The documentation site: Sphinx with warnings as errors (every gallery example runs while it
 # builds), then the built pages are checked in headless chromium.

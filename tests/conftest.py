@@ -10,6 +10,10 @@ frictionless identified axis from J and B alone, for tests on made-up axes;
 ``assert_clean_failure`` checks that a CLI run failed with one clean error line. For the
 described-plant paths: ``two_axis`` (a rotary arm and a linear slide, described and designed)
 and ``arm_work_log`` (a simulated closed-loop log of an arm at work, with its true F range).
+
+The test files run longest first (``pytest_collection_modifyitems`` below): ``make test``
+hands whole files to its two workers in the order collected, so a long file collected last
+would run alone at the end while the other worker idles.
 """
 
 import json
@@ -31,6 +35,43 @@ from smcid.smc_design.plant._trajectory import paper_trajectory
 from smcid.smc_design.workflows._experiments import true_model
 
 matplotlib.use("Agg")
+
+
+def _file_order(items):
+    """The sort key of each test file: files with slow tests first, then by number of tests.
+
+    Within the slow files, the one that runs the shared demo (most of its tests use
+    ``demo_run``) goes first and the other files that read the demo go last, so that they
+    find it done instead of waiting for its lock; the rest by their number of slow test
+    functions (parametrized cases of one function mostly share one fixture's work). The fast
+    files follow, most tests first (what pytest-xdist's own reordering does, which the
+    Makefile turns off so that this order holds).
+    """
+    files = {}
+    for item in items:
+        entry = files.setdefault(item.nodeid.split("::")[0], {"tests": 0, "slow": set(), "demo": 0})
+        entry["tests"] += 1
+        entry["demo"] += "demo_run" in getattr(item, "fixturenames", ())
+        if item.get_closest_marker("slow") is not None:
+            entry["slow"].add(getattr(item, "originalname", item.name))
+    key = {}
+    for name, entry in files.items():
+        if not entry["slow"]:
+            key[name] = (3, -entry["tests"])
+        elif entry["demo"] and 2 * entry["demo"] >= entry["tests"]:
+            key[name] = (0, 0)
+        elif entry["demo"]:
+            key[name] = (2, -len(entry["slow"]))
+        else:
+            key[name] = (1, -len(entry["slow"]))
+    return key
+
+
+def pytest_collection_modifyitems(config, items):
+    """Run the test files longest first, each file's tests in their own order."""
+    key = _file_order(items)
+    items.sort(key=lambda item: key[item.nodeid.split("::")[0]])
+
 
 #: Relative standard error of J and B in the reference model.
 REL_STDERR = 0.01
