@@ -2,8 +2,11 @@
 
 Every function draws data computed elsewhere, takes ``ax=None`` (one matplotlib Axes, or a
 sequence of them for multi-panel plots), never opens a window, never touches rcParams, and
-returns a :class:`~smcid.smc_design.reporting._plots.PlotHandle`. Axis names and units come from the
-plant (rad or m per axis; errors drawn in mrad or mm).
+returns a :class:`~smcid.smc_design.reporting._plots.PlotHandle`. The validation figures are
+drawn by the same panel functions as the built-in SCARA's (:mod:`._plots`: symmetric-log
+errors, a chattering law drawn as its band beneath the others, the phase plane), laid out as a
+row per axis and a column per disturbance; axis names and units come from the plant (rad or m
+per axis; errors drawn in mrad or mm).
 """
 
 from __future__ import annotations
@@ -17,9 +20,13 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from smcid.smc_design.reporting._formatting import axis_gain_units, pretty_unit
-from smcid.smc_design.reporting._plots import PlotHandle, plot_phase_plane
-
-_COLORS = {"smc": "C0", "smc-deadzone": "C1", "smc-plain": "C2", "pd": "C3", "ct": "C4"}
+from smcid.smc_design.reporting._plots import (
+    PlotHandle,
+    plot_control_input,
+    plot_envelope_series,
+    plot_phase_plane,
+    plot_tracking_errors,
+)
 
 
 def _panels(ax: Axes | Sequence[Axes] | None, n: int, *, width: float = 7.0) -> tuple[Axes, ...]:
@@ -36,115 +43,6 @@ def _handle(panels: tuple[Axes, ...], lines: list[Any]) -> PlotHandle:
     figure = panels[0].get_figure()
     assert isinstance(figure, Figure)
     return PlotHandle(figure, panels, tuple(lines))
-
-
-def plot_axis_errors(
-    results: Mapping[str, Any],
-    names: Sequence[str],
-    linear: Sequence[bool],
-    *,
-    ax: Axes | Sequence[Axes] | None = None,
-) -> PlotHandle:
-    """Tracking error e = q - q_d of every axis against time, one line per run.
-
-    Parameters
-    ----------
-    results : mapping of label -> run
-        ``t_s`` (s), ``q`` and ``qd`` of shape (n_axes, n) in rad or m.
-    names, linear : sequence
-        Axis names, and whether each is linear (drawn in mm) or rotary (mrad).
-    ax : Axes or sequence of Axes, optional
-        One per axis; a new figure if None.
-    """
-    panels = _panels(ax, len(names))
-    lines: list[Any] = []
-    for i, (panel, name, is_linear) in enumerate(zip(panels, names, linear, strict=True)):
-        for label, run in results.items():
-            e = 1e3 * (np.asarray(run.q)[i] - np.asarray(run.qd)[i])
-            lines += panel.plot(run.t_s, e, lw=0.9, label=label, color=_COLORS.get(label))
-        panel.set_ylabel(f"e {name} ({'mm' if is_linear else 'mrad'})")
-        panel.grid(True, alpha=0.3)
-    panels[0].legend(loc="upper right", fontsize="small", ncols=min(len(results), 5))
-    panels[-1].set_xlabel("time (s)")
-    return _handle(panels, lines)
-
-
-def plot_axis_inputs(
-    results: Mapping[str, Any],
-    names: Sequence[str],
-    *,
-    window_s: tuple[float, float] | None = None,
-    units: Sequence[str] | None = None,
-    ax: Axes | Sequence[Axes] | None = None,
-) -> PlotHandle:
-    """Input u(t) of every axis (held over each sample), one line per run, optionally a zoom.
-
-    Parameters
-    ----------
-    results : mapping of label -> run
-        ``t_s`` (s), ``u`` of shape (n_axes, n) in input units.
-    names : sequence of str
-        Axis names.
-    window_s : (float, float), optional
-        Time window to draw, s (a zoom to show chattering).
-    units : sequence of str, optional
-        Each axis' input unit for its label (e.g. ``"A"``); no unit if None.
-    ax : Axes or sequence of Axes, optional
-        One per axis; a new figure if None.
-    """
-    panels = _panels(ax, len(names))
-    lines: list[Any] = []
-    for i, (panel, name) in enumerate(zip(panels, names, strict=True)):
-        for label, run in results.items():
-            t = np.asarray(run.t_s)
-            keep = slice(None) if window_s is None else (t >= window_s[0]) & (t <= window_s[1])
-            u = np.asarray(run.u)[i][keep]
-            lines += panel.step(t[keep], u, where="post", lw=0.8, label=label,
-                                color=_COLORS.get(label))  # fmt: skip
-        panel.set_ylabel(f"u {name}" if units is None else f"u {name} ({units[i]})")
-        panel.grid(True, alpha=0.3)
-    panels[0].legend(loc="upper right", fontsize="small", ncols=min(len(results), 5))
-    panels[-1].set_xlabel("time (s)")
-    return _handle(panels, lines)
-
-
-def plot_axis_disturbance(
-    runs: Mapping[str, Any],
-    names: Sequence[str],
-    f_min: Sequence[float],
-    f_max: Sequence[float],
-    *,
-    units: Sequence[str] | None = None,
-    ax: Axes | Sequence[Axes] | None = None,
-) -> PlotHandle:
-    """The disturbances F(t) runs were driven by, one line per run, with each axis' bounds.
-
-    Parameters
-    ----------
-    runs : mapping of label -> run
-        ``t_s`` (s) and ``F`` of shape (n_axes, n) in force units (e.g. one run per kind of
-        disturbance).
-    names : sequence of str
-        Axis names.
-    f_min, f_max : sequence of float
-        Each axis' bounds, force units.
-    units : sequence of str, optional
-        Each axis' force unit for its label (e.g. ``"N·m"``); no unit if None.
-    ax : Axes or sequence of Axes, optional
-        One per axis; a new figure if None.
-    """
-    panels = _panels(ax, len(names))
-    lines: list[Any] = []
-    for i, panel in enumerate(panels):
-        for label, run in runs.items():
-            lines += panel.step(run.t_s, np.asarray(run.F)[i], where="post", lw=0.8, label=label)
-        for bound, label, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
-            lines.append(panel.axhline(bound, color="k", ls=style, lw=0.9, label=label))
-        panel.set_ylabel(f"F {names[i]}" if units is None else f"F {names[i]} ({units[i]})")
-        panel.grid(True, alpha=0.3)
-    panels[0].legend(loc="upper right", fontsize="small", ncols=len(runs) + 2)
-    panels[-1].set_xlabel("time (s)")
-    return _handle(panels, lines)
 
 
 #: The order the laws are drawn in: the switching ones first, so the quiet law stays visible.
@@ -187,6 +85,7 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     """
     names = [a.name for a in report.plant.axes]
     linear = [a.linear for a in report.plant.axes]
+    rows = range(len(names))
     units = [axis_gain_units(i, a, linear=linear[i]) for i, a in enumerate(gains.axes)]
     u_units, f_units = [u["u"] for u in units], [u["F"] for u in units]
     groups: dict[str, dict[str, Any]] = {}
@@ -199,19 +98,24 @@ def plant_validation_figures(report: Any, gains: Any) -> dict[str, PlotHandle]:
     f_min, f_max = [a.F_min for a in gains.axes], [a.F_max for a in gains.axes]
 
     def errors(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
-        return plot_axis_errors(groups[kind], names, linear, ax=column)
+        return plot_tracking_errors(groups[kind], axis_indices=rows, names=names, linear=linear,
+                                    legend=False, ax=column)  # fmt: skip
 
     def inputs(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
-        return plot_axis_inputs(groups[kind], names, units=u_units, ax=column)
+        return plot_control_input(groups[kind], axis_indices=rows, units=u_units, names=names,
+                                  legend=False, ax=column)  # fmt: skip
 
     def chattering(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
         t_end = float(np.asarray(report.simulations[0].t_s)[-1])
-        return plot_axis_inputs(smc[kind], names, window_s=(t_end - 0.1, t_end),
-                                units=u_units, ax=column)  # fmt: skip
+        return plot_control_input(smc[kind], axis_indices=rows, window_s=(t_end - 0.1, t_end),
+                                  units=u_units, names=names, legend=False, ax=column)  # fmt: skip
 
     def disturbance(_: str, column: tuple[Axes, ...]) -> PlotHandle:
         runs = {kind: next(iter(sims.values())) for kind, sims in groups.items()}
-        return plot_axis_disturbance(runs, names, f_min, f_max, units=f_units, ax=column)
+        t_s = np.asarray(next(iter(runs.values())).t_s)
+        series = {kind: np.asarray(run.F) for kind, run in runs.items()}
+        return plot_envelope_series(t_s, series, f_min, f_max, units=f_units, names=names,
+                                    legend=False, ax=column)  # fmt: skip
 
     def phase(kind: str, column: tuple[Axes, ...]) -> PlotHandle:
         return _phase_planes(smc[kind], gains, names, linear, column)
@@ -240,8 +144,8 @@ def _figure(stem: str, draw: Any, kinds: Sequence[str], n_axes: int, title: str)
     for col, kind in enumerate(kinds):
         column = tuple(grid[:, col])
         lines += draw(kind, column).lines
-        if col and column[0].get_legend() is not None:
-            column[0].get_legend().remove()  # the first column's legend names the laws
+        if not col and not phase:  # the first column's legend names the laws
+            column[0].legend(loc="upper right", fontsize="small", ncols=3)
         if kind != "all":
             # a figure text, not set_title: a title's placement measures every tick label
             box = column[0].get_position()
@@ -250,7 +154,8 @@ def _figure(stem: str, draw: Any, kinds: Sequence[str], n_axes: int, title: str)
     for panel in grid.ravel():
         # few ticks: matplotlib builds every tick of a panel as artists, most of a figure's cost
         panel.xaxis.set_major_locator(MaxNLocator(5))
-        panel.yaxis.set_major_locator(MaxNLocator(4))
+        if panel.get_yscale() == "linear":  # the errors' symmetric-log ticks stay per decade
+            panel.yaxis.set_major_locator(MaxNLocator(4))
     figure.suptitle(f"{stem.replace('_', ' ')}: {title}")
     return PlotHandle(figure, tuple(grid.T.ravel()), tuple(lines))
 
@@ -276,12 +181,8 @@ def _phase_planes(
     for i, (panel, axis) in enumerate(zip(panels, gains.axes, strict=True)):
         handle = plot_phase_plane(
             smc[name], c=axis.c, axis_index=i, eps=axis.eps, dead_zone_d=axis.dead_zone_D,
-            label=name, linear=linear[i], ax=panel,
+            label=name, linear=linear[i], name=names[i], ax=panel,
         )  # fmt: skip
-        # The ticks read in mm or mrad (plot_phase_plane scales them), so the labels do too.
-        unit = "mm" if linear[i] else "mrad"
-        panel.set_xlabel(f"e {names[i]} ({unit})")
-        panel.set_ylabel(f"de/dt {names[i]} ({unit}/s)")
         lines += handle.lines
     return PlotHandle(panels[0].get_figure(), tuple(panels), tuple(lines))
 

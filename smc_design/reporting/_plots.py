@@ -92,8 +92,15 @@ def _figure(axes: Sequence[Axes]) -> Figure:
     return figure
 
 
-def _unit(i: int) -> str:
-    return "m" if i == 2 else "rad"
+def _error_unit(i: int, linear: Sequence[bool] | None) -> str:
+    """The unit errors of axis ``i`` are drawn in: mm on a linear axis, mrad on a rotary one
+    (``linear`` per axis; None: the SCARA's layout, where axis 3 alone is linear)."""
+    return _ERROR_UNITS[i] if linear is None else ("mm" if linear[i] else "mrad")
+
+
+def _label(symbol: str, i: int, names: Sequence[str] | None) -> str:
+    """``e1`` for axis 0 of the SCARA (``names`` None), ``e slide`` for an axis named slide."""
+    return f"{symbol}{i + 1}" if names is None else f"{symbol} {names[i]}"
 
 
 def _symlog_errors(panel: Axes, lows: Sequence[float], highs: Sequence[float]) -> None:
@@ -126,6 +133,9 @@ def plot_tracking_errors(
     results: Mapping[str, Any],
     *,
     axis_indices: Sequence[int] = (0, 1, 2, 3),
+    names: Sequence[str] | None = None,
+    linear: Sequence[bool] | None = None,
+    legend: bool = True,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
     """Joint tracking error e = q − q_d against time, one panel per axis, one line per run.
@@ -140,13 +150,18 @@ def plot_tracking_errors(
         controller gets that controller's colour.
     axis_indices : sequence of int
         Which axes to draw (0-based).
+    names, linear : sequence, optional
+        Every axis' name and whether it is linear (drawn in mm) or rotary (mrad), indexed like
+        the runs' axes; None: the SCARA's (``e1`` ... ``e4``, axis 3 linear).
+    legend : bool
+        Whether to draw the legend below the panels (a caller placing its own passes False).
     ax : Axes or sequence of Axes, optional
         One per drawn axis; a new figure if None.
 
     Returns
     -------
     PlotHandle
-        Errors are drawn in mrad (mm for the prismatic axis 3).
+        Errors are drawn in mrad on a rotary axis, mm on a linear one.
     """
     axes = _axes(ax, len(axis_indices))
     lines = []
@@ -163,9 +178,10 @@ def plot_tracking_errors(
                 )
             )
         _symlog_errors(panel, lows, highs)
-        panel.set_ylabel(f"e{i + 1} ({_ERROR_UNITS[i]})")
+        panel.set_ylabel(f"{_label('e', i, names)} ({_error_unit(i, linear)})")
         panel.grid(True, alpha=0.3)
-    legend_below(_figure(axes), axes)
+    if legend:
+        legend_below(_figure(axes), axes)
     axes[-1].set_xlabel("time (s)")
     return PlotHandle(_figure(axes), axes, tuple(lines))
 
@@ -293,6 +309,8 @@ def plot_control_input(
     window_s: tuple[float, float] | None = None,
     zoom_s: float | None = None,
     units: Sequence[str] | None = None,
+    names: Sequence[str] | None = None,
+    legend: bool = True,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
     """Control input u(t), one panel per axis, one line per run (optionally a time zoom).
@@ -316,6 +334,10 @@ def plot_control_input(
     units : sequence of str, optional
         The input unit of every axis (indexed like the runs' ``u``, e.g. ``"A"``), for the
         labels; V on every axis if None.
+    names : sequence of str, optional
+        Every axis' name (indexed like the runs' ``u``) for the labels; ``u1`` ... if None.
+    legend : bool
+        Whether to draw the legend below the panels (a caller placing its own passes False).
     ax : Axes or sequence of Axes, optional
         One per drawn axis; a new figure if None (``zoom_s`` applies only then).
 
@@ -344,14 +366,15 @@ def plot_control_input(
             series[label] = (t[keep], np.asarray(result.u)[i][keep])
         chattering = _chattering(series)
         lines.extend(_draw_inputs(panel, series, chattering))
-        panel.set_ylabel(f"u{i + 1} ({'V' if units is None else units[i]})")
+        panel.set_ylabel(f"{_label('u', i, names)} ({'V' if units is None else units[i]})")
         panel.grid(True, alpha=0.3)
         if zoom_axes:
             _zoom(panel, zoom_axes[row], series, chattering, float(zoom_s or 0.0))
     if zoom_axes:
         zoom_axes[0].set_title(f"zoom: {1e3 * float(zoom_s or 0.0):g} ms", fontsize="medium")
         zoom_axes[-1].set_xlabel("time (s)")
-    legend_below(_figure(axes), axes)
+    if legend:
+        legend_below(_figure(axes), axes)
     axes[-1].set_xlabel("time (s)")
     return PlotHandle(_figure(axes), (*axes, *zoom_axes), tuple(lines))
 
@@ -396,6 +419,7 @@ def plot_phase_plane(
     dead_zone_d: float | None = None,
     label: str | None = None,
     linear: bool | None = None,
+    name: str | None = None,
     ax: Axes | None = None,
 ) -> PlotHandle:
     """Error phase plane (e, de/dt) with the switching line and the dead-zone lines (Fig. 2, 13).
@@ -423,6 +447,8 @@ def plot_phase_plane(
     linear : bool, optional
         Whether the axis moves in m (labelled mm) rather than rad (mrad); default: the SCARA's
         layout, where only axis 3 (``axis_index`` 2) is linear.
+    name : str, optional
+        The axis' name for the labels (``e slide``); ``e1`` ... (the index) if None.
     ax : Axes, optional
         A new figure if None.
 
@@ -449,6 +475,11 @@ def plot_phase_plane(
             spread = max(spread, 1.05 * (offset + c * half))
     xlim, ylim = (-half, half), (-spread, spread)
     unit = "mm" if (i == 2 if linear is None else linear) else "mrad"
+    x_label, y_label = (
+        (f"e{i + 1} ({unit})", f"de{i + 1}/dt ({unit}/s)")
+        if name is None
+        else (f"e {name} ({unit})", f"de/dt {name} ({unit}/s)")
+    )
     e_line = np.array(xlim)
     lines.extend(panel.plot(e_line, -c * e_line, color="k", lw=1.0, label="s = 0"))
     off_scale = []
@@ -482,8 +513,8 @@ def plot_phase_plane(
     for axis in (panel.xaxis, panel.yaxis):
         axis.set_major_locator(MaxNLocator(nbins=5, symmetric=True))
         axis.set_major_formatter(FuncFormatter(lambda v, _: f"{1e3 * v:.3g}"))
-    panel.set_xlabel(f"e{i + 1} ({unit})")
-    panel.set_ylabel(f"de{i + 1}/dt ({unit}/s)")
+    panel.set_xlabel(x_label)
+    panel.set_ylabel(y_label)
     panel.grid(True, alpha=0.3)
     panel.legend(
         loc="lower center",
@@ -504,20 +535,27 @@ def plot_envelope_series(
     f_max: Sequence[float],
     *,
     units: Sequence[str] = ("N·m", "N·m", "N", "N·m"),
+    names: Sequence[str] | None = None,
+    legend: bool = True,
     ax: Axes | Sequence[Axes] | None = None,
 ) -> PlotHandle:
-    """Disturbance F(t) of Eq. 6 per payload with the design bounds [F_min, F_max], per axis.
+    """Disturbance F(t) of Eq. 6 per payload (or per kind) with the bounds [F_min, F_max].
 
     Parameters
     ----------
     t_s : numpy.ndarray, shape (n_t,)
         Time in s.
-    series : mapping of payload in kg -> numpy.ndarray, shape (n_axes, n_t)
-        F(t) along the trajectory for each payload, in N·m (N for the linear axis).
+    series : mapping of payload in kg (or a label) -> numpy.ndarray, shape (n_axes, n_t)
+        F(t) along the trajectory for each payload, in N·m (N for the linear axis); a string
+        key is its own legend label (a kind of disturbance), a number reads ``<kg> kg``.
     f_min, f_max : sequence of float, length n_axes
         Design bounds per axis (after widening), same units.
     units : sequence of str
         Axis-label units per axis.
+    names : sequence of str, optional
+        Every axis' name for the labels; ``F1`` ... if None.
+    legend : bool
+        Whether to draw the legend below the panels (a caller placing its own passes False).
     ax : sequence of Axes, optional
         One per axis; a new figure if None.
 
@@ -531,16 +569,16 @@ def plot_envelope_series(
     colors = payload_colors(list(series))
     lines = []
     for i, panel in enumerate(axes):
-        for color, (payload_kg, f) in zip(colors, series.items(), strict=True):
-            lines.extend(
-                panel.plot(t_s, np.asarray(f)[i], lw=1.1, color=color, label=f"{payload_kg:g} kg")
-            )
-        for bound, name, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
-            lines.append(panel.axhline(bound, color="k", ls=style, lw=1.0, label=name))
-        panel.set_ylabel(f"F{i + 1} ({units[i]})")
+        for color, (key, f) in zip(colors, series.items(), strict=True):
+            label = key if isinstance(key, str) else f"{key:g} kg"
+            lines.extend(panel.plot(t_s, np.asarray(f)[i], lw=1.1, color=color, label=label))
+        for bound, bound_name, style in ((f_min[i], "F_min", "--"), (f_max[i], "F_max", ":")):
+            lines.append(panel.axhline(bound, color="k", ls=style, lw=1.0, label=bound_name))
+        panel.set_ylabel(f"{_label('F', i, names)} ({units[i]})")
         panel.yaxis.set_major_locator(MaxNLocator(nbins=5))
         panel.grid(True, alpha=0.3)
-    legend_below(_figure(axes), axes, ncols=len(series) + 2)
+    if legend:
+        legend_below(_figure(axes), axes, ncols=len(series) + 2)
     axes[-1].set_xlabel("time (s)")
     return PlotHandle(_figure(axes), axes, tuple(lines))
 

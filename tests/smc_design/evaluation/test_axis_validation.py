@@ -116,9 +116,15 @@ def test_figures_show_every_disturbance_and_the_quiet_law_on_top(report, two_axi
     texts = [t.get_text() for t in figures["control_input"].figure.texts]
     texts = [t for t in texts if t.startswith("disturbance ")]  # the column heads
     assert texts == [f"disturbance {k}" for k in ("worst-case", "random-walk", "steady-load")]
-    # the switching laws are drawn first, so the recommended one is not hidden under them
-    labels = [line.get_label() for line in figures["control_input"].axes[0].get_lines()]
-    assert labels[-1] == "smc" and labels.index("smc-plain") < labels.index("smc")
+    # the switching laws are drawn first, so the recommended one is not hidden under them; the
+    # plain law, which chatters, is its min-max band beneath the others (not a solid band of
+    # lines painted over them)
+    panel = figures["control_input"].axes[0]
+    labels = [line.get_label() for line in panel.get_lines()]
+    assert labels[-1] == "smc"
+    bands = [c for c in panel.collections if c.get_label() == "smc-plain (min–max band)"]
+    assert bands and max(b.get_zorder() for b in bands) < panel.get_lines()[-1].get_zorder()
+    assert "smc-plain (min–max band)" in [t.get_text() for t in panel.get_legend().get_texts()]
     # chattering is judged under the steady load: that column alone
     assert len(figures["chattering"].axes) == 2
 
