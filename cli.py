@@ -1242,7 +1242,7 @@ def _validate_plant(
     type=float,
     multiple=True,
     help="Switching-line slope c, 1/s; once for all axes or once per axis "
-    "[SCARA: 15,15,12,20; --plant: half of B/J].",
+    "[SCARA: 15,15,12,20; --plant: half of B/J, from the encoder where quantized].",
 )
 @click.option("--payload-max", type=float, default=8.0, show_default=True, help="Payload, kg.")
 @click.option(
@@ -1255,9 +1255,9 @@ def _validate_plant(
 @click.option(
     "--s-gain",
     type=SGain(),
-    default=0.0,
-    show_default=True,
-    help="Term -K*s in the law: 0 (c < B/J), auto (the smallest K the slope needs) or K.",
+    default=None,
+    help="Term -K*s in the law: 0 (c < B/J), auto (the smallest K the slope needs) or K "
+    "[0; --plant: auto on an encoder axis with the default slope].",
 )
 @click.option(
     "--encoder-counts",

@@ -22,8 +22,14 @@ layer sized at the plant's rates, the load estimate clamped to ``[F_min, F_max]/
 at the middle of the at-rest part (a plant records no start poses), and the term in s when
 ``s_gain`` asks for it (docs/method.md §8.10, §9.9-§9.11).
 
-Without a slope, each axis gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max`` over its design box,
-half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3).
+Without a slope, an axis with an ideal measurement gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max``
+over its design box, half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3). An axis read by a
+quantized encoder gets its slope from that measurement instead (:func:`encoder_slope`,
+docs/quiet_law.md "The default slope with an encoder"): the velocity observer's bandwidth over
+``OBSERVER_SLOPE_RATIO``, with the term in s that slope needs (``s_gain`` left at its default),
+the half-B/J slope as its floor. The observer's bandwidth depends on the slope it serves, so the
+two are designed in turn until the slope settles (the bandwidth lies on a grid: two or three
+rounds).
 
 **The real sensor and drive** (docs/method.md §9.14). The axis' ``measurement`` sets the law's
 encoder step (the count flicker near rest of §9.13, as ``--encoder-counts`` does on the built-in
@@ -52,14 +58,21 @@ import numpy as np
 from smcid._common.errors import DataError
 from smcid.identify._friction import FrictionCurve
 from smcid.identify._model import AxisModel, IdentifiedModel
+from smcid.smc_design.design import _sampled as sampled
 from smcid.smc_design.design._envelope import AxisEnvelope, DisturbanceEnvelope
-from smcid.smc_design.design._gains import GainDesign
-from smcid.smc_design.design._synthesis import DesignOptions, design_gains
+from smcid.smc_design.design._gains import AxisGains, GainDesign
+from smcid.smc_design.design._synthesis import S_GAIN_SHARE, DesignOptions, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription, check_plant_axis_units
 from smcid.smc_design.plant._instruments import lag_rho_limit
 
 #: The default slope as a share of Eq. 15's bound B_min/J_max.
 DEFAULT_SLOPE_SHARE = 0.5
+#: With a quantized measurement the default slope is the velocity observer's bandwidth (rad/s)
+#: over this factor: the estimate settles several times faster than the sliding line it serves
+#: (docs/quiet_law.md; 5 measured too steep, 8 meets the targets on every tested encoder).
+OBSERVER_SLOPE_RATIO = 8.0
+#: Rounds of slope and observer before the encoder slope must have settled.
+MAX_SLOPE_PASSES = 6
 #: Desired velocity / acceleration factors of the corner series (times qd_max, qdd_max).
 _CORNERS = np.array([(v, a) for v in (0.0, 1.0, -1.0) for a in (0.0, 1.0, -1.0)])
 
@@ -160,7 +173,7 @@ def design_for_plant(
     margin: float = 0.1,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    s_gain: float | str = 0.0,
+    s_gain: float | str | None = None,
     source: str = "plant.json",
 ) -> PlantDesign:
     """Design every model axis the plant names (or the ``axes`` chosen), in the plant's order.
@@ -182,8 +195,10 @@ def design_for_plant(
         Half-width of the J/B box in standard errors.
     ts_s : float
         Controller sampling period, s.
-    s_gain : float or "auto"
-        K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10).
+    s_gain : float or "auto", optional
+        K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10). None (the
+        default): "auto" on an axis whose default slope its encoder sets, 0 elsewhere; a value
+        given keeps an encoder axis' default slope at half of B_min/J_max, with a warning.
     source : str
         The plant's file name for messages.
 
@@ -239,11 +254,21 @@ def design_for_plant(
     )
     envelopes = tuple(plant_envelope(p, f) for (_, p), f in zip(pairs, frictions, strict=True))
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
+    # Axes whose default slope comes from their encoder (module notes).
+    sized = [slopes is None and p.measurement.encoder_step > 0 for _, p in pairs]
+    fixed_k = s_gain is not None and s_gain != "auto"
     if slopes is None:
         slopes = [default_slope(m, p, sigma) for m, p in pairs]
+        warnings.extend(
+            _fixed_s_gain_warning(p, c, s_gain)
+            for (_, p), c, quantized in zip(pairs, slopes, sized, strict=True)
+            if quantized and fixed_k
+        )
+    sized = [q and not fixed_k for q in sized]
+    axis_s_gains = ["auto" if q else (0.0 if s_gain is None else s_gain) for q in sized]
     options = [
-        _options(p, margin, sigma, ts_s, s_gain, min(c.Fc_pos, c.Fc_neg))
-        for (_, p), c in zip(pairs, curves, strict=True)
+        _options(p, margin, sigma, ts_s, g, min(c.Fc_pos, c.Fc_neg))
+        for (_, p), c, g in zip(pairs, curves, axis_s_gains, strict=True)
     ]
     envelope = DisturbanceEnvelope(
         axes=envelopes,
@@ -254,6 +279,8 @@ def design_for_plant(
         error_allowance=0.0,
     )
     design = design_gains(designed, envelope, slopes=slopes, options=options)
+    if any(sized):
+        design = _with_encoder_slopes(design, designed, envelope, options, sized)
     recorded = tuple(
         replace(
             axis,
@@ -327,6 +354,84 @@ def _load_range_warning(
         f"± {spread:.3g}) lies outside {source}'s J_range [{lo:.6g}, {hi:.6g}]; the design "
         f"covers both, but check the range (in the model's units, {axis.units.get('J', '?')}) "
         f"and the load the axis was identified at"
+    )
+
+
+def encoder_slope(gains: AxisGains, floor: float, margin: float) -> float:
+    """The default slope of an axis read by a quantized encoder, from its design at some slope,
+    1/s.
+
+    ``ω/OBSERVER_SLOPE_RATIO`` (ω the velocity observer's bandwidth, rad/s) bounded below by
+    ``floor`` (the half-B/J slope) and above by ``DEFAULT_SLOPE_SHARE`` of the largest slope the
+    term in s can serve (``c < (B_min + k·K_max)/J_max`` with ``K_max = S_GAIN_SHARE·rho·G0``,
+    docs/method.md §8.10). The reason (docs/quiet_law.md): near rest the axis creeps along the
+    sliding line ``ė = -c·e``, crossing a count every ``δ/(c·|e|)`` seconds; a line as slow as
+    half of ``B/J`` is still creeping through the hold, which the reading turns into sign
+    changes. The steepest line the estimate can serve ends the creep soonest; the estimate
+    must stay several times faster than the line it feeds.
+
+    Parameters
+    ----------
+    gains : AxisGains
+        The axis designed with a quantized measurement (it has a ``velocity_observer``).
+    floor : float
+        The smallest slope, 1/s.
+    margin : float
+        The design's relative margin.
+
+    Returns
+    -------
+    float
+        The slope, 1/s.
+    """
+    observer = gains.velocity_observer
+    if observer is None:
+        return floor
+    (b_min, _), (j_min, j_max) = gains.B_range, gains.J_design_range
+    rho = gains.boundary_layer.rho if gains.boundary_layer is not None else 0.8
+    g0 = sampled.deadbeat_gain(gains.k, j_min, gains.B_range, gains.ts_s)
+    k_max = S_GAIN_SHARE * rho * g0
+    ceiling = DEFAULT_SLOPE_SHARE * (1.0 - margin) * (b_min + gains.k * k_max) / j_max
+    omega = 2.0 * np.pi * observer.bandwidth_hz
+    return float(max(floor, min(omega / OBSERVER_SLOPE_RATIO, ceiling)))
+
+
+def _with_encoder_slopes(
+    design: GainDesign,
+    model: IdentifiedModel,
+    envelope: DisturbanceEnvelope,
+    options: Sequence[DesignOptions],
+    sized: Sequence[bool],
+) -> GainDesign:
+    """The design again with each ``sized`` axis' slope from its encoder
+    (:func:`encoder_slope`), slope and observer in turn until the slopes settle."""
+    floors = [a.c for a in design.axes]
+
+    def next_slopes(d: GainDesign) -> list[float]:
+        return [
+            encoder_slope(a, f, o.margin) if q else a.c
+            for a, f, o, q in zip(d.axes, floors, options, sized, strict=True)
+        ]
+
+    slopes = next_slopes(design)
+    for _ in range(MAX_SLOPE_PASSES):
+        design = design_gains(model, envelope, slopes=slopes, options=list(options))
+        settled = next_slopes(design)
+        if settled == slopes:
+            return design
+        slopes = settled
+    # A bandwidth alternating between two grid points: the smaller slope of the two.
+    slopes = [min(a.c, s) for a, s in zip(design.axes, slopes, strict=True)]
+    return design_gains(model, envelope, slopes=slopes, options=list(options))
+
+
+def _fixed_s_gain_warning(axis: PlantAxis, c: float, s_gain: float | str) -> str:
+    """A warning when a given term in s keeps an encoder axis at the half-B/J default slope."""
+    return (
+        f"axis {axis.name!r}: with s_gain={s_gain} given, the default slope stays at half of "
+        f"B_min/J_max (c={c:.4g} 1/s); with its encoder (step {axis.measurement.encoder_step:g}) "
+        f"the axis may creep count by count at rest (docs/quiet_law.md): leave --s-gain at its "
+        f"default or give --slope"
     )
 
 

@@ -75,7 +75,7 @@ def design_for_scara(
     margin: float = 0.1,
     params: ScaraParams | None = None,
     axes: Sequence[str] | None = None,
-    s_gain: float | str = 0.0,
+    s_gain: float | str | None = 0.0,
     rate_headroom: float = 1.0,
     rate_limits: Sequence[tuple[float, float]] | None = None,
     encoder_counts: int | None = None,
@@ -105,8 +105,8 @@ def design_for_scara(
     axes : sequence of str, optional
         The axes to design (the paper's experiment: ``("axis1", "axis2")``); the others are
         held at each move's start and left out of the design. Default: the model's axes.
-    s_gain : float or "auto"
-        K of the term in s (V per rad/s), or "auto" (docs/method.md §8.10).
+    s_gain : float or "auto" or None
+        K of the term in s (V per rad/s), or "auto" (docs/method.md §8.10); None is 0.
     rate_headroom : float
         The sampled band and the layer cover the moves run up to this many times faster
         (speed × h, acceleration × h²), in [1, MAX_RATE_HEADROOM].
@@ -133,6 +133,7 @@ def design_for_scara(
         An inequality cannot hold on some axis.
     """
     params = load_scara_params() if params is None else params
+    s_gain = 0.0 if s_gain is None else s_gain
     if not np.isfinite(payload_max_kg) or payload_max_kg < 0:
         raise DataError(f"payload_max_kg={payload_max_kg} must be a finite number >= 0")
     if not (math.isfinite(rate_headroom) and 1.0 <= rate_headroom <= MAX_RATE_HEADROOM):

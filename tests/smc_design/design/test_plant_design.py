@@ -1,6 +1,7 @@
 """The design for a described plant: hand-computed gains, axis matching, the SCARA paths meet."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -9,11 +10,15 @@ from smcid._common.errors import DataError, DesignInfeasibleError
 from smcid.identify._model import IdentifiedModel
 from smcid.smc_design.design._plant_design import (
     DEFAULT_SLOPE_SHARE,
+    OBSERVER_SLOPE_RATIO,
     design_for_plant,
+    encoder_slope,
     plant_envelope,
 )
+from smcid.smc_design.design._sampled import deadbeat_gain
 from smcid.smc_design.design._scara_design import PAPER_SLOPES, scara_plant_description
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription
+from smcid.smc_design.plant._instruments import Measurement
 
 
 def _plant(*axes):
@@ -178,3 +183,57 @@ def test_the_load_range_check_takes_the_identifications_model_error(axis_model):
     )
     warnings = design_for_plant(IdentifiedModel((widened,)), plant, slopes=1.0).warnings
     assert not any("lies outside" in w for w in warnings), warnings
+
+
+def _encoder_axis(**changes):
+    values = {"J_range": (1.5, 3.0), "u_max": 50.0, "measurement": Measurement(encoder_step=1e-4)}
+    return _x(**(values | changes))
+
+
+def test_an_encoder_axis_takes_its_default_slope_from_the_observer(axis_model):
+    """With a quantized measurement the default slope is the observer's bandwidth over
+    OBSERVER_SLOPE_RATIO, settled against the observer it serves, with the term in s it needs."""
+    model = IdentifiedModel((axis_model("x", 2.0, 10.0, J_stderr=0.01, B_stderr=0.05),))
+    ideal = design_for_plant(model, _plant(_encoder_axis(measurement=Measurement()))).design
+    g = design_for_plant(model, _plant(_encoder_axis())).design.axis("x")
+    floor = ideal.axis("x").c
+    assert floor == pytest.approx(DEFAULT_SLOPE_SHARE * (10.0 - 0.15) / (3.0 + 0.03))
+    assert ideal.axis("x").s_gain == 0.0 and ideal.axis("x").velocity_observer is None
+    omega = 2 * np.pi * g.velocity_observer.bandwidth_hz
+    assert g.c == pytest.approx(omega / OBSERVER_SLOPE_RATIO) and g.c > 3 * floor
+    assert g.c * g.J_design_range[1] < g.B_range[0] + g.k * g.s_gain  # Eq. 15 with K
+    assert encoder_slope(g, floor, 0.1) == pytest.approx(g.c)  # settled
+
+
+def test_the_encoder_slope_keeps_its_floor_and_ceiling(axis_model):
+    model = IdentifiedModel((axis_model("x", 2.0, 10.0, J_stderr=0.01, B_stderr=0.05),))
+    g = design_for_plant(model, _plant(_encoder_axis())).design.axis("x")
+    assert encoder_slope(g, 1e3, 0.1) == 1e3  # never below the half-B/J floor
+    assert encoder_slope(dataclasses.replace(g, velocity_observer=None), 2.0, 0.1) == 2.0
+    fast = dataclasses.replace(
+        g, velocity_observer=dataclasses.replace(g.velocity_observer, bandwidth_hz=1e6)
+    )
+    (b_min, _), (j_min, j_max) = g.B_range, g.J_design_range
+    k_max = 0.5 * g.boundary_layer.rho * deadbeat_gain(g.k, j_min, g.B_range, g.ts_s)
+    ceiling = DEFAULT_SLOPE_SHARE * 0.9 * (b_min + g.k * k_max) / j_max
+    assert encoder_slope(fast, 1.0, 0.1) == pytest.approx(ceiling)
+
+
+def test_a_given_term_in_s_keeps_the_half_bound_slope_with_a_warning(axis_model):
+    model = IdentifiedModel((axis_model("x", 2.0, 10.0, J_stderr=0.01, B_stderr=0.05),))
+    result = design_for_plant(model, _plant(_encoder_axis()), s_gain=0.0, source="p.json")
+    g = result.design.axis("x")
+    assert g.c == pytest.approx(DEFAULT_SLOPE_SHARE * (10.0 - 0.15) / (3.0 + 0.03))
+    assert g.s_gain == 0.0
+    (warning,) = result.warnings
+    assert warning.startswith(
+        "axis 'x': with s_gain=0.0 given, the default slope stays at half of B_min/J_max (c="
+    )
+    assert float(re.search(r"\(c=([0-9.eE+-]+) 1/s\)", warning).group(1)) == pytest.approx(
+        g.c, rel=1e-3
+    )
+    assert "may creep count by count at rest" in warning
+    auto = design_for_plant(model, _plant(_encoder_axis()), s_gain="auto").design.axis("x")
+    assert auto.c > 3 * g.c and auto.s_gain > 0.0  # 'auto' lets the encoder size the slope
+    given = design_for_plant(model, _plant(_encoder_axis()), slopes=2.0).design.axis("x")
+    assert given.c == 2.0 and given.s_gain == 0.0  # a given slope is the user's

@@ -132,14 +132,11 @@ def test_other_encoders_and_a_rotary_axis_meet_the_targets(case):
     _assert_every_load_meets_the_targets(report)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the default slope (half of B_min/J_max: 1.39 1/s on the slide, 0.70 1/s on the "
-    "arm) the hold creeps count by count: 58 (slide) and 56 (arm) sign changes/s at 0 % load, "
-    "above 50; TV ratio 0.016 / 0.023 and 0 violations pass (docs/quiet_law.md)",
-)
 @pytest.mark.parametrize("case", ["slide, 1e-5 m", "rotary arm, 65536 counts"])
 def test_the_default_slope_meets_the_targets_with_the_encoder(case):
+    """The default design rule sizes the slope from the encoder (docs/quiet_law.md): the
+    observer's bandwidth over 8 with the term in s it needs; half of B_min/J_max (1.39 1/s on
+    the slide, 0.70 1/s on the arm) crept count by count at 58 and 56 sign changes/s."""
     if case.startswith("slide"):
         model = model_from_dict(MODEL)
         plant = slide_plant(measurement={"encoder_step": 1e-5})
@@ -147,6 +144,9 @@ def test_the_default_slope_meets_the_targets_with_the_encoder(case):
         model = model_from_dict(ARM_MODEL)
         plant = plant_from_dict({"schema": "smcid.plant/1", "axes": [ARM]})
     design = design_for_plant(model, plant).design
+    (axis,) = design.axes
+    assert axis.c > 10.0 and axis.s_gain > 0.0 and axis.velocity_observer is not None
     report = validate_plant(design, plant, controllers=["smc", "smc-plain"])
     checks = _targets(report)
     assert all(c.passed for c in checks.values()), {d: c.measured for d, c in checks.items()}
+    _assert_every_load_meets_the_targets(report)
