@@ -48,6 +48,7 @@ from smcid.identify._friction import FrictionCurve
 from smcid.identify._parameters import ParameterEstimate
 from smcid.smc_design.design._existence import relative_margin, term_bounds
 from smcid.smc_design.design._observer import VelocityObserver
+from smcid.smc_design.design._resonance import ResonanceMargin
 from smcid.smc_design.plant._instruments import Actuator, Measurement
 
 SCHEMA = "smcid.gains/1"
@@ -354,6 +355,9 @@ class AxisGains:
     velocity_observer : VelocityObserver or None
         The layer law's velocity estimate on a quantized measurement (docs/method.md §9.15);
         None: the law differences the readings.
+    resonance : ResonanceMargin or None
+        The loop's bandwidth against the resonance of a flexible axis' model (docs/quiet_law.md
+        "A flexible axis"); None for a rigid one.
     """
 
     name: str
@@ -392,6 +396,7 @@ class AxisGains:
     measurement: Measurement | None = None
     actuator: Actuator | None = None
     velocity_observer: VelocityObserver | None = None
+    resonance: ResonanceMargin | None = None
 
     @property
     def layered(self) -> bool:
@@ -480,7 +485,7 @@ class AxisGains:
         out["existence_band"] = self.existence_band
         if self.position_unit is not None:
             out["position_unit"] = self.position_unit
-        for key in ("friction", "measurement", "actuator", "velocity_observer"):
+        for key in ("friction", "measurement", "actuator", "velocity_observer", "resonance"):
             value = getattr(self, key)
             if value is not None:
                 out[key] = value.to_dict()

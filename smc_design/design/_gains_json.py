@@ -67,6 +67,7 @@ from smcid.smc_design.design._gains import (
     LoadEstimate,
 )
 from smcid.smc_design.design._observer import VelocityObserver
+from smcid.smc_design.design._resonance import ResonanceMargin
 from smcid.smc_design.plant._instruments import known_keys, read_actuator, read_measurement
 
 #: Defaults of keys that older files may lack.
@@ -478,7 +479,23 @@ def _instruments(entry: Fields) -> dict[str, Any]:
     for key, read in (("measurement", read_measurement), ("actuator", read_actuator)):
         out[key] = read(entry) if key in entry else None
     out["velocity_observer"] = _velocity_observer(entry)
+    out["resonance"] = _resonance(entry)
     return out
+
+
+def _resonance(entry: Fields) -> ResonanceMargin | None:
+    """The optional ``resonance`` of a flexible axis (docs/quiet_law.md "A flexible axis"): its
+    four numbers > 0; ``margin`` is derived from them and must agree (1e-6)."""
+    sub = entry.obj("resonance", default=None)
+    if sub is None:
+        return None
+    known_keys(sub, (*ResonanceMargin.KEYS, "margin"))
+    value = ResonanceMargin(**{key: sub.number(key, POSITIVE) for key in ResonanceMargin.KEYS})
+    if "margin" in sub:
+        margin = sub.number("margin")
+        rule = f"= 1 - loop_bandwidth_hz/(share*f_ar_hz) = {value.margin:.6g}"
+        sub.require(abs(margin - value.margin) <= 1e-6, "margin", margin, rule)
+    return value
 
 
 def _velocity_observer(entry: Fields) -> VelocityObserver | None:

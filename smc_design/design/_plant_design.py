@@ -50,6 +50,7 @@ scara`` writes), so a design through its plant.json meets the built-in path.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -58,9 +59,11 @@ import numpy as np
 from smcid._common.errors import DataError
 from smcid.identify._friction import FrictionCurve
 from smcid.identify._model import AxisModel, IdentifiedModel
+from smcid.identify._twomass import TwoMassFit
 from smcid.smc_design.design import _sampled as sampled
 from smcid.smc_design.design._envelope import AxisEnvelope, DisturbanceEnvelope
 from smcid.smc_design.design._gains import AxisGains, GainDesign
+from smcid.smc_design.design._resonance import clear_options, clear_slopes, with_resonance
 from smcid.smc_design.design._synthesis import S_GAIN_SHARE, DesignOptions, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription, check_plant_axis_units
 from smcid.smc_design.plant._instruments import lag_rho_limit
@@ -73,6 +76,8 @@ DEFAULT_SLOPE_SHARE = 0.5
 OBSERVER_SLOPE_RATIO = 8.0
 #: Rounds of slope and observer before the encoder slope must have settled.
 MAX_SLOPE_PASSES = 6
+#: Relative change of the encoder slope between rounds at which it has settled.
+SLOPE_TOLERANCE = 1e-3
 #: Desired velocity / acceleration factors of the corner series (times qd_max, qdd_max).
 _CORNERS = np.array([(v, a) for v in (0.0, 1.0, -1.0) for a in (0.0, 1.0, -1.0)])
 
@@ -254,18 +259,8 @@ def design_for_plant(
     )
     envelopes = tuple(plant_envelope(p, f) for (_, p), f in zip(pairs, frictions, strict=True))
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
-    # Axes whose default slope comes from their encoder (module notes).
-    sized = [slopes is None and p.measurement.encoder_step > 0 for _, p in pairs]
-    fixed_k = s_gain is not None and s_gain != "auto"
-    if slopes is None:
-        slopes = [default_slope(m, p, sigma) for m, p in pairs]
-        warnings.extend(
-            _fixed_s_gain_warning(p, c, s_gain)
-            for (_, p), c, quantized in zip(pairs, slopes, sized, strict=True)
-            if quantized and fixed_k
-        )
-    sized = [q and not fixed_k for q in sized]
-    axis_s_gains = ["auto" if q else (0.0 if s_gain is None else s_gain) for q in sized]
+    slopes_given = slopes is not None
+    slopes, sized, axis_s_gains = _slope_plan(pairs, slopes, s_gain, sigma, warnings)
     options = [
         _options(p, margin, sigma, ts_s, g, min(c.Fc_pos, c.Fc_neg))
         for (_, p), c, g in zip(pairs, curves, axis_s_gains, strict=True)
@@ -278,9 +273,10 @@ def design_for_plant(
         sigma=float(sigma),
         error_allowance=0.0,
     )
-    design = design_gains(designed, envelope, slopes=slopes, options=options)
-    if any(sized):
-        design = _with_encoder_slopes(design, designed, envelope, options, sized)
+    flexible = [m.flexible for m, _ in pairs]
+    design = _designed(
+        designed, envelope, slopes, options, flexible, axis_s_gains, sized, given=slopes_given
+    )
     recorded = tuple(
         replace(
             axis,
@@ -293,6 +289,59 @@ def design_for_plant(
     )
     design = replace(design, axes=recorded, warnings=(*warnings, *design.warnings))
     return PlantDesign(design, envelope, PlantDescription(tuple(p for _, p in pairs)))
+
+
+def _slope_plan(
+    pairs: Sequence[tuple[AxisModel, PlantAxis]],
+    slopes: float | Sequence[float] | None,
+    s_gain: float | str | None,
+    sigma: float,
+    warnings: list[str],
+) -> tuple[float | Sequence[float], list[bool], list[float | str]]:
+    """The slopes to start from (the defaults when none are given), which axes take their
+    slope from their encoder (module notes) and each axis' term in s; a warning appended for
+    an encoder axis a given term in s keeps at the half-B/J default."""
+    sized = [slopes is None and p.measurement.encoder_step > 0 for _, p in pairs]
+    fixed_k = s_gain is not None and s_gain != "auto"
+    if slopes is None:
+        slopes = [default_slope(m, p, sigma) for m, p in pairs]
+        warnings.extend(
+            _fixed_s_gain_warning(p, c, s_gain)
+            for (_, p), c, quantized in zip(pairs, slopes, sized, strict=True)
+            if quantized and fixed_k
+        )
+    sized = [q and not fixed_k for q in sized]
+    given = 0.0 if s_gain is None else s_gain
+    s_gains: list[float | str] = ["auto" if q else given for q in sized]
+    return slopes, sized, s_gains
+
+
+def _designed(
+    model: IdentifiedModel,
+    envelope: DisturbanceEnvelope,
+    slopes: Sequence[float] | float,
+    options: Sequence[DesignOptions],
+    flexible: Sequence[TwoMassFit | None],
+    s_gains: Sequence[float | str],
+    sized: Sequence[bool],
+    *,
+    given: bool,
+) -> GainDesign:
+    """The gains at ``slopes``; a flexible axis' loop kept clear of its resonance (a
+    ``given`` slope too steep for it refused), then each ``sized`` axis' slope from its
+    encoder (:func:`_with_encoder_slopes`), the resonance's margin recorded."""
+    design = design_gains(model, envelope, slopes=slopes, options=list(options))
+    tops: list[float] = [math.inf] * len(options)
+    if any(f is not None for f in flexible):
+        tops = clear_slopes(
+            design, flexible, options, s_gains, given=given, s_gain_share=S_GAIN_SHARE
+        )
+        slopes = [min(a.c, top) for a, top in zip(design.axes, tops, strict=True)]
+        clear = clear_options(design.axes, slopes, options, flexible)
+        design = design_gains(model, envelope, slopes=slopes, options=clear)
+    if any(sized):
+        design = _with_encoder_slopes(design, model, envelope, options, sized, flexible, tops)
+    return with_resonance(design, flexible, options)
 
 
 def _options(
@@ -402,27 +451,36 @@ def _with_encoder_slopes(
     envelope: DisturbanceEnvelope,
     options: Sequence[DesignOptions],
     sized: Sequence[bool],
+    flexible: Sequence[TwoMassFit | None],
+    tops: Sequence[float],
 ) -> GainDesign:
     """The design again with each ``sized`` axis' slope from its encoder
-    (:func:`encoder_slope`), slope and observer in turn until the slopes settle."""
+    (:func:`encoder_slope`, at most ``tops``: the resonance's), slope and observer in turn
+    until the slopes settle; a flexible axis' layer kept clear of its resonance at each slope."""
     floors = [a.c for a in design.axes]
 
     def next_slopes(d: GainDesign) -> list[float]:
         return [
-            encoder_slope(a, f, o.margin) if q else a.c
-            for a, f, o, q in zip(d.axes, floors, options, sized, strict=True)
+            min(encoder_slope(a, f, o.margin), top) if q else a.c
+            for a, f, o, q, top in zip(d.axes, floors, options, sized, tops, strict=True)
         ]
+
+    def run(slopes: list[float]) -> GainDesign:
+        clear = clear_options(design.axes, slopes, options, flexible)
+        return design_gains(model, envelope, slopes=slopes, options=clear)
 
     slopes = next_slopes(design)
     for _ in range(MAX_SLOPE_PASSES):
-        design = design_gains(model, envelope, slopes=slopes, options=list(options))
+        design = run(slopes)
         settled = next_slopes(design)
-        if settled == slopes:
+        # Exact on a rigid axis (the bandwidth's grid); a flexible axis' layer share follows
+        # its slope continuously, so its slope settles geometrically.
+        pairs = zip(settled, slopes, strict=True)
+        if all(math.isclose(a, b, rel_tol=SLOPE_TOLERANCE) for a, b in pairs):
             return design
         slopes = settled
     # A bandwidth alternating between two grid points: the smaller slope of the two.
-    slopes = [min(a.c, s) for a, s in zip(design.axes, slopes, strict=True)]
-    return design_gains(model, envelope, slopes=slopes, options=list(options))
+    return run([min(a.c, s) for a, s in zip(design.axes, slopes, strict=True)])
 
 
 def _fixed_s_gain_warning(axis: PlantAxis, c: float, s_gain: float | str) -> str:

@@ -32,7 +32,8 @@ from smcid.smc_design.design._envelope import (
 )
 from smcid.smc_design.design._gains import GainDesign
 from smcid.smc_design.design._options import DesignOptions
-from smcid.smc_design.design._synthesis import design_gains
+from smcid.smc_design.design._resonance import clear_options, clear_slopes, with_resonance
+from smcid.smc_design.design._synthesis import S_GAIN_SHARE, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 from smcid.smc_design.plant._scara import ScaraModel
@@ -155,6 +156,7 @@ def design_for_scara(
     base = disturbance_envelope(params, full, moves, payload_range_kg=(0.0, payload_max_kg))
     base = _restricted(base, active)
     designed = replace(model, axes=tuple(full.axis(name) for name in active))
+    slopes_given = slopes is not None
     if slopes is None:
         slopes = [PAPER_SLOPES[i] for i in index]
     options = _axis_options(params, base, index, margin, s_gain, rate_headroom, rate_limits)
@@ -165,6 +167,17 @@ def design_for_scara(
             for o, i in zip(options, index, strict=True)
         ]
     design, envelope = _with_reversal(params, designed, index, base, slopes, options)
+    flexible = [a.flexible for a in designed.axes]
+    if any(f is not None for f in flexible):
+        # A flexible axis' loop stays below half of its anti-resonance (docs/quiet_law.md).
+        s_gains = [o.s_gain for o in options]
+        tops = clear_slopes(
+            design, flexible, options, s_gains, given=slopes_given, s_gain_share=S_GAIN_SHARE
+        )
+        slopes = [min(a.c, top) for a, top in zip(design.axes, tops, strict=True)]
+        clear = clear_options(design.axes, slopes, options, flexible)
+        design, envelope = _with_reversal(params, designed, index, base, slopes, clear)
+    design = with_resonance(design, flexible, options)
     if order_warnings:
         design = replace(design, warnings=(*order_warnings, *design.warnings))
     return ScaraDesign(design=design, envelope=envelope)
