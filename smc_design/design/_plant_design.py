@@ -218,7 +218,7 @@ def design_for_plant(
     DataError
         An axis missing from the model or the plant, units that disagree, bad options.
     DesignInfeasibleError
-        An inequality cannot hold on some axis.
+        An inequality cannot hold, or a slope is too steep for a flexible axis' resonance.
 
     Examples
     --------

@@ -20,7 +20,13 @@ loop's bandwidth is ``ω_loop = max(c, ω_c)``, at the lightest inertia of the d
 smallest B (the fastest corner). The load estimate (a slow integrator, docs/method.md §9.11) and
 the velocity observer are not part of it.
 
-**The rule.** ``ω_loop <= ω_max = 2π·RESONANCE_SHARE·f_ar``. Since ``|L(jω)|`` falls, that is
+**The load.** The model's ``f_ar`` was measured at its own rigid inertia J. A plant heavier than
+that (its J range, the design box) carries the extra inertia on the load side of the spring (a
+payload), so its anti-resonance ``sqrt(K/J_load)`` is lower: with ``J_load = J·(1 −
+(f_ar/f_r)²)`` (docs/method.md §12.1), ``f_ar_min = f_ar·sqrt(J_load/(J_load + J_max − J))``
+at the box's heaviest ``J_max`` (:func:`lowest_anti_resonance`). The rule takes that one.
+
+**The rule.** ``ω_loop <= ω_max = 2π·RESONANCE_SHARE·f_ar_min``. Since ``|L(jω)|`` falls, that is
 ``c <= ω_max`` and ``|L(jω_max)| <= 1``, i.e. the layer's budget at most
 
     G_max(c) = ω·sqrt(J²ω² + B²) / (k·sqrt(ω² + c²)) at ω = ω_max,
@@ -58,26 +64,30 @@ class ResonanceMargin:
     ----------
     f_ar_hz, f_r_hz : float
         The model's anti-resonance and resonance, Hz.
+    f_ar_min_hz : float
+        The anti-resonance at the design box's heaviest inertia (:func:`lowest_anti_resonance`),
+        Hz.
     share : float
-        The share of ``f_ar`` the loop's bandwidth must stay below.
+        The share of ``f_ar_min_hz`` the loop's bandwidth must stay below.
     loop_bandwidth_hz : float
         The loop's bandwidth ``max(c, ω_c)/(2π)`` (module notes), Hz.
     """
 
     f_ar_hz: float
     f_r_hz: float
+    f_ar_min_hz: float
     share: float
     loop_bandwidth_hz: float
 
-    KEYS = ("f_ar_hz", "f_r_hz", "share", "loop_bandwidth_hz")
+    KEYS = ("f_ar_hz", "f_r_hz", "f_ar_min_hz", "share", "loop_bandwidth_hz")
 
     @property
     def margin(self) -> float:
-        """``1 − loop_bandwidth/(share·f_ar)``: >= 0 when the loop is clear of the resonance."""
-        return 1.0 - self.loop_bandwidth_hz / (self.share * self.f_ar_hz)
+        """``1 − loop_bandwidth/(share·f_ar_min)``: >= 0 when the loop is clear of it."""
+        return 1.0 - self.loop_bandwidth_hz / (self.share * self.f_ar_min_hz)
 
     def to_dict(self) -> dict[str, Any]:
-        """The gains.json object: the four attributes and ``margin``."""
+        """The gains.json object: the attributes and ``margin``."""
         out: dict[str, Any] = {key: float(getattr(self, key)) for key in self.KEYS}
         out["margin"] = float(self.margin)
         return out
@@ -110,6 +120,14 @@ def loop_crossover(k: float, gain: float, c: float, J: float, B: float) -> float
 def gain_limit(k: float, c: float, J: float, B: float, omega: float) -> float:
     """The largest G with ``|L(jω)| <= 1`` at ``omega`` (rad/s): the crossover stays below it."""
     return omega * math.sqrt((J * omega) ** 2 + B * B) / (abs(k) * math.sqrt(omega**2 + c * c))
+
+
+def lowest_anti_resonance(flexible: TwoMassFit, j_max: float) -> float:
+    """The anti-resonance with the inertia raised to ``j_max`` on the load side, Hz (module
+    notes); the model's own below its J."""
+    p = flexible.parameters
+    j_load = p.J * (1.0 - (p.f_ar_hz / p.f_r_hz) ** 2)
+    return p.f_ar_hz * math.sqrt(j_load / (j_load + max(0.0, j_max - p.J)))
 
 
 def _corner(gains: AxisGains) -> tuple[float, float, float, float]:
@@ -203,17 +221,18 @@ def _largest(fits: Callable[[float], bool], top: float) -> float:
 
 
 def resonance_error(
-    name: str, c: float, flexible: TwoMassFit, c_max: float, share: float = RESONANCE_SHARE
+    axis: AxisGains, flexible: TwoMassFit, c_max: float, share: float = RESONANCE_SHARE
 ) -> DesignInfeasibleError:
-    """The one-line refusal of a slope whose loop would reach the resonance."""
+    """The one-line refusal of the slope of ``axis`` whose loop would reach the resonance."""
     p = flexible.parameters
-    limit = share * p.f_ar_hz
+    low = lowest_anti_resonance(flexible, axis.J_design_range[1])
     shown = _round_down(c_max)  # the slope named must itself be feasible
     advice = f"give --slope {shown:.4g} or less" if shown > 0 else "lower the term in s"
     return DesignInfeasibleError(
-        f"axis {name!r}: c={c:g} 1/s puts the loop above {share:g} of the anti-resonance "
-        f"f_ar={p.f_ar_hz:.4g} Hz (resonance f_r={p.f_r_hz:.4g} Hz; loop bandwidth limit "
-        f"{limit:.4g} Hz): the largest feasible slope is c={shown:.4g} 1/s ({advice})"
+        f"axis {axis.name!r}: c={axis.c:g} 1/s puts the loop above {share:g} of the "
+        f"anti-resonance f_ar={low:.4g} Hz at J={axis.J_design_range[1]:.4g} (model: f_ar="
+        f"{p.f_ar_hz:.4g} Hz at J={p.J:.4g}, f_r={p.f_r_hz:.4g} Hz; loop bandwidth limit "
+        f"{share * low:.4g} Hz): the largest feasible slope is c={shown:.4g} 1/s ({advice})"
     )
 
 
@@ -243,14 +262,14 @@ def clear_slopes(
             continue
         top = largest_clear_slope(
             axis,
-            fit.parameters.f_ar_hz,
+            lowest_anti_resonance(fit, axis.J_design_range[1]),
             rho=option.layer_rho,
             margin=option.margin,
             s_gain=s_gain,
             s_gain_share=s_gain_share,
         )
         if given and axis.c > top:
-            raise resonance_error(axis.name, axis.c, fit, top)
+            raise resonance_error(axis, fit, top)
         tops.append(top)
     return tops
 
@@ -263,12 +282,13 @@ def clear_options(
 ) -> list[DesignOptions]:
     """Each flexible axis' options with the layer's share at most :func:`clear_rho` of its
     slope: the loop's crossover below half of the anti-resonance."""
-    return [
-        o
-        if fit is None
-        else replace(o, layer_rho=min(o.layer_rho, clear_rho(a, c, fit.parameters.f_ar_hz)))
-        for a, c, o, fit in zip(axes, slopes, options, flexible, strict=True)
-    ]
+    out = []
+    for a, c, o, fit in zip(axes, slopes, options, flexible, strict=True):
+        if fit is not None:
+            low = lowest_anti_resonance(fit, a.J_design_range[1])
+            o = replace(o, layer_rho=min(o.layer_rho, clear_rho(a, c, low)))
+        out.append(o)
+    return out
 
 
 def with_resonance(
@@ -282,9 +302,11 @@ def with_resonance(
             axes.append(axis)
             continue
         p = fit.parameters
+        low = lowest_anti_resonance(fit, axis.J_design_range[1])
         margin = ResonanceMargin(
             f_ar_hz=p.f_ar_hz,
             f_r_hz=p.f_r_hz,
+            f_ar_min_hz=low,
             share=RESONANCE_SHARE,
             loop_bandwidth_hz=loop_bandwidth(axis) / (2.0 * math.pi),
         )
@@ -292,13 +314,15 @@ def with_resonance(
             raise DesignInfeasibleError(
                 f"axis {axis.name!r}: the designed loop's bandwidth "
                 f"{margin.loop_bandwidth_hz:.4g} Hz lies above {RESONANCE_SHARE:g} of the "
-                f"anti-resonance f_ar={p.f_ar_hz:.4g} Hz (resonance f_r={p.f_r_hz:.4g} Hz)"
+                f"anti-resonance f_ar={low:.4g} Hz at J={axis.J_design_range[1]:.4g} "
+                f"(resonance f_r={p.f_r_hz:.4g} Hz)"
             )
         rho = axis.boundary_layer.rho if axis.boundary_layer is not None else option.layer_rho
         if rho < option.layer_rho:
             warnings.append(
                 f"axis {axis.name!r}: the loop is kept below {RESONANCE_SHARE:g} of the "
-                f"anti-resonance f_ar={p.f_ar_hz:.4g} Hz: the boundary layer's share of the "
+                f"anti-resonance f_ar={low:.4g} Hz at J={axis.J_design_range[1]:.4g}: the "
+                f"boundary layer's share of the "
                 f"dead-beat gain is {rho:.3g} instead of {option.layer_rho:.3g} (loop "
                 f"bandwidth {margin.loop_bandwidth_hz:.3g} Hz, slope c={axis.c:.4g} 1/s)"
             )

@@ -131,7 +131,8 @@ def design_for_scara(
         A bad payload, margin, trajectory, rate setting, model or axis selection (names the
         value).
     DesignInfeasibleError
-        An inequality cannot hold on some axis.
+        An inequality cannot hold on some axis, or a given slope puts the loop of an axis with
+        a flexible model above half of its anti-resonance (docs/quiet_law.md).
     """
     params = load_scara_params() if params is None else params
     s_gain = 0.0 if s_gain is None else s_gain

@@ -71,27 +71,43 @@ def _bandwidth_by_hand(axis):
     return max(axis.c, loop_crossover(axis.k, _budget(axis), axis.c, j_min, b_min))
 
 
-@pytest.mark.parametrize("options", [{}, {"slopes": 20.0, "s_gain": "auto"}])
+def _lowest_by_hand(f_ar_hz, f_r_hz, j_max, J=3.2):
+    """f_ar with the inertia above the model's J on the load side: J_load = J·(1 − (f_ar/f_r)²),
+    K = J_load·ω_ar², f = sqrt(K/(J_load + j_max − J))/(2π)."""
+    j_load = J * (1 - (f_ar_hz / f_r_hz) ** 2)
+    stiffness = j_load * (2 * math.pi * f_ar_hz) ** 2
+    return math.sqrt(stiffness / (j_load + j_max - J)) / (2 * math.pi)
+
+
+@pytest.mark.parametrize("options", [{}, {"slopes": 10.0, "s_gain": "auto"}])
 def test_a_near_resonance_reduces_the_layer_below_half_of_it(options):
-    """f_ar 30 Hz: the rigid design's loop crosses at 127 Hz; the flexible design's at 15 Hz."""
+    """f_ar 30 Hz at J 3.2 kg, 19.6 Hz at the plant's 6.4 kg (the payload on the load side):
+    the rigid design's loop crosses at 127 Hz, the flexible design's at 9.8 Hz."""
     plant = slide_plant()
     rigid = design_for_plant(model_from_dict(MODEL), plant, **options).design.axes[0]
     result = design_for_plant(_flexible(30.0, 60.0), plant, **options)
     (axis,) = result.design.axes
     assert _bandwidth_by_hand(rigid) / (2 * math.pi) > 100.0 and rigid.resonance is None
     assert _bandwidth_by_hand(axis) == pytest.approx(loop_bandwidth(axis), rel=1e-12)
-    omega = 2 * math.pi * 15.0
+    j_max = axis.J_design_range[1]
+    lowest = _lowest_by_hand(30.0, 60.0, j_max)
+    assert 19.0 < lowest < 20.0 and j_max == pytest.approx(6.4 + 3 * 0.005)
+    omega = 2 * math.pi * 0.5 * lowest
     j_min, b_min = axis.J_design_range[0], axis.B_range[0]
     assert _open_loop(axis.k, _budget(axis), axis.c, j_min, b_min, omega) <= 1.0
     assert axis.c <= omega and axis.c == rigid.c and axis.s_gain == rigid.s_gain
-    assert axis.boundary_layer.rho < rigid.boundary_layer.rho / 5
-    assert axis.boundary_layer.phi > 5 * rigid.boundary_layer.phi  # the price: a wider layer
+    assert axis.boundary_layer.rho < rigid.boundary_layer.rho / 10
+    assert axis.boundary_layer.phi > 10 * rigid.boundary_layer.phi  # the price: a wider layer
     res = axis.resonance
     assert (res.f_ar_hz, res.f_r_hz, res.share) == (30.0, 60.0, 0.5)
-    assert res.loop_bandwidth_hz == pytest.approx(15.0, rel=1e-6) and res.margin >= 0.0
+    assert res.f_ar_min_hz == pytest.approx(lowest, rel=1e-12)
+    assert res.loop_bandwidth_hz == pytest.approx(0.5 * lowest, rel=1e-6) and res.margin >= 0.0
     (warning,) = [w for w in result.warnings if "anti-resonance" in w]
-    assert warning.startswith("axis 'slide': the loop is kept below 0.5 of the anti-resonance")
-    assert f"{axis.boundary_layer.rho:.3g} instead of 0.8" in warning
+    assert warning.startswith(
+        f"axis 'slide': the loop is kept below 0.5 of the anti-resonance f_ar={lowest:.4g} Hz "
+        f"at J={j_max:.4g}: the boundary layer's share of the dead-beat gain is "
+        f"{axis.boundary_layer.rho:.3g} instead of 0.8"
+    )
     # gains.json records it (an additive key) and reads it back
     entry = result.design.to_dict()["axes"][0]["resonance"]
     assert entry["f_ar_hz"] == 30.0 and entry["margin"] == pytest.approx(res.margin)
@@ -99,33 +115,44 @@ def test_a_near_resonance_reduces_the_layer_below_half_of_it(options):
 
 
 def test_a_far_resonance_changes_nothing():
-    """f_ar 400 Hz, above twice the rigid loop's 127 Hz: the same gains, a positive margin."""
-    plant = slide_plant()
+    """f_ar 400 Hz on a plant of one load (J 3.2 kg): 397 Hz at the box's 3.215 kg, above twice
+    the rigid loop's 127 Hz: the same gains, a positive margin. With the plant's 6.4 kg the same
+    model's anti-resonance falls to 193 Hz, and the layer is reduced."""
+    plant = slide_plant(J_range=[3.2, 3.2])
     rigid = design_for_plant(model_from_dict(MODEL), plant).design
     result = design_for_plant(_flexible(400.0, 480.0), plant)
     flexible = result.design.to_dict()
     margin = flexible["axes"][0].pop("resonance")
     assert flexible == rigid.to_dict() and result.warnings == ()
     bandwidth_hz = loop_bandwidth(rigid.axes[0]) / (2 * math.pi)
-    assert margin["margin"] == pytest.approx(1 - bandwidth_hz / 200.0)
+    lowest = _lowest_by_hand(400.0, 480.0, 3.2 + 3 * 0.005)
+    assert margin["f_ar_min_hz"] == pytest.approx(lowest, rel=1e-9)
+    assert margin["margin"] == pytest.approx(1 - bandwidth_hz / (0.5 * lowest))
     assert 0.3 < margin["margin"] < 0.4
+    loaded = design_for_plant(_flexible(400.0, 480.0), slide_plant()).design.axes[0]
+    assert loaded.boundary_layer.rho < 0.8 and loaded.resonance.f_ar_min_hz < 200.0
 
 
 def test_a_slope_the_resonance_does_not_allow_is_refused_naming_the_largest():
-    """f_ar 3 Hz: c = 20 1/s needs a term in s the loop's budget below 1.5 Hz cannot hold."""
+    """f_ar 3 Hz (1.96 Hz at 6.4 kg): c = 20 1/s needs a term in s the loop's budget below
+    0.98 Hz cannot hold."""
     model, plant = _flexible(3.0, 6.0), slide_plant()
     with pytest.raises(DesignInfeasibleError) as info:
         design_for_plant(model, plant, slopes=20.0, s_gain="auto")
     text = str(info.value)
     assert "\n" not in text
     assert text.startswith("axis 'slide': c=20 1/s puts the loop above 0.5 of the anti-resonance ")
-    assert "f_ar=3 Hz (resonance f_r=6 Hz; loop bandwidth limit 1.5 Hz)" in text
+    lowest = _lowest_by_hand(3.0, 6.0, 6.415)
+    assert (
+        f"f_ar={lowest:.4g} Hz at J=6.415 (model: f_ar=3 Hz at J=3.2, f_r=6 Hz; loop bandwidth "
+        f"limit {0.5 * lowest:.4g} Hz)" in text
+    )
     c_max = float(re.search(r"the largest feasible slope is c=([0-9.]+) 1/s", text).group(1))
     assert f"(give --slope {c_max:.4g} or less)" in text
-    assert 1.0 < c_max < 2 * math.pi * 1.5
+    assert 1.0 < c_max < 2 * math.pi * 0.5 * lowest
     axis = design_for_plant(model, plant, slopes=c_max, s_gain="auto").design.axes[0]
     assert axis.resonance.margin >= -1e-6 and axis.s_gain > 0  # the slope named is feasible
-    assert _bandwidth_by_hand(axis) <= 2 * math.pi * 1.5 * (1 + 1e-6)
+    assert _bandwidth_by_hand(axis) <= 2 * math.pi * 0.5 * lowest * (1 + 1e-6)
     with pytest.raises(DesignInfeasibleError, match="the largest feasible slope"):
         design_for_plant(model, plant, slopes=1.05 * c_max, s_gain="auto")
 
@@ -162,8 +189,10 @@ def test_the_built_in_robot_with_a_flexible_joint(scara):
         assert design.axis(name).to_dict() == rigid.axis(name).to_dict()
     got, was = design.axis("axis2"), rigid.axis("axis2")
     assert got.c == was.c == 15.0 and got.boundary_layer.rho < was.boundary_layer.rho
-    assert loop_bandwidth(was) > 2 * math.pi * 10.0 >= loop_bandwidth(got) * (1 - 1e-6)
+    limit = 2 * math.pi * 0.5 * got.resonance.f_ar_min_hz
+    assert loop_bandwidth(was) > limit >= loop_bandwidth(got) * (1 - 1e-6)
     assert got.resonance.f_ar_hz == 20.0 and got.resonance.margin >= -1e-6
+    assert got.resonance.f_ar_min_hz <= 20.0
     with pytest.raises(DesignInfeasibleError, match=r"axis 'axis2': c=100 1/s puts the loop"):
         design_for_scara(flexible, slopes=[15.0, 100.0, 12.0, 20.0], s_gain="auto")
 
@@ -176,10 +205,9 @@ def test_a_loop_left_above_the_resonance_is_an_error_not_a_result():
     options = [DesignOptions()]
     with pytest.raises(DesignInfeasibleError) as info:
         with_resonance(rigid.design, [fit], options)
-    assert str(info.value).startswith("axis 'slide': the designed loop's bandwidth 127")
-    assert "lies above 0.5 of the anti-resonance f_ar=30 Hz (resonance f_r=60 Hz)" in str(
-        info.value
-    )
+    text = str(info.value)
+    assert text.startswith("axis 'slide': the designed loop's bandwidth 127")
+    assert "above 0.5 of the anti-resonance f_ar=19.61 Hz at J=6.415 (resonance f_r=60 Hz)" in text
 
 
 def test_design_on_the_command_line(tmp_path, assert_clean_failure):
@@ -195,10 +223,10 @@ def test_design_on_the_command_line(tmp_path, assert_clean_failure):
     assert run.exit_code == 0, run.output
     (axis,) = json.loads(run.stdout)["axes"]
     assert axis["resonance"]["f_ar_hz"] == 3.0 and axis["resonance"]["margin"] >= -1e-6
-    assert "the loop is kept below 0.5 of the anti-resonance f_ar=3 Hz" in run.stderr
+    assert "the loop is kept below 0.5 of the anti-resonance f_ar=1.961 Hz" in run.stderr
     args = ["design", str(model), "--plant", str(plant), "--slope", "20", "--s-gain", "auto"]
     assert_clean_failure(
         CliRunner().invoke(main, args),
-        "axis 'slide': c=20 1/s puts the loop above 0.5 of the anti-resonance f_ar=3 Hz",
-        "the largest feasible slope is c=4.696 1/s",
+        "axis 'slide': c=20 1/s puts the loop above 0.5 of the anti-resonance f_ar=1.961 Hz",
+        "the largest feasible slope is c=4.058 1/s",
     )
