@@ -22,8 +22,14 @@ layer sized at the plant's rates, the load estimate clamped to ``[F_min, F_max]/
 at the middle of the at-rest part (a plant records no start poses), and the term in s when
 ``s_gain`` asks for it (docs/method.md §8.10, §9.9-§9.11).
 
-Without a slope, each axis gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max`` over its design box,
-half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3).
+Without a slope, an axis with an ideal measurement gets ``c = DEFAULT_SLOPE_SHARE · B_min/J_max``
+over its design box, half of Eq. 15's bound ``c < B/J`` (docs/method.md §8.3). An axis read by a
+quantized encoder gets its slope from that measurement instead (:func:`encoder_slope`,
+docs/quiet_law.md "The default slope with an encoder"): the velocity observer's bandwidth over
+``OBSERVER_SLOPE_RATIO``, with the term in s that slope needs (``s_gain`` left at its default),
+the half-B/J slope as its floor. The observer's bandwidth depends on the slope it serves, so the
+two are designed in turn until the slope settles (the bandwidth lies on a grid: two or three
+rounds).
 
 **The real sensor and drive** (docs/method.md §9.14). The axis' ``measurement`` sets the law's
 encoder step (the count flicker near rest of §9.13, as ``--encoder-counts`` does on the built-in
@@ -44,6 +50,7 @@ scara`` writes), so a design through its plant.json meets the built-in path.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -52,14 +59,25 @@ import numpy as np
 from smcid._common.errors import DataError
 from smcid.identify._friction import FrictionCurve
 from smcid.identify._model import AxisModel, IdentifiedModel
+from smcid.identify._twomass import TwoMassFit
+from smcid.smc_design.design import _sampled as sampled
 from smcid.smc_design.design._envelope import AxisEnvelope, DisturbanceEnvelope
-from smcid.smc_design.design._gains import GainDesign
-from smcid.smc_design.design._synthesis import DesignOptions, design_gains
+from smcid.smc_design.design._gains import AxisGains, GainDesign
+from smcid.smc_design.design._resonance import clear_options, clear_slopes, with_resonance
+from smcid.smc_design.design._synthesis import S_GAIN_SHARE, DesignOptions, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription, check_plant_axis_units
 from smcid.smc_design.plant._instruments import lag_rho_limit
 
 #: The default slope as a share of Eq. 15's bound B_min/J_max.
 DEFAULT_SLOPE_SHARE = 0.5
+#: With a quantized measurement the default slope is the velocity observer's bandwidth (rad/s)
+#: over this factor: the estimate settles several times faster than the sliding line it serves
+#: (docs/quiet_law.md; 5 measured too steep, 8 meets the targets on every tested encoder).
+OBSERVER_SLOPE_RATIO = 8.0
+#: Rounds of slope and observer before the encoder slope must have settled.
+MAX_SLOPE_PASSES = 6
+#: Relative change of the encoder slope between rounds at which it has settled.
+SLOPE_TOLERANCE = 1e-3
 #: Desired velocity / acceleration factors of the corner series (times qd_max, qdd_max).
 _CORNERS = np.array([(v, a) for v in (0.0, 1.0, -1.0) for a in (0.0, 1.0, -1.0)])
 
@@ -160,7 +178,7 @@ def design_for_plant(
     margin: float = 0.1,
     sigma: float = 3.0,
     ts_s: float = 1e-3,
-    s_gain: float | str = 0.0,
+    s_gain: float | str | None = None,
     source: str = "plant.json",
 ) -> PlantDesign:
     """Design every model axis the plant names (or the ``axes`` chosen), in the plant's order.
@@ -182,8 +200,10 @@ def design_for_plant(
         Half-width of the J/B box in standard errors.
     ts_s : float
         Controller sampling period, s.
-    s_gain : float or "auto"
-        K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10).
+    s_gain : float or "auto", optional
+        K of the term in s (V per rad/s or m/s), or "auto" (docs/method.md §8.10). None (the
+        default): "auto" on an axis whose default slope its encoder sets, 0 elsewhere; a value
+        given keeps an encoder axis' default slope at half of B_min/J_max, with a warning.
     source : str
         The plant's file name for messages.
 
@@ -198,7 +218,7 @@ def design_for_plant(
     DataError
         An axis missing from the model or the plant, units that disagree, bad options.
     DesignInfeasibleError
-        An inequality cannot hold on some axis.
+        An inequality cannot hold, or a slope is too steep for a flexible axis' resonance.
 
     Examples
     --------
@@ -239,11 +259,11 @@ def design_for_plant(
     )
     envelopes = tuple(plant_envelope(p, f) for (_, p), f in zip(pairs, frictions, strict=True))
     designed = IdentifiedModel(tuple(m for m, _ in pairs))
-    if slopes is None:
-        slopes = [default_slope(m, p, sigma) for m, p in pairs]
+    slopes_given = slopes is not None
+    slopes, sized, axis_s_gains = _slope_plan(pairs, slopes, s_gain, sigma, warnings)
     options = [
-        _options(p, margin, sigma, ts_s, s_gain, min(c.Fc_pos, c.Fc_neg))
-        for (_, p), c in zip(pairs, curves, strict=True)
+        _options(p, margin, sigma, ts_s, g, min(c.Fc_pos, c.Fc_neg))
+        for (_, p), c, g in zip(pairs, curves, axis_s_gains, strict=True)
     ]
     envelope = DisturbanceEnvelope(
         axes=envelopes,
@@ -253,7 +273,10 @@ def design_for_plant(
         sigma=float(sigma),
         error_allowance=0.0,
     )
-    design = design_gains(designed, envelope, slopes=slopes, options=options)
+    flexible = [m.flexible for m, _ in pairs]
+    design = _designed(
+        designed, envelope, slopes, options, flexible, axis_s_gains, sized, given=slopes_given
+    )
     recorded = tuple(
         replace(
             axis,
@@ -266,6 +289,59 @@ def design_for_plant(
     )
     design = replace(design, axes=recorded, warnings=(*warnings, *design.warnings))
     return PlantDesign(design, envelope, PlantDescription(tuple(p for _, p in pairs)))
+
+
+def _slope_plan(
+    pairs: Sequence[tuple[AxisModel, PlantAxis]],
+    slopes: float | Sequence[float] | None,
+    s_gain: float | str | None,
+    sigma: float,
+    warnings: list[str],
+) -> tuple[float | Sequence[float], list[bool], list[float | str]]:
+    """The slopes to start from (the defaults when none are given), which axes take their
+    slope from their encoder (module notes) and each axis' term in s; a warning appended for
+    an encoder axis a given term in s keeps at the half-B/J default."""
+    sized = [slopes is None and p.measurement.encoder_step > 0 for _, p in pairs]
+    fixed_k = s_gain is not None and s_gain != "auto"
+    if slopes is None:
+        slopes = [default_slope(m, p, sigma) for m, p in pairs]
+        warnings.extend(
+            _fixed_s_gain_warning(p, c, s_gain)
+            for (_, p), c, quantized in zip(pairs, slopes, sized, strict=True)
+            if quantized and fixed_k
+        )
+    sized = [q and not fixed_k for q in sized]
+    given = 0.0 if s_gain is None else s_gain
+    s_gains: list[float | str] = ["auto" if q else given for q in sized]
+    return slopes, sized, s_gains
+
+
+def _designed(
+    model: IdentifiedModel,
+    envelope: DisturbanceEnvelope,
+    slopes: Sequence[float] | float,
+    options: Sequence[DesignOptions],
+    flexible: Sequence[TwoMassFit | None],
+    s_gains: Sequence[float | str],
+    sized: Sequence[bool],
+    *,
+    given: bool,
+) -> GainDesign:
+    """The gains at ``slopes``; a flexible axis' loop kept clear of its resonance (a
+    ``given`` slope too steep for it refused), then each ``sized`` axis' slope from its
+    encoder (:func:`_with_encoder_slopes`), the resonance's margin recorded."""
+    design = design_gains(model, envelope, slopes=slopes, options=list(options))
+    tops: list[float] = [math.inf] * len(options)
+    if any(f is not None for f in flexible):
+        tops = clear_slopes(
+            design, flexible, options, s_gains, given=given, s_gain_share=S_GAIN_SHARE
+        )
+        slopes = [min(a.c, top) for a, top in zip(design.axes, tops, strict=True)]
+        clear = clear_options(design.axes, slopes, options, flexible)
+        design = design_gains(model, envelope, slopes=slopes, options=clear)
+    if any(sized):
+        design = _with_encoder_slopes(design, model, envelope, options, sized, flexible, tops)
+    return with_resonance(design, flexible, options)
 
 
 def _options(
@@ -327,6 +403,93 @@ def _load_range_warning(
         f"± {spread:.3g}) lies outside {source}'s J_range [{lo:.6g}, {hi:.6g}]; the design "
         f"covers both, but check the range (in the model's units, {axis.units.get('J', '?')}) "
         f"and the load the axis was identified at"
+    )
+
+
+def encoder_slope(gains: AxisGains, floor: float, margin: float) -> float:
+    """The default slope of an axis read by a quantized encoder, from its design at some slope,
+    1/s.
+
+    ``ω/OBSERVER_SLOPE_RATIO`` (ω the velocity observer's bandwidth, rad/s) bounded below by
+    ``floor`` (the half-B/J slope) and above by ``DEFAULT_SLOPE_SHARE`` of the largest slope the
+    term in s can serve (``c < (B_min + k·K_max)/J_max`` with ``K_max = S_GAIN_SHARE·rho·G0``,
+    docs/method.md §8.10). The reason (docs/quiet_law.md): near rest the axis creeps along the
+    sliding line ``ė = -c·e``, crossing a count every ``δ/(c·|e|)`` seconds; a line as slow as
+    half of ``B/J`` is still creeping through the hold, which the reading turns into sign
+    changes. The steepest line the estimate can serve ends the creep soonest; the estimate
+    must stay several times faster than the line it feeds.
+
+    Parameters
+    ----------
+    gains : AxisGains
+        The axis designed with a quantized measurement (it has a ``velocity_observer``).
+    floor : float
+        The smallest slope, 1/s.
+    margin : float
+        The design's relative margin.
+
+    Returns
+    -------
+    float
+        The slope, 1/s.
+    """
+    observer = gains.velocity_observer
+    if observer is None:
+        return floor
+    (b_min, _), (j_min, j_max) = gains.B_range, gains.J_design_range
+    rho = gains.boundary_layer.rho if gains.boundary_layer is not None else 0.8
+    g0 = sampled.deadbeat_gain(gains.k, j_min, gains.B_range, gains.ts_s)
+    k_max = S_GAIN_SHARE * rho * g0
+    ceiling = DEFAULT_SLOPE_SHARE * (1.0 - margin) * (b_min + gains.k * k_max) / j_max
+    omega = 2.0 * np.pi * observer.bandwidth_hz
+    return float(max(floor, min(omega / OBSERVER_SLOPE_RATIO, ceiling)))
+
+
+def _with_encoder_slopes(
+    design: GainDesign,
+    model: IdentifiedModel,
+    envelope: DisturbanceEnvelope,
+    options: Sequence[DesignOptions],
+    sized: Sequence[bool],
+    flexible: Sequence[TwoMassFit | None],
+    tops: Sequence[float],
+) -> GainDesign:
+    """The design again with each ``sized`` axis' slope from its encoder
+    (:func:`encoder_slope`, at most ``tops``: the resonance's), slope and observer in turn
+    until the slopes settle; a flexible axis' layer kept clear of its resonance at each slope."""
+    floors = [a.c for a in design.axes]
+
+    def next_slopes(d: GainDesign) -> list[float]:
+        return [
+            min(encoder_slope(a, f, o.margin), top) if q else a.c
+            for a, f, o, q, top in zip(d.axes, floors, options, sized, tops, strict=True)
+        ]
+
+    def run(slopes: list[float]) -> GainDesign:
+        clear = clear_options(design.axes, slopes, options, flexible)
+        return design_gains(model, envelope, slopes=slopes, options=clear)
+
+    slopes = next_slopes(design)
+    for _ in range(MAX_SLOPE_PASSES):
+        design = run(slopes)
+        settled = next_slopes(design)
+        # Exact on a rigid axis (the bandwidth's grid); a flexible axis' layer share follows
+        # its slope continuously, so its slope settles geometrically.
+        pairs = zip(settled, slopes, strict=True)
+        if all(math.isclose(a, b, rel_tol=SLOPE_TOLERANCE) for a, b in pairs):
+            return design
+        slopes = settled
+    # A bandwidth alternating between two grid points: the smaller slope of the two.
+    return run([min(a.c, s) for a, s in zip(design.axes, slopes, strict=True)])
+
+
+def _fixed_s_gain_warning(axis: PlantAxis, c: float, s_gain: float | str) -> str:
+    """A warning when a given term in s keeps an encoder axis at the half-B/J default slope."""
+    return (
+        f"axis {axis.name!r}: with s_gain={s_gain} given, the default slope stays at half of "
+        f"B_min/J_max (c={c:.4g} 1/s); with its encoder (step {axis.measurement.encoder_step:g}) "
+        f"the axis may creep count by count at rest (docs/quiet_law.md): leave --s-gain at its "
+        f"default or give --slope"
     )
 
 

@@ -32,7 +32,8 @@ from smcid.smc_design.design._envelope import (
 )
 from smcid.smc_design.design._gains import GainDesign
 from smcid.smc_design.design._options import DesignOptions
-from smcid.smc_design.design._synthesis import design_gains
+from smcid.smc_design.design._resonance import clear_options, clear_slopes, with_resonance
+from smcid.smc_design.design._synthesis import S_GAIN_SHARE, design_gains
 from smcid.smc_design.plant._description import PlantAxis, PlantDescription
 from smcid.smc_design.plant._params import AXIS_NAMES, ScaraParams, load_scara_params
 from smcid.smc_design.plant._scara import ScaraModel
@@ -75,7 +76,7 @@ def design_for_scara(
     margin: float = 0.1,
     params: ScaraParams | None = None,
     axes: Sequence[str] | None = None,
-    s_gain: float | str = 0.0,
+    s_gain: float | str | None = 0.0,
     rate_headroom: float = 1.0,
     rate_limits: Sequence[tuple[float, float]] | None = None,
     encoder_counts: int | None = None,
@@ -105,8 +106,8 @@ def design_for_scara(
     axes : sequence of str, optional
         The axes to design (the paper's experiment: ``("axis1", "axis2")``); the others are
         held at each move's start and left out of the design. Default: the model's axes.
-    s_gain : float or "auto"
-        K of the term in s (V per rad/s), or "auto" (docs/method.md §8.10).
+    s_gain : float or "auto" or None
+        K of the term in s (V per rad/s), or "auto" (docs/method.md §8.10); None is 0.
     rate_headroom : float
         The sampled band and the layer cover the moves run up to this many times faster
         (speed × h, acceleration × h²), in [1, MAX_RATE_HEADROOM].
@@ -130,9 +131,11 @@ def design_for_scara(
         A bad payload, margin, trajectory, rate setting, model or axis selection (names the
         value).
     DesignInfeasibleError
-        An inequality cannot hold on some axis.
+        An inequality cannot hold on some axis, or a given slope puts the loop of an axis with
+        a flexible model above half of its anti-resonance (docs/quiet_law.md).
     """
     params = load_scara_params() if params is None else params
+    s_gain = 0.0 if s_gain is None else s_gain
     if not np.isfinite(payload_max_kg) or payload_max_kg < 0:
         raise DataError(f"payload_max_kg={payload_max_kg} must be a finite number >= 0")
     if not (math.isfinite(rate_headroom) and 1.0 <= rate_headroom <= MAX_RATE_HEADROOM):
@@ -154,6 +157,7 @@ def design_for_scara(
     base = disturbance_envelope(params, full, moves, payload_range_kg=(0.0, payload_max_kg))
     base = _restricted(base, active)
     designed = replace(model, axes=tuple(full.axis(name) for name in active))
+    slopes_given = slopes is not None
     if slopes is None:
         slopes = [PAPER_SLOPES[i] for i in index]
     options = _axis_options(params, base, index, margin, s_gain, rate_headroom, rate_limits)
@@ -164,6 +168,17 @@ def design_for_scara(
             for o, i in zip(options, index, strict=True)
         ]
     design, envelope = _with_reversal(params, designed, index, base, slopes, options)
+    flexible = [a.flexible for a in designed.axes]
+    if any(f is not None for f in flexible):
+        # A flexible axis' loop stays below half of its anti-resonance (docs/quiet_law.md).
+        s_gains = [o.s_gain for o in options]
+        tops = clear_slopes(
+            design, flexible, options, s_gains, given=slopes_given, s_gain_share=S_GAIN_SHARE
+        )
+        slopes = [min(a.c, top) for a, top in zip(design.axes, tops, strict=True)]
+        clear = clear_options(design.axes, slopes, options, flexible)
+        design, envelope = _with_reversal(params, designed, index, base, slopes, clear)
+    design = with_resonance(design, flexible, options)
     if order_warnings:
         design = replace(design, warnings=(*order_warnings, *design.warnings))
     return ScaraDesign(design=design, envelope=envelope)
