@@ -485,12 +485,16 @@ def _instruments(entry: Fields) -> dict[str, Any]:
 
 def _resonance(entry: Fields) -> ResonanceMargin | None:
     """The optional ``resonance`` of a flexible axis (docs/quiet_law.md "A flexible axis"): its
-    four numbers > 0; ``margin`` is derived from them and must agree (1e-6)."""
+    five numbers > 0 and the optional damping ratios > 0; ``margin`` is derived from them and
+    must agree (1e-6)."""
     sub = entry.obj("resonance", default=None)
     if sub is None:
         return None
-    known_keys(sub, (*ResonanceMargin.KEYS, "margin"))
-    value = ResonanceMargin(**{key: sub.number(key, POSITIVE) for key in ResonanceMargin.KEYS})
+    known_keys(sub, (*ResonanceMargin.KEYS, *ResonanceMargin.DAMPING_KEYS, "margin"))
+    value = ResonanceMargin(
+        **{key: sub.number(key, POSITIVE) for key in ResonanceMargin.KEYS},
+        **{key: sub.number(key, POSITIVE, default=None) for key in ResonanceMargin.DAMPING_KEYS},
+    )
     if "margin" in sub:
         margin = sub.number("margin")
         rule = f"= 1 - loop_bandwidth_hz/(share*f_ar_hz) = {value.margin:.6g}"

@@ -208,6 +208,7 @@ def design_observer(
     step: float,
     friction: float,
     u_limit: float | None,
+    max_hz: float | None = None,
 ) -> VelocityObserver:
     """The observer of one axis (module notes).
 
@@ -234,6 +235,8 @@ def design_observer(
         The axis' smallest Coulomb level, force units (0: the count rule does not apply).
     u_limit : float or None
         Drive limit, input units.
+    max_hz : float or None
+        The bandwidth at most this, Hz (a flexible axis' resonance rule); None: no cap.
 
     Raises
     ------
@@ -244,6 +247,8 @@ def design_observer(
     omegas = _OMEGA_TS / ts_s
     bounds = [s_error_bound(k, J, B, ts_s, w, c=c, f_span=f_span, step=step) for w in omegas]
     best = int(np.argmin(bounds))
+    if max_hz is not None:
+        best = min(best, max(0, int(np.searchsorted(omegas, 2.0 * math.pi * max_hz, "right")) - 1))
     chosen = best
     if friction > 0:
         while chosen > 0 and _count_force(k, J, B, ts_s, omegas[chosen], c, gain, step) > (

@@ -49,6 +49,9 @@ class DesignOptions:
     holding_friction : float
         The axis' smallest Coulomb friction level, force units, >= 0: the observer's count
         rule (0: none).
+    observer_max_hz : float or None
+        The velocity observer's bandwidth at most this, Hz (a flexible axis: the share of its
+        anti-resonance the loop stays below, docs/quiet_law.md "A flexible axis"); None: no cap.
     qd_max, qdd_max : float or None
         Rate limits the sampled band and the layer must also cover, rad/s and rad/s² (m/s,
         m/s²); None: the design moves' own rates.
@@ -73,6 +76,7 @@ class DesignOptions:
     measurement_step: float = 0.0
     velocity_observer: bool = False
     holding_friction: float = 0.0
+    observer_max_hz: float | None = None
     qd_max: float | None = None
     qdd_max: float | None = None
 
@@ -81,7 +85,8 @@ class DesignOptions:
             raise DataError(f"s_gain={self.s_gain!r} must be 'auto' or a number >= 0")
         finite = ["margin", "sigma", "ts_s", "layer_gain", "layer_rho", "estimate_damping"]
         finite += ["measurement_step", "holding_friction"]
-        finite += [k for k in ("qd_max", "qdd_max") if getattr(self, k) is not None]
+        finite += [k for k in ("qd_max", "qdd_max", "observer_max_hz")
+                   if getattr(self, k) is not None]  # fmt: skip
         finite += [] if isinstance(self.s_gain, str) else ["s_gain"]
         for key in finite:
             if not math.isfinite(getattr(self, key)):
@@ -98,6 +103,7 @@ class DesignOptions:
             ("estimate_damping", 0 < self.estimate_damping <= 1, "in (0, 1]"),
             ("measurement_step", self.measurement_step >= 0, ">= 0"),
             ("holding_friction", self.holding_friction >= 0, ">= 0"),
+            ("observer_max_hz", self.observer_max_hz is None or self.observer_max_hz > 0, "> 0"),
             ("qd_max", self.qd_max is None or self.qd_max >= 0, ">= 0"),
             ("qdd_max", self.qdd_max is None or self.qdd_max >= 0, ">= 0"),
         )

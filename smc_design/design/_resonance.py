@@ -71,6 +71,9 @@ class ResonanceMargin:
         The share of ``f_ar_min_hz`` the loop's bandwidth must stay below.
     loop_bandwidth_hz : float
         The loop's bandwidth ``max(c, ω_c)/(2π)`` (module notes), Hz.
+    zeta_ar, zeta_r : float or None
+        The model's damping ratios of the anti-resonance and the resonance (what ``validate``
+        builds the two-mass plant with); None in a file written without them.
     """
 
     f_ar_hz: float
@@ -78,8 +81,11 @@ class ResonanceMargin:
     f_ar_min_hz: float
     share: float
     loop_bandwidth_hz: float
+    zeta_ar: float | None = None
+    zeta_r: float | None = None
 
     KEYS = ("f_ar_hz", "f_r_hz", "f_ar_min_hz", "share", "loop_bandwidth_hz")
+    DAMPING_KEYS = ("zeta_ar", "zeta_r")
 
     @property
     def margin(self) -> float:
@@ -87,9 +93,13 @@ class ResonanceMargin:
         return 1.0 - self.loop_bandwidth_hz / (self.share * self.f_ar_min_hz)
 
     def to_dict(self) -> dict[str, Any]:
-        """The gains.json object: the attributes and ``margin``."""
+        """The gains.json object: the attributes (the damping ratios when known) and
+        ``margin``."""
         out: dict[str, Any] = {key: float(getattr(self, key)) for key in self.KEYS}
         out["margin"] = float(self.margin)
+        for key in self.DAMPING_KEYS:
+            if getattr(self, key) is not None:
+                out[key] = float(getattr(self, key))
         return out
 
 
@@ -281,12 +291,14 @@ def clear_options(
     flexible: Sequence[TwoMassFit | None],
 ) -> list[DesignOptions]:
     """Each flexible axis' options with the layer's share at most :func:`clear_rho` of its
-    slope: the loop's crossover below half of the anti-resonance."""
+    slope: the loop's crossover below half of the anti-resonance; its velocity observer's
+    bandwidth held below that too (an observer above it rings the law at rest, module notes)."""
     out = []
     for a, c, o, fit in zip(axes, slopes, options, flexible, strict=True):
         if fit is not None:
             low = lowest_anti_resonance(fit, a.J_design_range[1])
-            o = replace(o, layer_rho=min(o.layer_rho, clear_rho(a, c, low)))
+            o = replace(o, layer_rho=min(o.layer_rho, clear_rho(a, c, low)),
+                        observer_max_hz=RESONANCE_SHARE * low)  # fmt: skip
         out.append(o)
     return out
 
@@ -309,6 +321,8 @@ def with_resonance(
             f_ar_min_hz=low,
             share=RESONANCE_SHARE,
             loop_bandwidth_hz=loop_bandwidth(axis) / (2.0 * math.pi),
+            zeta_ar=p.zeta_ar,
+            zeta_r=p.zeta_r,
         )
         if margin.margin < -1e-6:
             raise DesignInfeasibleError(

@@ -221,6 +221,7 @@ def _with_layer(
             step=options.measurement_step,
             friction=options.holding_friction,
             u_limit=options.u_limit_v,
+            max_hz=options.observer_max_hz,
         )
     zone = ContinuousDeadZone(
         MH=layer.slope * layer.phi,

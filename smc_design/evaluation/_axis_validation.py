@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +47,7 @@ import numpy as np
 from smcid._common.errors import DataError
 from smcid._common.verdict import Verdict
 from smcid.identify._model import IdentifiedModel
+from smcid.identify._twomass_sim import TwoMassAxis
 from smcid.smc_design.control._axis_baselines import (
     AXIS_CONTROLLER_NAMES,
     make_axis_controller,
@@ -58,6 +59,13 @@ from smcid.smc_design.design._gains import AxisGains, GainDesign
 from smcid.smc_design.design._plant_design import friction_range, load_range
 from smcid.smc_design.evaluation._checks import SIGN_CHANGES_MAX, TV_RATIO_MAX, tv_ratio
 from smcid.smc_design.evaluation._existence_grid import GridCheck, existence_grid
+from smcid.smc_design.evaluation._flexible_plant import (
+    FlexibleTruth,
+    LoadMetrics,
+    flexible_truths,
+    load_metrics,
+    worst_oscillation,
+)
 from smcid.smc_design.evaluation._metrics import RunMetrics, joint_metrics, sliding_variable
 from smcid.smc_design.evaluation._plant_scenarios import (
     DISTURBANCES,
@@ -118,11 +126,14 @@ class PlantRun:
     disturbance: str
     metrics: RunMetrics
     load_share: float | None = None
+    load: LoadMetrics | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The validation.json run entry: the contract keys in order, then ``disturbance`` and
-        ``load_share`` (the share of the load range, null without one)."""
-        return {
+        ``load_share`` (the share of the load range, null without one), and on a plant with a
+        flexible axis the load's figures (:class:`~smcid.smc_design.evaluation.
+        _flexible_plant.LoadMetrics`)."""
+        out = {
             "controller": self.controller,
             "trajectory": self.trajectory,
             "payload_kg": None,
@@ -130,6 +141,9 @@ class PlantRun:
             "disturbance": self.disturbance,
             "load_share": self.load_share,
         }
+        if self.load is not None:
+            out.update(self.load.to_dict())
+        return out
 
 
 @dataclass(frozen=True)
@@ -194,6 +208,8 @@ class PlantValidationReport:
         The discrete existence condition per axis and law over the grid.
     hold_s : float
         Time at rest after the moves (the chattering window), s.
+    flexible : tuple of FlexibleTruth or None
+        Per axis the two-mass plant it ran on (None: its rigid model); empty: all rigid.
     """
 
     plant: PlantDescription
@@ -203,6 +219,7 @@ class PlantValidationReport:
     monte_carlo: dict[str, Any] | None
     grid: tuple[GridCheck, ...]
     hold_s: float
+    flexible: tuple[FlexibleTruth | None, ...] = ()
 
     def checks(self) -> tuple[PlantCheck, ...]:
         """0 existence violations outside the band: nominal runs, Monte Carlo, grid."""
@@ -252,7 +269,17 @@ class PlantValidationReport:
             f"(<= {SIGN_CHANGES_MAX:g})"
         )
         checks.append(PlantCheck(text, changes, SIGN_CHANGES_MAX, changes <= SIGN_CHANGES_MAX))
-        return checks
+        return checks + self._load_checks()
+
+    def _load_checks(self) -> list[PlantCheck]:
+        """The recommended law's load oscillation at rest on the flexible axes."""
+        steady = [r.load for r in self.runs
+                  if r.controller == "smc" and r.disturbance == "steady-load"]  # fmt: skip
+        found = worst_oscillation(steady, self.plant.axes)
+        if found is None:
+            return []
+        text, worst = found
+        return [PlantCheck(text, worst, 1.0, worst <= 1.0)]
 
     def to_dict(self) -> dict[str, Any]:
         """validation.json: schema, runs, then the plant, moves, Monte Carlo, grid and checks."""
@@ -271,6 +298,11 @@ class PlantValidationReport:
             mc["summaries"] = [s.to_dict() for s in mc["summaries"]]
             out["monte_carlo"] = mc
         out["existence_grid"] = [c.to_dict() for c in self.grid]
+        if any(t is not None for t in self.flexible):
+            out["resonance"] = [
+                {"axis": axis.name, **({"plant": "rigid"} if t is None else t.to_dict())}
+                for axis, t in zip(self.plant.axes, self.flexible, strict=True)
+            ]
         out["checks"] = [c.to_dict() for c in self.checks()]
         return out
 
@@ -308,6 +340,7 @@ def validate_plant(
     progress: Progress | None = None,
     source: str = "plant.json",
     instruments: bool = True,
+    flexible: bool = True,
 ) -> PlantValidationReport:
     """Validate ``gains`` on the axes of ``plant`` (module notes).
 
@@ -336,6 +369,9 @@ def validate_plant(
     instruments : bool
         Read each axis through the plant's measurement and drive it through its actuator
         (True, the default); False: the true state and an exact, instant drive.
+    flexible : bool
+        Run an axis whose gains carry a ``resonance`` on its two-mass plant (True, the default;
+        :mod:`smcid.smc_design.evaluation._flexible_plant`); False: on its rigid model.
 
     Returns
     -------
@@ -351,6 +387,7 @@ def validate_plant(
         A run diverged.
     """
     plan = _Plan.of(gains, plant, controllers, trajectory, hold_s, source, instruments)
+    plan = replace(plan, truths=flexible_truths(gains, model, flexible=flexible))
     if isinstance(monte_carlo, bool) or int(monte_carlo) != monte_carlo or monte_carlo < 0:
         raise DataError(f"monte_carlo={monte_carlo} must be an integer >= 0")
     total = len(plan.controllers) * len(DISTURBANCES) * (2 if monte_carlo else 1)
@@ -369,6 +406,7 @@ def validate_plant(
         monte_carlo=mc,
         grid=grid,
         hold_s=plan.hold_s,
+        flexible=plan.truths,
     )
 
 
@@ -382,6 +420,7 @@ class _Plan:
     move: Trajectory
     hold_s: float
     instruments: bool = True
+    truths: tuple[FlexibleTruth | None, ...] = ()
 
     @classmethod
     def of(
@@ -481,17 +520,24 @@ class _Plan:
             actuators=[Actuator() if ideal else a.actuator for a in self.plant.axes],
         )
 
-    def true_axis(self, index: int, J: float, B: float) -> AxisPlant:
-        """Axis ``index`` with inertia J, damping B and the friction curve the gains record."""
+    def true_axis(self, index: int, J: float, B: float) -> AxisPlant | TwoMassAxis:
+        """Axis ``index`` with inertia J, damping B and the friction curve the gains record:
+        its two-mass plant when it is flexible (:mod:`smcid.smc_design.evaluation.
+        _flexible_plant`)."""
         axis = self.gains.axes[index]
         curve = axis.friction
-        if curve is None:
-            return AxisPlant(J, B, k=axis.k)
-        if curve.Fc_pos != curve.Fc_neg or curve.static_pos != curve.static_neg:
+        if curve is not None and (
+            curve.Fc_pos != curve.Fc_neg or curve.static_pos != curve.static_neg
+        ):
             raise DataError(
                 f"{axis.name}: an asymmetric friction curve is not simulated yet; "
                 "validate with a symmetric (coulomb or stribeck) model"
             )
+        truth = self.truths[index] if self.truths else None
+        if truth is not None:
+            return truth.plant(J, B, axis.k, curve)
+        if curve is None:
+            return AxisPlant(J, B, k=axis.k)
         return AxisPlant(J, B, k=axis.k, Fc=curve.Fc_pos, Fs=curve.static_pos,
                          stribeck_velocity=curve.vs)  # fmt: skip
 
@@ -552,7 +598,8 @@ def _nominal_runs(plan: _Plan, seed: int, steps: _Steps) -> tuple[list[PlantRun]
     cases = plan.simulate_cases(plants, plan.disturbances([seed] * len(shares), shares), steps)
     for (kind, name), batch in cases.items():
         for sim, share in zip(batch, shares, strict=True):
-            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name), share))
+            load = load_metrics(sim, plan.truths, plan.hold_s)
+            runs.append(PlantRun(name, plan.move.name, kind, plan.metrics(sim, name), share, load))
             sims.append(sim)
     return runs, sims
 

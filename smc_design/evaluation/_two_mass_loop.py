@@ -1,13 +1,13 @@
 """A designed axis on a two-mass plant: the law sees the motor encoder, the load may swing.
 
 The plant is :class:`~smcid.identify._twomass_sim.TwoMassAxis` (docs/method.md §12.5: motor and
-load coupled by a spring and a damper, the motor's friction curve exact in stick and slip),
-advanced over each held sample by :func:`~smcid.identify._twomass_sim.advance_two_mass`. At
-every sample t_n the controller reads the motor position, rounded to the encoder step when one
-is given, and the backward difference of those readings as its velocity (the default
-measurement of :mod:`smcid.smc_design.plant._axes_loop`); its command, saturated at
-``u_limit``, is held over [t_n, t_n+1). The run logs both positions, so the load's error is
-reported beside the motor's (docs/quiet_law.md "A flexible axis").
+load coupled by a spring and a damper, the motor's friction curve exact in stick and slip), run
+by the axes loop (:func:`~smcid.smc_design.plant._axes_loop.simulate_axes`, the simulator of
+``validate --plant``). At every sample t_n the controller reads the motor position, rounded to
+the encoder step when one is given, and the backward difference of those readings as its
+velocity (the true motor velocity without an encoder); its command, saturated at ``u_limit``,
+is held over [t_n, t_n+1). The run logs both positions, so the load's error is reported beside
+the motor's (docs/quiet_law.md "A flexible axis").
 """
 
 from __future__ import annotations
@@ -17,16 +17,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from smcid._common.errors import DataError, SimulationError
-from smcid.identify._twomass_sim import DEFAULT_SUBSTEPS, TwoMassAxis, advance_two_mass
+from smcid._common.errors import DataError
+from smcid.identify._twomass_sim import TwoMassAxis
 from smcid.smc_design.control._axis_baselines import make_axis_controller
 from smcid.smc_design.design._gains import GainDesign
 from smcid.smc_design.evaluation._metrics import sign_changes_per_s, total_variation_rate
+from smcid.smc_design.plant._axes_loop import simulate_axes
 from smcid.smc_design.plant._simulate import Controller
 from smcid.smc_design.plant._trajectory import Trajectory
-
-# |q| beyond this (rad, m) means the loop has gone unstable
-_MAX_POSITION = 1e4
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,7 +90,6 @@ def simulate_two_mass_loop(
     u_limit: float | None = None,
     hold_s: float = 1.0,
     ts_s: float | None = None,
-    substeps: int = DEFAULT_SUBSTEPS,
 ) -> TwoMassLoopRun:
     """Run the one-axis ``design``'s ``controller`` on ``plant`` along ``move`` (module notes).
 
@@ -115,8 +112,6 @@ def simulate_two_mass_loop(
         Time at rest after the move, s (> 0).
     ts_s : float or None
         Sample period, s (default: the design's).
-    substeps : int
-        Substeps of the plant per sample.
 
     Returns
     -------
@@ -137,25 +132,18 @@ def simulate_two_mass_loop(
     if not (hold_s > 0 and math.isfinite(hold_s)):
         raise DataError(f"hold_s={hold_s} must be a finite number > 0")
     ts = design.axes[0].ts_s if ts_s is None else float(ts_s)
-    t = np.arange(round((move.duration_s + hold_s) / ts) + 1) * ts
-    ref = move.sample(t)
     law = make_axis_controller(controller, design) if isinstance(controller, str) else controller
-    law.reset(1)
-    phi, gamma, fric = plant.kernel(ts / substeps)
-    x = np.array([ref.q[0, 0], 0.0, ref.q[0, 0], 0.0])
-    qm, ql, u = np.empty(t.size), np.empty(t.size), np.empty(t.size)
-    previous = None
-    for n, tn in enumerate(t):
-        reading = x[0] if encoder_step == 0 else encoder_step * np.round(x[0] / encoder_step)
-        velocity = 0.0 if previous is None else (reading - previous) / ts
-        previous = reading
-        command = law(tn, *(np.array([[v]]) for v in (reading, velocity)),
-                      *(np.array([[r[0, n]]]) for r in (ref.q, ref.dq, ref.ddq)))  # fmt: skip
-        un = float(np.asarray(command).reshape(-1)[0])
-        if u_limit is not None:
-            un = min(max(un, -u_limit), u_limit)
-        qm[n], ql[n], u[n] = x[0], x[2], un
-        advance_two_mass(x, plant.k * un, phi, gamma, fric, substeps)
-        if not (np.all(np.isfinite(x)) and abs(x[0]) < _MAX_POSITION):
-            raise SimulationError(f"the two-mass loop diverged at t={tn:.4g} s")
-    return TwoMassLoopRun(t, qm, ql, ref.q[0], u, ts, float(move.duration_s))
+    run = simulate_axes(
+        [[plant]],
+        law,
+        move,
+        names=design.names,
+        ts_s=ts,
+        t_end_s=move.duration_s + hold_s,
+        u_limit=[u_limit],
+        quantization=[encoder_step or None],
+    ).run(0)
+    assert run.q_load is not None  # a two-mass axis logs its load
+    return TwoMassLoopRun(
+        run.t_s, run.q[0], run.q_load[0], run.qd[0], run.u[0], ts, float(move.duration_s)
+    )

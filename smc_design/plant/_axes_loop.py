@@ -16,6 +16,13 @@ resolution, delayed, through the current loop's first-order lag, whose mean over
 the force held over [t_n, t_n+1)). A batch holds many runs (Monte-Carlo draws of J, B and of F)
 under one controller call per sample. ``u`` is logged as the law commands it (after
 saturation), the force as applied.
+
+An axis may instead be a flexible one, a :class:`~smcid.identify._twomass_sim.TwoMassAxis`
+(docs/method.md §12.5: motor and load on a spring, the motor's friction exact in stick and slip),
+advanced over each held sample by :func:`~smcid.identify._twomass_sim.advance_two_mass`. Its
+``q``, ``dq`` are the motor's (what the encoder reads and the law sees); the load's position is
+logged as ``q_load`` (the motor's own position on a rigid axis). The drive force and F(t) act
+on the motor side.
 """
 
 from __future__ import annotations
@@ -25,9 +32,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from smcid._common.errors import DataError, SimulationError
+from smcid.identify._twomass_sim import DEFAULT_SUBSTEPS, TwoMassAxis, advance_two_mass
 from smcid.smc_design.plant._axis import AxisPlant, advance_axes, plant_vectors
 from smcid.smc_design.plant._instruments import Actuator, Measurement
 from smcid.smc_design.plant._simulate import Controller
@@ -54,6 +63,8 @@ class AxesRun:
     F : the external disturbance held over each sample, force units.
     qd, dqd, ddqd : the reference at the samples.
     ts_s : sample period, s.  names : axis names.  trajectory : the reference's name.
+    q_load : the load's true positions (the motor's on a rigid axis); None when no axis is
+        flexible.
     """
 
     t_s: np.ndarray
@@ -67,6 +78,7 @@ class AxesRun:
     ts_s: float
     names: tuple[str, ...]
     trajectory: str
+    q_load: np.ndarray | None = None
 
     @property
     def n_batch(self) -> int:
@@ -92,11 +104,12 @@ class AxesRun:
             ts_s=self.ts_s,
             names=self.names,
             trajectory=self.trajectory,
+            q_load=None if self.q_load is None else self.q_load[index],
         )
 
 
 def simulate_axes(
-    plants: Sequence[Sequence[AxisPlant]],
+    plants: Sequence[Sequence[AxisPlant | TwoMassAxis]],
     controller: Controller,
     trajectory: Trajectory,
     *,
@@ -113,8 +126,9 @@ def simulate_axes(
 
     Parameters
     ----------
-    plants : sequence of sequence of AxisPlant
-        One row of axes per run, every row in the order of ``names``.
+    plants : sequence of sequence of AxisPlant or TwoMassAxis
+        One row of axes per run, every row in the order of ``names`` (a two-mass axis: module
+        notes).
     controller : Controller
         Called once per sample with arrays (n_batch, n_axes); returns inputs of that shape.
     trajectory : Trajectory
@@ -141,8 +155,9 @@ def simulate_axes(
     Returns
     -------
     AxesRun
-        Time (s), series of shape (n_batch, n_axes, n) (``q``, ``dq``, ``u``, ``F``) and the
-        reference (n_axes, n) (``qd``, ``dqd``, ``ddqd``), with the sample period and axis names.
+        Time (s), series of shape (n_batch, n_axes, n) (``q``, ``dq``, ``u``, ``F``, and
+        ``q_load`` when an axis is flexible) and the reference (n_axes, n) (``qd``, ``dqd``,
+        ``ddqd``), with the sample period and axis names.
 
     Raises
     ------
@@ -175,13 +190,16 @@ def simulate_axes(
         raise DataError(f"measurements and actuators need one entry per axis ({n_axes})")
     loop = _Loop(
         k=np.array([[p.k for p in row] for row in rows]),
-        offset=np.array([[p.offset for p in row] for row in rows]),
-        vectors=plant_vectors(rows),
+        offset=np.array([[getattr(p, "offset", 0.0) for p in row] for row in rows]),
+        vectors=plant_vectors([[_rigid(p) for p in row] for row in rows]),
         limit=_per_axis(u_limit, n_axes, "u_limit"),
         sensing=_Sensing.of(measurements, actuators, float(ts_s)),
         ts_s=float(ts_s),
+        flexible=_Flexible.of(rows, float(ts_s)),
     )
     logs = loop.run(controller, disturbance, t, ref)
+    if loop.flexible is None:
+        logs.pop("q_load")
     return AxesRun(
         t_s=t,
         **{key: np.transpose(value, (1, 2, 0)) for key, value in logs.items()},
@@ -192,6 +210,67 @@ def simulate_axes(
         names=tuple(names),
         trajectory=trajectory.name,
     )
+
+
+def _rigid(plant: AxisPlant | TwoMassAxis) -> AxisPlant:
+    """The axis itself, or a two-mass axis' frictionless rigid stand-in (its state is then
+    overwritten by :class:`_Flexible`)."""
+    if isinstance(plant, TwoMassAxis):
+        return AxisPlant(plant.J_motor + plant.J_load, plant.B_motor + plant.B_load, k=plant.k)
+    return plant
+
+
+@dataclass(frozen=True, eq=False)
+class _Flexible:
+    """The two-mass axes of a batch: their (run, axis) cells, states (qm, qm', ql, ql') and
+    compiled step arrays."""
+
+    cells: np.ndarray
+    states: np.ndarray
+    phi: np.ndarray
+    gamma: np.ndarray
+    fric: np.ndarray
+
+    @classmethod
+    def of(cls, rows: list[list[Any]], ts_s: float) -> _Flexible | None:
+        """The two-mass axes of ``rows`` (None without one), for samples of ``ts_s`` s."""
+        cells = [(b, a) for b, row in enumerate(rows) for a, p in enumerate(row)
+                 if isinstance(p, TwoMassAxis)]  # fmt: skip
+        if not cells:
+            return None
+        kernels = [rows[b][a].kernel(ts_s / DEFAULT_SUBSTEPS) for b, a in cells]
+        return cls(
+            cells=np.array(cells, dtype=int),
+            states=np.zeros((len(cells), 4)),
+            phi=np.array([k[0] for k in kernels]),
+            gamma=np.array([k[1] for k in kernels]),
+            fric=np.array([k[2] for k in kernels]),
+        )
+
+    def start(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Both masses where the rigid state starts, the spring relaxed."""
+        b, a = self.cells.T
+        self.states[:] = np.stack([q[b, a], v[b, a], q[b, a], v[b, a]], axis=1)
+
+    def advance(self, q: np.ndarray, v: np.ndarray, force: np.ndarray) -> None:
+        """One sample under ``force`` (on the motor); the motor's state written into q, v."""
+        b, a = self.cells.T
+        _advance_cells(self.states, np.ascontiguousarray(force[b, a]), self.phi, self.gamma,
+                       self.fric, DEFAULT_SUBSTEPS)  # fmt: skip
+        q[b, a], v[b, a] = self.states[:, 0], self.states[:, 1]
+
+    def load(self, q: np.ndarray) -> np.ndarray:
+        """The load positions: the motor's ``q`` with each two-mass cell's load."""
+        out = np.array(q)
+        b, a = self.cells.T
+        out[b, a] = self.states[:, 2]
+        return out
+
+
+@numba.njit(cache=True)
+def _advance_cells(states, forces, phi, gamma, fric, substeps):  # pragma: no cover (compiled)
+    for i in range(states.shape[0]):
+        advance_two_mass(states[i], forces[i], phi[i], gamma[i], fric[i], substeps)
 
 
 def _per_axis(values: Sequence[float | None] | None, n_axes: int, name: str) -> np.ndarray:
@@ -283,22 +362,27 @@ class _Loop:
     limit: np.ndarray
     sensing: _Sensing
     ts_s: float
+    flexible: _Flexible | None = None
 
     def run(
         self, controller: Controller, disturbance: Disturbance | None, t: np.ndarray, ref: Any
     ) -> dict[str, np.ndarray]:
-        """Sample-major logs (n, n_batch, n_axes) of q, dq, u and F."""
+        """Sample-major logs (n, n_batch, n_axes) of q, dq, u, F and q_load."""
         nb, na = self.k.shape
         n = t.size
-        logs = {key: np.empty((n, nb, na)) for key in ("q", "dq", "u", "F")}
+        logs = {key: np.empty((n, nb, na)) for key in ("q", "dq", "u", "F", "q_load")}
+        flexible = self.flexible
         qd, dqd, ddqd = (np.ascontiguousarray(a.T) for a in (ref.q, ref.dq, ref.ddq))
         q = np.array(np.broadcast_to(qd[0], (nb, na)))
         v = np.array(np.broadcast_to(dqd[0], (nb, na)))
         controller.reset(nb)
         read = _Reader(self.sensing, self.ts_s, v)
         drive = _Drive(self.sensing, nb, na)
+        if flexible is not None:
+            flexible.start(q, v)
         for i in range(n):
             logs["q"][i], logs["dq"][i] = q, v
+            logs["q_load"][i] = q if flexible is None else flexible.load(q)
             q_meas, dq_meas = read(q, v)
             F = (
                 np.zeros((nb, na))
@@ -313,7 +397,10 @@ class _Loop:
             logs["u"][i], logs["F"][i] = u, F
             if i + 1 < n:
                 applied = drive(u)
-                advance_axes(q, v, self.k * applied - self.offset - F, self.vectors, self.ts_s)
+                force = self.k * applied - self.offset - F
+                advance_axes(q, v, force, self.vectors, self.ts_s)
+                if flexible is not None:
+                    flexible.advance(q, v, force)
                 _check_bounded(q, v, t[i + 1])
         return logs
 

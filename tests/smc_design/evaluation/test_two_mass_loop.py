@@ -60,7 +60,7 @@ def test_bad_options_and_a_diverging_loop(slide):
         simulate_two_mass_loop(design, true, move, encoder_step=-1e-5)
     with pytest.raises(DataError, match=r"hold_s=0.0 must be a finite number > 0"):
         simulate_two_mass_loop(design, true, move, hold_s=0.0)
-    with pytest.raises(SimulationError, match=r"the two-mass loop diverged at t=0.00[0-9]+ s"):
+    with pytest.raises(SimulationError, match=r"diverged at t=0.00[0-9]+ s: run 0 axis 0"):
         simulate_two_mass_loop(design, true, move, controller=_Runaway())
 
 
