@@ -62,9 +62,9 @@ from smcid.smc_design.evaluation._existence_grid import GridCheck, existence_gri
 from smcid.smc_design.evaluation._flexible_plant import (
     FlexibleTruth,
     LoadMetrics,
+    flexible_checks,
     flexible_truths,
     load_metrics,
-    worst_oscillation,
 )
 from smcid.smc_design.evaluation._metrics import RunMetrics, joint_metrics, sliding_variable
 from smcid.smc_design.evaluation._plant_scenarios import (
@@ -272,14 +272,12 @@ class PlantValidationReport:
         return checks + self._load_checks()
 
     def _load_checks(self) -> list[PlantCheck]:
-        """The recommended law's load oscillation at rest on the flexible axes."""
+        """On the flexible axes: the loop's bandwidth against half of the anti-resonance, and
+        the recommended law's load oscillation at rest (each passes at <= 1)."""
         steady = [r.load for r in self.runs
                   if r.controller == "smc" and r.disturbance == "steady-load"]  # fmt: skip
-        found = worst_oscillation(steady, self.plant.axes)
-        if found is None:
-            return []
-        text, worst = found
-        return [PlantCheck(text, worst, 1.0, worst <= 1.0)]
+        found = flexible_checks(self.flexible, steady, self.plant.axes)
+        return [PlantCheck(text, value, 1.0, value <= 1.0) for text, value in found]
 
     def to_dict(self) -> dict[str, Any]:
         """validation.json: schema, runs, then the plant, moves, Monte Carlo, grid and checks."""

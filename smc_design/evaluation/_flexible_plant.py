@@ -201,12 +201,22 @@ def _above(x: np.ndarray, cutoff_hz: float, fs_hz: float) -> float:
     return float(np.sqrt(np.mean(high**2)))
 
 
-def worst_oscillation(
-    loads: Sequence[LoadMetrics | None], axes: Sequence[Any]
-) -> tuple[str, float] | None:
-    """(check text, worst share of the threshold) of the load oscillations at rest of
-    ``loads`` (runs over the plant ``axes``, their ``measurement``); None without a flexible
-    axis."""
+def flexible_checks(
+    truths: Sequence[FlexibleTruth | None],
+    loads: Sequence[LoadMetrics | None],
+    axes: Sequence[Any],
+) -> list[tuple[str, float]]:
+    """(check text, measured) of the flexible axes, each passing at <= 1: the loop's bandwidth
+    over ``RESONANCE_SHARE·f_ar_min`` (a hair over 1 for rounding counts as 1), and the worst
+    load oscillation at rest of ``loads`` (runs over the plant ``axes``, their
+    ``measurement``) in shares of ``LOAD_OSCILLATION_STEPS`` encoder steps; none without a
+    flexible axis."""
+    flexible = [t for t in truths if t is not None]
+    if not flexible:
+        return []
+    share = max(1.0 - t.margin for t in flexible)
+    out = [("flexible axes: loop bandwidth / (f_ar_min/2), worst axis (<= 1)",
+            1.0 if abs(share - 1.0) <= 1e-6 else share)]  # fmt: skip
     worst = None
     for load in loads:
         if load is None:
@@ -214,12 +224,12 @@ def worst_oscillation(
         for axis, swing in zip(axes, load.oscillation_rms, strict=True):
             if swing is not None:
                 step = axis.measurement.encoder_step
-                share = swing / (LOAD_OSCILLATION_STEPS * (step if step > 0 else 1e-6))
-                worst = share if worst is None else max(worst, share)
-    if worst is None:
-        return None
-    text = (
-        "steady load: smc load oscillation above f_ar_min/2 at rest, flexible axes, RMS in "
-        f"shares of {LOAD_OSCILLATION_STEPS:g} encoder step, worst axis and load (<= 1)"
-    )
-    return text, worst
+                value = swing / (LOAD_OSCILLATION_STEPS * (step if step > 0 else 1e-6))
+                worst = value if worst is None else max(worst, value)
+    if worst is not None:
+        text = (
+            "flexible axes, steady load: smc load oscillation above f_ar_min/2 at rest, RMS in "
+            f"shares of {LOAD_OSCILLATION_STEPS:g} encoder step, worst axis and load (<= 1)"
+        )
+        out.append((text, worst))
+    return out

@@ -184,10 +184,14 @@ def plant_sign_off_checks(
         "steady load": "the recommended law chatters at rest with this measurement: a steeper "
         "slope with --s-gain auto (a slow line leaves the axis creeping to rest count by count "
         "after a move) or a finer encoder; then design and validate again",
+        "flexible": "the load swings on the spring at rest: design on the two-mass model "
+        "(smcid identify --model two-mass, then smcid design) so that the loop stays below half "
+        "of the anti-resonance; then validate again",
     }
     checks = [margin_check(design)]
     for c in validation.checks():
-        kind = "steady load" if c.description.startswith("steady load") else "existence"
+        kind = next((k for k in ("steady load", "flexible") if c.description.startswith(k)),
+                    "existence")  # fmt: skip
         checks.append(Check(c.description, fmt(c.measured), fmt(c.target), c.passed, advice[kind]))
     return (*checks, *evidence_checks(model, compare))
 
@@ -275,6 +279,47 @@ def _plant_section(plant: Any, design: Any) -> list[Any]:
     ]
 
 
+def _resonance_blocks(validation: Any) -> list[Any]:
+    """The flexible axes' two-mass plants and the loop's margin to their resonance."""
+    rows = tuple(
+        (
+            axis.name,
+            fmt(t.f_ar_hz, 4),
+            fmt(t.f_r_hz, 4),
+            fmt(t.zeta_ar, 3),
+            fmt(t.f_ar_min_hz, 4),
+            fmt(t.loop_bandwidth_hz, 4),
+            f"{percent(t.margin)} %",
+            t.source,
+        )
+        for axis, t in zip(validation.plant.axes, validation.flexible, strict=True)
+        if t is not None
+    )
+    return [
+        Heading("Flexible axes: the two-mass plant", 3),
+        Paragraph(
+            "A flexible axis ran on the two-mass plant its model identified (motor and load on "
+            "a spring, the extra inertia of the load range on the load side; the law reads the "
+            "motor encoder): the errors above are the motor's, the load's beside them. The "
+            "loop's bandwidth must stay below half of the anti-resonance at the heaviest load, "
+            "f_ar_min (margin = 1 − bandwidth/(f_ar_min/2), ≥ 0: clear of it)."
+        ),
+        Table(
+            (
+                "axis",
+                "f_ar (Hz)",
+                "f_r (Hz)",
+                "ζ_ar",
+                "f_ar_min (Hz)",
+                "loop bandwidth (Hz)",
+                "margin",
+                "from",
+            ),
+            rows,
+        ),
+    ]
+
+
 def instruments_text(measurement: Any, actuator: Any, length: str, input_unit: Any) -> str:
     """The sensor and drive of an axis in words, e.g. "encoder 1e-05 m, velocity by
     differencing; drive exact" (units of the axis and its input)."""
@@ -301,15 +346,22 @@ def instruments_text(measurement: Any, actuator: Any, length: str, input_unit: A
     return ", ".join(parts) + "; drive " + (", ".join(drive) if drive else "exact")
 
 
+def _milli(values: Sequence[float | None]) -> str:
+    """Per-axis lengths in thousandths (mm, mrad), "–" for an axis without the figure."""
+    return " / ".join("–" if v is None else fmt(1e3 * v, 3) for v in values)
+
+
 def _validation_section(validation: Any, design: Any) -> list[Any]:
     names = design.names
+    flexible = any(t is not None for t in validation.flexible)
     rows = tuple(
         (
             r.controller,
             r.disturbance,
             "–" if r.load_share is None else f"{percent(r.load_share)} %",
-            " / ".join(fmt(1e3 * v, 3) for v in r.metrics.max_error),
-            " / ".join(fmt(1e3 * v, 3) for v in r.metrics.rms_error),
+            _milli(r.metrics.max_error),
+            _milli(r.metrics.rms_error),
+            *((_milli(r.load.max_error), _milli(r.load.rms_error)) if flexible else ()),
             " / ".join(fmt(v, 3) for v in r.metrics.tv_rate),
             " / ".join(fmt(v, 3) for v in r.metrics.sign_changes_per_s),
             " / ".join(fmt(v, 2) for v in r.metrics.existence_violation_fraction),
@@ -338,6 +390,7 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
                 "load",
                 f"max |e| ({units})",
                 f"rms e ({units})",
+                *((f"load max |e| ({units})", f"load rms e ({units})") if flexible else ()),
                 f"input TV at rest ({tv_units})",
                 "sign changes /s",
                 "existence violations",
@@ -345,6 +398,8 @@ def _validation_section(validation: Any, design: Any) -> list[Any]:
             rows,
         ),
     ]
+    if flexible:
+        blocks += _resonance_blocks(validation)
     mc = validation.monte_carlo
     if mc is not None:
         blocks += [

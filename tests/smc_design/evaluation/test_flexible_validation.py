@@ -5,6 +5,7 @@ design kept below f_ar_min/2 (docs/quiet_law.md "A flexible axis") passes."""
 
 import copy
 import dataclasses
+from collections import defaultdict
 
 import pytest
 
@@ -12,6 +13,8 @@ from smcid._common.errors import DataError
 from smcid.identify._model import model_from_dict
 from smcid.smc_design.design._plant_design import design_for_plant
 from smcid.smc_design.evaluation._axis_validation import validate_plant
+from smcid.smc_design.reporting._document import render_markdown
+from smcid.smc_design.reporting._plant_report import plant_report_document
 from tests.smc_design.slide import ENCODER_STEP, MODEL, slide_plant
 
 FLEXIBLE = {"model": "two-mass", "J": 3.2, "B": 18.0, "f_ar_hz": 30.0, "zeta_ar": 0.05,
@@ -66,6 +69,19 @@ def test_the_rigid_design_fails_on_the_spring_and_the_flexible_one_passes(slide)
         assert set(entry) >= {"load_rms_error", "load_max_error", "load_oscillation_rms"}
     check = [c for c in flexible.checks() if "load oscillation" in c.description]
     assert len(check) == 1 and 0 < check[0].measured <= 1.0
+    bandwidth = {k: next(c for c in r.checks() if "loop bandwidth" in c.description)
+                 for k, r in on.items()}  # fmt: skip
+    assert not bandwidth["rigid"].passed and bandwidth["rigid"].measured > 5
+    assert bandwidth["flexible"].passed
+
+
+def test_the_report_shows_the_resonance_and_the_load(slide):
+    designs, model, plant = slide
+    report = validate_plant(designs["rigid"], plant, controllers=("smc",), model=model)
+    text = render_markdown(plant_report_document(designs["rigid"], report), defaultdict(str))
+    assert "Flexible axes: the two-mass plant" in text and "| f_ar_min (Hz) |" in text
+    assert "| load max |e| (mm) | load rms e (mm) |" in text.replace("\\|", "|")
+    assert "smcid identify --model two-mass" in text  # the failed bandwidth check's advice
 
 
 def test_the_observer_is_held_below_the_rule_and_rigid_reports_stay_as_they_were(slide):
