@@ -198,8 +198,6 @@ def simulate_axes(
         flexible=_Flexible.of(rows, float(ts_s)),
     )
     logs = loop.run(controller, disturbance, t, ref)
-    if loop.flexible is None:
-        logs.pop("q_load")
     return AxesRun(
         t_s=t,
         **{key: np.transpose(value, (1, 2, 0)) for key, value in logs.items()},
@@ -367,11 +365,13 @@ class _Loop:
     def run(
         self, controller: Controller, disturbance: Disturbance | None, t: np.ndarray, ref: Any
     ) -> dict[str, np.ndarray]:
-        """Sample-major logs (n, n_batch, n_axes) of q, dq, u, F and q_load."""
+        """Sample-major logs (n, n_batch, n_axes) of q, dq, u, F (and q_load with a two-mass
+        axis)."""
         nb, na = self.k.shape
         n = t.size
-        logs = {key: np.empty((n, nb, na)) for key in ("q", "dq", "u", "F", "q_load")}
         flexible = self.flexible
+        keys = ("q", "dq", "u", "F") + (() if flexible is None else ("q_load",))
+        logs = {key: np.empty((n, nb, na)) for key in keys}
         qd, dqd, ddqd = (np.ascontiguousarray(a.T) for a in (ref.q, ref.dq, ref.ddq))
         q = np.array(np.broadcast_to(qd[0], (nb, na)))
         v = np.array(np.broadcast_to(dqd[0], (nb, na)))
@@ -382,7 +382,8 @@ class _Loop:
             flexible.start(q, v)
         for i in range(n):
             logs["q"][i], logs["dq"][i] = q, v
-            logs["q_load"][i] = q if flexible is None else flexible.load(q)
+            if flexible is not None:
+                logs["q_load"][i] = flexible.load(q)
             q_meas, dq_meas = read(q, v)
             F = (
                 np.zeros((nb, na))

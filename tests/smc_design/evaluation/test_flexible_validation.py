@@ -13,6 +13,7 @@ from smcid._common.errors import DataError
 from smcid.identify._model import model_from_dict
 from smcid.smc_design.design._plant_design import design_for_plant
 from smcid.smc_design.evaluation._axis_validation import validate_plant
+from smcid.smc_design.evaluation._flexible_plant import FlexibleTruth
 from smcid.smc_design.reporting._document import render_markdown
 from smcid.smc_design.reporting._plant_report import plant_report_document
 from tests.smc_design.slide import ENCODER_STEP, MODEL, slide_plant
@@ -108,3 +109,10 @@ def test_a_resonance_without_its_damping_needs_the_model(slide):
     with pytest.raises(DataError, match=message):
         validate_plant(gains, plant, controllers=("smc",))
     assert validate_plant(gains, plant, controllers=("smc",), model=model).flexible[0] is not None
+
+
+def test_a_plant_lighter_than_the_motor_is_refused():
+    truth = FlexibleTruth(30.0, 60.0, 0.05, 3.2, 19.6, 9.8, 0.0, "model")
+    assert truth.plant(6.4, 18.0, 10.0, None).J_load == pytest.approx(6.4 - 0.8)
+    with pytest.raises(DataError, match=r"J=0.5 must exceed the motor's inertia 0.8 of the model"):
+        truth.plant(0.5, 18.0, 10.0, None)
