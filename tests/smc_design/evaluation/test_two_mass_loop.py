@@ -39,7 +39,8 @@ def test_the_rigid_design_rings_on_the_spring_and_the_flexible_one_does_not(slid
     designs, true, move = slide
     runs = {k: simulate_two_mass_loop(d, true, move, u_limit=5.0) for k, d in designs.items()}
     rigid, flexible = runs["rigid"], runs["flexible"]
-    # the hold's command: measured 518 against 2 sign changes/s, TV 46.6 against 0.19 A/s
+    # the hold's command (true motor velocity): measured 997 against 2 sign changes/s, TV
+    # 2189 against 0.18 A/s
     assert rigid.sign_changes_per_s() > 200 and flexible.sign_changes_per_s() <= 50
     assert flexible.tv_rate() < 0.05 * rigid.tv_rate()
     # both sides are logged: the load follows the motor through the spring (um apart at rest)
