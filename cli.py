@@ -153,13 +153,13 @@ def excite(output: str, protocol: str, kind: str, **params: Any) -> None:
     if csv_path.suffix.lower() == ".json":
         raise click.UsageError(f"-o {output}: the sidecar would overwrite it; use a .csv name")
     if protocol == "reciprocating":
-        csv_text, json_text, summary = _reciprocating_files(kind, params)
+        files = _reciprocating_files(kind, params)
     else:
-        csv_text, json_text, summary = _tsp_files(kind, params)
+        files = _tsp_files(kind, params)
     with atomic_paths(csv_path, json_path) as (csv_tmp, json_tmp):
-        csv_tmp.write_text(csv_text, encoding="utf-8")
-        json_tmp.write_text(json_text, encoding="utf-8")
-    emit_json({"signal_csv": str(csv_path), "signal_json": str(json_path), **summary}, None)
+        csv_tmp.write_text(files.csv_text, encoding="utf-8")
+        json_tmp.write_text(files.json_text, encoding="utf-8")
+    emit_json({"signal_csv": str(csv_path), "signal_json": str(json_path), **files.to_dict()}, None)
 
 
 _RECIPROCATING_OPTIONS = (
@@ -173,50 +173,37 @@ _RECIPROCATING_OPTIONS = (
 )
 
 
-def _tsp_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
+def _given(params: dict[str, Any], *names: str) -> dict[str, Any]:
+    """The options among ``names`` the user gave: sigcomp's own defaults fill in the others."""
+    return {name: params[name] for name in names if params[name] is not None}
+
+
+def _tsp_files(kind: str, params: dict[str, Any]) -> Any:
     """signal.csv, signal.json and the summary of a plain test signal."""
-    from smcid.sigcomp import log_sweep, oatsp, signal_to_csv, signal_to_json
+    from smcid.sigcomp import excitation_files, log_sweep, oatsp
 
     for name, flag in _RECIPROCATING_OPTIONS:
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --protocol reciprocating only")
-    n_samples = 4096 if params["n_samples"] is None else params["n_samples"]
     band = (params["f_start_hz"], params["f_stop_hz"]) if kind == "log" else None
     resolution = _resolution(params, band)
+    common = _given(params, "n_samples", "fs_hz", "amplitude", "bias", "periods", "warmup")
+    common["seed"] = params["seed"]
     if resolution is not None:
-        n_samples = resolution.n_samples
-    common = {k: params[k] for k in ("fs_hz", "amplitude", "bias", "seed")}
-    common["periods"] = 4 if params["periods"] is None else params["periods"]
-    common["warmup"] = 1 if params["warmup"] is None else params["warmup"]
+        common["n_samples"] = resolution.n_samples
     if kind == "oatsp":
         for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
             if params[name] is not None:
                 raise click.UsageError(f"{flag} applies to --kind log only")
-        signal = oatsp(n_samples, params["stretch"], **common)
+        signal = oatsp(stretch=params["stretch"], **common)
     else:
         if params["stretch"] is not None:
             raise click.UsageError("--stretch applies to --kind oatsp only")
         for name, flag in (("f_start_hz", "--f-start"), ("f_stop_hz", "--f-stop")):
             if params[name] is None:
                 raise click.UsageError(f"{flag} is required with --kind log")
-        signal = log_sweep(
-            n_samples, f_start_hz=params["f_start_hz"], f_stop_hz=params["f_stop_hz"], **common
-        )
-    summary = {
-        "kind": signal.kind,
-        "n_samples": signal.n_samples,
-        "stretch": signal.stretch,
-        "periods": signal.periods,
-        "warmup": signal.warmup,
-        "total_samples": signal.total_samples,
-        "duration_s": signal.total_samples / signal.fs_hz,
-        "u_min": float(signal.period.min()),
-        "u_max": float(signal.period.max()),
-        "energy_per_period": signal.energy_per_period,
-    }
-    if resolution is not None:
-        summary["resolution"] = resolution.to_dict()
-    return signal_to_csv(signal), signal_to_json(signal), summary
+        signal = log_sweep(f_start_hz=params["f_start_hz"], f_stop_hz=params["f_stop_hz"], **common)
+    return excitation_files(signal, resolution)
 
 
 def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any:
@@ -239,15 +226,9 @@ def _resolution(params: dict[str, Any], band: tuple[float, float] | None) -> Any
     return choice
 
 
-def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
+def _reciprocating_files(kind: str, params: dict[str, Any]) -> Any:
     """signal.csv (time_s,u,q_ref), signal.json and the summary of the reciprocating protocol."""
-    from smcid.sigcomp import (
-        DEFAULT_RAMP_S,
-        DEFAULT_SETTLE_S,
-        protocol_to_csv,
-        protocol_to_json,
-        reciprocating,
-    )
+    from smcid.sigcomp import excitation_files, reciprocating
 
     if kind != "oatsp":
         raise click.UsageError("--protocol reciprocating plays an OATSP: drop --kind log")
@@ -264,49 +245,20 @@ def _reciprocating_files(kind: str, params: dict[str, Any]) -> tuple[str, str, d
         if params[name] is not None:
             raise click.UsageError(f"{flag} applies to --kind log only")
     resolution = _resolution(params, None)
-    n_samples = 1024 if params["n_samples"] is None else params["n_samples"]
+    options = _given(params, "n_samples", "periods", "ramp_s", "settle_s", "position_unit", "start")
+    if resolution is not None:
+        options["n_samples"] = resolution.n_samples
     protocol = reciprocating(
         params["stroke"],
         params["speed"],
-        n_samples=n_samples if resolution is None else resolution.n_samples,
         stretch=params["stretch"],
         fs_hz=params["fs_hz"],
         amplitude=params["amplitude"],
-        periods=16 if params["periods"] is None else params["periods"],
-        ramp_s=DEFAULT_RAMP_S if params["ramp_s"] is None else params["ramp_s"],
-        settle_s=DEFAULT_SETTLE_S if params["settle_s"] is None else params["settle_s"],
-        position_unit=params["position_unit"] or "rad",
         encoder_step=params["encoder_step"],
         seed=params["seed"],
-        start=0.0 if params["start"] is None else params["start"],
+        **options,
     )
-    signal = protocol.signal
-    summary = {
-        "protocol": "reciprocating",
-        "kind": signal.kind,
-        "n_samples": signal.n_samples,
-        "stretch": signal.stretch,
-        "periods": protocol.periods,
-        "periods_per_stroke": protocol.periods_per_stroke,
-        "strokes": protocol.strokes,
-        "stroke": protocol.stroke,
-        "speed": protocol.speed,
-        "position_unit": protocol.position_unit,
-        "encoder_step": protocol.encoder_step,
-        "ramp_s": protocol.ramp_s,
-        "settle_s": protocol.settle_s,
-        "peak_acceleration": protocol.peak_acceleration,
-        "total_samples": protocol.total_samples,
-        "duration_s": protocol.duration_s,
-        "u_min": float(signal.period.min()),
-        "u_max": float(signal.period.max()),
-        "start": protocol.start,
-        "q_ref_min": protocol.start,
-        "q_ref_max": protocol.start + protocol.stroke + float(protocol.stroke_offsets.max()),
-    }
-    if resolution is not None:
-        summary["resolution"] = resolution.to_dict()
-    return protocol_to_csv(protocol), protocol_to_json(protocol), summary
+    return excitation_files(protocol, resolution)
 
 
 def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:

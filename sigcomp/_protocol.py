@@ -66,6 +66,9 @@ COUNT_FRACTION = 0.381966
 #: Fewest strokes :func:`reciprocating` plans: identification estimates the noise from the
 #: scatter between strokes, and its error bars need about this many to be reliable.
 MIN_STROKES = 8
+#: Analysed periods :func:`reciprocating` plans by default: the low end of the 16-24 that
+#: docs/protocol.md recommends, over MIN_STROKES strokes at 2 per stroke when they fit.
+DEFAULT_PROTOCOL_PERIODS = 16
 
 
 @dataclass(frozen=True)
@@ -474,7 +477,7 @@ def reciprocating(
     stretch: int | None = None,
     fs_hz: float = 1000.0,
     amplitude: float = 1.0,
-    periods: int = 8,
+    periods: int = DEFAULT_PROTOCOL_PERIODS,
     ramp_s: float = DEFAULT_RAMP_S,
     settle_s: float = DEFAULT_SETTLE_S,
     direction: str = "up",
@@ -499,7 +502,8 @@ def reciprocating(
         Peak ``|u|`` of the test signal, input units (see :func:`amplitude_for_speed`).
     periods : int
         Analysed periods wanted in total, over at least :data:`MIN_STROKES` strokes (an even
-        number, as many as needed with as many periods per stroke as fit).
+        number, as many as needed with as many periods per stroke as fit); default
+        :data:`DEFAULT_PROTOCOL_PERIODS` (16).
     ramp_s : float
         Duration of each speed ramp, s.
     settle_s : float

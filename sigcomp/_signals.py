@@ -496,7 +496,7 @@ def oatsp(
 
 
 def log_sweep(
-    n_samples: int,
+    n_samples: int = 4096,
     *,
     f_start_hz: float,
     f_stop_hz: float,
