@@ -630,8 +630,7 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
 
 def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     """identify --pool: every run identified alike, then pooled per axis."""
-    from smcid._common.verdict import Verdict
-    from smcid.identify import identify_logs, pool_models, quality_verdict
+    from smcid.identify import identify_logs, pool_models, pooled_verdict
 
     if not opts["pool"]:
         raise click.UsageError(
@@ -642,7 +641,7 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
         raise click.UsageError("--pool needs at least two logs (repeated runs of one test)")
     if opts["bode_path"]:
         raise click.UsageError("--bode applies to one log; plot each run with smcid bode")
-    runs, failures = [], []
+    runs = []
     for path in log_paths:  # a run that fails its own check is named in the pooled verdict
         logs = _read_axis_logs(path, opts)
         excitation, _ = _excitation(opts["excitation"], path, opts["method"])
@@ -664,10 +663,8 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
             model=opts["model"],
         )
         runs.append((path, model))
-        run_verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
-        failures += [f"{path}: {failure}" for failure in run_verdict.failures]
     pooled = pool_models(runs)
-    verdict = Verdict(tuple(failures)) + quality_verdict(pooled, min_fit_percent=opts["min_fit"])
+    verdict = pooled_verdict(runs, pooled, min_fit_percent=opts["min_fit"])
     result = pooled.to_dict()
     if opts["output"] not in (None, "-"):
         emit_json(result, opts["output"])

@@ -67,6 +67,7 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "fit_percent": "_quality",
         "quality_failures": "_quality",
         "quality_verdict": "_quality",
+        "pooled_verdict": "_quality",
         "EmpiricalResponse": "_bode",
         "empirical_response": "_bode",
         "plot_bode": "_bode",

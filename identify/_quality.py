@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -245,3 +246,37 @@ def quality_verdict(model: IdentifiedModel, *, min_fit_percent: float = MIN_FIT_
             for f in quality_failures(axis, min_fit_percent=min_fit_percent)
         )
     )
+
+
+def pooled_verdict(
+    runs: Sequence[tuple[str, IdentifiedModel]],
+    pooled: IdentifiedModel,
+    *,
+    min_fit_percent: float = MIN_FIT_PERCENT,
+) -> Verdict:
+    """The verdict of pooled runs: every run's own checks, named by its source, and the pool's.
+
+    A run that fails its check fails the pool too (``smcid identify --pool`` exits 3): its
+    values are in the pooled mean, so the pool cannot be trusted more than its worst run.
+
+    Parameters
+    ----------
+    runs : sequence of (source, IdentifiedModel)
+        Each run's model with its name (the log's path), as :func:`pool_models` takes them.
+    pooled : IdentifiedModel
+        What :func:`pool_models` made of them.
+    min_fit_percent : float
+        Smallest accepted ``fit_percent``, %, of each run and of the pool.
+
+    Returns
+    -------
+    Verdict
+        The runs' failures (``"<source>: <failure>"``, in the order of the runs) followed by
+        the pooled model's.
+    """
+    failures = tuple(
+        f"{source}: {failure}"
+        for source, model in runs
+        for failure in quality_verdict(model, min_fit_percent=min_fit_percent).failures
+    )
+    return Verdict(failures) + quality_verdict(pooled, min_fit_percent=min_fit_percent)
