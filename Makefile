@@ -16,8 +16,8 @@ $(VENV)/.installed: pyproject.toml
 
 # Bytecode for the project's own modules: where PYTHONDONTWRITEBYTECODE is set, every command
 # would otherwise compile them again.
-PACKAGES := __init__.py cli.py _common sigcomp identify smc_design
-SOURCES := __init__.py cli.py $(shell find _common sigcomp identify smc_design -name '*.py')
+PACKAGES := __init__.py cli.py _clikit.py _cli _common sigcomp identify smc_design
+SOURCES := __init__.py cli.py _clikit.py $(shell find _cli _common sigcomp identify smc_design -name '*.py')
 $(VENV)/.compiled: $(VENV)/.installed $(SOURCES)
 	$(BIN)/python -m compileall -q $(PACKAGES)
 	touch $@

@@ -1,4 +1,5 @@
-"""Imports flow one way: _common <- sigcomp <- identify <- smc_design <- cli (all under smcid),
+"""Imports flow one way: _common <- sigcomp <- identify <- smc_design <- cli (all under smcid;
+cli is cli.py, _clikit.py and the _cli/ package of the commands),
 and inside smc_design: plant <- design <- control <- evaluation <- reporting <- workflows."""
 
 import ast
@@ -36,11 +37,10 @@ def _imports(path: Path) -> set[str]:
 
 
 def _sources(folder: str) -> list[Path]:
-    return (
-        sorted((ROOT / folder).rglob("*.py"))
-        if folder != "cli"
-        else [ROOT / "cli.py", ROOT / "_clikit.py"]
-    )
+    # The command line is cli.py (the group), _clikit.py and the commands' package _cli/.
+    if folder == "cli":
+        return [ROOT / "cli.py", ROOT / "_clikit.py", *sorted((ROOT / "_cli").rglob("*.py"))]
+    return sorted((ROOT / folder).rglob("*.py"))
 
 
 @pytest.mark.parametrize("package", PACKAGES[:-1])

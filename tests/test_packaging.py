@@ -22,7 +22,7 @@ def test_every_package_folder_is_listed_in_pyproject():
     listed = set(_pyproject()["tool"]["setuptools"]["packages"])
     folders = {
         ".".join(("smcid", *init.parent.relative_to(ROOT).parts))
-        for top in ("_common", "data", "sigcomp", "identify", "smc_design")
+        for top in ("_common", "_cli", "data", "sigcomp", "identify", "smc_design")
         for init in (ROOT / top).rglob("__init__.py")
     }
     assert listed == folders | {"smcid"}
@@ -41,7 +41,8 @@ def test_the_wheel_installs_smcid_and_no_other_top_level_name(tmp_path):
         names = archive.namelist()
     tops = {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")}
     assert tops == {"smcid"}
-    assert {"smcid/__init__.py", "smcid/cli.py", "smcid/data/scara_params.json"} <= set(names)
+    expected = {"smcid/__init__.py", "smcid/cli.py", "smcid/_cli/_identify.py"}
+    assert expected | {"smcid/data/scara_params.json"} <= set(names)
     assert not [name for name in names if name.startswith(("smcid/tests/", "smcid/bench/"))]
 
 

@@ -567,11 +567,11 @@ def _fail_on_call(monkeypatch, module, name, call, exc):
 def test_identify_failing_on_the_plot_keeps_the_old_model(
     inputs_copy, snapshot, monkeypatch, assert_hostile_failure
 ):
-    from smcid import cli
+    from smcid._cli import _options
 
     (inputs_copy / "model_old.json").write_text("old model")
     before = snapshot(inputs_copy)
-    _fail_on_call(monkeypatch, cli, "figure_bytes", 1, OSError(28, "No space left on device"))
+    _fail_on_call(monkeypatch, _options, "figure_bytes", 1, OSError(28, "No space left on device"))
     args = ["identify", "{in}/log.csv", *COLS, "--excitation", "{in}/log.signal.json"]
     result = _run([*args, "-o", "{in}/model_old.json", "--bode", "{in}/b.png"], inputs_copy)
     assert_hostile_failure(result, "No space left on device", code=1)
