@@ -3,7 +3,10 @@
 The subpackages are the API: :mod:`smcid.sigcomp` (test signals and Aoshima's signal
 compression), :mod:`smcid.identify` (logs to a per-axis model with error bars),
 :mod:`smcid.smc_design` (plants, the existence-condition gain design, validation and reports);
-:mod:`smcid.cli` is the ``smcid`` command. Each loads on first use.
+:mod:`smcid.cli` is the ``smcid`` command. Each loads on first use. Every result that can fail
+a quality check gives a :class:`Verdict` (``result.verdict()``,
+:func:`smcid.identify.quality_verdict`): its failures, each with its figure and threshold, and
+the exit code the command line ends with.
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -16,5 +19,7 @@ except PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
 
 __all__, __getattr__, __dir__ = lazy_namespace(
-    __name__, {}, submodules=("sigcomp", "identify", "smc_design", "cli")
+    __name__,
+    {"Verdict": "_common.verdict"},
+    submodules=("sigcomp", "identify", "smc_design", "cli"),
 )

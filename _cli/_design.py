@@ -17,7 +17,6 @@ from smcid._clikit import (
     OutputFile,
     SGain,
     StageProgress,
-    emit_json,
     example,
 )
 
@@ -137,7 +136,11 @@ def design(model_path: str, **opts: Any) -> None:
                 raise click.UsageError(f"{flag} applies to --disturbance-log only")
     if opts["compare_path"] is not None and opts["report_path"] is None:
         raise click.UsageError("--compare applies to --report only")
-    compare = _read_compare(opts["compare_path"], model)
+    compare = None
+    if opts["compare_path"] is not None:
+        from smcid.identify import load_compare
+
+        compare = load_compare(opts["compare_path"], model=model)
     if opts["plant_path"] is not None or opts["disturbance_log"] is not None:
         # A described plant states its rates as limits and has no gear for an encoder count.
         for key, flag, unset in (
@@ -149,14 +152,13 @@ def design(model_path: str, **opts: Any) -> None:
                 raise click.UsageError(f"{flag} applies to the built-in SCARA only, not --plant")
         _design_plant(model, chosen, opts, compare)
         return
-    from smcid.smc_design import DEFAULT_PAYLOADS_KG, design_for_scara
+    from smcid.smc_design import design_for_scara, save_gains
 
-    payload_max = opts["payload_max"]
     result = design_for_scara(
         model,
         trajectory=opts["trajectories"] or ("paper-sim",),
         slopes=opts["slopes"] or None,
-        payload_max_kg=payload_max,
+        payload_max_kg=opts["payload_max"],
         margin=opts["margin"],
         axes=chosen,
         s_gain=opts["s_gain"],
@@ -166,9 +168,8 @@ def design(model_path: str, **opts: Any) -> None:
     for warning in result.design.warnings:
         click.echo(f"Warning: {warning}", err=True)
     if opts["report_path"] is not None:
-        from smcid.smc_design import write_design_report
+        from smcid.smc_design import validation_payloads, write_design_report
 
-        grid = (*(m for m in DEFAULT_PAYLOADS_KG if m < payload_max), payload_max)
         with StageProgress() as progress:
             files = write_design_report(
                 result.design,
@@ -176,36 +177,19 @@ def design(model_path: str, **opts: Any) -> None:
                 opts["report_path"],
                 model=model,
                 trajectory=(opts["trajectories"] or ("paper-sim",))[0],
-                payloads_kg=grid,
+                payloads_kg=validation_payloads(opts["payload_max"]),
                 compare=compare,
                 progress=progress,
             )
         click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
-    emit_json(result.design.to_dict(), opts["output"])
-
-
-def _read_compare(path: str | None, model: Any) -> Any:
-    """compare.json for the report: validated, and of axes the model has."""
-    if path is None:
-        return None
-    from smcid._common.errors import DataError
-    from smcid._common.jsonio import read_json
-    from smcid.smc_design import read_compare
-
-    compare = read_compare(read_json(path), source=path)
-    unknown = [a.name for a in compare.axes if a.name not in model.names]
-    if unknown:
-        raise DataError(
-            f"{path}: axis {unknown[0]!r} is not in the model (axes {', '.join(model.names)})"
-        )
-    return compare
+    save_gains(result.design, opts["output"] or "-")
 
 
 def _design_plant(
     model: Any, axes: tuple[str, ...] | None, opts: dict[str, Any], compare: Any = None
 ) -> None:
     """``design --plant`` or ``--disturbance-log``: the model axes the plant describes."""
-    from smcid.smc_design import design_for_plant, load_plant
+    from smcid.smc_design import design_for_plant, load_plant, save_gains, save_plant
 
     estimates: tuple[Any, ...] = ()
     if opts["plant_path"] is not None:
@@ -241,7 +225,7 @@ def _design_plant(
     for warning in result.warnings:
         click.echo(f"Warning: {warning}", err=True)
     if opts["plant_out"] is not None:
-        emit_json(plant.to_dict(), opts["plant_out"])
+        save_plant(plant, opts["plant_out"])
     if opts["report_path"] is not None:
         from smcid.smc_design import validate_plant, write_plant_report
 
@@ -263,4 +247,4 @@ def _design_plant(
                 progress=progress,
             )
         click.echo(f"Report: {files.html_path} and {files.markdown_path.name}", err=True)
-    emit_json(result.design.to_dict(), opts["output"])
+    save_gains(result.design, opts["output"] or "-")

@@ -71,14 +71,14 @@ def fleet_identify(
         FleetStore,
         dask_client,
         identify_fleet,
+        load_fleet_config,
         plan,
-        read_fleet_config,
         read_manifest,
     )
 
     if sum([serial, workers is not None, scheduler is not None]) > 1:
         raise click.UsageError("give at most one of --workers, --scheduler and --serial")
-    tasks = plan(read_manifest(manifest_path), read_fleet_config(config_path))
+    tasks = plan(read_manifest(manifest_path), load_fleet_config(config_path))
     with contextlib.ExitStack() as stack:
         store = stack.enter_context(FleetStore(db_path))
         client = (

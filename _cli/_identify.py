@@ -192,7 +192,7 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
 
 def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     """identify --pool: every run identified alike, then pooled per axis."""
-    from smcid.identify import identify_logs, pool_models, pooled_verdict
+    from smcid.identify import identify_logs, pool_models, pooled_verdict, save_model
 
     if not opts["pool"]:
         raise click.UsageError(
@@ -227,10 +227,9 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
         runs.append((path, model))
     pooled = pool_models(runs)
     verdict = pooled_verdict(runs, pooled, min_fit_percent=opts["min_fit"])
-    result = pooled.to_dict()
     if opts["output"] not in (None, "-"):
-        emit_json(result, opts["output"])
-    emit_json(result, None)
+        save_model(pooled, opts["output"])
+    save_model(pooled, "-")
     for note in _unit_notes(opts):
         click.echo(note, err=True)
     for axis in pooled.axes:
@@ -241,7 +240,7 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
 
 
 def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
-    from smcid.identify import identify_logs, quality_verdict
+    from smcid.identify import identify_logs, quality_verdict, save_model
 
     logs = _read_axis_logs(log_path, opts)
     gains = _gains_per_axis(opts["gains"], len(logs))
@@ -275,11 +274,10 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
 
         plots = bode_plots(logs, model, excitation=excitation)
     verdict = quality_verdict(model, min_fit_percent=opts["min_fit"])
-    result = model.to_dict()
     if opts["output"] not in (None, "-"):
-        emit_json(result, opts["output"])
+        save_model(model, opts["output"])
     _save_figures(plots, targets)
-    emit_json(result, None)
+    save_model(model, "-")
     for note in notes:
         click.echo(note, err=True)
     for axis in model.axes:
@@ -404,7 +402,7 @@ def compare(paths: tuple[str, ...], **opts: Any) -> None:
     paired test. Exit 3 after writing when the (best-ranked) model fails the residual test or
     its force fit is below --min-fit.
     """
-    from smcid.identify import compare_models, load_model, plot_compare
+    from smcid.identify import compare_models, load_model, plot_compare, save_compare
 
     model_paths = [p for p in paths if p.lower().endswith(".json")]
     log_paths = [p for p in paths if not p.lower().endswith(".json")]
@@ -427,11 +425,10 @@ def compare(paths: tuple[str, ...], **opts: Any) -> None:
     )
     first = result.comparisons[0]
     plots = [plot_compare(axis) for axis in first.axes] if targets else []
-    document = result.to_dict()
     if opts["output"] not in (None, "-"):
-        emit_json(document, opts["output"])
+        save_compare(result, opts["output"])
     _save_figures(tuple(plots), targets)
-    emit_json(document, None)
+    save_compare(result, "-")
     for ranking in result.rankings if len(models) > 1 else ():
         click.echo(f"{ranking.axis}: {ranking.describe()}", err=True)
     finish(result.verdict(min_fit_percent=opts["min_fit"]))
@@ -458,10 +455,10 @@ def merge(model_paths: tuple[str, ...], output: str | None, pool: bool) -> None:
     pooled axis carries the random-effects mean, the predictive standard errors and
     diagnostics.pool (every run's value and the between-run scatter).
     """
-    from smcid.identify import load_model, merge_models, pool_models
+    from smcid.identify import load_model, merge_models, pool_models, save_model
 
     models = [(path, load_model(path)) for path in model_paths]
     merged = pool_models(models) if pool else merge_models(models)
-    emit_json(merged.to_dict(), output)
+    save_model(merged, output or "-")
     if output not in (None, "-"):
         click.echo(f"wrote {output}: axes {', '.join(merged.names)}", err=True)

@@ -121,10 +121,13 @@ def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
                 "give --time-col or --fs (a log without a time column), not both"
             )
     specs = _with_references(specs, columns.get("reference_cols") or ())
-    units = columns["output_unit"] or ("rad/s" if columns["output_kind"] == "velocity" else "rad",)
     try:
         output, specs = output_scales(
-            specs, units, columns["counts_per_unit"], columns["counts_unit"]
+            specs,
+            columns["output_unit"],
+            columns["counts_per_unit"],
+            columns["counts_unit"],
+            output_kind=columns["output_kind"],
         )
     except DataError as exc:
         raise click.UsageError(str(exc)) from None

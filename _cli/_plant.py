@@ -86,6 +86,7 @@ def plant_scara(
         ScaraModel,
         load_scara_params,
         load_trajectory,
+        save_plant,
         scara_plant_description,
         true_model,
     )
@@ -99,7 +100,7 @@ def plant_scara(
     description = scara_plant_description(
         model, trajectory=trajectory, payload_max_kg=payload_max, params=params
     )
-    emit_json(description.to_dict(), output)
+    save_plant(description, output or "-")
 
 
 @command(epilog=example("smcid demo -o demo_out --seed 0"))

@@ -57,25 +57,15 @@ def export_c_command(
     gains_path: str, out_dir: str, variant: str, real: str, trajectories: tuple[str, ...]
 ) -> None:
     """Export the sliding-mode controller of gains.json as C99 source."""
-    from smcid.smc_design import (
-        POSITION_UNITS,
-        export_c,
-        load_gains,
-        load_scara_params,
-        load_trajectory,
-        rate_exceedances,
-    )
+    from smcid.smc_design import export_c, load_gains, trajectory_exceedances
 
     gains = load_gains(gains_path)
-    params = load_scara_params() if trajectories else None
-    moves = [load_trajectory(name, params) for name in trajectories]
+    exceeded = trajectory_exceedances(gains, trajectories)
     export = export_c(gains_path, variant=variant, real=real)
     if variant == "smc":
         _law_notice(gains)
-    units = POSITION_UNITS if len(gains.axes) == len(POSITION_UNITS) else ()
-    for move in moves:
-        for found in rate_exceedances(gains, move, position_units=units):
-            click.echo(f"Warning: {found.message}", err=True)
+    for found in exceeded:
+        click.echo(f"Warning: {found.message}", err=True)
     names = list(export.files)
     with atomic_paths(*(Path(out_dir) / name for name in names)) as temps:
         for name, tmp in zip(names, temps, strict=True):
@@ -310,9 +300,8 @@ def sweep(
     M1d below the at-rest load, a narrower zone) is run for replay, with a warning.
     """
     from smcid.smc_design import (
-        AXIS_NAMES,
         DEFAULT_PAYLOADS_KG,
-        load_for_replay,
+        load_gains,
         load_scara_params,
         write_sweep_dir,
     )
@@ -322,7 +311,7 @@ def sweep(
         numbers = [float(v) for v in values.split(",")]
     except ValueError:
         raise click.UsageError(f"--values {values!r} must be a comma list of numbers") from None
-    gains = load_for_replay(gains_path)
+    gains = load_gains(gains_path, replay=True)
     for warning in gains.warnings:
         click.echo(f"Warning: {warning}", err=True)
     chosen = None if axes is None else tuple(a.strip() for a in axes.split(","))
@@ -348,10 +337,5 @@ def sweep(
     for point in result.points:
         for warning in point.warnings:
             click.echo(f"Warning: {param}={point.value:g}: {warning}", err=True)
-    if plant_description is not None:
-        linear = [plant_description.axis(n).linear for n in result.axes]
-    else:
-        linear = [AXIS_NAMES.index(n) == 2 if n in AXIS_NAMES else False for n in result.axes]
-    input_units = [gains.axis(n).input_unit for n in result.axes]
-    files = write_sweep_dir(result, linear, output, input_units=input_units)
+    files = write_sweep_dir(result, output)
     emit_json({**result.to_dict(), "output_dir": str(output), "files": files}, None)

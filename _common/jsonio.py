@@ -9,18 +9,21 @@ where the value sits (file, axis, key) and echoes it. :func:`read_document` and
 ``schema``, and a non-empty ``axes`` list of objects with unique non-empty names.
 
 Writing goes through :func:`dumps_json`: two-space indent, keys in insertion order, no NaN or
-infinity (they are not JSON), a final newline. Same object, same bytes.
+infinity (they are not JSON), a final newline. Same object, same bytes. :func:`save_json`
+writes that text to a file atomically, the ``save_*`` function of every schema.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from smcid._common.atomic import write_text_atomic
 from smcid._common.errors import DataError
 from smcid._common.inputs import read_input_bytes
 
@@ -40,6 +43,20 @@ def dumps_json(obj: Any) -> str:
         ``obj`` holds NaN or an infinity (a bug: results are made JSON-safe before this).
     """
     return json.dumps(obj, indent=2, allow_nan=False) + "\n"
+
+
+def save_json(obj: Any, path: str | os.PathLike[str]) -> None:
+    """Write ``obj``'s canonical text (:func:`dumps_json`) to ``path`` atomically.
+
+    Parameters
+    ----------
+    obj : object
+        A JSON-safe document (a result's ``to_dict()``).
+    path : str or os.PathLike
+        The file; ``"-"`` writes to standard output. Inside an output transaction (the
+        command line's) the file is staged with the command's other outputs.
+    """
+    write_text_atomic(path, dumps_json(obj))
 
 
 def read_json(path: str | Path, *, max_bytes: int = MAX_JSON_BYTES) -> Any:

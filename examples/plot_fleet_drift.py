@@ -93,7 +93,7 @@ with tempfile.TemporaryDirectory() as folder:
     (root / "fleet.json").write_text(json.dumps(config, indent=1), encoding="utf-8")
 
     tasks = fleet.plan(
-        fleet.read_manifest(root / "manifest.csv"), fleet.read_fleet_config(root / "fleet.json")
+        fleet.read_manifest(root / "manifest.csv"), fleet.load_fleet_config(root / "fleet.json")
     )
     with fleet.FleetStore(root / "fleet.sqlite") as store:
         summary = fleet.identify_fleet(tasks, store)

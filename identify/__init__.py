@@ -3,7 +3,8 @@
 Logs: :func:`read_log` reads and validates a log into :class:`AxisLog` per axis
 (:class:`AxisColumns` says which columns, :class:`OutputScale` their unit). Identification:
 :func:`identify_axis` / :func:`identify_logs` choose signal compression or IDIM least squares
-and return :class:`AxisModel` / :class:`IdentifiedModel` (model.json; :func:`load_model`), whose
+and return :class:`AxisModel` / :class:`IdentifiedModel` (model.json; :func:`load_model`,
+:func:`save_model`), whose
 parameters are a :class:`ParameterEstimate` (a friction curve, in general form, is a
 :class:`FrictionCurve`, drawn against a log by :func:`plot_friction`; the friction family is
 chosen from the data, and the checks' materiality is a :class:`Tolerance`); the estimators
@@ -15,11 +16,12 @@ reciprocating-protocol log, :func:`identify_closed_loop`;
 :func:`empirical_response` (the measured frequency response), :func:`plot_bode` /
 :func:`bode_plots`, :func:`quality_failures`; :func:`compare_axis` / :func:`compare_logs` (a
 model against a fresh log, :func:`plot_compare`; :func:`compare_models` ranks several on one
-footing, :func:`log_prefilter`). IDIM's data-driven cut-off is :func:`choose_cutoff`, its
-refits :func:`check_sensitivity`; :func:`merge_models` joins per-axis models,
-:func:`pool_models` pools repeated runs of one axis (random effects). ``.mat`` and Parquet logs
-read like CSV. Each model gives ``transfer_function()`` (a ``control.TransferFunction``). Names
-load on use.
+footing, :func:`log_prefilter`; compare.json through :func:`save_compare` and
+:func:`load_compare`, its residual test a :class:`CompareResult`). IDIM's data-driven
+cut-off is :func:`choose_cutoff`, its refits :func:`check_sensitivity`; :func:`merge_models`
+joins per-axis models, :func:`pool_models` pools repeated runs of one axis (random effects).
+``.mat`` and Parquet logs read like CSV. Each model gives ``transfer_function()`` (a
+``control.TransferFunction``). Names load on use.
 """
 
 from smcid._common.lazy import lazy_namespace
@@ -45,6 +47,12 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "AxisModel": "_model",
         "IdentifiedModel": "_model",
         "load_model": "_model",
+        "AxisCompare": "_compare_json",
+        "CompareResult": "_compare_json",
+        "compare_from_dict": "_compare_json",
+        "load_compare": "_compare_json",
+        "save_compare": "_compare_json",
+        "save_model": "_model",
         "identify_axis": "_estimate",
         "identify_logs": "_estimate",
         "identify_tsp": "_tsp",

@@ -58,6 +58,8 @@ def output_scales(
     units: Sequence[str],
     counts_per_unit: Sequence[float] = (),
     counts_units: Sequence[str] = (),
+    *,
+    output_kind: str | None = None,
 ) -> tuple[OutputScale | None, tuple[AxisColumns, ...]]:
     """The output scale of a log's axes: one for all, or each axis its own.
 
@@ -67,11 +69,13 @@ def output_scales(
         The axes' columns.
     units : sequence of str
         ``--output-unit``: once or once per axis (``rad``, ``deg``, ``m``, ``mm``, ``counts``,
-        ...).
+        ...); empty: ``rad``, or ``rad/s`` for a velocity output.
     counts_per_unit : sequence of float
         Encoder counts per unit: once, or once per axis in counts.
     counts_units : sequence of str
         The unit counted (default ``rad``): once, or once per axis in counts.
+    output_kind : {"position", "velocity"}, optional
+        What the output columns measure (None: detected from the log), for the default unit.
 
     Returns
     -------
@@ -85,6 +89,7 @@ def output_scales(
     DataError
         An option given neither once nor once per axis (or per axis in counts).
     """
+    units = tuple(units) or (("rad/s" if output_kind == "velocity" else "rad"),)
     counts_units = tuple(counts_units) or ("rad",)
     if len(units) == len(counts_units) == 1 and len(counts_per_unit) <= 1:
         cpu = counts_per_unit[0] if counts_per_unit else None

@@ -43,13 +43,13 @@ from ._adequacy import (
     directions,
 )
 from ._bandwidth import choose_cutoff, quantization_step
+from ._compare_json import SCHEMA
 from ._filterbank import lowpass_taps
 from ._friction import FrictionCurve
 from ._logs import AxisLog
 from ._model import AxisModel, IdentifiedModel
 from ._ranking import AxisRanking, rank_axis
 
-SCHEMA = "smcid.compare/1"
 #: Lags of the correlation plots, in decimated rows.
 MAX_LAG = 25
 #: Two-sided 99 % point of the standard normal distribution.

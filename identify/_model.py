@@ -8,6 +8,7 @@ kg, N·s/m, N for a linear one); with ``k = 1`` they are "per unit input" (e.g. 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -22,6 +23,7 @@ from smcid._common.jsonio import (
     read_axes,
     read_document,
     read_json,
+    save_json,
 )
 
 from ._friction import FrictionCurve
@@ -361,6 +363,19 @@ def load_model(path: str | Path) -> IdentifiedModel:
     """
     path = Path(path)
     return model_from_dict(read_json(path), source=str(path))
+
+
+def save_model(model: IdentifiedModel, path: str | os.PathLike[str]) -> None:
+    """Write ``model`` as model.json (schema ``smcid.model/1``), atomically.
+
+    Parameters
+    ----------
+    model : IdentifiedModel
+        The identified axes.
+    path : str or os.PathLike
+        The file; ``"-"`` writes to standard output. :func:`load_model` reads it back.
+    """
+    save_json(model.to_dict(), path)
 
 
 def model_from_dict(data: Any, *, source: str = "model") -> IdentifiedModel:

@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 
 PACKAGES = (
-    "sigcomp",
-    "identify",
+    "smcid",
+    "smcid.sigcomp",
+    "smcid.identify",
     "smcid.identify.fleet",
-    "smc_design",
+    "smcid.smc_design",
     "smcid.smc_design.plant",
     "smcid.smc_design.design",
     "smcid.smc_design.control",

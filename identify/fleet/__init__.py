@@ -1,8 +1,9 @@
 """smcid.identify.fleet: identify thousands of logs of a fleet of robots and watch their axes drift.
 
 Inputs: :func:`read_manifest` (MANIFEST.csv, one :class:`ManifestEntry` per log) and
-:func:`read_fleet_config` (fleet.json: a :class:`FleetConfig` of :class:`ModelConfig` per robot
-model; :func:`read_model_log` is the one log-reading call). Running: :func:`plan` pairs logs
+:func:`load_fleet_config` (fleet.json: a :class:`FleetConfig` of :class:`ModelConfig` per robot
+model; :func:`save_fleet_config` writes one; :func:`read_model_log` is the one log-reading
+call). Running: :func:`plan` pairs logs
 with models, :func:`identify_fleet` identifies them serially or on a Dask client from
 :func:`dask_client`, one :func:`process_log` per log, into a :class:`FleetStore` (SQLite).
 Drift: :func:`analyse_drift` gives a :class:`DriftReport` with its :class:`Alarm` list (the
@@ -21,7 +22,8 @@ __all__, __getattr__, __dir__ = lazy_namespace(
         "AxisConfig": "_config",
         "ModelConfig": "_config",
         "FleetConfig": "_config",
-        "read_fleet_config": "_config",
+        "load_fleet_config": "_config",
+        "save_fleet_config": "_config",
         "read_model_log": "_config",
         "FleetStore": "_store",
         "LogTask": "_runner",

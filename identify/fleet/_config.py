@@ -33,6 +33,7 @@ fleet logs carry no known test signal).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +48,7 @@ from smcid._common.jsonio import (
     Fields,
     read_document,
     read_json,
+    save_json,
 )
 from smcid.identify._idim import INPUT_TIMINGS
 from smcid.identify._logs import (
@@ -252,7 +254,7 @@ class FleetConfig:
         return out
 
 
-def read_fleet_config(path: str | Path) -> FleetConfig:
+def load_fleet_config(path: str | Path) -> FleetConfig:
     """Read and validate ``fleet.json``.
 
     Parameters
@@ -301,6 +303,19 @@ def read_fleet_config(path: str | Path) -> FleetConfig:
             f"models defined: {', '.join(models)}"
         )
     return FleetConfig(models=models, robots=robots, default_model=default, source=str(path))
+
+
+def save_fleet_config(config: FleetConfig, path: str | os.PathLike[str]) -> None:
+    """Write ``config`` as fleet.json (schema ``smcid.fleet/1``), atomically.
+
+    Parameters
+    ----------
+    config : FleetConfig
+        The robot models, the robots mapped to them and the default model.
+    path : str or os.PathLike
+        The file; ``"-"`` writes to standard output. :func:`load_fleet_config` reads it back.
+    """
+    save_json(config.to_dict(), path)
 
 
 def _read_model(name: str, fields: Fields) -> ModelConfig:

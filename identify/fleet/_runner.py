@@ -168,7 +168,7 @@ def plan(entries: Sequence[ManifestEntry], config: FleetConfig) -> tuple[LogTask
     entries : sequence of ManifestEntry
         The manifest's logs (:func:`read_manifest`).
     config : FleetConfig
-        The fleet's models (:func:`read_fleet_config`).
+        The fleet's models (:func:`load_fleet_config`).
 
     Returns
     -------
@@ -184,7 +184,7 @@ def plan(entries: Sequence[ManifestEntry], config: FleetConfig) -> tuple[LogTask
     Examples
     --------
     >>> import json, pathlib, tempfile
-    >>> from smcid.identify.fleet import plan, read_fleet_config, read_manifest
+    >>> from smcid.identify.fleet import plan, load_fleet_config, read_manifest
     >>> root = pathlib.Path(tempfile.mkdtemp())
     >>> axis = {"name": "axis1", "input_col": "axis1_u", "output_col": "axis1_y", "gain": 10.0}
     >>> model = {"time_col": "time_s", "input_unit": "V", "axes": [axis]}
@@ -194,7 +194,7 @@ def plan(entries: Sequence[ManifestEntry], config: FleetConfig) -> tuple[LogTask
     >>> _ = (root / "a.csv").write_text("time_s,axis1_u,axis1_y\\n")
     >>> _ = (root / "manifest.csv").write_text(
     ...     "path,robot,recorded_at\\na.csv,cell3-left,2025-03-01T06:00:00\\n")
-    >>> tasks = plan(read_manifest(root / "manifest.csv"), read_fleet_config(root / "fleet.json"))
+    >>> tasks = plan(read_manifest(root / "manifest.csv"), load_fleet_config(root / "fleet.json"))
     >>> [(t.entry.robot, t.model.name) for t in tasks]
     [('cell3-left', 'scara-s4')]
     """

@@ -6,7 +6,8 @@ Eq. 15 (:func:`term_bounds`, :func:`existence_terms`), the synthesis (:func:`des
 :func:`design_axis_gains`, :class:`DesignOptions`) with the boundary layer and load estimate
 (:func:`design_layer`) and the term in s, the result (:class:`GainDesign`, :class:`AxisGains`,
 :class:`BoundaryLayer`, :class:`LoadEstimate`, :class:`BandRates`; gains.json through
-:func:`load_gains`), the check of a move against the recorded rates (:func:`rate_exceedances`),
+:func:`load_gains`), the check of a move against the recorded rates (:func:`rate_exceedances`,
+:func:`trajectory_exceedances`),
 the built-in robot's path (:func:`design_for_scara`), and the path of a plant described by its
 limits (:func:`design_for_plant`, plant.json; :func:`scara_plant_description` describes the
 built-in robot so). Method: ``docs/method.md`` §8-§9.
@@ -34,7 +35,9 @@ _EXPORTS = {
     "design_layer": "_layer",
     "RateExceedance": "_rates",
     "rate_exceedances": "_rates",
+    "trajectory_exceedances": "_rates",
     "load_gains": "_gains_json",
+    "save_gains": "_gains_json",
     "gains_from_dict": "_gains_json",
     "DesignOptions": "_options",
     "RelayCoupling": "_zones",

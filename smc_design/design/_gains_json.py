@@ -40,12 +40,21 @@ a warning of the returned design.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from smcid._common.errors import DataError
-from smcid._common.jsonio import NONNEGATIVE, POSITIVE, Fields, read_axes, read_document, read_json
+from smcid._common.jsonio import (
+    NONNEGATIVE,
+    POSITIVE,
+    Fields,
+    read_axes,
+    read_document,
+    read_json,
+    save_json,
+)
 from smcid.identify._friction import FrictionCurve
 from smcid.identify._logs import INPUT_UNITS
 from smcid.identify._parameters import ParameterEstimate
@@ -86,8 +95,10 @@ def load_gains(path: str | Path, *, replay: bool = False) -> GainDesign:
     path : str or pathlib.Path
         The gains.json file.
     replay : bool
-        Load gains that violate Eq. 15 as they are, each violation a warning of the design
-        (:func:`smcid.smc_design.workflows._sweep.load_for_replay`), instead of refusing them.
+        Load gains that violate Eq. 15 (or break their own record) as they are, each violation
+        a warning of the design, instead of refusing them: the entry point for gains run on
+        purpose although the designer would not choose them (the paper's own tables, a
+        hand-tuned M1d), as ``smcid sweep`` does.
 
     Returns
     -------
@@ -103,6 +114,19 @@ def load_gains(path: str | Path, *, replay: bool = False) -> GainDesign:
     """
     path = Path(path)
     return gains_from_dict(read_json(path), source=str(path), replay=replay)
+
+
+def save_gains(design: GainDesign, path: str | os.PathLike[str]) -> None:
+    """Write ``design`` as gains.json (schema ``smcid.gains/1``), atomically.
+
+    Parameters
+    ----------
+    design : GainDesign
+        The switching gains of every axis.
+    path : str or os.PathLike
+        The file; ``"-"`` writes to standard output. :func:`load_gains` reads it back.
+    """
+    save_json(design.to_dict(), path)
 
 
 def gains_from_dict(data: Any, *, source: str = "gains", replay: bool = False) -> GainDesign:

@@ -6,7 +6,8 @@ slopes scale with them). A design records the largest values it was sized for
 (:class:`BandRates`, gains.json ``"band_rates"``); a move that exceeds any of them on any axis
 runs the gains outside what their discrete existence condition was shown for.
 :func:`rate_exceedances` finds those, with a message naming the axis, the rate, the value and
-the limit.
+the limit; :func:`trajectory_exceedances` those of the built-in robot's moves, named or read
+from a CSV file.
 """
 
 from __future__ import annotations
@@ -151,3 +152,34 @@ def rate_exceedances(
                 unit = f"{units[i]}{suffix}" if units[i] else ""
                 found.append(RateExceedance(axis.name, key, value, limit, name, unit))
     return tuple(found)
+
+
+def trajectory_exceedances(
+    gains: GainDesign, trajectories: Sequence[str], *, params: Any = None
+) -> tuple[RateExceedance, ...]:
+    """Every recorded rate that the built-in robot's moves exceed (:func:`rate_exceedances`).
+
+    Parameters
+    ----------
+    gains : GainDesign
+        The design replayed.
+    trajectories : sequence of str
+        ``paper-sim``, ``paper-exp`` or CSV files (``time_s,q1..q4``), each loaded on the robot.
+    params : ScaraParams, optional
+        The robot (default: :func:`~smcid.smc_design.plant.load_scara_params`).
+
+    Returns
+    -------
+    tuple of RateExceedance
+        Move by move, in axis order; the messages carry the robot's position units (axis 3 in
+        m, the others in rad) when the gains are of its four axes.
+    """
+    if not trajectories:
+        return ()
+    from smcid.smc_design.plant._params import POSITION_UNITS, load_scara_params
+    from smcid.smc_design.plant._trajectory import load_trajectory
+
+    robot = load_scara_params() if params is None else params
+    moves = [load_trajectory(name, robot) for name in trajectories]
+    units = POSITION_UNITS if len(gains.axes) == len(POSITION_UNITS) else ()
+    return tuple(f for move in moves for f in rate_exceedances(gains, move, position_units=units))

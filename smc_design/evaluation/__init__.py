@@ -1,6 +1,7 @@
 """evaluation: closed-loop validation runs and their metrics.
 
-:func:`validate` simulates the designed law against PD and computed torque over payloads,
+:func:`validate` simulates the designed law against PD and computed torque over payloads
+(:func:`validation_payloads` for a design's payload range),
 moves and a Monte Carlo, returning a :class:`ValidationReport` (validation.json); the metrics
 of one run are :func:`run_metrics` (:class:`RunMetrics`). On a described plant
 :func:`validate_plant` runs each axis with worst-case and random-walk disturbances and checks
@@ -13,6 +14,7 @@ from smcid._common.lazy import lazy_namespace
 _EXPORTS = {
     "validate": "_validation",
     "DEFAULT_PAYLOADS_KG": "_validation",
+    "validation_payloads": "_validation",
     "ValidationReport": "_validation",
     "ValidationRun": "_validation",
     "MonteCarloSummary": "_validation",

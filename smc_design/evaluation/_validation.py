@@ -74,6 +74,32 @@ from smcid.smc_design.plant._trajectory import Trajectory, hold_axes, load_traje
 MAX_MONTE_CARLO = 10_000
 SCHEMA = "smcid.validation/1"
 DEFAULT_PAYLOADS_KG = (0.0, 2.0, 4.0, 6.0, 8.0)
+
+
+def validation_payloads(payload_max_kg: float) -> tuple[float, ...]:
+    """The payloads a design for [0, ``payload_max_kg``] kg is validated at.
+
+    Parameters
+    ----------
+    payload_max_kg : float
+        The largest payload the design holds for, kg.
+
+    Returns
+    -------
+    tuple of float
+        The default grid's payloads below the maximum, then the maximum itself.
+
+    Examples
+    --------
+    >>> validation_payloads(8.0)
+    (0.0, 2.0, 4.0, 6.0, 8.0)
+    >>> validation_payloads(5.0)
+    (0.0, 2.0, 4.0, 5.0)
+    """
+    limit = float(payload_max_kg)
+    return (*(m for m in DEFAULT_PAYLOADS_KG if m < limit), limit)
+
+
 DEFAULT_HOLD_S = 0.5
 #: Monte-Carlo robots simulated per batch call (bounds memory; one progress step each).
 MC_CHUNK = 25

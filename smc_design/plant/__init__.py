@@ -36,6 +36,7 @@ _EXPORTS = {
     "PlantAxis": "_description",
     "PlantDescription": "_description",
     "load_plant": "_description",
+    "save_plant": "_description",
     "plant_from_dict": "_description",
     "plant_template": "_template",
     "parse_axes": "_template",

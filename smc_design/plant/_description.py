@@ -38,6 +38,7 @@ and in its measurement and actuator (``smcid plant init`` writes them).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,7 @@ from smcid._common.jsonio import (
     read_axes,
     read_document,
     read_json,
+    save_json,
     short_repr,
 )
 from smcid.smc_design.plant._instruments import (
@@ -216,6 +218,19 @@ def load_plant(path: str | Path) -> PlantDescription:
     """
     path = Path(path)
     return plant_from_dict(read_json(path), source=str(path))
+
+
+def save_plant(plant: PlantDescription, path: str | os.PathLike[str]) -> None:
+    """Write ``plant`` as plant.json (schema ``smcid.plant/1``), atomically.
+
+    Parameters
+    ----------
+    plant : PlantDescription
+        The described axes.
+    path : str or os.PathLike
+        The file; ``"-"`` writes to standard output. :func:`load_plant` reads it back.
+    """
+    save_json(plant.to_dict(), path)
 
 
 def plant_from_dict(data: Any, *, source: str = "plant") -> PlantDescription:

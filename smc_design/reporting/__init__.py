@@ -5,7 +5,7 @@ time through :func:`validation_figure_makers`), ``style`` is their shared look (
 width, one colour per controller); :func:`write_validation_dir` writes validation.json and
 its figures; :func:`write_report` the report, from ``findings`` (the sign-off checks and the
 sentences the results need), ``identification`` (per-axis evidence: :class:`AxisEvidence`,
-:class:`TruthValue`, the ``smcid compare`` residual test read by :func:`read_compare`) and
+:class:`TruthValue`, the ``smcid compare`` residual test, :func:`smcid.identify.load_compare`) and
 ``design_tables`` (gains, inequalities, the sign convention), rendered by ``document``. A
 design on a described plant: :func:`write_plant_report` (with the histogram of a measured F,
 :func:`plot_disturbance_histogram`), :func:`write_plant_validation_dir`; a sweep:
@@ -29,8 +29,6 @@ _EXPORTS = {
     "write_design_report": "_report",
     "AxisEvidence": "_identification",
     "TruthValue": "_identification",
-    "CompareResult": "_identification",
-    "read_compare": "_identification",
     "sign_off_checks": "_findings",
     "write_plant_validation_dir": "_outputs",
     "write_plant_report": "_plant_report",

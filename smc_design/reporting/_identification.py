@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from smcid._common.figures import figure_bytes
-from smcid._common.jsonio import Fields, read_axes, read_document
+from smcid.identify._compare_json import CompareResult
 from smcid.smc_design.reporting._document import (
     BulletList,
     Group,
@@ -26,7 +26,6 @@ from smcid.smc_design.reporting._document import (
 )
 from smcid.smc_design.reporting._formatting import fmt, interval, percent, pretty_unit
 
-COMPARE_SCHEMA = "smcid.compare/1"
 _BODE_READING = (
     "Magnitude in dB relative to 1 of the unit on its axis label, e.g. (rad/s)/V. Grey dots: "
     "bins below the coherence threshold. The model is the exact sampled (zero-order-hold) "
@@ -102,87 +101,6 @@ class AxisEvidence:
     bode: Any = None
     bode_note: str = ""
     truth: tuple[TruthValue, ...] = ()
-
-
-@dataclass(frozen=True)
-class AxisCompare:
-    """One axis of ``smcid compare``'s result (fits in %, correlation shares as fractions)."""
-
-    name: str
-    force_fit_percent: float
-    simulation_fit_percent: float | None
-    simulation_note: str
-    autocorrelation_outside_99: float
-    input_crosscorrelation_outside_99: float
-    white: bool
-
-
-@dataclass(frozen=True)
-class CompareResult:
-    """The residual test of ``smcid compare`` (compare.json).
-
-    Attributes
-    ----------
-    axes : tuple of AxisCompare
-        Per axis, the force and simulation fits (%) and the residual test.
-    """
-
-    axes: tuple[AxisCompare, ...]
-
-    def axis(self, name: str) -> AxisCompare | None:
-        """The entry of axis ``name``, None if the comparison did not cover it."""
-        return next((a for a in self.axes if a.name == name), None)
-
-
-def read_compare(data: Any, *, source: str = "compare.json") -> CompareResult:
-    """Validate a parsed compare.json (schema ``smcid.compare/1``) into a CompareResult.
-
-    Parameters
-    ----------
-    data : dict
-        Parsed compare.json.
-    source : str
-        Name used in error messages (the file path).
-
-    Returns
-    -------
-    CompareResult
-        Per axis, the force and simulation fits (%) and the residual test (the share of lags
-        outside the 99 % bands, and whether the residual is white).
-
-    Raises
-    ------
-    DataError
-        Wrong schema, a missing key or a value of the wrong type; the message names the file,
-        the axis and the key.
-
-    Examples
-    --------
-    >>> from smcid.smc_design import read_compare
-    >>> result = read_compare({"schema": "smcid.compare/1", "axes": [
-    ...     {"name": "axis1", "force_fit_percent": 97.2, "simulation_fit_percent": None,
-    ...      "residual": {"white": True, "autocorrelation_outside_99": 0.0,
-    ...                   "input_crosscorrelation_outside_99": 0.05}}]})
-    >>> [(a.name, a.force_fit_percent, a.white) for a in result.axes]
-    [('axis1', 97.2, True)]
-    """
-    doc = read_document(data, schema=COMPARE_SCHEMA, source=source)
-
-    def parse(axis: Fields) -> AxisCompare:
-        residual = axis.obj("residual")
-        white = residual.data.get("white")
-        residual.require(isinstance(white, bool), "white", white, "true or false")
-        return AxisCompare(
-            name=axis.data["name"],
-            force_fit_percent=axis.number("force_fit_percent"),
-            simulation_fit_percent=axis.number("simulation_fit_percent", nullable=True),
-            simulation_note=str(axis.data.get("simulation_note") or ""),
-            autocorrelation_outside_99=residual.number("autocorrelation_outside_99"),
-            input_crosscorrelation_outside_99=residual.number("input_crosscorrelation_outside_99"),
-            white=white,
-        )
-
-    return CompareResult(read_axes(doc, parse))
 
 
 def grouped_warnings(model: Any) -> list[str]:

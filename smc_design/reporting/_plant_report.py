@@ -123,7 +123,7 @@ def write_plant_report(
     disturbance : sequence of DisturbanceEstimate
         The measured disturbance per axis, when the plant came from a log.
     compare : CompareResult, optional
-        ``smcid compare``'s residual test (:func:`.identification.read_compare`), shown in the
+        ``smcid compare``'s residual test (:func:`smcid.identify.load_compare`), shown in the
         identification section.
     progress : callable, optional
         ``progress("figures", done, total)`` once the figures are drawn.

@@ -32,6 +32,7 @@ import numpy as np
 
 from smcid._common.atomic import write_bytes_atomic
 from smcid._common.figures import figure_bytes
+from smcid.identify._compare_json import CompareResult
 from smcid.smc_design.evaluation._validation import comparison_checks, validate
 from smcid.smc_design.plant._params import AXIS_NAMES
 from smcid.smc_design.reporting._design_tables import design_section, sign_convention_blocks
@@ -59,11 +60,7 @@ from smcid.smc_design.reporting._findings import (
     trajectories,
 )
 from smcid.smc_design.reporting._formatting import error_unit, fmt, gain_units, percent
-from smcid.smc_design.reporting._identification import (
-    AxisEvidence,
-    CompareResult,
-    identification_section,
-)
+from smcid.smc_design.reporting._identification import AxisEvidence, identification_section
 from smcid.smc_design.reporting._plots import (
     PlotHandle,
     input_units,
@@ -159,7 +156,7 @@ def write_report(
     evidence : mapping of axis name -> AxisEvidence, optional
         Bode comparisons and true values per axis (e.g. from ``smcid demo``).
     compare : CompareResult, optional
-        The residual test of ``smcid compare`` (:func:`.identification.read_compare`); a
+        The residual test of ``smcid compare`` (:func:`smcid.identify.load_compare`); a
         marked placeholder per axis without it.
     progress : callable, optional
         ``progress("figures", done, total)`` after each figure is rendered.

@@ -34,25 +34,16 @@ FIGURE_FILE = "tradeoff.png"
 TITLE = "smcid sweep: the dead zone's chattering against tracking error"
 
 
-def write_sweep_dir(
-    result: Any,
-    linear: Sequence[bool],
-    out_dir: str | Path,
-    *,
-    input_units: Sequence[str] | None = None,
-) -> list[str]:
+def write_sweep_dir(result: Any, out_dir: str | Path) -> list[str]:
     """Write sweep.json, tradeoff.png, sweep.html and sweep.md into ``out_dir``.
 
     Parameters
     ----------
     result : SweepResult
-        From :func:`smcid.smc_design.workflows._sweep.sweep`.
-    linear : sequence of bool
-        Per swept axis: linear (m) or rotary (rad), for the units.
+        From :func:`smcid.smc_design.sweep`: its axes' kinds (``linear``) set the error
+        units, their ``input_units`` the drive's (V when it has none).
     out_dir : path
         Folder, created if missing.
-    input_units : sequence of str, optional
-        Per swept axis: the unit of its drive input u (gains.json's ``input_unit``); default V.
 
     Returns
     -------
@@ -60,8 +51,9 @@ def write_sweep_dir(
         The names of the files written.
     """
     out = Path(out_dir)
+    linear = result.linear or (False,) * len(result.axes)
     png = figure_bytes(plot_sweep_tradeoff(result, linear).figure, dpi=REPORT_DPI)
-    document = sweep_document(result, linear, png, input_units=input_units)
+    document = sweep_document(result, linear, png, input_units=result.input_units or None)
     markdown = render_markdown(document, {"tradeoff": FIGURE_FILE})
     write_bytes_atomic(out / FIGURE_FILE, png)
     write_bytes_atomic(out / "sweep.md", markdown.encode("utf-8"))

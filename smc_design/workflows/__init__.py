@@ -3,8 +3,8 @@
 The reciprocating protocol on one axis, the others held: :func:`protocol_for_axis`,
 :func:`run_protocol_experiment`, :func:`run_protocol_batch`. The torque-mode axis example of
 the term in s: :class:`TorqueAxis`, :func:`torque_axis_example`. The dead zone's trade-off:
-:func:`sweep` (M1d or D against chattering and error); :func:`load_for_replay` reads gains
-the designer would not choose, with warnings.
+:func:`sweep` (M1d or D against chattering and error) replays gains the designer would not
+choose (read by ``load_gains(path, replay=True)``), with :func:`replay_warnings`.
 """
 
 from smcid._common.lazy import lazy_namespace
@@ -23,7 +23,6 @@ _EXPORTS = {
     "run_demo": "_demo",
     "sweep": "_sweep",
     "SweepResult": "_sweep",
-    "load_for_replay": "_sweep",
     "replay_warnings": "_sweep",
 }
 

@@ -31,6 +31,7 @@ from smcid._common.figures import figure_bytes
 from smcid._common.jsonio import dumps_json
 from smcid.identify._bode import bode_plots
 from smcid.identify._compare import Comparison, compare_logs, plot_compare
+from smcid.identify._compare_json import compare_from_dict
 from smcid.identify._estimate import identify_axis
 from smcid.identify._logs import AxisColumns, AxisLog, OutputScale, read_log
 from smcid.identify._model import AxisModel, IdentifiedModel
@@ -40,7 +41,7 @@ from smcid.smc_design.evaluation._validation import ValidationReport, validate
 from smcid.smc_design.plant._params import AXIS_NAMES, load_scara_params
 from smcid.smc_design.plant._ranges import AxisTravel
 from smcid.smc_design.plant._scara import AxisTruth, ScaraModel
-from smcid.smc_design.reporting._identification import AxisEvidence, TruthValue, read_compare
+from smcid.smc_design.reporting._identification import AxisEvidence, TruthValue
 from smcid.smc_design.reporting._outputs import write_validation_dir
 from smcid.smc_design.reporting._report import write_report
 from smcid.smc_design.workflows._experiments import AxisExperiment, true_model, write_experiment
@@ -289,7 +290,7 @@ def run_demo(out_dir: str | Path, *, seed: int = 0, progress: Progress | None = 
         model=model,
         params=params,
         evidence=evidence,
-        compare=read_compare(comparison.to_dict()),
+        compare=compare_from_dict(comparison.to_dict()),
     )
     files += [report_files.html_path.name, report_files.markdown_path.name]
     files += [path.name for path in report_files.image_paths]

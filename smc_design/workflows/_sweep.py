@@ -30,16 +30,14 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from smcid._common.errors import DataError
 from smcid.smc_design.design._gains import AxisGains, Branches, GainDesign
-from smcid.smc_design.design._gains_json import load_gains
 from smcid.smc_design.evaluation._axis_validation import validate_plant
 from smcid.smc_design.evaluation._validation import DEFAULT_PAYLOADS_KG, validate
 from smcid.smc_design.plant._description import PlantDescription
-from smcid.smc_design.plant._params import AXIS_NAMES
+from smcid.smc_design.plant._params import AXIS_NAMES, POSITION_UNITS
 
 SWEEP_PARAMS = ("M1d", "D")
 #: The law the dead zone's parameters belong to.
@@ -96,6 +94,10 @@ class SweepResult:
         ``"scara"`` (the built-in robot) or ``"plant"`` (a described plant).
     points : tuple of SweepPoint
         One point per value.
+    linear : tuple of bool
+        Per swept axis: linear (errors in m) or rotary (rad), for the report's units.
+    input_units : tuple of str
+        Per swept axis: the unit of its drive input u (gains.json's ``input_unit``).
     """
 
     param: str
@@ -104,6 +106,8 @@ class SweepResult:
     controller: str
     runs_on: str
     points: tuple[SweepPoint, ...]
+    linear: tuple[bool, ...] = ()
+    input_units: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """sweep.json: ``{"schema", "param", "relative", "axes", "controller", "runs_on",
@@ -117,28 +121,6 @@ class SweepResult:
             "runs_on": self.runs_on,
             "points": [p.to_dict() for p in self.points],
         }
-
-
-def load_for_replay(path: str | Path) -> GainDesign:
-    """Read a gains.json to replay it, as it is: a file whose gains violate Eq. 15 (or break
-    its own record) loads, with each violation a warning of the design, never silently
-    (:func:`smcid.smc_design.design._gains_json.load_gains` with ``replay=True``).
-
-    The explicit entry point for gains that are run on purpose although the designer would
-    not choose them (the paper's own tables, a hand-tuned M1d): validation and sweeps of such
-    a file go through here.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-        The gains.json file.
-
-    Returns
-    -------
-    GainDesign
-        The gains as written; each violated inequality is one of its ``warnings``.
-    """
-    return load_gains(path, replay=True)
 
 
 def replay_warnings(design: GainDesign, reference: GainDesign | None = None) -> list[str]:
@@ -275,7 +257,23 @@ def sweep(
         runs = _runs(variant, plant, trajectories, payloads_kg, params, source)
         points.append(_point(value, warnings, runs, rows))
     where = "plant" if plant is not None else "scara"
-    return SweepResult(param, relative, swept, SWEEP_CONTROLLER, where, tuple(points))
+    return SweepResult(
+        param,
+        relative,
+        swept,
+        SWEEP_CONTROLLER,
+        where,
+        tuple(points),
+        linear=_linear_axes(plant, swept),
+        input_units=tuple(design.axis(n).input_unit for n in swept),
+    )
+
+
+def _linear_axes(plant: PlantDescription | None, axes: Sequence[str]) -> tuple[bool, ...]:
+    """Per axis: linear (m) or rotary (rad), from the plant or the built-in robot's axes."""
+    if plant is not None:
+        return tuple(plant.axis(n).linear for n in axes)
+    return tuple(n in AXIS_NAMES and POSITION_UNITS[AXIS_NAMES.index(n)] == "m" for n in axes)
 
 
 def _drive_limits(

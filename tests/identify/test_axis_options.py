@@ -38,3 +38,12 @@ def test_counts_options_apply_to_the_axes_in_counts_in_their_order():
 def test_counts_per_unit_for_every_axis_when_only_some_are_in_counts_is_an_error():
     with pytest.raises(DataError, match=r"--counts-per-unit given 3 times for 2 axes in counts"):
         output_scales(SPECS, ("counts", "m", "counts"), (1.0, 2.0, 3.0))
+
+
+@pytest.mark.parametrize(
+    ("kind", "unit"), [(None, "rad"), ("position", "rad"), ("velocity", "rad/s")]
+)
+def test_no_output_unit_is_rad_or_rad_per_s_for_a_velocity_output(kind, unit):
+    output, specs = output_scales(SPECS, (), output_kind=kind)
+    assert output == OutputScale(unit, None, "rad")
+    assert specs == SPECS

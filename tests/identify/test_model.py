@@ -13,6 +13,7 @@ from smcid.identify._model import (
     load_model,
     model_from_dict,
     parameter_units,
+    save_model,
 )
 from smcid.identify._parameters import ParameterEstimate
 
@@ -77,6 +78,10 @@ def test_round_trip_through_file(tmp_path):
     loaded = load_model(path)
     assert loaded.to_dict() == model.to_dict()
     assert loaded.axis("axis3").J_stderr is None
+    save_model(loaded, tmp_path / "saved.json")  # the canonical text: 2-space JSON, final newline
+    saved = (tmp_path / "saved.json").read_text(encoding="utf-8")
+    assert saved == json.dumps(model.to_dict(), indent=2) + "\n"
+    assert load_model(tmp_path / "saved.json") == loaded
 
 
 def test_transfer_function_is_velocity_response():

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from smcid._common.errors import DataError
-from smcid.identify.fleet._config import read_fleet_config
+from smcid.identify.fleet._config import load_fleet_config, save_fleet_config
 
 
 def _write(tmp_path, **options):
@@ -22,20 +22,20 @@ def _write(tmp_path, **options):
 
 @pytest.mark.parametrize("timing", ["held", "sample"])
 def test_input_timing_reaches_identify_and_round_trips(tmp_path, timing):
-    config = read_fleet_config(_write(tmp_path, input_timing=timing))
+    config = load_fleet_config(_write(tmp_path, input_timing=timing))
     model = config.model_of("any robot")
     assert model.identify_options(model.axes[0])["input_timing"] == timing
     assert config.to_dict()["models"]["m"]["input_timing"] == timing
 
 
 def test_input_timing_defaults_to_held(tmp_path):
-    model = read_fleet_config(_write(tmp_path)).model_of("r")
+    model = load_fleet_config(_write(tmp_path)).model_of("r")
     assert model.identify_options(model.axes[0])["input_timing"] == "held"
 
 
 def test_an_unknown_input_timing_is_named(tmp_path):
     with pytest.raises(DataError, match=r"input_timing.*'delayed'.*one of held, sample"):
-        read_fleet_config(_write(tmp_path, input_timing="delayed"))
+        load_fleet_config(_write(tmp_path, input_timing="delayed"))
 
 
 def _scara_axes():
@@ -51,14 +51,15 @@ def test_an_axis_may_have_its_own_output_unit_and_it_reaches_the_log(tmp_path):
     from smcid.identify.fleet._config import read_model_log
 
     path = _write(tmp_path, output_unit="counts", counts_per_unit=1e4, axes=_scara_axes())
-    config = read_fleet_config(path)
+    config = load_fleet_config(path)
     model = config.model_of("r")
     assert [a.output for a in model.axes[:2]] == [None, None]
     own = model.axes[2].output
     assert (own.unit, own.counts_per_unit, own.counts_unit) == ("counts", 2000.0, "mm")
     # Written back as read, and read again the same.
-    path.write_text(json.dumps(config.to_dict()))
-    assert read_fleet_config(path).model_of("r") == model
+    save_fleet_config(config, path)
+    assert json.loads(path.read_text(encoding="utf-8")) == config.to_dict()
+    assert load_fleet_config(path).model_of("r") == model
     t = np.arange(200) / 1000.0
     table = np.column_stack([t, *[np.sin(9 * t + i) for i in range(3)] * 2])
     log = tmp_path / "log.csv"
@@ -84,14 +85,14 @@ def test_a_bad_output_unit_of_an_axis_is_named(tmp_path, change, message):
     axes[2] = {k: v for k, v in axes[2].items() if k not in ("counts_per_unit", "counts_unit")}
     axes[2] |= change
     with pytest.raises(DataError, match=message):
-        read_fleet_config(_write(tmp_path, output_unit="counts", counts_per_unit=1e4, axes=axes))
+        load_fleet_config(_write(tmp_path, output_unit="counts", counts_per_unit=1e4, axes=axes))
 
 
 def test_a_model_unit_every_axis_overrides_is_not_checked(tmp_path):
     # The model says counts without a resolution; each axis gives its own: valid.
     axes = [{"name": "a", "input_col": "u", "output_col": "q", "output_unit": "deg"}]
-    model = read_fleet_config(_write(tmp_path, output_unit="counts", axes=axes)).model_of("r")
+    model = load_fleet_config(_write(tmp_path, output_unit="counts", axes=axes)).model_of("r")
     assert model.axes[0].output.unit == "deg"
     axes.append({"name": "b", "input_col": "u2", "output_col": "q2"})
     with pytest.raises(DataError, match=r"model 'm': output_unit='counts' needs counts_per_unit"):
-        read_fleet_config(_write(tmp_path, output_unit="counts", axes=axes))
+        load_fleet_config(_write(tmp_path, output_unit="counts", axes=axes))

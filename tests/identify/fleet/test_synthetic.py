@@ -7,7 +7,7 @@ from smcid._common.errors import DataError
 from smcid._common.jsonio import dumps_json
 from smcid.identify._estimate import identify_axis
 from smcid.identify.fleet import _synthetic as syn
-from smcid.identify.fleet._config import read_fleet_config, read_model_log
+from smcid.identify.fleet._config import load_fleet_config, read_model_log
 from smcid.identify.fleet._manifest import parse_timestamp
 
 
@@ -27,7 +27,7 @@ def test_idim_on_a_synthetic_log_recovers_the_truth(tmp_path):
     fleet = syn.SyntheticFleet(2, seed=4)
     path, robot, _ = syn.write_robot_day(tmp_path, fleet, "r001", 3, seconds=20.0)
     (tmp_path / "fleet.json").write_text(dumps_json(syn.fleet_config(fleet).to_dict()))
-    model = read_fleet_config(tmp_path / "fleet.json").model_of(robot)
+    model = load_fleet_config(tmp_path / "fleet.json").model_of(robot)
     logs = read_model_log(tmp_path / path, model)
     for log, axis, truth in zip(logs, model.axes, fleet.truth("r001", 3), strict=True):
         estimate = identify_axis(log, **model.identify_options(axis))

@@ -7,7 +7,7 @@ import pytest
 
 from smcid._common.errors import DataError
 from smcid.smc_design.design._gains import GainDesign
-from smcid.smc_design.design._gains_json import gains_from_dict, load_gains
+from smcid.smc_design.design._gains_json import gains_from_dict, load_gains, save_gains
 
 DESIGN_KEYS = {
     "name", "c", "k", "alpha", "beta", "gamma", "M1L", "M1S", "M2", "M1d", "dead_zone_D",
@@ -37,6 +37,9 @@ def test_gains_json_has_the_contract_keys_and_round_trips(scara, tmp_path):
     loaded = load_gains(path)
     assert isinstance(loaded, GainDesign)
     assert json.dumps(loaded.to_dict(), allow_nan=False) == text
+    save_gains(loaded, tmp_path / "saved.json")
+    assert json.loads((tmp_path / "saved.json").read_text(encoding="utf-8")) == data
+    assert load_gains(tmp_path / "saved.json").to_dict() == data
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from smcid.smc_design.design._rates import rate_exceedances, trajectory_rates
+from smcid._common.errors import DataError
+from smcid.smc_design.design._rates import (
+    rate_exceedances,
+    trajectory_exceedances,
+    trajectory_rates,
+)
 from smcid.smc_design.plant._kinematics import Pose
 from smcid.smc_design.plant._trajectory import cartesian_line, paper_trajectory
 
@@ -60,3 +65,16 @@ def test_errors_above_e_max_and_older_files_without_rates(scara):
     assert found[0].message.startswith("axis2: |e| reaches") and " on run, " in found[0].message
     older = replace(design, axes=tuple(replace(a, band_rates=None) for a in design.axes))
     assert rate_exceedances(older, None, max_error=limits * 10) == ()
+
+
+def test_named_moves_of_the_robot_are_checked_with_its_units(scara, scara_params):
+    _, _, design = scara
+    found = trajectory_exceedances(design, ["paper-sim", "paper-exp"], params=scara_params)
+    move = paper_trajectory("paper-exp", scara_params)
+    units = ("rad", "rad", "m", "rad")  # the robot's axis 3 is linear
+    assert found == rate_exceedances(design, move, position_units=units)
+    assert found and all(f.source == "paper-exp" for f in found)
+    assert trajectory_exceedances(design, []) == ()
+    some = replace(design, axes=design.axes[:2])
+    with pytest.raises(DataError, match=r"the trajectory has 4 axes; the gains have 2"):
+        trajectory_exceedances(some, ["paper-exp"])

@@ -11,6 +11,7 @@ from smcid.smc_design.plant._description import (
     check_plant_axis_units,
     load_plant,
     plant_from_dict,
+    save_plant,
 )
 
 
@@ -48,6 +49,9 @@ def test_contract_keys_round_trip_in_order(tmp_path):
     assert list(data["axes"][1]) == ["name", "linear", "F_min", "F_max", "qd_max", "qdd_max"]
     with pytest.raises(DataError, match=r"axis='y' not in the plant; known axes: x, phi"):
         plant.axis("y")
+    save_plant(plant, tmp_path / "saved.json")
+    assert load_plant(tmp_path / "saved.json") == plant
+    assert json.loads((tmp_path / "saved.json").read_text(encoding="utf-8")) == data
 
 
 def test_a_constant_load_has_equal_bounds():

@@ -16,13 +16,13 @@ import pytest
 from matplotlib.figure import Figure
 
 from smcid._common.errors import DataError
+from smcid.identify._compare_json import compare_from_dict
 from smcid.identify._model import IdentifiedModel
 from smcid.smc_design.evaluation._validation import validate
 from smcid.smc_design.reporting._identification import (
     AxisEvidence,
     TruthValue,
     grouped_warnings,
-    read_compare,
 )
 from smcid.smc_design.reporting._report import write_report
 
@@ -103,7 +103,7 @@ def written(tmp_path_factory, model, validation, scara_params, scara_design):
         model=model,
         params=scara_params,
         evidence=evidence,
-        compare=read_compare(_compare()),
+        compare=compare_from_dict(_compare()),
     )
     return files, design
 
@@ -311,4 +311,4 @@ def test_a_bad_compare_result_is_refused_with_the_key(change, message):
     data = _compare()
     change(data)
     with pytest.raises(DataError, match=re.escape(message)):
-        read_compare(data, source="compare.json")
+        compare_from_dict(data, source="compare.json")

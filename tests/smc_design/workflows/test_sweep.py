@@ -9,9 +9,9 @@ import pytest
 
 from smcid._common.errors import DataError
 from smcid.smc_design.design._gains import Branches
+from smcid.smc_design.design._gains_json import load_gains
 from smcid.smc_design.reporting._sweep_report import write_sweep_dir
 from smcid.smc_design.workflows._sweep import (
-    load_for_replay,
     replay_warnings,
     sweep,
     with_value,
@@ -52,6 +52,9 @@ def test_values_below_the_at_rest_load_run_with_a_warning(scara_sweep, scara_des
     assert data["schema"] == "smcid.sweep/1" and data["controller"] == "smc-deadzone"
     assert [p["value"] for p in data["points"]] == list(AXIS3_M1D)
     json.dumps(data, allow_nan=False)
+    # the robot's axis 3 is its linear one (m), in volts; neither is a sweep.json key
+    assert scara_sweep.linear == (True,) and scara_sweep.input_units == ("V",)
+    assert "linear" not in data and "input_units" not in data
 
 
 def test_setting_the_values(scara_design):
@@ -79,10 +82,10 @@ def test_a_hand_edited_file_replays_with_warnings(scara_files, tmp_path):
     axis3["M1d"] = {"s_pos": center - 0.1, "s_neg": center + 0.1}  # the paper's small M1d
     path = tmp_path / "table6.json"
     path.write_text(json.dumps(data))
-    replayed = load_for_replay(path)
+    replayed = load_gains(path, replay=True)
     prefix = "replayed against Eq. 15: axis 'axis3': M1d < F_rest/k (M1d_s_"
     assert [w for w in replayed.warnings if w.startswith(prefix)]
-    assert load_for_replay(scara_files.gains).warnings == ()
+    assert load_gains(scara_files.gains, replay=True).warnings == ()
 
 
 def test_a_sweep_on_a_described_plant(two_axis, tmp_path):
@@ -90,7 +93,8 @@ def test_a_sweep_on_a_described_plant(two_axis, tmp_path):
     result = sweep(design, "D", [1.0, 4.0], relative=True, plant=plant)
     assert result.runs_on == "plant" and result.axes == ("arm", "slide")
     assert all(p.ee_max_error_mm is None and len(p.rms_error) == 2 for p in result.points)
-    files = write_sweep_dir(result, [False, True], tmp_path / "out")
+    assert result.linear == (False, True) and result.input_units == ("V", "V")
+    files = write_sweep_dir(result, tmp_path / "out")
     assert files == ["sweep.json", "tradeoff.png", "sweep.html", "sweep.md"]
     html = (tmp_path / "out" / "sweep.html").read_text()
     assert "RMS error, arm (mrad) / slide (mm)" in html and "<img" in html
@@ -101,11 +105,11 @@ def test_a_sweep_on_a_described_plant(two_axis, tmp_path):
 def test_the_sweep_report_names_the_drives_input_unit(two_axis, tmp_path):
     _, plant, design = two_axis
     result = sweep(design, "M1d", [0.5], plant=plant)
-    write_sweep_dir(result, [False, True], tmp_path / "a", input_units=["A", "A"])
+    write_sweep_dir(dataclasses.replace(result, input_units=("A", "A")), tmp_path / "a")
     html = (tmp_path / "a" / "sweep.html").read_text()
     assert "M1d (A)" in html and "input TV at rest (A/s)" in html
     assert "(V" not in html and "1/s × input" not in html
-    write_sweep_dir(result, [False, True], tmp_path / "b", input_units=["A", "V"])
+    write_sweep_dir(dataclasses.replace(result, input_units=("A", "V")), tmp_path / "b")
     html = (tmp_path / "b" / "sweep.html").read_text()
     assert "M1d (A / V)" in html and "input TV at rest (A / V, per s)" in html
 
