@@ -18,15 +18,15 @@ from typing import Any
 
 import click
 
+from smcid import SmcidError, Verdict
 from smcid._common.atomic import (
     Terminated,
     check_output_folder,
     output_transaction,
     write_text_atomic,
 )
-from smcid._common.errors import OutputPathError, SmcidError
+from smcid._common.errors import OutputPathError
 from smcid._common.jsonio import dumps_json
-from smcid._common.verdict import Verdict
 
 
 class CliError(click.ClickException):

@@ -192,7 +192,7 @@ def identify(log_paths: tuple[str, ...], **opts: Any) -> None:
 
 def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     """identify --pool: every run identified alike, then pooled per axis."""
-    from smcid.identify import identify_logs, pool_models, pooled_verdict, save_model
+    from smcid.identify import pool_models, pooled_verdict, save_model
 
     if not opts["pool"]:
         raise click.UsageError(
@@ -207,24 +207,10 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     for path in log_paths:  # a run that fails its own check is named in the pooled verdict
         logs = _read_axis_logs(path, opts)
         excitation, _ = _excitation(opts["excitation"], path, opts["method"])
-        model = identify_logs(
-            logs,
-            method=opts["method"],
-            gains=_gains_per_axis(opts["gains"], len(logs)),
-            friction=_friction_option(opts["friction"], opts["no_friction"]),
-            excitation=excitation,
-            cutoff_hz=opts["cutoff_hz"],
-            zero_velocity=opts["zero_velocity"],
-            asymmetric=opts["asymmetric_friction"],
-            max_delay_samples=opts["max_delay_samples"],
-            input_timing=opts["input_timing"],
-            controllers=_controllers(opts["controllers"], len(logs)),
-            estimator=opts["estimator"],
-            loop=opts["loop"],
-            tolerance=_tolerance_option(opts["tolerance"]),
-            model=opts["model"],
-        )
-        runs.append((path, model))
+        gains = _gains_per_axis(opts["gains"], len(logs))
+        friction = _friction_option(opts["friction"], opts["no_friction"])
+        controllers = _controllers(opts["controllers"], len(logs))
+        runs.append((path, _identified(logs, opts, excitation, gains, friction, controllers)))
     pooled = pool_models(runs)
     verdict = pooled_verdict(runs, pooled, min_fit_percent=opts["min_fit"])
     if opts["output"] not in (None, "-"):
@@ -239,23 +225,22 @@ def _identify_pooled(log_paths: tuple[str, ...], opts: dict[str, Any]) -> None:
     finish(verdict)
 
 
-def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
-    from smcid.identify import identify_logs, quality_verdict, save_model
+def _identified(
+    logs: tuple[Any, ...],
+    opts: dict[str, Any],
+    excitation: Any,
+    gains: Any,
+    friction: str,
+    controllers: Any,
+) -> Any:
+    """identify_logs with the command's method options (the per-axis ones parsed)."""
+    from smcid.identify import identify_logs
 
-    logs = _read_axis_logs(log_path, opts)
-    gains = _gains_per_axis(opts["gains"], len(logs))
-    controllers = _controllers(opts["controllers"], len(logs))
-    notes = _unit_notes(opts)
-    targets = (
-        _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
-    )
-    excitation, found = _excitation(opts["excitation"], log_path, opts["method"])
-    notes += found
-    model = identify_logs(
+    return identify_logs(
         logs,
         method=opts["method"],
         gains=gains,
-        friction=_friction_option(opts["friction"], opts["no_friction"]),
+        friction=friction,
         excitation=excitation,
         cutoff_hz=opts["cutoff_hz"],
         zero_velocity=opts["zero_velocity"],
@@ -268,6 +253,22 @@ def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
         tolerance=_tolerance_option(opts["tolerance"]),
         model=opts["model"],
     )
+
+
+def _identify_one(log_path: str, opts: dict[str, Any]) -> None:
+    from smcid.identify import quality_verdict, save_model
+
+    logs = _read_axis_logs(log_path, opts)
+    gains = _gains_per_axis(opts["gains"], len(logs))
+    controllers = _controllers(opts["controllers"], len(logs))
+    notes = _unit_notes(opts)
+    targets = (
+        _bode_targets(opts["bode_path"], tuple(a.name for a in logs)) if opts["bode_path"] else []
+    )
+    excitation, found = _excitation(opts["excitation"], log_path, opts["method"])
+    notes += found
+    friction = _friction_option(opts["friction"], opts["no_friction"])
+    model = _identified(logs, opts, excitation, gains, friction, controllers)
     plots: tuple[Any, ...] = ()
     if targets:
         from smcid.identify import bode_plots  # matplotlib: imported only when plotting

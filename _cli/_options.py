@@ -107,7 +107,7 @@ def _log_column_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _read_axis_logs(log_path: str, columns: dict[str, Any]) -> tuple[Any, ...]:
-    from smcid._common.errors import DataError
+    from smcid import DataError
     from smcid.identify import DEFAULT_INPUT_UNIT, axis_columns, output_scales, read_log
 
     try:
@@ -195,7 +195,7 @@ def _excitation(path: str | None, log_path: str, method: str) -> tuple[Any, list
 
 def _per_axis(option: str, values: tuple[Any, ...], n_axes: int) -> list:
     """An option once (every axis) or once per axis; otherwise a usage error."""
-    from smcid._common.errors import DataError
+    from smcid import DataError
     from smcid.identify import per_axis
 
     try:
@@ -229,7 +229,7 @@ def _tolerance_option(text: str | None) -> Any:
     """--tolerance as an identify Tolerance (None: the defaults); a usage error when bad."""
     if text is None:
         return None
-    from smcid._common.errors import DataError
+    from smcid import DataError
     from smcid.identify import Tolerance
 
     try:

@@ -244,13 +244,7 @@ def _validate_plant(
     summary["output_dir"] = str(output)
     summary["files"] = files
     emit_json(summary, None)
-    verdict = report.verdict()
-    if model is not None:
-        from smcid.identify import quality_verdict
-
-        # one verdict: a model that failed its identification fails the sign-off here too
-        verdict = verdict + quality_verdict(model)
-    finish(verdict)
+    finish(report.verdict(model))
 
 
 @command(

@@ -63,6 +63,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 #: The public namespaces; each gets an API page listing its ``__all__``.
 NAMESPACES = (
+    ("smcid", "The verdict of a result and the errors"),
     ("smcid.sigcomp", "Test signals and signal compression"),
     ("smcid.identify", "Identification from logs"),
     ("smcid.identify.fleet", "Fleets of robots"),

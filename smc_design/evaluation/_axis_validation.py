@@ -274,9 +274,26 @@ class PlantValidationReport:
         out["checks"] = [c.to_dict() for c in self.checks()]
         return out
 
-    def verdict(self) -> Verdict:
-        """Failed when one of :meth:`checks` fails (``smcid validate --plant`` exits 3)."""
-        return Verdict(tuple(c.description for c in self.checks() if not c.passed))
+    def verdict(self, model: IdentifiedModel | None = None) -> Verdict:
+        """Failed when one of :meth:`checks` fails (``smcid validate --plant`` exits 3).
+
+        Parameters
+        ----------
+        model : IdentifiedModel, optional
+            The model the design came from: one that failed its own quality check
+            (:func:`smcid.identify.quality_verdict`) fails the sign-off too.
+
+        Returns
+        -------
+        Verdict
+            The failed checks, then the model's failures.
+        """
+        verdict = Verdict(tuple(c.description for c in self.checks() if not c.passed))
+        if model is None:
+            return verdict
+        from smcid.identify._quality import quality_verdict
+
+        return verdict + quality_verdict(model)
 
     def summary(self) -> dict[str, Any]:
         """A digest for stdout: per run the largest error and TV rate; the checks."""

@@ -148,3 +148,18 @@ def test_bad_options(two_axis):
         validate_plant(design, plant, controllers=["pd"], monte_carlo=-1)
     with pytest.raises(DataError, match=r"hold_s=0.0 must be a finite number > 0"):
         validate_plant(design, plant, hold_s=0.0)
+
+
+def test_a_model_that_failed_its_identification_fails_the_sign_off(report, two_axis):
+    from smcid.identify import IdentifiedModel, quality_verdict
+
+    model, _, _ = two_axis
+    own = report.verdict()
+    assert report.verdict(model) == own + quality_verdict(model)
+    poor = IdentifiedModel(tuple(dataclasses.replace(a, fit_percent=10.0) for a in model.axes))
+    verdict = report.verdict(poor)
+    assert verdict.exit_code == 3 and verdict.failures[: len(own.failures)] == own.failures
+    added = verdict.failures[len(own.failures) :]
+    assert len(added) == len(model.axes) and all(
+        "fit_percent=10.0 below 50.0 %" in f for f in added
+    )
