@@ -23,11 +23,18 @@ Standard errors are cluster-robust (the sandwich estimate with each window a clu
 Zeger 1986): a window's residuals are strongly correlated (a velocity error integrates), so
 the textbook ``s^2 (J'J)^-1`` would claim far too much; the windows are taken as independent.
 
-Whether the refined parameters predict better is decided on the log itself by two-fold block
-cross-validation: fitted on the even windows, scored on the odd ones and the other way round,
-against the starting model on the same held-out windows; the refinement is taken when its
-held-out squared error is lower by :data:`MIN_GAIN` and a one-sided paired t-test over the
-windows is significant at :data:`ALPHA` (the rule of :mod:`smcid.identify._friction_selection`).
+The position error of the exact stick-slip simulation is piecewise smooth in the parameters
+(each stop moves with them) and a gradient method stalls on its kinks; the fit descends the
+smoothed-sign model of :mod:`smcid.identify._smooth_shooting` instead, each window's initial
+velocity a free parameter (a velocity measured from noisy positions, held fixed, biases J), and
+everything the fit is judged by is scored with the exact simulation from the measured states.
+
+Whether the refined parameters predict better is decided on the log itself by block
+cross-validation: each of :data:`FOLDS` contiguous blocks of windows held out in turn, fitted on
+the others, and scored against the starting model on the held-out windows; the refinement is
+taken when the held-out squared error is lower by :data:`MIN_GAIN` and a one-sided paired
+t-test over the windows (of the log of each window's error ratio) is significant at
+:data:`ALPHA` (the rule of :mod:`smcid.identify._friction_selection`).
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize, sparse, stats
 
 from smcid._common.errors import DataError
 
@@ -46,6 +53,7 @@ from ._friction import FrictionCurve
 from ._logs import AxisLog
 from ._model import AxisModel
 from ._parameters import ParameterEstimate
+from ._smooth_shooting import smoothing_speed
 from ._tolerance import Tolerance
 
 #: Duration of a shooting window in mechanical time constants J/B of the starting model: the
@@ -54,6 +62,9 @@ from ._tolerance import Tolerance
 WINDOW_TIME_CONSTANTS = 4.0
 #: Samples before a window its initial state is fitted on (the benchmark convention).
 INIT_SAMPLES = 20
+#: Most windows the default length makes (longer windows beyond it): the fit's cost grows
+#: with their count, each carrying its initial velocity as a parameter.
+MAX_WINDOWS = 24
 #: Contiguous blocks of windows the cross-validation holds out in turn.
 FOLDS = 4
 #: Shooting windows the fit needs (the folds of at least 3).
@@ -105,7 +116,8 @@ class OutputErrorFit:
         Relative reduction of the held-out windows' squared error against the start (two-fold
         block cross-validation).
     cv_t : float
-        One-sided paired t statistic of that reduction over the windows.
+        One-sided paired t statistic of that reduction over the windows (of the log of each
+        window's ratio of squared errors).
     cv_critical_t : float
         The t it has to exceed (:data:`ALPHA`).
     window_moves : dict
@@ -219,8 +231,8 @@ def refine_output_error(
         ``asymmetric``), gain k, delay and input timing are kept.
     window_s : float, optional
         Shooting-window duration, s (> 0; the log must hold :data:`MIN_WINDOWS` of them);
-        default :data:`WINDOW_TIME_CONSTANTS` J/B of the model, shortened to fit
-        :data:`MIN_WINDOWS` windows in the log.
+        default :data:`WINDOW_TIME_CONSTANTS` J/B of the model, lengthened to make at most
+        :data:`MAX_WINDOWS` windows and shortened to make at least :data:`MIN_WINDOWS`.
     tolerance : Tolerance, optional
         The materiality of a parameter's move on half-length windows (default 1 %).
 
@@ -249,52 +261,34 @@ def refine_output_error(
         )
     delay = max(0, round(model.delay_s * log.fs_hz))
     first = max(INIT_SAMPLES, delay)
-    if window_s is None:
-        settle = WINDOW_TIME_CONSTANTS * model.J / model.B if model.B > 0 else math.inf
-        window_s = min(settle, (log.n_samples - first) / (MIN_WINDOWS * log.fs_hz))
-    elif not (isinstance(window_s, int | float) and math.isfinite(window_s) and window_s > 0):
-        raise DataError(f"window_s={window_s!r} must be a finite number > 0 (seconds)")
-    length = int(window_s * log.fs_hz)
-    n_windows = (log.n_samples - first) // max(length, 1)
-    if length < 10 or n_windows < MIN_WINDOWS:
-        raise DataError(
-            f"axis {log.name!r}: {log.n_samples} samples hold {n_windows} windows of "
-            f"{window_s:g} s; the output-error refinement needs {MIN_WINDOWS} of at least 10 "
-            f"samples"
-        )
+    length, n_windows = _window_length(log, model, first, window_s)
     names = PARAMETERS[family]
     start = _start_vector(model, family)
     scale = np.maximum(np.abs(start), 1e-6 * abs(start[0]))
     lower = np.array([-np.inf if n in _FREE else 0.0 for n in names])
     lower[0] = 1e-6 * start[0]
 
-    def fit(windows: _Windows, rows: np.ndarray) -> np.ndarray:
-        solution = optimize.least_squares(
-            lambda p: windows.residuals(family, p, rows).ravel(),
-            np.maximum(start, lower),
-            bounds=(lower, np.inf),
-            x_scale=scale,
-            diff_step=1e-5,
-            method="trf",
-        )
-        return solution.x
+    def fit(windows: _Windows, rows: np.ndarray, begin: np.ndarray) -> tuple:
+        return _fit(windows, family, rows, np.maximum(begin, lower), lower, scale)
 
     windows = _Windows(log, model, first, length, n_windows, delay)
     every = np.arange(n_windows)
-    values = fit(windows, every)
+    values, speeds = fit(windows, every, start)
+    smooth_residual = windows.residuals(family, values, every, speeds, smooth=True)
+    stderr = _cluster_stderr(windows, family, values, speeds, smooth_residual, scale)
+    # Scored as compare --simulate scores: exact stick-slip, from the measured states.
     residual = windows.residuals(family, values, every)
-    stderr = _cluster_stderr(windows, family, values, residual, scale)
     start_residual = windows.residuals(family, start, every)
-    # Block cross-validation: each of FOLDS contiguous blocks of windows held out in turn.
+    # Block cross-validation: each of FOLDS contiguous blocks of windows held out in turn,
+    # both models scored from the measured states (the convention of compare --simulate).
     held_new = np.empty(n_windows)
     held_old = np.sum(start_residual**2, axis=1)
     for test in np.array_split(every, FOLDS):
         train = np.setdiff1d(every, test)
-        held_new[test] = np.sum(windows.residuals(family, fit(windows, train), test) ** 2, axis=1)
+        trained, _ = fit(windows, train, values)
+        held_new[test] = np.sum(windows.residuals(family, trained, test) ** 2, axis=1)
     gain = 1.0 - float(held_new.sum() / held_old.sum()) if held_old.sum() > 0 else 0.0
-    diff = held_old - held_new
-    spread = float(np.std(diff, ddof=1))
-    t = float(np.mean(diff) / (spread / math.sqrt(n_windows))) if spread > 0 else math.inf
+    t = _paired_t(held_old, held_new)
     critical = float(stats.t.ppf(1.0 - ALPHA, n_windows - 1))
     at_bound = tuple(
         n for n, v, lo in zip(names, values, lower, strict=True)
@@ -303,7 +297,7 @@ def refine_output_error(
     # The window length is a choice: refit on windows half as long and check the move.
     half = length // 2
     halves = _Windows(log, model, first, half, (log.n_samples - first) // half, delay)
-    moved = fit(halves, np.arange(halves.count))
+    moved, _ = fit(halves, np.arange(halves.count), values)
     force_rms = float(np.sqrt(np.mean((model.k * np.asarray(log.u, dtype=float)) ** 2)))
     tolerance = tolerance or Tolerance()
     window_failures = []
@@ -316,24 +310,7 @@ def refine_output_error(
         if sigmas > MAX_MOVE_SIGMAS and abs(move) > limit:
             window_failures.append(f"{name} by {abs(move):.3g} ({sigmas:.1f} standard errors)")
     taken = gain >= MIN_GAIN and t > critical and not at_bound and not window_failures
-    if at_bound:
-        reason = f"not taken: {', '.join(at_bound)} at the physical bound 0"
-    elif window_failures:
-        reason = (
-            f"not taken: the estimate depends on the window length (on {half / log.fs_hz:g} s "
-            f"windows {'; '.join(window_failures)} moved beyond the tolerance)"
-        )
-    elif taken:
-        reason = (
-            f"predicts the held-out windows {100 * gain:.1f} % better than the start "
-            f"(paired t = {t:.2f} > {critical:.3f})"
-        )
-    else:
-        reason = (
-            f"not taken: the held-out windows' squared error is {100 * gain:.1f} % lower than "
-            f"the start's (paired t = {t:.2f}; needs {100 * MIN_GAIN:g} % and t > "
-            f"{critical:.3f})"
-        )
+    reason = _reason(gain, t, critical, at_bound, window_failures, half / log.fs_hz)
     return OutputErrorFit(
         family=family,
         names=names,
@@ -354,6 +331,87 @@ def refine_output_error(
     )
 
 
+def _fit(
+    windows: _Windows,
+    family: str,
+    rows: np.ndarray,
+    begin: np.ndarray,
+    lower: np.ndarray,
+    scale: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The parameters and the windows' initial velocities minimizing the smoothed model's
+    position error over the windows ``rows`` (bounded trust-region least squares)."""
+    # The windows' initial velocities are free (multiple shooting): a velocity measured
+    # from noisy positions, held fixed, would bias J down (its error decays with J/B).
+    n_par = begin.size
+    speed_scale = max(float(np.max(np.abs(windows.v0))), 1e-12)
+    solution = optimize.least_squares(
+        lambda x: windows.residuals(family, x[:n_par], rows, x[n_par:], smooth=True).ravel(),
+        np.concatenate([begin, windows.v0[rows]]),
+        jac=lambda x: sparse.csr_matrix(
+            _jacobian(windows, family, x[:n_par], x[n_par:], rows, scale)
+        ),
+        bounds=(np.concatenate([lower, np.full(rows.size, -np.inf)]), np.inf),
+        x_scale=np.concatenate([scale, np.full(rows.size, speed_scale)]),
+        method="trf",
+        tr_solver="lsmr",
+    )
+    return solution.x[:n_par], solution.x[n_par:]
+
+
+def _window_length(
+    log: AxisLog, model: AxisModel, first: int, window_s: float | None
+) -> tuple[int, int]:
+    """The shooting windows' length (samples) and count (see :func:`refine_output_error`)."""
+    if window_s is None:
+        settle = WINDOW_TIME_CONSTANTS * model.J / model.B if model.B > 0 else math.inf
+        span = (log.n_samples - first) / log.fs_hz
+        window_s = min(max(settle, span / MAX_WINDOWS), span / MIN_WINDOWS)
+    elif not (isinstance(window_s, int | float) and math.isfinite(window_s) and window_s > 0):
+        raise DataError(f"window_s={window_s!r} must be a finite number > 0 (seconds)")
+    length = int(window_s * log.fs_hz)
+    n_windows = (log.n_samples - first) // max(length, 1)
+    if length < 10 or n_windows < MIN_WINDOWS:
+        raise DataError(
+            f"axis {log.name!r}: {log.n_samples} samples hold {n_windows} windows of "
+            f"{window_s:g} s; the output-error refinement needs {MIN_WINDOWS} of at least 10 "
+            f"samples"
+        )
+    return length, n_windows
+
+
+def _paired_t(held_old: np.ndarray, held_new: np.ndarray) -> float:
+    """One-sided paired t of the held-out windows' error reduction, on the log of each
+    window's ratio: a window's squared error scales with its motion, and one window far
+    from rest would carry a difference of the errors alone."""
+    tiny = 1e-300 + 1e-12 * float(np.max(held_old, initial=0.0))
+    diff = np.log(held_old + tiny) - np.log(held_new + tiny)
+    spread = float(np.std(diff, ddof=1))
+    return float(np.mean(diff) / (spread / math.sqrt(diff.size))) if spread > 0 else math.inf
+
+
+def _reason(
+    gain: float, t: float, critical: float, at_bound: tuple, failures: list, half_s: float
+) -> str:
+    """Why the refinement was taken or not, one sentence."""
+    if at_bound:
+        return f"not taken: {', '.join(at_bound)} at the physical bound 0"
+    if failures:
+        return (
+            f"not taken: the estimate depends on the window length (on {half_s:g} s "
+            f"windows {'; '.join(failures)} moved beyond the tolerance)"
+        )
+    if gain >= MIN_GAIN and t > critical:
+        return (
+            f"predicts the held-out windows {100 * gain:.1f} % better than the start "
+            f"(paired t = {t:.2f} > {critical:.3f})"
+        )
+    return (
+        f"not taken: the held-out windows' squared error is {100 * gain:.1f} % lower than "
+        f"the start's (paired t = {t:.2f}; needs {100 * MIN_GAIN:g} % and t > {critical:.3f})"
+    )
+
+
 class _Windows:
     """The shooting windows of a log: their held forces, measured positions and start states."""
 
@@ -368,6 +426,7 @@ class _Windows:
         begins = first + length * np.arange(count)
         self.ts_s = 1.0 / log.fs_hz
         self.count = int(count)
+        self.length = int(length)
         self.force = np.stack([force[b - delay : b - delay + length] for b in begins])
         self.measured = np.stack([log.y[b : b + length] for b in begins])
         t = np.arange(INIT_SAMPLES, dtype=float) - INIT_SAMPLES
@@ -378,16 +437,40 @@ class _Windows:
             v0.append(c[1] * log.fs_hz)
         self.q0 = np.asarray(q0)
         self.v0 = np.asarray(v0)
+        self.eps = smoothing_speed(log.y, log.fs_hz)
 
-    def residuals(self, family: str, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """Measured minus simulated position of the windows ``rows``, shape (len(rows), n)."""
+    def residuals(
+        self,
+        family: str,
+        p: np.ndarray,
+        rows: np.ndarray,
+        v0: np.ndarray | None = None,
+        *,
+        smooth: bool = False,
+    ) -> np.ndarray:
+        """Measured minus simulated position of the windows ``rows``, shape (len(rows), n);
+        the windows start from their measured velocities, or from ``v0`` (one per row). The
+        simulation is the exact stick-slip one, or with ``smooth`` the smoothed-sign model the
+        fit descends (:mod:`smcid.identify._smooth_shooting`)."""
+        from ._smooth_shooting import simulate_smooth_batch, substeps
         from ._stickslip import kernel_vector, simulate_held_batch
 
-        vec = kernel_vector(p[0], _curve(family, p))
+        speeds = self.v0[rows] if v0 is None else v0
         with np.errstate(all="ignore"):
-            q, _ = simulate_held_batch(
-                self.force[rows], vec, ts_s=self.ts_s, q0=self.q0[rows], v0=self.v0[rows]
-            )
+            try:
+                vec = kernel_vector(p[0], _curve(family, p))
+            except ValueError:  # J not > 0: no motion to compare
+                return np.full((rows.size, self.length), 1e6 * np.max(np.abs(self.measured)))
+            if smooth:
+                sub = substeps(vec, self.eps, self.ts_s)
+                q = simulate_smooth_batch(
+                    self.force[rows], vec, eps=self.eps, ts_s=self.ts_s, sub=sub,
+                    q0=self.q0[rows], v0=speeds,
+                )  # fmt: skip
+            else:
+                q, _ = simulate_held_batch(
+                    self.force[rows], vec, ts_s=self.ts_s, q0=self.q0[rows], v0=speeds
+                )
         out = self.measured[rows] - q
         return np.where(np.isfinite(out), out, 1e6 * np.max(np.abs(self.measured)) + 1.0)
 
@@ -415,32 +498,56 @@ def _start_vector(model: AxisModel, family: str) -> np.ndarray:
     return np.array([model.J, model.B])
 
 
-def _cluster_stderr(
-    windows: _Windows, family: str, p: np.ndarray, residual: np.ndarray, scale: np.ndarray
+def _jacobian(
+    windows: _Windows,
+    family: str,
+    p: np.ndarray,
+    speeds: np.ndarray,
+    rows: np.ndarray,
+    scale: np.ndarray,
 ) -> np.ndarray:
-    """Cluster-robust standard errors, each window a cluster (central-difference Jacobian)."""
-    rows = np.arange(residual.shape[0])
+    """d(residuals)/d(p, speeds) by central differences, shape (len(rows) * n, p.size +
+    len(rows)); each initial velocity moves its own window only, so one perturbation of all
+    of them gives their columns."""
     columns = []
     for i in range(p.size):
-        h = 1e-5 * scale[i]
+        h = 1e-6 * scale[i]
         up, down = p.copy(), p.copy()
         up[i] += h
         down[i] -= h
-        # d(residual)/dp = -d(simulated)/dp
+        step = windows.residuals(family, up, rows, speeds, smooth=True)
         columns.append(
-            (windows.residuals(family, up, rows) - windows.residuals(family, down, rows)) / (2 * h)
+            (step - windows.residuals(family, down, rows, speeds, smooth=True)) / (2 * h)
         )
-    jac = np.stack(columns, axis=-1)  # (windows, samples, parameters)
-    flat = jac.reshape(-1, p.size)
+    h = 1e-6 * max(float(np.max(np.abs(speeds))), 1e-12)
+    own = windows.residuals(family, p, rows, speeds + h, smooth=True)
+    own = (own - windows.residuals(family, p, rows, speeds - h, smooth=True)) / (2 * h)
+    g, n = own.shape
+    jac = np.zeros((g, n, p.size + g))
+    jac[:, :, : p.size] = np.stack(columns, axis=-1)
+    jac[np.arange(g), :, p.size + np.arange(g)] = own
+    return jac.reshape(g * n, p.size + g)
+
+
+def _cluster_stderr(
+    windows: _Windows,
+    family: str,
+    p: np.ndarray,
+    speeds: np.ndarray,
+    residual: np.ndarray,
+    scale: np.ndarray,
+) -> np.ndarray:
+    """Cluster-robust standard errors of ``p``, each window a cluster, its initial velocity a
+    nuisance parameter of its own."""
+    g, n = residual.shape
+    flat = _jacobian(windows, family, p, speeds, np.arange(g), scale)
     try:
         bread = np.linalg.inv(flat.T @ flat)
     except np.linalg.LinAlgError:
         return np.full(p.size, math.nan)
-    scores = np.einsum("wsp,ws->wp", jac, residual)
-    meat = scores.T @ scores
-    g = residual.shape[0]
-    cov = bread @ meat @ bread * g / max(g - 1, 1)
-    return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    scores = np.einsum("wsp,ws->wp", flat.reshape(g, n, -1), residual)
+    cov = bread @ (scores.T @ scores) @ bread * g / max(g - 1, 1)
+    return np.sqrt(np.clip(np.diag(cov)[: p.size], 0.0, None))
 
 
 def _finite(value: float) -> float | None:
