@@ -29,6 +29,7 @@ from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._loop import LoopEvidence, loop_evidence
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
+from ._refinement import refine_doubtful
 from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
@@ -139,7 +140,8 @@ def identify_axis(
     Notes
     -----
     Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
-    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI); by default, one
+    failed near zero velocity is refined (:func:`smcid.identify._refinement.refine_doubtful`).
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
@@ -278,7 +280,7 @@ def identify_axis(
         warnings, diagnostics = _with_rest_check(
             log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
-    return AxisModel(
+    axis = AxisModel(
         name=log.name,
         method=chosen,
         k=k,
@@ -297,6 +299,8 @@ def identify_axis(
         flexible=None if step is None else step.flexible,
         friction=friction_block,
     )
+    user_chose = estimator != "auto" or family != "auto"  # the model and the fit
+    return axis if user_chose else refine_doubtful(log, axis, tolerance=tolerance)
 
 
 def _missing_excitation(log: AxisLog) -> str | None:

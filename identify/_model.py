@@ -66,8 +66,9 @@ OPTIONAL_AXIS_KEYS = (
 )
 #: The inverse model's estimators (an ``"idim"`` axis): least squares, or instrumental
 #: variables for a closed-loop log (:mod:`smcid.identify._idim_iv`). Files without the key
-#: hold least squares or the compression.
-ESTIMATORS = ("ls", "iv")
+#: hold least squares or the compression; ``output-error`` an IDIM estimate refined by output
+#: error (:mod:`smcid.identify._refinement`).
+ESTIMATORS = ("ls", "iv", "output-error")
 #: ``friction.family`` of a model.json axis (files without ``friction`` are "coulomb").
 FRICTION_FAMILIES = ("coulomb", "asymmetric", "stribeck", "none")
 #: How the model relates the force at sample n to the recorded input u: "held" (u[n] held over

@@ -75,8 +75,15 @@ def test_the_textbook_conventions_land_near_the_published_values_or_name_the_fri
     assert diagnostics["zero_velocity_samples_share"] == pytest.approx(0.02, abs=0.01)
 
 
-def test_the_defaults_choose_the_asymmetric_family_by_cross_validation():
-    _, axis = _identify()
+@pytest.fixture(scope="module")
+def defaults():
+    """``smcid identify`` on the identification run with the defaults (columns, gain, units)."""
+    return _identify()
+
+
+@pytest.mark.slow  # the defaults' run refines by output error (about 10 s)
+def test_the_defaults_choose_the_asymmetric_family_by_cross_validation(defaults):
+    _, axis = defaults
     block = axis["friction"]
     assert block["family"] == "asymmetric"
     taken = [c for c in block["selection"]["candidates"] if c["taken"]]
@@ -85,3 +92,45 @@ def test_the_defaults_choose_the_asymmetric_family_by_cross_validation():
     parameters = [k for k in block["parameters"] if not k.endswith("_stderr")]
     assert 1 + len(parameters) <= 8
     assert all(block["parameters"][f"{k}_stderr"] is not None for k in parameters)
+
+
+#: The issue's target on the benchmark's metric (validation run, open loop), m.
+TARGET_RMSE_M = 4.0e-3
+
+
+def _simulation_rmse(model_json, tmp_path):
+    """``smcid compare MODEL --simulate`` on the validation run: the benchmark's metric (open
+    loop from the logged force, state from the first 20 samples, RMSE of qm after them)."""
+    path = tmp_path / "model.json"
+    path.write_text(model_json)
+    args = [
+        "compare", str(path), str(DATA / "DATA_EMPS_PULSES.mat"), "--time-col", "t",
+        "--input-col", "vir", "--output-col", "qm", "--output-unit", "m", "--input-unit", "V",
+        "--simulate", "--init-samples", "20",
+    ]  # fmt: skip
+    res = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert res.exit_code in (0, 3), res.stderr
+    return json.loads(res.stdout)["axes"][0]["simulation_rmse"]
+
+
+@pytest.mark.slow
+def test_the_defaults_meet_the_target_or_exit_3_for_material_reasons(defaults, tmp_path):
+    """Identification run -> validation run with the defaults: exit 0 only with the target met;
+    an exit 3 only for moves that are material by the check's own rule."""
+    res, axis = defaults
+    rmse = _simulation_rmse(res.stdout, tmp_path)
+    if res.exit_code == 0:
+        assert rmse <= TARGET_RMSE_M, rmse
+    sensitivity = axis["diagnostics"]["sensitivity"]
+    if res.exit_code == 3:
+        assert sensitivity["failed"], res.stderr
+        for failure in sensitivity["failures"]:
+            assert abs(failure["move"]) > failure["limit"], failure
+            assert failure["sigmas"] > sensitivity["max_move_sigmas"], failure
+    # The output-error refinement was tried (the IDIM check failed near zero velocity) and its
+    # record carries both candidates' scores on the log.
+    record = axis["diagnostics"]["output_error"]
+    assert record["rmse"] > 0 and record["start_rmse"] > 0 and record["cv_t"] is not None
+    assert (axis.get("estimator") == "output-error") == record["taken"]
+    parameters = [k for k in axis["friction"]["parameters"] if not k.endswith("_stderr")]
+    assert 1 + len(parameters) <= 8

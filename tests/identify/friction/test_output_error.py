@@ -3,13 +3,15 @@ of smcid's kernels (tests/identify/friction/conftest.py): it recovers the axis w
 fit is biased, and its block cross-validation takes it only when it predicts better."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 
 from smcid._common.errors import DataError
-from smcid.identify import identify_axis
+from smcid.identify import IdentifiedModel, identify_axis, load_model, quality_failures
 from smcid.identify._output_error import MIN_GAIN, refine_output_error
+from smcid.identify._refinement import refine_doubtful
 
 COULOMB = ("J", "Fv_pos", "Fc_pos", "offset")
 
@@ -87,3 +89,51 @@ def test_error_messages(clean):
         refine_output_error(log, model, window_s=-1.0)
     with pytest.raises(DataError, match="the output-error refinement needs 12 of at least 10"):
         refine_output_error(log, model, window_s=2.0)
+
+
+def _doubtful(model):
+    """``model`` with the IDIM sensitivity check failed for the rows near zero velocity."""
+    sensitivity = {"failed": True, "causes": ["zero_velocity"], "failures": []}
+    return dataclasses.replace(
+        model, diagnostics={**(model.diagnostics or {}), "sensitivity": sensitivity}
+    )
+
+
+def test_identify_carries_the_refinement_it_takes(clean, tmp_path):
+    log, model, truth = clean
+    off = dataclasses.replace(
+        model,
+        parameters=dataclasses.replace(model.parameters, B=0.9 * model.B, Fc=1.1 * model.Fc),
+        friction=None,
+    )
+    refined = refine_doubtful(log, _doubtful(off))
+    assert refined.estimator == "output-error"
+    assert refined.B == pytest.approx(truth["Fv_pos"], rel=0.02)
+    sensitivity = refined.diagnostics["sensitivity"]
+    assert sensitivity["failed"] is False and sensitivity["start_failed"] is True
+    assert not [f for f in quality_failures(refined) if "sensitivity" in f]
+    assert any("output-error refinement" in w for w in refined.warnings)
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(IdentifiedModel(axes=(refined,)).to_dict()))
+    loaded = load_model(path).axes[0]
+    assert loaded.estimator == "output-error" and loaded.diagnostics["output_error"]["taken"]
+
+
+def test_identify_keeps_the_start_the_refinement_does_not_beat(clean):
+    log, model, _ = clean
+    kept = refine_doubtful(log, _doubtful(model))
+    assert kept.parameters == model.parameters and kept.estimator == model.estimator
+    assert kept.diagnostics["sensitivity"]["failed"] is True
+    assert kept.diagnostics["output_error"]["taken"] is False
+    assert any(w.startswith("output-error refinement not taken") for w in kept.warnings)
+
+
+def test_identify_refines_only_a_doubtful_position_estimate(clean):
+    log, model, _ = clean
+    assert refine_doubtful(log, model) is model  # its sensitivity check passed
+    doubtful = _doubtful(model)
+    velocity = dataclasses.replace(log, output_kind="velocity")
+    assert refine_doubtful(velocity, doubtful) is doubtful
+    short = dataclasses.replace(log, u=log.u[:120], y=log.y[:120])
+    record = refine_doubtful(short, doubtful).diagnostics["output_error"]
+    assert record["taken"] is False and record["reason"].startswith("not tried: axis")
