@@ -29,7 +29,6 @@ from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._loop import LoopEvidence, loop_evidence
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
-from ._refinement import refine_doubtful
 from ._tolerance import Tolerance
 
 if TYPE_CHECKING:
@@ -299,8 +298,11 @@ def identify_axis(
         flexible=None if step is None else step.flexible,
         friction=friction_block,
     )
-    user_chose = estimator != "auto" or family != "auto"  # the model and the fit
-    return axis if user_chose else refine_doubtful(log, axis, tolerance=tolerance)
+    if estimator != "auto" or family != "auto":  # the user chose the model and the fit
+        return axis
+    from ._refinement import refine_doubtful
+
+    return refine_doubtful(log, axis, tolerance=tolerance)
 
 
 def _missing_excitation(log: AxisLog) -> str | None:

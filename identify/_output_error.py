@@ -75,7 +75,8 @@ MIN_GAIN = 0.01
 ALPHA = 0.01
 #: Standard errors a refit on half-length windows may move a parameter by (with its tolerance).
 MAX_MOVE_SIGMAS = 3.0
-#: The parameters fitted for each friction family (the first is always J).
+#: The parameters fitted for each friction family (the first is always J; the families are
+#: :data:`smcid.identify._refinement.FAMILIES`).
 PARAMETERS = {
     "none": ("J", "B"),
     "coulomb": ("J", "B", "Fc", "offset"),

@@ -11,8 +11,10 @@ the IDIM estimate and its own checks pass (no bound reached, no material move on
 windows); the model then carries its values with their cluster-robust standard errors, records
 ``estimator: output-error`` and keeps the IDIM check under ``diagnostics.sensitivity``
 (``start_failed``) as the start's. Either way ``diagnostics.output_error`` holds both
-candidates' scores. Elsewhere (a sound IDIM estimate, a velocity log, a Stribeck curve) the
-model is returned as it is: the refinement costs many simulations of the log.
+candidates' scores. Elsewhere (a sound IDIM estimate, a velocity log, a Stribeck curve, an
+axis that failed the rest check: friction, not inertia and damping, shapes its motion and the
+remedy is another excitation) the model is returned as it is: the refinement costs many
+simulations of the log.
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ from smcid._common.errors import DataError
 
 from ._logs import AxisLog
 from ._model import AxisModel
-from ._output_error import PARAMETERS, refine_output_error
 from ._tolerance import Tolerance
+
+#: The friction families the refinement fits (:data:`smcid.identify._output_error.PARAMETERS`).
+FAMILIES = ("none", "coulomb", "asymmetric")
 
 
 def refine_doubtful(
@@ -55,9 +59,12 @@ def refine_doubtful(
         or log.output_kind != "position"
         or not sensitivity.get("failed")
         or "zero_velocity" not in (sensitivity.get("causes") or ())
-        or model.friction_family not in PARAMETERS
+        or model.friction_family not in FAMILIES
+        or ((model.diagnostics or {}).get("rest_check") or {}).get("failed")
     ):
         return model
+    from ._output_error import refine_output_error  # scipy: loaded only when it runs
+
     try:
         fit = refine_output_error(log, model, tolerance=tolerance)
     except DataError as exc:

@@ -134,6 +134,17 @@ def test_identify_refines_only_a_doubtful_position_estimate(clean):
     doubtful = _doubtful(model)
     velocity = dataclasses.replace(log, output_kind="velocity")
     assert refine_doubtful(velocity, doubtful) is doubtful
+    stuck = {**doubtful.diagnostics, "rest_check": {"failed": True}}
+    assert (
+        refine_doubtful(log, dataclasses.replace(doubtful, diagnostics=stuck)).diagnostics is stuck
+    )
     short = dataclasses.replace(log, u=log.u[:120], y=log.y[:120])
     record = refine_doubtful(short, doubtful).diagnostics["output_error"]
     assert record["taken"] is False and record["reason"].startswith("not tried: axis")
+
+
+def test_the_refined_families_are_the_fitted_ones():
+    from smcid.identify._output_error import PARAMETERS
+    from smcid.identify._refinement import FAMILIES
+
+    assert tuple(PARAMETERS) == FAMILIES
