@@ -123,7 +123,8 @@ class OutputErrorFit:
         The t it has to exceed (:data:`ALPHA`).
     window_moves : dict
         Per parameter, the move of a refit on windows half as long: ``move`` (its unit),
-        ``sigmas`` (standard errors) and ``limit`` (the tolerance's immaterial move).
+        ``sigmas`` (standard errors) and ``limit`` (the tolerance's immaterial move); empty
+        when the cross-validation or a bound already rejects the refinement.
     taken : bool
         The refinement predicts the held-out windows better (gain >= :data:`MIN_GAIN` and t
         significant), no parameter is at a bound and none moves on half-length windows by
@@ -295,22 +296,24 @@ def refine_output_error(
         n for n, v, lo in zip(names, values, lower, strict=True)
         if n not in _FREE and v <= lo + 1e-9 * scale[names.index(n)]
     )  # fmt: skip
-    # The window length is a choice: refit on windows half as long and check the move.
+    # The window length is a choice: refit on windows half as long (where it matters).
     half = length // 2
-    halves = _Windows(log, model, first, half, (log.n_samples - first) // half, delay)
-    moved, _ = fit(halves, np.arange(halves.count), values)
-    force_rms = float(np.sqrt(np.mean((model.k * np.asarray(log.u, dtype=float)) ** 2)))
-    tolerance = tolerance or Tolerance()
     window_failures = []
     window_moves = {}
-    for i, name in enumerate(names):
+    predicts = gain >= MIN_GAIN and t > critical and not at_bound
+    if predicts:
+        halves = _Windows(log, model, first, half, (log.n_samples - first) // half, delay)
+        moved, _ = fit(halves, np.arange(halves.count), values)
+    force_rms = float(np.sqrt(np.mean((model.k * np.asarray(log.u, dtype=float)) ** 2)))
+    tolerance = tolerance or Tolerance()
+    for i, name in enumerate(names if predicts else ()):
         move = float(moved[i] - values[i])
         sigmas = abs(move) / stderr[i] if stderr[i] > 0 else math.inf
         limit = tolerance.limit(_TOLERANCE_OF[name], values[i], force_rms)
         window_moves[name] = {"move": move, "sigmas": _finite(sigmas), "limit": limit}
         if sigmas > MAX_MOVE_SIGMAS and abs(move) > limit:
             window_failures.append(f"{name} by {abs(move):.3g} ({sigmas:.1f} standard errors)")
-    taken = gain >= MIN_GAIN and t > critical and not at_bound and not window_failures
+    taken = predicts and not window_failures
     reason = _reason(gain, t, critical, at_bound, window_failures, half / log.fs_hz)
     return OutputErrorFit(
         family=family,
@@ -507,22 +510,18 @@ def _jacobian(
     rows: np.ndarray,
     scale: np.ndarray,
 ) -> np.ndarray:
-    """d(residuals)/d(p, speeds) by central differences, shape (len(rows) * n, p.size +
-    len(rows)); each initial velocity moves its own window only, so one perturbation of all
-    of them gives their columns."""
+    """d(residuals)/d(p, speeds) by forward differences (steps away from the lower bounds),
+    shape (len(rows) * n, p.size + len(rows)); each initial velocity moves its own window
+    only, so one perturbation of all of them gives their columns."""
+    base = windows.residuals(family, p, rows, speeds, smooth=True)
     columns = []
     for i in range(p.size):
         h = 1e-6 * scale[i]
-        up, down = p.copy(), p.copy()
+        up = p.copy()
         up[i] += h
-        down[i] -= h
-        step = windows.residuals(family, up, rows, speeds, smooth=True)
-        columns.append(
-            (step - windows.residuals(family, down, rows, speeds, smooth=True)) / (2 * h)
-        )
+        columns.append((windows.residuals(family, up, rows, speeds, smooth=True) - base) / h)
     h = 1e-6 * max(float(np.max(np.abs(speeds))), 1e-12)
-    own = windows.residuals(family, p, rows, speeds + h, smooth=True)
-    own = (own - windows.residuals(family, p, rows, speeds - h, smooth=True)) / (2 * h)
+    own = (windows.residuals(family, p, rows, speeds + h, smooth=True) - base) / h
     g, n = own.shape
     jac = np.zeros((g, n, p.size + g))
     jac[:, :, : p.size] = np.stack(columns, axis=-1)
