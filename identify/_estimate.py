@@ -28,6 +28,7 @@ from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._loop import LoopEvidence, loop_evidence
+from ._method_choice import check_time_unit, choose_method
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 from ._tolerance import Tolerance
 
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
 
     from ._controller import Controller
     from ._idim_iv import IvResult
-    from ._tsp import SignalMatch, TspResult
+    from ._tsp import TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
 #: The inverse model's estimators: ``auto`` takes instrumental variables (``iv``) for a
@@ -166,11 +167,11 @@ def identify_axis(
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
-        _check_time_unit(log, excitation)
+        check_time_unit(log, excitation)
         return _closed_loop_axis(
             log, excitation, k=k, friction=fitted, family=family, units=units, model=model
         )
-    chosen, reason, match = _choose(method, log, excitation)
+    chosen, reason, match = choose_method(method, log, excitation)
     if chosen == "idim" and model == "two-mass":
         raise _no_two_mass(log, reason)
     choice = evidence = iv_fallback = None
@@ -645,57 +646,6 @@ def identify_logs(
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
         axes = tuple(pool.map(one, logs, per_axis, laws))
     return IdentifiedModel(axes=axes)
-
-
-def _choose(
-    method: str, log: AxisLog, excitation: ExcitationSignal | None
-) -> tuple[str, str, SignalMatch | None]:
-    """The estimator to run, why, and where the excitation sits in the log."""
-    if method == "idim":
-        return "idim", "requested with method='idim'", None
-    if excitation is None:
-        if method == "sigcomp":
-            raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
-        return "idim", "no excitation signal (signal.json) given: the inverse model (IDIM)", None
-    # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
-    from ._tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
-
-    _check_time_unit(log, excitation)
-    match = match_signal(log.u, excitation)
-    problem = None
-    if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
-        problem = f"log at {log.fs_hz:g} Hz, excitation at {excitation.fs_hz:g} Hz"
-    elif not match.fits:
-        problem = (
-            f"log holds {log.n_samples - match.start} samples from the signal start, "
-            f"the excitation needs {excitation.total_samples}"
-        )
-    elif match.correlation < MATCH_CORRELATION:
-        problem = f"recorded input correlates {match.correlation:.3f} with the excitation"
-    if problem is None:
-        mode = "ideal inverse filter" if match.input_error <= INPUT_TOLERANCE else "measured input"
-        why = "requested with method='sigcomp'" if method == "sigcomp" else "excitation known"
-        return "sigcomp", f"{why}: {excitation.kind} found at sample {match.start} ({mode})", match
-    if method == "sigcomp":
-        raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
-    return "idim", f"excitation given but unusable ({problem}): the inverse model (IDIM)", None
-
-
-#: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.
-TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
-
-
-def _check_time_unit(log: AxisLog, excitation: Any) -> None:
-    """A log sampled 1000 or 10^6 times faster or slower than its excitation (a test signal
-    or a reciprocating protocol: anything with ``fs_hz``) was played has its time column in
-    another unit: refuse it rather than fit wrong parameters."""
-    ratio = log.fs_hz / excitation.fs_hz
-    if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
-        raise DataError(
-            f"axis {log.name!r}: the log's sampling rate {log.fs_hz:g} Hz is {ratio:g} times "
-            f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
-            f"than --time-unit says (s, ms or us)"
-        )
 
 
 def _lowest_data_cutoff_hz(log: AxisLog) -> float:
