@@ -585,12 +585,14 @@ def _friction_option(family: str, no_friction: bool) -> str:
 )
 @click.option(
     "--estimator",
-    type=click.Choice(["auto", "iv", "ls"]),
+    type=click.Choice(["auto", "iv", "ls", "output-error"]),
     default="auto",
     show_default=True,
     help="IDIM: iv (instrumental variables, consistent in closed loop; needs --reference-col; "
     "friction none, coulomb or asymmetric, stribeck falls back to ls) or ls (least squares); "
-    "auto takes iv for a closed loop with its reference.",
+    "auto takes iv for a closed loop with its reference; output-error: auto's estimate refined "
+    "by output error (multiple shooting), taken when it predicts held-out blocks of the log "
+    "better (position logs only).",
 )
 @click.option(
     "--loop",

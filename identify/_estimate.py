@@ -42,8 +42,9 @@ if TYPE_CHECKING:
 
 METHODS = ("auto", "sigcomp", "idim")
 #: The inverse model's estimators: ``auto`` takes instrumental variables (``iv``) for a
-#: closed-loop position log with its reference, least squares (``ls``) otherwise.
-ESTIMATORS = ("auto", "iv", "ls")
+#: closed-loop position log with its reference, least squares (``ls``) otherwise;
+#: ``output-error`` refines ``auto``'s estimate by output error (:mod:`._refinement`).
+ESTIMATORS = ("auto", "iv", "ls", "output-error")
 #: Axis models (:mod:`smcid.identify._rigidity`).
 MODELS = ("auto", "rigid", "two-mass")
 
@@ -105,8 +106,12 @@ def identify_axis(
     estimator : str
         The inverse model's estimator: ``"auto"`` (instrumental variables for a closed-loop
         position log whose reference is logged, ``log.reference``; least squares otherwise),
-        ``"iv"`` (:func:`smcid.identify._idim_iv.identify_idim_iv`; needs the reference) or
-        ``"ls"``. Recorded in the model (``estimator``).
+        ``"iv"`` (:func:`smcid.identify._idim_iv.identify_idim_iv`; needs the reference),
+        ``"ls"``, or ``"output-error"``: ``"auto"``'s estimate refined by output error on a
+        position log, taken when it predicts held-out blocks of the log better
+        (:func:`smcid.identify._refinement.refine`; an axis it cannot refine keeps its
+        estimate with a warning). Recorded in the model (``estimator``: ``"output-error"``
+        when the refinement is taken).
     controller : Controller, optional
         The loop's controller (:mod:`smcid.identify._controller`): the IV's instruments come
         from the model simulated in that loop; without it, from the reference itself.
@@ -140,8 +145,8 @@ def identify_axis(
     Notes
     -----
     Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
-    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI); by default, one
-    failed near zero velocity is refined (:func:`smcid.identify._refinement.refine_doubtful`).
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI); one failed near
+    zero velocity on a position log names ``estimator="output-error"`` as a remedy to try.
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
@@ -168,9 +173,10 @@ def identify_axis(
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
         check_time_unit(log, excitation)
-        return _closed_loop_axis(
+        axis = _closed_loop_axis(
             log, excitation, k=k, friction=fitted, family=family, units=units, model=model
         )
+        return _refined(log, axis, estimator, tolerance)
     chosen, reason, match = choose_method(method, log, excitation)
     if chosen == "idim" and model == "two-mass":
         raise _no_two_mass(log, reason)
@@ -198,7 +204,8 @@ def identify_axis(
         evidence = loop_evidence(
             log, loop, reference_given=log.reference is not None or controller is not None
         )
-        which, why = _estimator(estimator, evidence, log, controller)
+        start = "auto" if estimator == "output-error" else estimator
+        which, why = _estimator(start, evidence, log, controller)
         if cutoff_hz is None:
             choice = choose_cutoff(
                 log.y,
@@ -299,11 +306,18 @@ def identify_axis(
         flexible=None if step is None else step.flexible,
         friction=friction_block,
     )
-    if estimator != "auto" or family != "auto":  # the user chose the model and the fit
-        return axis
-    from ._refinement import refine_doubtful
+    return _refined(log, axis, estimator, tolerance)
 
-    return refine_doubtful(log, axis, tolerance=tolerance)
+
+def _refined(
+    log: AxisLog, axis: AxisModel, estimator: str, tolerance: Tolerance | None
+) -> AxisModel:
+    """``axis``, refined by output error when ``estimator`` asks for it."""
+    if estimator != "output-error":
+        return axis
+    from ._refinement import refine
+
+    return refine(log, axis, tolerance=tolerance)
 
 
 def _missing_excitation(log: AxisLog) -> str | None:

@@ -11,7 +11,7 @@ import pytest
 from smcid._common.errors import DataError
 from smcid.identify import IdentifiedModel, identify_axis, load_model, quality_failures
 from smcid.identify._output_error import MIN_GAIN, refine_output_error
-from smcid.identify._refinement import refine_doubtful
+from smcid.identify._refinement import refine
 
 COULOMB = ("J", "Fv_pos", "Fc_pos", "offset")
 
@@ -99,48 +99,105 @@ def _doubtful(model):
     )
 
 
-def test_identify_carries_the_refinement_it_takes(clean, tmp_path):
+def test_the_opt_in_refines_the_noisy_log_and_takes_only_what_predicts_better(disturbed):
+    """On the 10 dB log the refinement recovers J (IDIM-LS's is biased by the loop), but the
+    unmodelled disturbance leaves its held-out prediction no significantly better: the taking
+    rule keeps the IDIM estimate and the record carries both."""
+    log, start, truth = disturbed
+    model = identify_axis(log, gain=1.0, friction="coulomb", estimator="output-error")
+    record = model.diagnostics["output_error"]
+    assert abs(record["parameters"]["J"] / truth["J"] - 1) < 0.03 < abs(start.J / truth["J"] - 1)
+    significant = record["cv_gain"] > MIN_GAIN and record["cv_t"] > record["cv_critical_t"]
+    assert record["taken"] is significant and (model.estimator == "output-error") is significant
+    if not significant:
+        assert model.parameters == start.parameters
+        assert any(w.startswith("output-error refinement not taken") for w in model.warnings)
+
+
+def test_the_opt_in_carries_the_refinement_it_takes(clean, tmp_path):
+    """A start that misses the friction balance (B 10 % low, Fc 10 % high) is refined and
+    taken; model.json carries it."""
     log, model, truth = clean
     off = dataclasses.replace(
         model,
         parameters=dataclasses.replace(model.parameters, B=0.9 * model.B, Fc=1.1 * model.Fc),
         friction=None,
     )
-    refined = refine_doubtful(log, _doubtful(off))
-    assert refined.estimator == "output-error"
+    refined = refine(log, off)
+    assert refined.estimator == "output-error" and refined.diagnostics["output_error"]["taken"]
     assert refined.B == pytest.approx(truth["Fv_pos"], rel=0.02)
-    sensitivity = refined.diagnostics["sensitivity"]
-    assert sensitivity["failed"] is False and sensitivity["start_failed"] is True
-    assert not [f for f in quality_failures(refined) if "sensitivity" in f]
-    assert any("output-error refinement" in w for w in refined.warnings)
+    assert not refined.diagnostics["sensitivity"].get("start_failed")
     path = tmp_path / "model.json"
     path.write_text(json.dumps(IdentifiedModel(axes=(refined,)).to_dict()))
     loaded = load_model(path).axes[0]
     assert loaded.estimator == "output-error" and loaded.diagnostics["output_error"]["taken"]
 
 
-def test_identify_keeps_the_start_the_refinement_does_not_beat(clean):
+def test_the_opt_in_keeps_the_estimate_the_refinement_does_not_beat(clean):
     log, model, _ = clean
-    kept = refine_doubtful(log, _doubtful(model))
-    assert kept.parameters == model.parameters and kept.estimator == model.estimator
-    assert kept.diagnostics["sensitivity"]["failed"] is True
+    kept = identify_axis(log, gain=1.0, friction="coulomb", estimator="output-error")
+    assert kept.parameters == model.parameters and kept.estimator == model.estimator == "ls"
     assert kept.diagnostics["output_error"]["taken"] is False
     assert any(w.startswith("output-error refinement not taken") for w in kept.warnings)
 
 
-def test_identify_refines_only_a_doubtful_position_estimate(clean):
+def test_the_default_path_never_refines(clean):
     log, model, _ = clean
-    assert refine_doubtful(log, model) is model  # its sensitivity check passed
-    doubtful = _doubtful(model)
-    velocity = dataclasses.replace(log, output_kind="velocity")
-    assert refine_doubtful(velocity, doubtful) is doubtful
-    stuck = {**doubtful.diagnostics, "rest_check": {"failed": True}}
-    assert (
-        refine_doubtful(log, dataclasses.replace(doubtful, diagnostics=stuck)).diagnostics is stuck
+    assert "output_error" not in model.diagnostics
+    assert "output_error" not in identify_axis(log, gain=1.0).diagnostics
+    assert not any("output-error" in w for w in model.warnings)
+
+
+def test_a_taken_refinement_supersedes_a_failed_sensitivity_check(clean):
+    log, model, truth = clean
+    off = dataclasses.replace(
+        model,
+        parameters=dataclasses.replace(model.parameters, B=0.9 * model.B, Fc=1.1 * model.Fc),
+        friction=None,
     )
+    refined = refine(log, _doubtful(off))
+    assert refined.estimator == "output-error"
+    assert refined.B == pytest.approx(truth["Fv_pos"], rel=0.02)
+    sensitivity = refined.diagnostics["sensitivity"]
+    assert sensitivity["failed"] is False and sensitivity["start_failed"] is True
+    assert not [f for f in quality_failures(refined) if "sensitivity" in f]
+    assert any(w.startswith("the IDIM estimate's sensitivity failure") for w in refined.warnings)
+
+
+@pytest.mark.parametrize(
+    ("change", "why"),
+    [
+        ("velocity", "simulates the position, and this is a velocity log"),
+        ("rest", "the axis failed the rest check"),
+        ("stribeck", "fits the friction families none, coulomb, asymmetric, not 'stribeck'"),
+        ("sigcomp", "starts from an inverse-model (IDIM) estimate"),
+    ],
+)
+def test_an_axis_it_cannot_refine_keeps_its_estimate_and_says_why(clean, change, why):
+    log, model, _ = clean
+    if change == "velocity":
+        log = dataclasses.replace(log, output_kind="velocity")
+    elif change == "rest":
+        model = dataclasses.replace(
+            model, diagnostics={**model.diagnostics, "rest_check": {"failed": True}}
+        )
+    elif change == "stribeck":
+        model = dataclasses.replace(model, friction={**model.friction, "family": "stribeck"})
+    else:
+        model = dataclasses.replace(model, method="sigcomp")
+    kept = refine(log, model)
+    assert kept.parameters == model.parameters and "output_error" not in kept.diagnostics
+    assert kept.warnings[-1].startswith("estimator='output-error' kept the ")
+    assert why in kept.warnings[-1]
+
+
+def test_a_log_too_short_to_refine_says_why(clean):
+    log, model, _ = clean
     short = dataclasses.replace(log, u=log.u[:120], y=log.y[:120])
-    record = refine_doubtful(short, doubtful).diagnostics["output_error"]
+    kept = refine(short, model)
+    record = kept.diagnostics["output_error"]
     assert record["taken"] is False and record["reason"].startswith("not tried: axis")
+    assert kept.warnings[-1].startswith("estimator='output-error' kept the IDIM estimate: axis")
 
 
 def test_the_refined_families_are_the_fitted_ones():
