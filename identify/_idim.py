@@ -489,6 +489,7 @@ def identify_idim(
     if rows is not None and threshold > 0:
         samples_share = rows.samples_share
         rows_share = excluded / max(int(candidates.sum()), 1)
+    position = log.output_kind == "position"
     warnings = (
         *notes,
         *family_notes,
@@ -499,7 +500,7 @@ def identify_idim(
             one_sign=int(np.sign(rows.coulomb[0])) if one_sign else 0,
         ),
         *_family_warnings(family),
-        *(() if checked is None else checked.warnings(log.name)),
+        *(() if checked is None else checked.warnings(log.name, position=position)),
         *delay_warnings(delay, delay_check),
     )
     return IdimResult(
@@ -516,7 +517,9 @@ def identify_idim(
         fit_percent=fit.fit_percent,
         asymmetric=asym,
         warnings=warnings,
-        sensitivity=None if checked is None else checked.to_dict(_stderrs(parameters)),
+        sensitivity=(
+            None if checked is None else checked.to_dict(_stderrs(parameters), position=position)
+        ),
         near_zero_share=None if rows is None else rows.reach_share,
         friction_negligible=negligible,
         rest=rest,

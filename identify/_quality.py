@@ -150,11 +150,15 @@ def _sensitivity_failure(sensitivity: dict) -> str:
         for f in sensitivity.get("failures") or []
         if (share := (sensitivity.get("tolerance") or {}).get(f["name"])) and f["limit"] > 0
     ]
+    remedy = f": {sensitivity['remedy']}" if sensitivity.get("remedy") else ""
     if moves:
-        return f"sensitivity check failed ({causes}: {'; '.join(moves)})"
+        return f"sensitivity check failed ({causes}: {'; '.join(moves)}){remedy}"
     # A model.json written before the check's tolerance existed.
     worst = ", ".join(f"{k} {v:.1f}" for k, v in (sensitivity.get("moved_sigmas") or {}).items())
-    return f"sensitivity check failed ({causes}: estimates moved by up to {worst} standard errors)"
+    return (
+        f"sensitivity check failed ({causes}: estimates moved by up to {worst} standard "
+        f"errors){remedy}"
+    )
 
 
 def _rest_failure(rest: dict) -> str:

@@ -65,10 +65,15 @@ def refine(log: AxisLog, model: AxisModel, *, tolerance: Tolerance | None = None
         note = f"estimator='output-error' kept the IDIM estimate: {exc}"
         return dataclasses.replace(model, diagnostics=diagnostics, warnings=(*model.warnings, note))
     refined = fit.apply(model)
+    diagnostics = dict(refined.diagnostics)
+    if "remedy" in sensitivity:  # it was tried
+        sensitivity = {k: v for k, v in sensitivity.items() if k != "remedy"}
+        diagnostics["sensitivity"] = sensitivity
     if not fit.taken:
         note = f"output-error refinement {fit.reason}"
-        return dataclasses.replace(refined, warnings=(*refined.warnings, note))
-    diagnostics = dict(refined.diagnostics)
+        return dataclasses.replace(
+            refined, diagnostics=diagnostics, warnings=(*refined.warnings, note)
+        )
     start_failed = bool(sensitivity.get("failed"))
     if sensitivity:
         diagnostics["sensitivity"] = {

@@ -106,6 +106,15 @@ CAUSES = {
 }
 
 
+#: The remedy to try for a failure near zero velocity on a position log, besides another
+#: excitation: the output-error refinement, whose simulation of the position carries the
+#: stops that Fc sign(q') misses (docs/identification.md, "Output-error refinement").
+OUTPUT_ERROR_REMEDY = (
+    "on a position log, try the output-error refinement (--estimator output-error), whose "
+    "simulation carries the stops"
+)
+
+
 @dataclass(frozen=True, eq=False)
 class BandFit:
     """A fit on the decimated rows after one more low-pass at ``ratio`` of the first band."""
@@ -232,15 +241,20 @@ class Sensitivity:
         than its tolerance."""
         return bool(self.causes)
 
-    def warnings(self, axis: str) -> list[str]:
-        """One warning per cause, naming the moves that failed with their figures."""
+    def warnings(self, axis: str, *, position: bool = False) -> list[str]:
+        """One warning per cause, naming the moves that failed with their figures; on a
+        position log (``position``), a failure near zero velocity names
+        :data:`OUTPUT_ERROR_REMEDY`."""
         out = []
         for cause in self.causes:
             moves = "; ".join(f.describe() for f in self.failures if f.kind == cause)
             why = f"sensitivity check failed ({moves})" if moves else "sensitivity check failed"
+            advice = CAUSES[cause]
+            if position and cause == "zero_velocity":
+                advice = f"{advice}; {OUTPUT_ERROR_REMEDY}"
             out.append(
-                f"{why}: {CAUSES[cause]}; the model-error term in diagnostics.sensitivity "
-                f"widens the interval"
+                f"{why}: {advice}; the model-error term in diagnostics.sensitivity widens the "
+                f"interval"
             )
         return out
 
@@ -251,9 +265,13 @@ class Sensitivity:
             for name, error in stderr.items()
         }
 
-    def to_dict(self, stderr: dict[str, float | None]) -> dict[str, Any]:
-        """JSON-safe figures for model.json ``diagnostics.sensitivity``."""
+    def to_dict(self, stderr: dict[str, float | None], *, position: bool = False) -> dict[str, Any]:
+        """JSON-safe figures for model.json ``diagnostics.sensitivity``; on a position log
+        (``position``), a failure near zero velocity carries :data:`OUTPUT_ERROR_REMEDY` as
+        ``remedy``."""
+        remedy = position and "zero_velocity" in self.causes
         return {
+            **({"remedy": OUTPUT_ERROR_REMEDY} if remedy else {}),
             "failed": self.failed,
             "causes": list(self.causes),
             "max_move_sigmas": MAX_MOVE_SIGMAS,

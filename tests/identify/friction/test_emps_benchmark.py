@@ -81,7 +81,6 @@ def defaults():
     return _identify()
 
 
-@pytest.mark.slow  # the defaults' run refines by output error (about 10 s)
 def test_the_defaults_choose_the_asymmetric_family_by_cross_validation(defaults):
     _, axis = defaults
     block = axis["friction"]
@@ -113,7 +112,6 @@ def _simulation_rmse(model_json, tmp_path):
     return json.loads(res.stdout)["axes"][0]["simulation_rmse"]
 
 
-@pytest.mark.slow
 def test_the_defaults_meet_the_target_or_exit_3_for_material_reasons(defaults, tmp_path):
     """Identification run -> validation run with the defaults: exit 0 only with the target met;
     an exit 3 only for moves that are material by the check's own rule."""
@@ -127,10 +125,21 @@ def test_the_defaults_meet_the_target_or_exit_3_for_material_reasons(defaults, t
         for failure in sensitivity["failures"]:
             assert abs(failure["move"]) > failure["limit"], failure
             assert failure["sigmas"] > sensitivity["max_move_sigmas"], failure
-    # The output-error refinement was tried (the IDIM check failed near zero velocity) and its
-    # record carries both candidates' scores on the log.
-    record = axis["diagnostics"]["output_error"]
-    assert record["rmse"] > 0 and record["start_rmse"] > 0 and record["cv_t"] is not None
-    assert (axis.get("estimator") == "output-error") == record["taken"]
+    # The defaults run no output-error refinement; a failure near zero velocity names it.
+    assert "output_error" not in axis["diagnostics"] and axis["estimator"] == "ls"
+    if "zero_velocity" in sensitivity["causes"]:
+        assert "--estimator output-error" in res.stderr
     parameters = [k for k in axis["friction"]["parameters"] if not k.endswith("_stderr")]
     assert 1 + len(parameters) <= 8
+
+
+@pytest.mark.slow  # the refinement simulates the log many times (about 6 s of CPU)
+def test_the_output_error_opt_in_is_taken_only_where_it_predicts_better(tmp_path):
+    res, axis = _identify("--estimator", "output-error")
+    record = axis["diagnostics"]["output_error"]
+    assert record["rmse"] > 0 and record["start_rmse"] > 0 and record["cv_t"] is not None
+    assert (axis["estimator"] == "output-error") == record["taken"]
+    if res.exit_code == 0:
+        assert _simulation_rmse(res.stdout, tmp_path) <= TARGET_RMSE_M
+    else:
+        assert "remedy" not in axis["diagnostics"]["sensitivity"]  # it was tried

@@ -205,3 +205,21 @@ def test_the_refined_families_are_the_fitted_ones():
     from smcid.identify._refinement import FAMILIES
 
     assert tuple(PARAMETERS) == FAMILIES
+
+
+@pytest.mark.parametrize("position", [True, False])
+def test_a_failure_near_zero_velocity_names_the_refinement_on_a_position_log(clean, position):
+    from smcid.identify._sensitivity import OUTPUT_ERROR_REMEDY, Sensitivity
+
+    check = Sensitivity(refits=(), moved_sigmas={}, model_error={}, causes=("zero_velocity",))
+    (warning,) = check.warnings("axis1", position=position)
+    assert ("--estimator output-error" in warning) is position
+    record = check.to_dict({}, position=position)
+    assert record.get("remedy") == (OUTPUT_ERROR_REMEDY if position else None)
+    model = clean[1]
+    failed = dataclasses.replace(model, diagnostics={**model.diagnostics, "sensitivity": record})
+    (failure,) = [f for f in quality_failures(failed) if "sensitivity" in f]
+    assert failure.endswith(f"): {OUTPUT_ERROR_REMEDY}") is position
+    other = Sensitivity(refits=(), moved_sigmas={}, model_error={}, causes=("band",))
+    assert "remedy" not in other.to_dict({}, position=True)
+    assert "output-error" not in other.warnings("axis1", position=True)[0]
