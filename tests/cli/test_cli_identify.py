@@ -255,6 +255,20 @@ def test_method_idim_ignores_the_sidecar(tsp_dir):
     assert json.loads(res.stdout)["axes"][0]["method"] == "idim"
 
 
+def test_the_output_error_estimator_on_a_velocity_log_keeps_idim_with_a_warning(tsp_dir):
+    args = ("--output-kind", "velocity", "--method", "idim", "--no-friction")
+    res = _identify(tsp_dir / "log.csv", *args, "--estimator", "output-error", output="v")
+    assert res.exit_code == 0, res.stderr
+    axis = json.loads(res.stdout)["axes"][0]
+    assert axis["estimator"] == "ls" and "output_error" not in axis["diagnostics"]
+    assert (
+        "estimator='output-error' kept the idim estimate: the output-error refinement "
+        "simulates the position, and this is a velocity log"
+    ) in res.stderr
+    plain = json.loads(_identify(tsp_dir / "log.csv", *args, output="v").stdout)["axes"][0]
+    assert axis["J"] == plain["J"] and axis["B"] == plain["B"]
+
+
 def test_sigcomp_without_excitation_is_an_error(good_csv, tmp_path):
     res = _identify(good_csv, "--method", "sigcomp", "-o", tmp_path / "m.json")
     assert res.exit_code == 1
