@@ -28,6 +28,7 @@ from ._friction_families import friction_family
 from ._idim import IdimResult, identify_idim, lowest_cutoff_hz
 from ._logs import AxisLog
 from ._loop import LoopEvidence, loop_evidence
+from ._method_choice import check_time_unit, choose_method
 from ._model import GAIN_RANGE, AxisModel, IdentifiedModel, parameter_units
 from ._tolerance import Tolerance
 
@@ -37,12 +38,13 @@ if TYPE_CHECKING:
 
     from ._controller import Controller
     from ._idim_iv import IvResult
-    from ._tsp import SignalMatch, TspResult
+    from ._tsp import TspResult
 
 METHODS = ("auto", "sigcomp", "idim")
 #: The inverse model's estimators: ``auto`` takes instrumental variables (``iv``) for a
-#: closed-loop position log with its reference, least squares (``ls``) otherwise.
-ESTIMATORS = ("auto", "iv", "ls")
+#: closed-loop position log with its reference, least squares (``ls``) otherwise;
+#: ``output-error`` refines ``auto``'s estimate by output error (:mod:`._refinement`).
+ESTIMATORS = ("auto", "iv", "ls", "output-error")
 #: Axis models (:mod:`smcid.identify._rigidity`).
 MODELS = ("auto", "rigid", "two-mass")
 
@@ -104,8 +106,12 @@ def identify_axis(
     estimator : str
         The inverse model's estimator: ``"auto"`` (instrumental variables for a closed-loop
         position log whose reference is logged, ``log.reference``; least squares otherwise),
-        ``"iv"`` (:func:`smcid.identify._idim_iv.identify_idim_iv`; needs the reference) or
-        ``"ls"``. Recorded in the model (``estimator``).
+        ``"iv"`` (:func:`smcid.identify._idim_iv.identify_idim_iv`; needs the reference),
+        ``"ls"``, or ``"output-error"``: ``"auto"``'s estimate refined by output error on a
+        position log, taken when it predicts held-out blocks of the log better
+        (:func:`smcid.identify._refinement.refine`; an axis it cannot refine keeps its
+        estimate with a warning). Recorded in the model (``estimator``: ``"output-error"``
+        when the refinement is taken).
     controller : Controller, optional
         The loop's controller (:mod:`smcid.identify._controller`): the IV's instruments come
         from the model simulated in that loop; without it, from the reference itself.
@@ -139,7 +145,8 @@ def identify_axis(
     Notes
     -----
     Every IDIM fit is checked by refits (:func:`smcid.identify.check_sensitivity`): a failed
-    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI).
+    check adds warnings and ``diagnostics.sensitivity`` (exit 3 in the CLI); one failed near
+    zero velocity on a position log names ``estimator="output-error"`` as a remedy to try.
     """
     if method not in METHODS:
         raise DataError(f"method={method!r} must be one of {', '.join(METHODS)}")
@@ -165,11 +172,12 @@ def identify_axis(
     k = 1.0 if gain is None else float(gain)
     units = parameter_units(linear=log.linear, input_unit=log.input_unit, physical=gain is not None)
     if _is_protocol(excitation) and method != "idim":
-        _check_time_unit(log, excitation)
-        return _closed_loop_axis(
+        check_time_unit(log, excitation)
+        axis = _closed_loop_axis(
             log, excitation, k=k, friction=fitted, family=family, units=units, model=model
         )
-    chosen, reason, match = _choose(method, log, excitation)
+        return _refined(log, axis, estimator, tolerance)
+    chosen, reason, match = choose_method(method, log, excitation)
     if chosen == "idim" and model == "two-mass":
         raise _no_two_mass(log, reason)
     choice = evidence = iv_fallback = None
@@ -196,7 +204,8 @@ def identify_axis(
         evidence = loop_evidence(
             log, loop, reference_given=log.reference is not None or controller is not None
         )
-        which, why = _estimator(estimator, evidence, log, controller)
+        start = "auto" if estimator == "output-error" else estimator
+        which, why = _estimator(start, evidence, log, controller)
         if cutoff_hz is None:
             choice = choose_cutoff(
                 log.y,
@@ -278,7 +287,7 @@ def identify_axis(
         warnings, diagnostics = _with_rest_check(
             log, result, k=k, friction=fitted, warnings=warnings, diagnostics=diagnostics
         )
-    return AxisModel(
+    axis = AxisModel(
         name=log.name,
         method=chosen,
         k=k,
@@ -297,6 +306,18 @@ def identify_axis(
         flexible=None if step is None else step.flexible,
         friction=friction_block,
     )
+    return _refined(log, axis, estimator, tolerance)
+
+
+def _refined(
+    log: AxisLog, axis: AxisModel, estimator: str, tolerance: Tolerance | None
+) -> AxisModel:
+    """``axis``, refined by output error when ``estimator`` asks for it."""
+    if estimator != "output-error":
+        return axis
+    from ._refinement import refine
+
+    return refine(log, axis, tolerance=tolerance)
 
 
 def _missing_excitation(log: AxisLog) -> str | None:
@@ -639,57 +660,6 @@ def identify_logs(
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(workers) as pool:
         axes = tuple(pool.map(one, logs, per_axis, laws))
     return IdentifiedModel(axes=axes)
-
-
-def _choose(
-    method: str, log: AxisLog, excitation: ExcitationSignal | None
-) -> tuple[str, str, SignalMatch | None]:
-    """The estimator to run, why, and where the excitation sits in the log."""
-    if method == "idim":
-        return "idim", "requested with method='idim'", None
-    if excitation is None:
-        if method == "sigcomp":
-            raise DataError("method='sigcomp' needs the excitation signal (signal.json)")
-        return "idim", "no excitation signal (signal.json) given: the inverse model (IDIM)", None
-    # The compression path imports python-control (about 1 s); IDIM-only runs skip it.
-    from ._tsp import INPUT_TOLERANCE, MATCH_CORRELATION, match_signal
-
-    _check_time_unit(log, excitation)
-    match = match_signal(log.u, excitation)
-    problem = None
-    if abs(log.fs_hz - excitation.fs_hz) > 1e-6 * excitation.fs_hz:
-        problem = f"log at {log.fs_hz:g} Hz, excitation at {excitation.fs_hz:g} Hz"
-    elif not match.fits:
-        problem = (
-            f"log holds {log.n_samples - match.start} samples from the signal start, "
-            f"the excitation needs {excitation.total_samples}"
-        )
-    elif match.correlation < MATCH_CORRELATION:
-        problem = f"recorded input correlates {match.correlation:.3f} with the excitation"
-    if problem is None:
-        mode = "ideal inverse filter" if match.input_error <= INPUT_TOLERANCE else "measured input"
-        why = "requested with method='sigcomp'" if method == "sigcomp" else "excitation known"
-        return "sigcomp", f"{why}: {excitation.kind} found at sample {match.start} ({mode})", match
-    if method == "sigcomp":
-        raise DataError(f"axis {log.name!r}: method='sigcomp' impossible: {problem}")
-    return "idim", f"excitation given but unusable ({problem}): the inverse model (IDIM)", None
-
-
-#: Ratios of the log's rate to the excitation's that a time column in the wrong unit gives.
-TIME_UNIT_RATIOS = (1e-6, 1e-3, 1e3, 1e6)
-
-
-def _check_time_unit(log: AxisLog, excitation: Any) -> None:
-    """A log sampled 1000 or 10^6 times faster or slower than its excitation (a test signal
-    or a reciprocating protocol: anything with ``fs_hz``) was played has its time column in
-    another unit: refuse it rather than fit wrong parameters."""
-    ratio = log.fs_hz / excitation.fs_hz
-    if any(abs(ratio / r - 1.0) < 1e-3 for r in TIME_UNIT_RATIOS):
-        raise DataError(
-            f"axis {log.name!r}: the log's sampling rate {log.fs_hz:g} Hz is {ratio:g} times "
-            f"the excitation's {excitation.fs_hz:g} Hz: the time column is in another unit "
-            f"than --time-unit says (s, ms or us)"
-        )
 
 
 def _lowest_data_cutoff_hz(log: AxisLog) -> float:
