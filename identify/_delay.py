@@ -14,7 +14,8 @@ tau k u'(t)``, to first order in tau. The check fails, and names the remedy, whe
 significant (more than :data:`DELAY_SIGMAS` of its standard error), at least half a sample,
 the residual's main structure (it explains more than :data:`DELAY_EXPLAINED` of the residual
 variance), and material: with it, J or B would move by more than :data:`DELAY_TOLERANCE` of
-their value.
+their value. A half-sample shift, the wrong input timing, is below that floor: the
+input-timing check (:mod:`smcid.identify._timing`) compares the two conventions instead.
 """
 
 from __future__ import annotations

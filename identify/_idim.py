@@ -72,6 +72,7 @@ from ._sensitivity import (
     choose_band,
     ladder_fits,
 )
+from ._timing import TimingCheck, TimingEvidence, check_timing, timing_evidence
 from ._tolerance import Tolerance
 
 #: Half-length of the parallel (decimation) FIR filter, in periods of its cut-off.
@@ -152,6 +153,7 @@ class IdimResult(ParameterView):
     #: constant ``Fc + sign offset``, which may be negative); None when it reverses.
     velocity_sign: int | None = None
     delay_check: DelayCheck | None = None
+    timing_check: TimingCheck | None = None
     family: FamilyFit | None = None
     selection: Selection | None = None
     stribeck_search: dict[str, Any] | None = None
@@ -197,6 +199,8 @@ class IdimResult(ParameterView):
             out["velocity_sign"] = self.velocity_sign
         if self.delay_check is not None:
             out["delay_check"] = self.delay_check.to_dict()
+        if self.timing_check is not None:
+            out["timing_check"] = self.timing_check.to_dict()
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -228,6 +232,8 @@ class _Filters:
     derivative_taps: tuple[np.ndarray, np.ndarray]
     #: The FIR of the force column, k u averaged over the held sample and parallel-filtered.
     force_taps: np.ndarray
+    #: The drive gain (the force FIRs include it).
+    k: float
     bank: FilterBank
     #: Rows this close (samples) to either end of the log are dropped: the Butterworth
     #: transient (a few time constants) plus the FIR half-length.
@@ -375,8 +381,8 @@ def identify_idim(
         # The offset column is constant: the unit-gain filter leaves it unchanged away from
         # the dropped edges.
         regressor.append(np.ones(n_rows))
-    delay, target, fit, force, delay_check = _best_delay(
-        log, filters, regressor, grid, names, max_delay_samples
+    delay, target, fit, force, delay_check, timing = _best_delay(
+        log, filters, regressor, grid, names, max_delay_samples, input_timing
     )
     one_sign = rows is not None and rows.one_sign
     asym = None
@@ -485,6 +491,20 @@ def identify_idim(
             family, fit=fit, violations=physical_violations(family.family, fit)
         )
     parameters = _parameters(fit, rows)
+    timing_check = None
+    if timing is not None:
+        stderr = _stderrs(parameters)
+        timing_check = check_timing(
+            timing,
+            {"J": parameters.J, "B": parameters.B},
+            stderr if checked is None else checked.total_stderr(stderr),
+            tolerance,
+        )
+        if timing_check.supported != input_timing and delay_check is not None:
+            # A delay of half a sample is the other input timing's: the timing check names
+            # it, by its own materiality, with its remedy.
+            if timing_check.supported != "either" and delay_check.failed:
+                delay_check = dataclasses.replace(delay_check, failed=False)
     samples_share = rows_share = None
     if rows is not None and threshold > 0:
         samples_share = rows.samples_share
@@ -501,6 +521,7 @@ def identify_idim(
         *_family_warnings(family),
         *(() if checked is None else checked.warnings(log.name)),
         *delay_warnings(delay, delay_check),
+        *_timing_warnings(timing_check),
     )
     return IdimResult(
         parameters=parameters,
@@ -522,12 +543,24 @@ def identify_idim(
         rest=rest,
         velocity_sign=int(np.sign(rows.coulomb[0])) if one_sign else None,
         delay_check=delay_check,
+        timing_check=timing_check,
         family=None if one_sign else family,
         selection=None if outcome is None else outcome.selection,
         stribeck_search=None if outcome is None else outcome.search,
         zero_velocity_samples_share=samples_share,
         zero_velocity_rows_share=rows_share,
     )
+
+
+def _timing_warnings(check: TimingCheck | None) -> tuple[str, ...]:
+    """The input-timing check's warning: a failed check, or a material move the log cannot
+    decide (:mod:`smcid.identify._timing`)."""
+    if check is None:
+        return ()
+    if check.failed:
+        return (check.warning(),)
+    undecided = check.undecided_warning()
+    return () if undecided is None else (undecided,)
 
 
 def _exclusion_warnings(
@@ -645,6 +678,7 @@ def _design(
         first=first,
         derivative_taps=derivative_taps,
         force_taps=force_taps,
+        k=k,
         bank=FilterBank.for_filters(nd, overlap=half + 1 + delays + butterworth_tail(cutoff / fs)),
         edge=half + math.ceil(4.0 * fs / cutoff),
         main_lobe=math.ceil(2.0 * fs / parallel_hz),
@@ -697,11 +731,13 @@ def _best_delay(
     grid: np.ndarray | slice,
     names: list[str],
     delays: int,
-) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray, DelayCheck | None]:
+    input_timing: str,
+) -> tuple[int, np.ndarray, LeastSquaresFit, np.ndarray, DelayCheck | None, TimingEvidence | None]:
     """The input delay (samples, -delays..delays: :func:`smcid.identify._delay.search_delays`)
     whose force the regressor explains best, that force at the rows, its least-squares fit,
     that force at every grid row, and (no delay searched) the check for one
-    (:func:`smcid.identify._delay.check_delay`).
+    (:func:`smcid.identify._delay.check_delay`) and the other input timing's residual
+    comparison (:func:`smcid.identify._timing.timing_evidence`).
 
     All the delayed forces come from one pass over u. The force goes through the output's
     zero-phase Butterworth too, so that the linear model holds exactly: the Butterworth bends
@@ -717,15 +753,24 @@ def _best_delay(
     if delays == 0:
         derivative_taps = np.convolve(filters.force_taps, filters.first)
         force_filters.append((smoothing * bank.fir_response(derivative_taps, half), nd))
+        # The other input timing's force (both force FIRs share their centre tap).
+        other_taps = filters.k * (
+            np.convolve(filters.taps, [0.5, 0.5]) if input_timing == "sample" else filters.taps
+        )
+        force_filters.append((smoothing * bank.fir_response(other_taps, half - 1), nd))
     forces = bank.filter(log.u, force_filters)
+    other = forces.pop() if delays == 0 else None
     derivative = forces.pop() if delays == 0 else None
     delay, target, fit, force = search_delays(
         log, list(zip(shifts, forces, strict=True)), regressor, grid, names
     )
-    check = None
-    if derivative is not None:
+    check = timing = None
+    if derivative is not None and other is not None:
         check = check_delay(log, derivative[grid], regressor, target, names, fit)
-    return delay, target, fit, force, check
+        timing = timing_evidence(
+            input_timing, regressor, target, other[grid], names, fit, check.delay_samples, log.name
+        )
+    return delay, target, fit, force, check, timing
 
 
 def _coulomb_at_every_row(velocity: np.ndarray, keep: np.ndarray, filters: _Filters) -> np.ndarray:

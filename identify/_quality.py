@@ -122,6 +122,18 @@ def quality_failures(
             f"axis {axis.name!r}: the fit points to {what} of {abs(lag):.1f} samples, which "
             f"moves {moved} (give --max-delay-samples {max(round(abs(lag)), 1)})"
         )
+    timing = (axis.diagnostics or {}).get("timing_check") or {}
+    if timing.get("failed"):
+        moved = ", ".join(
+            f"{k} {100 * v:+.1f} % ({timing['move_sigmas'].get(k) or float('nan'):.1f} total "
+            f"standard errors)"
+            for k, v in timing["moves"].items()
+        )
+        failures.append(
+            f"axis {axis.name!r}: the log supports --input-timing {timing['supported']}, not "
+            f"{timing['used']} (z = {timing['z']:.1f}), which moves {moved} (give "
+            f"--input-timing {timing['supported']})"
+        )
     for doubt in (axis.diagnostics or {}).get("log_doubts") or ():
         failures.append(f"axis {axis.name!r}: {doubt}")
     rest = (axis.diagnostics or {}).get("rest_check") or {}

@@ -153,7 +153,7 @@ def test_model_json_keys_are_documented(written):
     assert _missing("model.json", blocks) == []
     # The IDIM diagnostics the reference lists one by one (a method's own extras aside).
     diagnostics = axis["diagnostics"]
-    checks = [k for k in ("sensitivity", "cutoff_choice", "delay_check", "rest_check")]
+    checks = ("sensitivity", "cutoff_choice", "delay_check", "timing_check", "rest_check")
     listed = {*diagnostics, *(key for check in checks for key in diagnostics[check])}
     assert _missing("model.json", listed) == []
 
