@@ -121,7 +121,10 @@ def friction_rows(
     def near_zero(level: float, stops_out: list | None = None) -> np.ndarray:
         return near_zero_rows(velocity, level, cell, nd, stop_width=main_lobe, stops_out=stops_out)
 
-    slow = near_zero(threshold) if threshold > 0 else np.zeros_like(keep)
+    stops: list = []
+    # The refits' exclusion at the same threshold is this one (with its stops).
+    slow = near_zero(threshold, stops if sensitivity else None) if threshold > 0 else None
+    slow = np.zeros_like(keep) if slow is None else slow
     candidates = keep
     excluded = int(np.count_nonzero(keep & slow))
     samples_share = 0.0
@@ -150,12 +153,11 @@ def friction_rows(
         # How much of the log is near zero velocity says why rows are missing.
         near_zero_share = samples_share
     check_slow = check_wide = None
-    stops: list = []
     if sensitivity:
         # The refits change the exclusion: where the fit used every row they need the rows
         # at the default threshold; where it dropped some, those at a wider threshold (also
         # after a fallback to every row, which the fallback's own check may undo).
-        check_slow = near_zero(threshold if threshold > 0 else default, stops)
+        check_slow = slow if threshold > 0 else near_zero(default, stops)
         if threshold > 0:
             check_wide = near_zero(WIDER_THRESHOLD * threshold)
     keep = candidates if fallback else keep & ~slow
@@ -263,10 +265,13 @@ def near_zero_rows(
         starts, ends = np.flatnonzero(edges)[::2], np.flatnonzero(edges)[1::2]
         long = ends - starts > nd
         if np.any(long):
+            # The runs are disjoint (a False sample between two), so the running sum of
+            # their +1/-1 edges is 0 or 1: int8 holds it, and the sum stays in int8 (an int64
+            # accumulator over the full rate costs some 50 times more).
             marks = np.zeros(near.size + 1, dtype=np.int8)
-            np.add.at(marks, starts[long], 1)
-            np.add.at(marks, ends[long], -1)
-            resting = np.cumsum(marks[:-1], dtype=np.int64) > 0
+            marks[starts[long]] = 1
+            marks[ends[long]] = -1
+            resting = np.cumsum(marks[:-1], dtype=np.int8).view(bool)
             rows |= _rows_near(resting, stop_width, nd)
             if stops_out is not None:
                 stops_out.append(_rows_near(resting, half_width, nd))

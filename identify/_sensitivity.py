@@ -343,8 +343,7 @@ def band_fit(
         corner = ratio * rows.band_hz / rows.grid_hz
         half = math.ceil(FIR_PERIODS / corner)
         taps = lowpass_taps(2 * half + 1, corner)
-        columns = [None if c is None else _smoothed(c, taps) for c in columns]
-        force = _smoothed(force, taps)
+        *columns, force = _smoothed(rows, taps)
         # The narrower filter reaches ``half`` rows further from the edges and, where rows
         # near zero velocity are dropped, its main lobe further from each stop (the rows of
         # a mere reversal are dropped as the fit drops them). On a log of one direction the
@@ -674,14 +673,22 @@ def check_sensitivity(
     return dataclasses.replace(summary, friction_negligible=negligible)
 
 
-def _smoothed(column: np.ndarray, taps: np.ndarray) -> np.ndarray:
-    """``column`` through the centred FIR ``taps`` (zero beyond its ends): the "same" part of
-    the full convolution, by numpy's FFT (scipy.signal and scipy.fft stay off this path)."""
-    n = column.size + taps.size - 1
-    n_fft = fast_length(n)
-    full = np.fft.irfft(np.fft.rfft(column, n_fft) * np.fft.rfft(taps, n_fft), n_fft)
+def _smoothed(rows: FilteredRows, taps: np.ndarray) -> list[np.ndarray | None]:
+    """Every column of ``rows`` (None stays None), then the force, through the centred FIR
+    ``taps`` (zero beyond their ends): the "same" part of the full convolution, by numpy's FFT
+    (scipy.signal and scipy.fft stay off this path). The columns' spectra are computed once per
+    FFT length (kept in ``rows.spectra``): the refits at several bands differ in ``taps``
+    only."""
+    size = rows.force.size
+    n_fft = fast_length(size + taps.size - 1)
+    cache = rows.spectra.setdefault("smoothing", {})
+    if n_fft not in cache:
+        stacked = np.stack([c for c in rows.columns if c is not None] + [rows.force])
+        cache[n_fft] = np.fft.rfft(stacked, n_fft, axis=-1)
+    full = np.fft.irfft(cache[n_fft] * np.fft.rfft(taps, n_fft), n_fft, axis=-1)
     start = (taps.size - 1) // 2
-    return full[start : start + column.size]
+    smoothed = iter(full[:, start : start + size])
+    return [None if c is None else next(smoothed) for c in rows.columns] + [next(smoothed)]
 
 
 def _summary(
