@@ -222,10 +222,10 @@ def _stribeck_predictor(
         GramFolds(design(asym_regressor, index, columns, vs).matrix, target) for vs in evaluated
     ]
 
-    def predict(train: np.ndarray, test: np.ndarray) -> np.ndarray:
+    def predict(left_out: slice, test: slice) -> np.ndarray:
         best, best_rss = None, math.inf
         for fold in folds:
-            gram, moment, energy = fold.training(train)
+            gram, moment, energy = fold.training(left_out)
             theta, _ = nonnegative_rises_gram(gram, moment)
             rss = energy - 2.0 * float(theta @ moment) + float(theta @ gram @ theta)
             if rss < best_rss:

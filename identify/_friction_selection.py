@@ -50,9 +50,9 @@ MIN_GAIN = 0.01
 #: Fewest rows per block and fitted parameter.
 MIN_ROWS_PER_PARAMETER = 3
 
-#: A predictor: (training rows, test rows) as boolean masks over the fit's rows -> squared
-#: errors of the test rows' prediction.
-Predictor = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: A predictor, ``predict(left_out, test)``: the squared errors at the rows ``test`` of a fit
+#: to all rows but those ``left_out`` (a slice of rows holding ``test``).
+Predictor = Callable[[slice, slice], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -144,17 +144,17 @@ def block_sse(predict: Predictor, positions: np.ndarray, blocks: int, guard: int
     """Sum of squared prediction errors per held-out block.
 
     ``positions`` are the rows' places on the decimation grid (ascending); the rows within
-    ``guard`` grid rows of a held-out block are left out of its training.
+    ``guard`` grid rows of a held-out block are left out of its training. As the positions
+    ascend, the rows left out are one run of rows: slices, not masks over every row.
     """
     n = positions.size
     edges = np.linspace(0, n, blocks + 1).round().astype(int)
     out = np.empty(blocks)
     for b in range(blocks):
-        test = np.zeros(n, dtype=bool)
-        test[edges[b] : edges[b + 1]] = True
         low, high = positions[edges[b]], positions[edges[b + 1] - 1]
-        train = ~test & ((positions < low - guard) | (positions > high + guard))
-        out[b] = float(np.sum(predict(train, test)))
+        first = int(np.searchsorted(positions, low - guard, side="left"))
+        last = int(np.searchsorted(positions, high + guard, side="right"))
+        out[b] = float(np.sum(predict(slice(first, last), slice(edges[b], edges[b + 1]))))
     return out
 
 
@@ -175,14 +175,13 @@ class GramFolds:
         self.moment = np.einsum("ij,i->j", self.matrix, target)
         self.energy = float(target @ target)
 
-    def training(self, train: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """``(X^T X, X^T y, y^T y)`` over the rows ``train`` (a boolean mask)."""
-        out = ~train
-        x, y = self.matrix[out], self.target[out]
+    def training(self, left_out: slice) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(X^T X, X^T y, y^T y)`` over every row but those ``left_out``."""
+        x, y = self.matrix[left_out], self.target[left_out]
         gram = self.gram - np.einsum("ij,ik->jk", x, x)
         return gram, self.moment - np.einsum("ij,i->j", x, y), self.energy - float(y @ y)
 
-    def test_errors(self, theta: np.ndarray, test: np.ndarray) -> np.ndarray:
+    def test_errors(self, theta: np.ndarray, test: slice) -> np.ndarray:
         """Squared errors of the prediction ``X theta`` at the rows ``test``."""
         return (self.target[test] - self.matrix[test] @ theta) ** 2
 
@@ -192,8 +191,8 @@ def linear_predictor(matrix: np.ndarray, target: np.ndarray) -> Predictor:
     rows (columns scaled to unit norm)."""
     folds = GramFolds(matrix, target)
 
-    def predict(train: np.ndarray, test: np.ndarray) -> np.ndarray:
-        gram, moment, _ = folds.training(train)
+    def predict(left_out: slice, test: slice) -> np.ndarray:
+        gram, moment, _ = folds.training(left_out)
         theta = np.linalg.lstsq(gram, moment, rcond=None)[0]
         return folds.test_errors(theta, test)
 
