@@ -8,8 +8,9 @@ and the position q, while the loop strokes the axis back and forth
    the signal is 0 between windows, so one lag fits best);
 2. **checks every analysed period**: the position must advance in the stroke's direction over
    every L samples of the period (L the shortest lag at which the stroke speed stands 8 sigma
-   above the encoder noise of a difference); a period in which the velocity reversed or
-   rested is dropped, and the result says which periods were used and why any were not;
+   above the encoder noise of a difference), by more than ``MIN_SPEED_SHARE`` (5 %) of the
+   stroke speed; a period in which the velocity reversed, rested or came that close to zero is
+   dropped, and the result says which periods were used and why any were not;
 3. **compresses indirectly**: with the used periods from every stroke, of both directions,
    ``G = mean(Y_p) / mean(U_p)`` per DFT bin (Y the velocity, or the position difference
    ``(q[n] - q[n-1]) fs``). The synchronous means keep only what the known test signal r
@@ -52,6 +53,15 @@ from ._quality import fit_percent
 
 #: The stroke speed must stand this many noise sigmas above the L-sample position difference.
 SIGN_CHECK_SIGMAS = 8.0
+#: A period is used when its speed stays above this share of the stroke speed V at every L-sample
+#: difference. The friction force is one constant per direction only while the velocity keeps
+#: clear of zero: a speed that dips to ~0 at the samples stops the axis between them (Coulomb
+#: friction holds it), a nonlinearity the same in every stroke, so the strokes' scatter (the
+#: variance) never shows it. Measured on two-mass axes in a PD loop (30 and 70 dB): periods whose
+#: sampled speed fell to 0.1-0.2 % of V left residuals 46 times those of periods at 41 %, and
+#: biased f_ar, f_r and the damping by 2-10 standard errors; periods at 7.6 % and above, none
+#: detectable (docs/protocol.md).
+MIN_SPEED_SHARE = 0.05
 #: Above this share of the speed, the test signal's velocity swing is warned about.
 SWING_WARNING = 0.8
 #: Fewest strokes with used periods: the noise estimate is their scatter (see _indirect_response).
@@ -76,7 +86,8 @@ class PeriodCheck:
         Smallest ``direction * (q[n+L] - q[n]) fs / L`` over the period, as a share of the
         protocol's speed (1 = no swing; <= 0: the velocity reversed or rested).
     used : bool
-        The period kept one velocity sign and was analysed.
+        The period's speed stayed above :data:`MIN_SPEED_SHARE` of V (it kept one velocity
+        sign, clear of zero) and was analysed.
     """
 
     stroke: int
@@ -285,7 +296,9 @@ def check_periods(
             advance = window.direction * (segment[lag:] - segment[:-lag])
             share = float(advance.min()) * protocol.fs_hz / (lag * protocol.speed)
             checks.append(
-                PeriodCheck(window.stroke, index, window.direction, first, share, share > 0.0)
+                PeriodCheck(
+                    window.stroke, index, window.direction, first, share, share > MIN_SPEED_SHARE
+                )
             )
     return tuple(checks)
 
@@ -442,7 +455,8 @@ def measure_closed_loop(log: AxisLog, protocol: ReciprocatingProtocol) -> Closed
         worst = min(c.min_speed_share for c in checks)
         raise InsufficientExcitationError(
             f"axis {log.name!r}: {len(used)} of {len(checks)} periods, in {strokes_used} "
-            f"stroke(s), kept one velocity sign (the velocity fell to {worst:.2f} x the speed; "
+            f"stroke(s), kept one velocity sign clear of zero (the velocity fell to {worst:.2f} x "
+            f"the speed, below {MIN_SPEED_SHARE:g}; "
             f"the noise estimate needs {MIN_STROKES} strokes): lower the amplitude "
             f"({protocol.signal.amplitude:g}) or raise the speed ({protocol.speed:g})"
         )
@@ -588,8 +602,9 @@ def _warnings(
     if dropped:
         names = ", ".join(f"stroke {c.stroke} period {c.period}" for c in dropped)
         out.append(
-            f"{len(dropped)} of {len(checks)} periods dropped: the velocity reversed or rested "
-            f"in them ({names}); lower the test amplitude or raise the speed"
+            f"{len(dropped)} of {len(checks)} periods dropped: the velocity reversed, rested or "
+            f"fell below {100 * MIN_SPEED_SHARE:g} % of the speed in them ({names}); lower the "
+            f"test amplitude or raise the speed"
         )
     used = [c for c in checks if c.used]
     swing = max(1.0 - c.min_speed_share for c in used)

@@ -158,8 +158,8 @@ def test_periods_where_the_velocity_reverses_are_dropped_and_named():
         v = run.v[p.start : p.start + protocol.n_samples]
         assert np.any(p.direction * v <= 0.0)  # it really reversed or rested there
     assert (
-        "12 of 24 periods dropped: the velocity reversed or rested in them (stroke 1 "
-        in (result.warnings[0])
+        "12 of 24 periods dropped: the velocity reversed, rested or fell below 5 % of the "
+        "speed in them (stroke 1 " in (result.warnings[0])
     )
     assert "only one stroke direction kept one velocity sign" in result.warnings[-1]
     # the linear response is still exact; Fc and offset act as one constant force

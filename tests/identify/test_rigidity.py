@@ -159,12 +159,20 @@ def _protocol_logs(flex, axis, seed, *, snr_db=30.0):
     return logs[0], protocol
 
 
-def test_a_closed_loop_log_with_noisy_low_bins_gets_a_start_and_a_named_verdict(flex):
+def test_a_closed_loop_log_with_noisy_low_bins_gets_a_start_and_a_named_verdict(flex, monkeypatch):
     """f_ar 61 Hz, f_r 164 Hz behind a stiff loop: the unweighted start over the lowest bins
     found a negative gain (and blamed the wiring); the weighted retry starts the fit, whose
-    verdict then names what is wrong with the log (its fit)."""
+    verdict then names what is wrong with the log (its fit). The motor nearly stops in every
+    period of this log (its sampled speed within 2 % of zero), so identify refuses it naming
+    the remedy; with every period that kept its sign let through (the rule before the 5 %
+    margin), the fit starts and its verdict still does not blame the wiring."""
+    from smcid.identify import _closed_loop
+
     axis = _two_mass(60.873, 164.297, 0.028855, Fc=0.2)
     log, protocol = _protocol_logs(flex, axis, 29)
+    with pytest.raises(InsufficientExcitationError, match=r"clear of zero .* lower the amplitude"):
+        identify_axis(log, excitation=protocol)
+    monkeypatch.setattr(_closed_loop, "MIN_SPEED_SHARE", 0.0)
     model = identify_axis(log, excitation=protocol)
     failures = quality_failures(model, min_fit_percent=50.0)
     assert failures and not any("opposite signs" in f for f in failures)

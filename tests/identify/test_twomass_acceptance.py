@@ -17,6 +17,9 @@ from smcid.sigcomp._signals import oatsp
 
 FS = 1000.0
 SEEDS = range(20)
+#: The closed-loop coverage is a rate over seeds: 20 seeds of 4 correlated parameters gave 100 %
+#: and 88 % on two halves of these 40 (the issue's count), so all 40 are run.
+CLOSED_LOOP_SEEDS = range(40)
 PAIR = ("f_ar_hz", "f_r_hz", "zeta_ar", "zeta_r")
 
 
@@ -49,10 +52,10 @@ def _protocol_case(flex, seed):
     return axis, logs[0], protocol
 
 
-def _outcomes(flex, case):
+def _outcomes(flex, case, seeds=SEEDS):
     """Per seed: the relative errors and the errors in standard errors of the pair."""
     out = []
-    for seed in SEEDS:
+    for seed in seeds:
         axis, log, excitation = case(flex, seed)
         try:
             model = identify_axis(log, excitation=excitation)
@@ -92,30 +95,27 @@ def test_tsp_logs_of_two_mass_axes(flex):
 
 @pytest.fixture(scope="module")
 def protocol_rows(flex):
-    return _outcomes(flex, _protocol_case)
+    return _outcomes(flex, _protocol_case, CLOSED_LOOP_SEEDS)
 
 
 @pytest.mark.slow
 def test_closed_loop_logs_of_two_mass_axes_are_accurate_or_flagged(protocol_rows):
-    """Measured over 40 seeds: 38 fitted two-mass and passing with f_ar and f_r within 0.1 %
-    and damping within 2.4 %; one flagged (exit 3: a fit of -6 %, f_r 1.3 % and zeta_ar 42 %
-    off); one, the protocol's amplitude too large for its axis, refused with the protocol's
-    own error (the velocity reversed)."""
-    _assert_accurate(protocol_rows, passing=len(SEEDS) - 2)
+    """Measured over 40 seeds: 38 fitted two-mass and passing with f_ar and f_r within 0.04 %
+    and damping within 0.12 %; two, the protocol's amplitude too large for their axes (every
+    period's speed within 5 % of zero), refused with the protocol's own error."""
+    _assert_accurate(protocol_rows, passing=len(CLOSED_LOOP_SEEDS) - 2)
     for r in protocol_rows:
         if "error" in r:
             assert "lower the amplitude" in r["error"], r
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="closed-loop two-mass intervals are too narrow: measured coverage 82 % over 39 "
-    "seeds (f_r and zeta_r 80 %) against the 90-98 % target; a few axes carry a bias of several "
-    "standard errors (still below 0.1 % in f_ar, f_r) that the indirect compression's "
-    "variances do not hold",
-)
 def test_closed_loop_two_mass_intervals_cover_the_truth(protocol_rows):
+    """Measured over 40 seeds: 94 % (143 of 152). It was 82 %: periods whose speed fell to
+    ~0 at the samples (the motor stopping between them, Coulomb friction holding it) biased
+    f_ar, f_r and the damping by 2-10 standard errors the strokes' scatter could not show;
+    periods that come within 5 % of zero speed are now dropped. Over 5 noise draws of the first
+    20 axes: 94 % (one stroke direction left: 90 %; both: 97.5 %)."""
     z = np.array([[r["z"][n] for n in PAIR] for r in protocol_rows if "z" in r])
     coverage = float(np.mean(np.abs(z) <= 1.96))
     assert 0.90 <= coverage <= 0.98, coverage
