@@ -219,3 +219,24 @@ def test_the_indirect_response_is_the_plant_not_the_loop(protocol, clean):
     np.testing.assert_allclose(g[low], plant[low], rtol=1e-5)
     np.testing.assert_allclose(g, plant, rtol=2e-4)
     assert np.all(np.isfinite(std))
+
+
+@pytest.mark.parametrize(("dip", "used"), [(0.02, False), (0.045, False), (0.08, True)])
+def test_a_period_whose_speed_comes_within_5_percent_of_zero_is_dropped(protocol, dip, used):
+    """The check on a constructed position: every stroke at the protocol's speed, one dip per
+    period to ``dip`` times the speed (never reversing). Friction is one constant force only
+    while the velocity keeps clear of zero, so a dip below 5 % of the speed drops the
+    period (a dip to 4.5 % does); one at 8 % keeps it."""
+    from smcid.identify._closed_loop import MIN_SPEED_SHARE, check_periods
+
+    assert MIN_SPEED_SHARE == 0.05
+    n, fs = protocol.n_samples, protocol.fs_hz
+    speed = np.full(protocol.total_samples + 1, protocol.speed / fs)  # advance per sample
+    for window in protocol.windows:
+        for index in range(window.periods):
+            speed[window.period_start(index, n) + n // 2] *= dip
+        speed[window.start : window.start + window.periods * n] *= window.direction
+    q = np.concatenate([[0.0], np.cumsum(speed)])
+    checks = check_periods(q, protocol, 0, 1)
+    assert {c.used for c in checks} == {used}
+    assert all(c.min_speed_share == pytest.approx(dip) for c in checks)
