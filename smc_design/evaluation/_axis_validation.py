@@ -131,8 +131,7 @@ class PlantRun:
     def to_dict(self) -> dict[str, Any]:
         """The validation.json run entry: the contract keys in order, then ``disturbance`` and
         ``load_share`` (the share of the load range, null without one), and on a plant with a
-        flexible axis the load's figures (:class:`~smcid.smc_design.evaluation.
-        _flexible_plant.LoadMetrics`)."""
+        flexible axis the load's figures (``LoadMetrics`` of the flexible plant)."""
         out = {
             "controller": self.controller,
             "trajectory": self.trajectory,
