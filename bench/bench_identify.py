@@ -11,8 +11,9 @@ The log is an open-loop, position-only recording of four first-order axes (exact
 simulation, encoder quantization) driven by band-limited noise, so the velocity reverses
 every ~90 samples: a worst case for the friction fit's zero-velocity handling. Prints one
 JSON line last: ``{"identify_vs_read_csv": ratio, "peak_rss_over_file_size": x, ...}``
-(goals <= 1.5 and <= 4). The same log as Parquet (the CSV's values) is identified too:
-``identify_csv_over_parquet`` is how many times faster that is (goal >= 4).
+(goals <= 2 and <= 4). The same log as Parquet (the CSV's values) is identified too:
+``identify_csv_over_parquet`` is how many times faster that is; the Parquet read itself is
+to be at least 2 times faster than the CSV's (docs/benchmarks.md).
 
 The ``smcid`` command turns numpy's transparent-huge-page hint off where the kernel compacts
 memory synchronously for it (:mod:`smcid._common.memory`); a plain ``pandas.read_csv`` keeps
