@@ -11,7 +11,9 @@ frictionless identified axis from J and B alone, for tests on made-up axes;
 described-plant paths: ``two_axis`` (a rotary arm and a linear slide, described and designed)
 and ``arm_work_log`` (a simulated closed-loop log of an arm at work, with its true F range).
 
-The test files run longest first (``pytest_collection_modifyitems`` below): ``make test``
+The ``scale`` and ``docs`` tests run only when a ``-m`` expression names them (``make
+test-scale``, ``make docs``), whatever other ``-m`` is given. The test files run longest first
+(``pytest_collection_modifyitems`` below): ``make test``
 hands whole files to its two workers in the order collected, so a long file collected last
 would run alone at the end while the other worker idles.
 """
@@ -67,8 +69,26 @@ def _file_order(items):
     return key
 
 
+#: Markers whose tests run only when a -m expression names them (make test-scale, make docs):
+#: kept out here rather than by an addopts -m, which any -m on the command line would replace.
+OPT_IN_MARKERS = ("scale", "docs")
+
+
+def _opted_out(config, items):
+    """The items of an opt-in marker that the -m expression does not name."""
+    expression = config.getoption("markexpr") or ""
+    left_out = [m for m in OPT_IN_MARKERS if m not in expression]
+    return [i for i in items if any(i.get_closest_marker(m) is not None for m in left_out)]
+
+
 def pytest_collection_modifyitems(config, items):
-    """Run the test files longest first, each file's tests in their own order."""
+    """Leave out the opt-in markers' tests unless asked for; run the test files longest
+    first, each file's tests in their own order."""
+    dropped = _opted_out(config, items)
+    if dropped:
+        config.hook.pytest_deselected(items=dropped)
+        kept = set(map(id, dropped))
+        items[:] = [i for i in items if id(i) not in kept]
     key = _file_order(items)
     items.sort(key=lambda item: key[item.nodeid.split("::")[0]])
 
